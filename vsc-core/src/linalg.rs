@@ -1,0 +1,102 @@
+//! Small dense linear algebra on the stack, for the per-step path.
+//!
+//! [`solve_fixed`] solves `A x = b` for a fixed-size square `A` by Gaussian
+//! elimination with partial pivoting and, from the same factors, forms
+//! `A^{-1}` to report the exact 1-norm condition number
+//! `kappa_1 = ||A||_1 ||A^{-1}||_1`. It allocates nothing and never returns a
+//! non-finite solution: a zero pivot or a non-finite result gives `None`.
+
+use nalgebra::{SMatrix, SVector};
+use num_traits::Float;
+
+/// Solution of a fixed-size linear system with its conditioning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedSolution<const N: usize> {
+    /// The solution `x` of `A x = b`.
+    pub x: SVector<f64, N>,
+    /// The 1-norm condition number of `A`.
+    pub cond: f64,
+}
+
+/// Maximum absolute column sum.
+pub fn norm1<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
+    let mut best = 0.0_f64;
+    for j in 0..N {
+        let mut s = 0.0;
+        for i in 0..N {
+            s += Float::abs(a[(i, j)]);
+        }
+        best = best.max(s);
+    }
+    best
+}
+
+/// Solves `A x = b` with partial pivoting; `None` when `A` is singular to
+/// working precision or the result is not finite.
+pub fn solve_fixed<const N: usize>(a: &SMatrix<f64, N, N>, b: &SVector<f64, N>) -> Option<FixedSolution<N>> {
+    let anorm = norm1(a);
+    let mut lu = *a;
+    let mut perm = [0usize; N];
+    for (i, p) in perm.iter_mut().enumerate() {
+        *p = i;
+    }
+    for k in 0..N {
+        let mut piv = k;
+        let mut best = Float::abs(lu[(k, k)]);
+        for i in (k + 1)..N {
+            let v = Float::abs(lu[(i, k)]);
+            if v > best {
+                best = v;
+                piv = i;
+            }
+        }
+        if !(best > anorm * f64::EPSILON) {
+            return None;
+        }
+        if piv != k {
+            lu.swap_rows(k, piv);
+            perm.swap(k, piv);
+        }
+        let inv = 1.0 / lu[(k, k)];
+        for i in (k + 1)..N {
+            let l = lu[(i, k)] * inv;
+            lu[(i, k)] = l;
+            for j in (k + 1)..N {
+                lu[(i, j)] -= l * lu[(k, j)];
+            }
+        }
+    }
+    let solve = |rhs: &SVector<f64, N>| -> SVector<f64, N> {
+        let mut y = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            let mut s = rhs[perm[i]];
+            for j in 0..i {
+                s -= lu[(i, j)] * y[j];
+            }
+            y[i] = s;
+        }
+        for i in (0..N).rev() {
+            let mut s = y[i];
+            for j in (i + 1)..N {
+                s -= lu[(i, j)] * y[j];
+            }
+            y[i] = s / lu[(i, i)];
+        }
+        y
+    };
+    let x = solve(b);
+    // ||A^{-1}||_1 column by column: the inverse's columns solve A c = e_j.
+    let mut inv_norm = 0.0_f64;
+    for j in 0..N {
+        let mut e = SVector::<f64, N>::zeros();
+        e[j] = 1.0;
+        let c = solve(&e);
+        inv_norm = inv_norm.max(c.iter().map(|v| Float::abs(*v)).sum());
+    }
+    let cond = anorm * inv_norm;
+    if x.iter().all(|v| v.is_finite()) && cond.is_finite() {
+        Some(FixedSolution { x, cond })
+    } else {
+        None
+    }
+}

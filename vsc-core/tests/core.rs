@@ -1,0 +1,328 @@
+//! Integration tests of vsc-core: polynomial identities, prototypes, pole
+//! placement and integrator convergence.
+
+use approx::assert_relative_eq;
+use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2};
+use proptest::prelude::*;
+use vsc_core::design::{DesignError, Feedback, PolePlacement, Problem, Prototype};
+use vsc_core::poly::{Polynomial, TransferFunction};
+use vsc_core::sim::{Euler, Integrator, Rk4};
+
+fn poly_strategy(max_len: usize) -> impl Strategy<Value = Polynomial> {
+    prop::collection::vec(-5.0..5.0f64, 1..max_len).prop_map(Polynomial::new)
+}
+
+fn close_poly(a: &Polynomial, b: &Polynomial, tol: f64) -> bool {
+    let n = a.coeffs().len().max(b.coeffs().len());
+    let scale = (0..n)
+        .map(|k| a.coeff(k).abs().max(b.coeff(k).abs()))
+        .fold(1.0, f64::max);
+    (0..n).all(|k| (a.coeff(k) - b.coeff(k)).abs() <= tol * scale)
+}
+
+proptest! {
+    #[test]
+    fn ring_identities(a in poly_strategy(6), b in poly_strategy(6), c in poly_strategy(6), s in -2.0..2.0f64) {
+        // Commutativity, distributivity, evaluation homomorphism.
+        prop_assert!(close_poly(&(&a * &b), &(&b * &a), 1e-12));
+        prop_assert!(close_poly(&(&a * &(&b + &c)), &(&(&a * &b) + &(&a * &c)), 1e-12));
+        let lhs = (&a * &b).eval(s);
+        let scale = 1.0 + a.eval(s).abs() * b.eval(s).abs();
+        prop_assert!((lhs - a.eval(s) * b.eval(s)).abs() <= 1e-10 * scale);
+        prop_assert!(close_poly(&(&(&a + &b) - &b), &a, 1e-12));
+        // Product rule for the derivative.
+        let d = (&a * &b).derivative();
+        let pr = &(&a.derivative() * &b) + &(&a * &b.derivative());
+        prop_assert!(close_poly(&d, &pr, 1e-12));
+    }
+
+    #[test]
+    fn division_identity(a in poly_strategy(8), b in poly_strategy(4)) {
+        prop_assume!(b.leading().abs() > 0.1);
+        let (q, r) = a.div_rem(&b).unwrap();
+        prop_assert!(close_poly(&(&(&q * &b) + &r), &a, 1e-9));
+        prop_assert!(r.degree().map_or(true, |d| d < b.degree().unwrap()));
+    }
+
+    #[test]
+    fn roots_of_products_are_the_union(r1 in prop::collection::vec(-3.0..3.0f64, 1..4), r2 in prop::collection::vec(-3.0..3.0f64, 1..4)) {
+        // Keep roots separated so that the eigenvalue problem is well conditioned.
+        let mut all: Vec<f64> = r1.iter().chain(r2.iter()).copied().collect();
+        all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        prop_assume!(all.windows(2).all(|w| w[1] - w[0] > 0.2));
+        let p = &Polynomial::from_real_roots(&r1) * &Polynomial::from_real_roots(&r2);
+        let found = p.roots().unwrap();
+        prop_assert_eq!(found.len(), all.len());
+        for (f, e) in found.iter().zip(all.iter()) {
+            prop_assert!((f.re - e).abs() < 1e-7 && f.im.abs() < 1e-7, "{:?} vs {}", f, e);
+        }
+    }
+
+    #[test]
+    fn pole_placement_hits_the_target(
+        zeros in prop::collection::vec(-4.0..-0.5f64, 0..3),
+        poles in prop::collection::vec(-4.0..4.0f64, 3),
+        gain in 0.5..5.0f64,
+        wn in 0.5..5.0f64,
+    ) {
+        // Plant N/D with real zeros and poles kept apart (coprime), a
+        // compensator with integral action (F = s), Q = s Q' with deg Q' = 2
+        // and deg P = deg D + deg F - 1 = 3 (the square case): the target is
+        // ITAE of order deg D + deg Q = 6.
+        let mut all: Vec<f64> = zeros.iter().chain(poles.iter()).copied().chain([0.0]).collect();
+        all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        prop_assume!(all.windows(2).all(|w| w[1] - w[0] > 0.3));
+        let num = Polynomial::from_real_roots(&zeros).scale(gain);
+        let den = Polynomial::from_real_roots(&poles);
+        let nq = 2; // Q = s (s^2 + q1 s + q0), deg 3
+        let ncl = 3 + 1 + nq;
+        let target = Prototype::Itae(ncl).polynomial(wn).unwrap();
+        let pp = PolePlacement {
+            num: num.clone(), den: den.clone(), fixed: Polynomial::new(vec![0.0, 1.0]),
+            free_den_degree: nq, num_degree: 3, target: target.clone(), free_roots: 0,
+            feedback: Feedback::Negative, scale: wn,
+        };
+        let sol = pp.solve().unwrap();
+        // Recompute the closed loop independently of the solver's own output.
+        let cl = &(&den * &sol.den) + &(&num * &sol.num);
+        prop_assert!(close_poly(&cl, &target, 1e-9), "{:?} vs {:?}", cl, target);
+        prop_assert_eq!(sol.den.coeff(0), 0.0);
+    }
+}
+
+#[test]
+fn itae_table_matches_published_coefficients() {
+    // Dorf and Bishop, Modern Control Systems, Table 5.6 (Graham and Lathrop 1953).
+    let published: [&[f64]; 8] = [
+        &[1.0, 1.0],
+        &[1.0, 1.4, 1.0],
+        &[1.0, 1.75, 2.15, 1.0],
+        &[1.0, 2.1, 3.4, 2.7, 1.0],
+        &[1.0, 2.8, 5.0, 5.5, 3.4, 1.0],
+        &[1.0, 3.25, 6.60, 8.60, 7.45, 3.95, 1.0],
+        &[1.0, 4.475, 10.42, 15.08, 15.54, 10.64, 4.58, 1.0],
+        &[1.0, 5.20, 12.80, 21.60, 25.75, 22.20, 13.30, 5.15, 1.0],
+    ];
+    for (i, row) in published.iter().enumerate() {
+        let n = i + 1;
+        assert_eq!(
+            Prototype::Itae(n).normalised().unwrap(),
+            row.to_vec(),
+            "order {n}"
+        );
+        // With wn = 2 the coefficient of s^(n-k) scales as 2^k.
+        let p = Prototype::Itae(n).polynomial(2.0).unwrap();
+        for (k, c) in row.iter().enumerate() {
+            assert_relative_eq!(p.coeff(n - k), c * 2f64.powi(k as i32), max_relative = 1e-14);
+        }
+    }
+    assert_eq!(
+        Prototype::Itae(0).polynomial(1.0),
+        Err(DesignError::PrototypeOrder { order: 0 })
+    );
+    assert_eq!(
+        Prototype::Itae(9).polynomial(1.0),
+        Err(DesignError::PrototypeOrder { order: 9 })
+    );
+    assert!(matches!(
+        Prototype::Itae(4).polynomial(f64::NAN),
+        Err(DesignError::BadFrequency { .. })
+    ));
+}
+
+#[test]
+fn butterworth_and_binomial() {
+    let b2 = Prototype::Butterworth(2).polynomial(3.0).unwrap();
+    assert_relative_eq!(b2.coeff(1), 2f64.sqrt() * 3.0, max_relative = 1e-12);
+    assert_relative_eq!(b2.coeff(0), 9.0, max_relative = 1e-12);
+    for r in Prototype::Butterworth(5)
+        .polynomial(2.0)
+        .unwrap()
+        .roots()
+        .unwrap()
+    {
+        assert_relative_eq!(r.norm(), 2.0, max_relative = 1e-9);
+        assert!(r.re < 0.0);
+    }
+    let bin = Prototype::Binomial(3).polynomial(2.0).unwrap();
+    assert_eq!(bin.coeffs(), &[8.0, 12.0, 6.0, 1.0]);
+}
+
+#[test]
+fn sylvester_singular_cases_are_typed_errors() {
+    // N and F share the root 0: s/(s^2 + 1) with integral action cannot
+    // place the closed-loop root at the origin away.
+    let pp = PolePlacement {
+        num: Polynomial::new(vec![0.0, 1.0]),
+        den: Polynomial::new(vec![1.0, 0.0, 1.0]),
+        fixed: Polynomial::new(vec![0.0, 1.0]),
+        free_den_degree: 1,
+        num_degree: 2,
+        target: Prototype::Itae(4).polynomial(1.0).unwrap(),
+        free_roots: 0,
+        feedback: Feedback::Negative,
+        scale: 1.0,
+    };
+    assert!(
+        matches!(pp.solve(), Err(DesignError::Singular { .. })),
+        "{:?}",
+        pp.solve()
+    );
+    // N and D share a root: (s+1)/((s+1)(s+2)).
+    let pp2 = PolePlacement {
+        num: Polynomial::from_real_roots(&[-1.0]),
+        den: Polynomial::from_real_roots(&[-1.0, -2.0]),
+        fixed: Polynomial::constant(1.0),
+        free_den_degree: 1,
+        num_degree: 1,
+        target: Prototype::Itae(3).polynomial(1.0).unwrap(),
+        free_roots: 0,
+        feedback: Feedback::Negative,
+        scale: 1.0,
+    };
+    assert!(matches!(pp2.solve(), Err(DesignError::Singular { .. })));
+    // Degrees that do not add up.
+    let mut pp3 = pp2.clone();
+    pp3.num = Polynomial::constant(1.0);
+    pp3.den = Polynomial::from_real_roots(&[-1.0, -2.0]);
+    pp3.target = Prototype::Itae(4).polynomial(1.0).unwrap();
+    assert!(matches!(pp3.solve(), Err(DesignError::Degrees { .. })));
+}
+
+#[test]
+fn free_roots_and_least_squares() {
+    // 1/(s (s + 1)): with Q = s + q0 and P = p0 the closed loop is of
+    // order 3 with two unknowns; assign ITAE-2 and leave one root free.
+    let pp = PolePlacement {
+        num: Polynomial::constant(1.0),
+        den: Polynomial::from_real_roots(&[0.0, -1.0]),
+        fixed: Polynomial::constant(1.0),
+        free_den_degree: 1,
+        num_degree: 0,
+        target: Prototype::Itae(2).polynomial(2.0).unwrap(),
+        free_roots: 1,
+        feedback: Feedback::Negative,
+        scale: 2.0,
+    };
+    let sol = pp.solve().unwrap();
+    let t = Prototype::Itae(2).polynomial(2.0).unwrap();
+    let expect = &t * &sol.free;
+    assert!(close_poly(&sol.closed_loop, &expect, 1e-10));
+    assert!(sol.residual < 1e-12);
+    // Over-determined: assign all three roots with only P = p0 and Q fixed
+    // to s + 1 (no free denominator): 3 equations, 1 unknown.
+    let ls = PolePlacement {
+        fixed: Polynomial::new(vec![1.0, 1.0]),
+        free_den_degree: 0,
+        target: Prototype::Itae(3).polynomial(1.0).unwrap(),
+        free_roots: 0,
+        scale: 1.0,
+        ..pp
+    };
+    let sol = ls.solve().unwrap();
+    assert!(
+        sol.residual > 1e-3,
+        "an over-determined fit leaves a residual: {}",
+        sol.residual
+    );
+}
+
+#[test]
+fn fixed_and_general_solvers_agree() {
+    let num = [0.3, 2.5];
+    let den = [0.4, -1.2, 0.8, 1.0];
+    let target = Prototype::Itae(4).polynomial(3.0).unwrap();
+    let prob = Problem {
+        num: &num,
+        den: &den,
+        fixed: &[0.0, 1.0],
+        free_den_degree: 1,
+        num_degree: 2,
+        target: target.coeffs(),
+        free_roots: 1,
+        feedback: Feedback::Positive,
+        scale: 3.0,
+    };
+    let (x, cond) = prob.solve_fixed::<5>(1e12).unwrap();
+    let general = PolePlacement {
+        num: Polynomial::new(num.to_vec()),
+        den: Polynomial::new(den.to_vec()),
+        fixed: Polynomial::new(vec![0.0, 1.0]),
+        free_den_degree: 1,
+        num_degree: 2,
+        target: target.clone(),
+        free_roots: 1,
+        feedback: Feedback::Positive,
+        scale: 3.0,
+    }
+    .solve()
+    .unwrap();
+    assert_relative_eq!(x[0], general.den.coeff(1), max_relative = 1e-10);
+    for k in 0..3 {
+        assert_relative_eq!(
+            x[1 + k],
+            general.num.coeff(k),
+            max_relative = 1e-10,
+            epsilon = 1e-12
+        );
+    }
+    assert_relative_eq!(x[4], general.free.coeff(0), max_relative = 1e-10);
+    assert_relative_eq!(cond, general.cond, max_relative = 1e-8);
+}
+
+#[test]
+fn controllable_canonical_realisation_matches_the_transfer_function() {
+    let tf = TransferFunction::new(
+        Polynomial::from_descending(&[2.0, 3.0, 1.0]),
+        Polynomial::from_descending(&[1.0, 0.5, 0.0]),
+    )
+    .unwrap();
+    let ss = tf.controllable_canonical().unwrap();
+    for w in [0.1, 1.0, 7.0] {
+        let s = Complex::new(0.2, w);
+        let a = tf.eval_complex(s);
+        let b = ss.eval_complex(s).unwrap();
+        assert_relative_eq!(a.re, b.re, max_relative = 1e-12);
+        assert_relative_eq!(a.im, b.im, max_relative = 1e-12);
+    }
+    assert!(TransferFunction::new(
+        Polynomial::from_descending(&[1.0, 0.0, 0.0]),
+        Polynomial::from_descending(&[1.0, 1.0])
+    )
+    .unwrap()
+    .controllable_canonical()
+    .is_err());
+    assert_eq!(tf.zeros().unwrap().len(), 2);
+    assert_eq!(tf.poles().unwrap().len(), 2);
+}
+
+/// Exact solution of x' = A x by the matrix exponential of the damped
+/// oscillator A = [[0, 1], [-w^2, -2 z w]] (closed form).
+fn exact(t: f64, x0: Vector2<f64>) -> Vector2<f64> {
+    let (w, z) = (2.0f64, 0.3f64);
+    let wd = w * (1.0 - z * z).sqrt();
+    let e = (-z * w * t).exp();
+    let (s, c) = (wd * t).sin_cos();
+    let a = Matrix2::new(c + z * w / wd * s, s / wd, -w * w / wd * s, c - z * w / wd * s) * e;
+    a * x0
+}
+
+fn integrate<I: Integrator>(integ: I, h: f64) -> f64 {
+    let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -4.0, -1.2);
+    let f = |_t: f64, x: &SVector<f64, 2>| a * x;
+    let x0 = Vector2::new(1.0, 0.5);
+    let n = (2.0 / h).round() as usize;
+    let mut x = x0;
+    for k in 0..n {
+        x = integ.step(&f, k as f64 * h, &x, h);
+    }
+    (x - exact(2.0, x0)).norm()
+}
+
+#[test]
+fn rk4_is_fourth_order_and_euler_first_order() {
+    let r4 = integrate(Rk4, 0.02) / integrate(Rk4, 0.01);
+    assert!((r4 - 16.0).abs() < 1.0, "RK4 error ratio {r4}");
+    let r1 = integrate(Euler, 0.002) / integrate(Euler, 0.001);
+    assert!((r1 - 2.0).abs() < 0.1, "Euler error ratio {r1}");
+}
