@@ -20,6 +20,8 @@
 //! allocates nothing and returns no `Result` that a step must unwrap.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
+// `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 extern crate alloc;
 

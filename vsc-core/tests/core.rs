@@ -41,7 +41,7 @@ proptest! {
         prop_assume!(b.leading().abs() > 0.1);
         let (q, r) = a.div_rem(&b).unwrap();
         prop_assert!(close_poly(&(&(&q * &b) + &r), &a, 1e-9));
-        prop_assert!(r.degree().map_or(true, |d| d < b.degree().unwrap()));
+        prop_assert!(r.degree().is_none_or(|d| d < b.degree().unwrap()));
     }
 
     #[test]

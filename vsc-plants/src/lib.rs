@@ -1,1 +1,51 @@
-//! placeholder
+//! # vsc-plants
+//!
+//! Plants and the parts around them for the vsc framework:
+//!
+//! - [`table`]: clamped piecewise-linear tables and uniform time series;
+//! - [`ltv`]: time-varying regular-form plants from a schedule;
+//! - [`actuator`], [`sensor`]: the servo (rate-limited first-order lag) and
+//!   the second-order rate gyro, stateful parts that the integrator advances
+//!   with the plant;
+//! - [`atmosphere`]: US Standard Atmosphere 1976;
+//! - [`launch`]: the pitch-plane launch vehicle (vehicle data, nominal
+//!   trajectory and program, time-varying coefficients);
+//! - [`catalog`]: reference plants used by tests, examples and benches.
+#![deny(missing_docs)]
+// `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod actuator;
+pub mod atmosphere;
+pub mod catalog;
+pub mod launch;
+pub mod ltv;
+pub mod sensor;
+pub mod table;
+
+/// Errors raised when building plants from data.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    /// A parameter is out of its domain.
+    #[error("{field} = {value}: must be {allowed}")]
+    Field {
+        /// The field's name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+    /// A table is malformed.
+    #[error("bad table: {reason}")]
+    Table {
+        /// What is wrong.
+        reason: String,
+    },
+    /// The nominal trajectory left the finite numbers.
+    #[error("nominal trajectory is not finite at t = {t} s")]
+    Trajectory {
+        /// Time, s.
+        t: f64,
+    },
+}

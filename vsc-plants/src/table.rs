@@ -1,0 +1,161 @@
+//! Interpolation tables.
+//!
+//! [`Table1`] is a piecewise-linear function of one variable with strictly
+//! increasing abscissae, **clamped** at its ends (the first and last values
+//! are held outside the range), as aerodynamic tables in Mach are used.
+//! [`UniformSeries`] is a time series on a uniform grid with O(1) lookup,
+//! linear between samples and clamped outside, used for coefficient
+//! schedules in the per-step path.
+
+#[cfg(feature = "serde")]
+use serde::{Deserialize, Serialize};
+
+use crate::PlantError;
+
+/// A piecewise-linear table `y(x)`, clamped at its ends.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "Vec<[f64; 2]>", into = "Vec<[f64; 2]>"))]
+pub struct Table1 {
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl TryFrom<Vec<[f64; 2]>> for Table1 {
+    type Error = PlantError;
+    fn try_from(points: Vec<[f64; 2]>) -> Result<Self, PlantError> {
+        Table1::new(&points)
+    }
+}
+
+impl From<Table1> for Vec<[f64; 2]> {
+    fn from(t: Table1) -> Self {
+        t.points()
+    }
+}
+
+impl Table1 {
+    /// Builds a table from `(x, y)` points.
+    ///
+    /// # Errors
+    /// [`PlantError::Table`] with fewer than two points, non-finite values or
+    /// abscissae that do not strictly increase.
+    pub fn new(points: &[[f64; 2]]) -> Result<Self, PlantError> {
+        if points.len() < 2 {
+            return Err(PlantError::Table {
+                reason: format!("needs at least two points, got {}", points.len()),
+            });
+        }
+        for (i, p) in points.iter().enumerate() {
+            if !p[0].is_finite() || !p[1].is_finite() {
+                return Err(PlantError::Table {
+                    reason: format!("point {i} = [{}, {}] is not finite", p[0], p[1]),
+                });
+            }
+            if i > 0 && !(p[0] > points[i - 1][0]) {
+                return Err(PlantError::Table {
+                    reason: format!(
+                        "abscissae must strictly increase: point {i} has x = {} after {}",
+                        p[0],
+                        points[i - 1][0]
+                    ),
+                });
+            }
+        }
+        Ok(Self {
+            x: points.iter().map(|p| p[0]).collect(),
+            y: points.iter().map(|p| p[1]).collect(),
+        })
+    }
+
+    /// The points as `[x, y]` pairs.
+    pub fn points(&self) -> Vec<[f64; 2]> {
+        self.x.iter().zip(&self.y).map(|(&x, &y)| [x, y]).collect()
+    }
+
+    /// Value at `x`, clamped at the ends.
+    pub fn eval(&self, x: f64) -> f64 {
+        let n = self.x.len();
+        if x <= self.x[0] {
+            return self.y[0];
+        }
+        if x >= self.x[n - 1] {
+            return self.y[n - 1];
+        }
+        let i = self.x.partition_point(|&xi| xi <= x) - 1;
+        let f = (x - self.x[i]) / (self.x[i + 1] - self.x[i]);
+        self.y[i] + f * (self.y[i + 1] - self.y[i])
+    }
+}
+
+/// Samples of a value of type `T` at `t0 + k dt`, interpolated linearly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UniformSeries<T> {
+    t0: f64,
+    dt: f64,
+    samples: Vec<T>,
+}
+
+/// Values that can be blended linearly.
+pub trait Lerp: Copy {
+    /// `self + f (other - self)`.
+    fn lerp(&self, other: &Self, f: f64) -> Self;
+}
+
+impl Lerp for f64 {
+    #[inline]
+    fn lerp(&self, other: &Self, f: f64) -> Self {
+        self + f * (other - self)
+    }
+}
+
+impl<T: Lerp> UniformSeries<T> {
+    /// A series starting at `t0` with step `dt`.
+    ///
+    /// # Errors
+    /// [`PlantError::Table`] with fewer than two samples or a step that is
+    /// not finite and positive.
+    pub fn new(t0: f64, dt: f64, samples: Vec<T>) -> Result<Self, PlantError> {
+        if samples.len() < 2 || !(dt.is_finite() && dt > 0.0) || !t0.is_finite() {
+            return Err(PlantError::Table {
+                reason: format!(
+                    "a uniform series needs >= 2 samples and dt > 0 (got {} and {dt})",
+                    samples.len()
+                ),
+            });
+        }
+        Ok(Self { t0, dt, samples })
+    }
+
+    /// The grid step.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The samples.
+    pub fn samples(&self) -> &[T] {
+        &self.samples
+    }
+
+    /// The last sample time.
+    pub fn t_end(&self) -> f64 {
+        self.t0 + self.dt * (self.samples.len() - 1) as f64
+    }
+
+    /// Index and fraction of `t` in the grid, clamped to the range.
+    #[inline]
+    pub fn locate(&self, t: f64) -> (usize, f64) {
+        let u = ((t - self.t0) / self.dt).max(0.0);
+        let last = self.samples.len() - 2;
+        let i = (u as usize).min(last);
+        let f = (u - i as f64).clamp(0.0, 1.0);
+        (i, f)
+    }
+
+    /// Value at `t`: linear between samples, the end values outside.
+    #[inline]
+    pub fn eval(&self, t: f64) -> T {
+        let (i, f) = self.locate(t);
+        self.samples[i].lerp(&self.samples[i + 1], f)
+    }
+}
