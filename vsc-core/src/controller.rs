@@ -13,7 +13,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::manifold::SlidingManifold;
-use crate::plant::RegularModel;
+use crate::plant::{RegularForm, RegularModel};
 use crate::reaching::ReachingLaw;
 
 /// A manifold and a reaching law, applied to every channel.
@@ -89,5 +89,76 @@ impl<S, R> SmcController<S, R> {
             u_eq,
             u_disc: ginv * r,
         }
+    }
+}
+
+/// A regular-form plant under an [`SmcController`], as one closed loop with
+/// state `x = [x1; x2; z]` (`N = N1 + M + nz`, `nz` the manifold's
+/// compensator states), sampled with a zero-order hold.
+#[derive(Clone, Debug)]
+pub struct RegularLoop<P, S, R> {
+    /// The plant.
+    pub plant: P,
+    /// The controller.
+    pub controller: SmcController<S, R>,
+    /// The control parts of the last step.
+    pub last: Option<ControlParts<1>>,
+}
+
+impl<P, S, R> RegularLoop<P, S, R> {
+    /// Composes a plant and a controller; `None` if `N` is not
+    /// `N1 + M + nz`.
+    pub fn new<const N1: usize, const M: usize, const N: usize>(
+        plant: P,
+        controller: SmcController<S, R>,
+    ) -> Option<Self>
+    where
+        P: RegularForm<N1, M>,
+        S: SlidingManifold<N1, M>,
+    {
+        (N == N1 + M + controller.manifold.state_dim()).then_some(Self {
+            plant,
+            controller,
+            last: None,
+        })
+    }
+}
+
+/// Splits `[x1; x2; z]`.
+#[inline]
+pub fn split<const N1: usize, const M: usize, const N: usize>(
+    x: &SVector<f64, N>,
+) -> (SVector<f64, N1>, SVector<f64, M>, &[f64]) {
+    let x1 = x.fixed_rows::<N1>(0).into_owned();
+    let x2 = x.fixed_rows::<M>(N1).into_owned();
+    (x1, x2, &x.as_slice()[N1 + M..])
+}
+
+impl<P, S, R, const N: usize> crate::sim::ClosedLoop<N> for RegularLoop<P, S, R>
+where
+    P: RegularForm<1, 1>,
+    S: SlidingManifold<1, 1>,
+    R: ReachingLaw,
+{
+    type Control = SVector<f64, 1>;
+
+    fn control(&mut self, t: f64, x: &SVector<f64, N>, h: f64) -> SVector<f64, 1> {
+        let (x1, x2, z) = split::<1, 1, N>(x);
+        let model = self.plant.model(t);
+        let parts = self.controller.control(t, &x1, &x2, z, &model, h);
+        self.last = Some(parts);
+        parts.u()
+    }
+
+    fn derivative(&self, t: f64, x: &SVector<f64, N>, u: &SVector<f64, 1>) -> SVector<f64, N> {
+        let (x1, x2, z) = split::<1, 1, N>(x);
+        let (d1, d2) = self.plant.derivative(t, &x1, &x2, u);
+        let mut dx = SVector::<f64, N>::zeros();
+        dx[0] = d1[0];
+        dx[1] = d2[0];
+        self.controller
+            .manifold
+            .state_derivative(t, &x1, &x2, z, &mut dx.as_mut_slice()[2..]);
+        dx
     }
 }

@@ -100,3 +100,29 @@ pub fn solve_fixed<const N: usize>(a: &SMatrix<f64, N, N>, b: &SVector<f64, N>) 
         None
     }
 }
+
+/// The transfer function `c^T (sI - A)^{-1} b = N(s) / D(s)` of a fixed-size
+/// SISO state-space model, by the Faddeev-LeVerrier recursion
+/// (`adj(sI - A) = sum_{k=1}^{n} M_k s^{n-k}`, `M_1 = I`,
+/// `M_k = A M_{k-1} + d_{n-k+1} I`, `d_{n-k} = -tr(A M_k) / k`).
+///
+/// Returns `(num, den)` in ascending powers: `num` has `N` coefficients
+/// (degree <= N-1) and `den` the `N` lower coefficients of the monic
+/// `D(s) = s^N + den[N-1] s^(N-1) + ... + den[0]`. Allocates nothing.
+pub fn siso_transfer<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SVector<f64, N>,
+    c: &SVector<f64, N>,
+) -> (SVector<f64, N>, SVector<f64, N>) {
+    let mut num = SVector::<f64, N>::zeros();
+    let mut den = SVector::<f64, N>::zeros();
+    let mut m = SMatrix::<f64, N, N>::identity();
+    for k in 1..=N {
+        if k > 1 {
+            m = a * m + SMatrix::<f64, N, N>::identity() * den[N - k + 1];
+        }
+        num[N - k] = c.dot(&(m * b));
+        den[N - k] = -(a * m).trace() / k as f64;
+    }
+    (num, den)
+}

@@ -1,0 +1,125 @@
+//! Conventional (static, polynomial) sliding manifolds, the paper's eq. 2-5
+//! and 11.
+//!
+//! For a tracking error `e = x - x_d` of relative degree `n`,
+//!
+//! ```text
+//!     S = (d/dt + lambda)^(n-1) e = sum_{k=0}^{n-1} C(n-1, k) lambda^(n-1-k) e^(k)     (eq. 2)
+//! ```
+//!
+//! (`lambda > 0` in 1/s; for `n = 2`, `S = e' + lambda e`, eq. 4). On `S = 0`
+//! the error decays as `(s + lambda)^(n-1)`. [`ErrorManifold`] evaluates `S`
+//! from the error and its derivatives. [`RegularManifold`] is the
+//! regular-form version (Utkin): `sigma = S1 (x1 - x1d) + (x2 - x2d)`, with
+//! the equivalent control of eq. 11 following from the model:
+//!
+//! ```text
+//!     sigma' = S1 (A11 x1 + A12 x2 + c1 - x1d') + A21 x1 + A22 x2 + c2 - x2d' + B2 u
+//! ```
+//!
+//! A static manifold rejects matched disturbances (`F2`) once sliding, but
+//! an unmatched `F1` enters the sliding dynamics `x1' = (A11 - A12 S1) x1 + F1
+//! + ...` and leaves a steady error (for the double integrator,
+//! `x1 = F1 / lambda`).
+
+use nalgebra::{SMatrix, SVector};
+use vsc_core::manifold::SlidingManifold;
+use vsc_core::plant::RegularModel;
+
+/// The binomial coefficients of `(s + lambda)^(N-1)`, ascending in `s`
+/// (the last is 1).
+pub fn polynomial_gains<const N: usize>(lambda: f64) -> [f64; N] {
+    let mut c = [0.0; N];
+    if N == 0 {
+        return c;
+    }
+    c[0] = 1.0;
+    // Multiply by (s + lambda) N-1 times.
+    for m in 1..N {
+        for k in (0..=m).rev() {
+            let lower = if k > 0 { c[k - 1] } else { 0.0 };
+            c[k] = c[k] * lambda + lower;
+        }
+    }
+    c
+}
+
+/// `S = sum_k c_k e^(k)` with `c_{N-1} = 1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorManifold<const N: usize> {
+    /// Coefficients `c_0 .. c_{N-1}` of `e, e', ..., e^(N-1)`.
+    pub c: [f64; N],
+}
+
+impl<const N: usize> ErrorManifold<N> {
+    /// `(d/dt + lambda)^(N-1)`.
+    pub fn from_lambda(lambda: f64) -> Self {
+        Self {
+            c: polynomial_gains::<N>(lambda),
+        }
+    }
+
+    /// `S` from `[e, e', ..., e^(N-1)]`.
+    #[inline]
+    pub fn sigma(&self, errors: &[f64; N]) -> f64 {
+        self.c.iter().zip(errors).map(|(c, e)| c * e).sum()
+    }
+}
+
+/// The reference of a regular-form tracking problem at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference<const N1: usize, const M: usize> {
+    /// `x1d`.
+    pub x1: SVector<f64, N1>,
+    /// `x1d'`.
+    pub x1_dot: SVector<f64, N1>,
+    /// `x2d`.
+    pub x2: SVector<f64, M>,
+    /// `x2d'`.
+    pub x2_dot: SVector<f64, M>,
+}
+
+impl<const N1: usize, const M: usize> Reference<N1, M> {
+    /// The origin (regulation).
+    pub fn zero() -> Self {
+        Self {
+            x1: SVector::zeros(),
+            x1_dot: SVector::zeros(),
+            x2: SVector::zeros(),
+            x2_dot: SVector::zeros(),
+        }
+    }
+}
+
+/// `sigma = S1 (x1 - x1d) + (x2 - x2d)`, with reference `t -> Reference`.
+#[derive(Clone, Debug)]
+pub struct RegularManifold<R, const N1: usize, const M: usize> {
+    /// The gain `S1` (M x N1).
+    pub s1: SMatrix<f64, M, N1>,
+    /// The reference.
+    pub reference: R,
+}
+
+impl<R, const N1: usize, const M: usize> SlidingManifold<N1, M> for RegularManifold<R, N1, M>
+where
+    R: Fn(f64) -> Reference<N1, M>,
+{
+    #[inline]
+    fn sigma(&self, t: f64, x1: &SVector<f64, N1>, x2: &SVector<f64, M>, _z: &[f64]) -> SVector<f64, M> {
+        let r = (self.reference)(t);
+        self.s1 * (x1 - r.x1) + (x2 - r.x2)
+    }
+
+    #[inline]
+    fn drift(
+        &self,
+        t: f64,
+        x1: &SVector<f64, N1>,
+        x2: &SVector<f64, M>,
+        _z: &[f64],
+        m: &RegularModel<N1, M>,
+    ) -> SVector<f64, M> {
+        let r = (self.reference)(t);
+        self.s1 * (m.x1_dot(x1, x2) - r.x1_dot) + m.x2_drift(x1, x2) - r.x2_dot
+    }
+}

@@ -1,0 +1,233 @@
+//! Reaching laws `sigma' = r(sigma)`.
+//!
+//! Each law below makes `V = sigma^2 / 2` decrease (paper eq. 9, 10) outside
+//! its boundary layer; `rho`, `k` are rates in the units of `sigma` per
+//! second (or per second to a power), `eps` is in the units of `sigma`.
+//!
+//! | law | `r(sigma)` | reaching time from `sigma_0` (with a perturbation of `sigma'` bounded by `d`, replace the gain `g` by `g - d`) |
+//! |---|---|---|
+//! | [`Sign`] | `-rho sign(sigma)` | `|sigma_0| / rho` (exact; chatters) |
+//! | [`Saturation`] | `-rho sat(sigma / eps)` | `(|sigma_0| - eps) / rho` to the layer, then exponential |
+//! | [`Smooth`] | `-rho tanh(sigma / eps)` | `<= (|sigma_0| - eps) / (rho tanh 1)` to the layer |
+//! | [`ConstantProportional`] | `-rho sign(sigma) - k sigma` | `ln(1 + k |sigma_0| / rho) / k` |
+//! | [`Exponential`] | `-k sign(sigma) / N(sigma)`, `N = d0 + (1 - d0) exp(-a |sigma|^p)` | `<= |sigma_0| / k` (faster far away) |
+//! | [`PowerRate`] | `-k |sigma|^alpha sign(sigma)`, `0 < alpha < 1` | `|sigma_0|^(1-alpha) / (k (1 - alpha))` |
+//! | [`SuperTwisting`] | `-k1 |sigma|^(1/2) sign(sigma) + v`, `v' = -k2 sign(sigma)` | finite; continuous control |
+//!
+//! The constant-plus-proportional and power-rate laws are those of Gao and
+//! Hung (1993); the exponential reaching law is that of Fallaha et al.
+//! (2011); super-twisting is Levant's (1993) second-order algorithm, whose
+//! discontinuity acts on `v'` only, so the control is continuous.
+
+use num_traits::Float;
+use vsc_core::reaching::ReachingLaw;
+
+#[inline]
+fn sign(s: f64) -> f64 {
+    if s > 0.0 {
+        1.0
+    } else if s < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Reaching-time facts of a law, for tests and docs.
+pub trait ReachingBound {
+    /// Half-width of the boundary layer (0 for ideal sliding).
+    fn boundary_layer(&self) -> f64 {
+        0.0
+    }
+    /// An upper bound of the time to reach the layer from `sigma0` when a
+    /// perturbation of `sigma'` bounded by `d` acts (`None` where no closed
+    /// form is given, or the gain does not dominate `d`).
+    fn reaching_time(&self, _sigma0: f64, _d: f64) -> Option<f64> {
+        None
+    }
+}
+
+/// `r = -rho sign(sigma)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sign {
+    /// Switching gain `rho`.
+    pub rho: f64,
+}
+
+impl ReachingLaw for Sign {
+    #[inline]
+    fn rate(&self, s: f64) -> f64 {
+        -self.rho * sign(s)
+    }
+}
+
+impl ReachingBound for Sign {
+    fn reaching_time(&self, s0: f64, d: f64) -> Option<f64> {
+        (self.rho > d).then(|| Float::abs(s0) / (self.rho - d))
+    }
+}
+
+/// `r = -rho sat(sigma / eps)`: the boundary-layer law of the paper's
+/// eq. 20 and 25.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Saturation {
+    /// Switching gain `rho`.
+    pub rho: f64,
+    /// Boundary-layer half-width `eps`.
+    pub eps: f64,
+}
+
+impl ReachingLaw for Saturation {
+    #[inline]
+    fn rate(&self, s: f64) -> f64 {
+        -self.rho * (s / self.eps).clamp(-1.0, 1.0)
+    }
+}
+
+impl ReachingBound for Saturation {
+    fn boundary_layer(&self) -> f64 {
+        self.eps
+    }
+    fn reaching_time(&self, s0: f64, d: f64) -> Option<f64> {
+        (self.rho > d).then(|| ((Float::abs(s0) - self.eps) / (self.rho - d)).max(0.0))
+    }
+}
+
+/// `r = -rho tanh(sigma / eps)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Smooth {
+    /// Gain `rho`.
+    pub rho: f64,
+    /// Width `eps`.
+    pub eps: f64,
+}
+
+impl ReachingLaw for Smooth {
+    #[inline]
+    fn rate(&self, s: f64) -> f64 {
+        -self.rho * Float::tanh(s / self.eps)
+    }
+}
+
+impl ReachingBound for Smooth {
+    fn boundary_layer(&self) -> f64 {
+        self.eps
+    }
+    fn reaching_time(&self, s0: f64, d: f64) -> Option<f64> {
+        let r = self.rho * Float::tanh(1.0);
+        (r > d).then(|| ((Float::abs(s0) - self.eps) / (r - d)).max(0.0))
+    }
+}
+
+/// `r = -rho sign(sigma) - k sigma` (Gao and Hung's constant plus
+/// proportional rate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConstantProportional {
+    /// Constant rate `rho`.
+    pub rho: f64,
+    /// Proportional rate `k`, 1/s.
+    pub k: f64,
+}
+
+impl ReachingLaw for ConstantProportional {
+    #[inline]
+    fn rate(&self, s: f64) -> f64 {
+        -self.rho * sign(s) - self.k * s
+    }
+}
+
+impl ReachingBound for ConstantProportional {
+    fn reaching_time(&self, s0: f64, d: f64) -> Option<f64> {
+        (self.rho > d).then(|| Float::ln(1.0 + self.k * Float::abs(s0) / (self.rho - d)) / self.k)
+    }
+}
+
+/// `r = -k sign(sigma) / N(sigma)`, `N = d0 + (1 - d0) exp(-a |sigma|^p)`,
+/// `0 < d0 < 1` (Fallaha et al.'s exponential reaching law: fast far from
+/// the manifold, gentle near it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exponential {
+    /// Gain `k`.
+    pub k: f64,
+    /// `d0` in (0, 1).
+    pub d0: f64,
+    /// `a > 0`.
+    pub a: f64,
+    /// `p > 0`.
+    pub p: f64,
+}
+
+impl ReachingLaw for Exponential {
+    #[inline]
+    fn rate(&self, s: f64) -> f64 {
+        let n = self.d0 + (1.0 - self.d0) * Float::exp(-self.a * Float::powf(Float::abs(s), self.p));
+        -self.k * sign(s) / n
+    }
+}
+
+impl ReachingBound for Exponential {
+    fn reaching_time(&self, s0: f64, d: f64) -> Option<f64> {
+        (self.k > d).then(|| Float::abs(s0) / (self.k - d))
+    }
+}
+
+/// `r = -k |sigma|^alpha sign(sigma)`, `0 < alpha < 1` (Gao and Hung's power rate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PowerRate {
+    /// Gain `k`.
+    pub k: f64,
+    /// Exponent `alpha` in (0, 1).
+    pub alpha: f64,
+}
+
+impl ReachingLaw for PowerRate {
+    #[inline]
+    fn rate(&self, s: f64) -> f64 {
+        -self.k * Float::powf(Float::abs(s), self.alpha) * sign(s)
+    }
+}
+
+impl ReachingBound for PowerRate {
+    /// The closed form holds without perturbation only (`d = 0`); with one,
+    /// the law reaches a neighbourhood `k |sigma|^alpha <= d` in no closed form.
+    fn reaching_time(&self, s0: f64, d: f64) -> Option<f64> {
+        (d == 0.0).then(|| Float::powf(Float::abs(s0), 1.0 - self.alpha) / (self.k * (1.0 - self.alpha)))
+    }
+}
+
+/// Levant's super-twisting law: `r = -k1 |sigma|^(1/2) sign(sigma) + v`,
+/// `v' = -k2 sign(sigma)`, advanced once per control step. With a matched
+/// perturbation whose rate is bounded by `L`, the usual sufficient gains
+/// are `k2 > L`, `k1 > sqrt(k2)` (e.g. `k1 = 1.5 sqrt(L)`, `k2 = 1.1 L`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SuperTwisting {
+    /// Gain `k1`.
+    pub k1: f64,
+    /// Gain `k2`.
+    pub k2: f64,
+    /// The integral state `v`.
+    pub v: f64,
+}
+
+impl SuperTwisting {
+    /// A law with `v = 0`.
+    pub fn new(k1: f64, k2: f64) -> Self {
+        Self { k1, k2, v: 0.0 }
+    }
+}
+
+impl ReachingLaw for SuperTwisting {
+    #[inline]
+    fn rate(&self, s: f64) -> f64 {
+        -self.k1 * Float::sqrt(Float::abs(s)) * sign(s) + self.v
+    }
+    #[inline]
+    fn update(&mut self, s: f64, h: f64) {
+        self.v -= self.k2 * sign(s) * h;
+    }
+    fn reset(&mut self) {
+        self.v = 0.0;
+    }
+}
+
+impl ReachingBound for SuperTwisting {}
