@@ -5,7 +5,7 @@
 //! it).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use approx::assert_relative_eq;
 use nalgebra::{Matrix1, SVector, Vector1};
@@ -22,11 +22,18 @@ use vsc_laws::reaching::{
 };
 use vsc_plants::catalog::{Disturbance, DoubleIntegrator};
 
+// Counts allocations of the current thread only, so that tests running in
+// parallel do not see each other's allocations.
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+fn allocations() -> usize {
+    ALLOCS.with(|c| c.get())
+}
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -302,12 +309,12 @@ fn per_step_path_allocates_nothing() {
         RegularLoop::new::<1, 1, 3>(plant, SmcController::new(manifold, SuperTwisting::new(1.5, 1.1)))
             .unwrap();
     let mut x = SVector::<f64, 3>::new(0.3, 0.0, 0.0);
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocations();
     for k in 0..5_000 {
         let (xn, _) = zoh_step(&mut dsm, &Rk4, k as f64 * H, &x, H);
         x = xn;
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(after - before, 0, "the DSM control step with redesign allocated");
     assert!(x.iter().all(|v| v.is_finite()));
 }
