@@ -1,1 +1,19 @@
-//! placeholder
+//! # alv-pitch
+//!
+//! The launch-vehicle pitch autopilot study of Saniee, "Unmatched perturbation
+//! accommodation for an aerospace launch vehicle autopilot using dynamic
+//! sliding manifolds", built on the vsc framework: the scenario
+//! ([`scenario`]), the conventional and dynamic sliding-manifold autopilots
+//! ([`autopilot`]), the closed loop and its metrics ([`study`]), and the
+//! outputs of the command-line tool ([`output`]).
+#![deny(missing_docs)]
+
+pub mod autopilot;
+pub mod error;
+pub mod output;
+pub mod scenario;
+pub mod study;
+
+pub use error::InputError;
+pub use scenario::Scenario;
+pub use study::{Law, Metrics, Run, Study};

@@ -1,0 +1,303 @@
+//! `alv-pitch`: the command-line tool of the ALV pitch autopilot study.
+//!
+//! Exit codes: 0 done, 2 bad input (arguments, scenario, values out of
+//! range), 1 anything else (for example a file that cannot be written).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use alv_pitch::autopilot::{closed_loop, DsmDesigner};
+use alv_pitch::output::{coefficients_csv, recorder_csv, write_atomic};
+use alv_pitch::scenario::DEFAULT_TOML;
+use alv_pitch::{InputError, Law, Scenario, Study};
+use clap::{Parser, Subcommand, ValueEnum};
+use serde_json::json;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "alv-pitch",
+    version,
+    about = "CSM vs DSM pitch autopilots of a launch vehicle under unmatched disturbances"
+)]
+struct Cli {
+    /// Scenario file (TOML); the defaults when absent.
+    #[arg(long, global = true, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Print the default scenario as commented TOML.
+    Scenario {
+        /// Print the defaults (the only action of this command).
+        #[arg(long)]
+        print_default: bool,
+    },
+    /// The nominal flight and the pitch coefficients as CSV.
+    Coefficients {
+        /// Sampling interval, s.
+        #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+        dt: f64,
+        /// Output file (stdout when absent).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The DSM design at one instant, as JSON.
+    Design {
+        /// Time, s.
+        #[arg(long, allow_negative_numbers = true)]
+        at: f64,
+        /// ITAE natural frequency, rad/s (the scenario's when absent).
+        #[arg(long, allow_negative_numbers = true)]
+        wn: Option<f64>,
+    },
+    /// Simulate one autopilot over the flight.
+    Simulate {
+        /// The autopilot.
+        #[arg(long, value_enum)]
+        law: LawArg,
+        /// DSM natural frequency, rad/s.
+        #[arg(long, allow_negative_numbers = true)]
+        wn: Option<f64>,
+        /// Switching gain of the chosen law.
+        #[arg(long, allow_negative_numbers = true)]
+        rho: Option<f64>,
+        /// Integration and control step, s.
+        #[arg(long, allow_negative_numbers = true)]
+        dt: Option<f64>,
+        /// Trace CSV.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Metrics JSON.
+        #[arg(long)]
+        metrics: Option<PathBuf>,
+        /// Record every N-th step in the trace.
+        #[arg(long, default_value_t = 10)]
+        every: usize,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum LawArg {
+    Csm,
+    Dsm,
+}
+
+enum AppError {
+    Input(InputError),
+    Other(String),
+}
+
+impl From<InputError> for AppError {
+    fn from(e: InputError) -> Self {
+        AppError::Input(e)
+    }
+}
+
+fn load(path: &Option<PathBuf>) -> Result<Scenario, AppError> {
+    match path {
+        None => Ok(Scenario::default()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                AppError::Input(InputError::Other(format!(
+                    "cannot read scenario {}: {e}",
+                    p.display()
+                )))
+            })?;
+            Ok(Scenario::from_toml(&text)?)
+        }
+    }
+}
+
+fn write_or_print(out: &Option<PathBuf>, text: &str) -> Result<(), AppError> {
+    match out {
+        Some(p) => write_atomic(p, text.as_bytes()).map_err(|e| AppError::Other(e.to_string())),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+fn finite_arg(name: &str, v: f64, ok: bool, allowed: &str) -> Result<(), AppError> {
+    if v.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(InputError::field(name, v, allowed).into())
+    }
+}
+
+fn design_json(study: &Study, at: f64) -> Result<serde_json::Value, AppError> {
+    let mut designer = DsmDesigner::new(&study.scenario.dsm)?;
+    let nominal = &study.nominal;
+    let c = nominal.coefficients(at);
+    // Held: the last good design on the grid before `at`.
+    let (design, held, used) = match designer.design(at, &c) {
+        Ok(d) => (d, false, c),
+        Err(_) => {
+            let found = nominal
+                .points()
+                .iter()
+                .rev()
+                .filter(|p| p.t <= at)
+                .find_map(|p| designer.design(p.t, &p.coeffs).ok().map(|d| (d, p.coeffs)));
+            let (d, cc) =
+                found.ok_or_else(|| AppError::Other(format!("no good design at or before t = {at}")))?;
+            (d, true, cc)
+        }
+    };
+    let plant = designer.plant(&used);
+    let poles = closed_loop(&plant, &design)
+        .roots()
+        .map_err(|e| AppError::Other(e.to_string()))?;
+    let w = design.w;
+    let (a1, b2) = (w.d, w.den[1]);
+    Ok(json!({
+        "t": at,
+        "wn": study.scenario.dsm.wn,
+        "plant": {"Zv": c.zv, "Zq": c.zq, "Ztheta": c.ztheta, "Zdelta": c.zdelta, "Mvz": c.mvz, "Mq": c.mq, "Mdelta": c.mdelta},
+        "w": {"a1": a1, "a2": w.c[1] + a1 * b2, "a3": w.c[0], "b2": b2},
+        "p": design.free[0],
+        "cond": design.cond,
+        "poles": poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+        "held": held,
+    }))
+}
+
+fn run(cli: Cli) -> Result<(), AppError> {
+    match cli.command {
+        Cmd::Scenario { print_default } => {
+            if !print_default {
+                return Err(InputError::Other("scenario: nothing to do (use --print-default)".into()).into());
+            }
+            print!("{DEFAULT_TOML}");
+            Ok(())
+        }
+        Cmd::Coefficients { dt, out } => {
+            let study = Study::new(load(&cli.scenario)?)?;
+            finite_arg(
+                "--dt",
+                dt,
+                dt > 0.0 && dt <= study.scenario.program.horizon,
+                "in (0, horizon] s",
+            )?;
+            write_or_print(&out, &coefficients_csv(&study.nominal, dt))
+        }
+        Cmd::Design { at, wn } => {
+            let mut sc = load(&cli.scenario)?;
+            if let Some(wn) = wn {
+                sc.dsm.wn = wn;
+            }
+            let study = Study::new(sc).map_err(|e| match e {
+                InputError::Field {
+                    field,
+                    value,
+                    allowed,
+                } if field == "dsm.wn" && wn.is_some() => AppError::Input(InputError::Field {
+                    field: "--wn".into(),
+                    value,
+                    allowed,
+                }),
+                e => AppError::Input(e),
+            })?;
+            let h = study.scenario.program.horizon;
+            finite_arg("--at", at, (0.0..=h).contains(&at), "a time in [0, horizon] s")?;
+            println!("{}", design_json(&study, at)?);
+            Ok(())
+        }
+        Cmd::Simulate {
+            law,
+            wn,
+            rho,
+            dt,
+            out,
+            metrics,
+            every,
+        } => {
+            let mut sc = load(&cli.scenario)?;
+            let law = match law {
+                LawArg::Csm => Law::Csm,
+                LawArg::Dsm => Law::Dsm,
+            };
+            if let Some(wn) = wn {
+                finite_arg("--wn", wn, wn > 0.0 && wn <= 200.0, "in (0, 200] rad/s")?;
+                sc.dsm.wn = wn;
+            }
+            if let Some(rho) = rho {
+                finite_arg("--rho", rho, rho >= 0.0, "a finite number >= 0")?;
+                match law {
+                    Law::Csm => sc.csm.rho = rho,
+                    Law::Dsm => sc.dsm.rho = rho,
+                }
+            }
+            if let Some(dt) = dt {
+                finite_arg("--dt", dt, dt > 0.0, "a finite step > 0 s")?;
+                sc.integrator.dt = dt;
+            }
+            if every == 0 {
+                return Err(InputError::Other("--every = 0: must be at least 1".into()).into());
+            }
+            let study = Study::new(sc).map_err(|e| match e {
+                InputError::Field {
+                    field,
+                    value,
+                    allowed,
+                } if field == "integrator.dt" && dt.is_some() => AppError::Input(InputError::Field {
+                    field: "--dt".into(),
+                    value,
+                    allowed,
+                }),
+                e => AppError::Input(e),
+            })?;
+            let start = Instant::now();
+            eprintln!(
+                "alv-pitch: simulating {} over {} s ...",
+                law.name(),
+                study.scenario.program.horizon
+            );
+            let run = study.simulate(law, if out.is_some() { every } else { 0 })?;
+            eprintln!("alv-pitch: done in {:.2} s", start.elapsed().as_secs_f64());
+            if let Some(t) = run.metrics.lost_at {
+                eprintln!(
+                    "warning: {} lost control at t = {t} s (completed: false)",
+                    law.name()
+                );
+            }
+            if let (Some(p), Some(tr)) = (&out, &run.trace) {
+                write_atomic(p, recorder_csv(tr).as_bytes()).map_err(|e| AppError::Other(e.to_string()))?;
+            }
+            let m = serde_json::to_string(&run.metrics).map_err(|e| AppError::Other(e.to_string()))?;
+            match metrics {
+                Some(p) => write_atomic(&p, format!("{m}\n").as_bytes())
+                    .map_err(|e| AppError::Other(e.to_string()))?,
+                None => println!("{m}"),
+            }
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = e.exit_code();
+            let _ = e.print();
+            return ExitCode::from(code as u8);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(AppError::Input(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(AppError::Other(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,429 @@
+//! The scenario: every parameter of the study in one serde type.
+//!
+//! Units are SI with angles in radians, except where a name ends in `_deg`
+//! or `_deg_s`. [`DEFAULT_TOML`] is the commented default that
+//! `alv-pitch scenario --print-default` prints; it parses to
+//! [`Scenario::default`] (a test checks it). Unknown keys are rejected.
+
+use serde::{Deserialize, Serialize};
+use vsc_plants::launch::{PitchProgram, Vehicle};
+
+use crate::error::InputError;
+
+/// The unmatched disturbances (the paper's Figure 3), entering the `v_z`
+/// (`f11`, m/s^2) and `q` (`f12`, rad/s^2) equations.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disturbances {
+    /// Step in `f11`, m/s^2.
+    pub f11_step: f64,
+    /// Its start, s.
+    pub f11_step_start: f64,
+    /// Its end, s.
+    pub f11_step_end: f64,
+    /// Peak of the `1 - cos` gust in `f11`, m/s^2.
+    pub f11_gust: f64,
+    /// Gust start, s.
+    pub f11_gust_start: f64,
+    /// Gust duration, s.
+    pub f11_gust_duration: f64,
+    /// Step in `f12`, rad/s^2.
+    pub f12_step: f64,
+    /// Its start, s.
+    pub f12_step_start: f64,
+    /// Its end, s.
+    pub f12_step_end: f64,
+    /// Amplitude of the sine in `f12`, rad/s^2.
+    pub f12_sine: f64,
+    /// Sine start, s.
+    pub f12_sine_start: f64,
+    /// Sine period, s.
+    pub f12_sine_period: f64,
+    /// Sine end, s.
+    pub f12_sine_end: f64,
+}
+
+impl Default for Disturbances {
+    fn default() -> Self {
+        Self {
+            f11_step: 2.0,
+            f11_step_start: 20.0,
+            f11_step_end: 45.0,
+            f11_gust: 3.0,
+            f11_gust_start: 55.0,
+            f11_gust_duration: 10.0,
+            f12_step: 0.05,
+            f12_step_start: 30.0,
+            f12_step_end: 60.0,
+            f12_sine: 0.03,
+            f12_sine_start: 70.0,
+            f12_sine_period: 8.0,
+            f12_sine_end: 86.0,
+        }
+    }
+}
+
+impl Disturbances {
+    /// `(f11, f12)` at `t`.
+    #[inline]
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        use std::f64::consts::PI;
+        let mut f11 = 0.0;
+        if t >= self.f11_step_start && t < self.f11_step_end {
+            f11 += self.f11_step;
+        }
+        let g0 = self.f11_gust_start;
+        if t >= g0 && t < g0 + self.f11_gust_duration {
+            f11 += self.f11_gust * 0.5 * (1.0 - (2.0 * PI * (t - g0) / self.f11_gust_duration).cos());
+        }
+        let mut f12 = 0.0;
+        if t >= self.f12_step_start && t < self.f12_step_end {
+            f12 += self.f12_step;
+        }
+        if t >= self.f12_sine_start && t < self.f12_sine_end {
+            f12 += self.f12_sine * (2.0 * PI * (t - self.f12_sine_start) / self.f12_sine_period).sin();
+        }
+        (f11, f12)
+    }
+
+    /// Times at which a disturbance switches (for step placement checks).
+    pub fn switch_times(&self) -> [f64; 7] {
+        [
+            self.f11_step_start,
+            self.f11_step_end,
+            self.f11_gust_start,
+            self.f12_step_start,
+            self.f12_step_end,
+            self.f12_sine_start,
+            self.f12_sine_end,
+        ]
+    }
+}
+
+/// The thrust-vector servo (eq. 16).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Servo {
+    /// Time constant, s.
+    pub tau: f64,
+    /// Rate limit, deg/s.
+    pub rate_limit_deg_s: f64,
+}
+
+impl Default for Servo {
+    fn default() -> Self {
+        Self {
+            tau: 0.1,
+            rate_limit_deg_s: 25.0,
+        }
+    }
+}
+
+/// The rate gyro (eq. 17).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gyro {
+    /// Natural frequency, rad/s.
+    pub wn: f64,
+    /// Damping ratio.
+    pub zeta: f64,
+}
+
+impl Default for Gyro {
+    fn default() -> Self {
+        Self {
+            wn: 80.0 * std::f64::consts::PI,
+            zeta: 0.25,
+        }
+    }
+}
+
+/// The fixed-step integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Integrator {
+    /// Step `h` of RK4 and of the zero-order-hold control, s.
+    pub dt: f64,
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Self { dt: 1e-3 }
+    }
+}
+
+/// The conventional sliding manifold autopilot (eq. 18-20).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Csm {
+    /// Manifold slope `K`, 1/s.
+    pub k: f64,
+    /// Switching gain `rho`, rad/s^2.
+    pub rho: f64,
+    /// Boundary layer `eps`, rad/s.
+    pub eps: f64,
+}
+
+impl Default for Csm {
+    fn default() -> Self {
+        Self {
+            k: 1.0,
+            rho: 0.01,
+            eps: 1e-3,
+        }
+    }
+}
+
+/// Which control law realises the dynamic manifold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DsmVariant {
+    /// The paper's eq. 25: `delta_c = -rho sat(Im / eps)`.
+    A,
+    /// With the equivalent control of eq. 13 for the servo-augmented form:
+    /// `delta_c = delta - tau_s d(W e)/dt - rho sat(Im / eps)`.
+    B,
+}
+
+/// Which design plant and error the dynamic manifold uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DsmReading {
+    /// Attitude error, three-state design plant, ITAE-4 times a free pole
+    /// (the spec's well-posed reading, the default).
+    Attitude,
+    /// Pitch-rate error, two-state design plant, all four poles at ITAE-4
+    /// (the rejected reading, kept as a comparison).
+    RateAllPoles,
+}
+
+/// The dynamic sliding manifold autopilot (eq. 21-25).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dsm {
+    /// Natural frequency of the ITAE prototype, rad/s.
+    pub wn: f64,
+    /// Switching gain `rho`, rad.
+    pub rho: f64,
+    /// Boundary layer `eps`, rad.
+    pub eps: f64,
+    /// Control variant.
+    pub variant: DsmVariant,
+    /// Design reading.
+    pub reading: DsmReading,
+    /// Designs whose normalised condition number exceeds this are held.
+    pub max_cond: f64,
+}
+
+impl Default for Dsm {
+    fn default() -> Self {
+        Self {
+            wn: 5.0,
+            rho: 0.1,
+            eps: 1e-3,
+            variant: DsmVariant::B,
+            reading: DsmReading::Attitude,
+            max_cond: 1e8,
+        }
+    }
+}
+
+/// When a run counts as lost.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Loss {
+    /// Largest tolerated |theta_e|, deg.
+    pub theta_e_max_deg: f64,
+    /// Largest tolerated |alpha|, deg.
+    pub alpha_max_deg: f64,
+    /// Speed above which alpha is checked and measured, m/s.
+    pub alpha_min_speed: f64,
+}
+
+impl Default for Loss {
+    fn default() -> Self {
+        Self {
+            theta_e_max_deg: 90.0,
+            alpha_max_deg: 45.0,
+            alpha_min_speed: 50.0,
+        }
+    }
+}
+
+/// Every parameter of a run.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The vehicle.
+    pub vehicle: Vehicle,
+    /// The pitch program and horizon.
+    pub program: PitchProgram,
+    /// The unmatched disturbances.
+    pub disturbances: Disturbances,
+    /// The servo.
+    pub servo: Servo,
+    /// The rate gyro.
+    pub gyro: Gyro,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// The CSM autopilot.
+    pub csm: Csm,
+    /// The DSM autopilot.
+    pub dsm: Dsm,
+    /// Loss-of-control thresholds.
+    pub loss: Loss,
+}
+
+/// The default scenario as commented TOML.
+pub const DEFAULT_TOML: &str = include_str!("default_scenario.toml");
+
+fn check(field: &str, v: f64, ok: bool, allowed: &str) -> Result<(), InputError> {
+    if v.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(InputError::field(field, v, allowed))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), InputError> {
+    check(field, v, v > 0.0, "a finite number > 0")
+}
+
+impl Scenario {
+    /// Parses TOML and validates.
+    ///
+    /// # Errors
+    /// [`InputError`] naming the TOML path of the bad field.
+    pub fn from_toml(text: &str) -> Result<Self, InputError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| InputError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every field against its domain.
+    ///
+    /// # Errors
+    /// [`InputError::Field`] for the first bad field.
+    pub fn validate(&self) -> Result<(), InputError> {
+        self.vehicle.validate().map_err(|e| match e {
+            vsc_plants::PlantError::Field {
+                field,
+                value,
+                allowed,
+            } => InputError::field(&format!("vehicle.{field}"), value, allowed),
+            other => InputError::Other(other.to_string()),
+        })?;
+        let p = &self.program;
+        positive("program.t_kick", p.t_kick)?;
+        positive("program.tau_kick", p.tau_kick)?;
+        check(
+            "program.q_kick_deg_s",
+            p.q_kick_deg_s,
+            p.q_kick_deg_s.abs() <= 10.0,
+            "a finite rate in [-10, 10] deg/s",
+        )?;
+        check(
+            "program.theta0_deg",
+            p.theta0_deg,
+            (0.0..=90.0).contains(&p.theta0_deg),
+            "an angle in [0, 90] deg",
+        )?;
+        check(
+            "program.horizon",
+            p.horizon,
+            p.horizon > 0.0 && p.horizon <= self.vehicle.burn_time,
+            "in (0, vehicle.burn_time] s",
+        )?;
+        check(
+            "program.table_dt",
+            p.table_dt,
+            p.table_dt > 0.0 && p.table_dt <= 0.1 && p.table_dt <= p.horizon / 10.0,
+            "in (0, 0.1] s and at most horizon/10",
+        )?;
+        let d = &self.disturbances;
+        for (f, v) in [
+            ("disturbances.f11_step", d.f11_step),
+            ("disturbances.f11_gust", d.f11_gust),
+            ("disturbances.f12_step", d.f12_step),
+            ("disturbances.f12_sine", d.f12_sine),
+            ("disturbances.f11_step_start", d.f11_step_start),
+            ("disturbances.f11_step_end", d.f11_step_end),
+            ("disturbances.f11_gust_start", d.f11_gust_start),
+            ("disturbances.f12_step_start", d.f12_step_start),
+            ("disturbances.f12_step_end", d.f12_step_end),
+            ("disturbances.f12_sine_start", d.f12_sine_start),
+            ("disturbances.f12_sine_end", d.f12_sine_end),
+        ] {
+            check(f, v, true, "a finite number")?;
+        }
+        positive("disturbances.f11_gust_duration", d.f11_gust_duration)?;
+        positive("disturbances.f12_sine_period", d.f12_sine_period)?;
+        positive("servo.tau", self.servo.tau)?;
+        positive("servo.rate_limit_deg_s", self.servo.rate_limit_deg_s)?;
+        positive("gyro.wn", self.gyro.wn)?;
+        check(
+            "gyro.zeta",
+            self.gyro.zeta,
+            self.gyro.zeta > 0.0 && self.gyro.zeta <= 5.0,
+            "in (0, 5]",
+        )?;
+        // Explicit RK4 is stable for |h lambda| < 2.78 on the real axis; the
+        // fastest modes are the gyro's (|lambda| = wn) and the servo's
+        // (1/tau). Ask for a margin of two, and a step that resolves the
+        // table grid.
+        let fastest = self.gyro.wn.max(1.0 / self.servo.tau);
+        let h = self.integrator.dt;
+        check(
+            "integrator.dt",
+            h,
+            h > 0.0 && h * fastest <= 1.4 && h <= p.table_dt,
+            "in (0, 1.4 / max(gyro.wn, 1/servo.tau)] s and at most program.table_dt",
+        )?;
+        positive("csm.k", self.csm.k)?;
+        check(
+            "csm.rho",
+            self.csm.rho,
+            self.csm.rho >= 0.0,
+            "a finite number >= 0",
+        )?;
+        positive("csm.eps", self.csm.eps)?;
+        check(
+            "dsm.wn",
+            self.dsm.wn,
+            self.dsm.wn > 0.0 && self.dsm.wn <= 200.0,
+            "in (0, 200] rad/s",
+        )?;
+        check(
+            "dsm.rho",
+            self.dsm.rho,
+            self.dsm.rho >= 0.0,
+            "a finite number >= 0",
+        )?;
+        positive("dsm.eps", self.dsm.eps)?;
+        check(
+            "dsm.max_cond",
+            self.dsm.max_cond,
+            self.dsm.max_cond >= 1.0,
+            "a finite number >= 1",
+        )?;
+        check(
+            "loss.theta_e_max_deg",
+            self.loss.theta_e_max_deg,
+            self.loss.theta_e_max_deg > 0.0 && self.loss.theta_e_max_deg <= 180.0,
+            "in (0, 180] deg",
+        )?;
+        check(
+            "loss.alpha_max_deg",
+            self.loss.alpha_max_deg,
+            self.loss.alpha_max_deg > 0.0 && self.loss.alpha_max_deg <= 90.0,
+            "in (0, 90] deg",
+        )?;
+        check(
+            "loss.alpha_min_speed",
+            self.loss.alpha_min_speed,
+            self.loss.alpha_min_speed >= 0.0,
+            "a finite number >= 0",
+        )?;
+        Ok(())
+    }
+}

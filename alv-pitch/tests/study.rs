@@ -1,0 +1,225 @@
+//! Integration tests of the ALV pitch study: the paper's claim at its
+//! constants, step-size convergence, the on-line design against an
+//! independent root computation, and the command-line interface.
+
+use std::process::Command;
+
+use alv_pitch::scenario::{DsmReading, DEFAULT_TOML};
+use alv_pitch::{Law, Scenario, Study};
+use vsc_core::design::Prototype;
+
+fn study(s: Scenario) -> Study {
+    Study::new(s).expect("valid scenario")
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
+}
+
+#[test]
+fn default_toml_is_the_default_scenario() {
+    assert_eq!(Scenario::from_toml(DEFAULT_TOML).unwrap(), Scenario::default());
+}
+
+#[test]
+fn dsm_withstands_what_the_paper_csm_does_not() {
+    let st = study(Scenario::default());
+    let dsm = st.simulate(Law::Dsm, 0).unwrap().metrics;
+    let csm = st.simulate(Law::Csm, 0).unwrap().metrics;
+    assert!(dsm.completed, "{dsm:?}");
+    assert!(dsm.max_abs_alpha_deg < 10.0, "{dsm:?}");
+    assert!(
+        dsm.max_abs_theta_e_deg * 10.0 < csm.max_abs_theta_e_deg,
+        "dsm {} vs csm {}",
+        dsm.max_abs_theta_e_deg,
+        csm.max_abs_theta_e_deg
+    );
+    // The CSM's drift is the ramp (f12 - rho)/K of the spec: over the 30 s of
+    // the f12 step that is at most (0.05 - 0.01) * 30 rad = 68.8 deg.
+    let ramp = (0.05f64 - 0.01) * 30.0;
+    assert!(csm.max_abs_theta_e_deg <= ramp.to_degrees() * 1.01, "{csm:?}");
+    assert!(csm.max_abs_theta_e_deg >= ramp.to_degrees() * 0.9, "{csm:?}");
+    assert_eq!(dsm.held_steps, 0);
+}
+
+#[test]
+fn csm_with_rho_above_f12_copes() {
+    // Honest comparison: f12 is matched to delta in the q equation.
+    let mut s = Scenario::default();
+    s.csm.rho = 0.1;
+    let m = study(s).simulate(Law::Csm, 0).unwrap().metrics;
+    assert!(m.completed && m.max_abs_theta_e_deg < 0.1, "{m:?}");
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-12)
+}
+
+#[test]
+fn halving_the_step_changes_the_metrics_by_less_than_two_percent() {
+    for law in [Law::Csm, Law::Dsm] {
+        let a = study(Scenario::default()).simulate(law, 0).unwrap().metrics;
+        let mut s = Scenario::default();
+        s.integrator.dt /= 2.0;
+        let b = study(s).simulate(law, 0).unwrap().metrics;
+        for (name, x, y) in [
+            ("max theta_e", a.max_abs_theta_e_deg, b.max_abs_theta_e_deg),
+            ("rms theta_e", a.rms_theta_e_deg, b.rms_theta_e_deg),
+            ("max q_e", a.max_abs_q_e_deg_s, b.max_abs_q_e_deg_s),
+            ("itae", a.itae_theta_e, b.itae_theta_e),
+            ("max delta", a.max_abs_delta_deg, b.max_abs_delta_deg),
+            ("max alpha", a.max_abs_alpha_deg, b.max_abs_alpha_deg),
+            ("tv delta_c", a.tv_delta_c_deg, b.tv_delta_c_deg),
+        ] {
+            assert!(rel(x, y) < 0.02, "{law:?} {name}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn design_places_four_poles_on_the_itae_roots() {
+    for wn in [2.0, 5.0] {
+        // Independent reference: the ITAE-4 roots by faer.
+        let expect = vsc_core::analysis::roots(&Prototype::Itae(4).polynomial(wn).unwrap()).unwrap();
+        for t in [5.0, 20.0, 40.0, 55.0, 80.0, 100.0] {
+            let out = bin()
+                .args(["design", "--at", &t.to_string(), "--wn", &wn.to_string()])
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+            assert_eq!(j["held"], false);
+            let poles: Vec<(f64, f64)> = j["poles"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+                .collect();
+            assert_eq!(poles.len(), 5);
+            for r in &expect {
+                let best = poles
+                    .iter()
+                    .map(|(re, im)| ((re - r.re).powi(2) + (im - r.im).powi(2)).sqrt())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    best < 1e-8 * wn,
+                    "t = {t}, wn = {wn}: ITAE root {r} missed by {best}"
+                );
+            }
+            // The fifth is the free pole -p, next to the slow plant zero -n0/Mdelta.
+            let p = j["p"].as_f64().unwrap();
+            assert!(
+                poles
+                    .iter()
+                    .any(|(re, im)| (re + p).abs() < 1e-8 && im.abs() < 1e-12),
+                "free pole {p} not found"
+            );
+            let pl = &j["plant"];
+            let f = |k: &str| pl[k].as_f64().unwrap();
+            let zero = (f("Mvz") * f("Zdelta") - f("Mdelta") * f("Zv")) / f("Mdelta");
+            assert!(
+                (p - zero).abs() < 0.2 * zero.abs() + 1e-3,
+                "t = {t}: p = {p}, zero = {zero}"
+            );
+            let cond = j["cond"].as_f64().unwrap();
+            assert!(cond.is_finite() && cond < 1e4, "cond {cond}");
+        }
+    }
+}
+
+#[test]
+fn rejected_reading_is_lost_within_seconds() {
+    let mut s = Scenario::default();
+    s.dsm.reading = DsmReading::RateAllPoles;
+    let m = study(s).simulate(Law::Dsm, 0).unwrap().metrics;
+    assert!(!m.completed, "{m:?}");
+    assert!(m.lost_at.unwrap() < 15.0, "{m:?}");
+}
+
+#[test]
+fn paper_wn_is_lost_at_the_f12_step() {
+    let mut s = Scenario::default();
+    s.dsm.wn = 20.0 * std::f64::consts::PI;
+    let m = study(s).simulate(Law::Dsm, 0).unwrap().metrics;
+    assert!(!m.completed);
+    let t = m.lost_at.unwrap();
+    assert!((30.0..40.0).contains(&t), "lost at {t}");
+}
+
+#[test]
+fn cli_outputs_have_the_specified_columns_and_keys() {
+    let out = bin().args(["coefficients", "--dt", "5"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,V,h,mach,qbar,theta_c,q_c,qdot_c,Zv,Zq,Ztheta,Zdelta,Mvz,Mq,Mdelta,c"
+    );
+    assert_eq!(lines.count(), 21);
+
+    let dir = std::env::temp_dir().join(format!("alv-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trace = dir.join("trace.csv");
+    let metrics = dir.join("m.json");
+    let out = bin()
+        .args(["simulate", "--law", "dsm", "--every", "1000", "--out"])
+        .arg(&trace)
+        .arg("--metrics")
+        .arg(&metrics)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let t = std::fs::read_to_string(&trace).unwrap();
+    assert_eq!(
+        t.lines().next().unwrap(),
+        "t,theta_c,theta,q_c,q,q_m,vz,alpha,delta,delta_c,theta_e,q_e,sigma,f11,f12,a1,a2,a3,b2,p"
+    );
+    assert_eq!(t.lines().count(), 102);
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    let keys: Vec<&str> = m.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(
+        &keys[..12],
+        &[
+            "law",
+            "completed",
+            "lost_at",
+            "max_abs_theta_e_deg",
+            "rms_theta_e_deg",
+            "max_abs_q_e_deg_s",
+            "itae_theta_e",
+            "max_abs_delta_deg",
+            "max_abs_alpha_deg",
+            "tv_delta_c_deg",
+            "held_steps",
+            "steps"
+        ]
+    );
+    // A lost run is a result: exit 0, completed false, a warning.
+    let out = bin()
+        .args(["simulate", "--law", "dsm", "--wn", "62.83185307179586"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(m["completed"], false);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("warning"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_arguments_exit_2_with_the_field_named() {
+    for (args, field) in [
+        (vec!["simulate", "--law", "dsm", "--wn", "-1"], "--wn"),
+        (vec!["simulate", "--law", "dsm", "--dt", "0.05"], "--dt"),
+        (vec!["simulate", "--law", "xyz"], "--law"),
+        (vec!["design", "--at", "500"], "--at"),
+        (vec!["coefficients", "--dt", "nan"], "--dt"),
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(field), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
