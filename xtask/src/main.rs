@@ -1,0 +1,227 @@
+//! `cargo xtask reproduce-figures [--out DIR]`: the six figures of the
+//! study (SVG and PNG), `metrics.md` and `metrics.json`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use alv_pitch::output::write_atomic;
+use alv_pitch::{Law, Scenario, Study};
+use xtask::plot::{register_fonts, write, Figure, Line, Panel};
+use xtask::{cases, metrics_json, metrics_markdown, run_case};
+
+const USAGE: &str = "usage: cargo xtask reproduce-figures [--out DIR]";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace")
+        .to_path_buf()
+}
+
+fn column(run: &alv_pitch::Run, name: &str, scale: f64) -> Vec<f64> {
+    run.trace
+        .as_ref()
+        .and_then(|t| t.channel(name))
+        .unwrap_or_default()
+        .into_iter()
+        .map(|v| v * scale)
+        .collect()
+}
+
+/// A panel with one curve.
+fn one<'a>(ylabel: &'a str, label: &'a str, y: &'a [f64]) -> Panel<'a> {
+    Panel {
+        ylabel,
+        lines: vec![Line { label, y }],
+    }
+}
+
+fn reproduce(out: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    register_fonts()?;
+    let deg = 180.0 / std::f64::consts::PI;
+    let base = Scenario::default();
+    let study = Study::new(base.clone()).map_err(|e| e.to_string())?;
+    let nom = study.nominal.points();
+    let stride = (0.1 / study.nominal.dt()).round() as usize;
+    let pts: Vec<_> = nom.iter().step_by(stride).collect();
+    let t: Vec<f64> = pts.iter().map(|p| p.t).collect();
+    let get =
+        |f: &dyn Fn(&vsc_plants::launch::NominalPoint) -> f64| pts.iter().map(|p| f(p)).collect::<Vec<f64>>();
+
+    eprintln!("[1/4] figures 1-3: coefficients, pitch program, disturbances");
+    let (zv, zq, zt, zd) = (
+        get(&|p| p.coeffs.zv),
+        get(&|p| p.coeffs.zq),
+        get(&|p| p.coeffs.ztheta),
+        get(&|p| p.coeffs.zdelta),
+    );
+    let (mvz, mq, md, c) = (
+        get(&|p| p.coeffs.mvz),
+        get(&|p| p.coeffs.mq),
+        get(&|p| p.coeffs.mdelta),
+        get(&|p| p.coeffs.c),
+    );
+    write(
+        &out.join("fig1_coefficients"),
+        &Figure {
+            title: "Figure 1: time-varying pitch coefficients of ALV-1 along the nominal",
+            xlabel: "t (s)",
+            x: &t,
+            panels: vec![
+                one("Z_v (1/s)", "Z_v", &zv),
+                one("Z_q (m/s)", "Z_q", &zq),
+                one("Z_theta (m/s^2)", "Z_theta", &zt),
+                one("Z_delta (m/s^2)", "Z_delta", &zd),
+                one("M_vz (1/(m s))", "M_vz", &mvz),
+                one("M_q (1/s)", "M_q", &mq),
+                one("M_delta (1/s^2)", "M_delta", &md),
+                one("c (m/s^2)", "gravity term c", &c),
+            ],
+            grid: (4, 2),
+        },
+        (1400, 1500),
+    )?;
+    let (thc, qc) = (get(&|p| p.theta_c * deg), get(&|p| p.q_c * deg));
+    write(
+        &out.join("fig2_pitch_program"),
+        &Figure {
+            title: "Figure 2: pitch program to be tracked",
+            xlabel: "t (s)",
+            x: &t,
+            panels: vec![
+                one("theta_c (deg)", "theta_c", &thc),
+                one("q_c (deg/s)", "q_c", &qc),
+            ],
+            grid: (2, 1),
+        },
+        (1200, 900),
+    )?;
+    let tf: Vec<f64> = (0..=10_000).map(|k| k as f64 * 0.01).collect();
+    let (f11, f12): (Vec<f64>, Vec<f64>) = tf.iter().map(|&t| base.disturbances.at(t)).unzip();
+    write(
+        &out.join("fig3_disturbances"),
+        &Figure {
+            title: "Figure 3: unmatched disturbances",
+            xlabel: "t (s)",
+            x: &tf,
+            panels: vec![
+                one("f11 (m/s^2)", "f11 (v_z equation)", &f11),
+                one("f12 (rad/s^2)", "f12 (q equation)", &f12),
+            ],
+            grid: (2, 1),
+        },
+        (1200, 900),
+    )?;
+
+    eprintln!("[2/4] figures 4-6: CSM and DSM runs at the defaults");
+    let csm = study.simulate(Law::Csm, 10).map_err(|e| e.to_string())?;
+    let dsm = study.simulate(Law::Dsm, 10).map_err(|e| e.to_string())?;
+    for (run, name, title) in [
+        (
+            &csm,
+            "fig4_csm",
+            "Figure 4: CSM autopilot (paper constants K = 1, rho = 0.01, eps = 1e-3)",
+        ),
+        (
+            &dsm,
+            "fig5_dsm",
+            "Figure 5: DSM autopilot (variant b, wn = 5 rad/s, rho = 0.1, eps = 1e-3)",
+        ),
+    ] {
+        let tt = column(run, "t", 1.0);
+        let (te, qe, dc) = (
+            column(run, "theta_e", deg),
+            column(run, "q_e", deg),
+            column(run, "delta_c", deg),
+        );
+        write(
+            &out.join(name),
+            &Figure {
+                title,
+                xlabel: "t (s)",
+                x: &tt,
+                panels: vec![
+                    one("theta_e (deg)", "pitch angle error", &te),
+                    one("q_e (deg/s)", "pitch rate error", &qe),
+                    one("delta_c (deg)", "controller command", &dc),
+                ],
+                grid: (3, 1),
+            },
+            (1200, 1200),
+        )?;
+    }
+    let tt = column(&dsm, "t", 1.0);
+    let w: Vec<Vec<f64>> = ["a1", "a2", "a3", "b2", "p"]
+        .iter()
+        .map(|n| column(&dsm, n, 1.0))
+        .collect();
+    write(
+        &out.join("fig6_w_indices"),
+        &Figure {
+            title: "Figure 6: indices of W(s) = (a1 s^2 + a2 s + a3)/(s^2 + b2 s) designed on-line, and the free pole p",
+            xlabel: "t (s)",
+            x: &tt,
+            panels: vec![
+                one("a1 (rad/rad)", "a1", &w[0]),
+                one("a2 (1/s)", "a2", &w[1]),
+                one("a3 (1/s^2)", "a3", &w[2]),
+                one("b2 (1/s)", "b2", &w[3]),
+                one("p (1/s)", "free pole p (closed-loop root -p)", &w[4]),
+            ],
+            grid: (5, 1),
+        },
+        (1200, 1500),
+    )?;
+
+    eprintln!("[3/4] metrics of every case");
+    let cs = cases(&base);
+    let mut rows = Vec::new();
+    for (i, c) in cs.into_iter().enumerate() {
+        eprintln!("      case {:2}: {}", i + 1, c.label);
+        let m = run_case(&c, 0).map_err(|e| e.to_string())?.metrics;
+        rows.push((c, m));
+    }
+    eprintln!("[4/4] writing metrics.md and metrics.json");
+    write_atomic(&out.join("metrics.md"), metrics_markdown(&rows).as_bytes()).map_err(|e| e.to_string())?;
+    let j = serde_json::to_string_pretty(&metrics_json(&rows)).map_err(|e| e.to_string())?;
+    write_atomic(&out.join("metrics.json"), format!("{j}\n").as_bytes()).map_err(|e| e.to_string())?;
+    eprintln!("wrote figures and metrics to {}", out.display());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut out = root().join("figures");
+    match args.first().map(String::as_str) {
+        Some("reproduce-figures") => {
+            let mut it = args[1..].iter();
+            while let Some(a) = it.next() {
+                match a.as_str() {
+                    "--out" => match it.next() {
+                        Some(d) => out = PathBuf::from(d),
+                        None => {
+                            eprintln!("error: --out needs a directory\n{USAGE}");
+                            return ExitCode::from(2);
+                        }
+                    },
+                    other => {
+                        eprintln!("error: unknown argument {other}\n{USAGE}");
+                        return ExitCode::from(2);
+                    }
+                }
+            }
+            match reproduce(&out) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        _ => {
+            eprintln!("{USAGE}");
+            ExitCode::from(2)
+        }
+    }
+}

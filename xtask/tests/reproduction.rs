@@ -1,0 +1,65 @@
+//! The committed reproduction outputs are what the code produces: the
+//! metrics table (rounded to 4 significant digits, so one-ulp noise cannot
+//! move it) is recomputed and compared with `figures/metrics.md`, and the
+//! README embeds that very table. Regenerate with
+//! `cargo xtask reproduce-figures` and paste the table into the README.
+
+use std::path::Path;
+
+use alv_pitch::Scenario;
+use xtask::{cases, metrics_markdown, run_case, sig};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap()
+}
+
+#[test]
+fn committed_metrics_table_is_what_the_code_produces() {
+    let rows: Vec<_> = cases(&Scenario::default())
+        .into_iter()
+        .map(|c| {
+            let m = run_case(&c, 0).unwrap().metrics;
+            (c, m)
+        })
+        .collect();
+    let fresh = metrics_markdown(&rows);
+    let committed = std::fs::read_to_string(root().join("figures/metrics.md")).unwrap();
+    assert_eq!(
+        committed, fresh,
+        "figures/metrics.md is stale: run cargo xtask reproduce-figures"
+    );
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    assert!(
+        readme.contains(&fresh),
+        "README.md does not embed figures/metrics.md"
+    );
+}
+
+#[test]
+fn every_figure_is_committed_in_both_formats() {
+    for f in [
+        "fig1_coefficients",
+        "fig2_pitch_program",
+        "fig3_disturbances",
+        "fig4_csm",
+        "fig5_dsm",
+        "fig6_w_indices",
+    ] {
+        let png = std::fs::read(root().join(format!("figures/{f}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG", "{f}.png is not a PNG");
+        assert!(png.len() > 20_000, "{f}.png looks empty");
+        let svg = std::fs::read_to_string(root().join(format!("figures/{f}.svg"))).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.contains("Figure"),
+            "{f}.svg has no title text"
+        );
+    }
+}
+
+#[test]
+fn significant_digits() {
+    assert_eq!(sig(68.744125, 4), "68.74");
+    assert_eq!(sig(0.00011066, 4), "1.107e-4");
+    assert_eq!(sig(4056.4, 4), "4056");
+    assert_eq!(sig(0.0, 4), "0");
+}
