@@ -1,0 +1,131 @@
+//! Snapshot regression tests (insta) of the study at its defaults.
+//!
+//! What is snapshotted:
+//! - `coefficients`: the nominal flight and the seven coefficients plus `c`, every 5 s;
+//! - `trajectory_csm`, `trajectory_dsm`: theta_e, q_e, delta, delta_c, alpha, sigma every 1 s;
+//! - `w_indices`: the DSM's a1, a2, a3, b2 and free pole p every 5 s;
+//! - `metrics`: the metrics of both laws, with the structural facts (steps, held designs,
+//!   sign changes of sigma, rate-limited steps) exact.
+//!
+//! Floats are printed with 5 significant digits (metrics and coefficients 6) in scientific
+//! notation, and values below a stated floor (1e-9 in their unit) as 0, so that a one-ulp
+//! change of a libm cannot move them but a change of behaviour does.
+//!
+//! To review an intended change: `cargo insta test -p alv-pitch --review` (or run the tests,
+//! then `cargo insta review`), inspect each diff, accept, and commit the `.snap` files with the
+//! change that caused them. CI runs with `CI=true`/`INSTA_UPDATE=no`: a missing or different
+//! snapshot fails and nothing is written.
+
+use std::fmt::Write as _;
+
+use alv_pitch::{Law, Scenario, Study};
+
+/// `v` with `sig` significant digits, 0 below `floor`.
+fn r(v: f64, sig: usize, floor: f64) -> String {
+    if v.abs() < floor {
+        "0".to_string()
+    } else {
+        format!("{:.*e}", sig - 1, v)
+    }
+}
+
+fn table(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> String {
+    let mut s = header.join(" ");
+    s.push('\n');
+    for row in rows {
+        s.push_str(&row.join(" "));
+        s.push('\n');
+    }
+    s
+}
+
+fn study() -> Study {
+    Study::new(Scenario::default()).unwrap()
+}
+
+#[test]
+fn coefficients() {
+    let st = study();
+    let stride = (5.0 / st.nominal.dt()).round() as usize;
+    let rows = st.nominal.points().iter().step_by(stride).map(|p| {
+        let c = p.coeffs;
+        [
+            p.t, p.v, p.h, p.mach, p.qbar, p.theta_c, p.q_c, p.qdot_c, c.zv, c.zq, c.ztheta, c.zdelta, c.mvz,
+            c.mq, c.mdelta, c.c,
+        ]
+        .iter()
+        .map(|&v| r(v, 6, 1e-9))
+        .collect()
+    });
+    let t = table(
+        &[
+            "t", "V", "h", "mach", "qbar", "theta_c", "q_c", "qdot_c", "Zv", "Zq", "Ztheta", "Zdelta", "Mvz",
+            "Mq", "Mdelta", "c",
+        ],
+        rows,
+    );
+    insta::assert_snapshot!("coefficients", t);
+}
+
+fn trajectory(law: Law) -> (String, alv_pitch::Run) {
+    let st = study();
+    let every = (1.0 / st.scenario.integrator.dt).round() as usize;
+    let run = st.simulate(law, every).unwrap();
+    let tr = run.trace.as_ref().unwrap();
+    let cols = ["t", "theta_e", "q_e", "delta", "delta_c", "alpha", "sigma"];
+    let idx: Vec<usize> = cols.iter().map(|c| tr.index(c).unwrap()).collect();
+    let rows = tr
+        .rows()
+        .map(|row| idx.iter().map(|&j| r(row[j], 5, 1e-9)).collect());
+    (table(&cols, rows), run)
+}
+
+#[test]
+fn trajectory_csm() {
+    let (t, _) = trajectory(Law::Csm);
+    insta::assert_snapshot!("trajectory_csm", t);
+}
+
+#[test]
+fn trajectory_dsm_and_w_indices() {
+    let (t, run) = trajectory(Law::Dsm);
+    insta::assert_snapshot!("trajectory_dsm", t);
+    let tr = run.trace.as_ref().unwrap();
+    let cols = ["t", "a1", "a2", "a3", "b2", "p"];
+    let idx: Vec<usize> = cols.iter().map(|c| tr.index(c).unwrap()).collect();
+    let rows = tr
+        .rows()
+        .step_by(5)
+        .map(|row| idx.iter().map(|&j| r(row[j], 5, 1e-9)).collect());
+    insta::assert_snapshot!("w_indices", table(&cols, rows));
+}
+
+#[test]
+fn metrics() {
+    let st = study();
+    let mut s = String::new();
+    for law in [Law::Csm, Law::Dsm] {
+        let m = st.simulate(law, 0).unwrap().metrics;
+        let lost = m.lost_at.map_or("none".to_string(), |t| r(t, 6, 0.0));
+        writeln!(s, "law: {}", m.law).unwrap();
+        writeln!(s, "  completed: {} lost_at: {lost}", m.completed).unwrap();
+        for (k, v) in [
+            ("max_abs_theta_e_deg", m.max_abs_theta_e_deg),
+            ("rms_theta_e_deg", m.rms_theta_e_deg),
+            ("max_abs_q_e_deg_s", m.max_abs_q_e_deg_s),
+            ("itae_theta_e", m.itae_theta_e),
+            ("max_abs_delta_deg", m.max_abs_delta_deg),
+            ("max_abs_alpha_deg", m.max_abs_alpha_deg),
+            ("tv_delta_c_deg", m.tv_delta_c_deg),
+        ] {
+            writeln!(s, "  {k}: {}", r(v, 6, 1e-9)).unwrap();
+        }
+        writeln!(
+            s,
+            "  steps: {} held_steps: {} sigma_sign_changes: {} rate_limited_steps: {}",
+            m.steps, m.held_steps, m.sigma_sign_changes, m.rate_limited_steps
+        )
+        .unwrap();
+    }
+    insta::assert_snapshot!("metrics", s);
+}
