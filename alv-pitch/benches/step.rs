@@ -4,7 +4,7 @@
 
 use std::hint::black_box;
 
-use alv_pitch::autopilot::{Autopilot, DsmDesigner, Sample};
+use alv_pitch::autopilot::{AttitudeDesigner, Autopilot, DsmDesigner, Sample};
 use alv_pitch::study::Law;
 use alv_pitch::{Scenario, Study};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -56,10 +56,15 @@ fn bench(c: &mut Criterion) {
             })
         })
     });
-    let mut designer = DsmDesigner::new(&study.scenario.dsm).unwrap();
-    c.bench_function("dsm redesign alone", |b| {
-        b.iter(|| designer.design(t, black_box(&coeffs)).unwrap())
+    let cf = AttitudeDesigner::new(study.scenario.dsm.wn).unwrap();
+    c.bench_function("dsm redesign alone (closed form)", |b| {
+        b.iter(|| cf.solve(black_box(&coeffs)).unwrap())
     });
+    let mut designer = DsmDesigner::new(&study.scenario.dsm).unwrap();
+    c.bench_function(
+        "dsm redesign, general 5x5 solver with exact condition number",
+        |b| b.iter(|| designer.design(t, black_box(&coeffs)).unwrap()),
+    );
 
     let mut sys = study.closed_loop(study.dsm().unwrap());
     c.bench_function("dsm closed-loop step (control + RK4)", |b| {
@@ -86,6 +91,19 @@ fn bench(c: &mut Criterion) {
             )
             .unwrap()
         })
+    });
+    // Scaling: the cost of a flight is linear in horizon / step.
+    let mut half_h = Scenario::default();
+    half_h.integrator.dt /= 2.0;
+    let st_h = Study::new(half_h).unwrap();
+    g.bench_function("dsm 100 s flight, h = 0.5 ms", |b| {
+        b.iter(|| st_h.simulate(Law::Dsm, 0).unwrap().metrics)
+    });
+    let mut half_t = Scenario::default();
+    half_t.program.horizon = 50.0;
+    let st_t = Study::new(half_t).unwrap();
+    g.bench_function("dsm 50 s flight", |b| {
+        b.iter(|| st_t.simulate(Law::Dsm, 0).unwrap().metrics)
     });
     g.finish();
 }

@@ -95,8 +95,10 @@ pub trait Autopilot {
     fn command(&mut self, s: &Sample<'_>) -> f64;
     /// The sliding variable of the last command.
     fn sigma(&self) -> f64;
-    /// `[z1', z2']` at `(t, x)`.
-    fn z_rate(&self, t: f64, x: &SVector<f64, NX>, nominal: &Nominal) -> [f64; 2];
+    /// The half-width of the law's boundary layer, in the units of sigma.
+    fn boundary_layer(&self) -> f64;
+    /// `[z1', z2']` at state `x` with the command `cmd` of that instant.
+    fn z_rate(&self, x: &SVector<f64, NX>, cmd: &Command) -> [f64; 2];
     /// The design in force, if the law has one.
     fn design(&self) -> Option<&OnlineDesign<2>> {
         None
@@ -141,16 +143,87 @@ impl Autopilot for CsmAutopilot {
     fn sigma(&self) -> f64 {
         self.sigma
     }
-    fn z_rate(&self, _t: f64, _x: &SVector<f64, NX>, _n: &Nominal) -> [f64; 2] {
+    fn boundary_layer(&self) -> f64 {
+        self.law.eps
+    }
+    #[inline]
+    fn z_rate(&self, _x: &SVector<f64, NX>, _cmd: &Command) -> [f64; 2] {
         [0.0, 0.0]
+    }
+}
+
+/// The attitude design in closed form.
+///
+/// With `D = s^3 + d1 s^2 + d0 s + e0`, `N = M_delta s + n0` and the target
+/// `T4 = s^4 + t3 s^3 + t2 s^2 + t1 s + t0`, matching the coefficients of
+/// `D (s^2 + b2 s) - N (a1 s^2 + a2 s + a3) = T4 (s + p)` gives
+///
+/// ```text
+///     b2 = p + t3 - d1
+///     M_delta a1 = d1 b2 - t3 p - t2 + d0
+///     M_delta a2 = d0 b2 - n0 a1 - t2 p - t1 + e0
+///     M_delta a3 = e0 b2 - n0 a2 - t1 p - t0
+///     n0 a3 + t0 p = 0
+/// ```
+///
+/// Each unknown is affine in `p`; the last line then gives
+/// `p = -n0 a3c / (n0 a3p + t0)` (with `a3 = a3p p + a3c`). The only divisors
+/// are `M_delta` (thrust times lever arm, never zero in flight) and
+/// `n0 a3p + t0`, which is `t0 = wn^4 > 0` at lift-off where `n0 = 0`: no
+/// division by the small plant zero. About 40 flops, no allocation. It is
+/// checked against the general Sylvester solver in the tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttitudeDesigner {
+    /// `[t0, t1, t2, t3]` of the ITAE-4 target.
+    pub target: [f64; 4],
+}
+
+impl AttitudeDesigner {
+    /// For natural frequency `wn`.
+    ///
+    /// # Errors
+    /// [`DesignError::BadFrequency`].
+    pub fn new(wn: f64) -> Result<Self, DesignError> {
+        let t = Prototype::Itae(4).polynomial(wn)?;
+        Ok(Self {
+            target: [t.coeff(0), t.coeff(1), t.coeff(2), t.coeff(3)],
+        })
+    }
+
+    /// `(b2, a1, a2, a3, p)` for the coefficients `c`; `None` when singular.
+    #[inline]
+    pub fn solve(&self, c: &PitchCoefficients) -> Option<[f64; 5]> {
+        let [t0, t1, t2, t3] = self.target;
+        let d1 = -(c.zv + c.mq);
+        let d0 = c.zv * c.mq - c.mvz * c.zq;
+        let e0 = -c.ztheta * c.mvz;
+        let md = c.mdelta;
+        let n0 = c.mvz * c.zdelta - md * c.zv;
+        if !(md.abs() > 0.0) {
+            return None;
+        }
+        let im = 1.0 / md;
+        let c4 = t3 - d1;
+        // (slope in p, constant) of each unknown.
+        let (a1p, a1c) = ((d1 - t3) * im, (d1 * c4 - t2 + d0) * im);
+        let (a2p, a2c) = ((d0 - n0 * a1p - t2) * im, (d0 * c4 - n0 * a1c - t1 + e0) * im);
+        let (a3p, a3c) = ((e0 - n0 * a2p - t1) * im, (e0 * c4 - n0 * a2c - t0) * im);
+        let piv = n0 * a3p + t0;
+        if !(piv.abs() > 1e-12 * t0) {
+            return None;
+        }
+        let p = -n0 * a3c / piv;
+        let out = [p + c4, a1p * p + a1c, a2p * p + a2c, a3p * p + a3c, p];
+        out.iter().all(|v| v.is_finite()).then_some(out)
     }
 }
 
 /// The on-line designer of either reading.
 #[derive(Clone, Copy, Debug)]
 pub enum DsmDesigner {
-    /// Attitude error, `theta/delta`, ITAE-4 times `(s + p)`.
-    Attitude(PolePlacementDesigner<3, 2, 5>),
+    /// Attitude error, `theta/delta`, ITAE-4 times `(s + p)`: the general
+    /// solver (for the condition number) and the closed form (per step).
+    Attitude(PolePlacementDesigner<3, 2, 5>, AttitudeDesigner),
     /// Rate error, `q/delta`, ITAE-4.
     Rate(PolePlacementDesigner<2, 2, 4>),
 }
@@ -168,6 +241,7 @@ impl DsmDesigner {
             DsmReading::Attitude => DsmDesigner::Attitude(
                 PolePlacementDesigner::new(Vector3::new(0.0, 0.0, 1.0), &s, t4.coeffs(), 1, p.wn, p.max_cond)
                     .map_err(bad)?,
+                AttitudeDesigner::new(p.wn).map_err(bad)?,
             ),
             DsmReading::RateAllPoles => DsmDesigner::Rate(
                 PolePlacementDesigner::new(Vector2::new(0.0, 1.0), &s, t4.coeffs(), 0, p.wn, p.max_cond)
@@ -176,7 +250,9 @@ impl DsmDesigner {
         })
     }
 
-    /// A design from the coefficients at one instant.
+    /// A design from the coefficients at one instant by the general
+    /// Sylvester solver, with the exact condition number of the normalised
+    /// system.
     ///
     /// # Errors
     /// [`DesignError`] when the system is singular or badly conditioned.
@@ -184,7 +260,7 @@ impl DsmDesigner {
     pub fn design(&mut self, t: f64, c: &PitchCoefficients) -> Result<Design<2>, DesignError> {
         let (a11, a12) = pitch_blocks(c);
         match self {
-            DsmDesigner::Attitude(d) => {
+            DsmDesigner::Attitude(d, _) => {
                 let mut m = RegularModel::<3, 1>::zeros();
                 m.a11 = a11;
                 m.a12 = a12;
@@ -203,7 +279,7 @@ impl DsmDesigner {
     pub fn plant(&self, c: &PitchCoefficients) -> (Polynomial, Polynomial) {
         let (a11, a12) = pitch_blocks(c);
         let (n, d): (Vec<f64>, Vec<f64>) = match self {
-            DsmDesigner::Attitude(des) => {
+            DsmDesigner::Attitude(des, _) => {
                 let mut m = RegularModel::<3, 1>::zeros();
                 m.a11 = a11;
                 m.a12 = a12;
@@ -232,10 +308,19 @@ pub fn closed_loop(plant: &(Polynomial, Polynomial), d: &Design<2>) -> Polynomia
     &(&plant.1 * &q) - &(&plant.0 * &p)
 }
 
+/// Spacing of the condition-number table of the closed-form path, s.
+pub const COND_TABLE_DT: f64 = 1.0;
+
 /// The DSM autopilot.
 #[derive(Clone, Debug)]
 pub struct DsmAutopilot {
     designer: DsmDesigner,
+    /// Exact normalised condition numbers every [`COND_TABLE_DT`] (attitude
+    /// reading): the coefficients, hence the conditioning, change slowly
+    /// and piecewise linearly, so the per-step hold decision interpolates
+    /// this table and checks the closed form's own pivots.
+    cond_table: Vec<f64>,
+    max_cond: f64,
     design: OnlineDesign<2>,
     variant: DsmVariant,
     reading: DsmReading,
@@ -264,8 +349,24 @@ impl DsmAutopilot {
                     p.wn
                 ))
             })?;
+        let cond_table = match designer {
+            DsmDesigner::Attitude(..) => {
+                let n = (nominal.horizon() / COND_TABLE_DT).ceil() as usize;
+                (0..=n)
+                    .map(|k| {
+                        let t = k as f64 * COND_TABLE_DT;
+                        designer
+                            .design(t, &nominal.coefficients(t))
+                            .map_or(f64::INFINITY, |d| d.cond)
+                    })
+                    .collect()
+            }
+            DsmDesigner::Rate(_) => Vec::new(),
+        };
         Ok(Self {
             designer,
+            cond_table,
+            max_cond: p.max_cond,
             design: OnlineDesign::new(initial),
             variant: p.variant,
             reading: p.reading,
@@ -286,6 +387,42 @@ impl DsmAutopilot {
         self
     }
 
+    /// The condition number at `t`, interpolated in the table.
+    #[inline]
+    fn cond_at(&self, t: f64) -> f64 {
+        let u = (t / COND_TABLE_DT).max(0.0);
+        let i = (u as usize).min(self.cond_table.len().saturating_sub(2));
+        let f = (u - i as f64).clamp(0.0, 1.0);
+        let (a, b) = (self.cond_table[i], self.cond_table[i + 1]);
+        a + f * (b - a)
+    }
+
+    /// One redesign at `(t, c)`: the closed form for the attitude reading,
+    /// the general solver otherwise.
+    #[inline]
+    fn redesign(&mut self, t: f64, c: &PitchCoefficients) -> Result<Design<2>, DesignError> {
+        match self.designer {
+            DsmDesigner::Attitude(_, cf) => {
+                let cond = self.cond_at(t);
+                if !(cond <= self.max_cond) {
+                    return Err(DesignError::Singular { cond });
+                }
+                let [b2, a1, a2, a3, p] = cf.solve(c).ok_or(DesignError::Singular { cond: f64::INFINITY })?;
+                let w = vsc_laws::dsm::Compensator {
+                    den: [0.0, b2],
+                    c: [a3, a2 - a1 * b2],
+                    d: a1,
+                };
+                Ok(Design {
+                    w,
+                    free: [p, 0.0, 0.0, 0.0],
+                    cond,
+                })
+            }
+            DsmDesigner::Rate(_) => self.designer.design(t, c),
+        }
+    }
+
     /// The error `e` and its rate `e'` of the reading at `(t, x)`.
     #[inline]
     fn error(&self, cmd: &Command, x: &SVector<f64, NX>) -> (f64, f64) {
@@ -300,7 +437,7 @@ impl Autopilot for DsmAutopilot {
     #[inline]
     fn command(&mut self, s: &Sample<'_>) -> f64 {
         if self.redesign {
-            let d = self.designer.design(s.t, s.coeffs);
+            let d = self.redesign(s.t, s.coeffs);
             self.design.offer(d);
         }
         let w = &self.design.current.w;
@@ -318,10 +455,12 @@ impl Autopilot for DsmAutopilot {
     fn sigma(&self) -> f64 {
         self.sigma
     }
+    fn boundary_layer(&self) -> f64 {
+        self.law.eps
+    }
     #[inline]
-    fn z_rate(&self, t: f64, x: &SVector<f64, NX>, nominal: &Nominal) -> [f64; 2] {
-        let cmd = nominal.command(t);
-        let (e, _) = self.error(&cmd, x);
+    fn z_rate(&self, x: &SVector<f64, NX>, cmd: &Command) -> [f64; 2] {
+        let (e, _) = self.error(cmd, x);
         let mut dz = [0.0; 2];
         self.design
             .current

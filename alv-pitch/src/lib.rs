@@ -7,6 +7,8 @@
 //! ([`autopilot`]), the closed loop and its metrics ([`study`]), and the
 //! outputs of the command-line tool ([`output`]).
 #![deny(missing_docs)]
+// `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod autopilot;
 pub mod error;

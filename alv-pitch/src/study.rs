@@ -119,16 +119,16 @@ impl Study {
         let n = (self.scenario.program.horizon / h).round() as usize;
         let mut sys = self.closed_loop(ap);
         let mut x = self.initial_state();
-        let mut acc = Accumulator::new(&self.scenario);
+        let mut acc = Accumulator::new(&self.scenario, sys.autopilot.boundary_layer());
         let mut trace = (every > 0).then(|| Recorder::new(trace_columns(law), n / every + 2));
         let mut lost_at = None;
         let mut row = [0.0; 20];
+        let mut s0 = sys.stage(0.0);
         for k in 0..=n {
-            let t = k as f64 * h;
-            let coeffs = self.nominal.coefficients(t);
-            let cmd = self.nominal.command(t);
+            let t = s0.t;
+            let (coeffs, cmd) = (s0.coeffs, s0.cmd);
             let delta_c = sys.control_with(t, &x, h, &coeffs, &cmd);
-            let (f11, f12) = sys.disturbances.at(t);
+            let (f11, f12) = s0.f;
             let v = coeffs.zq;
             let obs = Observation {
                 t,
@@ -136,7 +136,7 @@ impl Study {
                 q_e: cmd.q - x[idx::QM],
                 delta: x[idx::DELTA],
                 delta_c,
-                alpha: x[idx::VZ].atan2(v),
+                alpha: if v > 0.0 { x[idx::VZ] / v } else { 0.0 },
                 speed: v,
                 sigma: sys.autopilot.sigma(),
                 rate_limited: ((delta_c - x[idx::DELTA]) / sys.servo.tau).abs() > sys.servo.rate_limit,
@@ -184,7 +184,9 @@ impl Study {
             }
             // The held command is the one just computed; the integrator
             // step does not call the autopilot again.
-            x = sys.step_held(t, &x, h, delta_c);
+            let s1 = sys.stage((k + 1) as f64 * h);
+            x = sys.rk4_staged(&s0, &s1, &x, delta_c);
+            s0 = s1;
         }
         let held = sys.autopilot.design().map_or(0, |d| d.held_steps);
         Run {
@@ -221,7 +223,68 @@ pub struct AlvLoop<'a, A> {
     pub autopilot: A,
 }
 
+/// Everything the loop reads from the schedule at one instant.
+#[derive(Clone, Copy, Debug)]
+pub struct Stage {
+    /// Time, s.
+    pub t: f64,
+    /// Coefficients.
+    pub coeffs: vsc_plants::launch::PitchCoefficients,
+    /// Command.
+    pub cmd: vsc_plants::launch::Command,
+    /// `(f11, f12)`.
+    pub f: (f64, f64),
+}
+
 impl<A: Autopilot> AlvLoop<'_, A> {
+    /// The schedule at `t`.
+    #[inline]
+    pub fn stage(&self, t: f64) -> Stage {
+        let (coeffs, cmd) = self.nominal.sample(t);
+        Stage {
+            t,
+            coeffs,
+            cmd,
+            f: self.disturbances.at(t),
+        }
+    }
+
+    /// The closed-loop derivative with the schedule already evaluated.
+    #[inline]
+    pub fn derivative_at(&self, st: &Stage, x: &SVector<f64, NX>, delta_c: f64) -> SVector<f64, NX> {
+        let c = &st.coeffs;
+        let (f11, f12) = st.f;
+        let (vz, q, th, de) = (x[idx::VZ], x[idx::Q], x[idx::THETA], x[idx::DELTA]);
+        let g = self.gyro.derivative(x[idx::QM], x[idx::QMD], q);
+        let z = self.autopilot.z_rate(x, &st.cmd);
+        SVector::<f64, NX>::from([
+            c.zv * vz + c.zq * q + c.ztheta * th + c.zdelta * de + c.c + f11,
+            c.mvz * vz + c.mq * q + c.mdelta * de + f12,
+            q,
+            self.servo.rate(de, delta_c),
+            g[0],
+            g[1],
+            z[0],
+            z[1],
+        ])
+    }
+
+    /// One RK4 step with `delta_c` held, from the schedule at the start
+    /// (`s0`) and the end (`s1`) of the step; the midpoint is evaluated
+    /// once for both middle stages. The caller carries `s1` into the next
+    /// step as its `s0`.
+    #[inline]
+    pub fn rk4_staged(&self, s0: &Stage, s1: &Stage, x: &SVector<f64, NX>, delta_c: f64) -> SVector<f64, NX> {
+        let h = s1.t - s0.t;
+        let h2 = 0.5 * h;
+        let sm = self.stage(s0.t + h2);
+        let k1 = self.derivative_at(s0, x, delta_c);
+        let k2 = self.derivative_at(&sm, &(x + k1 * h2), delta_c);
+        let k3 = self.derivative_at(&sm, &(x + k2 * h2), delta_c);
+        let k4 = self.derivative_at(s1, &(x + k3 * h), delta_c);
+        x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    }
+
     /// The command at `t` for already interpolated coefficients and command.
     #[inline]
     pub fn control_with(
@@ -233,14 +296,6 @@ impl<A: Autopilot> AlvLoop<'_, A> {
         cmd: &vsc_plants::launch::Command,
     ) -> f64 {
         self.autopilot.command(&Sample { t, x, coeffs, cmd, h })
-    }
-
-    /// One RK4 step with `delta_c` held.
-    #[inline]
-    pub fn step_held(&self, t: f64, x: &SVector<f64, NX>, h: f64, delta_c: f64) -> SVector<f64, NX> {
-        use vsc_core::sim::Integrator;
-        let f = |tt: f64, xx: &SVector<f64, NX>| self.derivative(tt, xx, &delta_c);
-        Rk4.step(&f, t, x, h)
     }
 }
 
@@ -256,21 +311,7 @@ impl<A: Autopilot> ClosedLoop<NX> for AlvLoop<'_, A> {
 
     #[inline]
     fn derivative(&self, t: f64, x: &SVector<f64, NX>, delta_c: &f64) -> SVector<f64, NX> {
-        let c = self.nominal.coefficients(t);
-        let (f11, f12) = self.disturbances.at(t);
-        let (vz, q, th, de) = (x[idx::VZ], x[idx::Q], x[idx::THETA], x[idx::DELTA]);
-        let g = self.gyro.derivative(x[idx::QM], x[idx::QMD], q);
-        let z = self.autopilot.z_rate(t, x, self.nominal);
-        SVector::<f64, NX>::from([
-            c.zv * vz + c.zq * q + c.ztheta * th + c.zdelta * de + c.c + f11,
-            c.mvz * vz + c.mq * q + c.mdelta * de + f12,
-            q,
-            self.servo.rate(de, *delta_c),
-            g[0],
-            g[1],
-            z[0],
-            z[1],
-        ])
+        self.derivative_at(&self.stage(t), x, *delta_c)
     }
 }
 
@@ -318,7 +359,7 @@ pub struct Metrics {
     pub itae_theta_e: f64,
     /// max |delta|, deg.
     pub max_abs_delta_deg: f64,
-    /// max |alpha| where V > the loss speed, deg.
+    /// max |alpha| = max |v_z / V| where V > the loss speed, deg.
     pub max_abs_alpha_deg: f64,
     /// Total variation of delta_c, deg.
     pub tv_delta_c_deg: f64,
@@ -326,7 +367,11 @@ pub struct Metrics {
     pub held_steps: u64,
     /// Steps taken.
     pub steps: u64,
-    /// Sign changes of the sliding variable.
+    /// Switchings of the sliding variable: sign changes counted with a
+    /// hysteresis of 1 % of the boundary layer (`sigma` going from above
+    /// `+eps/100` to below `-eps/100` or back), so that rounding-level
+    /// wiggles around zero do not count (without it the count moved by 6 %
+    /// when the design changed by one ulp).
     pub sigma_sign_changes: u64,
     /// Steps at which the servo ran at its rate limit.
     pub rate_limited_steps: u64,
@@ -342,7 +387,8 @@ struct Accumulator {
     max_alpha: f64,
     tv: f64,
     last_dc: Option<f64>,
-    last_sigma: f64,
+    last_side: f64,
+    band: f64,
     sign_changes: u64,
     steps: u64,
     rate_limited: u64,
@@ -352,7 +398,7 @@ struct Accumulator {
 }
 
 impl Accumulator {
-    fn new(s: &Scenario) -> Self {
+    fn new(s: &Scenario, layer: f64) -> Self {
         Self {
             max_te: 0.0,
             sum_te2: 0.0,
@@ -362,7 +408,8 @@ impl Accumulator {
             max_alpha: 0.0,
             tv: 0.0,
             last_dc: None,
-            last_sigma: 0.0,
+            last_side: 0.0,
+            band: 0.01 * layer,
             sign_changes: 0,
             steps: 0,
             rate_limited: 0,
@@ -389,11 +436,12 @@ impl Accumulator {
             self.tv += (o.delta_c - l).abs();
         }
         self.last_dc = Some(o.delta_c);
-        if o.sigma != 0.0 {
-            if self.last_sigma != 0.0 && o.sigma.signum() != self.last_sigma.signum() {
+        if o.sigma.abs() > self.band {
+            let side = o.sigma.signum();
+            if self.last_side != 0.0 && side != self.last_side {
                 self.sign_changes += 1;
             }
-            self.last_sigma = o.sigma;
+            self.last_side = side;
         }
         self.rate_limited += u64::from(o.rate_limited);
         self.steps += 1;

@@ -223,3 +223,38 @@ fn bad_arguments_exit_2_with_the_field_named() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+#[test]
+fn closed_form_design_equals_the_general_sylvester_solver() {
+    use alv_pitch::autopilot::{AttitudeDesigner, DsmDesigner};
+    let st = study(Scenario::default());
+    for wn in [1.0, 5.0, 20.0] {
+        let mut p = st.scenario.dsm;
+        p.wn = wn;
+        let mut general = DsmDesigner::new(&p).unwrap();
+        let cf = AttitudeDesigner::new(wn).unwrap();
+        for pt in st.nominal.points().iter().step_by(250) {
+            let g = general.design(pt.t, &pt.coeffs).unwrap();
+            let [b2, a1, a2, a3, pp] = cf.solve(&pt.coeffs).unwrap();
+            let ga2 = g.w.c[1] + g.w.d * g.w.den[1];
+            for (name, x, y) in [
+                ("b2", b2, g.w.den[1]),
+                ("a1", a1, g.w.d),
+                ("a2", a2, ga2),
+                ("a3", a3, g.w.c[0]),
+            ] {
+                assert!(
+                    (x - y).abs() <= 1e-9 * y.abs().max(1.0),
+                    "wn {wn} t {}: {name} {x} vs {y}",
+                    pt.t
+                );
+            }
+            assert!(
+                (pp - g.free[0]).abs() <= 1e-9 * g.free[0].abs().max(1e-3),
+                "wn {wn} t {}: p {pp} vs {}",
+                pt.t,
+                g.free[0]
+            );
+        }
+    }
+}

@@ -40,7 +40,14 @@ proptest! {
     fn division_identity(a in poly_strategy(8), b in poly_strategy(4)) {
         prop_assume!(b.leading().abs() > 0.1);
         let (q, r) = a.div_rem(&b).unwrap();
-        prop_assert!(close_poly(&(&(&q * &b) + &r), &a, 1e-9));
+        // Rounding in q b grows with |q| |b| (large when b's leading
+        // coefficient is small), so the tolerance scales with that product.
+        let abs = |p: &Polynomial| Polynomial::new(p.coeffs().iter().map(|c| c.abs()).collect::<Vec<_>>());
+        let bound = (&abs(&q) * &abs(&b)).coeffs().iter().copied().fold(1.0, f64::max);
+        let back = &(&q * &b) + &r;
+        for k in 0..a.coeffs().len().max(back.coeffs().len()) {
+            prop_assert!((back.coeff(k) - a.coeff(k)).abs() <= 1e-12 * bound, "coefficient {k}: {} vs {}", back.coeff(k), a.coeff(k));
+        }
         prop_assert!(r.degree().is_none_or(|d| d < b.degree().unwrap()));
     }
 

@@ -52,7 +52,7 @@ impl SlidingManifold<1, 1> for IntegralManifold {
     }
 }
 
-fn main() {
+pub fn main() {
     let plant = DoubleIntegrator {
         f1: Disturbance::Step {
             value: 0.5,

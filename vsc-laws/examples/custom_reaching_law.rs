@@ -27,7 +27,7 @@ impl ReachingLaw for Hyperbolic {
     }
 }
 
-fn main() {
+pub fn main() {
     let plant = DoubleIntegrator {
         f1: Disturbance::None,
         f2: Disturbance::Sine {

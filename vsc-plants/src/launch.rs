@@ -570,13 +570,16 @@ impl Nominal {
         }
     }
 
-    /// The command at `t`: `theta_c` and `q_c` by cubic Hermite
-    /// interpolation with their exact derivatives `q_c`, `q_c'` at the grid
-    /// points (so `theta_c` and `q_c` stay consistent between points),
-    /// `q_c'` linearly; clamped outside the horizon.
+    /// Coefficients and command at `t` with one grid lookup (the per-step path).
     #[inline]
-    pub fn command(&self, t: f64) -> Command {
+    pub fn sample(&self, t: f64) -> (PitchCoefficients, Command) {
         let (i, f) = self.coeffs.locate(t);
+        let s = self.coeffs.samples();
+        (s[i].lerp(&s[i + 1], f), self.hermite(i, f))
+    }
+
+    #[inline]
+    fn hermite(&self, i: usize, f: f64) -> Command {
         let (a, b) = (&self.points[i], &self.points[i + 1]);
         let h = self.dt;
         let f2 = f * f;
@@ -590,5 +593,15 @@ impl Nominal {
             q: h00 * a.q_c + h10 * h * a.qdot_c + h01 * b.q_c + h11 * h * b.qdot_c,
             qdot: a.qdot_c + f * (b.qdot_c - a.qdot_c),
         }
+    }
+
+    /// The command at `t`: `theta_c` and `q_c` by cubic Hermite
+    /// interpolation with their exact derivatives `q_c`, `q_c'` at the grid
+    /// points (so `theta_c` and `q_c` stay consistent between points),
+    /// `q_c'` linearly; clamped outside the horizon.
+    #[inline]
+    pub fn command(&self, t: f64) -> Command {
+        let (i, f) = self.coeffs.locate(t);
+        self.hermite(i, f)
     }
 }

@@ -93,6 +93,7 @@ impl Table1 {
 pub struct UniformSeries<T> {
     t0: f64,
     dt: f64,
+    inv_dt: f64,
     samples: Vec<T>,
 }
 
@@ -124,7 +125,12 @@ impl<T: Lerp> UniformSeries<T> {
                 ),
             });
         }
-        Ok(Self { t0, dt, samples })
+        Ok(Self {
+            t0,
+            dt,
+            inv_dt: 1.0 / dt,
+            samples,
+        })
     }
 
     /// The grid step.
@@ -145,7 +151,7 @@ impl<T: Lerp> UniformSeries<T> {
     /// Index and fraction of `t` in the grid, clamped to the range.
     #[inline]
     pub fn locate(&self, t: f64) -> (usize, f64) {
-        let u = ((t - self.t0) / self.dt).max(0.0);
+        let u = ((t - self.t0) * self.inv_dt).max(0.0);
         let last = self.samples.len() - 2;
         let i = (u as usize).min(last);
         let f = (u - i as f64).clamp(0.0, 1.0);
