@@ -258,46 +258,47 @@ impl DsmDesigner {
     /// [`DesignError`] when the system is singular or badly conditioned.
     #[inline]
     pub fn design(&mut self, t: f64, c: &PitchCoefficients) -> Result<Design<2>, DesignError> {
-        let (a11, a12) = pitch_blocks(c);
         match self {
-            DsmDesigner::Attitude(d, _) => {
-                let mut m = RegularModel::<3, 1>::zeros();
-                m.a11 = a11;
-                m.a12 = a12;
-                d.design(t, &m)
-            }
-            DsmDesigner::Rate(d) => {
-                let mut m = RegularModel::<2, 1>::zeros();
-                m.a11 = a11.fixed_view::<2, 2>(0, 0).into_owned();
-                m.a12 = a12.fixed_rows::<2>(0).into_owned();
-                d.design(t, &m)
-            }
+            DsmDesigner::Attitude(d, _) => d.design(t, &attitude_model(c)),
+            DsmDesigner::Rate(d) => d.design(t, &rate_model(c)),
         }
     }
 
     /// The design plant `(N, D)` at coefficients `c`, as polynomials.
     pub fn plant(&self, c: &PitchCoefficients) -> (Polynomial, Polynomial) {
-        let (a11, a12) = pitch_blocks(c);
-        let (n, d): (Vec<f64>, Vec<f64>) = match self {
+        let (n, mut d): (Vec<f64>, Vec<f64>) = match self {
             DsmDesigner::Attitude(des, _) => {
-                let mut m = RegularModel::<3, 1>::zeros();
-                m.a11 = a11;
-                m.a12 = a12;
-                let (n, d) = des.plant(&m);
+                let (n, d) = des.plant(&attitude_model(c));
                 (n.as_slice().to_vec(), d.as_slice().to_vec())
             }
             DsmDesigner::Rate(des) => {
-                let mut m = RegularModel::<2, 1>::zeros();
-                m.a11 = a11.fixed_view::<2, 2>(0, 0).into_owned();
-                m.a12 = a12.fixed_rows::<2>(0).into_owned();
-                let (n, d) = des.plant(&m);
+                let (n, d) = des.plant(&rate_model(c));
                 (n.as_slice().to_vec(), d.as_slice().to_vec())
             }
         };
-        let mut d = d;
         d.push(1.0);
         (Polynomial::new(n), Polynomial::new(d))
     }
+}
+
+/// The frozen three-state design model `(v_z, q, theta)` with input `delta`.
+#[inline]
+pub fn attitude_model(c: &PitchCoefficients) -> RegularModel<3, 1> {
+    let (a11, a12) = pitch_blocks(c);
+    let mut m = RegularModel::<3, 1>::zeros();
+    m.a11 = a11;
+    m.a12 = a12;
+    m
+}
+
+/// The frozen two-state design model `(v_z, q)` of the rejected reading.
+#[inline]
+pub fn rate_model(c: &PitchCoefficients) -> RegularModel<2, 1> {
+    let (a11, a12) = pitch_blocks(c);
+    let mut m = RegularModel::<2, 1>::zeros();
+    m.a11 = a11.fixed_view::<2, 2>(0, 0).into_owned();
+    m.a12 = a12.fixed_rows::<2>(0).into_owned();
+    m
 }
 
 /// The closed-loop polynomial `D Q - N P` of a design on plant `(N, D)`.

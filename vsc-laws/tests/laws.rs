@@ -79,6 +79,23 @@ fn dsm_designer(wn: f64) -> PolePlacementDesigner<1, 1, 2> {
     PolePlacementDesigner::new(Vector1::new(1.0), &[0.0, 1.0], target.coeffs(), 0, wn, 1e8).unwrap()
 }
 
+/// A dynamic manifold `x2 + W(s)(0 - x1)` with `W = P/s` placed at ITAE-2.
+fn dsm_manifold(
+    plant: &DoubleIntegrator,
+    wn: f64,
+) -> DynamicManifold<impl Fn(f64) -> (f64, f64), PolePlacementDesigner<1, 1, 2>, 1, 1> {
+    let mut designer = dsm_designer(wn);
+    let initial = designer
+        .design(0.0, &vsc_core::plant::RegularForm::<1, 1>::model(plant, 0.0))
+        .unwrap();
+    DynamicManifold {
+        output: Vector1::new(1.0),
+        reference: |_t: f64| (0.0, 0.0),
+        designer,
+        design: OnlineDesign::new(initial),
+    }
+}
+
 #[test]
 fn csm_leaves_the_hand_derived_error_and_dsm_removes_it() {
     // x1' = x2 + F1, x2' = u with F1 = 0.5 (unmatched) from t = 0.
@@ -97,16 +114,7 @@ fn csm_leaves_the_hand_derived_error_and_dsm_removes_it() {
     let expect = f1 / lambda * (1.0 + lambda * eps / rho);
     assert_relative_eq!(x[0], expect, max_relative = 1e-6);
     // DSM with W = P/s placed at ITAE-2 (wn = 2): integral action.
-    let mut designer = dsm_designer(2.0);
-    let initial = designer
-        .design(0.0, &vsc_core::plant::RegularForm::<1, 1>::model(&plant, 0.0))
-        .unwrap();
-    let manifold = DynamicManifold {
-        output: Vector1::new(1.0),
-        reference: |_t: f64| (0.0, 0.0),
-        designer,
-        design: OnlineDesign::new(initial),
-    };
+    let manifold = dsm_manifold(&plant, 2.0);
     let mut dsm =
         RegularLoop::new::<1, 1, 3>(plant, SmcController::new(manifold, Saturation { rho, eps })).unwrap();
     let x = run(
@@ -295,16 +303,7 @@ fn per_step_path_allocates_nothing() {
         },
         f2: Disturbance::None,
     };
-    let mut designer = dsm_designer(2.0);
-    let initial = designer
-        .design(0.0, &vsc_core::plant::RegularForm::<1, 1>::model(&plant, 0.0))
-        .unwrap();
-    let manifold = DynamicManifold {
-        output: Vector1::new(1.0),
-        reference: |_t: f64| (0.0, 0.0),
-        designer,
-        design: OnlineDesign::new(initial),
-    };
+    let manifold = dsm_manifold(&plant, 2.0);
     let mut dsm =
         RegularLoop::new::<1, 1, 3>(plant, SmcController::new(manifold, SuperTwisting::new(1.5, 1.1)))
             .unwrap();
