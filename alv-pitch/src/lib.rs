@@ -11,8 +11,11 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod autopilot;
+pub mod campaign;
+pub mod dispersion;
 pub mod error;
 pub mod output;
+pub mod plot;
 pub mod scenario;
 pub mod study;
 

@@ -8,10 +8,13 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use alv_pitch::autopilot::{closed_loop, DsmDesigner};
+use alv_pitch::campaign::{self, parse_shard, set_param, Campaign, CampaignError};
 use alv_pitch::output::{coefficients_csv, recorder_csv, write_atomic};
+use alv_pitch::plot;
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::{InputError, Law, Scenario, Study};
 use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 #[derive(Parser, Debug)]
@@ -78,6 +81,58 @@ enum Cmd {
         #[arg(long, default_value_t = 10)]
         every: usize,
     },
+    /// A Monte Carlo campaign over the scenario's dispersions.
+    MonteCarlo {
+        /// The autopilot(s).
+        #[arg(long, value_enum)]
+        law: LawSel,
+        /// Number of dispersed runs.
+        #[arg(long)]
+        runs: usize,
+        /// Seed of the campaign.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Run only the k-th of N slices of the campaign ("k/N").
+        #[arg(long)]
+        shard: Option<String>,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "monte-carlo")]
+        out: PathBuf,
+    },
+    /// Merge shard directories into what one campaign would have written.
+    Merge {
+        /// The shard directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Metrics against one numeric scenario parameter.
+    Sweep {
+        /// TOML path of the parameter, e.g. dsm.wn, csm.rho, csm.k, dsm.eps, vehicle.cmq.
+        #[arg(long)]
+        param: String,
+        /// Comma-separated values.
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+        values: Vec<f64>,
+        /// The autopilot.
+        #[arg(long, value_enum)]
+        law: LawArg,
+        /// Output directory for sweep.csv and the figure (CSV on stdout when absent).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum LawSel {
+    Csm,
+    Dsm,
+    Both,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -167,8 +222,159 @@ fn design_json(study: &Study, at: f64) -> Result<serde_json::Value, AppError> {
     }))
 }
 
+impl From<CampaignError> for AppError {
+    fn from(e: CampaignError) -> Self {
+        match e {
+            CampaignError::Input(i) => AppError::Input(i),
+            other => AppError::Other(other.to_string()),
+        }
+    }
+}
+
+fn make_dir(p: &PathBuf) -> Result<(), AppError> {
+    std::fs::create_dir_all(p).map_err(|e| AppError::Other(format!("cannot create {}: {e}", p.display())))
+}
+
+fn sweep(
+    study_base: Scenario,
+    param: &str,
+    values: &[f64],
+    law: Law,
+    out: &Option<PathBuf>,
+) -> Result<(), AppError> {
+    let mut csv = String::from(
+        "value,completed,lost_at,max_abs_theta_e_deg,rms_theta_e_deg,max_abs_q_e_deg_s,itae_theta_e,max_abs_delta_deg,max_abs_alpha_deg,tv_delta_c_deg,held_steps\n",
+    );
+    let mut cols: [Vec<f64>; 4] = Default::default();
+    for &v in values {
+        let sc = set_param(&study_base, param, v)?;
+        let m = Study::new(sc)?.simulate(law, 0)?.metrics;
+        let lost = m.lost_at.map(|t| format!("{t:?}")).unwrap_or_default();
+        csv.push_str(&format!("{v:?},{},{lost},", m.completed));
+        let vals = [
+            m.max_abs_theta_e_deg,
+            m.rms_theta_e_deg,
+            m.max_abs_q_e_deg_s,
+            m.itae_theta_e,
+            m.max_abs_delta_deg,
+            m.max_abs_alpha_deg,
+            m.tv_delta_c_deg,
+            m.held_steps as f64,
+        ];
+        alv_pitch::output::push_row(&mut csv, &vals);
+        for (c, x) in cols.iter_mut().zip([
+            m.max_abs_theta_e_deg,
+            m.rms_theta_e_deg,
+            m.max_abs_alpha_deg,
+            m.tv_delta_c_deg,
+        ]) {
+            c.push(x);
+        }
+    }
+    let Some(dir) = out else {
+        print!("{csv}");
+        return Ok(());
+    };
+    make_dir(dir)?;
+    write_atomic(&dir.join("sweep.csv"), csv.as_bytes()).map_err(|e| AppError::Other(e.to_string()))?;
+    plot::register_fonts().map_err(AppError::Other)?;
+    let title = format!("{} metrics against {param}", law.name().to_uppercase());
+    let one = |ylabel: &'static str, y: &'static str, v: &'_ [f64]| (ylabel, y, v.to_vec());
+    let data = [
+        one("max |theta_e| (deg)", "max |theta_e|", &cols[0]),
+        one("RMS theta_e (deg)", "RMS theta_e", &cols[1]),
+        one("max |alpha| (deg)", "max |alpha|", &cols[2]),
+        one("TV delta_c (deg)", "total variation of delta_c", &cols[3]),
+    ];
+    let panels = data
+        .iter()
+        .map(|(yl, l, v)| plot::Panel {
+            ylabel: yl,
+            lines: vec![plot::Line { label: l, y: v }],
+        })
+        .collect();
+    plot::write(
+        &dir.join("sweep"),
+        &plot::Figure {
+            title: &title,
+            xlabel: param,
+            x: values,
+            panels,
+            grid: (2, 2),
+        },
+        (1400, 1000),
+    )
+    .map_err(AppError::Other)
+}
+
 fn run(cli: Cli) -> Result<(), AppError> {
     match cli.command {
+        Cmd::MonteCarlo {
+            law,
+            runs,
+            seed,
+            threads,
+            shard,
+            out,
+        } => {
+            if runs == 0 {
+                return Err(InputError::field("--runs", 0.0, "at least 1").into());
+            }
+            let shard = match shard {
+                Some(s) => parse_shard(&s)?,
+                None => [0, 1],
+            };
+            let laws = match law {
+                LawSel::Csm => vec!["csm".to_string()],
+                LawSel::Dsm => vec!["dsm".to_string()],
+                LawSel::Both => vec!["csm".to_string(), "dsm".to_string()],
+            };
+            let study = Study::new(load(&cli.scenario)?)?;
+            make_dir(&out)?;
+            let c = Campaign {
+                laws,
+                runs,
+                seed,
+                shard,
+            };
+            let n = c.range().len();
+            let bar = ProgressBar::new(n as u64);
+            bar.set_style(
+                ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, ETA {eta}")
+                    .map_err(|e| AppError::Other(e.to_string()))?,
+            );
+            let start = Instant::now();
+            campaign::run(&study, &c, threads, &out, &|| bar.inc(1))?;
+            bar.finish_and_clear();
+            let secs = start.elapsed().as_secs_f64();
+            let flights = n * c.laws.len();
+            eprintln!(
+                "alv-pitch: {flights} flights ({n} runs x {} law(s)) in {secs:.2} s, {:.1} flights/s, {} thread(s); wrote {}",
+                c.laws.len(),
+                flights as f64 / secs,
+                if threads == 0 { rayon::current_num_threads() } else { threads },
+                out.display()
+            );
+            Ok(())
+        }
+        Cmd::Merge { dirs, out } => {
+            make_dir(&out)?;
+            let d: Vec<&std::path::Path> = dirs.iter().map(|p| p.as_path()).collect();
+            campaign::merge(&d, &out)?;
+            Ok(())
+        }
+        Cmd::Sweep {
+            param,
+            values,
+            law,
+            out,
+        } => {
+            let law = match law {
+                LawArg::Csm => Law::Csm,
+                LawArg::Dsm => Law::Dsm,
+            };
+            sweep(load(&cli.scenario)?, &param, &values, law, &out)
+        }
         Cmd::Scenario { print_default } => {
             if !print_default {
                 return Err(InputError::Other("scenario: nothing to do (use --print-default)".into()).into());

@@ -272,6 +272,8 @@ pub struct Scenario {
     pub dsm: Dsm,
     /// Loss-of-control thresholds.
     pub loss: Loss,
+    /// Dispersions of the truth model for Monte Carlo campaigns.
+    pub dispersions: crate::dispersion::Dispersions,
 }
 
 /// The default scenario as commented TOML.
@@ -424,6 +426,6 @@ impl Scenario {
             self.loss.alpha_min_speed >= 0.0,
             "a finite number >= 0",
         )?;
-        Ok(())
+        self.dispersions.validate()
     }
 }

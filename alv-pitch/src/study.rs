@@ -79,19 +79,61 @@ impl Study {
         DsmAutopilot::new(&self.scenario.dsm, self.scenario.servo.tau, &self.nominal)
     }
 
-    /// The closed loop with autopilot `ap`.
+    /// The closed loop with autopilot `ap` on the nominal truth.
     pub fn closed_loop<A: Autopilot>(&self, ap: A) -> AlvLoop<'_, A> {
+        self.closed_loop_against(ap, None)
+    }
+
+    /// The closed loop with autopilot `ap` on `truth` (the nominal when `None`).
+    /// The autopilot always reads the nominal coefficients and command.
+    pub fn closed_loop_against<'a, A: Autopilot>(
+        &'a self,
+        ap: A,
+        truth: Option<&'a Truth>,
+    ) -> AlvLoop<'a, A> {
         let s = &self.scenario;
+        let (nominal, servo, disturbances) = match truth {
+            Some(t) => (&t.nominal, t.servo, t.disturbances),
+            None => (&self.nominal, s.servo, s.disturbances),
+        };
         AlvLoop {
-            nominal: &self.nominal,
-            disturbances: s.disturbances,
-            servo: FirstOrderActuator::new(s.servo.tau, s.servo.rate_limit_deg_s.to_radians()),
+            truth: nominal,
+            reference: &self.nominal,
+            disturbances,
+            servo: FirstOrderActuator::new(servo.tau, servo.rate_limit_deg_s.to_radians()),
             gyro: SecondOrderSensor {
                 wn: s.gyro.wn,
                 zeta: s.gyro.zeta,
             },
             autopilot: ap,
         }
+    }
+
+    /// The truth model of a (dispersed) scenario, against which this
+    /// study's autopilots can fly.
+    ///
+    /// # Errors
+    /// [`InputError`] when the truth scenario is not valid.
+    pub fn truth(&self, truth: &Scenario) -> Result<Truth, InputError> {
+        truth.validate()?;
+        let nominal =
+            Nominal::compute(&truth.vehicle, &truth.program).map_err(|e| InputError::Other(e.to_string()))?;
+        Ok(Truth {
+            nominal,
+            servo: truth.servo,
+            disturbances: truth.disturbances,
+        })
+    }
+
+    /// Runs one law against a truth model.
+    ///
+    /// # Errors
+    /// [`InputError`] when the DSM has no good design.
+    pub fn simulate_against(&self, law: Law, every: usize, truth: &Truth) -> Result<Run, InputError> {
+        Ok(match law {
+            Law::Csm => self.run_against(law, self.csm(), every, Some(truth)),
+            Law::Dsm => self.run_against(law, self.dsm()?, every, Some(truth)),
+        })
     }
 
     /// The initial state: at rest on the pad, `theta = theta0`.
@@ -113,11 +155,16 @@ impl Study {
         })
     }
 
-    /// Runs a given autopilot.
+    /// Runs a given autopilot on the nominal truth.
     pub fn run<A: Autopilot>(&self, law: Law, ap: A, every: usize) -> Run {
+        self.run_against(law, ap, every, None)
+    }
+
+    /// Runs a given autopilot against `truth` (the nominal when `None`).
+    pub fn run_against<A: Autopilot>(&self, law: Law, ap: A, every: usize, truth: Option<&Truth>) -> Run {
         let h = self.scenario.integrator.dt;
         let n = (self.scenario.program.horizon / h).round() as usize;
-        let mut sys = self.closed_loop(ap);
+        let mut sys = self.closed_loop_against(ap, truth);
         let mut x = self.initial_state();
         let mut acc = Accumulator::new(&self.scenario, sys.autopilot.boundary_layer());
         let mut trace = (every > 0).then(|| Recorder::new(trace_columns(law), n / every + 2));
@@ -126,10 +173,10 @@ impl Study {
         let mut s0 = sys.stage(0.0);
         for k in 0..=n {
             let t = s0.t;
-            let (coeffs, cmd) = (s0.coeffs, s0.cmd);
-            let delta_c = sys.control_with(t, &x, h, &coeffs, &cmd);
+            let (model, cmd) = (s0.model, s0.cmd);
+            let delta_c = sys.control_with(t, &x, h, &model, &cmd);
             let (f11, f12) = s0.f;
-            let v = coeffs.zq;
+            let v = s0.coeffs.zq;
             let obs = Observation {
                 t,
                 theta_e: cmd.theta - x[idx::THETA],
@@ -208,11 +255,24 @@ pub fn trace_columns(law: Law) -> Vec<&'static str> {
     v
 }
 
+/// A truth model: its own flight and coefficients, servo and disturbances.
+#[derive(Clone, Debug)]
+pub struct Truth {
+    /// The truth vehicle's flight and coefficients.
+    pub nominal: Nominal,
+    /// The truth servo.
+    pub servo: crate::scenario::Servo,
+    /// The truth disturbances.
+    pub disturbances: Disturbances,
+}
+
 /// The ALV pitch loop with an autopilot.
 #[derive(Clone, Debug)]
 pub struct AlvLoop<'a, A> {
-    /// The nominal flight.
-    pub nominal: &'a Nominal,
+    /// The truth flight, whose coefficients drive the plant.
+    pub truth: &'a Nominal,
+    /// The nominal flight, whose coefficients and command the autopilot reads.
+    pub reference: &'a Nominal,
     /// The disturbances.
     pub disturbances: Disturbances,
     /// The servo.
@@ -228,8 +288,10 @@ pub struct AlvLoop<'a, A> {
 pub struct Stage {
     /// Time, s.
     pub t: f64,
-    /// Coefficients.
+    /// Truth coefficients (the plant's).
     pub coeffs: vsc_plants::launch::PitchCoefficients,
+    /// Nominal coefficients (the autopilot's).
+    pub model: vsc_plants::launch::PitchCoefficients,
     /// Command.
     pub cmd: vsc_plants::launch::Command,
     /// `(f11, f12)`.
@@ -240,10 +302,16 @@ impl<A: Autopilot> AlvLoop<'_, A> {
     /// The schedule at `t`.
     #[inline]
     pub fn stage(&self, t: f64) -> Stage {
-        let (coeffs, cmd) = self.nominal.sample(t);
+        let (model, cmd) = self.reference.sample(t);
+        let coeffs = if std::ptr::eq(self.truth, self.reference) {
+            model
+        } else {
+            self.truth.coefficients(t)
+        };
         Stage {
             t,
             coeffs,
+            model,
             cmd,
             f: self.disturbances.at(t),
         }
@@ -304,9 +372,8 @@ impl<A: Autopilot> ClosedLoop<NX> for AlvLoop<'_, A> {
 
     #[inline]
     fn control(&mut self, t: f64, x: &SVector<f64, NX>, h: f64) -> f64 {
-        let coeffs = self.nominal.coefficients(t);
-        let cmd = self.nominal.command(t);
-        self.control_with(t, x, h, &coeffs, &cmd)
+        let (model, cmd) = self.reference.sample(t);
+        self.control_with(t, x, h, &model, &cmd)
     }
 
     #[inline]

@@ -2,8 +2,6 @@
 //! the metrics table, and the figures of the paper.
 #![deny(missing_docs)]
 
-pub mod plot;
-
 use alv_pitch::scenario::{DsmReading, DsmVariant};
 use alv_pitch::{InputError, Law, Metrics, Run, Scenario, Study};
 

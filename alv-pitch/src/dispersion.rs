@@ -1,0 +1,214 @@
+//! Dispersions of the truth model for Monte Carlo campaigns.
+//!
+//! Each dispersed quantity is drawn uniformly: a relative factor `1 + U(-r, r)` for
+//! `CN_alpha` (the whole table), thrust, mass (mass, propellant and inertias together) and
+//! the servo time constant; a shift `U(-a, a)` (m) of the whole `x_cp` table; a factor
+//! `U(min, max)` for each of the four disturbance amplitudes; a shift `U(-g, g)` (s) of the
+//! gust. Only the truth model is dispersed: the autopilots keep designing from the nominal
+//! coefficients, as a real autopilot would.
+//!
+//! Run `i` of a campaign with seed `s` draws from ChaCha8 seeded with `s` on stream `i`,
+//! in a fixed order, so its draw depends only on `(s, i)`: not on the thread count, the
+//! shard, or the other runs.
+
+use rand::Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::InputError;
+use crate::scenario::Scenario;
+
+/// The declared dispersions (half-widths of uniform distributions).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dispersions {
+    /// Relative half-width of the `CN_alpha` factor.
+    pub cn_alpha_rel: f64,
+    /// Half-width of the `x_cp` shift, m.
+    pub x_cp_m: f64,
+    /// Relative half-width of the thrust factor.
+    pub thrust_rel: f64,
+    /// Relative half-width of the mass factor.
+    pub mass_rel: f64,
+    /// Relative half-width of the servo time-constant factor.
+    pub servo_tau_rel: f64,
+    /// Smallest disturbance amplitude factor.
+    pub disturbance_min: f64,
+    /// Largest disturbance amplitude factor.
+    pub disturbance_max: f64,
+    /// Half-width of the gust timing shift, s.
+    pub gust_timing_s: f64,
+}
+
+impl Default for Dispersions {
+    fn default() -> Self {
+        Self {
+            cn_alpha_rel: 0.10,
+            x_cp_m: 0.5,
+            thrust_rel: 0.03,
+            mass_rel: 0.02,
+            servo_tau_rel: 0.20,
+            disturbance_min: 0.5,
+            disturbance_max: 1.5,
+            gust_timing_s: 5.0,
+        }
+    }
+}
+
+/// One draw: the factors and shifts applied to the truth model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Draw {
+    /// `CN_alpha` factor.
+    pub cn_alpha: f64,
+    /// `x_cp` shift, m.
+    pub x_cp: f64,
+    /// Thrust factor.
+    pub thrust: f64,
+    /// Mass factor.
+    pub mass: f64,
+    /// Servo time-constant factor.
+    pub servo_tau: f64,
+    /// Factors of `f11_step`, `f11_gust`, `f12_step`, `f12_sine`.
+    pub disturbance: [f64; 4],
+    /// Gust shift, s.
+    pub gust_shift: f64,
+}
+
+/// Names of the draw's columns in `runs.csv`.
+pub const DRAW_COLUMNS: [&str; 10] = [
+    "cn_alpha",
+    "x_cp",
+    "thrust",
+    "mass",
+    "servo_tau",
+    "f11_step",
+    "f11_gust",
+    "f12_step",
+    "f12_sine",
+    "gust_shift",
+];
+
+impl Draw {
+    /// The identity draw (the nominal truth).
+    pub fn nominal() -> Self {
+        Self {
+            cn_alpha: 1.0,
+            x_cp: 0.0,
+            thrust: 1.0,
+            mass: 1.0,
+            servo_tau: 1.0,
+            disturbance: [1.0; 4],
+            gust_shift: 0.0,
+        }
+    }
+
+    /// The values in the order of [`DRAW_COLUMNS`].
+    pub fn values(&self) -> [f64; 10] {
+        let d = self.disturbance;
+        [
+            self.cn_alpha,
+            self.x_cp,
+            self.thrust,
+            self.mass,
+            self.servo_tau,
+            d[0],
+            d[1],
+            d[2],
+            d[3],
+            self.gust_shift,
+        ]
+    }
+
+    /// The truth scenario of this draw.
+    pub fn apply(&self, s: &Scenario) -> Scenario {
+        let mut t = s.clone();
+        let v = &mut t.vehicle;
+        v.cn_alpha = scale_table(&v.cn_alpha, |y| y * self.cn_alpha);
+        v.x_cp = scale_table(&v.x_cp, |y| y + self.x_cp);
+        v.thrust_vac *= self.thrust;
+        v.mass0 *= self.mass;
+        v.propellant *= self.mass;
+        v.inertia0 *= self.mass;
+        v.inertia1 *= self.mass;
+        t.servo.tau *= self.servo_tau;
+        let d = &mut t.disturbances;
+        d.f11_step *= self.disturbance[0];
+        d.f11_gust *= self.disturbance[1];
+        d.f12_step *= self.disturbance[2];
+        d.f12_sine *= self.disturbance[3];
+        d.f11_gust_start += self.gust_shift;
+        t
+    }
+}
+
+fn scale_table(t: &vsc_plants::table::Table1, f: impl Fn(f64) -> f64) -> vsc_plants::table::Table1 {
+    let pts: Vec<[f64; 2]> = t.points().into_iter().map(|[x, y]| [x, f(y)]).collect();
+    vsc_plants::table::Table1::new(&pts).expect("a shifted or scaled valid table stays valid")
+}
+
+impl Dispersions {
+    /// Checks the declared widths.
+    ///
+    /// # Errors
+    /// [`InputError::Field`] naming the field.
+    pub fn validate(&self) -> Result<(), InputError> {
+        for (f, v, max) in [
+            ("dispersions.cn_alpha_rel", self.cn_alpha_rel, 0.9),
+            ("dispersions.thrust_rel", self.thrust_rel, 0.5),
+            ("dispersions.mass_rel", self.mass_rel, 0.5),
+            ("dispersions.servo_tau_rel", self.servo_tau_rel, 0.9),
+            ("dispersions.x_cp_m", self.x_cp_m, 5.0),
+            ("dispersions.gust_timing_s", self.gust_timing_s, 20.0),
+        ] {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                return Err(InputError::field(f, v, &format!("in [0, {max}]")));
+            }
+        }
+        let (a, b) = (self.disturbance_min, self.disturbance_max);
+        if !(a.is_finite() && a >= 0.0) {
+            return Err(InputError::field(
+                "dispersions.disturbance_min",
+                a,
+                "a finite number >= 0",
+            ));
+        }
+        if !(b.is_finite() && b >= a && b <= 10.0) {
+            return Err(InputError::field(
+                "dispersions.disturbance_max",
+                b,
+                "in [disturbance_min, 10]",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The draw of run `index` of a campaign with `seed`.
+    pub fn draw(&self, seed: u64, index: u64) -> Draw {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(index);
+        let mut sym = |h: f64| if h > 0.0 { rng.random_range(-h..h) } else { 0.0 };
+        let cn_alpha = 1.0 + sym(self.cn_alpha_rel);
+        let x_cp = sym(self.x_cp_m);
+        let thrust = 1.0 + sym(self.thrust_rel);
+        let mass = 1.0 + sym(self.mass_rel);
+        let servo_tau = 1.0 + sym(self.servo_tau_rel);
+        let gust_shift = sym(self.gust_timing_s);
+        let (a, b) = (self.disturbance_min, self.disturbance_max);
+        let mut disturbance = [a; 4];
+        if b > a {
+            for d in &mut disturbance {
+                *d = rng.random_range(a..b);
+            }
+        }
+        Draw {
+            cn_alpha,
+            x_cp,
+            thrust,
+            mass,
+            servo_tau,
+            disturbance,
+            gust_shift,
+        }
+    }
+}
