@@ -246,7 +246,8 @@ fn sweep(
         "value,completed,lost_at,max_abs_theta_e_deg,rms_theta_e_deg,max_abs_q_e_deg_s,itae_theta_e,max_abs_delta_deg,max_abs_alpha_deg,tv_delta_c_deg,held_steps\n",
     );
     let mut cols: [Vec<f64>; 4] = Default::default();
-    for &v in values {
+    for (i, &v) in values.iter().enumerate() {
+        eprintln!("alv-pitch: sweep {param} = {v:?} ({}/{})", i + 1, values.len());
         let sc = set_param(&study_base, param, v)?;
         let m = Study::new(sc)?.simulate(law, 0)?.metrics;
         let lost = m.lost_at.map(|t| format!("{t:?}")).unwrap_or_default();

@@ -134,6 +134,10 @@ fn rejected_reading_is_lost_within_seconds() {
     let m = study(s).simulate(Law::Dsm, 0).unwrap().metrics;
     assert!(!m.completed, "{m:?}");
     assert!(m.lost_at.unwrap() < 15.0, "{m:?}");
+    assert!(
+        m.held_steps > 0,
+        "the near-singular early designs are held: {m:?}"
+    );
 }
 
 #[test]
@@ -257,4 +261,33 @@ fn closed_form_design_equals_the_general_sylvester_solver() {
             );
         }
     }
+}
+
+#[test]
+fn badly_conditioned_designs_are_held_and_counted_without_nan() {
+    // At wn = 5 the normalised condition number falls from about 925 at lift-off to 250 at
+    // 100 s: with max_cond = 600 the early redesigns are refused and the first good design
+    // (found on the grid) is held, then the redesigns are taken.
+    let mut s = Scenario::default();
+    s.dsm.max_cond = 600.0;
+    let st = study(s);
+    let run = st.simulate(Law::Dsm, 1000).unwrap();
+    let m = &run.metrics;
+    assert!(m.completed, "{m:?}");
+    assert!(
+        m.held_steps > 1000 && m.held_steps < m.steps / 2,
+        "held {} of {}",
+        m.held_steps,
+        m.steps
+    );
+    let tr = run.trace.unwrap();
+    assert!(tr.rows().all(|r| r.iter().all(|v| v.is_finite())));
+    // The held design is constant while held: a1 does not move over the first seconds.
+    let a1 = tr.channel("a1").unwrap();
+    assert_eq!(a1[0], a1[5]);
+    assert_ne!(a1[5], a1[90]);
+    // A threshold no design meets is bad input, not a panic.
+    let mut s = Scenario::default();
+    s.dsm.max_cond = 10.0;
+    assert!(study(s).dsm().is_err());
 }
