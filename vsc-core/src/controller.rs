@@ -95,27 +95,57 @@ impl<S, R> SmcController<S, R> {
 /// A regular-form plant under an [`SmcController`], as one closed loop with
 /// state `x = [x1; x2; z]` (`N = N1 + M + nz`, `nz` the manifold's
 /// compensator states), sampled with a zero-order hold.
+///
+/// ```
+/// # use nalgebra::{Matrix1, SVector};
+/// # use vsc_core::controller::{RegularLoop, SmcController};
+/// # use vsc_core::manifold::SlidingManifold;
+/// # use vsc_core::plant::{RegularForm, RegularModel};
+/// # use vsc_core::reaching::ReachingLaw;
+/// # use vsc_core::sim::{zoh_step, Rk4};
+/// struct DoubleIntegrator;
+/// impl RegularForm<1, 1> for DoubleIntegrator {
+///     fn model(&self, _t: f64) -> RegularModel<1, 1> {
+///         let mut m = RegularModel::zeros();
+///         m.a12 = Matrix1::new(1.0);
+///         m
+///     }
+/// }
+/// struct Linear; // sigma = x1 + x2
+/// impl SlidingManifold<1, 1> for Linear {
+///     fn sigma(&self, _t: f64, x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, _z: &[f64]) -> SVector<f64, 1> { x1 + x2 }
+///     fn drift(&self, _t: f64, x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, _z: &[f64], m: &RegularModel<1, 1>) -> SVector<f64, 1> {
+///         m.x1_dot(x1, x2) + m.x2_drift(x1, x2)
+///     }
+/// }
+/// struct Rate; // sigma' = -sigma
+/// impl ReachingLaw for Rate { fn rate(&self, s: f64) -> f64 { -s } }
+/// let mut sys = RegularLoop::<_, _, _, 1, 1>::new::<2>(DoubleIntegrator, SmcController::new(Linear, Rate)).unwrap();
+/// let mut x = SVector::<f64, 2>::new(1.0, 0.0);
+/// for k in 0..10_000 {
+///     x = zoh_step(&mut sys, &Rk4, k as f64 * 1e-3, &x, 1e-3).0;
+/// }
+/// // sigma = e^-t and x1 = (1 + t) e^-t: about 5e-4 at t = 10 s.
+/// assert!(x.norm() < 1e-2);
+/// ```
 #[derive(Clone, Debug)]
-pub struct RegularLoop<P, S, R> {
+pub struct RegularLoop<P, S, R, const N1: usize, const M: usize> {
     /// The plant.
     pub plant: P,
     /// The controller.
     pub controller: SmcController<S, R>,
     /// The control parts of the last step.
-    pub last: Option<ControlParts<1>>,
+    pub last: Option<ControlParts<M>>,
 }
 
-impl<P, S, R> RegularLoop<P, S, R> {
+impl<P, S, R, const N1: usize, const M: usize> RegularLoop<P, S, R, N1, M>
+where
+    P: RegularForm<N1, M>,
+    S: SlidingManifold<N1, M>,
+{
     /// Composes a plant and a controller; `None` if `N` is not
     /// `N1 + M + nz`.
-    pub fn new<const N1: usize, const M: usize, const N: usize>(
-        plant: P,
-        controller: SmcController<S, R>,
-    ) -> Option<Self>
-    where
-        P: RegularForm<N1, M>,
-        S: SlidingManifold<N1, M>,
-    {
+    pub fn new<const N: usize>(plant: P, controller: SmcController<S, R>) -> Option<Self> {
         (N == N1 + M + controller.manifold.state_dim()).then_some(Self {
             plant,
             controller,
@@ -134,31 +164,32 @@ pub fn split<const N1: usize, const M: usize, const N: usize>(
     (x1, x2, &x.as_slice()[N1 + M..])
 }
 
-impl<P, S, R, const N: usize> crate::sim::ClosedLoop<N> for RegularLoop<P, S, R>
+impl<P, S, R, const N1: usize, const M: usize, const N: usize> crate::sim::ClosedLoop<N>
+    for RegularLoop<P, S, R, N1, M>
 where
-    P: RegularForm<1, 1>,
-    S: SlidingManifold<1, 1>,
+    P: RegularForm<N1, M>,
+    S: SlidingManifold<N1, M>,
     R: ReachingLaw,
 {
-    type Control = SVector<f64, 1>;
+    type Control = SVector<f64, M>;
 
-    fn control(&mut self, t: f64, x: &SVector<f64, N>, h: f64) -> SVector<f64, 1> {
-        let (x1, x2, z) = split::<1, 1, N>(x);
+    fn control(&mut self, t: f64, x: &SVector<f64, N>, h: f64) -> SVector<f64, M> {
+        let (x1, x2, z) = split::<N1, M, N>(x);
         let model = self.plant.model(t);
         let parts = self.controller.control(t, &x1, &x2, z, &model, h);
         self.last = Some(parts);
         parts.u()
     }
 
-    fn derivative(&self, t: f64, x: &SVector<f64, N>, u: &SVector<f64, 1>) -> SVector<f64, N> {
-        let (x1, x2, z) = split::<1, 1, N>(x);
+    fn derivative(&self, t: f64, x: &SVector<f64, N>, u: &SVector<f64, M>) -> SVector<f64, N> {
+        let (x1, x2, z) = split::<N1, M, N>(x);
         let (d1, d2) = self.plant.derivative(t, &x1, &x2, u);
         let mut dx = SVector::<f64, N>::zeros();
-        dx[0] = d1[0];
-        dx[1] = d2[0];
+        dx.fixed_rows_mut::<N1>(0).copy_from(&d1);
+        dx.fixed_rows_mut::<M>(N1).copy_from(&d2);
         self.controller
             .manifold
-            .state_derivative(t, &x1, &x2, z, &mut dx.as_mut_slice()[2..]);
+            .state_derivative(t, &x1, &x2, z, &mut dx.as_mut_slice()[N1 + M..]);
         dx
     }
 }

@@ -63,8 +63,8 @@ pub fn main() {
     // On sigma = 0: x1'' + lambda x1' + k x1 = F1' = 0, so x1 -> 0.
     let manifold = IntegralManifold { lambda: 2.0, k: 1.0 };
     let law = Saturation { rho: 2.0, eps: 0.01 };
-    let mut sys =
-        RegularLoop::new::<1, 1, 3>(plant, SmcController::new(manifold, law)).expect("N = N1 + M + 1");
+    let mut sys = RegularLoop::<_, _, _, 1, 1>::new::<3>(plant, SmcController::new(manifold, law))
+        .expect("N = N1 + M + 1");
     let h = 1e-3;
     let mut x = SVector::<f64, 3>::new(0.3, 0.0, 0.0);
     for k in 0..40_000 {

@@ -40,7 +40,8 @@ pub fn main() {
         reference: |_t: f64| Reference::<1, 1>::zero(),
     };
     let law = Hyperbolic { k: 1.0, delta: 0.01 };
-    let mut sys = RegularLoop::new::<1, 1, 2>(plant, SmcController::new(manifold, law)).expect("N = N1 + M");
+    let mut sys =
+        RegularLoop::<_, _, _, 1, 1>::new::<2>(plant, SmcController::new(manifold, law)).expect("N = N1 + M");
     let h = 1e-3;
     let mut x = SVector::<f64, 2>::new(0.0, 1.0);
     let mut reached = None;

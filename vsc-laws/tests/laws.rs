@@ -49,12 +49,12 @@ fn csm_loop<L: ReachingLaw>(
     plant: DoubleIntegrator,
     lambda: f64,
     law: L,
-) -> RegularLoop<DoubleIntegrator, impl vsc_core::manifold::SlidingManifold<1, 1>, L> {
+) -> RegularLoop<DoubleIntegrator, impl vsc_core::manifold::SlidingManifold<1, 1>, L, 1, 1> {
     let manifold = RegularManifold {
         s1: Matrix1::new(lambda),
         reference: |_t: f64| Reference::<1, 1>::zero(),
     };
-    RegularLoop::new::<1, 1, 2>(plant, SmcController::new(manifold, law)).unwrap()
+    RegularLoop::<_, _, _, 1, 1>::new::<2>(plant, SmcController::new(manifold, law)).unwrap()
 }
 
 fn run<const N: usize, L: vsc_core::sim::ClosedLoop<N>>(
@@ -116,7 +116,8 @@ fn csm_leaves_the_hand_derived_error_and_dsm_removes_it() {
     // DSM with W = P/s placed at ITAE-2 (wn = 2): integral action.
     let manifold = dsm_manifold(&plant, 2.0);
     let mut dsm =
-        RegularLoop::new::<1, 1, 3>(plant, SmcController::new(manifold, Saturation { rho, eps })).unwrap();
+        RegularLoop::<_, _, _, 1, 1>::new::<3>(plant, SmcController::new(manifold, Saturation { rho, eps }))
+            .unwrap();
     let x = run(
         &mut dsm,
         SVector::<f64, 3>::new(0.3, 0.0, 0.0),
@@ -304,9 +305,11 @@ fn per_step_path_allocates_nothing() {
         f2: Disturbance::None,
     };
     let manifold = dsm_manifold(&plant, 2.0);
-    let mut dsm =
-        RegularLoop::new::<1, 1, 3>(plant, SmcController::new(manifold, SuperTwisting::new(1.5, 1.1)))
-            .unwrap();
+    let mut dsm = RegularLoop::<_, _, _, 1, 1>::new::<3>(
+        plant,
+        SmcController::new(manifold, SuperTwisting::new(1.5, 1.1)),
+    )
+    .unwrap();
     let mut x = SVector::<f64, 3>::new(0.3, 0.0, 0.0);
     let before = allocations();
     for k in 0..5_000 {
@@ -316,4 +319,36 @@ fn per_step_path_allocates_nothing() {
     let after = allocations();
     assert_eq!(after - before, 0, "the DSM control step with redesign allocated");
     assert!(x.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn multi_input_regular_loop_slides_on_every_channel() {
+    use nalgebra::{Matrix2, Vector2};
+    use vsc_plants::ltv::ScheduledPlant;
+    // Two coupled double integrators: x1' = x2, x2' = A21 x1 + B2 u, B2 not diagonal.
+    let plant = ScheduledPlant::undisturbed(|_t: f64| {
+        let mut m = vsc_core::plant::RegularModel::<2, 2>::zeros();
+        m.a12 = Matrix2::identity();
+        m.a21 = Matrix2::new(0.0, 0.5, -0.5, 0.0);
+        m.b2 = Matrix2::new(2.0, 0.5, 0.0, 1.0);
+        m
+    });
+    let manifold = RegularManifold {
+        s1: Matrix2::identity() * 2.0,
+        reference: |_t: f64| Reference::<2, 2>::zero(),
+    };
+    let mut sys = RegularLoop::<_, _, _, 2, 2>::new::<4>(
+        plant,
+        SmcController::new(manifold, Saturation { rho: 1.0, eps: 0.01 }),
+    )
+    .unwrap();
+    let x = run(
+        &mut sys,
+        SVector::<f64, 4>::new(1.0, -0.5, 0.0, 0.3),
+        10.0,
+        |_, _, _| {},
+    );
+    // Sliding on sigma = 2 x1 + x2 = 0 makes x1 decay as e^{-2t}.
+    assert!(Vector2::new(x[0], x[1]).norm() < 1e-6, "{x}");
+    assert!(sys.last.unwrap().sigma.norm() < 1e-6);
 }
