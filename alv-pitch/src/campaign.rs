@@ -83,21 +83,6 @@ fn laws(c: &Campaign) -> Result<Vec<Law>, InputError> {
         .collect()
 }
 
-fn metrics_header() -> Vec<&'static str> {
-    vec![
-        "completed",
-        "lost_at",
-        "max_abs_theta_e_deg",
-        "rms_theta_e_deg",
-        "max_abs_q_e_deg_s",
-        "itae_theta_e",
-        "max_abs_delta_deg",
-        "max_abs_alpha_deg",
-        "tv_delta_c_deg",
-        "held_steps",
-    ]
-}
-
 /// Runs this campaign's shard into `dir` (which must exist), with `threads` worker
 /// threads (0: rayon's default) and a callback after each run (for a progress bar).
 /// Writes `campaign.json`, `runs.csv`, `traces.csv`, and for a whole campaign the
@@ -130,23 +115,8 @@ pub fn run(
                 for &law in &laws {
                     let r = study.simulate_against(law, every, &truth)?;
                     let m = &r.metrics;
-                    let mut row = format!("{i},{},{},", law.name(), m.completed);
-                    if let Some(t) = m.lost_at {
-                        row.push_str(&format!("{t:?}"));
-                    }
-                    row.push(',');
-                    let mut vals: Vec<f64> = vec![
-                        m.max_abs_theta_e_deg,
-                        m.rms_theta_e_deg,
-                        m.max_abs_q_e_deg_s,
-                        m.itae_theta_e,
-                        m.max_abs_delta_deg,
-                        m.max_abs_alpha_deg,
-                        m.tv_delta_c_deg,
-                        m.held_steps as f64,
-                    ];
-                    vals.extend(draw.values());
-                    push_row(&mut row, &vals);
+                    let mut row = format!("{i},{},{},", law.name(), m.csv_fields());
+                    push_row(&mut row, &draw.values());
                     runs_rows.push_str(&row);
                     let te = r
                         .trace
@@ -178,7 +148,7 @@ pub fn run(
 
 fn metrics_csv_header() -> String {
     let mut h = vec!["index", "law"];
-    h.extend(metrics_header());
+    h.extend(crate::study::Metrics::CSV_COLUMNS);
     h.extend(crate::dispersion::DRAW_COLUMNS);
     let mut s = h.join(",");
     s.push('\n');

@@ -242,27 +242,13 @@ fn sweep(
     law: Law,
     out: &Option<PathBuf>,
 ) -> Result<(), AppError> {
-    let mut csv = String::from(
-        "value,completed,lost_at,max_abs_theta_e_deg,rms_theta_e_deg,max_abs_q_e_deg_s,itae_theta_e,max_abs_delta_deg,max_abs_alpha_deg,tv_delta_c_deg,held_steps\n",
-    );
+    let mut csv = format!("value,{}\n", alv_pitch::Metrics::CSV_COLUMNS.join(","));
     let mut cols: [Vec<f64>; 4] = Default::default();
     for (i, &v) in values.iter().enumerate() {
         eprintln!("alv-pitch: sweep {param} = {v:?} ({}/{})", i + 1, values.len());
         let sc = set_param(&study_base, param, v)?;
         let m = Study::new(sc)?.simulate(law, 0)?.metrics;
-        let lost = m.lost_at.map(|t| format!("{t:?}")).unwrap_or_default();
-        csv.push_str(&format!("{v:?},{},{lost},", m.completed));
-        let vals = [
-            m.max_abs_theta_e_deg,
-            m.rms_theta_e_deg,
-            m.max_abs_q_e_deg_s,
-            m.itae_theta_e,
-            m.max_abs_delta_deg,
-            m.max_abs_alpha_deg,
-            m.tv_delta_c_deg,
-            m.held_steps as f64,
-        ];
-        alv_pitch::output::push_row(&mut csv, &vals);
+        csv.push_str(&format!("{v:?},{}\n", m.csv_fields()));
         for (c, x) in cols.iter_mut().zip([
             m.max_abs_theta_e_deg,
             m.rms_theta_e_deg,

@@ -444,6 +444,44 @@ pub struct Metrics {
     pub rate_limited_steps: u64,
 }
 
+impl Metrics {
+    /// The CSV columns of [`Metrics::csv_fields`].
+    pub const CSV_COLUMNS: [&'static str; 10] = [
+        "completed",
+        "lost_at",
+        "max_abs_theta_e_deg",
+        "rms_theta_e_deg",
+        "max_abs_q_e_deg_s",
+        "itae_theta_e",
+        "max_abs_delta_deg",
+        "max_abs_alpha_deg",
+        "tv_delta_c_deg",
+        "held_steps",
+    ];
+
+    /// The metrics as CSV fields (no newline), floats in shortest round-trip form and an
+    /// empty `lost_at` for a completed run.
+    pub fn csv_fields(&self) -> String {
+        let lost = self.lost_at.map(|t| format!("{t:?}")).unwrap_or_default();
+        let mut s = format!("{},{lost},", self.completed);
+        crate::output::push_row(
+            &mut s,
+            &[
+                self.max_abs_theta_e_deg,
+                self.rms_theta_e_deg,
+                self.max_abs_q_e_deg_s,
+                self.itae_theta_e,
+                self.max_abs_delta_deg,
+                self.max_abs_alpha_deg,
+                self.tv_delta_c_deg,
+                self.held_steps as f64,
+            ],
+        );
+        s.pop();
+        s
+    }
+}
+
 #[derive(Clone, Debug)]
 struct Accumulator {
     max_te: f64,
