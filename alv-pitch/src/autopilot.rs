@@ -45,10 +45,11 @@ use vsc_core::plant::RegularModel;
 use vsc_core::poly::Polynomial;
 use vsc_core::reaching::ReachingLaw;
 use vsc_laws::csm::ErrorManifold;
-use vsc_laws::dsm::{CompensatorDesigner, Design, OnlineDesign, PolePlacementDesigner};
+use vsc_laws::dsm::{Compensator, CompensatorDesigner, Design, OnlineDesign, PolePlacementDesigner};
 use vsc_laws::reaching::Saturation;
 use vsc_plants::catalog::pitch_blocks;
 use vsc_plants::launch::{Command, Nominal, PitchCoefficients};
+use vsc_plants::table::UniformSeries;
 
 use crate::error::InputError;
 use crate::scenario::{Csm, Dsm, DsmReading, DsmVariant};
@@ -301,6 +302,25 @@ pub fn rate_model(c: &PitchCoefficients) -> RegularModel<2, 1> {
     m
 }
 
+/// The paper's indices `[a1, a2, a3, b2]` of `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)`
+/// from its controllable canonical form.
+#[inline]
+pub fn w_indices(w: &Compensator<2>) -> [f64; 4] {
+    let (a1, b2) = (w.d, w.den[1]);
+    [a1, w.c[1] + a1 * b2, w.c[0], b2]
+}
+
+/// The controllable canonical form of `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)`
+/// (`z1' = z2`, `z2' = -b2 z2 + e`, `W e = a1 e + a3 z1 + (a2 - a1 b2) z2`).
+#[inline]
+pub fn w_from_indices([a1, a2, a3, b2]: [f64; 4]) -> Compensator<2> {
+    Compensator {
+        den: [0.0, b2],
+        c: [a3, a2 - a1 * b2],
+        d: a1,
+    }
+}
+
 /// The closed-loop polynomial `D Q - N P` of a design on plant `(N, D)`.
 pub fn closed_loop(plant: &(Polynomial, Polynomial), d: &Design<2>) -> Polynomial {
     let w = d.w;
@@ -320,7 +340,7 @@ pub struct DsmAutopilot {
     /// reading): the coefficients, hence the conditioning, change slowly
     /// and piecewise linearly, so the per-step hold decision interpolates
     /// this table and checks the closed form's own pivots.
-    cond_table: Vec<f64>,
+    cond_table: Option<UniformSeries<f64>>,
     max_cond: f64,
     design: OnlineDesign<2>,
     variant: DsmVariant,
@@ -353,16 +373,20 @@ impl DsmAutopilot {
         let cond_table = match designer {
             DsmDesigner::Attitude(..) => {
                 let n = (nominal.horizon() / COND_TABLE_DT).ceil() as usize;
-                (0..=n)
+                let conds = (0..=n)
                     .map(|k| {
                         let t = k as f64 * COND_TABLE_DT;
                         designer
                             .design(t, &nominal.coefficients(t))
                             .map_or(f64::INFINITY, |d| d.cond)
                     })
-                    .collect()
+                    .collect();
+                Some(
+                    UniformSeries::new(0.0, COND_TABLE_DT, conds)
+                        .map_err(|e| InputError::Other(e.to_string()))?,
+                )
             }
-            DsmDesigner::Rate(_) => Vec::new(),
+            DsmDesigner::Rate(_) => None,
         };
         Ok(Self {
             designer,
@@ -388,32 +412,18 @@ impl DsmAutopilot {
         self
     }
 
-    /// The condition number at `t`, interpolated in the table.
-    #[inline]
-    fn cond_at(&self, t: f64) -> f64 {
-        let u = (t / COND_TABLE_DT).max(0.0);
-        let i = (u as usize).min(self.cond_table.len().saturating_sub(2));
-        let f = (u - i as f64).clamp(0.0, 1.0);
-        let (a, b) = (self.cond_table[i], self.cond_table[i + 1]);
-        a + f * (b - a)
-    }
-
     /// One redesign at `(t, c)`: the closed form for the attitude reading,
     /// the general solver otherwise.
     #[inline]
     fn redesign(&mut self, t: f64, c: &PitchCoefficients) -> Result<Design<2>, DesignError> {
         match self.designer {
             DsmDesigner::Attitude(_, cf) => {
-                let cond = self.cond_at(t);
+                let cond = self.cond_table.as_ref().map_or(f64::INFINITY, |tab| tab.eval(t));
                 if !(cond <= self.max_cond) {
                     return Err(DesignError::Singular { cond });
                 }
                 let [b2, a1, a2, a3, p] = cf.solve(c).ok_or(DesignError::Singular { cond: f64::INFINITY })?;
-                let w = vsc_laws::dsm::Compensator {
-                    den: [0.0, b2],
-                    c: [a3, a2 - a1 * b2],
-                    d: a1,
-                };
+                let w = w_from_indices([a1, a2, a3, b2]);
                 Ok(Design {
                     w,
                     free: [p, 0.0, 0.0, 0.0],

@@ -23,6 +23,9 @@ use crate::output::{push_row, write_atomic};
 use crate::plot::{register_fonts, write, Figure, Line, Panel};
 use crate::study::{Law, Study};
 
+/// The header of `traces.csv`: run index, law, then theta_e (deg) every [`TRACE_DT`] s.
+const TRACES_HEADER: &str = "index,law,theta_e_deg...\n";
+
 /// Spacing of the recorded theta_e traces, s.
 pub const TRACE_DT: f64 = 0.5;
 
@@ -133,7 +136,7 @@ pub fn run(
             .collect()
     });
     let mut runs_csv = metrics_csv_header();
-    let mut traces_csv = String::from("index,law,theta_e_deg...\n");
+    let mut traces_csv = String::from(TRACES_HEADER);
     for r in results {
         let (a, b) = r?;
         runs_csv.push_str(&a);
@@ -305,19 +308,7 @@ pub fn finalize(dir: &Path) -> Result<(), CampaignError> {
         "Monte Carlo: p5-p95 envelope of theta_e, runs that completed, of {} dispersed (seed {})",
         c.runs, c.seed
     );
-    let rows = panels.len().max(1);
-    write(
-        &dir.join("envelope"),
-        &Figure {
-            title: &title,
-            xlabel: "t (s)",
-            x: &t,
-            panels,
-            grid: (rows, 1),
-        },
-        (1200, 450 * rows as u32),
-    )
-    .map_err(CampaignError::Other)?;
+    stacked(&dir.join("envelope"), &title, "t (s)", &t, panels)?;
     // Histograms of max |theta_e| on 30 common bins, drawn as counts against bin centres.
     let all: Vec<f64> = histos.iter().flat_map(|h| h.1.iter().copied()).collect();
     let (lo, hi) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
@@ -351,20 +342,37 @@ pub fn finalize(dir: &Path) -> Result<(), CampaignError> {
         })
         .collect();
     let title = format!("Monte Carlo: histogram of max |theta_e| (deg), {} runs", c.runs);
+    stacked(
+        &dir.join("histogram"),
+        &title,
+        "max |theta_e| (deg), bin centre",
+        &centres,
+        panels,
+    )?;
+    Ok(())
+}
+
+/// Writes a figure of panels stacked in one column, 450 px a panel.
+fn stacked(
+    base: &Path,
+    title: &str,
+    xlabel: &str,
+    x: &[f64],
+    panels: Vec<Panel<'_>>,
+) -> Result<(), CampaignError> {
     let rows = panels.len().max(1);
     write(
-        &dir.join("histogram"),
+        base,
         &Figure {
-            title: &title,
-            xlabel: "max |theta_e| (deg), bin centre",
-            x: &centres,
+            title,
+            xlabel,
+            x,
             panels,
             grid: (rows, 1),
         },
         (1200, 450 * rows as u32),
     )
-    .map_err(CampaignError::Other)?;
-    Ok(())
+    .map_err(CampaignError::Other)
 }
 
 /// Merges shard directories into `out`: checks that they belong to one campaign and cover
@@ -402,7 +410,7 @@ pub fn merge(shards: &[&Path], out: &Path) -> Result<(), CampaignError> {
         return Err(InputError::Other(format!("merge: {} of {n} shards given", parts.len())).into());
     }
     let mut runs = metrics_csv_header();
-    let mut traces = String::from("index,law,theta_e_deg...\n");
+    let mut traces = String::from(TRACES_HEADER);
     for (_, r, t) in &parts {
         runs.extend(r.lines().skip(1).map(|l| format!("{l}\n")));
         traces.extend(t.lines().skip(1).map(|l| format!("{l}\n")));

@@ -22,6 +22,23 @@ pub enum InputError {
 }
 
 impl InputError {
+    /// The same error, with the field `from` reported as `to` (for example a
+    /// scenario field set from a command-line argument).
+    pub fn renamed(self, from: &str, to: &str) -> Self {
+        match self {
+            Self::Field {
+                field,
+                value,
+                allowed,
+            } if field == from => Self::Field {
+                field: to.into(),
+                value,
+                allowed,
+            },
+            e => e,
+        }
+    }
+
     /// A field error with a numeric value.
     pub fn field(field: &str, value: f64, allowed: &str) -> Self {
         Self::Field {

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use alv_pitch::autopilot::{closed_loop, DsmDesigner};
+use alv_pitch::autopilot::{closed_loop, w_indices, DsmDesigner};
 use alv_pitch::campaign::{self, parse_shard, set_param, Campaign, CampaignError};
 use alv_pitch::output::{coefficients_csv, recorder_csv, write_atomic};
 use alv_pitch::plot;
@@ -208,13 +208,12 @@ fn design_json(study: &Study, at: f64) -> Result<serde_json::Value, AppError> {
     let poles = closed_loop(&plant, &design)
         .roots()
         .map_err(|e| AppError::Other(e.to_string()))?;
-    let w = design.w;
-    let (a1, b2) = (w.d, w.den[1]);
+    let [a1, a2, a3, b2] = w_indices(&design.w);
     Ok(json!({
         "t": at,
         "wn": study.scenario.dsm.wn,
         "plant": {"Zv": c.zv, "Zq": c.zq, "Ztheta": c.ztheta, "Zdelta": c.zdelta, "Mvz": c.mvz, "Mq": c.mq, "Mdelta": c.mdelta},
-        "w": {"a1": a1, "a2": w.c[1] + a1 * b2, "a3": w.c[0], "b2": b2},
+        "w": {"a1": a1, "a2": a2, "a3": a3, "b2": b2},
         "p": design.free[0],
         "cond": design.cond,
         "poles": poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
@@ -384,17 +383,13 @@ fn run(cli: Cli) -> Result<(), AppError> {
             if let Some(wn) = wn {
                 sc.dsm.wn = wn;
             }
-            let study = Study::new(sc).map_err(|e| match e {
-                InputError::Field {
-                    field,
-                    value,
-                    allowed,
-                } if field == "dsm.wn" && wn.is_some() => AppError::Input(InputError::Field {
-                    field: "--wn".into(),
-                    value,
-                    allowed,
-                }),
-                e => AppError::Input(e),
+            // A bad value given as --wn is reported under that name.
+            let study = Study::new(sc).map_err(|e| {
+                if wn.is_some() {
+                    e.renamed("dsm.wn", "--wn")
+                } else {
+                    e
+                }
             })?;
             let h = study.scenario.program.horizon;
             finite_arg("--at", at, (0.0..=h).contains(&at), "a time in [0, horizon] s")?;
@@ -433,17 +428,13 @@ fn run(cli: Cli) -> Result<(), AppError> {
             if every == 0 {
                 return Err(InputError::Other("--every = 0: must be at least 1".into()).into());
             }
-            let study = Study::new(sc).map_err(|e| match e {
-                InputError::Field {
-                    field,
-                    value,
-                    allowed,
-                } if field == "integrator.dt" && dt.is_some() => AppError::Input(InputError::Field {
-                    field: "--dt".into(),
-                    value,
-                    allowed,
-                }),
-                e => AppError::Input(e),
+            // A bad value given as --dt is reported under that name.
+            let study = Study::new(sc).map_err(|e| {
+                if dt.is_some() {
+                    e.renamed("integrator.dt", "--dt")
+                } else {
+                    e
+                }
             })?;
             let start = Instant::now();
             eprintln!(

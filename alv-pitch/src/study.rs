@@ -186,7 +186,7 @@ impl Study {
                 alpha: if v > 0.0 { x[idx::VZ] / v } else { 0.0 },
                 speed: v,
                 sigma: sys.autopilot.sigma(),
-                rate_limited: ((delta_c - x[idx::DELTA]) / sys.servo.tau).abs() > sys.servo.rate_limit,
+                rate_limited: sys.servo.is_rate_limited(x[idx::DELTA], delta_c),
             };
             let finite = x.iter().all(|v| v.is_finite()) && delta_c.is_finite();
             if !finite || acc.lost(&obs) {
@@ -216,11 +216,8 @@ impl Study {
                     row[..15].copy_from_slice(&vals);
                     let mut w = 15;
                     if let Some(d) = sys.autopilot.design() {
-                        let c = &d.current;
-                        let (a1, a3) = (c.w.d, c.w.c[0]);
-                        let b2 = c.w.den[1];
-                        let a2 = c.w.c[1] + a1 * b2;
-                        row[15..20].copy_from_slice(&[a1, a2, a3, b2, c.free[0]]);
+                        let [a1, a2, a3, b2] = crate::autopilot::w_indices(&d.current.w);
+                        row[15..20].copy_from_slice(&[a1, a2, a3, b2, d.current.free[0]]);
                         w = 20;
                     }
                     tr.push(&row[..w]);

@@ -36,6 +36,12 @@ impl FirstOrderActuator {
         }
     }
 
+    /// Whether the rate limit is active for position `delta` and command `command`.
+    #[inline]
+    pub fn is_rate_limited(&self, delta: f64, command: f64) -> bool {
+        ((command - delta) / self.tau).abs() > self.rate_limit
+    }
+
     /// `d delta / dt` for position `delta` and command `command`.
     #[inline]
     pub fn rate(&self, delta: f64, command: f64) -> f64 {
