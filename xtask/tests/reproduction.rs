@@ -63,3 +63,45 @@ fn significant_digits() {
     assert_eq!(sig(4056.4, 4), "4056");
     assert_eq!(sig(0.0, 4), "0");
 }
+
+#[test]
+fn reproduce_figures_writes_every_file_and_reproduces_the_committed_ones() {
+    let out = std::env::temp_dir().join(format!("xtask-repro-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce-figures", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let mut names: Vec<String> = ["metrics.md", "metrics.json"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for f in [
+        "fig1_coefficients",
+        "fig2_pitch_program",
+        "fig3_disturbances",
+        "fig4_csm",
+        "fig5_dsm",
+        "fig6_w_indices",
+    ] {
+        names.push(format!("{f}.svg"));
+        names.push(format!("{f}.png"));
+    }
+    for n in &names {
+        let fresh = std::fs::read(out.join(n)).unwrap_or_else(|_| panic!("{n} not written"));
+        let committed = std::fs::read(root().join("figures").join(n)).unwrap();
+        assert!(
+            fresh == committed,
+            "figures/{n} is not what the code draws: run cargo xtask reproduce-figures"
+        );
+    }
+    // Bad arguments are bad input.
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce-figures", "--bogus"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    std::fs::remove_dir_all(&out).ok();
+}
