@@ -4,14 +4,20 @@
 //! accommodation for an aerospace launch vehicle autopilot using dynamic
 //! sliding manifolds", built on the vsc framework: the scenario
 //! ([`scenario`]), the conventional and dynamic sliding-manifold autopilots
-//! ([`autopilot`]), the closed loop and its metrics ([`study`]), and the
-//! outputs of the command-line tool ([`output`]).
+//! composed from the framework's design models, manifolds and reaching laws
+//! ([`autopilot`]), the framework's closed loop flown against a truth plant
+//! with servo and gyro, and its metrics ([`study`]), the comparison cases of
+//! the reproduction ([`cases`]), one on-line design inspected ([`design`]),
+//! Monte Carlo campaigns ([`campaign`], [`dispersion`]) and the outputs of
+//! the command-line tool ([`output`], [`plot`]).
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod autopilot;
 pub mod campaign;
+pub mod cases;
+pub mod design;
 pub mod dispersion;
 pub mod error;
 pub mod output;
@@ -21,4 +27,4 @@ pub mod study;
 
 pub use error::InputError;
 pub use scenario::Scenario;
-pub use study::{Law, Metrics, Run, Study};
+pub use study::{Flight, Law, Metrics, Run, Study};

@@ -7,15 +7,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use alv_pitch::autopilot::{closed_loop, w_indices, DsmDesigner};
 use alv_pitch::campaign::{self, parse_shard, set_param, Campaign, CampaignError};
+use alv_pitch::design::{design_at, DesignReportError};
 use alv_pitch::output::{coefficients_csv, recorder_csv, write_atomic};
 use alv_pitch::plot;
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::{InputError, Law, Scenario, Study};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde_json::json;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -185,40 +184,25 @@ fn finite_arg(name: &str, v: f64, ok: bool, allowed: &str) -> Result<(), AppErro
     }
 }
 
-fn design_json(study: &Study, at: f64) -> Result<serde_json::Value, AppError> {
-    let mut designer = DsmDesigner::new(&study.scenario.dsm)?;
-    let nominal = &study.nominal;
-    let c = nominal.coefficients(at);
-    // Held: the last good design on the grid before `at`.
-    let (design, held, used) = match designer.design(at, &c) {
-        Ok(d) => (d, false, c),
-        Err(_) => {
-            let found = nominal
-                .points()
-                .iter()
-                .rev()
-                .filter(|p| p.t <= at)
-                .find_map(|p| designer.design(p.t, &p.coeffs).ok().map(|d| (d, p.coeffs)));
-            let (d, cc) =
-                found.ok_or_else(|| AppError::Other(format!("no good design at or before t = {at}")))?;
-            (d, true, cc)
+impl From<DesignReportError> for AppError {
+    fn from(e: DesignReportError) -> Self {
+        match e {
+            DesignReportError::Input(i) => AppError::Input(i),
+            DesignReportError::Other(o) => AppError::Other(o),
         }
-    };
-    let plant = designer.plant(&used);
-    let poles = closed_loop(&plant, &design)
-        .roots()
-        .map_err(|e| AppError::Other(e.to_string()))?;
-    let [a1, a2, a3, b2] = w_indices(&design.w);
-    Ok(json!({
-        "t": at,
-        "wn": study.scenario.dsm.wn,
-        "plant": {"Zv": c.zv, "Zq": c.zq, "Ztheta": c.ztheta, "Zdelta": c.zdelta, "Mvz": c.mvz, "Mq": c.mq, "Mdelta": c.mdelta},
-        "w": {"a1": a1, "a2": a2, "a3": a3, "b2": b2},
-        "p": design.free[0],
-        "cond": design.cond,
-        "poles": poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
-        "held": held,
-    }))
+    }
+}
+
+/// `d` in ms with three significant digits.
+fn ms(d: std::time::Duration) -> String {
+    let v = d.as_secs_f64() * 1e3;
+    if v >= 100.0 {
+        format!("{v:.0}")
+    } else if v >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
 }
 
 impl From<CampaignError> for AppError {
@@ -393,7 +377,7 @@ fn run(cli: Cli) -> Result<(), AppError> {
             })?;
             let h = study.scenario.program.horizon;
             finite_arg("--at", at, (0.0..=h).contains(&at), "a time in [0, horizon] s")?;
-            println!("{}", design_json(&study, at)?);
+            println!("{}", design_at(&study, at)?);
             Ok(())
         }
         Cmd::Simulate {
@@ -429,6 +413,7 @@ fn run(cli: Cli) -> Result<(), AppError> {
                 return Err(InputError::Other("--every = 0: must be at least 1".into()).into());
             }
             // A bad value given as --dt is reported under that name.
+            let start = Instant::now();
             let study = Study::new(sc).map_err(|e| {
                 if dt.is_some() {
                     e.renamed("integrator.dt", "--dt")
@@ -436,14 +421,20 @@ fn run(cli: Cli) -> Result<(), AppError> {
                     e
                 }
             })?;
-            let start = Instant::now();
+            let nominal_time = start.elapsed();
+            let every = if out.is_some() { every } else { 0 };
+            let mut flight = study.prepare(law, None)?;
+            let setup_time = start.elapsed();
+            let run = flight.fly(&study, every);
             eprintln!(
-                "alv-pitch: simulating {} over {} s ...",
+                "alv-pitch: {} over {} s: set-up {} ms (nominal flight {} ms), flight {} ms ({} steps)",
                 law.name(),
-                study.scenario.program.horizon
+                study.scenario.program.horizon,
+                ms(setup_time),
+                ms(nominal_time),
+                ms(run.flight_time),
+                run.metrics.steps
             );
-            let run = study.simulate(law, if out.is_some() { every } else { 0 })?;
-            eprintln!("alv-pitch: done in {:.2} s", start.elapsed().as_secs_f64());
             if let Some(t) = run.metrics.lost_at {
                 eprintln!(
                     "warning: {} lost control at t = {t} s (completed: false)",

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 use vsc_plants::launch::{PitchProgram, Vehicle};
+use vsc_plants::signal::{Pulse, Signal};
 
 use crate::error::InputError;
 
@@ -64,39 +65,64 @@ impl Default for Disturbances {
 }
 
 impl Disturbances {
-    /// `(f11, f12)` at `t`.
-    #[inline]
-    pub fn at(&self, t: f64) -> (f64, f64) {
-        use std::f64::consts::PI;
-        let mut f11 = 0.0;
-        if t >= self.f11_step_start && t < self.f11_step_end {
-            f11 += self.f11_step;
-        }
-        let g0 = self.f11_gust_start;
-        if t >= g0 && t < g0 + self.f11_gust_duration {
-            f11 += self.f11_gust * 0.5 * (1.0 - (2.0 * PI * (t - g0) / self.f11_gust_duration).cos());
-        }
-        let mut f12 = 0.0;
-        if t >= self.f12_step_start && t < self.f12_step_end {
-            f12 += self.f12_step;
-        }
-        if t >= self.f12_sine_start && t < self.f12_sine_end {
-            f12 += self.f12_sine * (2.0 * PI * (t - self.f12_sine_start) / self.f12_sine_period).sin();
-        }
-        (f11, f12)
+    /// `(f11, f12)` as the framework's signals: `f11` a step and a `1 - cos`
+    /// gust, `f12` a step and a windowed sine.
+    pub fn signals(&self) -> (Signal, Signal) {
+        let pair = |a: Pulse, b: Pulse| {
+            let mut s = Signal::pulse(a);
+            // Two pulses always fit in a signal.
+            if let Some(both) = Signal::sum(&[a, b]) {
+                s = both;
+            }
+            s
+        };
+        (
+            pair(
+                Pulse::Step {
+                    value: self.f11_step,
+                    start: self.f11_step_start,
+                    end: self.f11_step_end,
+                },
+                Pulse::Gust {
+                    peak: self.f11_gust,
+                    start: self.f11_gust_start,
+                    duration: self.f11_gust_duration,
+                },
+            ),
+            pair(
+                Pulse::Step {
+                    value: self.f12_step,
+                    start: self.f12_step_start,
+                    end: self.f12_step_end,
+                },
+                Pulse::Sine {
+                    amplitude: self.f12_sine,
+                    start: self.f12_sine_start,
+                    period: self.f12_sine_period,
+                    end: self.f12_sine_end,
+                },
+            ),
+        )
     }
 
-    /// Times at which a disturbance switches (for step placement checks).
-    pub fn switch_times(&self) -> [f64; 7] {
-        [
-            self.f11_step_start,
-            self.f11_step_end,
-            self.f11_gust_start,
-            self.f12_step_start,
-            self.f12_step_end,
-            self.f12_sine_start,
-            self.f12_sine_end,
-        ]
+    /// `(f11, f12)` at `t`.
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        let (a, b) = self.signals();
+        (a.at(t), b.at(t))
+    }
+
+    /// Times at which a disturbance starts or ends, in increasing order.
+    pub fn switch_times(&self) -> Vec<f64> {
+        let (a, b) = self.signals();
+        let mut v: Vec<f64> = a
+            .pulses()
+            .iter()
+            .chain(b.pulses())
+            .flat_map(|p| p.switch_times())
+            .flatten()
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v
     }
 }
 
@@ -138,15 +164,16 @@ impl Default for Gyro {
     }
 }
 
-/// The fixed-step integrator.
+/// The step of the fixed-step integrator (the `[integrator]` table; the
+/// method is RK4, [`vsc_core::sim::Rk4`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Integrator {
+pub struct IntegratorStep {
     /// Step `h` of RK4 and of the zero-order-hold control, s.
     pub dt: f64,
 }
 
-impl Default for Integrator {
+impl Default for IntegratorStep {
     fn default() -> Self {
         Self { dt: 1e-3 }
     }
@@ -265,7 +292,7 @@ pub struct Scenario {
     /// The rate gyro.
     pub gyro: Gyro,
     /// The integrator.
-    pub integrator: Integrator,
+    pub integrator: IntegratorStep,
     /// The CSM autopilot.
     pub csm: Csm,
     /// The DSM autopilot.

@@ -1,29 +1,29 @@
 //! The closed loop of the study, its runs and their metrics.
 //!
-//! The truth model (spec section 5) is integrated with RK4 at step `h`, the
-//! autopilot's command held over each step:
-//!
-//! ```text
-//!     v_z'   = Z_v v_z + Z_q q + Z_theta theta + Z_delta delta + c + f11
-//!     q'     = M_vz v_z + M_q q + M_delta delta + f12
-//!     theta' = q
-//!     delta' = clamp((delta_c - delta)/tau_s, -r_max, r_max)          (servo, eq. 16)
-//!     q_m''  = wg^2 (q - q_m) - 2 zeta wg q_m'                         (gyro, eq. 17)
-//!     z'     = compensator states (DSM only)
-//! ```
-//!
-//! with the coefficients interpolated at every RK4 stage.
+//! A flight is the framework's [`FeedbackLoop`]: the truth [`PitchPlane`]
+//! (spec section 5, the coefficients of a possibly dispersed flight and the
+//! unmatched disturbances), the servo ([`FirstOrderActuator`], eq. 16, with
+//! its rate limit), the rate gyro on `q` ([`Gyro`], eq. 17) and one of the
+//! autopilots of [`crate::autopilot`], which design on the nominal flight.
+//! [`vsc_core::sim::simulate`] flies it with RK4 at step `h`, the command held
+//! over each step; the state is `[v_z, q, theta, delta, q_m, q_m', z]`. An
+//! observer takes the metrics (spec section 8) and, if asked, a trace, and
+//! stops a run that loses control.
 
-use nalgebra::SVector;
+use std::time::{Duration, Instant};
+
 use serde::Serialize;
-use vsc_core::sim::{zoh_step, ClosedLoop, Recorder, Rk4};
+use vsc_core::feedback::{FeedbackLoop, LoopSample};
+use vsc_core::nalgebra::SVector;
+use vsc_core::sim::{simulate, ClosedLoop, Flow, Recorder, Rk4, Span};
+use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
-use vsc_plants::launch::Nominal;
-use vsc_plants::sensor::SecondOrderSensor;
+use vsc_plants::launch::{Nominal, PitchPlane, PitchSample};
+use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
-use crate::autopilot::{idx, Autopilot, CsmAutopilot, DsmAutopilot, Sample, NX};
+use crate::autopilot::{self, CsmController, DsmController, Gyro, PitchLaw, RateDsmController};
 use crate::error::InputError;
-use crate::scenario::{Disturbances, Scenario};
+use crate::scenario::{Disturbances, DsmReading, Loss, Scenario, Servo};
 
 /// Which autopilot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -54,6 +54,31 @@ pub struct Study {
     pub nominal: Nominal,
 }
 
+/// A truth model: its own flight and coefficients, servo and disturbances.
+#[derive(Clone, Debug)]
+pub struct Truth {
+    /// The truth vehicle's flight and coefficients.
+    pub nominal: Nominal,
+    /// The truth servo.
+    pub servo: Servo,
+    /// The truth disturbances.
+    pub disturbances: Disturbances,
+}
+
+/// The closed loop of the study with autopilot `C`.
+pub type PitchLoop<'a, C> = FeedbackLoop<PitchPlane<'a>, FirstOrderActuator, Gyro, C>;
+
+/// A flight ready to fly: the loop of one law, built against one truth.
+#[derive(Clone, Debug)]
+pub enum Flight<'a> {
+    /// The CSM autopilot.
+    Csm(PitchLoop<'a, CsmController<'a>>),
+    /// The DSM autopilot.
+    Dsm(PitchLoop<'a, DsmController<'a>>),
+    /// The DSM of the rejected rate reading.
+    RateDsm(PitchLoop<'a, RateDsmController<'a>>),
+}
+
 impl Study {
     /// Validates the scenario and computes the nominal flight.
     ///
@@ -67,46 +92,16 @@ impl Study {
     }
 
     /// The CSM autopilot of the scenario.
-    pub fn csm(&self) -> CsmAutopilot {
-        CsmAutopilot::new(&self.scenario.csm)
+    pub fn csm(&self) -> CsmController<'_> {
+        autopilot::csm(&self.scenario.csm, &self.nominal)
     }
 
-    /// The DSM autopilot of the scenario.
+    /// The DSM autopilot of the scenario (attitude reading).
     ///
     /// # Errors
     /// [`InputError`] when no good design exists.
-    pub fn dsm(&self) -> Result<DsmAutopilot, InputError> {
-        DsmAutopilot::new(&self.scenario.dsm, self.scenario.servo.tau, &self.nominal)
-    }
-
-    /// The closed loop with autopilot `ap` on the nominal truth.
-    pub fn closed_loop<A: Autopilot>(&self, ap: A) -> AlvLoop<'_, A> {
-        self.closed_loop_against(ap, None)
-    }
-
-    /// The closed loop with autopilot `ap` on `truth` (the nominal when `None`).
-    /// The autopilot always reads the nominal coefficients and command.
-    pub fn closed_loop_against<'a, A: Autopilot>(
-        &'a self,
-        ap: A,
-        truth: Option<&'a Truth>,
-    ) -> AlvLoop<'a, A> {
-        let s = &self.scenario;
-        let (nominal, servo, disturbances) = match truth {
-            Some(t) => (&t.nominal, t.servo, t.disturbances),
-            None => (&self.nominal, s.servo, s.disturbances),
-        };
-        AlvLoop {
-            truth: nominal,
-            reference: &self.nominal,
-            disturbances,
-            servo: FirstOrderActuator::new(servo.tau, servo.rate_limit_deg_s.to_radians()),
-            gyro: SecondOrderSensor {
-                wn: s.gyro.wn,
-                zeta: s.gyro.zeta,
-            },
-            autopilot: ap,
-        }
+    pub fn dsm(&self) -> Result<DsmController<'_>, InputError> {
+        autopilot::dsm(&self.scenario.dsm, self.scenario.servo.tau, &self.nominal)
     }
 
     /// The truth model of a (dispersed) scenario, against which this
@@ -125,119 +120,185 @@ impl Study {
         })
     }
 
+    /// The loop of autopilot `controller` against `truth` (the nominal when
+    /// `None`).
+    pub fn closed_loop<'a, C>(&'a self, controller: C, truth: Option<&'a Truth>) -> PitchLoop<'a, C>
+    where
+        C: vsc_core::controller::Controller,
+    {
+        let s = &self.scenario;
+        let (flight, servo, disturbances) = match truth {
+            Some(t) => (&t.nominal, t.servo, t.disturbances),
+            None => (&self.nominal, s.servo, s.disturbances),
+        };
+        let (f11, f12) = disturbances.signals();
+        let plant = PitchPlane { flight, f11, f12 };
+        let gyro = SecondOrderSensor {
+            wn: s.gyro.wn,
+            zeta: s.gyro.zeta,
+        };
+        FeedbackLoop::new(plant, controller)
+            .with_actuator(FirstOrderActuator::new(
+                servo.tau,
+                servo.rate_limit_deg_s.to_radians(),
+            ))
+            .with_sensor(ChannelSensor::new(gyro))
+    }
+
+    /// The flight of `law` against `truth` (the nominal when `None`), ready
+    /// to fly: everything that allocates is done here.
+    ///
+    /// # Errors
+    /// [`InputError`] when the DSM has no good design.
+    pub fn prepare<'a>(&'a self, law: Law, truth: Option<&'a Truth>) -> Result<Flight<'a>, InputError> {
+        let s = &self.scenario;
+        Ok(match (law, s.dsm.reading) {
+            (Law::Csm, _) => Flight::Csm(self.closed_loop(self.csm(), truth)),
+            (Law::Dsm, DsmReading::Attitude) => Flight::Dsm(self.closed_loop(self.dsm()?, truth)),
+            (Law::Dsm, DsmReading::RateAllPoles) => Flight::RateDsm(
+                self.closed_loop(autopilot::rate_dsm(&s.dsm, s.servo.tau, &self.nominal)?, truth),
+            ),
+        })
+    }
+
+    /// Runs one law over the horizon against the nominal truth, recording
+    /// every `every`-th step (`0` records nothing).
+    ///
+    /// # Errors
+    /// [`InputError`] when the DSM has no good design.
+    pub fn simulate(&self, law: Law, every: usize) -> Result<Run, InputError> {
+        Ok(self.prepare(law, None)?.fly(self, every))
+    }
+
     /// Runs one law against a truth model.
     ///
     /// # Errors
     /// [`InputError`] when the DSM has no good design.
     pub fn simulate_against(&self, law: Law, every: usize, truth: &Truth) -> Result<Run, InputError> {
-        Ok(match law {
-            Law::Csm => self.run_against(law, self.csm(), every, Some(truth)),
-            Law::Dsm => self.run_against(law, self.dsm()?, every, Some(truth)),
-        })
+        Ok(self.prepare(law, Some(truth))?.fly(self, every))
     }
 
-    /// The initial state: at rest on the pad, `theta = theta0`.
-    pub fn initial_state(&self) -> SVector<f64, NX> {
-        let mut x = SVector::<f64, NX>::zeros();
-        x[idx::THETA] = self.scenario.program.theta0_deg.to_radians();
-        x
-    }
-
-    /// Runs one law over the horizon, recording every `every`-th step
-    /// (`0` records nothing).
-    ///
-    /// # Errors
-    /// [`InputError`] when the DSM has no good design.
-    pub fn simulate(&self, law: Law, every: usize) -> Result<Run, InputError> {
-        Ok(match law {
-            Law::Csm => self.run(law, self.csm(), every),
-            Law::Dsm => self.run(law, self.dsm()?, every),
-        })
-    }
-
-    /// Runs a given autopilot on the nominal truth.
-    pub fn run<A: Autopilot>(&self, law: Law, ap: A, every: usize) -> Run {
-        self.run_against(law, ap, every, None)
-    }
-
-    /// Runs a given autopilot against `truth` (the nominal when `None`).
-    pub fn run_against<A: Autopilot>(&self, law: Law, ap: A, every: usize, truth: Option<&Truth>) -> Run {
+    /// The time grid of a flight: `0` to the horizon at the integrator step.
+    pub fn span(&self) -> Span {
         let h = self.scenario.integrator.dt;
-        let n = (self.scenario.program.horizon / h).round() as usize;
-        let mut sys = self.closed_loop_against(ap, truth);
-        let mut x = self.initial_state();
-        let mut acc = Accumulator::new(&self.scenario, sys.autopilot.boundary_layer());
-        let mut trace = (every > 0).then(|| Recorder::new(trace_columns(law), n / every + 2));
-        let mut lost_at = None;
-        let mut row = [0.0; 20];
-        let mut s0 = sys.stage(0.0);
-        for k in 0..=n {
-            let t = s0.t;
-            let (model, cmd) = (s0.model, s0.cmd);
-            let delta_c = sys.control_with(t, &x, h, &model, &cmd);
-            let (f11, f12) = s0.f;
-            let v = s0.coeffs.zq;
-            let obs = Observation {
-                t,
-                theta_e: cmd.theta - x[idx::THETA],
-                q_e: cmd.q - x[idx::QM],
-                delta: x[idx::DELTA],
-                delta_c,
-                alpha: if v > 0.0 { x[idx::VZ] / v } else { 0.0 },
-                speed: v,
-                sigma: sys.autopilot.sigma(),
-                rate_limited: sys.servo.is_rate_limited(x[idx::DELTA], delta_c),
-            };
-            let finite = x.iter().all(|v| v.is_finite()) && delta_c.is_finite();
-            if !finite || acc.lost(&obs) {
-                lost_at = Some(t);
-                break;
-            }
-            acc.add(&obs, h);
-            if let Some(tr) = trace.as_mut() {
-                if k % every == 0 {
-                    let vals = [
-                        t,
-                        cmd.theta,
-                        x[idx::THETA],
-                        cmd.q,
-                        x[idx::Q],
-                        x[idx::QM],
-                        x[idx::VZ],
-                        obs.alpha,
-                        obs.delta,
-                        delta_c,
-                        obs.theta_e,
-                        obs.q_e,
-                        obs.sigma,
-                        f11,
-                        f12,
-                    ];
-                    row[..15].copy_from_slice(&vals);
-                    let mut w = 15;
-                    if let Some(d) = sys.autopilot.design() {
-                        let [a1, a2, a3, b2] = crate::autopilot::w_indices(&d.current.w);
-                        row[15..20].copy_from_slice(&[a1, a2, a3, b2, d.current.free[0]]);
-                        w = 20;
-                    }
-                    tr.push(&row[..w]);
-                }
-            }
-            if k == n {
-                break;
-            }
-            // The held command is the one just computed; the integrator
-            // step does not call the autopilot again.
-            let s1 = sys.stage((k + 1) as f64 * h);
-            x = sys.rk4_staged(&s0, &s1, &x, delta_c);
-            s0 = s1;
-        }
-        let held = sys.autopilot.design().map_or(0, |d| d.held_steps);
-        Run {
-            metrics: acc.finish(law, lost_at, held),
-            trace,
+        Span {
+            t0: 0.0,
+            h,
+            steps: (self.scenario.program.horizon / h).round() as usize,
         }
     }
+}
+
+impl Flight<'_> {
+    /// The law flown.
+    pub fn law(&self) -> Law {
+        match self {
+            Flight::Csm(_) => Law::Csm,
+            Flight::Dsm(_) | Flight::RateDsm(_) => Law::Dsm,
+        }
+    }
+
+    /// Flies the flight over the study's span from rest on the pad,
+    /// recording every `every`-th step (`0` records nothing).
+    pub fn fly(&mut self, study: &Study, every: usize) -> Run {
+        let law = self.law();
+        let span = study.span();
+        let (s, theta0) = (&study.scenario, study.scenario.program.theta0_deg.to_radians());
+        let mut trace = (every > 0).then(|| Recorder::new(trace_columns(law), span.steps / every + 2));
+        let start = Instant::now();
+        let metrics = match self {
+            Flight::Csm(l) => fly(l, &span, theta0, law, &s.loss, every, trace.as_mut()),
+            Flight::Dsm(l) => fly(l, &span, theta0, law, &s.loss, every, trace.as_mut()),
+            Flight::RateDsm(l) => fly(l, &span, theta0, law, &s.loss, every, trace.as_mut()),
+        };
+        Run {
+            metrics,
+            trace,
+            flight_time: start.elapsed(),
+        }
+    }
+}
+
+/// Flies `sys` over `span` from rest on the pad at attitude `theta0` (rad),
+/// taking the metrics and, when given, a trace of every `every`-th step; a
+/// loss of control (a non-finite state or command, or `loss` exceeded) ends
+/// the run there. Allocates nothing unless it records.
+pub fn fly<'a, C>(
+    sys: &mut PitchLoop<'a, C>,
+    span: &Span,
+    theta0: f64,
+    law: Law,
+    loss: &Loss,
+    every: usize,
+    mut trace: Option<&mut Recorder>,
+) -> Metrics
+where
+    C: PitchLaw,
+    PitchLoop<'a, C>: ClosedLoop<Control = SVector<f64, 1>, Sample = LoopSample<PitchSample, C::Sample>>,
+{
+    let mut x0 = <PitchLoop<'a, C> as ClosedLoop>::State::zeros();
+    x0.as_mut_slice()[2] = theta0;
+    let mut acc = Accumulator::new(loss, sys.controller.boundary_layer());
+    let mut lost_at = None;
+    let mut row = [0.0; 20];
+    simulate(sys, &Rk4, x0, span, |st| {
+        let p = st.system.parts(st.x.as_slice());
+        let cmd = C::command(&st.sample.controller);
+        let pl = &st.sample.plant;
+        let delta_c = st.u[0];
+        let (vz, q, theta) = (p.plant[0], p.plant[1], p.plant[2]);
+        let (delta, q_m) = (p.actuator[0], p.sensor[0]);
+        let v = pl.coeffs.zq;
+        let obs = Observation {
+            t: st.t,
+            theta_e: cmd.theta - theta,
+            q_e: cmd.q - q_m,
+            delta,
+            delta_c,
+            alpha: if v > 0.0 { vz / v } else { 0.0 },
+            speed: v,
+            sigma: st.system.controller.sigma(),
+            rate_limited: st.system.actuator.is_rate_limited(delta, delta_c),
+        };
+        let finite = st.x.as_slice().iter().all(|v| v.is_finite()) && delta_c.is_finite();
+        if !finite || acc.lost(&obs) {
+            lost_at = Some(st.t);
+            return Flow::Stop;
+        }
+        acc.add(&obs, span.h);
+        if let Some(tr) = trace.as_deref_mut() {
+            if st.k % every == 0 {
+                let vals = [
+                    st.t,
+                    cmd.theta,
+                    theta,
+                    cmd.q,
+                    q,
+                    q_m,
+                    vz,
+                    obs.alpha,
+                    delta,
+                    delta_c,
+                    obs.theta_e,
+                    obs.q_e,
+                    obs.sigma,
+                    pl.f11,
+                    pl.f12,
+                ];
+                row[..15].copy_from_slice(&vals);
+                let mut w = 15;
+                if let Some(d) = st.system.controller.design() {
+                    let [a1, a2, a3, b2] = d.current.w.indices();
+                    row[15..20].copy_from_slice(&[a1, a2, a3, b2, d.current.free[0]]);
+                    w = 20;
+                }
+                tr.push(&row[..w]);
+            }
+        }
+        Flow::Continue
+    });
+    let held = sys.controller.design().map_or(0, |d| d.held_steps);
+    acc.finish(law, lost_at, held, sys.held_steps())
 }
 
 /// The names of the trace columns of a law.
@@ -250,144 +311,6 @@ pub fn trace_columns(law: Law) -> Vec<&'static str> {
         v.extend(["a1", "a2", "a3", "b2", "p"]);
     }
     v
-}
-
-/// A truth model: its own flight and coefficients, servo and disturbances.
-#[derive(Clone, Debug)]
-pub struct Truth {
-    /// The truth vehicle's flight and coefficients.
-    pub nominal: Nominal,
-    /// The truth servo.
-    pub servo: crate::scenario::Servo,
-    /// The truth disturbances.
-    pub disturbances: Disturbances,
-}
-
-/// The ALV pitch loop with an autopilot.
-#[derive(Clone, Debug)]
-pub struct AlvLoop<'a, A> {
-    /// The truth flight, whose coefficients drive the plant.
-    pub truth: &'a Nominal,
-    /// The nominal flight, whose coefficients and command the autopilot reads.
-    pub reference: &'a Nominal,
-    /// The disturbances.
-    pub disturbances: Disturbances,
-    /// The servo.
-    pub servo: FirstOrderActuator,
-    /// The gyro.
-    pub gyro: SecondOrderSensor,
-    /// The autopilot.
-    pub autopilot: A,
-}
-
-/// Everything the loop reads from the schedule at one instant.
-#[derive(Clone, Copy, Debug)]
-pub struct Stage {
-    /// Time, s.
-    pub t: f64,
-    /// Truth coefficients (the plant's).
-    pub coeffs: vsc_plants::launch::PitchCoefficients,
-    /// Nominal coefficients (the autopilot's).
-    pub model: vsc_plants::launch::PitchCoefficients,
-    /// Command.
-    pub cmd: vsc_plants::launch::Command,
-    /// `(f11, f12)`.
-    pub f: (f64, f64),
-}
-
-impl<A: Autopilot> AlvLoop<'_, A> {
-    /// The schedule at `t`.
-    #[inline]
-    pub fn stage(&self, t: f64) -> Stage {
-        let (model, cmd) = self.reference.sample(t);
-        let coeffs = if std::ptr::eq(self.truth, self.reference) {
-            model
-        } else {
-            self.truth.coefficients(t)
-        };
-        Stage {
-            t,
-            coeffs,
-            model,
-            cmd,
-            f: self.disturbances.at(t),
-        }
-    }
-
-    /// The closed-loop derivative with the schedule already evaluated.
-    #[inline]
-    pub fn derivative_at(&self, st: &Stage, x: &SVector<f64, NX>, delta_c: f64) -> SVector<f64, NX> {
-        let c = &st.coeffs;
-        let (f11, f12) = st.f;
-        let (vz, q, th, de) = (x[idx::VZ], x[idx::Q], x[idx::THETA], x[idx::DELTA]);
-        let g = self.gyro.derivative(x[idx::QM], x[idx::QMD], q);
-        let z = self.autopilot.z_rate(x, &st.cmd);
-        SVector::<f64, NX>::from([
-            c.zv * vz + c.zq * q + c.ztheta * th + c.zdelta * de + c.c + f11,
-            c.mvz * vz + c.mq * q + c.mdelta * de + f12,
-            q,
-            self.servo.rate(de, delta_c),
-            g[0],
-            g[1],
-            z[0],
-            z[1],
-        ])
-    }
-
-    /// One RK4 step with `delta_c` held, from the schedule at the start
-    /// (`s0`) and the end (`s1`) of the step; the midpoint is evaluated
-    /// once for both middle stages. The caller carries `s1` into the next
-    /// step as its `s0`.
-    #[inline]
-    pub fn rk4_staged(&self, s0: &Stage, s1: &Stage, x: &SVector<f64, NX>, delta_c: f64) -> SVector<f64, NX> {
-        let h = s1.t - s0.t;
-        let h2 = 0.5 * h;
-        let sm = self.stage(s0.t + h2);
-        let k1 = self.derivative_at(s0, x, delta_c);
-        let k2 = self.derivative_at(&sm, &(x + k1 * h2), delta_c);
-        let k3 = self.derivative_at(&sm, &(x + k2 * h2), delta_c);
-        let k4 = self.derivative_at(s1, &(x + k3 * h), delta_c);
-        x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
-    }
-
-    /// The command at `t` for already interpolated coefficients and command.
-    #[inline]
-    pub fn control_with(
-        &mut self,
-        t: f64,
-        x: &SVector<f64, NX>,
-        h: f64,
-        coeffs: &vsc_plants::launch::PitchCoefficients,
-        cmd: &vsc_plants::launch::Command,
-    ) -> f64 {
-        self.autopilot.command(&Sample { t, x, coeffs, cmd, h })
-    }
-}
-
-impl<A: Autopilot> ClosedLoop<NX> for AlvLoop<'_, A> {
-    type Control = f64;
-
-    #[inline]
-    fn control(&mut self, t: f64, x: &SVector<f64, NX>, h: f64) -> f64 {
-        let (model, cmd) = self.reference.sample(t);
-        self.control_with(t, x, h, &model, &cmd)
-    }
-
-    #[inline]
-    fn derivative(&self, t: f64, x: &SVector<f64, NX>, delta_c: &f64) -> SVector<f64, NX> {
-        self.derivative_at(&self.stage(t), x, *delta_c)
-    }
-}
-
-/// One zero-order-hold step through the generic loop interface (for
-/// benchmarks and users who drive the loop themselves).
-pub fn step<A: Autopilot>(
-    sys: &mut AlvLoop<'_, A>,
-    t: f64,
-    x: &SVector<f64, NX>,
-    h: f64,
-) -> (SVector<f64, NX>, f64) {
-    zoh_step(sys, &Rk4, t, x, h)
 }
 
 /// What the metrics see of one step.
@@ -439,6 +362,9 @@ pub struct Metrics {
     pub sigma_sign_changes: u64,
     /// Steps at which the servo ran at its rate limit.
     pub rate_limited_steps: u64,
+    /// Control steps at which the loop held the last command because the
+    /// autopilot could not form one (a singular input gain).
+    pub held_commands: u64,
 }
 
 impl Metrics {
@@ -500,7 +426,7 @@ struct Accumulator {
 }
 
 impl Accumulator {
-    fn new(s: &Scenario, layer: f64) -> Self {
+    fn new(loss: &Loss, layer: f64) -> Self {
         Self {
             max_te: 0.0,
             sum_te2: 0.0,
@@ -515,9 +441,9 @@ impl Accumulator {
             sign_changes: 0,
             steps: 0,
             rate_limited: 0,
-            theta_e_max: s.loss.theta_e_max_deg.to_radians(),
-            alpha_max: s.loss.alpha_max_deg.to_radians(),
-            alpha_speed: s.loss.alpha_min_speed,
+            theta_e_max: loss.theta_e_max_deg.to_radians(),
+            alpha_max: loss.alpha_max_deg.to_radians(),
+            alpha_speed: loss.alpha_min_speed,
         }
     }
 
@@ -549,7 +475,7 @@ impl Accumulator {
         self.steps += 1;
     }
 
-    fn finish(&self, law: Law, lost_at: Option<f64>, held: u64) -> Metrics {
+    fn finish(&self, law: Law, lost_at: Option<f64>, held: u64, held_commands: u64) -> Metrics {
         let n = self.steps.max(1) as f64;
         Metrics {
             law: law.name(),
@@ -563,6 +489,7 @@ impl Accumulator {
             max_abs_alpha_deg: self.max_alpha.to_degrees(),
             tv_delta_c_deg: self.tv.to_degrees(),
             held_steps: held,
+            held_commands,
             steps: self.steps,
             sigma_sign_changes: self.sign_changes,
             rate_limited_steps: self.rate_limited,
@@ -577,4 +504,6 @@ pub struct Run {
     pub metrics: Metrics,
     /// Its trace, if recorded.
     pub trace: Option<Recorder>,
+    /// Wall time of the flight itself (not of its preparation).
+    pub flight_time: Duration,
 }

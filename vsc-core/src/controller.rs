@@ -1,31 +1,137 @@
-//! The sliding-mode controller that composes a manifold and a reaching law.
+//! Controllers: the contract the closed loop drives, and the sliding-mode
+//! controller that composes a design model, a manifold and reaching laws.
 //!
-//! With `sigma' = drift + G u` (see [`crate::manifold`]) and the reaching
-//! law `sigma' = r(sigma)` (see [`crate::reaching`]), the control is
+//! # The sliding-mode control (paper eq. 11, 13)
+//! With `sigma' = drift + G u` under the design model (see
+//! [`crate::manifold`]) and the reaching law `sigma_i' = r_i(sigma_i)` on
+//! every channel (see [`crate::reaching`]), the control is
 //!
 //! ```text
 //!     u = G^{-1} ( r(sigma) - drift ) = u_eq + u_disc
 //! ```
 //!
 //! `u_eq = -G^{-1} drift` is the equivalent control of the paper's eq. 11 and
-//! 13, `u_disc = G^{-1} r(sigma)` its discontinuous (or boundary-layer) part.
+//! 13, `u_disc = G^{-1} r(sigma)` its discontinuous (or boundary-layer)
+//! part. Without the equivalent control (the paper's eq. 25), `u = u_disc`.
+//! A singular `G` is a typed error, [`ControlError::SingularInputGain`],
+//! which the closed loop turns into holding its last command.
+//!
+//! # What the controller reads
+//! The controller designs on its own [`RegularForm`] model, which need not
+//! be the truth plant: [`Coordinates`] say how its regular-form state
+//! `(x1, x2)` is read from the loop's measurement `y` (the sensor's output)
+//! and the applied input (the actuator's output): [`Split`] reads
+//! `y = [x1; x2]`, [`Augmented`] reads `x1 = y` and `x2` = the applied input
+//! (the servo-augmented form of [`crate::plant::ServoAugmented`]).
 
-use nalgebra::{SMatrix, SVector};
+use core::marker::PhantomData;
+use nalgebra::{Const, DimNameAdd, SMatrix, SVector};
 
 use crate::manifold::SlidingManifold;
 use crate::plant::{RegularForm, RegularModel};
 use crate::reaching::ReachingLaw;
+use crate::state::{take, StateVector};
 
-/// A manifold and a reaching law, applied to every channel.
-#[derive(Clone, Debug)]
-pub struct SmcController<S, R> {
-    /// The sliding manifold.
-    pub manifold: S,
-    /// The reaching law.
-    pub law: R,
-    /// Whether the equivalent control is used (`false` gives the pure
-    /// switching law, as in the paper's eq. 25).
-    pub equivalent: bool,
+/// Why a controller gave no command at one step; the closed loop holds its
+/// last command and counts the step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ControlError {
+    /// The input gain `G = d sigma' / d u` is singular (or its inverse is
+    /// not finite).
+    #[error("the input gain G = d sigma'/du is singular")]
+    SingularInputGain,
+}
+
+/// A controller in a closed loop: reads the measurement `y`, the applied
+/// input and its own states `z` once per control step, and gives the command.
+pub trait Controller {
+    /// The measurement it reads (the sensor's output).
+    type Measurement: StateVector;
+    /// The applied input it reads (the actuator's output, as measured).
+    type Applied: StateVector;
+    /// The command it gives (the actuator's command).
+    type Command: StateVector;
+    /// Its own states `z` (compensators; `SVector<f64, 0>` for none).
+    type State: StateVector;
+    /// Time-dependent data at one instant (design model, reference).
+    type Sample: Copy;
+
+    /// The time-dependent data at `t` (s), taken once per stage time.
+    fn sample(&self, t: f64) -> Self::Sample;
+
+    /// The command at the start of a control step of length `h` (s). May
+    /// update memory (on-line designs, reaching-law states).
+    ///
+    /// # Errors
+    /// [`ControlError`] when no command can be formed; the loop holds.
+    fn control(
+        &mut self,
+        t: f64,
+        s: &Self::Sample,
+        y: &Self::Measurement,
+        applied: &Self::Applied,
+        z: &Self::State,
+        h: f64,
+    ) -> Result<Self::Command, ControlError>;
+
+    /// The rate of its states.
+    fn derivative(
+        &self,
+        s: &Self::Sample,
+        y: &Self::Measurement,
+        applied: &Self::Applied,
+        z: &Self::State,
+    ) -> Self::State;
+}
+
+/// How a controller reads its design model's regular-form state from the
+/// measurement `y` and the applied input.
+pub trait Coordinates<const N1: usize, const M: usize> {
+    /// The measurement read.
+    type Measurement: StateVector;
+    /// The applied input read.
+    type Applied: StateVector;
+    /// `(x1, x2)`.
+    fn regular(&self, y: &Self::Measurement, applied: &Self::Applied) -> (SVector<f64, N1>, SVector<f64, M>);
+}
+
+/// `y = [x1; x2]` (the applied input is not read).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Split;
+
+impl<const N1: usize, const M: usize, const N: usize> Coordinates<N1, M> for Split
+where
+    Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
+{
+    type Measurement = SVector<f64, N>;
+    type Applied = SVector<f64, M>;
+    #[inline(always)]
+    fn regular(
+        &self,
+        y: &SVector<f64, N>,
+        _applied: &SVector<f64, M>,
+    ) -> (SVector<f64, N1>, SVector<f64, M>) {
+        let s = StateVector::as_slice(y);
+        (take(s, 0), take(s, N1))
+    }
+}
+
+/// `x1 = y` and `x2` = the applied input: the servo-augmented regular form,
+/// whose matched states are the actuator positions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Augmented;
+
+impl<const N1: usize, const M: usize> Coordinates<N1, M> for Augmented {
+    type Measurement = SVector<f64, N1>;
+    type Applied = SVector<f64, M>;
+    #[inline(always)]
+    fn regular(
+        &self,
+        y: &SVector<f64, N1>,
+        applied: &SVector<f64, M>,
+    ) -> (SVector<f64, N1>, SVector<f64, M>) {
+        (*y, *applied)
+    }
 }
 
 /// The parts of one control evaluation.
@@ -41,155 +147,185 @@ pub struct ControlParts<const M: usize> {
 
 impl<const M: usize> ControlParts<M> {
     /// The total control `u_eq + u_disc`.
+    #[inline]
     pub fn u(&self) -> SVector<f64, M> {
         self.u_eq + self.u_disc
     }
 }
 
-impl<S, R> SmcController<S, R> {
-    /// A controller with the equivalent control on.
-    pub fn new(manifold: S, law: R) -> Self {
+/// The controller's data at one instant: its design model and its
+/// manifold's sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcSample<const N1: usize, const M: usize, S> {
+    /// The design model at this instant.
+    pub model: RegularModel<N1, M>,
+    /// The manifold's sample.
+    pub manifold: S,
+}
+
+/// A sliding-mode controller: a design model, a manifold, and one reaching
+/// law per channel, each with its own state (see the module docs).
+#[derive(Clone, Debug)]
+pub struct SmcController<D, K, S, R, const N1: usize, const M: usize> {
+    /// The design model the control is computed on.
+    pub model: D,
+    /// How the design model's state is read from the loop.
+    pub coordinates: K,
+    /// The sliding manifold.
+    pub manifold: S,
+    /// The reaching law of each channel.
+    pub laws: [R; M],
+    /// Whether the equivalent control is used (`false` gives the pure
+    /// switching law, as in the paper's eq. 25).
+    pub equivalent: bool,
+    /// The parts of the last control computed.
+    pub last: Option<ControlParts<M>>,
+    _n1: PhantomData<[(); N1]>,
+}
+
+impl<D, S, R, const N1: usize, const M: usize> SmcController<D, Split, S, R, N1, M>
+where
+    D: RegularForm<N1, M>,
+    S: SlidingManifold<N1, M>,
+    R: ReachingLaw + Clone,
+{
+    /// A controller with design model `model`, manifold `manifold` and a copy
+    /// of `law` on every channel; equivalent control on; the measurement
+    /// read as `[x1; x2]` (change it with [`SmcController::with_coordinates`]).
+    pub fn new(model: D, manifold: S, law: R) -> Self {
         Self {
+            model,
+            coordinates: Split,
             manifold,
-            law,
+            laws: core::array::from_fn(|_| law.clone()),
             equivalent: true,
+            last: None,
+            _n1: PhantomData,
+        }
+    }
+}
+
+impl<D, K, S, R, const N1: usize, const M: usize> SmcController<D, K, S, R, N1, M>
+where
+    D: RegularForm<N1, M>,
+    S: SlidingManifold<N1, M>,
+    R: ReachingLaw,
+{
+    /// The same controller reading its state through `coordinates`.
+    pub fn with_coordinates<K2: Coordinates<N1, M>>(
+        self,
+        coordinates: K2,
+    ) -> SmcController<D, K2, S, R, N1, M> {
+        SmcController {
+            model: self.model,
+            coordinates,
+            manifold: self.manifold,
+            laws: self.laws,
+            equivalent: self.equivalent,
+            last: self.last,
+            _n1: PhantomData,
         }
     }
 
-    /// Computes the control at one step; `h` is the control period (s).
-    /// Falls back to `u_eq = 0` if `G` is singular.
-    pub fn control<const N1: usize, const M: usize>(
+    /// The same controller without the equivalent control (`u = u_disc`).
+    pub fn without_equivalent(mut self) -> Self {
+        self.equivalent = false;
+        self
+    }
+
+    /// One control evaluation at time `t` for the regular-form state
+    /// `(x1, x2)` and compensator states `z`; `h` is the control period (s).
+    /// Runs the manifold's on-line update first, then advances every
+    /// reaching law's state by `h`.
+    ///
+    /// # Errors
+    /// [`ControlError::SingularInputGain`] when `G` cannot be inverted (the
+    /// reaching laws are advanced all the same).
+    #[inline]
+    pub fn evaluate(
         &mut self,
         t: f64,
+        s: &SmcSample<N1, M, S::Sample>,
         x1: &SVector<f64, N1>,
         x2: &SVector<f64, M>,
-        z: &[f64],
-        model: &RegularModel<N1, M>,
+        z: &S::State,
         h: f64,
-    ) -> ControlParts<M>
-    where
-        S: SlidingManifold<N1, M>,
-        R: ReachingLaw,
-    {
-        self.manifold.update(t, model);
-        let sigma = self.manifold.sigma(t, x1, x2, z);
-        let g = self.manifold.input_gain(t, model);
-        let ginv = g.try_inverse().unwrap_or_else(SMatrix::zeros);
-        let r = sigma.map(|s| self.law.rate(s));
-        for s in sigma.iter() {
-            self.law.update(*s, h);
+    ) -> Result<ControlParts<M>, ControlError> {
+        self.manifold.update(t, &s.model);
+        let sigma = self.manifold.sigma(&s.manifold, x1, x2, z);
+        let mut r = SVector::<f64, M>::zeros();
+        for (i, law) in self.laws.iter_mut().enumerate() {
+            r[i] = law.rate(sigma[i]);
+            law.update(sigma[i], h);
         }
+        let g = self.manifold.input_gain(&s.manifold, &s.model);
+        let ginv = invert(&g).ok_or(ControlError::SingularInputGain)?;
         let u_eq = if self.equivalent {
-            -(ginv * self.manifold.drift(t, x1, x2, z, model))
+            -(ginv * self.manifold.drift(&s.manifold, x1, x2, z, &s.model))
         } else {
             SVector::zeros()
         };
-        ControlParts {
+        Ok(ControlParts {
             sigma,
             u_eq,
             u_disc: ginv * r,
-        }
-    }
-}
-
-/// A regular-form plant under an [`SmcController`], as one closed loop with
-/// state `x = [x1; x2; z]` (`N = N1 + M + nz`, `nz` the manifold's
-/// compensator states), sampled with a zero-order hold.
-///
-/// ```
-/// # use nalgebra::{Matrix1, SVector};
-/// # use vsc_core::controller::{RegularLoop, SmcController};
-/// # use vsc_core::manifold::SlidingManifold;
-/// # use vsc_core::plant::{RegularForm, RegularModel};
-/// # use vsc_core::reaching::ReachingLaw;
-/// # use vsc_core::sim::{zoh_step, Rk4};
-/// struct DoubleIntegrator;
-/// impl RegularForm<1, 1> for DoubleIntegrator {
-///     fn model(&self, _t: f64) -> RegularModel<1, 1> {
-///         let mut m = RegularModel::zeros();
-///         m.a12 = Matrix1::new(1.0);
-///         m
-///     }
-/// }
-/// struct Linear; // sigma = x1 + x2
-/// impl SlidingManifold<1, 1> for Linear {
-///     fn sigma(&self, _t: f64, x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, _z: &[f64]) -> SVector<f64, 1> { x1 + x2 }
-///     fn drift(&self, _t: f64, x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, _z: &[f64], m: &RegularModel<1, 1>) -> SVector<f64, 1> {
-///         m.x1_dot(x1, x2) + m.x2_drift(x1, x2)
-///     }
-/// }
-/// struct Rate; // sigma' = -sigma
-/// impl ReachingLaw for Rate { fn rate(&self, s: f64) -> f64 { -s } }
-/// let mut sys = RegularLoop::<_, _, _, 1, 1>::new::<2>(DoubleIntegrator, SmcController::new(Linear, Rate)).unwrap();
-/// let mut x = SVector::<f64, 2>::new(1.0, 0.0);
-/// for k in 0..10_000 {
-///     x = zoh_step(&mut sys, &Rk4, k as f64 * 1e-3, &x, 1e-3).0;
-/// }
-/// // sigma = e^-t and x1 = (1 + t) e^-t: about 5e-4 at t = 10 s.
-/// assert!(x.norm() < 1e-2);
-/// ```
-#[derive(Clone, Debug)]
-pub struct RegularLoop<P, S, R, const N1: usize, const M: usize> {
-    /// The plant.
-    pub plant: P,
-    /// The controller.
-    pub controller: SmcController<S, R>,
-    /// The control parts of the last step.
-    pub last: Option<ControlParts<M>>,
-}
-
-impl<P, S, R, const N1: usize, const M: usize> RegularLoop<P, S, R, N1, M>
-where
-    P: RegularForm<N1, M>,
-    S: SlidingManifold<N1, M>,
-{
-    /// Composes a plant and a controller; `None` if `N` is not
-    /// `N1 + M + nz`.
-    pub fn new<const N: usize>(plant: P, controller: SmcController<S, R>) -> Option<Self> {
-        (N == N1 + M + controller.manifold.state_dim()).then_some(Self {
-            plant,
-            controller,
-            last: None,
         })
     }
 }
 
-/// Splits `[x1; x2; z]`.
+/// `G^{-1}`, or `None` when `G` is singular or its inverse is not finite.
 #[inline]
-pub fn split<const N1: usize, const M: usize, const N: usize>(
-    x: &SVector<f64, N>,
-) -> (SVector<f64, N1>, SVector<f64, M>, &[f64]) {
-    let x1 = x.fixed_rows::<N1>(0).into_owned();
-    let x2 = x.fixed_rows::<M>(N1).into_owned();
-    (x1, x2, &x.as_slice()[N1 + M..])
+fn invert<const M: usize>(g: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
+    let inv = g.try_inverse()?;
+    inv.iter().all(|v| v.is_finite()).then_some(inv)
 }
 
-impl<P, S, R, const N1: usize, const M: usize, const N: usize> crate::sim::ClosedLoop<N>
-    for RegularLoop<P, S, R, N1, M>
+impl<D, K, S, R, const N1: usize, const M: usize> Controller for SmcController<D, K, S, R, N1, M>
 where
-    P: RegularForm<N1, M>,
+    D: RegularForm<N1, M>,
+    K: Coordinates<N1, M>,
     S: SlidingManifold<N1, M>,
     R: ReachingLaw,
 {
-    type Control = SVector<f64, M>;
+    type Measurement = K::Measurement;
+    type Applied = K::Applied;
+    type Command = SVector<f64, M>;
+    type State = S::State;
+    type Sample = SmcSample<N1, M, S::Sample>;
 
-    fn control(&mut self, t: f64, x: &SVector<f64, N>, h: f64) -> SVector<f64, M> {
-        let (x1, x2, z) = split::<N1, M, N>(x);
-        let model = self.plant.model(t);
-        let parts = self.controller.control(t, &x1, &x2, z, &model, h);
-        self.last = Some(parts);
-        parts.u()
+    #[inline]
+    fn sample(&self, t: f64) -> Self::Sample {
+        SmcSample {
+            model: self.model.model(t),
+            manifold: self.manifold.sample(t),
+        }
     }
 
-    fn derivative(&self, t: f64, x: &SVector<f64, N>, u: &SVector<f64, M>) -> SVector<f64, N> {
-        let (x1, x2, z) = split::<N1, M, N>(x);
-        let (d1, d2) = self.plant.derivative(t, &x1, &x2, u);
-        let mut dx = SVector::<f64, N>::zeros();
-        dx.fixed_rows_mut::<N1>(0).copy_from(&d1);
-        dx.fixed_rows_mut::<M>(N1).copy_from(&d2);
-        self.controller
-            .manifold
-            .state_derivative(t, &x1, &x2, z, &mut dx.as_mut_slice()[N1 + M..]);
-        dx
+    #[inline]
+    fn control(
+        &mut self,
+        t: f64,
+        s: &Self::Sample,
+        y: &K::Measurement,
+        applied: &K::Applied,
+        z: &S::State,
+        h: f64,
+    ) -> Result<SVector<f64, M>, ControlError> {
+        let (x1, x2) = self.coordinates.regular(y, applied);
+        let parts = self.evaluate(t, s, &x1, &x2, z, h)?;
+        self.last = Some(parts);
+        Ok(parts.u())
+    }
+
+    #[inline]
+    fn derivative(
+        &self,
+        s: &Self::Sample,
+        y: &K::Measurement,
+        applied: &K::Applied,
+        z: &S::State,
+    ) -> S::State {
+        let (x1, x2) = self.coordinates.regular(y, applied);
+        self.manifold.state_derivative(&s.manifold, &x1, &x2, z)
     }
 }

@@ -8,16 +8,73 @@
 //! - [`design`]: ITAE, Butterworth and binomial prototypes, and Diophantine
 //!   (Sylvester) pole placement with fixed compensator factors and free
 //!   closed-loop roots;
-//! - [`linalg`]: allocation-free small solves with condition numbers;
-//! - [`plant`], [`manifold`], [`reaching`], [`controller`]: the regular-form
-//!   plant (paper eq. 8), sliding manifold (eq. 2, 12), reaching law (eq. 9,
-//!   10) and their composition (eq. 11, 13);
-//! - [`sim`]: fixed-step integrators and the zero-order-hold loop.
+//! - [`linalg`]: allocation-free small solves with condition numbers, small
+//!   state-space to transfer-function conversions;
+//! - [`state`]: fixed-size state vectors and their type-level stacking;
+//! - [`plant`]: the regular-form model (paper eq. 8), the truth plant a
+//!   loop integrates, the servo-augmented form of a linear plant (eq. 13);
+//! - [`blocks`]: actuator and sensor contracts, and the ideal pass-through;
+//! - [`manifold`], [`reaching`], [`controller`]: sliding manifold (eq. 2,
+//!   12) with its reference, reaching law (eq. 9, 10), and the sliding-mode
+//!   controller that composes them (eq. 11, 13);
+//! - [`feedback`]: the closed loop of plant, actuator, sensor and controller;
+//! - [`sim`]: fixed-step integrators with stage samples, the
+//!   zero-order-hold driver and traces;
+//! - [`table`]: uniform time series for coefficient schedules.
+//!
+//! ## Flying a plant in a few lines
+//! ```
+//! use nalgebra::{Matrix1, SVector};
+//! use vsc_core::controller::SmcController;
+//! use vsc_core::feedback::FeedbackLoop;
+//! use vsc_core::manifold::{Regulation, SlidingManifold, Setpoint};
+//! use vsc_core::plant::{RegularForm, RegularModel, RegularPlant};
+//! use vsc_core::reaching::ReachingLaw;
+//! use vsc_core::sim::{record, Rk4, Span};
+//!
+//! /// x1' = x2, x2' = u.
+//! struct DoubleIntegrator;
+//! impl RegularForm<1, 1> for DoubleIntegrator {
+//!     fn model(&self, _t: f64) -> RegularModel<1, 1> {
+//!         let mut m = RegularModel::zeros();
+//!         m.a12 = Matrix1::new(1.0);
+//!         m
+//!     }
+//! }
+//! /// sigma = x1 + x2 (static: no states, no time-dependent data).
+//! struct Linear;
+//! impl SlidingManifold<1, 1> for Linear {
+//!     type State = SVector<f64, 0>;
+//!     type Sample = ();
+//!     fn sample(&self, _t: f64) {}
+//!     fn sigma(&self, _: &(), x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, _z: &SVector<f64, 0>) -> SVector<f64, 1> {
+//!         x1 + x2
+//!     }
+//!     fn drift(&self, _: &(), x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, _z: &SVector<f64, 0>, m: &RegularModel<1, 1>) -> SVector<f64, 1> {
+//!         m.x1_dot(x1, x2) + m.x2_drift(x1, x2)
+//!     }
+//! }
+//! /// sigma' = -sigma.
+//! #[derive(Clone)]
+//! struct Rate;
+//! impl ReachingLaw for Rate {
+//!     fn rate(&self, s: f64) -> f64 { -s }
+//! }
+//! let controller = SmcController::new(DoubleIntegrator, Linear, Rate);
+//! let mut sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator), controller);
+//! let x0 = sys.state(SVector::<f64, 2>::new(1.0, 0.0));
+//! let (end, trace) = record(&mut sys, &Rk4, x0, &Span::new(0.0, 10.0, 1e-3).unwrap(), 100);
+//! // sigma = e^-t and x1 = (1 + t) e^-t: about 5e-4 at t = 10 s.
+//! assert!(end.x.norm() < 1e-2);
+//! assert_eq!(trace.len(), 101);
+//! # let _ = (Regulation, Setpoint::<1, 1>::zero());
+//! ```
 //!
 //! The crate is `no_std` (with `alloc`) when built without its default
 //! `std` feature; the per-step path (derivatives, manifolds, reaching laws,
 //! integrator steps, [`linalg::solve_fixed`], [`design::Problem::solve_fixed`])
-//! allocates nothing and returns no `Result` that a step must unwrap.
+//! allocates nothing and does no I/O; numerical failure is a value that the
+//! loop turns into "hold".
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
@@ -27,14 +84,18 @@ extern crate alloc;
 
 #[cfg(feature = "faer")]
 pub mod analysis;
+pub mod blocks;
 pub mod controller;
 pub mod design;
+pub mod feedback;
 pub mod linalg;
 pub mod manifold;
 pub mod plant;
 pub mod poly;
 pub mod reaching;
 pub mod sim;
+pub mod state;
+pub mod table;
 
 pub use nalgebra;
 

@@ -126,3 +126,59 @@ pub fn siso_transfer<const N: usize>(
     }
     (num, den)
 }
+
+/// The transfer function `c^T (sI - A)^{-1} b = (n2 s^2 + n1 s + n0) /
+/// (s^3 + d2 s^2 + d1 s + d0)` of a three-state SISO model, by cofactor
+/// expansion: `adj(sI - A) = I s^2 + (A + d2 I) s + adj(A)`.
+///
+/// Returns `([n0, n1, n2], [d0, d1, d2])`. Unlike the general
+/// Faddeev-LeVerrier recursion of [`siso_transfer`] it divides by nothing, so
+/// structural zeros of `A`, `b` and `c` stay exact zeros in the result (a
+/// plant of relative degree two gets `n2 = 0` exactly). About 60 flops.
+#[inline]
+pub fn siso_transfer3(
+    a: &SMatrix<f64, 3, 3>,
+    b: &SVector<f64, 3>,
+    c: &SVector<f64, 3>,
+) -> ([f64; 3], [f64; 3]) {
+    let m = |i: usize, j: usize| a[(i, j)];
+    // Principal 2x2 minors, and the characteristic polynomial.
+    let p01 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+    let p02 = m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0);
+    let p12 = m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1);
+    let d2 = -(m(0, 0) + m(1, 1) + m(2, 2));
+    let d1 = p01 + p02 + p12;
+    let det = m(0, 0) * p12 - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
+        + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+    let d0 = -det;
+    // adj(A)_ij = (-1)^(i+j) minor_ji(A).
+    let adj = [
+        [
+            p12,
+            -(m(0, 1) * m(2, 2) - m(0, 2) * m(2, 1)),
+            m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1),
+        ],
+        [
+            -(m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)),
+            p02,
+            -(m(0, 0) * m(1, 2) - m(0, 2) * m(1, 0)),
+        ],
+        [
+            m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0),
+            -(m(0, 0) * m(2, 1) - m(0, 1) * m(2, 0)),
+            p01,
+        ],
+    ];
+    let row = |mat: &dyn Fn(usize, usize) -> f64| -> f64 {
+        let mut s = 0.0;
+        for i in 0..3 {
+            let r = mat(i, 0) * b[0] + mat(i, 1) * b[1] + mat(i, 2) * b[2];
+            s += c[i] * r;
+        }
+        s
+    };
+    let n2 = c[0] * b[0] + c[1] * b[1] + c[2] * b[2];
+    let n1 = row(&|i, j| if i == j { m(i, j) + d2 } else { m(i, j) });
+    let n0 = row(&|i, j| adj[i][j]);
+    ([n0, n1, n2], [d0, d1, d2])
+}

@@ -1,61 +1,150 @@
-//! The sliding-manifold contract.
+//! The sliding-manifold contract, and the reference it tracks.
 //!
-//! A manifold maps the plant state (and its own compensator states `z`, if
-//! it is dynamic) to the sliding variable `sigma in R^M`. For the control
-//! it exposes the two parts of `sigma'` under the plant model:
+//! A manifold maps the regular-form state `(x1, x2)` of the controller's
+//! design model, and its own compensator states `z` if it is dynamic, to the
+//! sliding variable `sigma in R^M`. For the control it exposes the two parts
+//! of `sigma'` under the design model:
 //!
 //! ```text
-//!     sigma' = drift(t, x1, x2, z) + G(t) u
+//!     sigma' = drift(x1, x2, z) + G u
 //! ```
 //!
 //! so that a controller can choose `u = G^{-1} (r(sigma) - drift)`: the
 //! equivalent control (paper eq. 11 and 13) plus a reaching term `r`
-//! (paper eq. 10, `sigma sigma' <= -eta |sigma|`).
-//! Dynamic manifolds (paper eq. 12) also give the derivative of their
-//! compensator states, which the integrator advances with the plant.
+//! (paper eq. 10, `sigma sigma' <= -eta |sigma|`). Dynamic manifolds (paper
+//! eq. 12) also give the derivative of their states `z`, which the
+//! integrator advances with the plant.
+//!
+//! # Time-dependent data
+//! What a manifold needs from time alone (its reference, time-varying
+//! gains) is its [`SlidingManifold::Sample`], taken once per integrator
+//! stage time by [`SlidingManifold::sample`] and handed to every evaluation
+//! at that time. Both manifolds of `vsc-laws` take their reference the same
+//! way, as a [`Reference`] of the design model's state: a [`Setpoint`]
+//! `(x1d, x1d', x2d, x2d')` at each instant. A closure
+//! `Fn(f64) -> Setpoint<N1, M>` is a reference, and so is [`Regulation`]
+//! (the origin).
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::plant::RegularModel;
+use crate::state::StateVector;
 
-/// A sliding manifold for a regular-form plant with `N1` unmatched and `M`
-/// matched states.
-pub trait SlidingManifold<const N1: usize, const M: usize> {
-    /// Number of compensator states (0 for a static manifold).
-    fn state_dim(&self) -> usize {
-        0
+/// The reference of the regular-form state at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setpoint<const N1: usize, const M: usize> {
+    /// `x1d`.
+    pub x1: SVector<f64, N1>,
+    /// `x1d'`.
+    pub x1_dot: SVector<f64, N1>,
+    /// `x2d`.
+    pub x2: SVector<f64, M>,
+    /// `x2d'`.
+    pub x2_dot: SVector<f64, M>,
+}
+
+impl<const N1: usize, const M: usize> Setpoint<N1, M> {
+    /// The origin, at rest.
+    pub fn zero() -> Self {
+        Self {
+            x1: SVector::zeros(),
+            x1_dot: SVector::zeros(),
+            x2: SVector::zeros(),
+            x2_dot: SVector::zeros(),
+        }
     }
+}
+
+/// A reference trajectory of the regular-form state.
+///
+/// Its [`Reference::Sample`] is what is computed once per stage time (a
+/// table lookup, say); [`Reference::setpoint`] reads the setpoint from it.
+pub trait Reference<const N1: usize, const M: usize> {
+    /// The reference's data at one instant.
+    type Sample: Copy;
+    /// The data at `t` (s).
+    fn sample(&self, t: f64) -> Self::Sample;
+    /// The setpoint at the instant of `s`.
+    fn setpoint(&self, s: &Self::Sample) -> Setpoint<N1, M>;
+}
+
+impl<F, const N1: usize, const M: usize> Reference<N1, M> for F
+where
+    F: Fn(f64) -> Setpoint<N1, M>,
+{
+    type Sample = Setpoint<N1, M>;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> Setpoint<N1, M> {
+        self(t)
+    }
+    #[inline(always)]
+    fn setpoint(&self, s: &Setpoint<N1, M>) -> Setpoint<N1, M> {
+        *s
+    }
+}
+
+/// Regulation to the origin: the setpoint is zero at all times.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Regulation;
+
+impl<const N1: usize, const M: usize> Reference<N1, M> for Regulation {
+    type Sample = ();
+    #[inline(always)]
+    fn sample(&self, _t: f64) {}
+    #[inline(always)]
+    fn setpoint(&self, _s: &()) -> Setpoint<N1, M> {
+        Setpoint::zero()
+    }
+}
+
+/// A sliding manifold for a regular-form design model with `N1` unmatched
+/// and `M` matched states.
+pub trait SlidingManifold<const N1: usize, const M: usize> {
+    /// Compensator states `z` (`SVector<f64, 0>` for a static manifold).
+    type State: StateVector;
+    /// Time-dependent data at one instant (its reference, for example).
+    type Sample: Copy;
+
+    /// The time-dependent data at `t` (s).
+    fn sample(&self, t: f64) -> Self::Sample;
 
     /// The sliding variable `sigma`.
-    fn sigma(&self, t: f64, x1: &SVector<f64, N1>, x2: &SVector<f64, M>, z: &[f64]) -> SVector<f64, M>;
+    fn sigma(
+        &self,
+        s: &Self::Sample,
+        x1: &SVector<f64, N1>,
+        x2: &SVector<f64, M>,
+        z: &Self::State,
+    ) -> SVector<f64, M>;
 
     /// `sigma'` at `u = 0` under `model` (no disturbance).
     fn drift(
         &self,
-        t: f64,
+        s: &Self::Sample,
         x1: &SVector<f64, N1>,
         x2: &SVector<f64, M>,
-        z: &[f64],
+        z: &Self::State,
         model: &RegularModel<N1, M>,
     ) -> SVector<f64, M>;
 
-    /// `d sigma' / d u` under `model`.
-    fn input_gain(&self, _t: f64, model: &RegularModel<N1, M>) -> SMatrix<f64, M, M> {
+    /// `d sigma' / d u` under `model` (`B2` unless overridden).
+    fn input_gain(&self, _s: &Self::Sample, model: &RegularModel<N1, M>) -> SMatrix<f64, M, M> {
         model.b2
     }
 
-    /// Derivative of the compensator states, written into `dz`.
+    /// Derivative of the compensator states (none unless overridden).
     fn state_derivative(
         &self,
-        _t: f64,
+        _s: &Self::Sample,
         _x1: &SVector<f64, N1>,
         _x2: &SVector<f64, M>,
-        _z: &[f64],
-        _dz: &mut [f64],
-    ) {
+        _z: &Self::State,
+    ) -> Self::State {
+        Self::State::zeros()
     }
 
-    /// Called once per control step before the control is computed, for
-    /// on-line redesign. Nothing by default.
+    /// Called once per control step at time `t` before the control is
+    /// computed, with the design model at `t`, for on-line redesign.
+    /// Nothing by default.
     fn update(&mut self, _t: f64, _model: &RegularModel<N1, M>) {}
 }

@@ -1,17 +1,39 @@
-//! The regular-form plant contract (the paper's eq. 8).
+//! Plants: the regular-form model contract (the paper's eq. 8), the truth
+//! plant that a closed loop integrates, and the servo-augmented regular form
+//! of a linear plant behind first-order actuators (the setting of eq. 13).
 //!
+//! # Regular form
 //! ```text
-//!     x1' = A11(t) x1 + A12(t) x2 + c1(t) + F1(t)      x1 in R^N1 (unmatched part)
+//!     x1' = A11(t) x1 + A12(t) x2 + c1(t) + F1(t)             x1 in R^N1 (unmatched part)
 //!     x2' = A21(t) x1 + A22(t) x2 + B2(t) u + c2(t) + F2(t)   x2, u in R^M
 //! ```
 //!
 //! `A_ij`, `B2` (invertible) and the known affine terms `c1`, `c2` form the
-//! [`RegularModel`] that a controller may use; `F1` is the unmatched
+//! [`RegularModel`] that a controller designs on; `F1` is the unmatched
 //! disturbance (it enters where `u` does not) and `F2` the matched one. A
-//! plant implements [`RegularForm::model`] and, if it is disturbed,
-//! [`RegularForm::disturbance`]; the truth derivative is provided.
+//! [`RegularForm`] implements [`RegularForm::model`] and, if disturbed,
+//! [`RegularForm::disturbance`].
+//!
+//! # Truth plant
+//! A [`Plant`] is what the closed loop integrates: any `x' = f(t, x, u)`,
+//! possibly nonlinear, possibly with other coordinates than the model the
+//! controller designs on (the launch vehicle's truth pitch plane has input
+//! `delta`, while its dynamic-manifold design model is servo-augmented).
+//! Its time-dependent part is sampled once per integrator stage time
+//! ([`Plant::sample`]) and reused by every derivative at that time.
+//! [`RegularPlant`] flies a regular-form plant as the truth.
+//!
+//! # Servo-augmented regular form
+//! A linear plant `x' = A(t) x + B(t) v + c(t)` ([`LinearPlant`]) driven
+//! through first-order actuators `v' = (u - v) / tau` is in regular form with
+//! `x1 = x`, `x2 = v` (the actuator positions) and `u` the commands:
+//! `A11 = A`, `A12 = B`, `A21 = 0`, `A22 = -diag(1/tau)`, `B2 = diag(1/tau)`,
+//! `c1 = c` ([`ServoAugmented`]).
 
-use nalgebra::{SMatrix, SVector};
+use core::marker::PhantomData;
+use nalgebra::{Const, DimNameAdd, SMatrix, SVector};
+
+use crate::state::StateVector;
 
 /// The linear (possibly time-varying, frozen at one instant) model of a
 /// regular-form plant.
@@ -92,5 +114,213 @@ impl<T: RegularForm<N1, M> + ?Sized, const N1: usize, const M: usize> RegularFor
     }
     fn disturbance(&self, t: f64) -> (SVector<f64, N1>, SVector<f64, M>) {
         (**self).disturbance(t)
+    }
+}
+
+/// The truth plant of a closed loop: `x' = f(t, x, u)`.
+///
+/// Everything that depends on time only (coefficient schedules,
+/// disturbances) goes into [`Plant::Sample`], which the integrator takes
+/// once per stage time and hands to every derivative at that time.
+pub trait Plant {
+    /// The state `x`.
+    type State: StateVector;
+    /// The input `u` (what the actuator applies).
+    type Input: StateVector;
+    /// The time-dependent data at one instant.
+    type Sample: Copy;
+    /// The time-dependent data at `t` (s).
+    fn sample(&self, t: f64) -> Self::Sample;
+    /// `x'` at the instant of `s`.
+    fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Input) -> Self::State;
+}
+
+impl<T: Plant + ?Sized> Plant for &T {
+    type State = T::State;
+    type Input = T::Input;
+    type Sample = T::Sample;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> Self::Sample {
+        (**self).sample(t)
+    }
+    #[inline(always)]
+    fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Input) -> Self::State {
+        (**self).derivative(s, x, u)
+    }
+}
+
+/// A regular-form plant at one instant: its model and disturbances.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RegularSample<const N1: usize, const M: usize> {
+    /// Time, s.
+    pub t: f64,
+    /// The model.
+    pub model: RegularModel<N1, M>,
+    /// `F1`.
+    pub f1: SVector<f64, N1>,
+    /// `F2`.
+    pub f2: SVector<f64, M>,
+}
+
+/// A [`RegularForm`] flown as the truth plant, state `[x1; x2]` of size
+/// `N1 + M` (computed at the type level), input `u`.
+#[derive(Clone, Copy, Debug)]
+pub struct RegularPlant<P, const N1: usize, const M: usize> {
+    /// The regular-form plant.
+    pub plant: P,
+    _dims: PhantomData<([(); N1], [(); M])>,
+}
+
+impl<P: RegularForm<N1, M>, const N1: usize, const M: usize> RegularPlant<P, N1, M> {
+    /// Wraps `plant`.
+    pub fn new(plant: P) -> Self {
+        Self {
+            plant,
+            _dims: PhantomData,
+        }
+    }
+}
+
+impl<P, const N1: usize, const M: usize, const N: usize> Plant for RegularPlant<P, N1, M>
+where
+    P: RegularForm<N1, M>,
+    Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
+{
+    type State = SVector<f64, N>;
+    type Input = SVector<f64, M>;
+    type Sample = RegularSample<N1, M>;
+
+    #[inline]
+    fn sample(&self, t: f64) -> RegularSample<N1, M> {
+        let (f1, f2) = self.plant.disturbance(t);
+        RegularSample {
+            t,
+            model: self.plant.model(t),
+            f1,
+            f2,
+        }
+    }
+
+    #[inline]
+    fn derivative(
+        &self,
+        s: &RegularSample<N1, M>,
+        x: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+    ) -> SVector<f64, N> {
+        let (x1, x2) = split_regular::<N1, M, N>(x);
+        let m = &s.model;
+        let d1 = m.x1_dot(&x1, &x2) + s.f1;
+        let d2 = m.x2_drift(&x1, &x2) + m.b2 * u + s.f2;
+        join_regular(&d1, &d2)
+    }
+}
+
+/// Splits `[x1; x2]` (the sizes add up by the type-level bound of the caller).
+#[inline(always)]
+pub fn split_regular<const N1: usize, const M: usize, const N: usize>(
+    x: &SVector<f64, N>,
+) -> (SVector<f64, N1>, SVector<f64, M>)
+where
+    Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
+{
+    let s = StateVector::as_slice(x);
+    (crate::state::take(s, 0), crate::state::take(s, N1))
+}
+
+/// Stacks `[x1; x2]`.
+#[inline(always)]
+pub fn join_regular<const N1: usize, const M: usize, const N: usize>(
+    x1: &SVector<f64, N1>,
+    x2: &SVector<f64, M>,
+) -> SVector<f64, N>
+where
+    Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
+{
+    let mut x = SVector::<f64, N>::zeros();
+    let s = StateVector::as_mut_slice(&mut x);
+    crate::state::put(s, 0, x1);
+    crate::state::put(s, N1, x2);
+    x
+}
+
+/// A linear plant frozen at one instant: `x' = A x + B v + c`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearModel<const N: usize, const M: usize> {
+    /// `A`, N x N.
+    pub a: SMatrix<f64, N, N>,
+    /// `B`, N x M.
+    pub b: SMatrix<f64, N, M>,
+    /// The known affine term `c`.
+    pub c: SVector<f64, N>,
+}
+
+/// A linear time-varying plant `x' = A(t) x + B(t) v + c(t)` (a model: no
+/// disturbance).
+pub trait LinearPlant<const N: usize, const M: usize> {
+    /// The model at time `t` (s).
+    fn linear(&self, t: f64) -> LinearModel<N, M>;
+}
+
+impl<T: LinearPlant<N, M> + ?Sized, const N: usize, const M: usize> LinearPlant<N, M> for &T {
+    fn linear(&self, t: f64) -> LinearModel<N, M> {
+        (**self).linear(t)
+    }
+}
+
+/// A linear plant behind first-order actuators `v' = (u - v) / tau`, in
+/// regular form: `x1 = x`, `x2 = v` (actuator positions), `u` the commands
+/// (see the module docs). The actuators here are the design model's: the
+/// truth actuator may add rate and position limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoAugmented<P, const M: usize> {
+    /// The linear plant.
+    pub plant: P,
+    inv_tau: SVector<f64, M>,
+}
+
+/// A time constant that is not finite and positive.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("actuator time constant tau[{channel}] = {tau} s must be finite and > 0")]
+pub struct BadTimeConstant {
+    /// The channel.
+    pub channel: usize,
+    /// The value given.
+    pub tau: f64,
+}
+
+impl<P, const M: usize> ServoAugmented<P, M> {
+    /// `plant` behind actuators with time constants `tau` (s), one per input.
+    ///
+    /// # Errors
+    /// [`BadTimeConstant`] for a time constant that is not finite and > 0.
+    pub fn new(plant: P, tau: [f64; M]) -> Result<Self, BadTimeConstant> {
+        let mut inv_tau = SVector::<f64, M>::zeros();
+        for (channel, &t) in tau.iter().enumerate() {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(BadTimeConstant { channel, tau: t });
+            }
+            inv_tau[channel] = 1.0 / t;
+        }
+        Ok(Self { plant, inv_tau })
+    }
+}
+
+impl<P, const N: usize, const M: usize> RegularForm<N, M> for ServoAugmented<P, M>
+where
+    P: LinearPlant<N, M>,
+{
+    #[inline]
+    fn model(&self, t: f64) -> RegularModel<N, M> {
+        let l = self.plant.linear(t);
+        RegularModel {
+            a11: l.a,
+            a12: l.b,
+            a21: SMatrix::zeros(),
+            a22: SMatrix::from_diagonal(&(-self.inv_tau)),
+            b2: SMatrix::from_diagonal(&self.inv_tau),
+            c1: l.c,
+            c2: SVector::zeros(),
+        }
     }
 }

@@ -1,28 +1,66 @@
-//! Fixed-step integrators and the zero-order-hold control loop.
+//! Fixed-step integrators, the zero-order-hold loop, and the simulation
+//! driver.
 //!
-//! The integrators advance a whole closed loop, plant, actuator, sensor and
-//! compensator states together, as one `SVector<f64, N>` on the stack: a
-//! step allocates nothing. The control is computed once per step from the
-//! state at its start and held over the step (zero-order hold), as a
-//! sampled autopilot does.
+//! # Stage samples
+//! A time-varying vector field splits into what depends on time alone (a
+//! coefficient schedule, a disturbance, a reference), its
+//! [`Dynamics::Sample`], and the derivative given that sample. The
+//! integrators take each sample once per distinct stage time (RK4: the
+//! start, the midpoint for both middle stages, and the end) and return the
+//! end sample, which the next step starts from: a schedule is looked up
+//! twice per RK4 step, not four times.
+//!
+//! # Time grid
+//! A [`Span`] is the grid `t_k = t0 + k h`, computed from `k` (never
+//! accumulated), and each step integrates from `t_k` to `t_{k+1}` with
+//! the step length `t_{k+1} - t_k`.
+//!
+//! # Zero-order hold
+//! A [`ClosedLoop`] computes its control once per step from the state at its
+//! start and holds it while the state is integrated, as a sampled autopilot
+//! does. [`simulate`] drives it over a span and shows every step to an
+//! observer (which may stop the run); [`record`] keeps a trace. The
+//! integrators advance a whole closed loop (plant, actuator, sensor and
+//! compensator states) as one state vector on the stack: a step allocates
+//! nothing.
 
+use alloc::format;
 use alloc::string::String;
 use alloc::vec::Vec;
 use nalgebra::SVector;
 
-/// A time-varying vector field `x' = f(t, x)`.
-pub trait Dynamics<const N: usize> {
-    /// The derivative at `(t, x)`.
-    fn derivative(&self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N>;
+use crate::state::StateVector;
+
+/// A time-varying vector field `x' = f(t, x)`, its time-dependent part
+/// sampled once per stage time.
+pub trait Dynamics {
+    /// The state.
+    type State: StateVector;
+    /// What depends on time alone, at one instant.
+    type Sample: Copy;
+    /// The sample at `t`.
+    fn sample(&self, t: f64) -> Self::Sample;
+    /// The derivative at the instant of `s`.
+    fn derivative(&self, s: &Self::Sample, x: &Self::State) -> Self::State;
 }
 
-impl<F, const N: usize> Dynamics<N> for F
+/// A closure `f(t, x)` as [`Dynamics`] (its sample is the time).
+#[derive(Clone, Copy, Debug)]
+pub struct FnDynamics<F, const N: usize>(pub F);
+
+impl<F, const N: usize> Dynamics for FnDynamics<F, N>
 where
     F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
 {
-    #[inline]
-    fn derivative(&self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
-        self(t, x)
+    type State = SVector<f64, N>;
+    type Sample = f64;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> f64 {
+        t
+    }
+    #[inline(always)]
+    fn derivative(&self, t: &f64, x: &SVector<f64, N>) -> SVector<f64, N> {
+        (self.0)(*t, x)
     }
 }
 
@@ -30,14 +68,40 @@ where
 pub trait Integrator {
     /// Order of accuracy (global error `O(h^ORDER)`).
     const ORDER: usize;
-    /// Advances `x` from `t` to `t + h`.
-    fn step<const N: usize, D: Dynamics<N> + ?Sized>(
+
+    /// Advances `x` from `t0` (sample `s0`, derivative `dx0` there) to `t1`;
+    /// returns the state at `t1` and the sample at `t1`, which the next step
+    /// starts from.
+    fn step_from<D: Dynamics + ?Sized>(
         &self,
         f: &D,
-        t: f64,
-        x: &SVector<f64, N>,
-        h: f64,
-    ) -> SVector<f64, N>;
+        t0: f64,
+        s0: &D::Sample,
+        x: &D::State,
+        dx0: &D::State,
+        t1: f64,
+    ) -> (D::State, D::Sample);
+
+    /// [`Integrator::step_from`] with the derivative at the start computed here.
+    #[inline(always)]
+    fn step<D: Dynamics + ?Sized>(
+        &self,
+        f: &D,
+        t0: f64,
+        s0: &D::Sample,
+        x: &D::State,
+        t1: f64,
+    ) -> (D::State, D::Sample) {
+        let dx0 = f.derivative(s0, x);
+        self.step_from(f, t0, s0, x, &dx0, t1)
+    }
+
+    /// One step of length `h` from `t`, sampling the start itself.
+    #[inline]
+    fn advance<D: Dynamics + ?Sized>(&self, f: &D, t: f64, x: &D::State, h: f64) -> D::State {
+        let s0 = f.sample(t);
+        self.step(f, t, &s0, x, t + h).0
+    }
 }
 
 /// Explicit Euler, first order.
@@ -46,66 +110,329 @@ pub struct Euler;
 
 impl Integrator for Euler {
     const ORDER: usize = 1;
-    #[inline]
-    fn step<const N: usize, D: Dynamics<N> + ?Sized>(
+    #[inline(always)]
+    fn step_from<D: Dynamics + ?Sized>(
         &self,
         f: &D,
-        t: f64,
-        x: &SVector<f64, N>,
-        h: f64,
-    ) -> SVector<f64, N> {
-        x + f.derivative(t, x) * h
+        t0: f64,
+        _s0: &D::Sample,
+        x: &D::State,
+        dx0: &D::State,
+        t1: f64,
+    ) -> (D::State, D::Sample) {
+        (*x + *dx0 * (t1 - t0), f.sample(t1))
     }
 }
 
-/// Classic fourth-order Runge-Kutta.
+/// Classic fourth-order Runge-Kutta; the midpoint sample serves both middle
+/// stages.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Rk4;
 
 impl Integrator for Rk4 {
     const ORDER: usize = 4;
-    #[inline]
-    fn step<const N: usize, D: Dynamics<N> + ?Sized>(
+    #[inline(always)]
+    fn step_from<D: Dynamics + ?Sized>(
         &self,
         f: &D,
-        t: f64,
-        x: &SVector<f64, N>,
-        h: f64,
-    ) -> SVector<f64, N> {
+        t0: f64,
+        _s0: &D::Sample,
+        x: &D::State,
+        dx0: &D::State,
+        t1: f64,
+    ) -> (D::State, D::Sample) {
+        let h = t1 - t0;
         let h2 = 0.5 * h;
-        let k1 = f.derivative(t, x);
-        let k2 = f.derivative(t + h2, &(x + k1 * h2));
-        let k3 = f.derivative(t + h2, &(x + k2 * h2));
-        let k4 = f.derivative(t + h, &(x + k3 * h));
-        x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+        let sm = f.sample(t0 + h2);
+        let s1 = f.sample(t1);
+        let k1 = *dx0;
+        let k2 = f.derivative(&sm, &(*x + k1 * h2));
+        let k3 = f.derivative(&sm, &(*x + k2 * h2));
+        let k4 = f.derivative(&s1, &(*x + k3 * h));
+        (*x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), s1)
     }
 }
 
 /// A closed loop sampled with a zero-order hold: the control is computed
 /// at the start of each step and held while the state is integrated.
-pub trait ClosedLoop<const N: usize> {
-    /// What the controller hands to the plant (held over a step).
+pub trait ClosedLoop {
+    /// The closed-loop state.
+    type State: StateVector;
+    /// What the controller hands to the plant side (held over a step).
     type Control: Copy;
-    /// Computes the control at the start of a step (may update controller
-    /// memory such as on-line designs or reaching-law states).
-    fn control(&mut self, t: f64, x: &SVector<f64, N>, h: f64) -> Self::Control;
+    /// What depends on time alone, at one instant.
+    type Sample: Copy;
+    /// The sample at `t`.
+    fn sample(&self, t: f64) -> Self::Sample;
+    /// The control at the start of a step of length `h` (may update
+    /// controller memory such as on-line designs or reaching-law states).
+    fn control(&mut self, t: f64, s: &Self::Sample, x: &Self::State, h: f64) -> Self::Control;
     /// The closed-loop derivative with the held control `u`.
-    fn derivative(&self, t: f64, x: &SVector<f64, N>, u: &Self::Control) -> SVector<f64, N>;
+    fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State;
 }
 
-/// One zero-order-hold step: the control at `t`, then the integrator over
-/// `[t, t + h]`. Returns the new state and the control that was held.
-#[inline]
-pub fn zoh_step<const N: usize, L: ClosedLoop<N>, I: Integrator>(
+impl<T: ClosedLoop + ?Sized> ClosedLoop for &mut T {
+    type State = T::State;
+    type Control = T::Control;
+    type Sample = T::Sample;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> Self::Sample {
+        (**self).sample(t)
+    }
+    #[inline(always)]
+    fn control(&mut self, t: f64, s: &Self::Sample, x: &Self::State, h: f64) -> Self::Control {
+        (**self).control(t, s, x, h)
+    }
+    #[inline(always)]
+    fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State {
+        (**self).derivative(s, x, u)
+    }
+}
+
+/// A closed loop with its control held: the vector field of one step.
+#[derive(Debug)]
+pub struct Held<'a, L: ClosedLoop + ?Sized> {
+    /// The loop.
+    pub system: &'a L,
+    /// The held control.
+    pub control: L::Control,
+}
+
+impl<L: ClosedLoop + ?Sized> Dynamics for Held<'_, L> {
+    type State = L::State;
+    type Sample = L::Sample;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> L::Sample {
+        self.system.sample(t)
+    }
+    #[inline(always)]
+    fn derivative(&self, s: &L::Sample, x: &L::State) -> L::State {
+        self.system.derivative(s, x, &self.control)
+    }
+}
+
+/// One zero-order-hold step from `t0` (sample `s0`) to `t1`: the control at
+/// `t0`, then the integrator. Returns the new state, the sample at `t1` and
+/// the control that was held.
+#[inline(always)]
+pub fn zoh_step<L: ClosedLoop + ?Sized, I: Integrator>(
     sys: &mut L,
-    integ: &I,
-    t: f64,
-    x: &SVector<f64, N>,
-    h: f64,
-) -> (SVector<f64, N>, L::Control) {
-    let u = sys.control(t, x, h);
-    let f = |tt: f64, xx: &SVector<f64, N>| sys.derivative(tt, xx, &u);
-    (integ.step(&f, t, x, h), u)
+    integrator: &I,
+    t0: f64,
+    s0: &L::Sample,
+    x: &L::State,
+    t1: f64,
+) -> (L::State, L::Sample, L::Control) {
+    let u = sys.control(t0, s0, x, t1 - t0);
+    let held = Held {
+        system: &*sys,
+        control: u,
+    };
+    let (x1, s1) = integrator.step(&held, t0, s0, x, t1);
+    (x1, s1, u)
+}
+
+/// Why a span is not valid.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum SpanError {
+    /// The step is not finite and positive.
+    #[error("step h = {h} s must be finite and > 0")]
+    Step {
+        /// The step given.
+        h: f64,
+    },
+    /// The interval is not finite, or ends before it starts.
+    #[error("interval [{t0}, {t_end}] s must be finite with t_end >= t0")]
+    Interval {
+        /// Start given.
+        t0: f64,
+        /// End given.
+        t_end: f64,
+    },
+    /// More steps than [`Span::MAX_STEPS`].
+    #[error("{steps:e} steps of h = {h} s exceed the limit of {max:e}", max = Span::MAX_STEPS as f64)]
+    TooLong {
+        /// Steps asked for.
+        steps: f64,
+        /// The step given.
+        h: f64,
+    },
+}
+
+/// The time grid `t_k = t0 + k h`, `k = 0..=steps`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    /// Start, s.
+    pub t0: f64,
+    /// Step, s.
+    pub h: f64,
+    /// Number of steps (the grid has `steps + 1` instants).
+    pub steps: usize,
+}
+
+impl Span {
+    /// The largest number of steps accepted (10^10).
+    pub const MAX_STEPS: usize = 10_000_000_000;
+
+    /// From `t0` to (the grid point nearest to) `t_end` with step `h`.
+    ///
+    /// # Errors
+    /// [`SpanError`] for a step or interval that is not finite, or too many
+    /// steps.
+    pub fn new(t0: f64, t_end: f64, h: f64) -> Result<Self, SpanError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SpanError::Step { h });
+        }
+        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+            return Err(SpanError::Interval { t0, t_end });
+        }
+        let n = num_traits::Float::round((t_end - t0) / h);
+        if !(n <= Self::MAX_STEPS as f64) {
+            return Err(SpanError::TooLong { steps: n, h });
+        }
+        Ok(Self {
+            t0,
+            h,
+            steps: n as usize,
+        })
+    }
+
+    /// The instant `t_k`.
+    #[inline(always)]
+    pub fn time(&self, k: usize) -> f64 {
+        self.t0 + k as f64 * self.h
+    }
+
+    /// The last instant.
+    pub fn t_end(&self) -> f64 {
+        self.time(self.steps)
+    }
+}
+
+/// What an observer of [`simulate`] sees of one step, at its start.
+#[derive(Debug)]
+pub struct Step<'a, L: ClosedLoop + ?Sized> {
+    /// Index `k` of the step.
+    pub k: usize,
+    /// Its time `t_k`, s.
+    pub t: f64,
+    /// The state at `t_k`.
+    pub x: &'a L::State,
+    /// The control computed at `t_k` (held over the step).
+    pub u: &'a L::Control,
+    /// The loop's sample at `t_k`.
+    pub sample: &'a L::Sample,
+    /// The loop, after its control at `t_k`.
+    pub system: &'a L,
+}
+
+/// Whether a simulation goes on after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    /// Integrate the step and go on.
+    Continue,
+    /// Stop here (the step was observed, not integrated).
+    Stop,
+}
+
+/// How a simulation ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome<S> {
+    /// Time of the last step observed, s.
+    pub t: f64,
+    /// The state at that time.
+    pub x: S,
+    /// Number of steps observed.
+    pub observed: usize,
+    /// Whether the observer stopped the run before the end of the span.
+    pub stopped: bool,
+}
+
+/// Flies `sys` from `x0` over `span` with zero-order hold: at each instant
+/// `t_k` the control is computed, the observer sees the step, and the state
+/// is integrated to `t_{k+1}` (the last instant is observed, not
+/// integrated). Allocates nothing.
+pub fn simulate<L, I, F>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    mut observe: F,
+) -> Outcome<L::State>
+where
+    L: ClosedLoop + ?Sized,
+    I: Integrator,
+    F: FnMut(&Step<'_, L>) -> Flow,
+{
+    let mut x = x0;
+    let mut t = span.time(0);
+    let mut s = sys.sample(t);
+    let mut k = 0;
+    loop {
+        let u = sys.control(t, &s, &x, span.h);
+        let flow = observe(&Step {
+            k,
+            t,
+            x: &x,
+            u: &u,
+            sample: &s,
+            system: &*sys,
+        });
+        if flow == Flow::Stop || k == span.steps {
+            return Outcome {
+                t,
+                x,
+                observed: k + 1,
+                stopped: flow == Flow::Stop,
+            };
+        }
+        let t1 = span.time(k + 1);
+        let held = Held {
+            system: &*sys,
+            control: u,
+        };
+        let (x1, s1) = integrator.step(&held, t, &s, &x, t1);
+        x = x1;
+        s = s1;
+        t = t1;
+        k += 1;
+    }
+}
+
+/// [`simulate`] keeping every `every`-th step (and the last) in a
+/// [`Recorder`] with channels `t`, `x0 .. x{n-1}`, `u0 .. u{m-1}`.
+/// `every = 0` is taken as 1.
+pub fn record<L, I>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    every: usize,
+) -> (Outcome<L::State>, Recorder)
+where
+    L: ClosedLoop + ?Sized,
+    L::Control: StateVector,
+    I: Integrator,
+{
+    let every = every.max(1);
+    let (n, m) = (L::State::DIM, L::Control::DIM);
+    let names = core::iter::once(String::from("t"))
+        .chain((0..n).map(|i| format!("x{i}")))
+        .chain((0..m).map(|i| format!("u{i}")));
+    let mut rec = Recorder::new(names, span.steps / every + 2);
+    let mut row = Vec::with_capacity(1 + n + m);
+    let last = span.steps;
+    let out = simulate(sys, integrator, x0, span, |st| {
+        if st.k % every == 0 || st.k == last {
+            row.clear();
+            row.push(st.t);
+            row.extend_from_slice(st.x.as_slice());
+            row.extend_from_slice(st.u.as_slice());
+            rec.push(&row);
+        }
+        Flow::Continue
+    });
+    (out, rec)
 }
 
 /// A table of named channels sampled at common instants, stored row-major.

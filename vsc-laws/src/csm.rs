@@ -7,7 +7,8 @@
 //!     S = (d/dt + lambda)^(n-1) e = sum_{k=0}^{n-1} C(n-1, k) lambda^(n-1-k) e^(k)     (eq. 2)
 //! ```
 //!
-//! (`lambda > 0` in 1/s; for `n = 2`, `S = e' + lambda e`, eq. 4). On `S = 0`
+//! (`lambda > 0` in 1/s; for `n = 2`, `S = e' + lambda e`, eq. 4; `S` is in the
+//! units of `e^(n-1)`). On `S = 0`
 //! the error decays as `(s + lambda)^(n-1)`. [`ErrorManifold`] evaluates `S`
 //! from the error and its derivatives. [`RegularManifold`] is the
 //! regular-form version (Utkin): `sigma = S1 (x1 - x1d) + (x2 - x2d)`, with
@@ -23,7 +24,7 @@
 //! `x1 = F1 / lambda`).
 
 use nalgebra::{SMatrix, SVector};
-use vsc_core::manifold::SlidingManifold;
+use vsc_core::manifold::{Reference, SlidingManifold};
 use vsc_core::plant::RegularModel;
 
 /// The binomial coefficients of `(s + lambda)^(N-1)`, ascending in `s`
@@ -66,32 +67,8 @@ impl<const N: usize> ErrorManifold<N> {
     }
 }
 
-/// The reference of a regular-form tracking problem at one instant.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Reference<const N1: usize, const M: usize> {
-    /// `x1d`.
-    pub x1: SVector<f64, N1>,
-    /// `x1d'`.
-    pub x1_dot: SVector<f64, N1>,
-    /// `x2d`.
-    pub x2: SVector<f64, M>,
-    /// `x2d'`.
-    pub x2_dot: SVector<f64, M>,
-}
-
-impl<const N1: usize, const M: usize> Reference<N1, M> {
-    /// The origin (regulation).
-    pub fn zero() -> Self {
-        Self {
-            x1: SVector::zeros(),
-            x1_dot: SVector::zeros(),
-            x2: SVector::zeros(),
-            x2_dot: SVector::zeros(),
-        }
-    }
-}
-
-/// `sigma = S1 (x1 - x1d) + (x2 - x2d)`, with reference `t -> Reference`.
+/// `sigma = S1 (x1 - x1d) + (x2 - x2d)`, tracking a [`Reference`] of the
+/// regular-form state (a closure `Fn(f64) -> Setpoint`, or [`Regulation`](vsc_core::manifold::Regulation)).
 #[derive(Clone, Debug)]
 pub struct RegularManifold<R, const N1: usize, const M: usize> {
     /// The gain `S1` (M x N1).
@@ -100,26 +77,47 @@ pub struct RegularManifold<R, const N1: usize, const M: usize> {
     pub reference: R,
 }
 
+impl<R: Reference<N1, M>, const N1: usize, const M: usize> RegularManifold<R, N1, M> {
+    /// `sigma = s1 (x1 - x1d) + (x2 - x2d)` tracking `reference`.
+    pub fn new(s1: SMatrix<f64, M, N1>, reference: R) -> Self {
+        Self { s1, reference }
+    }
+}
+
 impl<R, const N1: usize, const M: usize> SlidingManifold<N1, M> for RegularManifold<R, N1, M>
 where
-    R: Fn(f64) -> Reference<N1, M>,
+    R: Reference<N1, M>,
 {
+    type State = SVector<f64, 0>;
+    type Sample = R::Sample;
+
     #[inline]
-    fn sigma(&self, t: f64, x1: &SVector<f64, N1>, x2: &SVector<f64, M>, _z: &[f64]) -> SVector<f64, M> {
-        let r = (self.reference)(t);
+    fn sample(&self, t: f64) -> R::Sample {
+        self.reference.sample(t)
+    }
+
+    #[inline]
+    fn sigma(
+        &self,
+        s: &R::Sample,
+        x1: &SVector<f64, N1>,
+        x2: &SVector<f64, M>,
+        _z: &SVector<f64, 0>,
+    ) -> SVector<f64, M> {
+        let r = self.reference.setpoint(s);
         self.s1 * (x1 - r.x1) + (x2 - r.x2)
     }
 
     #[inline]
     fn drift(
         &self,
-        t: f64,
+        s: &R::Sample,
         x1: &SVector<f64, N1>,
         x2: &SVector<f64, M>,
-        _z: &[f64],
+        _z: &SVector<f64, 0>,
         m: &RegularModel<N1, M>,
     ) -> SVector<f64, M> {
-        let r = (self.reference)(t);
+        let r = self.reference.setpoint(s);
         self.s1 * (m.x1_dot(x1, x2) - r.x1_dot) + m.x2_drift(x1, x2) - r.x2_dot
     }
 }

@@ -2,14 +2,18 @@
 //!
 //! Plants and the parts around them for the vsc framework:
 //!
-//! - [`table`]: clamped piecewise-linear tables and uniform time series;
+//! - [`table`]: clamped piecewise-linear tables (and, re-exported from
+//!   vsc-core, uniform time series);
+//! - [`signal`]: disturbance signals, sums of windowed steps, gusts and sines;
 //! - [`ltv`]: time-varying regular-form plants from a schedule;
-//! - [`actuator`], [`sensor`]: the servo (rate-limited first-order lag) and
-//!   the second-order rate gyro, stateful parts that the integrator advances
-//!   with the plant;
+//! - [`actuator`], [`sensor`]: the servo (rate- and position-limited
+//!   first-order lag) and the second-order rate gyro, as the framework's
+//!   stateful [`vsc_core::blocks`] that the closed loop integrates with the
+//!   plant;
 //! - [`atmosphere`]: US Standard Atmosphere 1976;
 //! - [`launch`]: the pitch-plane launch vehicle (vehicle data, nominal
-//!   trajectory and program, time-varying coefficients);
+//!   trajectory and program, time-varying coefficients, the truth pitch plane
+//!   and the autopilots' design models);
 //! - [`catalog`]: reference plants used by tests, examples and benches.
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
@@ -21,6 +25,7 @@ pub mod catalog;
 pub mod launch;
 pub mod ltv;
 pub mod sensor;
+pub mod signal;
 pub mod table;
 
 /// Errors raised when building plants from data.

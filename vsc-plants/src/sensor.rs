@@ -1,14 +1,21 @@
 //! Sensors: a second-order measurement lag (the rate gyro of the paper's
-//! eq. 17).
+//! eq. 17), and a full-state sensor that reads one channel through it.
 //!
 //! ```text
 //!     y / u = wn^2 / (s^2 + 2 zeta wn s + wn^2),   state [y, y']
 //! ```
 //!
-//! with unit steady-state gain; `wn` in rad/s.
+//! with unit steady-state gain; `wn` in rad/s. [`ChannelSensor`] measures a
+//! whole plant state, perfectly except channel `K`, which it reads through a
+//! scalar sensor: the launch vehicle's autopilot reads `v_z` and `theta`
+//! directly and `q` through the gyro.
 
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
+use vsc_core::blocks::Sensor;
+use vsc_core::nalgebra::SVector;
+
+use crate::PlantError;
 
 /// A second-order sensor `y / u = wn^2 / (s^2 + 2 zeta wn s + wn^2)` (the
 /// rate gyro of the paper's eq. 17 has `wn = 80 pi rad/s`, `zeta = 0.25`),
@@ -31,6 +38,23 @@ impl SecondOrderSensor {
         }
     }
 
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`PlantError::Field`] for `wn` or `zeta` not finite and > 0.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        for (field, v) in [("wn", self.wn), ("zeta", self.zeta)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(PlantError::Field {
+                    field,
+                    value: v,
+                    allowed: "a finite number > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// `[y', y'']` for state `[y, y']` and measured input `u`.
     #[inline]
     pub fn derivative(&self, y: f64, ydot: f64, u: f64) -> [f64; 2] {
@@ -38,5 +62,62 @@ impl SecondOrderSensor {
             ydot,
             self.wn * self.wn * (u - y) - 2.0 * self.zeta * self.wn * ydot,
         ]
+    }
+}
+
+impl Sensor for SecondOrderSensor {
+    type State = SVector<f64, 2>;
+    type Input = SVector<f64, 1>;
+    type Output = SVector<f64, 1>;
+
+    #[inline(always)]
+    fn output(&self, x: &SVector<f64, 2>, _input: &SVector<f64, 1>) -> SVector<f64, 1> {
+        SVector::<f64, 1>::new(x[0])
+    }
+
+    #[inline(always)]
+    fn derivative(&self, x: &SVector<f64, 2>, input: &SVector<f64, 1>) -> SVector<f64, 2> {
+        SVector::<f64, 2>::from(SecondOrderSensor::derivative(self, x[0], x[1], input[0]))
+    }
+}
+
+/// Measures an `N`-state plant perfectly except channel `K`, which it reads
+/// through the scalar sensor `S` (whose states are this sensor's).
+/// `K >= N` does not compile.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChannelSensor<S, const N: usize, const K: usize> {
+    /// The sensor of channel `K`.
+    pub sensor: S,
+}
+
+impl<S, const N: usize, const K: usize> ChannelSensor<S, N, K> {
+    const IN_RANGE: () = assert!(K < N, "ChannelSensor: channel K must be below the plant's size N");
+
+    /// Channel `K` of an `N`-state plant through `sensor`.
+    pub fn new(sensor: S) -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::IN_RANGE;
+        Self { sensor }
+    }
+}
+
+impl<S, const N: usize, const K: usize> Sensor for ChannelSensor<S, N, K>
+where
+    S: Sensor<Input = SVector<f64, 1>, Output = SVector<f64, 1>>,
+{
+    type State = S::State;
+    type Input = SVector<f64, N>;
+    type Output = SVector<f64, N>;
+
+    #[inline(always)]
+    fn output(&self, x: &S::State, input: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut y = *input;
+        y[K] = self.sensor.output(x, &SVector::<f64, 1>::new(input[K]))[0];
+        y
+    }
+
+    #[inline(always)]
+    fn derivative(&self, x: &S::State, input: &SVector<f64, N>) -> S::State {
+        self.sensor.derivative(x, &SVector::<f64, 1>::new(input[K]))
     }
 }

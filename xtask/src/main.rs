@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use alv_pitch::cases::{cases, metrics_json, metrics_markdown, run_case};
 use alv_pitch::output::write_atomic;
 use alv_pitch::plot::{register_fonts, write, Figure, Line, Panel};
 use alv_pitch::{Law, Scenario, Study};
-use xtask::{cases, metrics_json, metrics_markdown, run_case};
 
 const USAGE: &str = "usage: cargo xtask reproduce-figures [--out DIR]";
 

@@ -6,8 +6,8 @@
 
 use std::path::Path;
 
+use alv_pitch::cases::{cases, metrics_markdown, run_case, sig};
 use alv_pitch::Scenario;
-use xtask::{cases, metrics_markdown, run_case, sig};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap()

@@ -1,9 +1,10 @@
-//! Project chores behind `cargo xtask`: the comparison cases of the study,
-//! the metrics table, and the figures of the paper.
-#![deny(missing_docs)]
+//! The comparison cases of the reproduction and their metrics table: the
+//! paper's constants, the documented defaults, and the runs that show why
+//! the defaults are what they are. One catalogue, used by
+//! `cargo xtask reproduce-figures`, the tests and the benchmarks.
 
-use alv_pitch::scenario::{DsmReading, DsmVariant};
-use alv_pitch::{InputError, Law, Metrics, Run, Scenario, Study};
+use crate::scenario::{DsmReading, DsmVariant};
+use crate::{InputError, Law, Metrics, Run, Scenario, Study};
 
 /// One row of the comparison table.
 #[derive(Clone, Debug)]

@@ -1,0 +1,141 @@
+//! One on-line design of the DSM inspected: `alv-pitch design --at T`.
+//!
+//! The design is the flight's own designer at `T` on the nominal design
+//! model, with the exact condition number of the normalised Sylvester
+//! system; where it is refused (singular or too badly conditioned), the
+//! report shows the last good design on the nominal grid before `T`, with
+//! `"held": true`. The closed-loop poles are the roots of
+//! `D(s) Q(s) - N(s) P(s)` of that design on its plant.
+
+use serde_json::json;
+use vsc_core::design::Prototype;
+use vsc_core::nalgebra::{Vector2, Vector3};
+use vsc_core::plant::{RegularForm, RegularModel, ServoAugmented};
+use vsc_core::poly::Polynomial;
+use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner, Design, PolePlacementDesigner};
+use vsc_plants::launch::{PitchModel, PitchRateModel};
+
+use crate::error::InputError;
+use crate::scenario::DsmReading;
+use crate::Study;
+
+/// Why no design could be reported.
+#[derive(Debug, thiserror::Error)]
+pub enum DesignReportError {
+    /// Bad input (a bad `wn`, say).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// No good design at or before the instant, or no roots.
+    #[error("{0}")]
+    Other(String),
+}
+
+/// The closed-loop polynomial `D Q - N P` of design `d` on plant `(N, D)`.
+pub fn closed_loop(num: &Polynomial, den: &Polynomial, d: &Design<2>) -> Polynomial {
+    let w = d.w;
+    let q = Polynomial::new(vec![w.den[0], w.den[1], 1.0]);
+    let p = Polynomial::new(w.numerator()[..3].to_vec());
+    &(den * &q) - &(num * &p)
+}
+
+fn report<const N1: usize>(
+    study: &Study,
+    at: f64,
+    designer: &mut impl CompensatorDesigner<N1, 2>,
+    model: &impl RegularForm<N1, 1>,
+    plant: impl Fn(&RegularModel<N1, 1>) -> Result<(Polynomial, Polynomial), String>,
+) -> Result<serde_json::Value, DesignReportError> {
+    let nominal = &study.nominal;
+    let (design, held, used) = match designer.design(at, &model.model(at)) {
+        Ok(d) => (d, false, at),
+        Err(_) => nominal
+            .points()
+            .iter()
+            .rev()
+            .filter(|p| p.t <= at)
+            .find_map(|p| {
+                designer
+                    .design(p.t, &model.model(p.t))
+                    .ok()
+                    .map(|d| (d, true, p.t))
+            })
+            .ok_or_else(|| DesignReportError::Other(format!("no good design at or before t = {at}")))?,
+    };
+    let (num, den) = plant(&model.model(used)).map_err(DesignReportError::Other)?;
+    let poles = closed_loop(&num, &den, &design)
+        .roots()
+        .map_err(|e| DesignReportError::Other(e.to_string()))?;
+    let c = nominal.coefficients(at);
+    let [a1, a2, a3, b2] = design.w.indices();
+    Ok(json!({
+        "t": at,
+        "wn": study.scenario.dsm.wn,
+        "plant": {"Zv": c.zv, "Zq": c.zq, "Ztheta": c.ztheta, "Zdelta": c.zdelta, "Mvz": c.mvz, "Mq": c.mq, "Mdelta": c.mdelta},
+        "w": {"a1": a1, "a2": a2, "a3": a3, "b2": b2},
+        "p": design.free[0],
+        "cond": design.cond,
+        "poles": poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+        "held": held,
+    }))
+}
+
+/// The DSM design of `study` at `at` (s) as the JSON object of the spec
+/// (section 9).
+///
+/// # Errors
+/// [`DesignReportError::Input`] for a bad `wn` or servo, `Other` when no
+/// design exists at or before `at`.
+pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignReportError> {
+    let s = &study.scenario;
+    let p = &s.dsm;
+    let bad = |e: vsc_core::design::DesignError| InputError::field("dsm.wn", p.wn, &e.to_string());
+    let tau = s.servo.tau;
+    let servo = |e: vsc_core::plant::BadTimeConstant| InputError::field("servo.tau", tau, &e.to_string());
+    match p.reading {
+        DsmReading::Attitude => {
+            let model = ServoAugmented::new(
+                PitchModel {
+                    flight: &study.nominal,
+                },
+                [tau],
+            )
+            .map_err(servo)?;
+            let mut designer =
+                ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), p.wn, p.max_cond).map_err(bad)?;
+            let d2 = designer.clone();
+            report(study, at, &mut designer, &model, |m| {
+                let g = d2.plant(m).map_err(|e| e.to_string())?;
+                Ok((
+                    Polynomial::new(g.num.to_vec()),
+                    Polynomial::new(vec![g.den[0], g.den[1], g.den[2], 1.0]),
+                ))
+            })
+        }
+        DsmReading::RateAllPoles => {
+            let model = ServoAugmented::new(
+                PitchRateModel {
+                    flight: &study.nominal,
+                },
+                [tau],
+            )
+            .map_err(servo)?;
+            let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(bad)?;
+            let mut designer = PolePlacementDesigner::new(
+                Vector2::new(0.0, 1.0),
+                &[0.0, 1.0],
+                t4.coeffs(),
+                0,
+                p.wn,
+                p.max_cond,
+            )
+            .map_err(bad)?;
+            let d2 = designer;
+            report(study, at, &mut designer, &model, |m| {
+                let (n, d) = d2.plant(m);
+                let mut den = d.as_slice().to_vec();
+                den.push(1.0);
+                Ok((Polynomial::new(n.as_slice().to_vec()), Polynomial::new(den)))
+            })
+        }
+    }
+}

@@ -1,0 +1,122 @@
+//! Actuators and sensors: stateful blocks between the controller and the
+//! plant, integrated with the plant by the closed loop.
+//!
+//! ```text
+//!     command u_c --> [Actuator] --> u (applied) --> [Plant] --> x --> [Sensor] --> y (measured)
+//! ```
+//!
+//! An [`Actuator`] turns the controller's command into the input the plant
+//! receives (a servo with rate and position limits, say); a [`Sensor`] turns
+//! the plant state into what the controller reads (a rate gyro on one
+//! channel, say). Both may have states of their own, which sit in the
+//! closed-loop state beside the plant's. [`PassThrough`] is the default of
+//! both: no states, output equal to input.
+
+use core::marker::PhantomData;
+use nalgebra::SVector;
+
+use crate::state::StateVector;
+
+/// An actuator: `xa' = g(xa, u_c)`, applied input `u = h(xa, u_c)`.
+pub trait Actuator {
+    /// Its states (`SVector<f64, 0>` for none).
+    type State: StateVector;
+    /// The command it receives.
+    type Command: StateVector;
+    /// The input it applies to the plant.
+    type Output: StateVector;
+    /// The applied input for state `x` and command `command`.
+    fn output(&self, x: &Self::State, command: &Self::Command) -> Self::Output;
+    /// The rate of its states.
+    fn derivative(&self, x: &Self::State, command: &Self::Command) -> Self::State;
+}
+
+/// A sensor: `xs' = g(xs, x)`, measurement `y = h(xs, x)` of the plant
+/// state `x`.
+pub trait Sensor {
+    /// Its states (`SVector<f64, 0>` for none).
+    type State: StateVector;
+    /// What it measures (the plant state).
+    type Input: StateVector;
+    /// What it reports.
+    type Output: StateVector;
+    /// The measurement for sensor state `x` and measured input `input`.
+    fn output(&self, x: &Self::State, input: &Self::Input) -> Self::Output;
+    /// The rate of its states.
+    fn derivative(&self, x: &Self::State, input: &Self::Input) -> Self::State;
+}
+
+impl<T: Actuator + ?Sized> Actuator for &T {
+    type State = T::State;
+    type Command = T::Command;
+    type Output = T::Output;
+    #[inline(always)]
+    fn output(&self, x: &Self::State, c: &Self::Command) -> Self::Output {
+        (**self).output(x, c)
+    }
+    #[inline(always)]
+    fn derivative(&self, x: &Self::State, c: &Self::Command) -> Self::State {
+        (**self).derivative(x, c)
+    }
+}
+
+impl<T: Sensor + ?Sized> Sensor for &T {
+    type State = T::State;
+    type Input = T::Input;
+    type Output = T::Output;
+    #[inline(always)]
+    fn output(&self, x: &Self::State, i: &Self::Input) -> Self::Output {
+        (**self).output(x, i)
+    }
+    #[inline(always)]
+    fn derivative(&self, x: &Self::State, i: &Self::Input) -> Self::State {
+        (**self).derivative(x, i)
+    }
+}
+
+/// The ideal block: no states, output equal to input, for signals of type
+/// `V`. The default actuator and sensor of a
+/// [`FeedbackLoop`](crate::feedback::FeedbackLoop).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassThrough<V>(PhantomData<V>);
+
+impl<V> PassThrough<V> {
+    /// The pass-through block.
+    pub fn new() -> Self {
+        Self(PhantomData)
+    }
+}
+
+impl<V> Default for PassThrough<V> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<V: StateVector> Actuator for PassThrough<V> {
+    type State = SVector<f64, 0>;
+    type Command = V;
+    type Output = V;
+    #[inline(always)]
+    fn output(&self, _x: &SVector<f64, 0>, command: &V) -> V {
+        *command
+    }
+    #[inline(always)]
+    fn derivative(&self, x: &SVector<f64, 0>, _command: &V) -> SVector<f64, 0> {
+        *x
+    }
+}
+
+impl<V: StateVector> Sensor for PassThrough<V> {
+    type State = SVector<f64, 0>;
+    type Input = V;
+    type Output = V;
+    #[inline(always)]
+    fn output(&self, _x: &SVector<f64, 0>, input: &V) -> V {
+        *input
+    }
+    #[inline(always)]
+    fn derivative(&self, x: &SVector<f64, 0>, _input: &V) -> SVector<f64, 0> {
+        *x
+    }
+}

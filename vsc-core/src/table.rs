@@ -1,0 +1,112 @@
+//! Uniform time series with O(1) lookup, for coefficient schedules in the
+//! per-step path.
+//!
+//! A [`UniformSeries`] holds samples of any [`Lerp`] value at `t0 + k dt`;
+//! it is linear between samples and **clamped** outside (the end values are
+//! held). Lookups are O(1) and allocate nothing.
+
+use alloc::vec::Vec;
+
+/// Values that can be blended linearly.
+pub trait Lerp: Copy {
+    /// `self + f (other - self)`.
+    fn lerp(&self, other: &Self, f: f64) -> Self;
+}
+
+impl Lerp for f64 {
+    #[inline]
+    fn lerp(&self, other: &Self, f: f64) -> Self {
+        self + f * (other - self)
+    }
+}
+
+/// Why a series could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("a uniform series needs >= 2 samples and a finite start and step dt > 0 (got {samples} samples, t0 = {t0}, dt = {dt})")]
+pub struct SeriesError {
+    /// Number of samples given.
+    pub samples: usize,
+    /// Start given.
+    pub t0: f64,
+    /// Step given.
+    pub dt: f64,
+}
+
+/// Samples of a value of type `T` at `t0 + k dt`, interpolated linearly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UniformSeries<T> {
+    t0: f64,
+    dt: f64,
+    inv_dt: f64,
+    samples: Vec<T>,
+}
+
+impl<T: Lerp> UniformSeries<T> {
+    /// A series starting at `t0` with step `dt`.
+    ///
+    /// # Errors
+    /// [`SeriesError`] with fewer than two samples or a start or step that is
+    /// not finite (the step must also be positive).
+    pub fn new(t0: f64, dt: f64, samples: Vec<T>) -> Result<Self, SeriesError> {
+        if samples.len() < 2 || !(dt.is_finite() && dt > 0.0) || !t0.is_finite() {
+            return Err(SeriesError {
+                samples: samples.len(),
+                t0,
+                dt,
+            });
+        }
+        Ok(Self {
+            t0,
+            dt,
+            inv_dt: 1.0 / dt,
+            samples,
+        })
+    }
+
+    /// The first sample time.
+    pub fn t0(&self) -> f64 {
+        self.t0
+    }
+
+    /// The grid step.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The samples.
+    pub fn samples(&self) -> &[T] {
+        &self.samples
+    }
+
+    /// The last sample time.
+    pub fn t_end(&self) -> f64 {
+        self.t0 + self.dt * (self.samples.len() - 1) as f64
+    }
+
+    /// Index `i` and fraction `f` of `t` in the grid, clamped to the range:
+    /// `t` lies `f` of the way from sample `i` to sample `i + 1`, and
+    /// `i + 1 < len`. A NaN `t` gives the first interval.
+    #[inline]
+    pub fn locate(&self, t: f64) -> (usize, f64) {
+        let u = ((t - self.t0) * self.inv_dt).max(0.0);
+        let last = self.samples.len() - 2;
+        let i = (u as usize).min(last);
+        let f = (u - i as f64).clamp(0.0, 1.0);
+        (i, f)
+    }
+
+    /// The samples at the ends of interval `i` (`i` as from [`Self::locate`],
+    /// which keeps `i + 1` in range).
+    #[inline]
+    pub fn pair(&self, i: usize) -> (&T, &T) {
+        (&self.samples[i], &self.samples[i + 1])
+    }
+
+    /// Value at `t`: linear between samples, the end values outside.
+    #[inline]
+    pub fn eval(&self, t: f64) -> T {
+        let (i, f) = self.locate(t);
+        let (a, b) = self.pair(i);
+        a.lerp(b, f)
+    }
+}

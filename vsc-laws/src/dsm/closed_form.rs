@@ -1,0 +1,326 @@
+//! The closed-form design of a second-order `W` with an integrator, for a
+//! three-state plant of relative degree two (the launch vehicle's attitude
+//! design plant is one).
+//!
+//! # The design equations
+//! With the design plant `G = y/x2 = N/D`, `D = s^3 + d2 s^2 + d1 s + d0`,
+//! `N = n1 s + n0`, the compensator `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)`
+//! (paper eq. 22) and the target `T4 = s^4 + t3 s^3 + t2 s^2 + t1 s + t0`,
+//! matching the coefficients of
+//!
+//! ```text
+//!     D (s^2 + b2 s) - N (a1 s^2 + a2 s + a3) = T4 (s + p)              (eq. 23-24)
+//! ```
+//!
+//! gives
+//!
+//! ```text
+//!     b2 = p + t3 - d2
+//!     n1 a1 = d2 b2 + d1 - t2 - t3 p
+//!     n1 a2 = d1 b2 + d0 - n0 a1 - t1 - t2 p
+//!     n1 a3 = d0 b2 - n0 a2 - t0 - t1 p
+//!     n0 a3 + t0 p = 0
+//! ```
+//!
+//! Each unknown is affine in the free pole `p`; the last line then gives
+//! `p = -n0 a3c / (n0 a3p + t0)` (with `a3 = a3p p + a3c`). The only divisors
+//! are `n1` (for the launch vehicle `M_delta`, thrust times lever arm) and
+//! `n0 a3p + t0`, which is `t0 > 0` where `n0 = 0`: no division by a small
+//! plant zero. About 40 flops after the plant's transfer function
+//! ([`vsc_core::linalg::siso_transfer3`], about 60), no allocation; equal to
+//! the general Sylvester solution ([`PolePlacementDesigner`](super::PolePlacementDesigner)),
+//! which the tests check.
+//!
+//! # Conditioning
+//! The closed form gives no condition number by itself. The designer asks a
+//! [`Conditioning`] policy for the 1-norm condition number of the
+//! frequency-normalised Sylvester system (`s` replaced by `wn s`), and holds
+//! designs above its threshold:
+//! - [`ExactCondition`]: assembles the system and computes `kappa_1` exactly
+//!   (an LU and five solves, about 0.5 us);
+//! - [`TabulatedCondition`]: the exact value on a time grid, interpolated
+//!   (for schedules whose coefficients change slowly; a table lookup);
+//! - [`EstimatedCondition`]: the lower bound `||A||_1 ||x||_1 / ||b||_1` from
+//!   the solution itself (about 30 flops), which can miss ill-conditioning
+//!   in directions the right-hand side does not excite.
+
+use nalgebra::SVector;
+use vsc_core::design::{DesignError, Feedback, Problem, Prototype};
+use vsc_core::linalg::siso_transfer3;
+use vsc_core::plant::{RegularForm, RegularModel};
+use vsc_core::table::UniformSeries;
+
+use super::{Compensator, CompensatorDesigner, Design};
+
+/// A third-order design plant of relative degree two,
+/// `G = (n1 s + n0)/(s^3 + d2 s^2 + d1 s + d0)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThirdOrderPlant {
+    /// `[n0, n1]`.
+    pub num: [f64; 2],
+    /// `[d0, d1, d2]` (monic `D`).
+    pub den: [f64; 3],
+}
+
+/// What a conditioning policy sees of one frozen design.
+#[derive(Clone, Copy, Debug)]
+pub struct FrozenDesign<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// The design plant.
+    pub plant: &'a ThirdOrderPlant,
+    /// Lower coefficients `[t0, t1, t2, t3]` of the quartic target.
+    pub target: &'a [f64; 4],
+    /// The normalising frequency, rad/s.
+    pub scale: f64,
+    /// The closed-form solution `[b2, a1, a2, a3, p]`.
+    pub solution: &'a [f64; 5],
+}
+
+impl FrozenDesign<'_> {
+    /// The design as the general [`Problem`] (to assemble or solve it).
+    pub fn with_problem<T>(&self, f: impl FnOnce(&Problem<'_>) -> T) -> T {
+        let den = [self.plant.den[0], self.plant.den[1], self.plant.den[2], 1.0];
+        let [t0, t1, t2, t3] = *self.target;
+        let target = [t0, t1, t2, t3, 1.0];
+        f(&Problem {
+            num: &self.plant.num,
+            den: &den,
+            fixed: &[0.0, 1.0],
+            free_den_degree: 1,
+            num_degree: 2,
+            target: &target,
+            free_roots: 1,
+            feedback: Feedback::Positive,
+            scale: self.scale,
+        })
+    }
+}
+
+/// A way to measure the conditioning of the design system.
+pub trait Conditioning {
+    /// The 1-norm condition number of the frequency-normalised system of
+    /// `design` (infinite when singular).
+    fn condition(&self, design: &FrozenDesign<'_>) -> f64;
+}
+
+/// The exact 1-norm condition number of the assembled normalised system.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExactCondition;
+
+impl Conditioning for ExactCondition {
+    fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
+        d.with_problem(|p| {
+            p.solve_fixed::<5>(f64::INFINITY)
+                .map_or(f64::INFINITY, |(_, c)| c)
+        })
+    }
+}
+
+/// The exact condition number on a time grid, linearly interpolated and
+/// clamped at the ends (build it with [`ClosedFormDesigner::tabulate`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TabulatedCondition {
+    /// Condition numbers against time.
+    pub table: UniformSeries<f64>,
+}
+
+impl Conditioning for TabulatedCondition {
+    #[inline]
+    fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
+        self.table.eval(d.t)
+    }
+}
+
+/// The lower bound `||A||_1 ||x||_1 / ||b||_1 <= kappa_1(A)` of the
+/// normalised system `A x = b`, from the closed-form solution (no
+/// factorisation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EstimatedCondition;
+
+impl Conditioning for EstimatedCondition {
+    #[inline]
+    fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
+        let w = d.scale;
+        let ([n0, n1], [d0, d1, d2]) = (d.plant.num, d.plant.den);
+        let [t0, t1, t2, t3] = *d.target;
+        // Normalised coefficients: k-th of a degree-n polynomial times w^(k-n)
+        // (N with the degree of D), as Problem::assemble scales them.
+        let (w2, w3) = (w * w, w * w * w);
+        let (dn0, dn1, dn2) = (d0 / w3, d1 / w2, d2 / w);
+        let (nn0, nn1) = (n0 / w3, n1 / w2);
+        let (tn0, tn1, tn2, tn3) = (t0 / (w2 * w2), t1 / w3, t2 / w2, t3 / w);
+        // Columns [b2, a3, a2, a1, p] of A: D s, three shifts of -N, -T4.
+        let norm_a = (dn0.abs() + dn1.abs() + dn2.abs() + 1.0)
+            .max(nn0.abs() + nn1.abs())
+            .max(1.0 + tn0.abs() + tn1.abs() + tn2.abs() + tn3.abs());
+        let norm_b = tn0.abs() + (tn1 - dn0).abs() + (tn2 - dn1).abs() + (tn3 - dn2).abs();
+        let [b2, a1, a2, a3, p] = *d.solution;
+        let norm_x = (b2 / w).abs() + (a3 / w2).abs() + (a2 / w).abs() + a1.abs() + (p / w).abs();
+        let k = norm_a * norm_x / norm_b;
+        if k.is_finite() {
+            k
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The closed-form designer of `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)` for a
+/// three-state single-input design model of relative degree two, closed
+/// loop `T4(s) (s + p)` with `p` free (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClosedFormDesigner<C = ExactCondition> {
+    /// Output row `h` (`y = h^T x1`).
+    pub output: SVector<f64, 3>,
+    /// Lower coefficients `[t0, t1, t2, t3]` of the monic quartic target.
+    pub target: [f64; 4],
+    /// Normalising frequency of the conditioning, rad/s.
+    pub scale: f64,
+    /// Designs with a larger condition number are rejected (held).
+    pub max_cond: f64,
+    /// How the condition number is measured.
+    pub conditioning: C,
+}
+
+impl ClosedFormDesigner<ExactCondition> {
+    /// ITAE-4 at `wn` (rad/s) for output `h`, holding designs whose
+    /// normalised condition number exceeds `max_cond`; exact conditioning.
+    ///
+    /// # Errors
+    /// [`DesignError::BadFrequency`] for a bad `wn`.
+    pub fn itae(output: SVector<f64, 3>, wn: f64, max_cond: f64) -> Result<Self, DesignError> {
+        let t = Prototype::Itae(4).polynomial(wn)?;
+        Ok(Self {
+            output,
+            target: [t.coeff(0), t.coeff(1), t.coeff(2), t.coeff(3)],
+            scale: wn,
+            max_cond,
+            conditioning: ExactCondition,
+        })
+    }
+}
+
+impl<C> ClosedFormDesigner<C> {
+    /// The same designer with another conditioning policy.
+    pub fn with_conditioning<C2: Conditioning>(self, conditioning: C2) -> ClosedFormDesigner<C2> {
+        ClosedFormDesigner {
+            output: self.output,
+            target: self.target,
+            scale: self.scale,
+            max_cond: self.max_cond,
+            conditioning,
+        }
+    }
+
+    /// The design plant `G = h^T (sI - A11)^{-1} A12` of the frozen model.
+    ///
+    /// # Errors
+    /// [`DesignError::Degrees`] when the relative degree is not two
+    /// (`h^T A12` is not zero to 1e-12 of `|h| |A12|`).
+    #[inline]
+    pub fn plant(&self, model: &RegularModel<3, 1>) -> Result<ThirdOrderPlant, DesignError> {
+        let b = model.a12.column(0).into_owned();
+        let ([n0, n1, n2], den) = siso_transfer3(&model.a11, &b, &self.output);
+        if !(n2.abs() <= 1e-12 * self.output.norm() * b.norm()) {
+            return Err(DesignError::Degrees {
+                reason: "the closed-form designer needs a design plant of relative degree 2 (h^T A12 = 0)",
+            });
+        }
+        Ok(ThirdOrderPlant { num: [n0, n1], den })
+    }
+
+    /// `[b2, a1, a2, a3, p]` for `plant`; `None` when a divisor vanishes or
+    /// the result is not finite.
+    #[inline]
+    pub fn solve(&self, plant: &ThirdOrderPlant) -> Option<[f64; 5]> {
+        let [t0, t1, t2, t3] = self.target;
+        let ([n0, n1], [d0, d1, d2]) = (plant.num, plant.den);
+        if !(n1.abs() > 0.0) {
+            return None;
+        }
+        let im = 1.0 / n1;
+        let c4 = t3 - d2;
+        // (slope in p, constant) of each unknown.
+        let (a1p, a1c) = ((d2 - t3) * im, (d2 * c4 - t2 + d1) * im);
+        let (a2p, a2c) = ((d1 - n0 * a1p - t2) * im, (d1 * c4 - n0 * a1c - t1 + d0) * im);
+        let (a3p, a3c) = ((d0 - n0 * a2p - t1) * im, (d0 * c4 - n0 * a2c - t0) * im);
+        let piv = n0 * a3p + t0;
+        if !(piv.abs() > 1e-12 * t0) {
+            return None;
+        }
+        let p = -n0 * a3c / piv;
+        let out = [p + c4, a1p * p + a1c, a2p * p + a2c, a3p * p + a3c, p];
+        out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+
+    /// The exact condition number of the design on `model` at the times
+    /// `t0 + k dt` up to `t1` (infinite where singular or the model does not
+    /// fit), as a [`TabulatedCondition`] policy.
+    ///
+    /// # Errors
+    /// [`DesignError::Degrees`] for a grid with fewer than two points or a
+    /// step that is not finite and positive.
+    pub fn tabulate(
+        &self,
+        model: &impl RegularForm<3, 1>,
+        t0: f64,
+        t1: f64,
+        dt: f64,
+    ) -> Result<TabulatedCondition, DesignError> {
+        let bad = DesignError::Degrees {
+            reason: "a condition table needs t1 > t0 and a finite step dt > 0",
+        };
+        if !(dt.is_finite() && dt > 0.0 && t1 > t0 && t0.is_finite() && t1.is_finite()) {
+            return Err(bad);
+        }
+        let n = ((t1 - t0) / dt).ceil() as usize;
+        let conds = (0..=n)
+            .map(|k| {
+                let t = t0 + k as f64 * dt;
+                let m = model.model(t);
+                match self.plant(&m) {
+                    Ok(plant) => match self.solve(&plant) {
+                        Some(sol) => ExactCondition.condition(&FrozenDesign {
+                            t,
+                            plant: &plant,
+                            target: &self.target,
+                            scale: self.scale,
+                            solution: &sol,
+                        }),
+                        None => f64::INFINITY,
+                    },
+                    Err(_) => f64::INFINITY,
+                }
+            })
+            .collect();
+        let table = UniformSeries::new(t0, dt, conds).map_err(|_| bad)?;
+        Ok(TabulatedCondition { table })
+    }
+}
+
+impl<C: Conditioning> CompensatorDesigner<3, 2> for ClosedFormDesigner<C> {
+    #[inline]
+    fn design(&mut self, t: f64, model: &RegularModel<3, 1>) -> Result<Design<2>, DesignError> {
+        let plant = self.plant(model)?;
+        let sol = self
+            .solve(&plant)
+            .ok_or(DesignError::Singular { cond: f64::INFINITY })?;
+        let cond = self.conditioning.condition(&FrozenDesign {
+            t,
+            plant: &plant,
+            target: &self.target,
+            scale: self.scale,
+            solution: &sol,
+        });
+        if !(cond <= self.max_cond) {
+            return Err(DesignError::Singular { cond });
+        }
+        let [b2, a1, a2, a3, p] = sol;
+        Ok(Design {
+            w: Compensator::from_indices([a1, a2, a3, b2]),
+            free: [p, 0.0, 0.0, 0.0],
+            cond,
+        })
+    }
+}

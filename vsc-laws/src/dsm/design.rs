@@ -1,0 +1,220 @@
+//! On-line design of `W`: the designer contract, the general pole-placement
+//! designer, and the bookkeeping of held designs.
+
+use nalgebra::{Const, DimNameAdd, SVector};
+use vsc_core::design::{DesignError, Feedback, Problem, MAX_LEN};
+use vsc_core::linalg::siso_transfer;
+use vsc_core::plant::RegularModel;
+
+use super::Compensator;
+
+/// The result of one redesign.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Design<const NQ: usize> {
+    /// The compensator.
+    pub w: Compensator<NQ>,
+    /// Lower coefficients of the monic free factor `R` of the closed loop
+    /// (ascending, the first `free_roots` entries are used).
+    pub free: [f64; 4],
+    /// Condition number of the (frequency-normalised) design system, as the
+    /// designer's conditioning policy measures it.
+    pub cond: f64,
+}
+
+/// Something that designs `W` from the frozen design model at one instant.
+pub trait CompensatorDesigner<const N1: usize, const NQ: usize> {
+    /// A new design at time `t` (s), or why there is none.
+    ///
+    /// # Errors
+    /// [`DesignError`] when the design system is singular, badly
+    /// conditioned, or the model does not fit the designer.
+    fn design(&mut self, t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError>;
+
+    /// Whether this designer redesigns at all (`false` for [`FixedDesign`]:
+    /// its steps are then not counted as held).
+    fn redesigns(&self) -> bool {
+        true
+    }
+}
+
+/// No redesign: the compensator given at construction is kept.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FixedDesign;
+
+impl<const N1: usize, const NQ: usize> CompensatorDesigner<N1, NQ> for FixedDesign {
+    fn design(&mut self, _t: f64, _m: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
+        Err(DesignError::Degrees {
+            reason: "a fixed design has no designer",
+        })
+    }
+    fn redesigns(&self) -> bool {
+        false
+    }
+}
+
+/// The compensator in force, with the bookkeeping of held designs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OnlineDesign<const NQ: usize> {
+    /// The design in force.
+    pub current: Design<NQ>,
+    /// Control steps at which a redesign was rejected and `current` held.
+    pub held_steps: u64,
+    /// Control steps at which a redesign was attempted.
+    pub attempts: u64,
+}
+
+impl<const NQ: usize> OnlineDesign<NQ> {
+    /// Starts from `initial`.
+    pub fn new(initial: Design<NQ>) -> Self {
+        Self {
+            current: initial,
+            held_steps: 0,
+            attempts: 0,
+        }
+    }
+
+    /// Takes a redesign if it succeeded, else holds and counts. Returns
+    /// whether it held.
+    #[inline]
+    pub fn offer(&mut self, candidate: Result<Design<NQ>, DesignError>) -> bool {
+        self.attempts += 1;
+        match candidate {
+            Ok(d) if d.w.is_finite() => {
+                self.current = d;
+                false
+            }
+            _ => {
+                self.held_steps += 1;
+                true
+            }
+        }
+    }
+}
+
+/// Pole placement at every step by the general Sylvester solver of
+/// [`vsc_core::design`]: `Q = F Q'`, `deg P = NQ`, closed loop
+/// `D Q - N P = T(s) R(s)` with `T` a prototype of order
+/// `N1 + NQ - free_roots` and `R` monic with free roots; `G = y/x2 = N/D`
+/// with `y = h^T x1`. The Sylvester system has size `N1 + NQ`, computed at
+/// the type level. Allocates nothing; reports the exact 1-norm condition
+/// number of the frequency-normalised system.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolePlacementDesigner<const N1: usize, const NQ: usize> {
+    /// Output row `h` (`y = h^T x1`).
+    pub output: SVector<f64, N1>,
+    /// Fixed monic factor `F` of `Q`, ascending (for example `[0, 1]` = `s`).
+    pub fixed: [f64; 4],
+    /// Number of coefficients of `F` in use (degree + 1).
+    pub fixed_len: usize,
+    /// Target polynomial `T`, ascending, monic.
+    pub target: [f64; MAX_LEN],
+    /// Number of coefficients of `T` in use.
+    pub target_len: usize,
+    /// Degree of `R`.
+    pub free_roots: usize,
+    /// Frequency used to normalise the system (its natural frequency).
+    pub scale: f64,
+    /// Designs with a larger condition number are rejected (held).
+    pub max_cond: f64,
+}
+
+impl<const N1: usize, const NQ: usize> PolePlacementDesigner<N1, NQ> {
+    /// A designer for output `h`, fixed factor `fixed` (ascending, monic),
+    /// target `target` (ascending, monic), `free_roots` free roots,
+    /// normalising frequency `scale` (rad/s) and hold threshold `max_cond`.
+    ///
+    /// # Errors
+    /// [`DesignError::Degrees`] when the sizes do not add up
+    /// (`deg F <= NQ`, `deg T + free_roots = N1 + NQ`, `free_roots <= 4`),
+    /// [`DesignError::BadFrequency`] for a bad `scale`.
+    pub fn new(
+        output: SVector<f64, N1>,
+        fixed: &[f64],
+        target: &[f64],
+        free_roots: usize,
+        scale: f64,
+        max_cond: f64,
+    ) -> Result<Self, DesignError> {
+        if fixed.is_empty()
+            || fixed.len() > 4
+            || fixed.len() - 1 > NQ
+            || target.is_empty()
+            || target.len() > MAX_LEN
+        {
+            return Err(DesignError::Degrees {
+                reason: "need deg F <= NQ, deg F < 4 and a target of 1 to 24 coefficients",
+            });
+        }
+        if target.len() - 1 + free_roots != N1 + NQ || free_roots > 4 {
+            return Err(DesignError::Degrees {
+                reason: "deg T + free roots must equal N1 + NQ (free roots <= 4)",
+            });
+        }
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(DesignError::BadFrequency { wn: scale });
+        }
+        let mut f = [0.0; 4];
+        f[..fixed.len()].copy_from_slice(fixed);
+        let mut t = [0.0; MAX_LEN];
+        t[..target.len()].copy_from_slice(target);
+        Ok(Self {
+            output,
+            fixed: f,
+            fixed_len: fixed.len(),
+            target: t,
+            target_len: target.len(),
+            free_roots,
+            scale,
+            max_cond,
+        })
+    }
+
+    /// The plant `G = y / x2 = N / D` of the frozen model, ascending: `N`
+    /// has `N1` coefficients and `D` is monic with `N1` lower coefficients.
+    pub fn plant(&self, model: &RegularModel<N1, 1>) -> (SVector<f64, N1>, SVector<f64, N1>) {
+        siso_transfer(&model.a11, &model.a12.column(0).into_owned(), &self.output)
+    }
+}
+
+impl<const N1: usize, const NQ: usize, const NS: usize> CompensatorDesigner<N1, NQ>
+    for PolePlacementDesigner<N1, NQ>
+where
+    Const<N1>: DimNameAdd<Const<NQ>, Output = Const<NS>>,
+{
+    fn design(&mut self, _t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
+        let (n, d) = self.plant(model);
+        let mut den = [0.0; MAX_LEN];
+        den[..N1].copy_from_slice(d.as_slice());
+        den[N1] = 1.0;
+        let nf = self.fixed_len;
+        let prob = Problem {
+            num: n.as_slice(),
+            den: &den[..N1 + 1],
+            fixed: &self.fixed[..nf],
+            free_den_degree: NQ + 1 - nf,
+            num_degree: NQ,
+            target: &self.target[..self.target_len],
+            free_roots: self.free_roots,
+            feedback: Feedback::Positive,
+            scale: self.scale,
+        };
+        let (x, cond) = prob.solve_fixed::<NS>(self.max_cond)?;
+        // Q = F Q', Q' monic with the first unknowns as its lower coefficients.
+        let nqf = NQ + 1 - nf;
+        let mut qf = [0.0; MAX_LEN];
+        qf[..nqf].copy_from_slice(&x.as_slice()[..nqf]);
+        qf[nqf] = 1.0;
+        let mut q = [0.0; MAX_LEN];
+        for i in 0..nf {
+            for j in 0..=nqf {
+                q[i + j] += self.fixed[i] * qf[j];
+            }
+        }
+        let p = &x.as_slice()[nqf..nqf + NQ + 1];
+        let w = Compensator::<NQ>::from_polynomials(p, &q[..NQ + 1])
+            .ok_or(DesignError::Singular { cond: f64::INFINITY })?;
+        let mut free = [0.0; 4];
+        free[..self.free_roots].copy_from_slice(&x.as_slice()[nqf + NQ + 1..]);
+        Ok(Design { w, free, cond })
+    }
+}

@@ -1,0 +1,189 @@
+//! Dynamic sliding manifolds with on-line redesign (the paper's eq. 12-15,
+//! 21-25).
+//!
+//! For a regular-form design model with one matched state `x2` and a tracked
+//! output `y = h^T x1`, the dynamic manifold is
+//!
+//! ```text
+//!     sigma = x2 + W(s) e,   e = h^T (x1d - x1),   W(s) = P(s) / Q(s)        (eq. 12, 21)
+//! ```
+//!
+//! with `W` proper, `x1d` the reference of `x1` (a [`Setpoint`] of a
+//! [`Reference`], the same as the conventional manifold's; only `x1d`, `x1d'`
+//! are read). Units: `sigma` in the units of `x2` (for the launch vehicle,
+//! the servo angle `delta` in rad), `e` in the units of `y` (the attitude
+//! error in rad), `W` in units of `x2` per unit of `y`. On `sigma = 0`,
+//! `x2 = -W(s) e`: the manifold is a dynamic compensator in the loop
+//! `y = G(s) x2`, `G = h^T (sI - A11)^{-1} A12 = N/D`, whose characteristic
+//! polynomial is `D(s) Q(s) - N(s) P(s)` (the paper's eq. 23-24). A pole of
+//! `W` at `s = 0` gives integral action and rejects constant unmatched
+//! disturbances, which a static manifold cannot.
+//!
+//! `W` is realised in controllable canonical form ([`Compensator`]), whose
+//! states `z` are integrated with the plant. The equivalent control of
+//! eq. 13 follows from
+//!
+//! ```text
+//!     sigma' = x2' + d e' + sum_k c_k z_k',     e' = h^T (x1d' - x1')
+//! ```
+//!
+//! with `x1'`, `x2'` from the design model. A [`CompensatorDesigner`]
+//! redesigns `W` at every control step from the frozen model:
+//! [`PolePlacementDesigner`] by the general Sylvester solver (any plant
+//! order, fixed factors, free roots), [`ClosedFormDesigner`] in closed form
+//! for a second-order `W` with an integrator on a three-state plant of
+//! relative degree two. [`OnlineDesign`] keeps the last good design when a
+//! new one is singular or badly conditioned, and counts how often it held.
+
+mod closed_form;
+mod compensator;
+mod design;
+
+pub use closed_form::{
+    ClosedFormDesigner, Conditioning, EstimatedCondition, ExactCondition, FrozenDesign, TabulatedCondition,
+    ThirdOrderPlant,
+};
+pub use compensator::Compensator;
+pub use design::{CompensatorDesigner, Design, FixedDesign, OnlineDesign, PolePlacementDesigner};
+
+use nalgebra::SVector;
+use vsc_core::design::DesignError;
+use vsc_core::manifold::{Reference, Setpoint, SlidingManifold};
+use vsc_core::plant::{RegularForm, RegularModel};
+
+/// `sigma = x2 + W(s) e`, `e = h^T (x1d - x1)`, for a regular-form design
+/// model with `M = 1` (see the module docs).
+#[derive(Clone, Debug)]
+pub struct DynamicManifold<R, D, const N1: usize, const NQ: usize> {
+    /// Output row `h`.
+    pub output: SVector<f64, N1>,
+    /// The reference of `x1`.
+    pub reference: R,
+    /// The designer run at every control step.
+    pub designer: D,
+    /// The design in force.
+    pub design: OnlineDesign<NQ>,
+}
+
+impl<R, D, const N1: usize, const NQ: usize> DynamicManifold<R, D, N1, NQ>
+where
+    R: Reference<N1, 1>,
+    D: CompensatorDesigner<N1, NQ>,
+{
+    /// A manifold for output `h` tracking `reference`, whose first design
+    /// `designer` makes at `t = 0` on the frozen design model `model`.
+    ///
+    /// # Errors
+    /// The designer's [`DesignError`] when that first design fails.
+    pub fn new(
+        output: SVector<f64, N1>,
+        reference: R,
+        mut designer: D,
+        model: &RegularModel<N1, 1>,
+    ) -> Result<Self, DesignError> {
+        let first = designer.design(0.0, model)?;
+        Ok(Self::with_design(output, reference, designer, first))
+    }
+
+    /// As [`DynamicManifold::new`], with the first design made at the first
+    /// of `times` where the designer succeeds on `model`'s frozen model.
+    ///
+    /// # Errors
+    /// The last [`DesignError`] when no instant gives a design (or
+    /// `times` is empty).
+    pub fn first_good(
+        output: SVector<f64, N1>,
+        reference: R,
+        mut designer: D,
+        model: &impl RegularForm<N1, 1>,
+        times: impl IntoIterator<Item = f64>,
+    ) -> Result<Self, DesignError> {
+        let mut last = DesignError::Degrees {
+            reason: "no instant to design at",
+        };
+        for t in times {
+            match designer.design(t, &model.model(t)) {
+                Ok(d) => return Ok(Self::with_design(output, reference, designer, d)),
+                Err(e) => last = e,
+            }
+        }
+        Err(last)
+    }
+
+    /// A manifold that starts from the given design.
+    pub fn with_design(output: SVector<f64, N1>, reference: R, designer: D, design: Design<NQ>) -> Self {
+        Self {
+            output,
+            reference,
+            designer,
+            design: OnlineDesign::new(design),
+        }
+    }
+
+    /// The error `e = h^T (x1d - x1)` at setpoint `r`.
+    #[inline]
+    pub fn error(&self, r: &Setpoint<N1, 1>, x1: &SVector<f64, N1>) -> f64 {
+        self.output.dot(&(r.x1 - x1))
+    }
+}
+
+impl<R, D, const N1: usize, const NQ: usize> SlidingManifold<N1, 1> for DynamicManifold<R, D, N1, NQ>
+where
+    R: Reference<N1, 1>,
+    D: CompensatorDesigner<N1, NQ>,
+{
+    type State = SVector<f64, NQ>;
+    type Sample = R::Sample;
+
+    #[inline]
+    fn sample(&self, t: f64) -> R::Sample {
+        self.reference.sample(t)
+    }
+
+    #[inline]
+    fn sigma(
+        &self,
+        s: &R::Sample,
+        x1: &SVector<f64, N1>,
+        x2: &SVector<f64, 1>,
+        z: &SVector<f64, NQ>,
+    ) -> SVector<f64, 1> {
+        let e = self.error(&self.reference.setpoint(s), x1);
+        SVector::<f64, 1>::new(x2[0] + self.design.current.w.output(z, e))
+    }
+
+    #[inline]
+    fn drift(
+        &self,
+        s: &R::Sample,
+        x1: &SVector<f64, N1>,
+        x2: &SVector<f64, 1>,
+        z: &SVector<f64, NQ>,
+        m: &RegularModel<N1, 1>,
+    ) -> SVector<f64, 1> {
+        let r = self.reference.setpoint(s);
+        let e = self.error(&r, x1);
+        let e_dot = self.output.dot(&(r.x1_dot - m.x1_dot(x1, x2)));
+        m.x2_drift(x1, x2) + SVector::<f64, 1>::new(self.design.current.w.output_rate(z, e, e_dot))
+    }
+
+    #[inline]
+    fn state_derivative(
+        &self,
+        s: &R::Sample,
+        x1: &SVector<f64, N1>,
+        _x2: &SVector<f64, 1>,
+        z: &SVector<f64, NQ>,
+    ) -> SVector<f64, NQ> {
+        let e = self.error(&self.reference.setpoint(s), x1);
+        self.design.current.w.state_derivative(z, e)
+    }
+
+    #[inline]
+    fn update(&mut self, t: f64, model: &RegularModel<N1, 1>) {
+        if self.designer.redesigns() {
+            let d = self.designer.design(t, model);
+            self.design.offer(d);
+        }
+    }
+}

@@ -1,0 +1,276 @@
+//! The pitch plane: the truth plant, and the design models of the two
+//! autopilots with the reference in their coordinates.
+//!
+//! # Truth (spec section 5)
+//! ```text
+//!     v_z'   = Z_v v_z + Z_q q + Z_theta theta + Z_delta delta + c + f11
+//!     q'     = M_vz v_z + M_q q + M_delta delta + f12
+//!     theta' = q
+//! ```
+//! state `(v_z, q, theta)` (m/s, rad/s, rad), input `delta` (rad), the
+//! coefficients of a (possibly dispersed) flight and the unmatched
+//! disturbances `f11` (m/s^2) and `f12` (rad/s^2): [`PitchPlane`], a
+//! [`Plant`] whose servo and gyro are separate blocks of the loop.
+//!
+//! # Design models
+//! - [`PitchModel`]: the same equations without disturbances as a
+//!   [`LinearPlant`], from the flight the autopilot knows (the nominal);
+//!   behind the servo model it gives the dynamic manifold's servo-augmented
+//!   regular form [`ServoAugmented`](vsc_core::plant::ServoAugmented),
+//!   `x1 = (v_z, q, theta)`, `x2 = delta`, `u = delta_c`, read in
+//!   [`ServoAttitude`] coordinates. [`PitchRateModel`] (without `theta`) is
+//!   the plant of the rejected rate reading ([`ServoRate`] coordinates).
+//! - [`AttitudeRateModel`]: the conventional manifold's regular form
+//!   `x1 = (v_z, theta)`, `x2 = q`, `u = delta` (the servo ignored), read in
+//!   [`AttitudeRate`] coordinates. Regular form has no input in the `x1`
+//!   equation, so the `Z_delta delta` term of `v_z'` is left out of this
+//!   model; the conventional manifold `q_e + K theta_e` does not contain
+//!   `v_z`, so its law does not depend on that term.
+//!
+//! [`PitchReference`] gives the pitch program as the [`Setpoint`] of a
+//! design model in its coordinates. The measurement `y = (v_z, q_m, theta)`
+//! is the gyro's [`ChannelSensor`](crate::sensor::ChannelSensor) on `q`.
+
+use vsc_core::controller::Coordinates;
+use vsc_core::manifold::{Reference, Setpoint};
+use vsc_core::nalgebra::{Matrix1, Matrix2, Matrix3, SVector, Vector1, Vector2, Vector3};
+use vsc_core::plant::{LinearModel, LinearPlant, Plant, RegularForm, RegularModel};
+
+use super::nominal::{Command, Nominal, PitchCoefficients};
+use crate::signal::Signal;
+
+/// The `x1` blocks `(A, B)` of the pitch plane `(v_z, q, theta)` with input
+/// `delta`, for frozen coefficients.
+#[inline]
+pub fn pitch_blocks(c: &PitchCoefficients) -> (Matrix3<f64>, Vector3<f64>) {
+    (
+        Matrix3::new(c.zv, c.zq, c.ztheta, c.mvz, c.mq, 0.0, 0.0, 1.0, 0.0),
+        Vector3::new(c.zdelta, c.mdelta, 0.0),
+    )
+}
+
+/// The truth pitch plane at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PitchSample {
+    /// The truth coefficients.
+    pub coeffs: PitchCoefficients,
+    /// `f11`, m/s^2.
+    pub f11: f64,
+    /// `f12`, rad/s^2.
+    pub f12: f64,
+}
+
+/// The truth pitch plane of a flight with unmatched disturbances (see the
+/// module docs).
+#[derive(Clone, Copy, Debug)]
+pub struct PitchPlane<'a> {
+    /// The flight whose coefficients drive the plant.
+    pub flight: &'a Nominal,
+    /// The disturbance of the `v_z` equation, m/s^2.
+    pub f11: Signal,
+    /// The disturbance of the `q` equation, rad/s^2.
+    pub f12: Signal,
+}
+
+impl Plant for PitchPlane<'_> {
+    type State = SVector<f64, 3>;
+    type Input = SVector<f64, 1>;
+    type Sample = PitchSample;
+
+    #[inline]
+    fn sample(&self, t: f64) -> PitchSample {
+        PitchSample {
+            coeffs: self.flight.coefficients(t),
+            f11: self.f11.at(t),
+            f12: self.f12.at(t),
+        }
+    }
+
+    #[inline]
+    fn derivative(&self, s: &PitchSample, x: &SVector<f64, 3>, u: &SVector<f64, 1>) -> SVector<f64, 3> {
+        let c = &s.coeffs;
+        let (vz, q, th, de) = (x[0], x[1], x[2], u[0]);
+        SVector::<f64, 3>::new(
+            c.zv * vz + c.zq * q + c.ztheta * th + c.zdelta * de + c.c + s.f11,
+            c.mvz * vz + c.mq * q + c.mdelta * de + s.f12,
+            q,
+        )
+    }
+}
+
+/// The pitch plane of a flight as a linear model, `x = (v_z, q, theta)`,
+/// input `delta` (no disturbances: what the autopilot knows).
+#[derive(Clone, Copy, Debug)]
+pub struct PitchModel<'a> {
+    /// The flight whose coefficients the model uses.
+    pub flight: &'a Nominal,
+}
+
+impl LinearPlant<3, 1> for PitchModel<'_> {
+    #[inline]
+    fn linear(&self, t: f64) -> LinearModel<3, 1> {
+        let c = self.flight.coefficients(t);
+        let (a, b) = pitch_blocks(&c);
+        LinearModel {
+            a,
+            b,
+            c: Vector3::new(c.c, 0.0, 0.0),
+        }
+    }
+}
+
+/// The pitch plane without the attitude, `x = (v_z, q)`, input `delta`: the
+/// plant `q/delta` of the rejected rate reading of the dynamic manifold
+/// (the `Z_theta theta + c` terms of `v_z'` are left out with `theta`).
+#[derive(Clone, Copy, Debug)]
+pub struct PitchRateModel<'a> {
+    /// The flight whose coefficients the model uses.
+    pub flight: &'a Nominal,
+}
+
+impl LinearPlant<2, 1> for PitchRateModel<'_> {
+    #[inline]
+    fn linear(&self, t: f64) -> LinearModel<2, 1> {
+        let c = self.flight.coefficients(t);
+        LinearModel {
+            a: Matrix2::new(c.zv, c.zq, c.mvz, c.mq),
+            b: Vector2::new(c.zdelta, c.mdelta),
+            c: Vector2::zeros(),
+        }
+    }
+}
+
+/// The attitude-rate regular form of the pitch plane, `x1 = (v_z, theta)`,
+/// `x2 = q`, `u = delta` (see the module docs for the term left out).
+#[derive(Clone, Copy, Debug)]
+pub struct AttitudeRateModel<'a> {
+    /// The flight whose coefficients the model uses.
+    pub flight: &'a Nominal,
+}
+
+impl RegularForm<2, 1> for AttitudeRateModel<'_> {
+    #[inline]
+    fn model(&self, t: f64) -> RegularModel<2, 1> {
+        let c = self.flight.coefficients(t);
+        RegularModel {
+            a11: Matrix2::new(c.zv, c.ztheta, 0.0, 0.0),
+            a12: Vector2::new(c.zq, 1.0),
+            a21: Vector2::new(c.mvz, 0.0).transpose(),
+            a22: Matrix1::new(c.mq),
+            b2: Matrix1::new(c.mdelta),
+            c1: Vector2::new(c.c, 0.0),
+            c2: Vector1::zeros(),
+        }
+    }
+}
+
+/// The dynamic manifold's servo-augmented coordinates of the measured
+/// `y = (v_z, q_m, theta)`: `x1 = y`, `x2 = delta` (the servo position).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ServoAttitude;
+
+impl Coordinates<3, 1> for ServoAttitude {
+    type Measurement = SVector<f64, 3>;
+    type Applied = SVector<f64, 1>;
+    #[inline(always)]
+    fn regular(&self, y: &SVector<f64, 3>, applied: &SVector<f64, 1>) -> (SVector<f64, 3>, SVector<f64, 1>) {
+        (*y, *applied)
+    }
+}
+
+/// The rejected rate reading's coordinates: `x1 = (v_z, q_m)`, `x2 = delta`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ServoRate;
+
+impl Coordinates<2, 1> for ServoRate {
+    type Measurement = SVector<f64, 3>;
+    type Applied = SVector<f64, 1>;
+    #[inline(always)]
+    fn regular(&self, y: &SVector<f64, 3>, applied: &SVector<f64, 1>) -> (SVector<f64, 2>, SVector<f64, 1>) {
+        (Vector2::new(y[0], y[1]), *applied)
+    }
+}
+
+/// The conventional manifold's attitude-rate coordinates: `x1 = (v_z,
+/// theta)`, `x2 = q_m`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AttitudeRate;
+
+impl Coordinates<2, 1> for AttitudeRate {
+    type Measurement = SVector<f64, 3>;
+    type Applied = SVector<f64, 1>;
+    #[inline(always)]
+    fn regular(&self, y: &SVector<f64, 3>, _applied: &SVector<f64, 1>) -> (SVector<f64, 2>, SVector<f64, 1>) {
+        (Vector2::new(y[0], y[2]), Vector1::new(y[1]))
+    }
+}
+
+/// The pitch program of a flight (`theta_c`, `q_c`, `q_c'`) as the reference
+/// of a design model in coordinates `K` ([`ServoAttitude`], [`ServoRate`]
+/// or [`AttitudeRate`]); `v_z` and `delta` have no reference (zero). Its
+/// sample is the [`Command`] at the instant.
+#[derive(Clone, Copy, Debug)]
+pub struct PitchReference<'a, K> {
+    /// The flight whose program is tracked.
+    pub flight: &'a Nominal,
+    /// The coordinates of the design model.
+    pub coordinates: K,
+}
+
+impl<'a, K> PitchReference<'a, K> {
+    /// The program of `flight` in coordinates `coordinates`.
+    pub fn new(flight: &'a Nominal, coordinates: K) -> Self {
+        Self { flight, coordinates }
+    }
+}
+
+impl Reference<3, 1> for PitchReference<'_, ServoAttitude> {
+    type Sample = Command;
+    #[inline]
+    fn sample(&self, t: f64) -> Command {
+        self.flight.command(t)
+    }
+    #[inline]
+    fn setpoint(&self, c: &Command) -> Setpoint<3, 1> {
+        Setpoint {
+            x1: Vector3::new(0.0, c.q, c.theta),
+            x1_dot: Vector3::new(0.0, c.qdot, c.q),
+            x2: Vector1::zeros(),
+            x2_dot: Vector1::zeros(),
+        }
+    }
+}
+
+impl Reference<2, 1> for PitchReference<'_, ServoRate> {
+    type Sample = Command;
+    #[inline]
+    fn sample(&self, t: f64) -> Command {
+        self.flight.command(t)
+    }
+    #[inline]
+    fn setpoint(&self, c: &Command) -> Setpoint<2, 1> {
+        Setpoint {
+            x1: Vector2::new(0.0, c.q),
+            x1_dot: Vector2::new(0.0, c.qdot),
+            x2: Vector1::zeros(),
+            x2_dot: Vector1::zeros(),
+        }
+    }
+}
+
+impl Reference<2, 1> for PitchReference<'_, AttitudeRate> {
+    type Sample = Command;
+    #[inline]
+    fn sample(&self, t: f64) -> Command {
+        self.flight.command(t)
+    }
+    #[inline]
+    fn setpoint(&self, c: &Command) -> Setpoint<2, 1> {
+        Setpoint {
+            x1: Vector2::new(0.0, c.theta),
+            x1_dot: Vector2::new(0.0, c.q),
+            x2: Vector1::new(c.q),
+            x2_dot: Vector1::new(c.qdot),
+        }
+    }
+}

@@ -1,0 +1,206 @@
+//! Vehicle data: mass properties, thrust and aerodynamic tables.
+
+#[cfg(feature = "serde")]
+use serde::{Deserialize, Serialize};
+
+use crate::table::Table1;
+use crate::PlantError;
+
+/// A launch vehicle for atmospheric pitch-plane flight.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct Vehicle {
+    /// Lift-off mass, kg.
+    pub mass0: f64,
+    /// Propellant mass, kg.
+    pub propellant: f64,
+    /// Burn time at constant rate, s.
+    pub burn_time: f64,
+    /// Vacuum thrust, N.
+    pub thrust_vac: f64,
+    /// Nozzle exit area, m^2.
+    pub exit_area: f64,
+    /// Length, m.
+    pub length: f64,
+    /// Reference diameter, m.
+    pub diameter: f64,
+    /// Centre of mass from the nose at lift-off, m.
+    pub x_cg0: f64,
+    /// Centre of mass from the nose at burn-out, m.
+    pub x_cg1: f64,
+    /// Pitch inertia at lift-off, kg m^2.
+    pub inertia0: f64,
+    /// Pitch inertia at burn-out, kg m^2.
+    pub inertia1: f64,
+    /// Gimbal station from the nose, m.
+    pub x_gimbal: f64,
+    /// Nozzle exit station from the nose, m.
+    pub x_exit: f64,
+    /// Normal-force slope against Mach, per rad.
+    pub cn_alpha: Table1,
+    /// Centre of pressure from the nose against Mach, m.
+    pub x_cp: Table1,
+    /// Drag coefficient against Mach.
+    pub cd: Table1,
+    /// Pitch damping derivative `Cmq` (per rad, on `q d / (2 V)`).
+    pub cmq: f64,
+}
+
+fn table(points: &[[f64; 2]]) -> Table1 {
+    Table1::new(points).expect("built-in table is valid")
+}
+
+impl Default for Vehicle {
+    /// The generic single-stage vehicle "ALV-1" of the reproduction spec.
+    fn default() -> Self {
+        Self {
+            mass0: 50_000.0,
+            propellant: 36_000.0,
+            burn_time: 110.0,
+            thrust_vac: 0.85e6,
+            exit_area: 0.98,
+            length: 30.0,
+            diameter: 2.0,
+            x_cg0: 17.0,
+            x_cg1: 14.0,
+            inertia0: 3.9e6,
+            inertia1: 1.1e6,
+            x_gimbal: 29.0,
+            x_exit: 30.0,
+            cn_alpha: table(&[
+                [0.0, 2.2],
+                [0.6, 2.2],
+                [1.0, 2.6],
+                [1.3, 3.0],
+                [2.0, 2.6],
+                [3.5, 2.3],
+            ]),
+            x_cp: table(&[[0.0, 8.0], [0.8, 8.0], [1.2, 9.5], [3.0, 11.0]]),
+            cd: table(&[[0.0, 0.30], [0.6, 0.30], [1.1, 0.55], [2.0, 0.45], [4.0, 0.30]]),
+            cmq: -20.0,
+        }
+    }
+}
+
+/// Mass properties at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassState {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Mass flow, kg/s (zero after burn-out).
+    pub mdot: f64,
+    /// Centre of mass from the nose, m.
+    pub x_cg: f64,
+    /// Pitch inertia, kg m^2.
+    pub inertia: f64,
+}
+
+pub(crate) fn positive(field: &'static str, v: f64) -> Result<(), PlantError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::Field {
+            field,
+            value: v,
+            allowed: "a finite number > 0",
+        })
+    }
+}
+
+impl Vehicle {
+    /// Reference area `pi d^2 / 4`, m^2.
+    pub fn s_ref(&self) -> f64 {
+        core::f64::consts::PI * self.diameter * self.diameter / 4.0
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`PlantError::Field`] naming the first bad field (its name in the
+    /// struct and in TOML).
+    pub fn validate(&self) -> Result<(), PlantError> {
+        for (f, v) in [
+            ("mass0", self.mass0),
+            ("propellant", self.propellant),
+            ("burn_time", self.burn_time),
+            ("thrust_vac", self.thrust_vac),
+            ("length", self.length),
+            ("diameter", self.diameter),
+            ("x_cg0", self.x_cg0),
+            ("x_cg1", self.x_cg1),
+            ("inertia0", self.inertia0),
+            ("inertia1", self.inertia1),
+            ("x_gimbal", self.x_gimbal),
+            ("x_exit", self.x_exit),
+        ] {
+            positive(f, v)?;
+        }
+        if !(self.exit_area.is_finite() && self.exit_area >= 0.0) {
+            return Err(PlantError::Field {
+                field: "exit_area",
+                value: self.exit_area,
+                allowed: "a finite number >= 0",
+            });
+        }
+        if self.propellant >= self.mass0 {
+            return Err(PlantError::Field {
+                field: "propellant",
+                value: self.propellant,
+                allowed: "less than mass0",
+            });
+        }
+        if !self.cmq.is_finite() || self.cmq > 0.0 {
+            return Err(PlantError::Field {
+                field: "cmq",
+                value: self.cmq,
+                allowed: "a finite number <= 0 (damping)",
+            });
+        }
+        for (f, v) in [
+            ("x_cg0", self.x_cg0),
+            ("x_cg1", self.x_cg1),
+            ("x_gimbal", self.x_gimbal),
+            ("x_exit", self.x_exit),
+        ] {
+            if v > self.length {
+                return Err(PlantError::Field {
+                    field: f,
+                    value: v,
+                    allowed: "a station within the vehicle length",
+                });
+            }
+        }
+        if self.x_gimbal <= self.x_cg0.max(self.x_cg1) {
+            return Err(PlantError::Field {
+                field: "x_gimbal",
+                value: self.x_gimbal,
+                allowed: "aft of the centre of mass (larger than x_cg0 and x_cg1)",
+            });
+        }
+        Ok(())
+    }
+
+    /// Mass properties at time `t` (s): propellant burnt at a constant rate,
+    /// centre of mass and inertia linear in the propellant burnt.
+    pub fn mass_state(&self, t: f64) -> MassState {
+        let mdot_nom = self.propellant / self.burn_time;
+        let burnt = (mdot_nom * t.max(0.0)).min(self.propellant);
+        let f = burnt / self.propellant;
+        MassState {
+            mass: self.mass0 - burnt,
+            mdot: if t < self.burn_time { mdot_nom } else { 0.0 },
+            x_cg: self.x_cg0 + (self.x_cg1 - self.x_cg0) * f,
+            inertia: self.inertia0 + (self.inertia1 - self.inertia0) * f,
+        }
+    }
+
+    /// Thrust at ambient pressure `p` (Pa), N; zero after burn-out.
+    pub fn thrust(&self, t: f64, p: f64) -> f64 {
+        if t < self.burn_time {
+            (self.thrust_vac - p * self.exit_area).max(0.0)
+        } else {
+            0.0
+        }
+    }
+}
