@@ -1,79 +1,116 @@
-//! Benchmarks of the per-step control and of whole flights (release build).
+//! Benchmarks of the case study's per-step control and of whole flights,
+//! all through the framework's closed loop (release build).
 //!
 //! `cargo bench -p alv-pitch` runs them; `docs/performance.md` reports the figures.
 
 use std::hint::black_box;
 
-use alv_pitch::autopilot::{AttitudeDesigner, Autopilot, DsmDesigner, Sample};
-use alv_pitch::study::Law;
+use alv_pitch::study::{Flight, Law};
 use alv_pitch::{Scenario, Study};
 use criterion::{criterion_group, criterion_main, Criterion};
-use vsc_plants::launch::{Nominal, PitchProgram, Vehicle};
+use vsc_core::controller::{ControlInput, Controller};
+use vsc_core::nalgebra::{SVector, Vector1, Vector3};
+use vsc_core::plant::{RegularForm, ServoAugmented};
+use vsc_core::sim::ClosedLoop;
+use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner};
+use vsc_plants::launch::{Nominal, PitchModel, PitchProgram, Vehicle};
+
+fn input<'a, C: Controller>(
+    t: f64,
+    h: f64,
+    sample: &'a C::Sample,
+    preview: &'a C::Preview,
+    y: &'a C::Measurement,
+    applied: &'a C::Applied,
+    z: &'a C::State,
+) -> ControlInput<'a, C> {
+    ControlInput {
+        t,
+        h,
+        sample,
+        preview,
+        y,
+        applied,
+        z,
+    }
+}
 
 fn bench(c: &mut Criterion) {
     let study = Study::new(Scenario::default()).unwrap();
     let t = 40.0;
-    let coeffs = study.nominal.coefficients(t);
     let cmd = study.nominal.command(t);
-    let mut x = study.initial_state();
-    x[2] = cmd.theta - 1e-3;
-    x[4] = cmd.q;
     let h = study.scenario.integrator.dt;
+    // A state near the program at t = 40 s: (v_z, q_m, theta) and delta.
+    let y = Vector3::new(0.5, cmd.q, cmd.theta - 1e-3);
+    let delta = Vector1::new(0.01);
 
     let mut csm = study.csm();
+    let (s, p) = (csm.sample(t), csm.preview(t));
     c.bench_function("csm control step", |b| {
         b.iter(|| {
-            csm.command(&Sample {
-                t,
-                x: black_box(&x),
-                coeffs: black_box(&coeffs),
-                cmd: &cmd,
-                h,
-            })
+            let z = SVector::<f64, 0>::zeros();
+            csm.control(&input(t, h, &s, &p, black_box(&y), &delta, &z))
+                .unwrap()
         })
     });
     let mut dsm = study.dsm().unwrap();
-    c.bench_function("dsm control step with redesign", |b| {
+    let z = SVector::<f64, 2>::new(1e-3, -2e-3);
+    let s = dsm.sample(t);
+    c.bench_function("dsm control step with redesign (preview + control)", |b| {
         b.iter(|| {
-            dsm.command(&Sample {
-                t,
-                x: black_box(&x),
-                coeffs: black_box(&coeffs),
-                cmd: &cmd,
-                h,
-            })
+            let p = dsm.preview(black_box(t));
+            dsm.control(&input(t, h, &s, &p, black_box(&y), &delta, &z))
+                .unwrap()
         })
     });
-    let mut dsm_fixed = study.dsm().unwrap().without_redesign();
-    c.bench_function("dsm control step without redesign", |b| {
+    let p = dsm.preview(t);
+    c.bench_function("dsm control step, redesign previewed", |b| {
         b.iter(|| {
-            dsm_fixed.command(&Sample {
-                t,
-                x: black_box(&x),
-                coeffs: black_box(&coeffs),
-                cmd: &cmd,
-                h,
-            })
+            dsm.control(&input(t, h, &s, &p, black_box(&y), &delta, &z))
+                .unwrap()
         })
     });
-    let cf = AttitudeDesigner::new(study.scenario.dsm.wn).unwrap();
-    c.bench_function("dsm redesign alone (closed form)", |b| {
-        b.iter(|| cf.solve(black_box(&coeffs)).unwrap())
+    let model = ServoAugmented::new(
+        PitchModel {
+            flight: &study.nominal,
+        },
+        [0.1],
+    )
+    .unwrap();
+    let m = model.model(t);
+    let exact = ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), 5.0, 1e8).unwrap();
+    c.bench_function("dsm redesign, closed form with exact condition number", |b| {
+        b.iter(|| exact.design(t, black_box(&m)).unwrap())
     });
-    let mut designer = DsmDesigner::new(&study.scenario.dsm).unwrap();
-    c.bench_function(
-        "dsm redesign, general 5x5 solver with exact condition number",
-        |b| b.iter(|| designer.design(t, black_box(&coeffs)).unwrap()),
-    );
+    let table = exact.tabulate(&model, 0.0, 100.0, 1.0).unwrap();
+    let tabulated = exact.clone().with_conditioning(table);
+    c.bench_function("dsm redesign, closed form with tabulated condition number", |b| {
+        b.iter(|| tabulated.design(black_box(t), black_box(&m)).unwrap())
+    });
+    let estimated = exact.clone().with_conditioning(vsc_laws::dsm::EstimatedCondition);
+    c.bench_function("dsm redesign, closed form with estimated condition number", |b| {
+        b.iter(|| estimated.design(t, black_box(&m)).unwrap())
+    });
 
-    let mut sys = study.closed_loop(study.dsm().unwrap());
-    c.bench_function("dsm closed-loop step (control + RK4)", |b| {
-        b.iter(|| alv_pitch::study::step(&mut sys, black_box(t), black_box(&x), h))
+    let Ok(Flight::Dsm(mut sys)) = study.prepare(Law::Dsm, None) else {
+        unreachable!("the default DSM flight")
+    };
+    let x = sys.state(Vector3::new(0.5, cmd.q, cmd.theta));
+    let (s, p) = (sys.sample(t), sys.preview(t));
+    c.bench_function("dsm closed-loop step (control + RK4), generic loop", |b| {
+        b.iter(|| {
+            vsc_core::sim::zoh_step(
+                &mut sys,
+                &vsc_core::sim::Rk4,
+                black_box(t),
+                &s,
+                black_box(&x),
+                t + h,
+            )
+            .0
+        })
     });
-    let mut sys_c = study.closed_loop(study.csm());
-    c.bench_function("csm closed-loop step (control + RK4)", |b| {
-        b.iter(|| alv_pitch::study::step(&mut sys_c, black_box(t), black_box(&x), h))
-    });
+    let _ = p;
 
     let mut g = c.benchmark_group("flight");
     g.sample_size(20);
@@ -82,6 +119,15 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("csm 100 s flight", |b| {
         b.iter(|| study.simulate(Law::Csm, 0).unwrap().metrics)
+    });
+    // The flight alone, its preparation (condition table) excluded.
+    let prepared = study.prepare(Law::Dsm, None).unwrap();
+    g.bench_function("dsm 100 s flight, prepared", |b| {
+        b.iter(|| prepared.clone().fly(&study, 0).metrics)
+    });
+    let prepared = study.prepare(Law::Csm, None).unwrap();
+    g.bench_function("csm 100 s flight, prepared", |b| {
+        b.iter(|| prepared.clone().fly(&study, 0).metrics)
     });
     g.bench_function("nominal trajectory and schedule", |b| {
         b.iter(|| {

@@ -247,7 +247,7 @@ impl PitchLaw for CsmController<'_> {
     }
     #[inline(always)]
     fn command(sample: &Self::Sample) -> &Command {
-        &sample.manifold
+        sample
     }
 }
 
@@ -263,7 +263,7 @@ impl PitchLaw for DsmController<'_> {
     }
     #[inline(always)]
     fn command(sample: &Self::Sample) -> &Command {
-        &sample.manifold
+        sample
     }
 }
 
@@ -279,6 +279,6 @@ impl PitchLaw for RateDsmController<'_> {
     }
     #[inline(always)]
     fn command(sample: &Self::Sample) -> &Command {
-        &sample.manifold
+        sample
     }
 }

@@ -41,7 +41,7 @@ pub fn closed_loop(num: &Polynomial, den: &Polynomial, d: &Design<2>) -> Polynom
 fn report<const N1: usize>(
     study: &Study,
     at: f64,
-    designer: &mut impl CompensatorDesigner<N1, 2>,
+    designer: &impl CompensatorDesigner<N1, 2>,
     model: &impl RegularForm<N1, 1>,
     plant: impl Fn(&RegularModel<N1, 1>) -> Result<(Polynomial, Polynomial), String>,
 ) -> Result<serde_json::Value, DesignReportError> {
@@ -100,10 +100,10 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignRepo
                 [tau],
             )
             .map_err(servo)?;
-            let mut designer =
+            let designer =
                 ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), p.wn, p.max_cond).map_err(bad)?;
             let d2 = designer.clone();
-            report(study, at, &mut designer, &model, |m| {
+            report(study, at, &designer, &model, |m| {
                 let g = d2.plant(m).map_err(|e| e.to_string())?;
                 Ok((
                     Polynomial::new(g.num.to_vec()),
@@ -120,7 +120,7 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignRepo
             )
             .map_err(servo)?;
             let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(bad)?;
-            let mut designer = PolePlacementDesigner::new(
+            let designer = PolePlacementDesigner::new(
                 Vector2::new(0.0, 1.0),
                 &[0.0, 1.0],
                 t4.coeffs(),
@@ -130,7 +130,7 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignRepo
             )
             .map_err(bad)?;
             let d2 = designer;
-            report(study, at, &mut designer, &model, |m| {
+            report(study, at, &designer, &model, |m| {
                 let (n, d) = d2.plant(m);
                 let mut den = d.as_slice().to_vec();
                 den.push(1.0);

@@ -20,6 +20,7 @@ use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::{Nominal, PitchPlane, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
+use vsc_plants::PlantError;
 
 use crate::autopilot::{self, CsmController, DsmController, Gyro, PitchLaw, RateDsmController};
 use crate::error::InputError;
@@ -122,7 +123,14 @@ impl Study {
 
     /// The loop of autopilot `controller` against `truth` (the nominal when
     /// `None`).
-    pub fn closed_loop<'a, C>(&'a self, controller: C, truth: Option<&'a Truth>) -> PitchLoop<'a, C>
+    ///
+    /// # Errors
+    /// [`InputError`] for a servo that is not valid.
+    pub fn closed_loop<'a, C>(
+        &'a self,
+        controller: C,
+        truth: Option<&'a Truth>,
+    ) -> Result<PitchLoop<'a, C>, InputError>
     where
         C: vsc_core::controller::Controller,
     {
@@ -132,17 +140,27 @@ impl Study {
             None => (&self.nominal, s.servo, s.disturbances),
         };
         let (f11, f12) = disturbances.signals();
+        let servo =
+            FirstOrderActuator::new(servo.tau, servo.rate_limit_deg_s.to_radians()).map_err(|e| match e {
+                PlantError::Field {
+                    field,
+                    value,
+                    allowed,
+                } => InputError::field(&format!("servo.{field}"), value, allowed),
+                other => InputError::Other(other.to_string()),
+            })?;
         let plant = PitchPlane { flight, f11, f12 };
-        let gyro = SecondOrderSensor {
-            wn: s.gyro.wn,
-            zeta: s.gyro.zeta,
-        };
-        FeedbackLoop::new(plant, controller)
-            .with_actuator(FirstOrderActuator::new(
-                servo.tau,
-                servo.rate_limit_deg_s.to_radians(),
-            ))
-            .with_sensor(ChannelSensor::new(gyro))
+        let gyro = SecondOrderSensor::new(s.gyro.wn, s.gyro.zeta).map_err(|e| match e {
+            PlantError::Field {
+                field,
+                value,
+                allowed,
+            } => InputError::field(&format!("gyro.{field}"), value, allowed),
+            other => InputError::Other(other.to_string()),
+        })?;
+        Ok(FeedbackLoop::new(plant, controller)
+            .with_actuator(servo)
+            .with_sensor(ChannelSensor::new(gyro)))
     }
 
     /// The flight of `law` against `truth` (the nominal when `None`), ready
@@ -153,10 +171,10 @@ impl Study {
     pub fn prepare<'a>(&'a self, law: Law, truth: Option<&'a Truth>) -> Result<Flight<'a>, InputError> {
         let s = &self.scenario;
         Ok(match (law, s.dsm.reading) {
-            (Law::Csm, _) => Flight::Csm(self.closed_loop(self.csm(), truth)),
-            (Law::Dsm, DsmReading::Attitude) => Flight::Dsm(self.closed_loop(self.dsm()?, truth)),
+            (Law::Csm, _) => Flight::Csm(self.closed_loop(self.csm(), truth)?),
+            (Law::Dsm, DsmReading::Attitude) => Flight::Dsm(self.closed_loop(self.dsm()?, truth)?),
             (Law::Dsm, DsmReading::RateAllPoles) => Flight::RateDsm(
-                self.closed_loop(autopilot::rate_dsm(&s.dsm, s.servo.tau, &self.nominal)?, truth),
+                self.closed_loop(autopilot::rate_dsm(&s.dsm, s.servo.tau, &self.nominal)?, truth)?,
             ),
         })
     }
@@ -201,15 +219,22 @@ impl Flight<'_> {
     /// Flies the flight over the study's span from rest on the pad,
     /// recording every `every`-th step (`0` records nothing).
     pub fn fly(&mut self, study: &Study, every: usize) -> Run {
+        let theta0 = study.scenario.program.theta0_deg.to_radians();
+        self.fly_from(study, every, SVector::<f64, 3>::new(0.0, 0.0, theta0))
+    }
+
+    /// [`Flight::fly`] from the pitch-plane state `(v_z, q, theta)` (servo,
+    /// gyro and compensator at rest), for off-nominal starts.
+    pub fn fly_from(&mut self, study: &Study, every: usize, plant0: SVector<f64, 3>) -> Run {
         let law = self.law();
         let span = study.span();
-        let (s, theta0) = (&study.scenario, study.scenario.program.theta0_deg.to_radians());
+        let s = &study.scenario;
         let mut trace = (every > 0).then(|| Recorder::new(trace_columns(law), span.steps / every + 2));
         let start = Instant::now();
         let metrics = match self {
-            Flight::Csm(l) => fly(l, &span, theta0, law, &s.loss, every, trace.as_mut()),
-            Flight::Dsm(l) => fly(l, &span, theta0, law, &s.loss, every, trace.as_mut()),
-            Flight::RateDsm(l) => fly(l, &span, theta0, law, &s.loss, every, trace.as_mut()),
+            Flight::Csm(l) => fly(l, &span, plant0, law, &s.loss, every, trace.as_mut()),
+            Flight::Dsm(l) => fly(l, &span, plant0, law, &s.loss, every, trace.as_mut()),
+            Flight::RateDsm(l) => fly(l, &span, plant0, law, &s.loss, every, trace.as_mut()),
         };
         Run {
             metrics,
@@ -219,14 +244,15 @@ impl Flight<'_> {
     }
 }
 
-/// Flies `sys` over `span` from rest on the pad at attitude `theta0` (rad),
-/// taking the metrics and, when given, a trace of every `every`-th step; a
-/// loss of control (a non-finite state or command, or `loss` exceeded) ends
-/// the run there. Allocates nothing unless it records.
+/// Flies `sys` over `span` from the pitch-plane state `plant0 = (v_z, q,
+/// theta)` (servo, gyro and compensator at rest), taking the metrics and,
+/// when given, a trace of every `every`-th step; a loss of control (a
+/// non-finite state or command, or `loss` exceeded) ends the run there.
+/// Allocates nothing unless it records.
 pub fn fly<'a, C>(
     sys: &mut PitchLoop<'a, C>,
     span: &Span,
-    theta0: f64,
+    plant0: SVector<f64, 3>,
     law: Law,
     loss: &Loss,
     every: usize,
@@ -236,8 +262,9 @@ where
     C: PitchLaw,
     PitchLoop<'a, C>: ClosedLoop<Control = SVector<f64, 1>, Sample = LoopSample<PitchSample, C::Sample>>,
 {
+    // The plant's states come first in the loop state.
     let mut x0 = <PitchLoop<'a, C> as ClosedLoop>::State::zeros();
-    x0.as_mut_slice()[2] = theta0;
+    x0.as_mut_slice()[..3].copy_from_slice(plant0.as_slice());
     let mut acc = Accumulator::new(loss, sys.controller.boundary_layer());
     let mut lost_at = None;
     let mut row = [0.0; 20];
@@ -260,7 +287,10 @@ where
             sigma: st.system.controller.sigma(),
             rate_limited: st.system.actuator.is_rate_limited(delta, delta_c),
         };
-        let finite = st.x.as_slice().iter().all(|v| v.is_finite()) && delta_c.is_finite();
+        // The sum is finite when every state is (a state beyond 1e308 would
+        // overflow it and count as lost too): one test for all.
+        let sum = st.x.as_slice().iter().fold(delta_c, |a, v| a + v);
+        let finite = (sum * 0.0) == 0.0;
         if !finite || acc.lost(&obs) {
             lost_at = Some(st.t);
             return Flow::Stop;
@@ -447,18 +477,27 @@ impl Accumulator {
         }
     }
 
+    #[inline(always)]
     fn lost(&self, o: &Observation) -> bool {
         o.theta_e.abs() > self.theta_e_max || (o.speed > self.alpha_speed && o.alpha.abs() > self.alpha_max)
     }
 
+    #[inline(always)]
     fn add(&mut self, o: &Observation, h: f64) {
-        self.max_te = self.max_te.max(o.theta_e.abs());
+        // The values are finite here (checked before): a plain compare is
+        // the maximum, without f64::max's NaN handling.
+        let up = |m: &mut f64, v: f64| {
+            if v > *m {
+                *m = v;
+            }
+        };
+        up(&mut self.max_te, o.theta_e.abs());
         self.sum_te2 += o.theta_e * o.theta_e;
-        self.max_qe = self.max_qe.max(o.q_e.abs());
+        up(&mut self.max_qe, o.q_e.abs());
         self.itae += o.t * o.theta_e.abs() * h;
-        self.max_delta = self.max_delta.max(o.delta.abs());
+        up(&mut self.max_delta, o.delta.abs());
         if o.speed > self.alpha_speed {
-            self.max_alpha = self.max_alpha.max(o.alpha.abs());
+            up(&mut self.max_alpha, o.alpha.abs());
         }
         if let Some(l) = self.last_dc {
             self.tv += (o.delta_c - l).abs();

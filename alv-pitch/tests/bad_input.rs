@@ -214,11 +214,23 @@ proptest! {
                 match Study::new(s) {
                     Err(e) => prop_assert!(!e.to_string().is_empty()),
                     Ok(st) => {
+                        let span = st.span();
                         for law in [Law::Csm, Law::Dsm] {
                             if let Ok(run) = st.simulate(law, 0) {
                                 let m = run.metrics;
-                                prop_assert!(m.completed || m.lost_at.is_some());
-                                prop_assert!(m.max_abs_theta_e_deg.is_finite() && m.tv_delta_c_deg.is_finite() || !m.completed);
+                                // Every step up to the horizon, or up to the loss, is counted once.
+                                match m.lost_at {
+                                    None => prop_assert_eq!(m.steps as usize, span.steps + 1),
+                                    Some(t) => {
+                                        prop_assert!(t <= span.t_end());
+                                        prop_assert_eq!(m.steps, (t / span.h).round() as u64);
+                                    }
+                                }
+                                // Metrics of the steps taken are finite, and RMS <= max.
+                                prop_assert!(m.max_abs_theta_e_deg.is_finite() && m.tv_delta_c_deg.is_finite());
+                                prop_assert!(m.rms_theta_e_deg <= m.max_abs_theta_e_deg * (1.0 + 1e-12));
+                                // (A lost run also tried a design at the step where it was lost.)
+                                prop_assert!(m.held_steps <= m.steps + 1 && m.rate_limited_steps <= m.steps);
                             }
                         }
                     }

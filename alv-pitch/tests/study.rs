@@ -229,35 +229,45 @@ fn bad_arguments_exit_2_with_the_field_named() {
 }
 
 #[test]
-fn closed_form_design_equals_the_general_sylvester_solver() {
-    use alv_pitch::autopilot::{AttitudeDesigner, DsmDesigner};
+fn closed_form_design_equals_the_general_sylvester_solver_along_the_flight() {
+    use vsc_core::nalgebra::Vector3;
+    use vsc_core::plant::{RegularForm, ServoAugmented};
+    use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner, PolePlacementDesigner};
+    use vsc_plants::launch::PitchModel;
     let st = study(Scenario::default());
+    let model = ServoAugmented::new(PitchModel { flight: &st.nominal }, [st.scenario.servo.tau]).unwrap();
+    let h = Vector3::new(0.0, 0.0, 1.0);
     for wn in [1.0, 5.0, 20.0] {
-        let mut p = st.scenario.dsm;
-        p.wn = wn;
-        let mut general = DsmDesigner::new(&p).unwrap();
-        let cf = AttitudeDesigner::new(wn).unwrap();
+        let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
+        let general: PolePlacementDesigner<3, 2> =
+            PolePlacementDesigner::new(h, &[0.0, 1.0], t4.coeffs(), 1, wn, f64::INFINITY).unwrap();
+        let closed = ClosedFormDesigner::itae(h, wn, f64::INFINITY).unwrap();
         for pt in st.nominal.points().iter().step_by(250) {
-            let g = general.design(pt.t, &pt.coeffs).unwrap();
-            let [b2, a1, a2, a3, pp] = cf.solve(&pt.coeffs).unwrap();
-            let ga2 = g.w.c[1] + g.w.d * g.w.den[1];
-            for (name, x, y) in [
-                ("b2", b2, g.w.den[1]),
-                ("a1", a1, g.w.d),
-                ("a2", a2, ga2),
-                ("a3", a3, g.w.c[0]),
-            ] {
+            let m = model.model(pt.t);
+            let g = general.design(pt.t, &m).unwrap();
+            let c = closed.design(pt.t, &m).unwrap();
+            let (gi, ci) = (g.w.indices(), c.w.indices());
+            for (k, name) in ["a1", "a2", "a3", "b2"].iter().enumerate() {
                 assert!(
-                    (x - y).abs() <= 1e-9 * y.abs().max(1.0),
-                    "wn {wn} t {}: {name} {x} vs {y}",
-                    pt.t
+                    (ci[k] - gi[k]).abs() <= 1e-9 * gi[k].abs().max(1.0),
+                    "wn {wn} t {}: {name} {} vs {}",
+                    pt.t,
+                    ci[k],
+                    gi[k]
                 );
             }
             assert!(
-                (pp - g.free[0]).abs() <= 1e-9 * g.free[0].abs().max(1e-3),
-                "wn {wn} t {}: p {pp} vs {}",
+                (c.free[0] - g.free[0]).abs() <= 1e-9 * g.free[0].abs().max(1e-3),
+                "wn {wn} t {}: p {} vs {}",
                 pt.t,
+                c.free[0],
                 g.free[0]
+            );
+            assert!(
+                (c.cond - g.cond).abs() <= 1e-9 * g.cond,
+                "cond {} vs {}",
+                c.cond,
+                g.cond
             );
         }
     }

@@ -53,26 +53,28 @@ pub trait Controller {
     type Command: StateVector;
     /// Its own states `z` (compensators; `SVector<f64, 0>` for none).
     type State: StateVector;
-    /// Time-dependent data at one instant (design model, reference).
+    /// Time-dependent data at one instant that its state derivative needs
+    /// (a reference, say).
     type Sample: Copy;
+    /// The time-only part of the control at one control instant (its design
+    /// model, an on-line redesign).
+    type Preview: Copy;
 
-    /// The time-dependent data at `t` (s), taken once per stage time.
+    /// The time-dependent data at `t` (s), taken once per stage time (and
+    /// handed to [`Controller::control`] at the control instants).
     fn sample(&self, t: f64) -> Self::Sample;
 
-    /// The command at the start of a control step of length `h` (s). May
-    /// update memory (on-line designs, reaching-law states).
+    /// The time-only part of the control at the control instant `t`,
+    /// computed one step ahead so that it overlaps the integration of the
+    /// step before (it must not depend on the state).
+    fn preview(&self, t: f64) -> Self::Preview;
+
+    /// The command at the start of a control step (see [`ControlInput`]).
+    /// May update memory (on-line designs, reaching-law states).
     ///
     /// # Errors
     /// [`ControlError`] when no command can be formed; the loop holds.
-    fn control(
-        &mut self,
-        t: f64,
-        s: &Self::Sample,
-        y: &Self::Measurement,
-        applied: &Self::Applied,
-        z: &Self::State,
-        h: f64,
-    ) -> Result<Self::Command, ControlError>;
+    fn control(&mut self, input: &ControlInput<'_, Self>) -> Result<Self::Command, ControlError>;
 
     /// The rate of its states.
     fn derivative(
@@ -82,6 +84,25 @@ pub trait Controller {
         applied: &Self::Applied,
         z: &Self::State,
     ) -> Self::State;
+}
+
+/// What a controller reads at one control instant.
+#[derive(Debug)]
+pub struct ControlInput<'a, C: Controller + ?Sized> {
+    /// Time, s.
+    pub t: f64,
+    /// The control period, s.
+    pub h: f64,
+    /// The controller's sample at `t`.
+    pub sample: &'a C::Sample,
+    /// Its preview for `t`, made one step ahead.
+    pub preview: &'a C::Preview,
+    /// The measurement `y`.
+    pub y: &'a C::Measurement,
+    /// The applied input (the actuator's output).
+    pub applied: &'a C::Applied,
+    /// Its own states `z`.
+    pub z: &'a C::State,
 }
 
 /// How a controller reads its design model's regular-form state from the
@@ -147,20 +168,19 @@ pub struct ControlParts<const M: usize> {
 
 impl<const M: usize> ControlParts<M> {
     /// The total control `u_eq + u_disc`.
-    #[inline]
+    #[inline(always)]
     pub fn u(&self) -> SVector<f64, M> {
         self.u_eq + self.u_disc
     }
 }
 
-/// The controller's data at one instant: its design model and its
-/// manifold's sample.
+/// The preview of a [`SmcController`] at one control instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SmcSample<const N1: usize, const M: usize, S> {
-    /// The design model at this instant.
+pub struct SmcPreview<const N1: usize, const M: usize, P> {
+    /// The design model at the instant.
     pub model: RegularModel<N1, M>,
-    /// The manifold's sample.
-    pub manifold: S,
+    /// The manifold's preview (its on-line redesign).
+    pub manifold: P,
 }
 
 /// A sliding-mode controller: a design model, a manifold, and one reaching
@@ -233,35 +253,49 @@ where
         self
     }
 
-    /// One control evaluation at time `t` for the regular-form state
-    /// `(x1, x2)` and compensator states `z`; `h` is the control period (s).
-    /// Runs the manifold's on-line update first, then advances every
-    /// reaching law's state by `h`.
+    /// The preview at the control instant `t`: the design model at `t` and
+    /// the manifold's preview on it.
+    #[inline(always)]
+    pub fn preview_at(&self, t: f64) -> SmcPreview<N1, M, S::Preview> {
+        let model = self.model.model(t);
+        SmcPreview {
+            manifold: self.manifold.preview(t, &model),
+            model,
+        }
+    }
+
+    /// One control evaluation at time `t` (manifold sample `s`, preview `p`)
+    /// for the regular-form state `(x1, x2)` and compensator states `z`; `h`
+    /// is the control period (s). Runs the manifold's on-line update first,
+    /// then advances every reaching law's state by `h`.
+    #[allow(clippy::too_many_arguments)] // each is one signal of the step
     ///
     /// # Errors
     /// [`ControlError::SingularInputGain`] when `G` cannot be inverted (the
     /// reaching laws are advanced all the same).
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(
         &mut self,
         t: f64,
-        s: &SmcSample<N1, M, S::Sample>,
+        s: &S::Sample,
+        p: &SmcPreview<N1, M, S::Preview>,
         x1: &SVector<f64, N1>,
         x2: &SVector<f64, M>,
         z: &S::State,
         h: f64,
     ) -> Result<ControlParts<M>, ControlError> {
-        self.manifold.update(t, &s.model);
-        let sigma = self.manifold.sigma(&s.manifold, x1, x2, z);
+        let model = &p.model;
+        self.manifold.update(t, model, &p.manifold);
+        let sigma = self.manifold.sigma(s, x1, x2, z);
         let mut r = SVector::<f64, M>::zeros();
         for (i, law) in self.laws.iter_mut().enumerate() {
             r[i] = law.rate(sigma[i]);
             law.update(sigma[i], h);
         }
-        let g = self.manifold.input_gain(&s.manifold, &s.model);
+        let g = self.manifold.input_gain(s, model);
         let ginv = invert(&g).ok_or(ControlError::SingularInputGain)?;
         let u_eq = if self.equivalent {
-            -(ginv * self.manifold.drift(&s.manifold, x1, x2, z, &s.model))
+            -(ginv * self.manifold.drift(s, x1, x2, z, model))
         } else {
             SVector::zeros()
         };
@@ -274,7 +308,7 @@ where
 }
 
 /// `G^{-1}`, or `None` when `G` is singular or its inverse is not finite.
-#[inline]
+#[inline(always)]
 fn invert<const M: usize>(g: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
     let inv = g.try_inverse()?;
     inv.iter().all(|v| v.is_finite()).then_some(inv)
@@ -291,33 +325,28 @@ where
     type Applied = K::Applied;
     type Command = SVector<f64, M>;
     type State = S::State;
-    type Sample = SmcSample<N1, M, S::Sample>;
+    type Sample = S::Sample;
+    type Preview = SmcPreview<N1, M, S::Preview>;
 
-    #[inline]
-    fn sample(&self, t: f64) -> Self::Sample {
-        SmcSample {
-            model: self.model.model(t),
-            manifold: self.manifold.sample(t),
-        }
+    #[inline(always)]
+    fn sample(&self, t: f64) -> S::Sample {
+        self.manifold.sample(t)
     }
 
-    #[inline]
-    fn control(
-        &mut self,
-        t: f64,
-        s: &Self::Sample,
-        y: &K::Measurement,
-        applied: &K::Applied,
-        z: &S::State,
-        h: f64,
-    ) -> Result<SVector<f64, M>, ControlError> {
-        let (x1, x2) = self.coordinates.regular(y, applied);
-        let parts = self.evaluate(t, s, &x1, &x2, z, h)?;
+    #[inline(always)]
+    fn preview(&self, t: f64) -> Self::Preview {
+        self.preview_at(t)
+    }
+
+    #[inline(always)]
+    fn control(&mut self, i: &ControlInput<'_, Self>) -> Result<SVector<f64, M>, ControlError> {
+        let (x1, x2) = self.coordinates.regular(i.y, i.applied);
+        let parts = self.evaluate(i.t, i.sample, i.preview, &x1, &x2, i.z, i.h)?;
         self.last = Some(parts);
         Ok(parts.u())
     }
 
-    #[inline]
+    #[inline(always)]
     fn derivative(
         &self,
         s: &Self::Sample,
@@ -326,6 +355,6 @@ where
         z: &S::State,
     ) -> S::State {
         let (x1, x2) = self.coordinates.regular(y, applied);
-        self.manifold.state_derivative(&s.manifold, &x1, &x2, z)
+        self.manifold.state_derivative(s, &x1, &x2, z)
     }
 }

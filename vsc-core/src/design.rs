@@ -79,7 +79,7 @@ const ITAE: [&[f64]; 8] = [
 ];
 
 /// Errors of the design layer.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum DesignError {
     /// The prototype order is outside its table.
     #[error("prototype order {order} is out of range (ITAE has orders 1 to 8, others need >= 1)")]

@@ -28,7 +28,7 @@
 use nalgebra::{Const, DimNameAdd, SVector};
 
 use crate::blocks::{Actuator, PassThrough, Sensor};
-use crate::controller::Controller;
+use crate::controller::{ControlInput, Controller};
 use crate::plant::Plant;
 use crate::sim::ClosedLoop;
 use crate::state::{put, take, StateVector};
@@ -233,6 +233,7 @@ where
     type State = SVector<f64, N>;
     type Control = A::Command;
     type Sample = LoopSample<P::Sample, C::Sample>;
+    type Preview = C::Preview;
 
     #[inline(always)]
     fn sample(&self, t: f64) -> Self::Sample {
@@ -244,13 +245,31 @@ where
     }
 
     #[inline(always)]
-    fn control(&mut self, t: f64, s: &Self::Sample, x: &SVector<f64, N>, h: f64) -> A::Command {
+    fn preview(&self, t: f64) -> C::Preview {
+        self.controller.preview(t)
+    }
+
+    #[inline(always)]
+    fn control(
+        &mut self,
+        t: f64,
+        s: &Self::Sample,
+        pv: &C::Preview,
+        x: &SVector<f64, N>,
+        h: f64,
+    ) -> A::Command {
         let p = self.parts(StateVector::as_slice(x));
         let (y, applied) = self.signals(&p, &self.command);
-        match self
-            .controller
-            .control(t, &s.controller, &y, &applied, &p.controller, h)
-        {
+        let input = ControlInput {
+            t,
+            h,
+            sample: &s.controller,
+            preview: pv,
+            y: &y,
+            applied: &applied,
+            z: &p.controller,
+        };
+        match self.controller.control(&input) {
             Ok(u) => self.command = u,
             Err(_) => self.held_steps += 1,
         }

@@ -41,12 +41,14 @@
 //!         m
 //!     }
 //! }
-//! /// sigma = x1 + x2 (static: no states, no time-dependent data).
+//! /// sigma = x1 + x2 (static: no states, no time-dependent data, no redesign).
 //! struct Linear;
 //! impl SlidingManifold<1, 1> for Linear {
 //!     type State = SVector<f64, 0>;
 //!     type Sample = ();
+//!     type Preview = ();
 //!     fn sample(&self, _t: f64) {}
+//!     fn preview(&self, _t: f64, _m: &RegularModel<1, 1>) {}
 //!     fn sigma(&self, _: &(), x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, _z: &SVector<f64, 0>) -> SVector<f64, 1> {
 //!         x1 + x2
 //!     }

@@ -127,6 +127,46 @@ pub fn siso_transfer<const N: usize>(
     (num, den)
 }
 
+/// An output row `y = h^T x`, with a fast path for the common case
+/// `y = x_k` (a unit row): then `h^T v` is `v_k`, exactly, without the
+/// products by zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutputRow<const N: usize> {
+    h: SVector<f64, N>,
+    unit: Option<usize>,
+}
+
+impl<const N: usize> OutputRow<N> {
+    /// The row `h`.
+    pub fn new(h: SVector<f64, N>) -> Self {
+        let ones = h.iter().filter(|&&v| v == 1.0).count();
+        let zeros = h.iter().filter(|&&v| v == 0.0).count();
+        let unit = (ones == 1 && zeros == N - 1)
+            .then(|| h.iter().position(|&v| v == 1.0))
+            .flatten();
+        Self { h, unit }
+    }
+
+    /// The row `h`.
+    pub fn row(&self) -> &SVector<f64, N> {
+        &self.h
+    }
+
+    /// `k` when the row is the unit row `e_k`.
+    pub fn unit(&self) -> Option<usize> {
+        self.unit
+    }
+
+    /// `h^T v`.
+    #[inline(always)]
+    pub fn dot(&self, v: &SVector<f64, N>) -> f64 {
+        match self.unit {
+            Some(k) => v[k],
+            None => self.h.dot(v),
+        }
+    }
+}
+
 /// The transfer function `c^T (sI - A)^{-1} b = (n2 s^2 + n1 s + n0) /
 /// (s^3 + d2 s^2 + d1 s + d0)` of a three-state SISO model, by cofactor
 /// expansion: `adj(sI - A) = I s^2 + (A + d2 I) s + adj(A)`.
@@ -135,11 +175,21 @@ pub fn siso_transfer<const N: usize>(
 /// Faddeev-LeVerrier recursion of [`siso_transfer`] it divides by nothing, so
 /// structural zeros of `A`, `b` and `c` stay exact zeros in the result (a
 /// plant of relative degree two gets `n2 = 0` exactly). About 60 flops.
-#[inline]
 pub fn siso_transfer3(
     a: &SMatrix<f64, 3, 3>,
     b: &SVector<f64, 3>,
     c: &SVector<f64, 3>,
+) -> ([f64; 3], [f64; 3]) {
+    siso_transfer3_row(a, b, &OutputRow::new(*c))
+}
+
+/// [`siso_transfer3`] for an [`OutputRow`]: for a unit row `e_k` only row
+/// `k` of the adjugate is formed (the same values, about 30 flops fewer).
+#[inline(always)]
+pub fn siso_transfer3_row(
+    a: &SMatrix<f64, 3, 3>,
+    b: &SVector<f64, 3>,
+    out: &OutputRow<3>,
 ) -> ([f64; 3], [f64; 3]) {
     let m = |i: usize, j: usize| a[(i, j)];
     // Principal 2x2 minors, and the characteristic polynomial.
@@ -151,34 +201,44 @@ pub fn siso_transfer3(
     let det = m(0, 0) * p12 - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
         + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
     let d0 = -det;
-    // adj(A)_ij = (-1)^(i+j) minor_ji(A).
-    let adj = [
-        [
-            p12,
-            -(m(0, 1) * m(2, 2) - m(0, 2) * m(2, 1)),
-            m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1),
-        ],
-        [
-            -(m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)),
-            p02,
-            -(m(0, 0) * m(1, 2) - m(0, 2) * m(1, 0)),
-        ],
-        [
-            m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0),
-            -(m(0, 0) * m(2, 1) - m(0, 1) * m(2, 0)),
-            p01,
-        ],
-    ];
-    let row = |mat: &dyn Fn(usize, usize) -> f64| -> f64 {
-        let mut s = 0.0;
-        for i in 0..3 {
-            let r = mat(i, 0) * b[0] + mat(i, 1) * b[1] + mat(i, 2) * b[2];
-            s += c[i] * r;
+    // adj(A)_ij = (-1)^(i+j) minor_ji(A), row by row.
+    let adj_row = |i: usize| -> [f64; 3] {
+        match i {
+            0 => [
+                p12,
+                -(m(0, 1) * m(2, 2) - m(0, 2) * m(2, 1)),
+                m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1),
+            ],
+            1 => [
+                -(m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)),
+                p02,
+                -(m(0, 0) * m(1, 2) - m(0, 2) * m(1, 0)),
+            ],
+            _ => [
+                m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0),
+                -(m(0, 0) * m(2, 1) - m(0, 1) * m(2, 0)),
+                p01,
+            ],
         }
-        s
     };
-    let n2 = c[0] * b[0] + c[1] * b[1] + c[2] * b[2];
-    let n1 = row(&|i, j| if i == j { m(i, j) + d2 } else { m(i, j) });
-    let n0 = row(&|i, j| adj[i][j]);
+    // Row i of (A + d2 I) b and of adj(A) b.
+    let first = |i: usize| -> f64 { m(i, 0) * b[0] + m(i, 1) * b[1] + m(i, 2) * b[2] + d2 * b[i] };
+    let second = |i: usize| -> f64 {
+        let r = adj_row(i);
+        r[0] * b[0] + r[1] * b[1] + r[2] * b[2]
+    };
+    let (n2, n1, n0) = match out.unit() {
+        Some(k) => (b[k], first(k), second(k)),
+        None => {
+            let c = out.row();
+            let mut acc = [0.0; 3];
+            for i in 0..3 {
+                acc[0] += c[i] * b[i];
+                acc[1] += c[i] * first(i);
+                acc[2] += c[i] * second(i);
+            }
+            (acc[0], acc[1], acc[2])
+        }
+    };
     ([n0, n1, n2], [d0, d1, d2])
 }

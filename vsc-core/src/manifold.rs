@@ -19,7 +19,11 @@
 //! What a manifold needs from time alone (its reference, time-varying
 //! gains) is its [`SlidingManifold::Sample`], taken once per integrator
 //! stage time by [`SlidingManifold::sample`] and handed to every evaluation
-//! at that time. Both manifolds of `vsc-laws` take their reference the same
+//! at that time. What its control-time update needs from time alone (an
+//! on-line redesign on the design model at `t`) is its
+//! [`SlidingManifold::Preview`], computed one step ahead by
+//! [`SlidingManifold::preview`] (so that it overlaps the integration of the
+//! step before) and applied by [`SlidingManifold::update`] at `t`. Both manifolds of `vsc-laws` take their reference the same
 //! way, as a [`Reference`] of the design model's state: a [`Setpoint`]
 //! `(x1d, x1d', x2d, x2d')` at each instant. A closure
 //! `Fn(f64) -> Setpoint<N1, M>` is a reference, and so is [`Regulation`]
@@ -104,9 +108,17 @@ pub trait SlidingManifold<const N1: usize, const M: usize> {
     type State: StateVector;
     /// Time-dependent data at one instant (its reference, for example).
     type Sample: Copy;
+    /// The time-only part of the update at a control instant (`()` for a
+    /// manifold without on-line redesign).
+    type Preview: Copy;
 
     /// The time-dependent data at `t` (s).
     fn sample(&self, t: f64) -> Self::Sample;
+
+    /// The time-only part of the update at the control instant `t`, with the
+    /// design model `model` at `t`: computed one step ahead, it must not
+    /// depend on the state (an on-line redesign, say).
+    fn preview(&self, t: f64, model: &RegularModel<N1, M>) -> Self::Preview;
 
     /// The sliding variable `sigma`.
     fn sigma(
@@ -144,7 +156,8 @@ pub trait SlidingManifold<const N1: usize, const M: usize> {
     }
 
     /// Called once per control step at time `t` before the control is
-    /// computed, with the design model at `t`, for on-line redesign.
-    /// Nothing by default.
-    fn update(&mut self, _t: f64, _model: &RegularModel<N1, M>) {}
+    /// computed, with the design model at `t` and the preview made for `t`
+    /// (for on-line redesign: take the new design, or hold). Nothing by
+    /// default.
+    fn update(&mut self, _t: f64, _model: &RegularModel<N1, M>, _preview: &Self::Preview) {}
 }

@@ -70,13 +70,13 @@ impl<const N1: usize, const M: usize> RegularModel<N1, M> {
     }
 
     /// `x1'` of the model (no disturbance).
-    #[inline]
+    #[inline(always)]
     pub fn x1_dot(&self, x1: &SVector<f64, N1>, x2: &SVector<f64, M>) -> SVector<f64, N1> {
         self.a11 * x1 + self.a12 * x2 + self.c1
     }
 
     /// `x2'` of the model at `u = 0` (no disturbance).
-    #[inline]
+    #[inline(always)]
     pub fn x2_drift(&self, x1: &SVector<f64, N1>, x2: &SVector<f64, M>) -> SVector<f64, M> {
         self.a21 * x1 + self.a22 * x2 + self.c2
     }
@@ -94,7 +94,7 @@ pub trait RegularForm<const N1: usize, const M: usize> {
     }
 
     /// The truth derivative `(x1', x2')`: the model plus the disturbances.
-    #[inline]
+    #[inline(always)]
     fn derivative(
         &self,
         t: f64,
@@ -190,7 +190,7 @@ where
     type Input = SVector<f64, M>;
     type Sample = RegularSample<N1, M>;
 
-    #[inline]
+    #[inline(always)]
     fn sample(&self, t: f64) -> RegularSample<N1, M> {
         let (f1, f2) = self.plant.disturbance(t);
         RegularSample {
@@ -201,7 +201,7 @@ where
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn derivative(
         &self,
         s: &RegularSample<N1, M>,
@@ -310,7 +310,7 @@ impl<P, const N: usize, const M: usize> RegularForm<N, M> for ServoAugmented<P, 
 where
     P: LinearPlant<N, M>,
 {
-    #[inline]
+    #[inline(always)]
     fn model(&self, t: f64) -> RegularModel<N, M> {
         let l = self.plant.linear(t);
         RegularModel {

@@ -18,7 +18,11 @@
 //! # Zero-order hold
 //! A [`ClosedLoop`] computes its control once per step from the state at its
 //! start and holds it while the state is integrated, as a sampled autopilot
-//! does. [`simulate`] drives it over a span and shows every step to an
+//! does. The part of the control that depends on time alone (a design model
+//! at `t`, an on-line redesign) is its [`ClosedLoop::Preview`]: [`simulate`]
+//! computes it for `t_{k+1}` before integrating step `k`, so that it
+//! overlaps the integration instead of lengthening the step's chain of
+//! dependent operations. [`simulate`] drives it over a span and shows every step to an
 //! observer (which may stop the run); [`record`] keeps a trace. The
 //! integrators advance a whole closed loop (plant, actuator, sensor and
 //! compensator states) as one state vector on the stack: a step allocates
@@ -162,11 +166,24 @@ pub trait ClosedLoop {
     type Control: Copy;
     /// What depends on time alone, at one instant.
     type Sample: Copy;
+    /// The part of the control at one control instant that depends on time
+    /// alone.
+    type Preview: Copy;
     /// The sample at `t`.
     fn sample(&self, t: f64) -> Self::Sample;
-    /// The control at the start of a step of length `h` (may update
-    /// controller memory such as on-line designs or reaching-law states).
-    fn control(&mut self, t: f64, s: &Self::Sample, x: &Self::State, h: f64) -> Self::Control;
+    /// The preview of the control at `t` (must not depend on the state).
+    fn preview(&self, t: f64) -> Self::Preview;
+    /// The control at the start of a step of length `h`, with the sample
+    /// `s` and the preview `p` at `t` (may update controller memory such as
+    /// on-line designs or reaching-law states).
+    fn control(
+        &mut self,
+        t: f64,
+        s: &Self::Sample,
+        p: &Self::Preview,
+        x: &Self::State,
+        h: f64,
+    ) -> Self::Control;
     /// The closed-loop derivative with the held control `u`.
     fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State;
 }
@@ -175,13 +192,25 @@ impl<T: ClosedLoop + ?Sized> ClosedLoop for &mut T {
     type State = T::State;
     type Control = T::Control;
     type Sample = T::Sample;
+    type Preview = T::Preview;
     #[inline(always)]
     fn sample(&self, t: f64) -> Self::Sample {
         (**self).sample(t)
     }
     #[inline(always)]
-    fn control(&mut self, t: f64, s: &Self::Sample, x: &Self::State, h: f64) -> Self::Control {
-        (**self).control(t, s, x, h)
+    fn preview(&self, t: f64) -> Self::Preview {
+        (**self).preview(t)
+    }
+    #[inline(always)]
+    fn control(
+        &mut self,
+        t: f64,
+        s: &Self::Sample,
+        p: &Self::Preview,
+        x: &Self::State,
+        h: f64,
+    ) -> Self::Control {
+        (**self).control(t, s, p, x, h)
     }
     #[inline(always)]
     fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State {
@@ -212,8 +241,8 @@ impl<L: ClosedLoop + ?Sized> Dynamics for Held<'_, L> {
 }
 
 /// One zero-order-hold step from `t0` (sample `s0`) to `t1`: the control at
-/// `t0`, then the integrator. Returns the new state, the sample at `t1` and
-/// the control that was held.
+/// `t0` (previewed here), then the integrator. Returns the new state, the
+/// sample at `t1` and the control that was held.
 #[inline(always)]
 pub fn zoh_step<L: ClosedLoop + ?Sized, I: Integrator>(
     sys: &mut L,
@@ -223,7 +252,8 @@ pub fn zoh_step<L: ClosedLoop + ?Sized, I: Integrator>(
     x: &L::State,
     t1: f64,
 ) -> (L::State, L::Sample, L::Control) {
-    let u = sys.control(t0, s0, x, t1 - t0);
+    let p = sys.preview(t0);
+    let u = sys.control(t0, s0, &p, x, t1 - t0);
     let held = Held {
         system: &*sys,
         control: u,
@@ -367,9 +397,10 @@ where
     let mut x = x0;
     let mut t = span.time(0);
     let mut s = sys.sample(t);
+    let mut p = sys.preview(t);
     let mut k = 0;
     loop {
-        let u = sys.control(t, &s, &x, span.h);
+        let u = sys.control(t, &s, &p, &x, span.h);
         let flow = observe(&Step {
             k,
             t,
@@ -387,6 +418,8 @@ where
             };
         }
         let t1 = span.time(k + 1);
+        // The next control's time-only part, ahead of the integration.
+        p = sys.preview(t1);
         let held = Held {
             system: &*sys,
             control: u,

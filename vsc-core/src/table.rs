@@ -14,7 +14,7 @@ pub trait Lerp: Copy {
 }
 
 impl Lerp for f64 {
-    #[inline]
+    #[inline(always)]
     fn lerp(&self, other: &Self, f: f64) -> Self {
         self + f * (other - self)
     }
@@ -22,7 +22,7 @@ impl Lerp for f64 {
 
 /// Why a series could not be built.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
-#[error("a uniform series needs >= 2 samples and a finite start and step dt > 0 (got {samples} samples, t0 = {t0}, dt = {dt})")]
+#[error("a uniform series needs 2 to 2^32 samples and a finite start and step dt > 0 (got {samples} samples, t0 = {t0}, dt = {dt})")]
 pub struct SeriesError {
     /// Number of samples given.
     pub samples: usize,
@@ -38,6 +38,9 @@ pub struct UniformSeries<T> {
     t0: f64,
     dt: f64,
     inv_dt: f64,
+    /// `len - 1` as a float and `len - 2` as an index: the clamps of `locate`.
+    u_max: f64,
+    i_max: u32,
     samples: Vec<T>,
 }
 
@@ -48,7 +51,11 @@ impl<T: Lerp> UniformSeries<T> {
     /// [`SeriesError`] with fewer than two samples or a start or step that is
     /// not finite (the step must also be positive).
     pub fn new(t0: f64, dt: f64, samples: Vec<T>) -> Result<Self, SeriesError> {
-        if samples.len() < 2 || !(dt.is_finite() && dt > 0.0) || !t0.is_finite() {
+        if samples.len() < 2
+            || samples.len() > u32::MAX as usize
+            || !(dt.is_finite() && dt > 0.0)
+            || !t0.is_finite()
+        {
             return Err(SeriesError {
                 samples: samples.len(),
                 t0,
@@ -59,6 +66,8 @@ impl<T: Lerp> UniformSeries<T> {
             t0,
             dt,
             inv_dt: 1.0 / dt,
+            u_max: (samples.len() - 1) as f64,
+            i_max: (samples.len() - 2) as u32,
             samples,
         })
     }
@@ -84,26 +93,26 @@ impl<T: Lerp> UniformSeries<T> {
     }
 
     /// Index `i` and fraction `f` of `t` in the grid, clamped to the range:
-    /// `t` lies `f` of the way from sample `i` to sample `i + 1`, and
-    /// `i + 1 < len`. A NaN `t` gives the first interval.
-    #[inline]
+    /// `t` lies `f` of the way from sample `i` to sample `i + 1`, `f` in
+    /// `[0, 1]` and `i + 1 < len`. A NaN `t` gives the first sample.
+    #[inline(always)]
     pub fn locate(&self, t: f64) -> (usize, f64) {
-        let u = ((t - self.t0) * self.inv_dt).max(0.0);
-        let last = self.samples.len() - 2;
-        let i = (u as usize).min(last);
-        let f = (u - i as f64).clamp(0.0, 1.0);
-        (i, f)
+        // Clamp in floating point first, so the conversion is a plain
+        // truncation of a number in [0, len - 1] (NaN goes to 0).
+        let u = ((t - self.t0) * self.inv_dt).max(0.0).min(self.u_max);
+        let i = (u as u32).min(self.i_max);
+        (i as usize, u - i as f64)
     }
 
     /// The samples at the ends of interval `i` (`i` as from [`Self::locate`],
     /// which keeps `i + 1` in range).
-    #[inline]
+    #[inline(always)]
     pub fn pair(&self, i: usize) -> (&T, &T) {
         (&self.samples[i], &self.samples[i + 1])
     }
 
     /// Value at `t`: linear between samples, the end values outside.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, t: f64) -> T {
         let (i, f) = self.locate(t);
         let (a, b) = self.pair(i);

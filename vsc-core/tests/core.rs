@@ -6,7 +6,7 @@ use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2};
 use proptest::prelude::*;
 use vsc_core::design::{DesignError, Feedback, PolePlacement, Problem, Prototype};
 use vsc_core::poly::{Polynomial, TransferFunction};
-use vsc_core::sim::{Euler, Integrator, Rk4};
+use vsc_core::sim::{Dynamics, Euler, FnDynamics, Integrator, Rk4};
 
 fn poly_strategy(max_len: usize) -> impl Strategy<Value = Polynomial> {
     prop::collection::vec(-5.0..5.0f64, 1..max_len).prop_map(Polynomial::new)
@@ -316,12 +316,15 @@ fn exact(t: f64, x0: Vector2<f64>) -> Vector2<f64> {
 
 fn integrate<I: Integrator>(integ: I, h: f64) -> f64 {
     let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -4.0, -1.2);
-    let f = |_t: f64, x: &SVector<f64, 2>| a * x;
+    let f = FnDynamics(|_t: f64, x: &SVector<f64, 2>| a * x);
     let x0 = Vector2::new(1.0, 0.5);
     let n = (2.0 / h).round() as usize;
     let mut x = x0;
+    let mut s = f.sample(0.0);
     for k in 0..n {
-        x = integ.step(&f, k as f64 * h, &x, h);
+        let (x1, s1) = integ.step(&f, k as f64 * h, &s, &x, (k + 1) as f64 * h);
+        x = x1;
+        s = s1;
     }
     (x - exact(2.0, x0)).norm()
 }
@@ -332,4 +335,150 @@ fn rk4_is_fourth_order_and_euler_first_order() {
     assert!((r4 - 16.0).abs() < 1.0, "RK4 error ratio {r4}");
     let r1 = integrate(Euler, 0.002) / integrate(Euler, 0.001);
     assert!((r1 - 2.0).abs() < 0.1, "Euler error ratio {r1}");
+}
+
+/// Counts its samples: the integrators take one per distinct stage time.
+struct Counted<'a> {
+    samples: &'a std::cell::Cell<usize>,
+}
+
+impl Dynamics for Counted<'_> {
+    type State = SVector<f64, 1>;
+    type Sample = f64;
+    fn sample(&self, t: f64) -> f64 {
+        self.samples.set(self.samples.get() + 1);
+        t
+    }
+    fn derivative(&self, t: &f64, x: &SVector<f64, 1>) -> SVector<f64, 1> {
+        x * t.cos()
+    }
+}
+
+#[test]
+fn rk4_samples_twice_a_step_and_hands_on_the_end_sample() {
+    let n = std::cell::Cell::new(0);
+    let f = Counted { samples: &n };
+    let mut s = f.sample(0.0);
+    let mut x = SVector::<f64, 1>::new(1.0);
+    let h = 0.01;
+    for k in 0..300 {
+        let (x1, s1) = Rk4.step(&f, k as f64 * h, &s, &x, (k + 1) as f64 * h);
+        assert_eq!(s1, (k + 1) as f64 * h, "the end sample is the next start");
+        x = x1;
+        s = s1;
+    }
+    assert_eq!(n.get(), 1 + 2 * 300);
+    // x' = x cos t: x = exp(sin t).
+    assert!((x[0] - 3f64.sin().exp()).abs() < 1e-9, "{}", x[0]);
+}
+
+#[test]
+fn spans_are_grids_and_bad_ones_are_typed_errors() {
+    use vsc_core::sim::{Span, SpanError};
+    let s = Span::new(0.0, 100.0, 1e-3).unwrap();
+    assert_eq!(s.steps, 100_000);
+    // t_k = t0 + k h from k, never accumulated.
+    assert_eq!(s.time(12_345), 12_345.0 * 1e-3);
+    assert_eq!(s.t_end(), 100.0);
+    let s = Span::new(2.0, 3.0, 0.25).unwrap();
+    assert_eq!((s.steps, s.time(4)), (4, 3.0));
+    assert!(matches!(Span::new(0.0, 1.0, 0.0), Err(SpanError::Step { .. })));
+    assert!(matches!(
+        Span::new(0.0, 1.0, f64::NAN),
+        Err(SpanError::Step { .. })
+    ));
+    assert!(matches!(
+        Span::new(1.0, 0.0, 0.1),
+        Err(SpanError::Interval { .. })
+    ));
+    assert!(matches!(
+        Span::new(0.0, f64::INFINITY, 0.1),
+        Err(SpanError::Interval { .. })
+    ));
+    assert!(matches!(
+        Span::new(0.0, 1e6, 1e-9),
+        Err(SpanError::TooLong { .. })
+    ));
+}
+
+#[test]
+fn uniform_series_clamps_and_interpolates() {
+    use vsc_core::table::UniformSeries;
+    let s = UniformSeries::new(1.0, 0.5, vec![0.0, 1.0, 4.0]).unwrap();
+    for (t, v) in [
+        (0.0, 0.0),
+        (1.0, 0.0),
+        (1.25, 0.5),
+        (1.5, 1.0),
+        (1.75, 2.5),
+        (2.0, 4.0),
+        (9.0, 4.0),
+    ] {
+        assert_eq!(s.eval(t), v, "t = {t}");
+    }
+    let (i, f) = s.locate(2.0);
+    assert_eq!((i, f), (1, 1.0));
+    assert_eq!(s.locate(f64::NAN).0, 0);
+    assert!(UniformSeries::new(0.0, 0.1, vec![1.0]).is_err());
+    assert!(UniformSeries::new(0.0, -0.1, vec![1.0, 2.0]).is_err());
+}
+
+#[test]
+fn three_state_transfer_function_agrees_with_faddeev_leverrier() {
+    use vsc_core::linalg::{siso_transfer, siso_transfer3, OutputRow};
+    let mut seed = 7u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+    };
+    for _ in 0..200 {
+        let a = SMatrix::<f64, 3, 3>::from_fn(|_, _| rnd());
+        let b = SVector::<f64, 3>::from_fn(|_, _| rnd());
+        let c = SVector::<f64, 3>::from_fn(|_, _| rnd());
+        let (n, d) = siso_transfer3(&a, &b, &c);
+        let (nf, df) = siso_transfer(&a, &b, &c);
+        for k in 0..3 {
+            assert!((n[k] - nf[k]).abs() < 1e-12 * (1.0 + nf[k].abs()), "n{k}");
+            assert!((d[k] - df[k]).abs() < 1e-12 * (1.0 + df[k].abs()), "d{k}");
+        }
+        // A unit row takes the fast path and gives the same transfer function.
+        for k in 0..3 {
+            let e = SVector::<f64, 3>::from_fn(|i, _| if i == k { 1.0 } else { 0.0 });
+            assert_eq!(OutputRow::new(e).unit(), Some(k));
+            let (nu, du) = siso_transfer3(&a, &b, &e);
+            let (ng, dg) = siso_transfer(&a, &b, &e);
+            for j in 0..3 {
+                assert!((nu[j] - ng[j]).abs() < 1e-12 * (1.0 + ng[j].abs()));
+                assert!((du[j] - dg[j]).abs() < 1e-12 * (1.0 + dg[j].abs()));
+            }
+        }
+    }
+    assert_eq!(OutputRow::new(SVector::<f64, 3>::new(0.0, 2.0, 0.0)).unit(), None);
+}
+
+#[test]
+fn servo_augmented_form_has_the_actuator_in_its_matched_part() {
+    use vsc_core::plant::{LinearModel, LinearPlant, RegularForm, ServoAugmented};
+    #[derive(Debug)]
+    struct P;
+    impl LinearPlant<2, 1> for P {
+        fn linear(&self, t: f64) -> LinearModel<2, 1> {
+            LinearModel {
+                a: Matrix2::new(0.0, 1.0, -t, -0.5),
+                b: SVector::<f64, 2>::new(0.0, 3.0),
+                c: SVector::<f64, 2>::new(0.1, 0.0),
+            }
+        }
+    }
+    let m = ServoAugmented::new(P, [0.25]).unwrap().model(2.0);
+    assert_eq!(m.a11, Matrix2::new(0.0, 1.0, -2.0, -0.5));
+    assert_eq!(m.a12, SVector::<f64, 2>::new(0.0, 3.0));
+    assert_eq!((m.a22[0], m.b2[0]), (-4.0, 4.0));
+    assert_eq!(m.a21, SMatrix::<f64, 1, 2>::zeros());
+    assert_eq!(m.c1, SVector::<f64, 2>::new(0.1, 0.0));
+    let e = ServoAugmented::new(P, [0.0]).unwrap_err();
+    assert_eq!((e.channel, e.tau), (0, 0.0));
+    assert!(e.to_string().contains("tau[0] = 0"));
 }

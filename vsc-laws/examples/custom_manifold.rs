@@ -1,8 +1,8 @@
 //! How to add your own sliding manifold.
 //!
-//! A manifold gives `sigma`, its drift `sigma'(u = 0)` under the model and,
-//! if it is dynamic, the derivative of its own states, which the integrator
-//! advances with the plant. Here: an integral manifold
+//! A manifold gives `sigma`, its drift `sigma'(u = 0)` under the design
+//! model and, if it is dynamic, the derivative of its own states, which the
+//! integrator advances with the plant. Here: an integral manifold
 //! `sigma = x2 + lambda x1 + k z`, `z' = x1`, on the catalogue double
 //! integrator with a constant unmatched disturbance `F1`. The integral state
 //! removes the steady error `F1 / lambda` that the static manifold leaves.
@@ -10,69 +10,65 @@
 //! Run: `cargo run -p vsc-laws --example custom_manifold`
 
 use nalgebra::SVector;
-use vsc_core::controller::{RegularLoop, SmcController};
+use vsc_core::controller::SmcController;
+use vsc_core::feedback::FeedbackLoop;
 use vsc_core::manifold::SlidingManifold;
-use vsc_core::plant::RegularModel;
-use vsc_core::sim::{zoh_step, Rk4};
+use vsc_core::plant::{RegularModel, RegularPlant};
+use vsc_core::sim::{record, Rk4, Span};
 use vsc_laws::reaching::Saturation;
-use vsc_plants::catalog::{Disturbance, DoubleIntegrator};
+use vsc_plants::catalog::DoubleIntegrator;
+use vsc_plants::signal::{Pulse, Signal};
 
-/// `sigma = x2 + lambda x1 + k z`, `z' = x1`.
+/// `sigma = x2 + lambda x1 + k z`, `z' = x1` (one compensator state; no
+/// reference, no on-line update).
 struct IntegralManifold {
     lambda: f64,
     k: f64,
 }
 
+type V1 = SVector<f64, 1>;
+
 impl SlidingManifold<1, 1> for IntegralManifold {
-    fn state_dim(&self) -> usize {
-        1
+    type State = V1;
+    type Sample = ();
+    type Preview = ();
+
+    fn sample(&self, _t: f64) {}
+
+    fn preview(&self, _t: f64, _model: &RegularModel<1, 1>) {}
+
+    fn sigma(&self, _: &(), x1: &V1, x2: &V1, z: &V1) -> V1 {
+        V1::new(x2[0] + self.lambda * x1[0] + self.k * z[0])
     }
-    fn sigma(&self, _t: f64, x1: &SVector<f64, 1>, x2: &SVector<f64, 1>, z: &[f64]) -> SVector<f64, 1> {
-        SVector::<f64, 1>::new(x2[0] + self.lambda * x1[0] + self.k * z[0])
-    }
-    fn drift(
-        &self,
-        _t: f64,
-        x1: &SVector<f64, 1>,
-        x2: &SVector<f64, 1>,
-        _z: &[f64],
-        m: &RegularModel<1, 1>,
-    ) -> SVector<f64, 1> {
+
+    fn drift(&self, _: &(), x1: &V1, x2: &V1, _z: &V1, m: &RegularModel<1, 1>) -> V1 {
         m.x2_drift(x1, x2) + m.x1_dot(x1, x2) * self.lambda + x1 * self.k
     }
-    fn state_derivative(
-        &self,
-        _t: f64,
-        x1: &SVector<f64, 1>,
-        _x2: &SVector<f64, 1>,
-        _z: &[f64],
-        dz: &mut [f64],
-    ) {
-        dz[0] = x1[0];
+
+    fn state_derivative(&self, _: &(), x1: &V1, _x2: &V1, _z: &V1) -> V1 {
+        *x1
     }
 }
 
 pub fn main() {
     let plant = DoubleIntegrator {
-        f1: Disturbance::Step {
-            value: 0.5,
-            from: 0.0,
-        },
-        f2: Disturbance::None,
+        f1: Signal::pulse(Pulse::step_from(0.5, 0.0)),
+        f2: Signal::zero(),
     };
     // On sigma = 0: x1'' + lambda x1' + k x1 = F1' = 0, so x1 -> 0.
     let manifold = IntegralManifold { lambda: 2.0, k: 1.0 };
     let law = Saturation { rho: 2.0, eps: 0.01 };
-    let mut sys = RegularLoop::<_, _, _, 1, 1>::new::<3>(plant, SmcController::new(manifold, law))
-        .expect("N = N1 + M + 1");
-    let h = 1e-3;
-    let mut x = SVector::<f64, 3>::new(0.3, 0.0, 0.0);
-    for k in 0..40_000 {
-        x = zoh_step(&mut sys, &Rk4, k as f64 * h, &x, h).0;
-    }
-    assert!(x[0].abs() < 1e-3, "integral manifold leaves {}", x[0]);
+    // The controller designs on the undisturbed model; the truth has F1.
+    let controller = SmcController::new(DoubleIntegrator::default(), manifold, law);
+    let mut sys = FeedbackLoop::new(RegularPlant::new(plant), controller);
+    // The loop state is [x1, x2, z]: its size comes from the blocks' types.
+    let x0 = sys.state(SVector::<f64, 2>::new(0.3, 0.0));
+    let span = Span::new(0.0, 40.0, 1e-3).expect("a valid span");
+    let (end, trace) = record(&mut sys, &Rk4, x0, &span, 1000);
+    assert!(end.x[0].abs() < 1e-3, "integral manifold leaves {}", end.x[0]);
+    assert_eq!(trace.len(), 41);
     println!(
         "after 40 s: x1 = {:.2e} (a static manifold with lambda = 2 leaves about 0.25)",
-        x[0]
+        end.x[0]
     );
 }

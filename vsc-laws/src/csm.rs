@@ -61,7 +61,7 @@ impl<const N: usize> ErrorManifold<N> {
     }
 
     /// `S` from `[e, e', ..., e^(N-1)]`.
-    #[inline]
+    #[inline(always)]
     pub fn sigma(&self, errors: &[f64; N]) -> f64 {
         self.c.iter().zip(errors).map(|(c, e)| c * e).sum()
     }
@@ -90,13 +90,17 @@ where
 {
     type State = SVector<f64, 0>;
     type Sample = R::Sample;
+    type Preview = ();
 
-    #[inline]
+    #[inline(always)]
     fn sample(&self, t: f64) -> R::Sample {
         self.reference.sample(t)
     }
 
-    #[inline]
+    #[inline(always)]
+    fn preview(&self, _t: f64, _model: &RegularModel<N1, M>) {}
+
+    #[inline(always)]
     fn sigma(
         &self,
         s: &R::Sample,
@@ -108,7 +112,7 @@ where
         self.s1 * (x1 - r.x1) + (x2 - r.x2)
     }
 
-    #[inline]
+    #[inline(always)]
     fn drift(
         &self,
         s: &R::Sample,

@@ -22,7 +22,7 @@
 use num_traits::Float;
 use vsc_core::reaching::ReachingLaw;
 
-#[inline]
+#[inline(always)]
 fn sign(s: f64) -> f64 {
     if s > 0.0 {
         1.0
@@ -55,7 +55,7 @@ pub struct Sign {
 }
 
 impl ReachingLaw for Sign {
-    #[inline]
+    #[inline(always)]
     fn rate(&self, s: f64) -> f64 {
         -self.rho * sign(s)
     }
@@ -78,7 +78,7 @@ pub struct Saturation {
 }
 
 impl ReachingLaw for Saturation {
-    #[inline]
+    #[inline(always)]
     fn rate(&self, s: f64) -> f64 {
         -self.rho * (s / self.eps).clamp(-1.0, 1.0)
     }
@@ -103,7 +103,7 @@ pub struct Smooth {
 }
 
 impl ReachingLaw for Smooth {
-    #[inline]
+    #[inline(always)]
     fn rate(&self, s: f64) -> f64 {
         -self.rho * Float::tanh(s / self.eps)
     }
@@ -130,7 +130,7 @@ pub struct ConstantProportional {
 }
 
 impl ReachingLaw for ConstantProportional {
-    #[inline]
+    #[inline(always)]
     fn rate(&self, s: f64) -> f64 {
         -self.rho * sign(s) - self.k * s
     }
@@ -158,7 +158,7 @@ pub struct Exponential {
 }
 
 impl ReachingLaw for Exponential {
-    #[inline]
+    #[inline(always)]
     fn rate(&self, s: f64) -> f64 {
         let n = self.d0 + (1.0 - self.d0) * Float::exp(-self.a * Float::powf(Float::abs(s), self.p));
         -self.k * sign(s) / n
@@ -181,7 +181,7 @@ pub struct PowerRate {
 }
 
 impl ReachingLaw for PowerRate {
-    #[inline]
+    #[inline(always)]
     fn rate(&self, s: f64) -> f64 {
         -self.k * Float::powf(Float::abs(s), self.alpha) * sign(s)
     }
@@ -217,11 +217,11 @@ impl SuperTwisting {
 }
 
 impl ReachingLaw for SuperTwisting {
-    #[inline]
+    #[inline(always)]
     fn rate(&self, s: f64) -> f64 {
         -self.k1 * Float::sqrt(Float::abs(s)) * sign(s) + self.v
     }
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, s: f64, h: f64) {
         self.v -= self.k2 * sign(s) * h;
     }

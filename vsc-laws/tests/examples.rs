@@ -4,6 +4,8 @@
 mod custom_manifold;
 #[path = "../examples/custom_reaching_law.rs"]
 mod custom_reaching_law;
+#[path = "../examples/dsm_ship_heading.rs"]
+mod dsm_ship_heading;
 
 #[test]
 fn custom_manifold_example_runs() {
@@ -13,4 +15,9 @@ fn custom_manifold_example_runs() {
 #[test]
 fn custom_reaching_law_example_runs() {
     custom_reaching_law::main();
+}
+
+#[test]
+fn dsm_on_a_user_plant_example_runs() {
+    dsm_ship_heading::main();
 }

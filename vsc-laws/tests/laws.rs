@@ -1,4 +1,5 @@
-//! Integration tests of vsc-laws on catalogue plants.
+//! Integration tests of vsc-laws on catalogue plants, flown through the
+//! framework's closed loop.
 //!
 //! The per-step path is checked for allocations with a counting global
 //! allocator (one per test binary, so this file holds every test that needs
@@ -8,19 +9,27 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use approx::assert_relative_eq;
-use nalgebra::{Matrix1, SVector, Vector1};
-use vsc_core::controller::{RegularLoop, SmcController};
-use vsc_core::design::Prototype;
+use nalgebra::{Complex, Matrix1, Matrix2, Matrix3, SMatrix, SVector, Vector1, Vector2, Vector3};
+use proptest::prelude::*;
+use vsc_core::blocks::PassThrough;
+use vsc_core::controller::{SmcController, Split};
+use vsc_core::design::{DesignError, Prototype};
+use vsc_core::feedback::FeedbackLoop;
+use vsc_core::manifold::{Regulation, SlidingManifold};
+use vsc_core::plant::{RegularForm, RegularModel, RegularPlant};
 use vsc_core::reaching::ReachingLaw;
-use vsc_core::sim::{zoh_step, Rk4};
-use vsc_laws::csm::{polynomial_gains, ErrorManifold, Reference, RegularManifold};
+use vsc_core::sim::{simulate, ClosedLoop, Flow, Rk4, Span};
+use vsc_laws::csm::{polynomial_gains, ErrorManifold, RegularManifold};
 use vsc_laws::dsm::{
-    Compensator, CompensatorDesigner, Design, DynamicManifold, OnlineDesign, PolePlacementDesigner,
+    ClosedFormDesigner, Compensator, CompensatorDesigner, Design, DynamicManifold, EstimatedCondition,
+    ExactCondition, OnlineDesign, PolePlacementDesigner,
 };
 use vsc_laws::reaching::{
     ConstantProportional, Exponential, PowerRate, ReachingBound, Saturation, Sign, Smooth, SuperTwisting,
 };
-use vsc_plants::catalog::{Disturbance, DoubleIntegrator};
+use vsc_plants::catalog::DoubleIntegrator;
+use vsc_plants::ltv::ScheduledPlant;
+use vsc_plants::signal::{Pulse, Signal};
 
 // Counts allocations of the current thread only, so that tests running in
 // parallel do not see each other's allocations.
@@ -45,55 +54,43 @@ static GLOBAL: Counting = Counting;
 
 const H: f64 = 1e-3;
 
-fn csm_loop<L: ReachingLaw>(
-    plant: DoubleIntegrator,
-    lambda: f64,
-    law: L,
-) -> RegularLoop<DoubleIntegrator, impl vsc_core::manifold::SlidingManifold<1, 1>, L, 1, 1> {
-    let manifold = RegularManifold {
-        s1: Matrix1::new(lambda),
-        reference: |_t: f64| Reference::<1, 1>::zero(),
-    };
-    RegularLoop::<_, _, _, 1, 1>::new::<2>(plant, SmcController::new(manifold, law)).unwrap()
+type V1 = SVector<f64, 1>;
+type Truth = RegularPlant<DoubleIntegrator, 1, 1>;
+type Loop<C> = FeedbackLoop<Truth, PassThrough<V1>, PassThrough<SVector<f64, 2>>, C>;
+type Csm<L> = SmcController<DoubleIntegrator, Split, RegularManifold<Regulation, 1, 1>, L, 1, 1>;
+
+/// `sigma = lambda x1 + x2` on the double integrator `plant` (the controller
+/// designs on the undisturbed one).
+fn csm_loop<L: ReachingLaw + Clone>(plant: DoubleIntegrator, lambda: f64, law: L) -> Loop<Csm<L>> {
+    let manifold = RegularManifold::new(Matrix1::new(lambda), Regulation);
+    FeedbackLoop::new(
+        RegularPlant::new(plant),
+        SmcController::new(DoubleIntegrator::default(), manifold, law),
+    )
 }
 
-fn run<const N: usize, L: vsc_core::sim::ClosedLoop<N>>(
+/// Flies `sys` from `x0` for `t_end` s at step `H`, showing each step.
+fn run<L: ClosedLoop>(
     sys: &mut L,
-    x0: SVector<f64, N>,
+    x0: L::State,
     t_end: f64,
-    mut each: impl FnMut(f64, &SVector<f64, N>, &L::Control),
-) -> SVector<f64, N> {
-    let mut x = x0;
-    let n = (t_end / H).round() as usize;
-    for k in 0..n {
-        let t = k as f64 * H;
-        let (xn, u) = zoh_step(sys, &Rk4, t, &x, H);
-        each(t, &x, &u);
-        x = xn;
-    }
-    x
+    mut each: impl FnMut(f64, &L::State, &L::Control),
+) -> L::State {
+    let span = Span::new(0.0, t_end, H).unwrap();
+    simulate(sys, &Rk4, x0, &span, |st| {
+        each(st.t, st.x, st.u);
+        Flow::Continue
+    })
+    .x
 }
 
-fn dsm_designer(wn: f64) -> PolePlacementDesigner<1, 1, 2> {
+fn dsm_designer(wn: f64) -> PolePlacementDesigner<1, 1> {
     let target = Prototype::Itae(2).polynomial(wn).unwrap();
     PolePlacementDesigner::new(Vector1::new(1.0), &[0.0, 1.0], target.coeffs(), 0, wn, 1e8).unwrap()
 }
 
-/// A dynamic manifold `x2 + W(s)(0 - x1)` with `W = P/s` placed at ITAE-2.
-fn dsm_manifold(
-    plant: &DoubleIntegrator,
-    wn: f64,
-) -> DynamicManifold<impl Fn(f64) -> (f64, f64), PolePlacementDesigner<1, 1, 2>, 1, 1> {
-    let mut designer = dsm_designer(wn);
-    let initial = designer
-        .design(0.0, &vsc_core::plant::RegularForm::<1, 1>::model(plant, 0.0))
-        .unwrap();
-    DynamicManifold {
-        output: Vector1::new(1.0),
-        reference: |_t: f64| (0.0, 0.0),
-        designer,
-        design: OnlineDesign::new(initial),
-    }
+fn step(value: f64) -> Signal {
+    Signal::pulse(Pulse::step_from(value, 0.0))
 }
 
 #[test]
@@ -101,8 +98,8 @@ fn csm_leaves_the_hand_derived_error_and_dsm_removes_it() {
     // x1' = x2 + F1, x2' = u with F1 = 0.5 (unmatched) from t = 0.
     let f1 = 0.5;
     let plant = DoubleIntegrator {
-        f1: Disturbance::Step { value: f1, from: 0.0 },
-        f2: Disturbance::None,
+        f1: step(f1),
+        f2: Signal::zero(),
     };
     let (lambda, rho, eps) = (2.0, 2.0, 0.01);
     // rho must exceed lambda F1 = 1 for the layer to be reached.
@@ -114,16 +111,20 @@ fn csm_leaves_the_hand_derived_error_and_dsm_removes_it() {
     let expect = f1 / lambda * (1.0 + lambda * eps / rho);
     assert_relative_eq!(x[0], expect, max_relative = 1e-6);
     // DSM with W = P/s placed at ITAE-2 (wn = 2): integral action.
-    let manifold = dsm_manifold(&plant, 2.0);
-    let mut dsm =
-        RegularLoop::<_, _, _, 1, 1>::new::<3>(plant, SmcController::new(manifold, Saturation { rho, eps }))
-            .unwrap();
-    let x = run(
-        &mut dsm,
-        SVector::<f64, 3>::new(0.3, 0.0, 0.0),
-        30.0,
-        |_, _, _| {},
+    let manifold = DynamicManifold::new(
+        Vector1::new(1.0),
+        Regulation,
+        dsm_designer(2.0),
+        &DoubleIntegrator::default().model(0.0),
+    )
+    .unwrap();
+    let mut dsm = FeedbackLoop::new(
+        RegularPlant::new(plant),
+        SmcController::new(DoubleIntegrator::default(), manifold, Saturation { rho, eps }),
     );
+    // The loop state [x1, x2, z] has its size from the blocks' types.
+    let x0 = dsm.state(SVector::<f64, 2>::new(0.3, 0.0));
+    let x = run(&mut dsm, x0, 30.0, |_, _, _| {});
     // On the manifold the error obeys e'' + 1.4 wn e' + wn^2 e = 0 (F1 is
     // integrated away): after 30 s, e^{-0.7 wn t} ~ 6e-19, so the residue is
     // the integrator's and rounding's, far below 1e-6.
@@ -137,15 +138,41 @@ fn csm_leaves_the_hand_derived_error_and_dsm_removes_it() {
     assert_eq!(w.den[0], 0.0);
 }
 
+#[test]
+fn a_zero_order_hold_flight_equals_the_hand_computed_recursion() {
+    // Double integrator, sigma = lambda x1 + x2, inside the boundary layer
+    // throughout: u = -lambda x2 - (rho/eps) sigma, held over each step.
+    // Under a held u the exact step is x1 += h x2 + h^2 u / 2, x2 += h u,
+    // which RK4 integrates exactly (polynomials of degree 2), so the flight
+    // must equal this recursion to rounding; and for h -> 0 it tends to the
+    // continuous solution sigma = sigma0 e^{-k t}, k = rho/eps.
+    let (lambda, rho, eps) = (1.5, 0.5, 1.0);
+    let law = Saturation { rho, eps };
+    let mut sys = csm_loop(DoubleIntegrator::default(), lambda, law);
+    let x0 = SVector::<f64, 2>::new(0.2, -0.1);
+    let mut hand = x0;
+    let mut worst = 0.0f64;
+    let end = run(&mut sys, x0, 5.0, |_, x, u| {
+        worst = worst.max((x - hand).amax());
+        let uh = -lambda * hand[1] - rho / eps * (lambda * hand[0] + hand[1]);
+        assert!((u[0] - uh).abs() < 1e-12, "control {} vs hand {uh}", u[0]);
+        hand = SVector::<f64, 2>::new(hand[0] + H * hand[1] + 0.5 * H * H * uh, hand[1] + H * uh);
+    });
+    assert!(worst < 1e-14, "flight departs from the recursion by {worst:e}");
+    // The continuous solution at 5 s, to O(h).
+    let k = rho / eps;
+    let s0 = lambda * x0[0] + x0[1];
+    let t = 5.0;
+    let x1 = x0[0] * (-lambda * t).exp() + s0 * ((-k * t).exp() - (-lambda * t).exp()) / (lambda - k);
+    assert!((end[0] - x1).abs() < 10.0 * H * x0.amax(), "{} vs {x1}", end[0]);
+}
+
 fn reaching_case<L: ReachingLaw + ReachingBound + Copy>(name: &str, law: L, matched: f64) {
     // sigma = x1 + x2 on the double integrator with a matched disturbance of
     // amplitude `matched` (it perturbs sigma' by at most `matched`).
     let plant = DoubleIntegrator {
-        f1: Disturbance::None,
-        f2: Disturbance::Sine {
-            amplitude: matched,
-            omega: 2.0,
-        },
+        f1: Signal::zero(),
+        f2: Signal::pulse(Pulse::sine_from(matched, 2.0, 0.0)),
     };
     let mut sys = csm_loop(plant, 1.0, law);
     let x0 = SVector::<f64, 2>::new(0.0, 1.0);
@@ -203,11 +230,8 @@ fn total_variation(u: &[f64]) -> f64 {
 fn super_twisting_is_continuous_and_converges() {
     // Matched perturbation 0.5 sin(2 t): its rate is bounded by L = 1.
     let plant = DoubleIntegrator {
-        f1: Disturbance::None,
-        f2: Disturbance::Sine {
-            amplitude: 0.5,
-            omega: 2.0,
-        },
+        f1: Signal::zero(),
+        f2: Signal::pulse(Pulse::sine_from(0.5, 2.0, 0.0)),
     };
     let x0 = SVector::<f64, 2>::new(0.0, 1.0);
     let mut us_st = Vec::new();
@@ -236,6 +260,121 @@ fn super_twisting_is_continuous_and_converges() {
     );
 }
 
+/// Two decoupled double integrators `x1_i' = x2_i`, `x2_i' = u_i + F2_i`.
+fn decoupled(f2: [Signal; 2]) -> impl RegularForm<2, 2> + Copy {
+    #[derive(Clone, Copy)]
+    struct Two([Signal; 2]);
+    impl RegularForm<2, 2> for Two {
+        fn model(&self, _t: f64) -> RegularModel<2, 2> {
+            let mut m = RegularModel::zeros();
+            m.a12 = Matrix2::identity();
+            m
+        }
+        fn disturbance(&self, t: f64) -> (SVector<f64, 2>, SVector<f64, 2>) {
+            (Vector2::zeros(), Vector2::new(self.0[0].at(t), self.0[1].at(t)))
+        }
+    }
+    Two(f2)
+}
+
+#[test]
+fn super_twisting_keeps_a_state_per_channel() {
+    // Two decoupled channels under one controller must fly exactly as each
+    // channel alone: the reaching law's integral state v is per channel.
+    let f2 = [
+        Signal::pulse(Pulse::sine_from(0.5, 2.0, 0.0)),
+        Signal::pulse(Pulse::sine_from(-0.3, 3.0, 0.0)),
+    ];
+    let law = SuperTwisting::new(1.5, 1.1);
+    let manifold = RegularManifold::new(Matrix2::identity(), Regulation);
+    let both = SmcController::new(decoupled([Signal::zero(); 2]), manifold, law);
+    let mut sys = FeedbackLoop::new(RegularPlant::new(decoupled(f2)), both);
+    let x0 = SVector::<f64, 4>::new(0.0, 0.5, 1.0, -0.4);
+    let mut joint = Vec::new();
+    run(&mut sys, x0, 3.0, |_, x, _| joint.push(*x));
+    for (i, f) in f2.iter().enumerate() {
+        let mut one = csm_loop(
+            DoubleIntegrator {
+                f1: Signal::zero(),
+                f2: *f,
+            },
+            1.0,
+            law,
+        );
+        let mut k = 0;
+        run(
+            &mut one,
+            SVector::<f64, 2>::new(x0[i], x0[2 + i]),
+            3.0,
+            |_, x, _| {
+                let j = joint[k];
+                assert!(
+                    (x[0] - j[i]).abs() < 1e-12 && (x[1] - j[2 + i]).abs() < 1e-12,
+                    "channel {i} at step {k}: alone {x:?}, jointly [{}, {}]",
+                    j[i],
+                    j[2 + i]
+                );
+                k += 1;
+            },
+        );
+    }
+    let v = [sys.controller.laws[0].v, sys.controller.laws[1].v];
+    assert!(v[0] != v[1], "the channels' integral states are distinct: {v:?}");
+}
+
+/// `sigma = x1 + x2` whose input gain vanishes for `1 <= t < 2`.
+struct Fading;
+
+impl SlidingManifold<1, 1> for Fading {
+    type State = SVector<f64, 0>;
+    type Sample = f64;
+    type Preview = ();
+    fn sample(&self, t: f64) -> f64 {
+        t
+    }
+    fn preview(&self, _t: f64, _m: &RegularModel<1, 1>) {}
+    fn sigma(&self, _t: &f64, x1: &V1, x2: &V1, _z: &SVector<f64, 0>) -> V1 {
+        x1 + x2
+    }
+    fn drift(&self, _t: &f64, x1: &V1, x2: &V1, _z: &SVector<f64, 0>, m: &RegularModel<1, 1>) -> V1 {
+        m.x1_dot(x1, x2) + m.x2_drift(x1, x2)
+    }
+    fn input_gain(&self, t: &f64, m: &RegularModel<1, 1>) -> Matrix1<f64> {
+        if (1.0..2.0).contains(t) {
+            Matrix1::zeros()
+        } else {
+            m.b2
+        }
+    }
+}
+
+#[test]
+fn a_singular_input_gain_holds_the_last_command_and_is_counted() {
+    let c = SmcController::new(
+        DoubleIntegrator::default(),
+        Fading,
+        Saturation { rho: 1.0, eps: 0.1 },
+    );
+    let mut sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), c);
+    let mut before = None;
+    let mut held = Vec::new();
+    run(&mut sys, SVector::<f64, 2>::new(1.0, 0.0), 3.0, |t, _, u| {
+        if t < 1.0 - 0.5 * H {
+            before = Some(u[0]);
+        } else if t < 2.0 - 0.5 * H {
+            held.push(u[0]);
+        }
+    });
+    let before = before.unwrap();
+    assert!(before != 0.0);
+    assert_eq!(held.len(), 1000);
+    assert!(
+        held.iter().all(|&u| u == before),
+        "the command is held, not zeroed"
+    );
+    assert_eq!(sys.held_steps(), 1000);
+}
+
 #[test]
 fn polynomial_gains_are_binomial() {
     assert_eq!(polynomial_gains::<4>(2.0), [8.0, 12.0, 6.0, 1.0]);
@@ -243,27 +382,55 @@ fn polynomial_gains_are_binomial() {
     assert_eq!(m.sigma(&[1.0, 2.0]), 5.0);
 }
 
+/// `C (sI - A)^{-1} B + D` of the realisation, its matrices read off the
+/// per-step functions (which are linear in `z` and `e`).
+fn realised<const NQ: usize>(w: &Compensator<NQ>, s: Complex<f64>) -> Complex<f64> {
+    let z0 = SVector::<f64, NQ>::zeros();
+    let unit = |j: usize| SVector::<f64, NQ>::from_fn(|i, _| if i == j { 1.0 } else { 0.0 });
+    let a = SMatrix::<f64, NQ, NQ>::from_fn(|i, j| w.state_derivative(&unit(j), 0.0)[i]);
+    let b = w.state_derivative(&z0, 1.0);
+    let c = SVector::<f64, NQ>::from_fn(|j, _| w.output(&unit(j), 0.0));
+    let d = w.output(&z0, 1.0);
+    let m = nalgebra::DMatrix::<Complex<f64>>::from_fn(NQ, NQ, |i, j| {
+        let id = if i == j { s } else { Complex::new(0.0, 0.0) };
+        id - Complex::new(a[(i, j)], 0.0)
+    });
+    let rhs = nalgebra::DVector::<Complex<f64>>::from_fn(NQ, |i, _| Complex::new(b[i], 0.0));
+    let x = m.lu().solve(&rhs).expect("s is not a pole");
+    (0..NQ).map(|i| x[i] * c[i]).sum::<Complex<f64>>() + d
+}
+
 #[test]
-fn compensator_realises_its_transfer_function() {
+fn compensator_realises_its_transfer_function_at_every_frequency() {
     // W = (2 s^2 + 3 s + 5)/(s^2 + 4 s): d = 2, c = [5, 3 - 8].
     let w = Compensator::<2>::from_polynomials(&[5.0, 3.0, 2.0], &[0.0, 4.0, 1.0]).unwrap();
     assert_eq!((w.d, w.c, w.den), (2.0, [5.0, -5.0], [0.0, 4.0]));
-    // Step response of W(s) - 2 = (-5 s + 5)/(s (s + 4)) has slope 5/4 at infinity:
-    // integrate z' = A z + B e with e = 1 for 20 s.
-    let mut z = [0.0; 2];
-    let h = 1e-3;
-    for _ in 0..20_000 {
-        let mut dz = [0.0; 2];
-        w.state_derivative(&z, 1.0, &mut dz);
-        z[0] += h * dz[0];
-        z[1] += h * dz[1];
+    // A third-order one with a full numerator.
+    let w3 = Compensator::<3>::from_polynomials(&[1.0, -2.0, 0.5, 3.0], &[6.0, 11.0, 6.0, 1.0]).unwrap();
+    for omega in [0.01, 0.3, 1.0, 2.0, 7.5, 40.0, 1e3] {
+        let s = Complex::new(0.0, omega);
+        // Independent: the polynomials evaluated directly.
+        let direct = (Complex::new(5.0, 0.0) + s * 3.0 + s * s * 2.0) / (s * 4.0 + s * s);
+        let r = realised(&w, s);
+        assert!(
+            (r - direct).norm() <= 1e-12 * direct.norm(),
+            "w = {omega}: {r} vs {direct}"
+        );
+        assert!((w.transfer(s) - direct).norm() <= 1e-12 * direct.norm());
+        let direct3 = (Complex::new(1.0, 0.0) - s * 2.0 + s * s * 0.5 + s * s * s * 3.0)
+            / (Complex::new(6.0, 0.0) + s * 11.0 + s * s * 6.0 + s * s * s);
+        let r3 = realised(&w3, s);
+        assert!(
+            (r3 - direct3).norm() <= 1e-12 * direct3.norm(),
+            "w = {omega}: {r3} vs {direct3}"
+        );
     }
-    let y1 = w.output(&z, 1.0);
-    let mut dz = [0.0; 2];
-    w.state_derivative(&z, 1.0, &mut dz);
-    let slope = w.c[0] * dz[0] + w.c[1] * dz[1];
-    assert_relative_eq!(slope, 1.25, max_relative = 1e-3);
-    assert!(y1.is_finite());
+    // The paper's indices round-trip.
+    let idx = [1.5, -2.0, 0.25, 3.0];
+    let back = Compensator::<2>::from_indices(idx).indices();
+    for (a, b) in idx.iter().zip(back) {
+        assert_relative_eq!(*a, b, max_relative = 1e-15);
+    }
     assert!(Compensator::<2>::from_polynomials(&[f64::NAN], &[0.0, 4.0, 1.0]).is_none());
 }
 
@@ -279,69 +446,204 @@ fn online_design_holds_and_counts() {
         cond: 1.0,
     };
     let mut od = OnlineDesign::new(d0);
-    assert!(od.offer(Err(vsc_core::design::DesignError::Singular {
-        cond: f64::INFINITY
-    })));
-    let bad = Design {
-        w: Compensator::<1> {
-            den: [f64::NAN],
-            c: [1.0],
-            d: 1.0,
-        },
-        ..d0
-    };
-    assert!(od.offer(Ok(bad)));
-    assert_eq!((od.held_steps, od.attempts), (2, 2));
+    assert!(od.offer(Err(DesignError::Singular { cond: f64::INFINITY })));
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let d = Design {
+            w: Compensator::<1> {
+                den: [bad],
+                c: [1.0],
+                d: 1.0,
+            },
+            ..d0
+        };
+        assert!(od.offer(Ok(d)));
+    }
+    assert_eq!((od.held_steps, od.attempts), (4, 4));
     assert_eq!(od.current, d0);
+    let good = Design { cond: 2.0, ..d0 };
+    assert!(!od.offer(Ok(good)));
+    assert_eq!(od.current, good);
+}
+
+/// A frozen 3-state model `x1' = A x1 + b x2` with output `h`.
+fn model3(a: Matrix3<f64>, b: Vector3<f64>) -> RegularModel<3, 1> {
+    let mut m = RegularModel::<3, 1>::zeros();
+    m.a11 = a;
+    m.a12 = b;
+    m
+}
+
+fn general_designer(h: Vector3<f64>, wn: f64) -> PolePlacementDesigner<3, 2> {
+    let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
+    PolePlacementDesigner::new(h, &[0.0, 1.0], t4.coeffs(), 1, wn, f64::INFINITY).unwrap()
+}
+
+fn check_closed_form_equals_general(a: Matrix3<f64>, b: Vector3<f64>, h: Vector3<f64>, wn: f64) {
+    let m = model3(a, b);
+    let closed = ClosedFormDesigner::itae(h, wn, f64::INFINITY).unwrap();
+    let general = general_designer(h, wn);
+    let (Ok(c), Ok(g)) = (closed.design(0.0, &m), general.design(0.0, &m)) else {
+        // Both must refuse together (a singular system).
+        assert_eq!(closed.design(0.0, &m).is_ok(), general.design(0.0, &m).is_ok());
+        return;
+    };
+    let (ci, gi) = (c.w.indices(), g.w.indices());
+    for k in 0..4 {
+        assert!(
+            (ci[k] - gi[k]).abs() <= 1e-7 * gi[k].abs().max(1.0),
+            "index {k}: closed form {} vs Sylvester {}",
+            ci[k],
+            gi[k]
+        );
+    }
+    assert!((c.free[0] - g.free[0]).abs() <= 1e-7 * g.free[0].abs().max(1.0));
+    assert!(
+        (c.cond - g.cond).abs() <= 1e-6 * g.cond,
+        "cond {} vs {}",
+        c.cond,
+        g.cond
+    );
+    // The cheap estimate is a lower bound of the exact condition number.
+    let est = closed
+        .clone()
+        .with_conditioning(EstimatedCondition)
+        .design(0.0, &m)
+        .unwrap();
+    assert!(
+        est.cond <= c.cond * (1.0 + 1e-9),
+        "estimate {} > exact {}",
+        est.cond,
+        c.cond
+    );
+    assert!(est.cond >= 1.0);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn closed_form_designer_equals_the_general_sylvester_solver(
+        a in prop::array::uniform9(-3.0..3.0f64),
+        b in prop::array::uniform3(-2.0..2.0f64),
+        hr in prop::array::uniform3(-1.0..1.0f64),
+        wn in 0.5..20.0f64,
+    ) {
+        let b = Vector3::from(b);
+        prop_assume!(b.norm() > 0.3);
+        // h orthogonal to b: relative degree two.
+        let h0 = Vector3::from(hr);
+        let h = h0 - b * (h0.dot(&b) / b.dot(&b));
+        prop_assume!(h.norm() > 0.3);
+        check_closed_form_equals_general(Matrix3::from_row_slice(&a), b, h, wn);
+    }
+}
+
+#[test]
+fn closed_form_designer_on_unit_output_rows_and_structured_plants() {
+    // The launch vehicle's structure: h = e3, b = (Zd, Md, 0), theta' = q.
+    for (zv, zq, zt, mvz, mq, zd, md) in [
+        (-0.01, 300.0, -9.0, 0.002, -0.05, 15.0, 2.0),
+        (0.0, 0.0, -9.8, 0.0, -0.3, 16.0, 1.2),
+        (-0.03, 900.0, -6.0, 0.004, -0.1, 20.0, 4.0),
+    ] {
+        let a = Matrix3::new(zv, zq, zt, mvz, mq, 0.0, 0.0, 1.0, 0.0);
+        for wn in [1.0, 5.0, 20.0] {
+            check_closed_form_equals_general(a, Vector3::new(zd, md, 0.0), Vector3::new(0.0, 0.0, 1.0), wn);
+        }
+    }
+    // Relative degree one does not fit the closed form.
+    let m = model3(Matrix3::identity(), Vector3::new(1.0, 0.0, 0.0));
+    let closed = ClosedFormDesigner::itae(Vector3::new(1.0, 0.0, 0.0), 2.0, 1e8).unwrap();
+    assert!(matches!(closed.design(0.0, &m), Err(DesignError::Degrees { .. })));
+}
+
+#[test]
+fn tabulated_conditioning_is_exact_on_its_grid() {
+    // A slowly varying plant: the table holds the exact value at its points.
+    let plant = ScheduledPlant::undisturbed(|t: f64| {
+        model3(
+            Matrix3::new(
+                -0.02,
+                300.0 + t,
+                -9.0,
+                0.002 + 1e-4 * t,
+                -0.05,
+                0.0,
+                0.0,
+                1.0,
+                0.0,
+            ),
+            Vector3::new(15.0, 2.0 + 0.01 * t, 0.0),
+        )
+    });
+    let exact = ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), 5.0, 1e8).unwrap();
+    let table = exact.tabulate(&plant, 0.0, 10.0, 0.5).unwrap();
+    let tabulated = exact.clone().with_conditioning(table);
+    for k in 0..=20 {
+        let t = 0.5 * k as f64;
+        let m = plant.model(t);
+        let (e, c) = (exact.design(t, &m).unwrap(), tabulated.design(t, &m).unwrap());
+        assert_relative_eq!(e.cond, c.cond, max_relative = 1e-12);
+        assert_eq!(e.w, c.w);
+        // Between the points the interpolated value stays near the exact one.
+        let tm = t + 0.25;
+        let (em, cm) = (
+            exact.design(tm, &plant.model(tm)).unwrap(),
+            tabulated.design(tm, &plant.model(tm)).unwrap(),
+        );
+        assert!(
+            (em.cond - cm.cond).abs() < 0.05 * em.cond,
+            "t = {tm}: {} vs {}",
+            em.cond,
+            cm.cond
+        );
+    }
+    let _ = ExactCondition;
 }
 
 #[test]
 fn per_step_path_allocates_nothing() {
     let plant = DoubleIntegrator {
-        f1: Disturbance::Step {
-            value: 0.5,
-            from: 0.0,
-        },
-        f2: Disturbance::None,
+        f1: step(0.5),
+        f2: Signal::zero(),
     };
-    let manifold = dsm_manifold(&plant, 2.0);
-    let mut dsm = RegularLoop::<_, _, _, 1, 1>::new::<3>(
-        plant,
-        SmcController::new(manifold, SuperTwisting::new(1.5, 1.1)),
+    let manifold = DynamicManifold::new(
+        Vector1::new(1.0),
+        Regulation,
+        dsm_designer(2.0),
+        &DoubleIntegrator::default().model(0.0),
     )
     .unwrap();
-    let mut x = SVector::<f64, 3>::new(0.3, 0.0, 0.0);
+    let mut dsm = FeedbackLoop::new(
+        RegularPlant::new(plant),
+        SmcController::new(
+            DoubleIntegrator::default(),
+            manifold,
+            SuperTwisting::new(1.5, 1.1),
+        ),
+    );
+    let x0 = dsm.state(SVector::<f64, 2>::new(0.3, 0.0));
+    let span = Span::new(0.0, 5.0, H).unwrap();
     let before = allocations();
-    for k in 0..5_000 {
-        let (xn, _) = zoh_step(&mut dsm, &Rk4, k as f64 * H, &x, H);
-        x = xn;
-    }
+    let end = simulate(&mut dsm, &Rk4, x0, &span, |_| Flow::Continue);
     let after = allocations();
     assert_eq!(after - before, 0, "the DSM control step with redesign allocated");
-    assert!(x.iter().all(|v| v.is_finite()));
+    assert!(end.x.iter().all(|v| v.is_finite()));
+    assert_eq!(end.observed, 5001);
 }
 
 #[test]
-fn multi_input_regular_loop_slides_on_every_channel() {
-    use nalgebra::{Matrix2, Vector2};
-    use vsc_plants::ltv::ScheduledPlant;
+fn multi_input_loop_slides_on_every_channel() {
     // Two coupled double integrators: x1' = x2, x2' = A21 x1 + B2 u, B2 not diagonal.
     let plant = ScheduledPlant::undisturbed(|_t: f64| {
-        let mut m = vsc_core::plant::RegularModel::<2, 2>::zeros();
+        let mut m = RegularModel::<2, 2>::zeros();
         m.a12 = Matrix2::identity();
         m.a21 = Matrix2::new(0.0, 0.5, -0.5, 0.0);
         m.b2 = Matrix2::new(2.0, 0.5, 0.0, 1.0);
         m
     });
-    let manifold = RegularManifold {
-        s1: Matrix2::identity() * 2.0,
-        reference: |_t: f64| Reference::<2, 2>::zero(),
-    };
-    let mut sys = RegularLoop::<_, _, _, 2, 2>::new::<4>(
-        plant,
-        SmcController::new(manifold, Saturation { rho: 1.0, eps: 0.01 }),
-    )
-    .unwrap();
+    let manifold = RegularManifold::new(Matrix2::identity() * 2.0, Regulation);
+    let controller = SmcController::new(&plant, manifold, Saturation { rho: 1.0, eps: 0.01 });
+    let mut sys = FeedbackLoop::new(RegularPlant::new(&plant), controller);
     let x = run(
         &mut sys,
         SVector::<f64, 4>::new(1.0, -0.5, 0.0, 0.3),
@@ -350,5 +652,5 @@ fn multi_input_regular_loop_slides_on_every_channel() {
     );
     // Sliding on sigma = 2 x1 + x2 = 0 makes x1 decay as e^{-2t}.
     assert!(Vector2::new(x[0], x[1]).norm() < 1e-6, "{x}");
-    assert!(sys.last.unwrap().sigma.norm() < 1e-6);
+    assert!(sys.controller.last.unwrap().sigma.norm() < 1e-6);
 }

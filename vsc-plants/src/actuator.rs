@@ -12,8 +12,6 @@
 //! rad/s, positions in rad. As a [`vsc_core::blocks::Actuator`] its state is
 //! `[delta]` and it applies `delta`.
 
-#[cfg(feature = "serde")]
-use serde::{Deserialize, Serialize};
 use vsc_core::blocks::Actuator;
 use vsc_core::nalgebra::SVector;
 
@@ -21,72 +19,95 @@ use crate::PlantError;
 
 /// A first-order actuator with rate limit and optional position limit.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 pub struct FirstOrderActuator {
-    /// Time constant `tau`, s.
-    pub tau: f64,
-    /// Rate limit `r_max`, rad/s (infinite for none).
-    pub rate_limit: f64,
-    /// Position limit `p_max`, rad (infinite for none).
-    pub position_limit: f64,
+    tau: f64,
+    inv_tau: f64,
+    rate_limit: f64,
+    position_limit: f64,
 }
 
 impl FirstOrderActuator {
-    /// A lag with rate limit and no position limit.
-    pub fn new(tau: f64, rate_limit: f64) -> Self {
-        Self {
-            tau,
-            rate_limit,
-            position_limit: f64::INFINITY,
-        }
-    }
-
-    /// The same actuator with a position limit `p_max` (rad).
-    pub fn with_position_limit(mut self, p_max: f64) -> Self {
-        self.position_limit = p_max;
-        self
-    }
-
-    /// Checks the parameters.
+    /// A lag of time constant `tau` (s) with rate limit `rate_limit` (rad/s,
+    /// infinite for none) and no position limit.
     ///
     /// # Errors
-    /// [`PlantError::Field`] for `tau` not finite and > 0, or limits not > 0
-    /// (infinite is allowed: no limit).
-    pub fn validate(&self) -> Result<(), PlantError> {
-        if !(self.tau.is_finite() && self.tau > 0.0) {
+    /// [`PlantError::Field`] for `tau` not finite and > 0, or a rate limit
+    /// not > 0.
+    pub fn new(tau: f64, rate_limit: f64) -> Result<Self, PlantError> {
+        if !(tau.is_finite() && tau > 0.0) {
             return Err(PlantError::Field {
                 field: "tau",
-                value: self.tau,
+                value: tau,
                 allowed: "a finite number > 0",
             });
         }
-        for (field, v) in [
-            ("rate_limit", self.rate_limit),
-            ("position_limit", self.position_limit),
-        ] {
-            if !(v > 0.0) {
-                return Err(PlantError::Field {
-                    field,
-                    value: v,
-                    allowed: "a number > 0 (infinite for none)",
-                });
-            }
+        let a = Self {
+            tau,
+            inv_tau: 1.0 / tau,
+            rate_limit,
+            position_limit: f64::INFINITY,
+        };
+        a.check_limit("rate_limit", rate_limit)?;
+        Ok(a)
+    }
+
+    /// The same actuator with a position limit `p_max` (rad).
+    ///
+    /// # Errors
+    /// [`PlantError::Field`] for a limit not > 0.
+    pub fn with_position_limit(mut self, p_max: f64) -> Result<Self, PlantError> {
+        self.check_limit("position_limit", p_max)?;
+        self.position_limit = p_max;
+        Ok(self)
+    }
+
+    fn check_limit(&self, field: &'static str, v: f64) -> Result<(), PlantError> {
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(PlantError::Field {
+                field,
+                value: v,
+                allowed: "a number > 0 (infinite for none)",
+            })
         }
-        Ok(())
     }
 
-    /// Whether the rate limit is active for position `delta` and command `command`.
-    #[inline]
+    /// Time constant `tau`, s.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// Rate limit, rad/s (infinite for none).
+    pub fn rate_limit(&self) -> f64 {
+        self.rate_limit
+    }
+
+    /// Position limit, rad (infinite for none).
+    pub fn position_limit(&self) -> f64 {
+        self.position_limit
+    }
+
+    /// Whether the rate limit is active for position `delta` and command
+    /// `command` (`|command - delta| > tau r_max`, which needs no division).
+    #[inline(always)]
     pub fn is_rate_limited(&self, delta: f64, command: f64) -> bool {
-        ((command - delta) / self.tau).abs() > self.rate_limit
+        (command - delta).abs() > self.tau * self.rate_limit
     }
 
-    /// `d delta / dt` for position `delta` and command `command`.
-    #[inline]
+    /// `d delta / dt` for position `delta` and command `command` (the
+    /// reciprocal of `tau` is kept, so the per-step path does not divide).
+    #[inline(always)]
     pub fn rate(&self, delta: f64, command: f64) -> f64 {
-        let r = ((command - delta) / self.tau).clamp(-self.rate_limit, self.rate_limit);
-        if (delta >= self.position_limit && r > 0.0) || (delta <= -self.position_limit && r < 0.0) {
-            0.0
+        let r = ((command - delta) * self.inv_tau).clamp(-self.rate_limit, self.rate_limit);
+        // At a position limit, only the rate back into the range is kept.
+        let r = if delta >= self.position_limit {
+            r.min(0.0)
+        } else {
+            r
+        };
+        if delta <= -self.position_limit {
+            r.max(0.0)
         } else {
             r
         }

@@ -10,8 +10,6 @@
 //! scalar sensor: the launch vehicle's autopilot reads `v_z` and `theta`
 //! directly and `q` through the gyro.
 
-#[cfg(feature = "serde")]
-use serde::{Deserialize, Serialize};
 use vsc_core::blocks::Sensor;
 use vsc_core::nalgebra::SVector;
 
@@ -21,29 +19,20 @@ use crate::PlantError;
 /// rate gyro of the paper's eq. 17 has `wn = 80 pi rad/s`, `zeta = 0.25`),
 /// with state `[y, y']`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 pub struct SecondOrderSensor {
-    /// Natural frequency, rad/s.
-    pub wn: f64,
-    /// Damping ratio.
-    pub zeta: f64,
+    wn: f64,
+    zeta: f64,
+    wn2: f64,
+    two_zeta_wn: f64,
 }
 
 impl SecondOrderSensor {
-    /// The rate gyro of the paper's eq. 17: `(80 pi)^2 / (s^2 + 40 pi s + (80 pi)^2)`.
-    pub fn paper_gyro() -> Self {
-        Self {
-            wn: 80.0 * core::f64::consts::PI,
-            zeta: 0.25,
-        }
-    }
-
-    /// Checks the parameters.
+    /// A sensor of natural frequency `wn` (rad/s) and damping `zeta`.
     ///
     /// # Errors
     /// [`PlantError::Field`] for `wn` or `zeta` not finite and > 0.
-    pub fn validate(&self) -> Result<(), PlantError> {
-        for (field, v) in [("wn", self.wn), ("zeta", self.zeta)] {
+    pub fn new(wn: f64, zeta: f64) -> Result<Self, PlantError> {
+        for (field, v) in [("wn", wn), ("zeta", zeta)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(PlantError::Field {
                     field,
@@ -52,16 +41,39 @@ impl SecondOrderSensor {
                 });
             }
         }
-        Ok(())
+        Ok(Self {
+            wn,
+            zeta,
+            wn2: wn * wn,
+            two_zeta_wn: 2.0 * zeta * wn,
+        })
+    }
+
+    /// The rate gyro of the paper's eq. 17: `(80 pi)^2 / (s^2 + 40 pi s + (80 pi)^2)`.
+    pub fn paper_gyro() -> Self {
+        let wn = 80.0 * core::f64::consts::PI;
+        Self {
+            wn,
+            zeta: 0.25,
+            wn2: wn * wn,
+            two_zeta_wn: 0.5 * wn,
+        }
+    }
+
+    /// Natural frequency, rad/s.
+    pub fn wn(&self) -> f64 {
+        self.wn
+    }
+
+    /// Damping ratio.
+    pub fn zeta(&self) -> f64 {
+        self.zeta
     }
 
     /// `[y', y'']` for state `[y, y']` and measured input `u`.
-    #[inline]
+    #[inline(always)]
     pub fn derivative(&self, y: f64, ydot: f64, u: f64) -> [f64; 2] {
-        [
-            ydot,
-            self.wn * self.wn * (u - y) - 2.0 * self.zeta * self.wn * ydot,
-        ]
+        [ydot, self.wn2 * (u - y) - self.two_zeta_wn * ydot]
     }
 }
 

@@ -6,12 +6,14 @@
 //! | pulse | value inside its window |
 //! |---|---|
 //! | [`Pulse::Step`] | `value` |
-//! | [`Pulse::Gust`] | `peak (1 - cos(2 pi (t - start) / duration)) / 2` over `[start, start + duration)` |
+//! | [`Pulse::Gust`] | `(peak / 2) (1 - cos(2 pi (t - start) / duration))` over `[start, start + duration)` |
 //! | [`Pulse::Sine`] | `amplitude sin(2 pi (t - start) / period)` |
 //!
 //! The launch vehicle's unmatched disturbances (the paper's Figure 3) are two
 //! such signals: `f11` a step plus a gust, `f12` a step plus a sine. A
-//! signal is `Copy` and evaluates without allocation.
+//! signal is `Copy` and evaluates without allocation or division (the
+//! angular frequencies are computed once, and a signal is zero without
+//! looking at its pulses outside the hull of their windows).
 
 /// One windowed pulse.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -71,42 +73,9 @@ impl Pulse {
     }
 
     /// Value at `t`.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, t: f64) -> f64 {
-        use core::f64::consts::PI;
-        match *self {
-            Pulse::Zero => 0.0,
-            Pulse::Step { value, start, end } => {
-                if t >= start && t < end {
-                    value
-                } else {
-                    0.0
-                }
-            }
-            Pulse::Gust {
-                peak,
-                start,
-                duration,
-            } => {
-                if t >= start && t < start + duration {
-                    peak * 0.5 * (1.0 - (2.0 * PI * (t - start) / duration).cos())
-                } else {
-                    0.0
-                }
-            }
-            Pulse::Sine {
-                amplitude,
-                start,
-                period,
-                end,
-            } => {
-                if t >= start && t < end {
-                    amplitude * (2.0 * PI * (t - start) / period).sin()
-                } else {
-                    0.0
-                }
-            }
-        }
+        Window::of(self).at(t)
     }
 
     /// The instants where the pulse starts or ends (finite ones only;
@@ -121,10 +90,101 @@ impl Pulse {
     }
 }
 
+/// A pulse in the uniform form the evaluation uses: a window `[start, end)`
+/// and a shape, with the angular frequency precomputed (no division per
+/// evaluation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Window {
+    start: f64,
+    end: f64,
+    amplitude: f64,
+    omega: f64,
+    shape: Shape,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Shape {
+    Constant,
+    OneMinusCos,
+    Sine,
+}
+
+impl Window {
+    /// A window that is never open.
+    const CLOSED: Window = Window {
+        start: f64::INFINITY,
+        end: f64::INFINITY,
+        amplitude: 0.0,
+        omega: 0.0,
+        shape: Shape::Constant,
+    };
+
+    fn of(p: &Pulse) -> Self {
+        use core::f64::consts::PI;
+        match *p {
+            Pulse::Zero => Self::CLOSED,
+            Pulse::Step { value, start, end } => Window {
+                start,
+                end,
+                amplitude: value,
+                omega: 0.0,
+                shape: Shape::Constant,
+            },
+            Pulse::Gust {
+                peak,
+                start,
+                duration,
+            } => Window {
+                start,
+                end: start + duration,
+                amplitude: 0.5 * peak,
+                omega: 2.0 * PI / duration,
+                shape: Shape::OneMinusCos,
+            },
+            Pulse::Sine {
+                amplitude,
+                start,
+                period,
+                end,
+            } => Window {
+                start,
+                end,
+                amplitude,
+                omega: 2.0 * PI / period,
+                shape: Shape::Sine,
+            },
+        }
+    }
+
+    #[inline(always)]
+    fn at(&self, t: f64) -> f64 {
+        if t >= self.start && t < self.end {
+            let phase = (t - self.start) * self.omega;
+            match self.shape {
+                Shape::Constant => self.amplitude,
+                Shape::OneMinusCos => self.amplitude * (1.0 - phase.cos()),
+                Shape::Sine => self.amplitude * phase.sin(),
+            }
+        } else {
+            0.0
+        }
+    }
+}
+
 /// A sum of up to [`Signal::CAPACITY`] pulses.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Signal {
     pulses: [Pulse; Signal::CAPACITY],
+    windows: [Window; Signal::CAPACITY],
+    len: usize,
+    /// The hull `[first start, last end)` of the windows: zero outside.
+    hull: (f64, f64),
+}
+
+impl Default for Signal {
+    fn default() -> Self {
+        Self::zero()
+    }
 }
 
 impl Signal {
@@ -133,7 +193,12 @@ impl Signal {
 
     /// The zero signal.
     pub fn zero() -> Self {
-        Self::default()
+        Self {
+            pulses: [Pulse::Zero; Self::CAPACITY],
+            windows: [Window::CLOSED; Self::CAPACITY],
+            len: 0,
+            hull: (f64::INFINITY, f64::INFINITY),
+        }
     }
 
     /// The sum of `pulses` (at most [`Signal::CAPACITY`]; `None` for more).
@@ -141,30 +206,54 @@ impl Signal {
         if pulses.len() > Self::CAPACITY {
             return None;
         }
-        let mut s = Self::default();
+        let mut s = Self::zero();
         s.pulses[..pulses.len()].copy_from_slice(pulses);
+        s.len = pulses.len();
+        for (w, p) in s.windows.iter_mut().zip(pulses) {
+            *w = Window::of(p);
+        }
+        let open = s.windows.iter().filter(|w| w.start < w.end);
+        let lo = open.clone().map(|w| w.start).fold(f64::INFINITY, f64::min);
+        let hi = open.map(|w| w.end).fold(f64::NEG_INFINITY, f64::max);
+        s.hull = if lo < hi {
+            (lo, hi)
+        } else {
+            (f64::INFINITY, f64::INFINITY)
+        };
         Some(s)
     }
 
     /// One pulse.
     pub fn pulse(p: Pulse) -> Self {
-        let mut s = Self::default();
+        let mut s = Self::zero();
         s.pulses[0] = p;
+        s.windows[0] = Window::of(&p);
+        s.len = 1;
+        let w = s.windows[0];
+        if w.start < w.end {
+            s.hull = (w.start, w.end);
+        }
         s
     }
 
-    /// The pulses (unused slots are [`Pulse::Zero`]).
-    pub fn pulses(&self) -> &[Pulse; Signal::CAPACITY] {
-        &self.pulses
+    /// The pulses.
+    pub fn pulses(&self) -> &[Pulse] {
+        &self.pulses[..self.len.min(Self::CAPACITY)]
     }
 
     /// Value at `t`: the pulses added in order.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, t: f64) -> f64 {
-        let mut v = 0.0;
-        for p in &self.pulses {
-            v += p.at(t);
+        if !(t >= self.hull.0 && t < self.hull.1) {
+            return 0.0;
         }
-        v
+        let w = &self.windows;
+        match self.len {
+            0 => 0.0,
+            1 => w[0].at(t),
+            2 => w[0].at(t) + w[1].at(t),
+            3 => w[0].at(t) + w[1].at(t) + w[2].at(t),
+            _ => w[0].at(t) + w[1].at(t) + w[2].at(t) + w[3].at(t),
+        }
     }
 }

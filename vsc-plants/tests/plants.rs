@@ -86,7 +86,6 @@ fn coefficients_are_finite_and_signed_as_specified() {
         if p.v > 1.0 {
             assert!(c.mvz > 0.0, "statically unstable expected at {}", p.t);
         }
-        assert_relative_eq!(c.zq, p.v);
     }
     // Interpolation returns the grid values at the grid points.
     let p = nom.points()[1234];
@@ -96,8 +95,28 @@ fn coefficients_are_finite_and_signed_as_specified() {
 }
 
 #[test]
+fn lift_off_coefficients_match_the_spec_data_by_hand() {
+    // At t = 0 (V = 0): T = T_vac - p0 A_e = 0.85e6 - 101325 * 0.98 N,
+    // m = 50 000 kg, x_cg = 17 m, I = 3.9e6 kg m^2, x_g = 29 m, x_e = 30 m,
+    // mdot = 36 000 / 110 kg/s; the aerodynamic terms vanish with V.
+    let c = nominal().points()[0].coeffs;
+    let thrust = 0.85e6 - 101_325.0 * 0.98;
+    assert_relative_eq!(c.zdelta, thrust / 50_000.0, max_relative = 1e-12);
+    assert_relative_eq!(c.mdelta, thrust * (29.0 - 17.0) / 3.9e6, max_relative = 1e-12);
+    assert_relative_eq!(
+        c.mq,
+        -(36_000.0 / 110.0) * 13.0f64.powi(2) / 3.9e6,
+        max_relative = 1e-12
+    );
+    assert_eq!((c.zv, c.mvz, c.zq), (0.0, 0.0, 0.0));
+    assert_relative_eq!(c.ztheta, -9.80665, max_relative = 1e-12);
+    // c = g cos(theta) - Z_theta theta at theta = 90 deg.
+    assert_relative_eq!(c.c, 9.80665 * std::f64::consts::FRAC_PI_2, max_relative = 1e-9);
+}
+
+#[test]
 fn servo_step_has_time_constant_and_rate_limit() {
-    let servo = FirstOrderActuator::new(0.1, 25f64.to_radians());
+    let servo = FirstOrderActuator::new(0.1, 25f64.to_radians()).unwrap();
     // A small step stays linear: 63.2 % at t = tau.
     let h = 1e-4;
     let mut d = 0.0;
@@ -123,17 +142,92 @@ fn servo_step_has_time_constant_and_rate_limit() {
         prev = d;
     }
     assert_relative_eq!(d, big, max_relative = 1e-6);
-    let lim = FirstOrderActuator {
-        position_limit: 0.05,
-        ..servo
-    };
+    let lim = servo.with_position_limit(0.05).unwrap();
     assert_eq!(lim.rate(0.05, 1.0), 0.0);
     assert!(lim.rate(0.05, -1.0) < 0.0);
+    assert_eq!(lim.rate(-0.05, -1.0), 0.0);
+    assert!(lim.rate(-0.05, 1.0) > 0.0);
+    // The rate limit is active exactly when |delta_c - delta| / tau > r_max.
+    assert!(servo.is_rate_limited(0.0, 0.05) && !servo.is_rate_limited(0.0, 0.04));
+    for (tau, rate) in [(0.0, 1.0), (f64::NAN, 1.0), (0.1, 0.0), (0.1, -1.0)] {
+        assert!(matches!(
+            FirstOrderActuator::new(tau, rate),
+            Err(PlantError::Field { .. })
+        ));
+    }
+    assert!(servo.with_position_limit(0.0).is_err());
+}
+
+#[test]
+fn signals_are_the_closed_form_pulses_and_zero_outside() {
+    use std::f64::consts::PI;
+    use vsc_plants::signal::{Pulse, Signal};
+    let s = Signal::sum(&[
+        Pulse::Step {
+            value: 2.0,
+            start: 20.0,
+            end: 45.0,
+        },
+        Pulse::Gust {
+            peak: 3.0,
+            start: 55.0,
+            duration: 10.0,
+        },
+        Pulse::Sine {
+            amplitude: 0.5,
+            start: 70.0,
+            period: 8.0,
+            end: 86.0,
+        },
+    ])
+    .unwrap();
+    for t in [0.0, 19.999, 45.0, 50.0, 65.0, 86.0, 99.0, f64::NAN] {
+        assert_eq!(s.at(t), 0.0, "t = {t}");
+    }
+    assert_eq!(s.at(20.0), 2.0);
+    assert_eq!(s.at(44.999), 2.0);
+    for t in [55.0, 57.5, 60.0, 63.0] {
+        let g = 3.0 * 0.5 * (1.0 - (2.0 * PI * (t - 55.0) / 10.0).cos());
+        assert!((s.at(t) - g).abs() < 1e-14, "gust at {t}");
+    }
+    assert!((s.at(60.0) - 3.0).abs() < 1e-14);
+    for t in [70.0, 72.0, 77.7, 85.9] {
+        let v = 0.5 * (2.0 * PI * (t - 70.0) / 8.0).sin();
+        assert!((s.at(t) - v).abs() < 1e-14, "sine at {t}");
+    }
+    assert_eq!(s.pulses().len(), 3);
+    assert!(Signal::sum(&[Pulse::Zero; 5]).is_none());
+    assert_eq!(Signal::zero().at(3.0), 0.0);
+    let p = Pulse::sine_from(2.0, 3.0, 1.0);
+    assert!((p.at(1.5) - 2.0 * (3.0f64 * 0.5).sin()).abs() < 1e-14);
+    assert_eq!(Pulse::step_from(4.0, 1.0).switch_times(), [Some(1.0), None]);
+}
+
+#[test]
+fn channel_sensor_reads_one_channel_through_the_gyro() {
+    use vsc_core::blocks::Sensor;
+    use vsc_core::nalgebra::SVector;
+    use vsc_plants::sensor::ChannelSensor;
+    let gyro = SecondOrderSensor::new(50.0, 0.5).unwrap();
+    let s: ChannelSensor<_, 3, 1> = ChannelSensor::new(gyro);
+    let x = SVector::<f64, 3>::new(1.0, 2.0, 3.0);
+    let xs = SVector::<f64, 2>::new(1.5, -4.0);
+    assert_eq!(s.output(&xs, &x), SVector::<f64, 3>::new(1.0, 1.5, 3.0));
+    // The gyro sees channel 1: y'' = wn^2 (q - y) - 2 zeta wn y'.
+    let d = s.derivative(&xs, &x);
+    assert_eq!(d[0], -4.0);
+    assert_relative_eq!(d[1], 2500.0 * (2.0 - 1.5) - 50.0 * -4.0, max_relative = 1e-15);
+    assert!(SecondOrderSensor::new(0.0, 0.5).is_err());
+    assert!(SecondOrderSensor::new(1.0, f64::NAN).is_err());
 }
 
 #[test]
 fn gyro_has_unit_gain_and_its_natural_frequency_and_damping() {
     let gyro = SecondOrderSensor::paper_gyro();
+    assert_eq!(
+        gyro,
+        SecondOrderSensor::new(80.0 * std::f64::consts::PI, 0.25).unwrap()
+    );
     let h = 1e-5;
     let (mut y, mut yd) = (0.0, 0.0);
     let mut peaks = Vec::new();

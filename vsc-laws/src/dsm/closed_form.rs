@@ -27,7 +27,7 @@
 //! are `n1` (for the launch vehicle `M_delta`, thrust times lever arm) and
 //! `n0 a3p + t0`, which is `t0 > 0` where `n0 = 0`: no division by a small
 //! plant zero. About 40 flops after the plant's transfer function
-//! ([`vsc_core::linalg::siso_transfer3`], about 60), no allocation; equal to
+//! ([`vsc_core::linalg::siso_transfer3_row`], about 30 for a unit output row), no allocation; equal to
 //! the general Sylvester solution ([`PolePlacementDesigner`](super::PolePlacementDesigner)),
 //! which the tests check.
 //!
@@ -46,7 +46,7 @@
 
 use nalgebra::SVector;
 use vsc_core::design::{DesignError, Feedback, Problem, Prototype};
-use vsc_core::linalg::siso_transfer3;
+use vsc_core::linalg::{siso_transfer3_row, OutputRow};
 use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::table::UniformSeries;
 
@@ -126,7 +126,7 @@ pub struct TabulatedCondition {
 }
 
 impl Conditioning for TabulatedCondition {
-    #[inline]
+    #[inline(always)]
     fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
         self.table.eval(d.t)
     }
@@ -139,7 +139,7 @@ impl Conditioning for TabulatedCondition {
 pub struct EstimatedCondition;
 
 impl Conditioning for EstimatedCondition {
-    #[inline]
+    #[inline(always)]
     fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
         let w = d.scale;
         let ([n0, n1], [d0, d1, d2]) = (d.plant.num, d.plant.den);
@@ -172,7 +172,7 @@ impl Conditioning for EstimatedCondition {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClosedFormDesigner<C = ExactCondition> {
     /// Output row `h` (`y = h^T x1`).
-    pub output: SVector<f64, 3>,
+    pub output: OutputRow<3>,
     /// Lower coefficients `[t0, t1, t2, t3]` of the monic quartic target.
     pub target: [f64; 4],
     /// Normalising frequency of the conditioning, rad/s.
@@ -192,7 +192,7 @@ impl ClosedFormDesigner<ExactCondition> {
     pub fn itae(output: SVector<f64, 3>, wn: f64, max_cond: f64) -> Result<Self, DesignError> {
         let t = Prototype::Itae(4).polynomial(wn)?;
         Ok(Self {
-            output,
+            output: OutputRow::new(output),
             target: [t.coeff(0), t.coeff(1), t.coeff(2), t.coeff(3)],
             scale: wn,
             max_cond,
@@ -218,11 +218,12 @@ impl<C> ClosedFormDesigner<C> {
     /// # Errors
     /// [`DesignError::Degrees`] when the relative degree is not two
     /// (`h^T A12` is not zero to 1e-12 of `|h| |A12|`).
-    #[inline]
+    #[inline(always)]
     pub fn plant(&self, model: &RegularModel<3, 1>) -> Result<ThirdOrderPlant, DesignError> {
         let b = model.a12.column(0).into_owned();
-        let ([n0, n1, n2], den) = siso_transfer3(&model.a11, &b, &self.output);
-        if !(n2.abs() <= 1e-12 * self.output.norm() * b.norm()) {
+        let ([n0, n1, n2], den) = siso_transfer3_row(&model.a11, &b, &self.output);
+        // Exactly zero for a structural zero (the common case, one test).
+        if n2 != 0.0 && !(n2.abs() <= 1e-12 * self.output.row().norm() * b.norm()) {
             return Err(DesignError::Degrees {
                 reason: "the closed-form designer needs a design plant of relative degree 2 (h^T A12 = 0)",
             });
@@ -232,7 +233,7 @@ impl<C> ClosedFormDesigner<C> {
 
     /// `[b2, a1, a2, a3, p]` for `plant`; `None` when a divisor vanishes or
     /// the result is not finite.
-    #[inline]
+    #[inline(always)]
     pub fn solve(&self, plant: &ThirdOrderPlant) -> Option<[f64; 5]> {
         let [t0, t1, t2, t3] = self.target;
         let ([n0, n1], [d0, d1, d2]) = (plant.num, plant.den);
@@ -274,7 +275,7 @@ impl<C> ClosedFormDesigner<C> {
         if !(dt.is_finite() && dt > 0.0 && t1 > t0 && t0.is_finite() && t1.is_finite()) {
             return Err(bad);
         }
-        let n = ((t1 - t0) / dt).ceil() as usize;
+        let n = num_traits::Float::ceil((t1 - t0) / dt) as usize;
         let conds = (0..=n)
             .map(|k| {
                 let t = t0 + k as f64 * dt;
@@ -300,8 +301,8 @@ impl<C> ClosedFormDesigner<C> {
 }
 
 impl<C: Conditioning> CompensatorDesigner<3, 2> for ClosedFormDesigner<C> {
-    #[inline]
-    fn design(&mut self, t: f64, model: &RegularModel<3, 1>) -> Result<Design<2>, DesignError> {
+    #[inline(always)]
+    fn design(&self, t: f64, model: &RegularModel<3, 1>) -> Result<Design<2>, DesignError> {
         let plant = self.plant(model)?;
         let sol = self
             .solve(&plant)

@@ -50,6 +50,18 @@ impl<const NQ: usize> Compensator<NQ> {
         self.d.is_finite() && self.den.iter().chain(self.c.iter()).all(|v| v.is_finite())
     }
 
+    /// [`Compensator::is_finite`] without branches: `v * 0` is zero for a
+    /// finite `v` and NaN otherwise, so their sum is zero exactly when every
+    /// coefficient is finite.
+    #[inline(always)]
+    pub fn is_finite_fast(&self) -> bool {
+        let mut probe = self.d * 0.0;
+        for k in 0..NQ {
+            probe += self.den[k] * 0.0 + self.c[k] * 0.0;
+        }
+        probe == 0.0
+    }
+
     /// The numerator `P`, ascending (`NQ + 1` values in a buffer of `MAX_LEN`).
     pub fn numerator(&self) -> [f64; MAX_LEN] {
         let mut p = [0.0; MAX_LEN];
@@ -76,13 +88,13 @@ impl<const NQ: usize> Compensator<NQ> {
     }
 
     /// `W e` for states `z`.
-    #[inline]
+    #[inline(always)]
     pub fn output(&self, z: &SVector<f64, NQ>, e: f64) -> f64 {
-        self.d * e + self.c.iter().zip(z.iter()).map(|(c, z)| c * z).sum::<f64>()
+        self.d * e + dot(&self.c, z)
     }
 
     /// `z'` for states `z` and input `e`.
-    #[inline]
+    #[inline(always)]
     pub fn state_derivative(&self, z: &SVector<f64, NQ>, e: f64) -> SVector<f64, NQ> {
         let mut dz = SVector::<f64, NQ>::zeros();
         if NQ == 0 {
@@ -91,23 +103,33 @@ impl<const NQ: usize> Compensator<NQ> {
         for k in 0..NQ - 1 {
             dz[k] = z[k + 1];
         }
-        dz[NQ - 1] = e - self.den.iter().zip(z.iter()).map(|(q, z)| q * z).sum::<f64>();
+        dz[NQ - 1] = e - dot(&self.den, z);
         dz
     }
 
     /// `d(W e)/dt` with the coefficients frozen: `d e' + sum c_k z_k'`.
-    #[inline]
+    #[inline(always)]
     pub fn output_rate(&self, z: &SVector<f64, NQ>, e: f64, e_dot: f64) -> f64 {
         let dz = self.state_derivative(z, e);
-        self.d * e_dot + self.c.iter().zip(dz.iter()).map(|(c, v)| c * v).sum::<f64>()
+        self.d * e_dot + dot(&self.c, &dz)
     }
+}
+
+/// `sum_k a_k z_k`, in index order.
+#[inline(always)]
+fn dot<const NQ: usize>(a: &[f64; NQ], z: &SVector<f64, NQ>) -> f64 {
+    let mut s = 0.0;
+    for k in 0..NQ {
+        s += a[k] * z[k];
+    }
+    s
 }
 
 impl Compensator<2> {
     /// The paper's indices `[a1, a2, a3, b2]` of
     /// `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)` (eq. 22); meaningful when
     /// `Q` has the integrator (`q_0 = 0`).
-    #[inline]
+    #[inline(always)]
     pub fn indices(&self) -> [f64; 4] {
         let (a1, b2) = (self.d, self.den[1]);
         [a1, self.c[1] + a1 * b2, self.c[0], b2]
@@ -115,7 +137,7 @@ impl Compensator<2> {
 
     /// `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)` in controllable canonical form:
     /// `z1' = z2`, `z2' = -b2 z2 + e`, `W e = a1 e + a3 z1 + (a2 - a1 b2) z2`.
-    #[inline]
+    #[inline(always)]
     pub fn from_indices([a1, a2, a3, b2]: [f64; 4]) -> Self {
         Self {
             den: [0.0, b2],

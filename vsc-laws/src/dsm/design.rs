@@ -28,7 +28,7 @@ pub trait CompensatorDesigner<const N1: usize, const NQ: usize> {
     /// # Errors
     /// [`DesignError`] when the design system is singular, badly
     /// conditioned, or the model does not fit the designer.
-    fn design(&mut self, t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError>;
+    fn design(&self, t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError>;
 
     /// Whether this designer redesigns at all (`false` for [`FixedDesign`]:
     /// its steps are then not counted as held).
@@ -42,7 +42,7 @@ pub trait CompensatorDesigner<const N1: usize, const NQ: usize> {
 pub struct FixedDesign;
 
 impl<const N1: usize, const NQ: usize> CompensatorDesigner<N1, NQ> for FixedDesign {
-    fn design(&mut self, _t: f64, _m: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
+    fn design(&self, _t: f64, _m: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
         Err(DesignError::Degrees {
             reason: "a fixed design has no designer",
         })
@@ -75,11 +75,11 @@ impl<const NQ: usize> OnlineDesign<NQ> {
 
     /// Takes a redesign if it succeeded, else holds and counts. Returns
     /// whether it held.
-    #[inline]
+    #[inline(always)]
     pub fn offer(&mut self, candidate: Result<Design<NQ>, DesignError>) -> bool {
         self.attempts += 1;
         match candidate {
-            Ok(d) if d.w.is_finite() => {
+            Ok(d) if d.w.is_finite_fast() => {
                 self.current = d;
                 false
             }
@@ -181,7 +181,7 @@ impl<const N1: usize, const NQ: usize, const NS: usize> CompensatorDesigner<N1, 
 where
     Const<N1>: DimNameAdd<Const<NQ>, Output = Const<NS>>,
 {
-    fn design(&mut self, _t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
+    fn design(&self, _t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
         let (n, d) = self.plant(model);
         let mut den = [0.0; MAX_LEN];
         den[..N1].copy_from_slice(d.as_slice());

@@ -28,7 +28,9 @@
 //! ```
 //!
 //! with `x1'`, `x2'` from the design model. A [`CompensatorDesigner`]
-//! redesigns `W` at every control step from the frozen model:
+//! redesigns `W` at every control step from the frozen model (the redesign
+//! at `t` depends on time alone, so the controller previews it one step
+//! ahead):
 //! [`PolePlacementDesigner`] by the general Sylvester solver (any plant
 //! order, fixed factors, free roots), [`ClosedFormDesigner`] in closed form
 //! for a second-order `W` with an integrator on a three-state plant of
@@ -48,6 +50,7 @@ pub use design::{CompensatorDesigner, Design, FixedDesign, OnlineDesign, PolePla
 
 use nalgebra::SVector;
 use vsc_core::design::DesignError;
+use vsc_core::linalg::OutputRow;
 use vsc_core::manifold::{Reference, Setpoint, SlidingManifold};
 use vsc_core::plant::{RegularForm, RegularModel};
 
@@ -56,7 +59,7 @@ use vsc_core::plant::{RegularForm, RegularModel};
 #[derive(Clone, Debug)]
 pub struct DynamicManifold<R, D, const N1: usize, const NQ: usize> {
     /// Output row `h`.
-    pub output: SVector<f64, N1>,
+    pub output: OutputRow<N1>,
     /// The reference of `x1`.
     pub reference: R,
     /// The designer run at every control step.
@@ -78,7 +81,7 @@ where
     pub fn new(
         output: SVector<f64, N1>,
         reference: R,
-        mut designer: D,
+        designer: D,
         model: &RegularModel<N1, 1>,
     ) -> Result<Self, DesignError> {
         let first = designer.design(0.0, model)?;
@@ -94,7 +97,7 @@ where
     pub fn first_good(
         output: SVector<f64, N1>,
         reference: R,
-        mut designer: D,
+        designer: D,
         model: &impl RegularForm<N1, 1>,
         times: impl IntoIterator<Item = f64>,
     ) -> Result<Self, DesignError> {
@@ -113,7 +116,7 @@ where
     /// A manifold that starts from the given design.
     pub fn with_design(output: SVector<f64, N1>, reference: R, designer: D, design: Design<NQ>) -> Self {
         Self {
-            output,
+            output: OutputRow::new(output),
             reference,
             designer,
             design: OnlineDesign::new(design),
@@ -121,7 +124,7 @@ where
     }
 
     /// The error `e = h^T (x1d - x1)` at setpoint `r`.
-    #[inline]
+    #[inline(always)]
     pub fn error(&self, r: &Setpoint<N1, 1>, x1: &SVector<f64, N1>) -> f64 {
         self.output.dot(&(r.x1 - x1))
     }
@@ -134,13 +137,21 @@ where
 {
     type State = SVector<f64, NQ>;
     type Sample = R::Sample;
+    /// The redesign at the instant (`None` when the designer does not
+    /// redesign).
+    type Preview = Option<Result<Design<NQ>, DesignError>>;
 
-    #[inline]
+    #[inline(always)]
     fn sample(&self, t: f64) -> R::Sample {
         self.reference.sample(t)
     }
 
-    #[inline]
+    #[inline(always)]
+    fn preview(&self, t: f64, model: &RegularModel<N1, 1>) -> Self::Preview {
+        self.designer.redesigns().then(|| self.designer.design(t, model))
+    }
+
+    #[inline(always)]
     fn sigma(
         &self,
         s: &R::Sample,
@@ -152,7 +163,7 @@ where
         SVector::<f64, 1>::new(x2[0] + self.design.current.w.output(z, e))
     }
 
-    #[inline]
+    #[inline(always)]
     fn drift(
         &self,
         s: &R::Sample,
@@ -167,7 +178,7 @@ where
         m.x2_drift(x1, x2) + SVector::<f64, 1>::new(self.design.current.w.output_rate(z, e, e_dot))
     }
 
-    #[inline]
+    #[inline(always)]
     fn state_derivative(
         &self,
         s: &R::Sample,
@@ -179,11 +190,10 @@ where
         self.design.current.w.state_derivative(z, e)
     }
 
-    #[inline]
-    fn update(&mut self, t: f64, model: &RegularModel<N1, 1>) {
-        if self.designer.redesigns() {
-            let d = self.designer.design(t, model);
-            self.design.offer(d);
+    #[inline(always)]
+    fn update(&mut self, _t: f64, _model: &RegularModel<N1, 1>, preview: &Self::Preview) {
+        if let Some(d) = preview {
+            self.design.offer(*d);
         }
     }
 }

@@ -287,7 +287,7 @@ impl Nominal {
     }
 
     /// Coefficients at `t`, linear between grid points, clamped outside.
-    #[inline]
+    #[inline(always)]
     pub fn coefficients(&self, t: f64) -> PitchCoefficients {
         self.coeffs.eval(t)
     }
@@ -314,14 +314,14 @@ impl Nominal {
     }
 
     /// Coefficients and command at `t` with one grid lookup (the per-step path).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, t: f64) -> (PitchCoefficients, Command) {
         let (i, f) = self.coeffs.locate(t);
         let (a, b) = self.coeffs.pair(i);
         (a.lerp(b, f), self.hermite(i, f))
     }
 
-    #[inline]
+    #[inline(always)]
     fn hermite(&self, i: usize, f: f64) -> Command {
         let (a, b) = (&self.points[i], &self.points[i + 1]);
         let h = self.dt;
@@ -342,7 +342,7 @@ impl Nominal {
     /// interpolation with their exact derivatives `q_c`, `q_c'` at the grid
     /// points (so `theta_c` and `q_c` stay consistent between points),
     /// `q_c'` linearly; clamped outside the horizon.
-    #[inline]
+    #[inline(always)]
     pub fn command(&self, t: f64) -> Command {
         let (i, f) = self.coeffs.locate(t);
         self.hermite(i, f)

@@ -41,7 +41,7 @@ use crate::signal::Signal;
 
 /// The `x1` blocks `(A, B)` of the pitch plane `(v_z, q, theta)` with input
 /// `delta`, for frozen coefficients.
-#[inline]
+#[inline(always)]
 pub fn pitch_blocks(c: &PitchCoefficients) -> (Matrix3<f64>, Vector3<f64>) {
     (
         Matrix3::new(c.zv, c.zq, c.ztheta, c.mvz, c.mq, 0.0, 0.0, 1.0, 0.0),
@@ -77,7 +77,7 @@ impl Plant for PitchPlane<'_> {
     type Input = SVector<f64, 1>;
     type Sample = PitchSample;
 
-    #[inline]
+    #[inline(always)]
     fn sample(&self, t: f64) -> PitchSample {
         PitchSample {
             coeffs: self.flight.coefficients(t),
@@ -86,13 +86,14 @@ impl Plant for PitchPlane<'_> {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn derivative(&self, s: &PitchSample, x: &SVector<f64, 3>, u: &SVector<f64, 1>) -> SVector<f64, 3> {
         let c = &s.coeffs;
         let (vz, q, th, de) = (x[0], x[1], x[2], u[0]);
+        // Sums in pairs: a short chain of dependent additions per stage.
         SVector::<f64, 3>::new(
-            c.zv * vz + c.zq * q + c.ztheta * th + c.zdelta * de + c.c + s.f11,
-            c.mvz * vz + c.mq * q + c.mdelta * de + s.f12,
+            (c.zv * vz + c.zq * q) + (c.ztheta * th + c.zdelta * de) + (c.c + s.f11),
+            (c.mvz * vz + c.mq * q) + (c.mdelta * de + s.f12),
             q,
         )
     }
@@ -107,7 +108,7 @@ pub struct PitchModel<'a> {
 }
 
 impl LinearPlant<3, 1> for PitchModel<'_> {
-    #[inline]
+    #[inline(always)]
     fn linear(&self, t: f64) -> LinearModel<3, 1> {
         let c = self.flight.coefficients(t);
         let (a, b) = pitch_blocks(&c);
@@ -129,7 +130,7 @@ pub struct PitchRateModel<'a> {
 }
 
 impl LinearPlant<2, 1> for PitchRateModel<'_> {
-    #[inline]
+    #[inline(always)]
     fn linear(&self, t: f64) -> LinearModel<2, 1> {
         let c = self.flight.coefficients(t);
         LinearModel {
@@ -149,7 +150,7 @@ pub struct AttitudeRateModel<'a> {
 }
 
 impl RegularForm<2, 1> for AttitudeRateModel<'_> {
-    #[inline]
+    #[inline(always)]
     fn model(&self, t: f64) -> RegularModel<2, 1> {
         let c = self.flight.coefficients(t);
         RegularModel {
@@ -226,11 +227,11 @@ impl<'a, K> PitchReference<'a, K> {
 
 impl Reference<3, 1> for PitchReference<'_, ServoAttitude> {
     type Sample = Command;
-    #[inline]
+    #[inline(always)]
     fn sample(&self, t: f64) -> Command {
         self.flight.command(t)
     }
-    #[inline]
+    #[inline(always)]
     fn setpoint(&self, c: &Command) -> Setpoint<3, 1> {
         Setpoint {
             x1: Vector3::new(0.0, c.q, c.theta),
@@ -243,11 +244,11 @@ impl Reference<3, 1> for PitchReference<'_, ServoAttitude> {
 
 impl Reference<2, 1> for PitchReference<'_, ServoRate> {
     type Sample = Command;
-    #[inline]
+    #[inline(always)]
     fn sample(&self, t: f64) -> Command {
         self.flight.command(t)
     }
-    #[inline]
+    #[inline(always)]
     fn setpoint(&self, c: &Command) -> Setpoint<2, 1> {
         Setpoint {
             x1: Vector2::new(0.0, c.q),
@@ -260,11 +261,11 @@ impl Reference<2, 1> for PitchReference<'_, ServoRate> {
 
 impl Reference<2, 1> for PitchReference<'_, AttitudeRate> {
     type Sample = Command;
-    #[inline]
+    #[inline(always)]
     fn sample(&self, t: f64) -> Command {
         self.flight.command(t)
     }
-    #[inline]
+    #[inline(always)]
     fn setpoint(&self, c: &Command) -> Setpoint<2, 1> {
         Setpoint {
             x1: Vector2::new(0.0, c.theta),
