@@ -444,7 +444,7 @@ struct Accumulator {
     max_delta: f64,
     max_alpha: f64,
     tv: f64,
-    last_dc: Option<f64>,
+    last_dc: f64,
     last_side: f64,
     band: f64,
     sign_changes: u64,
@@ -465,7 +465,7 @@ impl Accumulator {
             max_delta: 0.0,
             max_alpha: 0.0,
             tv: 0.0,
-            last_dc: None,
+            last_dc: 0.0,
             last_side: 0.0,
             band: 0.01 * layer,
             sign_changes: 0,
@@ -499,10 +499,10 @@ impl Accumulator {
         if o.speed > self.alpha_speed {
             up(&mut self.max_alpha, o.alpha.abs());
         }
-        if let Some(l) = self.last_dc {
-            self.tv += (o.delta_c - l).abs();
-        }
-        self.last_dc = Some(o.delta_c);
+        // The first step has no predecessor: its increment is zero.
+        let last = if self.steps == 0 { o.delta_c } else { self.last_dc };
+        self.tv += (o.delta_c - last).abs();
+        self.last_dc = o.delta_c;
         if o.sigma.abs() > self.band {
             let side = o.sigma.signum();
             if self.last_side != 0.0 && side != self.last_side {

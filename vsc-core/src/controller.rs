@@ -179,6 +179,8 @@ impl<const M: usize> ControlParts<M> {
 pub struct SmcPreview<const N1: usize, const M: usize, P> {
     /// The design model at the instant.
     pub model: RegularModel<N1, M>,
+    /// The inverse of the input gain `G` (`None` when singular).
+    pub gain_inverse: Option<SMatrix<f64, M, M>>,
     /// The manifold's preview (its on-line redesign).
     pub manifold: P,
 }
@@ -253,12 +255,13 @@ where
         self
     }
 
-    /// The preview at the control instant `t`: the design model at `t` and
-    /// the manifold's preview on it.
+    /// The preview at the control instant `t`: the design model at `t`, the
+    /// inverse of the input gain, and the manifold's preview on it.
     #[inline(always)]
     pub fn preview_at(&self, t: f64) -> SmcPreview<N1, M, S::Preview> {
         let model = self.model.model(t);
         SmcPreview {
+            gain_inverse: invert(&self.manifold.input_gain(t, &model)),
             manifold: self.manifold.preview(t, &model),
             model,
         }
@@ -292,8 +295,7 @@ where
             r[i] = law.rate(sigma[i]);
             law.update(sigma[i], h);
         }
-        let g = self.manifold.input_gain(s, model);
-        let ginv = invert(&g).ok_or(ControlError::SingularInputGain)?;
+        let ginv = p.gain_inverse.ok_or(ControlError::SingularInputGain)?;
         let u_eq = if self.equivalent {
             -(ginv * self.manifold.drift(s, x1, x2, z, model))
         } else {

@@ -139,8 +139,9 @@ pub trait SlidingManifold<const N1: usize, const M: usize> {
         model: &RegularModel<N1, M>,
     ) -> SVector<f64, M>;
 
-    /// `d sigma' / d u` under `model` (`B2` unless overridden).
-    fn input_gain(&self, _s: &Self::Sample, model: &RegularModel<N1, M>) -> SMatrix<f64, M, M> {
+    /// `d sigma' / d u` at time `t` under `model` (`B2` unless overridden).
+    /// It depends on time alone, so the controller inverts it one step ahead.
+    fn input_gain(&self, _t: f64, model: &RegularModel<N1, M>) -> SMatrix<f64, M, M> {
         model.b2
     }
 

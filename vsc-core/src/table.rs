@@ -9,14 +9,25 @@ use alloc::vec::Vec;
 
 /// Values that can be blended linearly.
 pub trait Lerp: Copy {
+    /// The increment `other - self`.
+    fn delta(&self, other: &Self) -> Self;
+    /// `self + f d`.
+    fn step(&self, d: &Self, f: f64) -> Self;
     /// `self + f (other - self)`.
-    fn lerp(&self, other: &Self, f: f64) -> Self;
+    #[inline(always)]
+    fn lerp(&self, other: &Self, f: f64) -> Self {
+        self.step(&self.delta(other), f)
+    }
 }
 
 impl Lerp for f64 {
     #[inline(always)]
-    fn lerp(&self, other: &Self, f: f64) -> Self {
-        self + f * (other - self)
+    fn delta(&self, other: &Self) -> Self {
+        other - self
+    }
+    #[inline(always)]
+    fn step(&self, d: &Self, f: f64) -> Self {
+        self + f * d
     }
 }
 
@@ -33,6 +44,9 @@ pub struct SeriesError {
 }
 
 /// Samples of a value of type `T` at `t0 + k dt`, interpolated linearly.
+///
+/// Each interval keeps its start and its increment, so an evaluation is one
+/// multiply-add per component (`a + f (b - a)`, the increment computed once).
 #[derive(Clone, Debug, PartialEq)]
 pub struct UniformSeries<T> {
     t0: f64,
@@ -42,6 +56,8 @@ pub struct UniformSeries<T> {
     u_max: f64,
     i_max: u32,
     samples: Vec<T>,
+    /// `(a_i, a_{i+1} - a_i)` of each interval.
+    intervals: Vec<(T, T)>,
 }
 
 impl<T: Lerp> UniformSeries<T> {
@@ -62,6 +78,7 @@ impl<T: Lerp> UniformSeries<T> {
                 dt,
             });
         }
+        let intervals = samples.windows(2).map(|w| (w[0], w[0].delta(&w[1]))).collect();
         Ok(Self {
             t0,
             dt,
@@ -69,6 +86,7 @@ impl<T: Lerp> UniformSeries<T> {
             u_max: (samples.len() - 1) as f64,
             i_max: (samples.len() - 2) as u32,
             samples,
+            intervals,
         })
     }
 
@@ -99,7 +117,9 @@ impl<T: Lerp> UniformSeries<T> {
     pub fn locate(&self, t: f64) -> (usize, f64) {
         // Clamp in floating point first, so the conversion is a plain
         // truncation of a number in [0, len - 1] (NaN goes to 0).
-        let u = ((t - self.t0) * self.inv_dt).max(0.0).min(self.u_max);
+        let u = (t - self.t0) * self.inv_dt;
+        let u = if u > 0.0 { u } else { 0.0 };
+        let u = if u < self.u_max { u } else { self.u_max };
         let i = (u as u32).min(self.i_max);
         (i as usize, u - i as f64)
     }
@@ -111,11 +131,18 @@ impl<T: Lerp> UniformSeries<T> {
         (&self.samples[i], &self.samples[i + 1])
     }
 
+    /// The start value and increment of interval `i` (as from
+    /// [`Self::locate`]).
+    #[inline(always)]
+    pub fn interval(&self, i: usize) -> &(T, T) {
+        &self.intervals[i]
+    }
+
     /// Value at `t`: linear between samples, the end values outside.
     #[inline(always)]
     pub fn eval(&self, t: f64) -> T {
         let (i, f) = self.locate(t);
-        let (a, b) = self.pair(i);
-        a.lerp(b, f)
+        let (a, d) = self.interval(i);
+        a.step(d, f)
     }
 }

@@ -339,8 +339,8 @@ impl SlidingManifold<1, 1> for Fading {
     fn drift(&self, _t: &f64, x1: &V1, x2: &V1, _z: &SVector<f64, 0>, m: &RegularModel<1, 1>) -> V1 {
         m.x1_dot(x1, x2) + m.x2_drift(x1, x2)
     }
-    fn input_gain(&self, t: &f64, m: &RegularModel<1, 1>) -> Matrix1<f64> {
-        if (1.0..2.0).contains(t) {
+    fn input_gain(&self, t: f64, m: &RegularModel<1, 1>) -> Matrix1<f64> {
+        if (1.0..2.0).contains(&t) {
             Matrix1::zeros()
         } else {
             m.b2

@@ -24,6 +24,8 @@ pub struct FirstOrderActuator {
     inv_tau: f64,
     rate_limit: f64,
     position_limit: f64,
+    /// `tau r_max`: the command offset beyond which the rate is limited.
+    limited_offset: f64,
 }
 
 impl FirstOrderActuator {
@@ -46,6 +48,7 @@ impl FirstOrderActuator {
             inv_tau: 1.0 / tau,
             rate_limit,
             position_limit: f64::INFINITY,
+            limited_offset: tau * rate_limit,
         };
         a.check_limit("rate_limit", rate_limit)?;
         Ok(a)
@@ -92,22 +95,30 @@ impl FirstOrderActuator {
     /// `command` (`|command - delta| > tau r_max`, which needs no division).
     #[inline(always)]
     pub fn is_rate_limited(&self, delta: f64, command: f64) -> bool {
-        (command - delta).abs() > self.tau * self.rate_limit
+        (command - delta).abs() > self.limited_offset
     }
 
     /// `d delta / dt` for position `delta` and command `command` (the
     /// reciprocal of `tau` is kept, so the per-step path does not divide).
     #[inline(always)]
     pub fn rate(&self, delta: f64, command: f64) -> f64 {
-        let r = ((command - delta) * self.inv_tau).clamp(-self.rate_limit, self.rate_limit);
-        // At a position limit, only the rate back into the range is kept.
-        let r = if delta >= self.position_limit {
-            r.min(0.0)
+        // At a position limit, only the rate back into the range is allowed:
+        // the rate's bounds are selected, then applied by plain compares
+        // (no branches around the arithmetic, no NaN fix-ups of min/max).
+        let upper = if delta >= self.position_limit {
+            0.0
         } else {
-            r
+            self.rate_limit
         };
-        if delta <= -self.position_limit {
-            r.max(0.0)
+        let lower = if delta <= -self.position_limit {
+            0.0
+        } else {
+            -self.rate_limit
+        };
+        let r = (command - delta) * self.inv_tau;
+        let r = if r > upper { upper } else { r };
+        if r < lower {
+            lower
         } else {
             r
         }

@@ -36,17 +36,30 @@ pub struct PitchCoefficients {
 }
 
 impl Lerp for PitchCoefficients {
-    #[inline]
-    fn lerp(&self, o: &Self, f: f64) -> Self {
+    #[inline(always)]
+    fn delta(&self, o: &Self) -> Self {
         Self {
-            zv: self.zv.lerp(&o.zv, f),
-            zq: self.zq.lerp(&o.zq, f),
-            ztheta: self.ztheta.lerp(&o.ztheta, f),
-            zdelta: self.zdelta.lerp(&o.zdelta, f),
-            mvz: self.mvz.lerp(&o.mvz, f),
-            mq: self.mq.lerp(&o.mq, f),
-            mdelta: self.mdelta.lerp(&o.mdelta, f),
-            c: self.c.lerp(&o.c, f),
+            zv: o.zv - self.zv,
+            zq: o.zq - self.zq,
+            ztheta: o.ztheta - self.ztheta,
+            zdelta: o.zdelta - self.zdelta,
+            mvz: o.mvz - self.mvz,
+            mq: o.mq - self.mq,
+            mdelta: o.mdelta - self.mdelta,
+            c: o.c - self.c,
+        }
+    }
+    #[inline(always)]
+    fn step(&self, d: &Self, f: f64) -> Self {
+        Self {
+            zv: self.zv + f * d.zv,
+            zq: self.zq + f * d.zq,
+            ztheta: self.ztheta + f * d.ztheta,
+            zdelta: self.zdelta + f * d.zdelta,
+            mvz: self.mvz + f * d.mvz,
+            mq: self.mq + f * d.mq,
+            mdelta: self.mdelta + f * d.mdelta,
+            c: self.c + f * d.c,
         }
     }
 }
@@ -313,14 +326,20 @@ impl Nominal {
         }
     }
 
-    /// Coefficients and command at `t` with one grid lookup (the per-step path).
+    /// Coefficients and command at `t` with one grid lookup.
     #[inline(always)]
     pub fn sample(&self, t: f64) -> (PitchCoefficients, Command) {
         let (i, f) = self.coeffs.locate(t);
-        let (a, b) = self.coeffs.pair(i);
-        (a.lerp(b, f), self.hermite(i, f))
+        let (a, d) = self.coeffs.interval(i);
+        (a.step(d, f), self.hermite(i, f))
     }
 
+    /// The cubic Hermite command on interval `i` at fraction `f`, in the
+    /// basis form `h00 y0 + h10 h y0' + h01 y1 + h11 h y1'`. (The power form
+    /// `sum c_k f^k` is cheaper, but rounds differently: the relay case of the
+    /// reproduction, DSM variant a with rho = 1, is so sensitive to that
+    /// rounding, 4e-16 rad of theta_c, that its total variation moves by
+    /// 8 %; see docs/reproduction.md.)
     #[inline(always)]
     fn hermite(&self, i: usize, f: f64) -> Command {
         let (a, b) = (&self.points[i], &self.points[i + 1]);
