@@ -28,3 +28,9 @@ pub mod study;
 pub use error::InputError;
 pub use scenario::Scenario;
 pub use study::{Flight, Law, Metrics, Run, Study};
+
+/// The README's Rust examples (they use every crate of the workspace),
+/// compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+pub struct ReadmeDoctests;

@@ -6,7 +6,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, Vector3};
 use vsc_core::design::{Feedback, Problem, Prototype};
-use vsc_core::linalg::siso_transfer;
+use vsc_core::linalg::{siso_transfer, siso_transfer3, siso_transfer3_row, OutputRow};
 
 fn bench(c: &mut Criterion) {
     // The ALV-1 pitch plant theta/delta at t = 40 s (alv-pitch design --at 40).
@@ -18,8 +18,15 @@ fn bench(c: &mut Criterion) {
     let den = [d[0], d[1], d[2], 1.0];
     let target = Prototype::Itae(4).polynomial(5.0).unwrap();
     let t = target.coeffs().to_vec();
-    c.bench_function("siso_transfer 3x3", |bch| {
+    c.bench_function("siso_transfer 3x3 (Faddeev-LeVerrier)", |bch| {
         bch.iter(|| siso_transfer(black_box(&a), black_box(&b), black_box(&h)))
+    });
+    c.bench_function("siso_transfer3 (cofactors, general row)", |bch| {
+        bch.iter(|| siso_transfer3(black_box(&a), black_box(&b), black_box(&h)))
+    });
+    let row = OutputRow::new(h);
+    c.bench_function("siso_transfer3_row (cofactors, unit row)", |bch| {
+        bch.iter(|| siso_transfer3_row(black_box(&a), black_box(&b), black_box(&row)))
     });
     c.bench_function("pole placement 5x5 solve (with condition number)", |bch| {
         bch.iter(|| {

@@ -114,8 +114,3 @@ pub enum CoreError {
     #[error("eigenvalue iteration did not converge")]
     NoConvergence,
 }
-
-/// The README's Rust examples, compiled and run as doctests.
-#[cfg(doctest)]
-#[doc = include_str!("../../README.md")]
-pub struct ReadmeDoctests;
