@@ -1,4 +1,5 @@
 # A Monte Carlo campaign of the ALV pitch study as a Kubernetes Indexed Job: 16 shards.
+# JOB_COMPLETION_INDEX is 0-based; alv-pitch's shards are numbered 1..16.
 # Needs an image with the alv-pitch binary (e.g. built from `cargo build --release -p alv-pitch`),
 # a ConfigMap "alv-scenario" holding scenario.toml and a ReadWriteMany claim "alv-results".
 #   kubectl apply -f deploy/k8s-campaign.yaml
@@ -24,9 +25,10 @@ spec:
             - sh
             - -c
             - >-
+              K=$((JOB_COMPLETION_INDEX + 1)) &&
               alv-pitch --scenario /config/scenario.toml monte-carlo --law both
               --runs 100000 --seed 2026 --threads 2
-              --shard "${JOB_COMPLETION_INDEX}/16" --out "/results/shard-${JOB_COMPLETION_INDEX}"
+              --shard "${K}/16" --out "/results/shard-${K}"
           resources:
             requests: { cpu: "2", memory: 1Gi }
             limits: { cpu: "2", memory: 2Gi }

@@ -12,6 +12,8 @@ SHARDS=16            # must equal the size of --array
 RUNS=100000
 SEED=2026
 mkdir -p shards logs
+# Slurm's array index is 0-based; alv-pitch's shards are numbered 1..N.
+K=$((SLURM_ARRAY_TASK_ID + 1))
 alv-pitch --scenario scenario.toml monte-carlo --law both --runs "$RUNS" --seed "$SEED" \
-  --threads "$SLURM_CPUS_PER_TASK" --shard "${SLURM_ARRAY_TASK_ID}/${SHARDS}" \
-  --out "shards/${SLURM_ARRAY_TASK_ID}"
+  --threads "$SLURM_CPUS_PER_TASK" --shard "${K}/${SHARDS}" \
+  --out "shards/${K}"

@@ -23,6 +23,10 @@ fn main() {
             best = best.min(run.flight_time.as_secs_f64());
             check += run.metrics.max_abs_theta_e_deg;
         }
-        println!("{}: best of {n} flights {:.2} ms (check {check:.6})", law.name(), best * 1e3);
+        println!(
+            "{}: best of {n} flights {:.2} ms (check {check:.6})",
+            law.name(),
+            best * 1e3
+        );
     }
 }

@@ -1,6 +1,6 @@
 //! The two autopilots of the study, composed from the framework: a design
 //! model, a manifold and a reaching law in a
-//! [`SmcController`](vsc_core::controller::SmcController).
+//! [`SmcController`].
 //!
 //! # CSM (the paper's eq. 18-20)
 //!
@@ -130,24 +130,33 @@ pub fn csm<'a>(p: &Csm, nominal: &'a Nominal) -> CsmController<'a> {
     SmcController::new(AttitudeRateModel { flight: nominal }, manifold, law).with_coordinates(AttitudeRate)
 }
 
-fn bad_wn(p: &Dsm) -> impl Fn(DesignError) -> InputError + '_ {
-    move |e| InputError::field("dsm.wn", p.wn, &e.to_string())
+/// A prototype that cannot be built at `dsm.wn`, as bad input of that field.
+pub(crate) fn bad_wn(p: &Dsm) -> impl Fn(DesignError) -> InputError + '_ {
+    move |source| InputError::Design {
+        context: format!("dsm.wn = {:?} gives no design prototype", p.wn),
+        source,
+    }
 }
 
 fn no_design(p: &Dsm) -> impl Fn(DesignError) -> InputError + '_ {
-    move |e| {
-        InputError::Other(format!(
-            "dsm: no instant of the flight gives a good design at wn = {} ({e})",
-            p.wn
-        ))
+    move |source| InputError::Design {
+        context: format!(
+            "dsm: no instant of the flight gives a good design with dsm.wn = {:?} and dsm.max_cond = {:?}",
+            p.wn, p.max_cond
+        ),
+        source,
     }
+}
+
+/// A servo time constant the design model refuses, as bad input of `servo.tau`.
+pub(crate) fn bad_servo(tau: f64) -> impl Fn(vsc_core::plant::BadTimeConstant) -> InputError {
+    move |_| InputError::field("servo.tau", tau, "a finite number > 0")
 }
 
 /// The design model of the DSM: the nominal pitch plane behind the servo
 /// model of time constant `servo_tau`.
 fn servo_augmented<P>(plant: P, servo_tau: f64) -> Result<ServoAugmented<P, 1>, InputError> {
-    ServoAugmented::new(plant, [servo_tau])
-        .map_err(|e| InputError::field("servo.tau", servo_tau, &e.to_string()))
+    ServoAugmented::new(plant, [servo_tau]).map_err(bad_servo(servo_tau))
 }
 
 /// The law of both DSM variants: `rho` (rad) acts through `G^{-1} = tau_s`.

@@ -8,27 +8,16 @@
 //! `D(s) Q(s) - N(s) P(s)` of that design on its plant.
 
 use serde_json::json;
-use vsc_core::design::Prototype;
+use vsc_core::design::{DesignError, Prototype};
 use vsc_core::nalgebra::{Vector2, Vector3};
 use vsc_core::plant::{RegularForm, RegularModel, ServoAugmented};
 use vsc_core::poly::Polynomial;
 use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner, Design, PolePlacementDesigner};
 use vsc_plants::launch::{PitchModel, PitchRateModel};
 
-use crate::error::InputError;
+use crate::error::{Error, InputError};
 use crate::scenario::DsmReading;
 use crate::Study;
-
-/// Why no design could be reported.
-#[derive(Debug, thiserror::Error)]
-pub enum DesignReportError {
-    /// Bad input (a bad `wn`, say).
-    #[error(transparent)]
-    Input(#[from] InputError),
-    /// No good design at or before the instant, or no roots.
-    #[error("{0}")]
-    Other(String),
-}
 
 /// The closed-loop polynomial `D Q - N P` of design `d` on plant `(N, D)`.
 pub fn closed_loop(num: &Polynomial, den: &Polynomial, d: &Design<2>) -> Polynomial {
@@ -43,12 +32,13 @@ fn report<const N1: usize>(
     at: f64,
     designer: &impl CompensatorDesigner<N1, 2>,
     model: &impl RegularForm<N1, 1>,
-    plant: impl Fn(&RegularModel<N1, 1>) -> Result<(Polynomial, Polynomial), String>,
-) -> Result<serde_json::Value, DesignReportError> {
+    plant: impl Fn(&RegularModel<N1, 1>) -> Result<(Polynomial, Polynomial), DesignError>,
+) -> Result<serde_json::Value, Error> {
     let nominal = &study.nominal;
+    let p = &study.scenario.dsm;
     let (design, held, used) = match designer.design(at, &model.model(at)) {
         Ok(d) => (d, false, at),
-        Err(_) => nominal
+        Err(first) => nominal
             .points()
             .iter()
             .rev()
@@ -59,12 +49,21 @@ fn report<const N1: usize>(
                     .ok()
                     .map(|d| (d, true, p.t))
             })
-            .ok_or_else(|| DesignReportError::Other(format!("no good design at or before t = {at}")))?,
+            .ok_or_else(|| InputError::Design {
+                context: format!(
+                    "dsm: no good design at or before t = {at:?} s with dsm.wn = {:?} and dsm.max_cond = {:?}",
+                    p.wn, p.max_cond
+                ),
+                source: first,
+            })?,
     };
-    let (num, den) = plant(&model.model(used)).map_err(DesignReportError::Other)?;
+    let (num, den) = plant(&model.model(used)).map_err(|source| InputError::Design {
+        context: format!("dsm: the design model at t = {used:?} s has no transfer function"),
+        source,
+    })?;
     let poles = closed_loop(&num, &den, &design)
         .roots()
-        .map_err(|e| DesignReportError::Other(e.to_string()))?;
+        .map_err(|e| Error::Internal(format!("the closed-loop poles at t = {used:?} s: {e}")))?;
     let c = nominal.coefficients(at);
     let [a1, a2, a3, b2] = design.w.indices();
     Ok(json!({
@@ -83,14 +82,15 @@ fn report<const N1: usize>(
 /// (section 9).
 ///
 /// # Errors
-/// [`DesignReportError::Input`] for a bad `wn` or servo, `Other` when no
-/// design exists at or before `at`.
-pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignReportError> {
+/// [`InputError`] (exit code 2, as from `simulate`) for a bad `wn` or servo
+/// or when no design exists at or before `at`; [`Error::Internal`] if the
+/// poles cannot be computed.
+pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, Error> {
     let s = &study.scenario;
     let p = &s.dsm;
-    let bad = |e: vsc_core::design::DesignError| InputError::field("dsm.wn", p.wn, &e.to_string());
+    let bad = crate::autopilot::bad_wn(p);
     let tau = s.servo.tau;
-    let servo = |e: vsc_core::plant::BadTimeConstant| InputError::field("servo.tau", tau, &e.to_string());
+    let servo = crate::autopilot::bad_servo(tau);
     match p.reading {
         DsmReading::Attitude => {
             let model = ServoAugmented::new(
@@ -101,10 +101,10 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignRepo
             )
             .map_err(servo)?;
             let designer =
-                ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), p.wn, p.max_cond).map_err(bad)?;
+                ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), p.wn, p.max_cond).map_err(&bad)?;
             let d2 = designer.clone();
             report(study, at, &designer, &model, |m| {
-                let g = d2.plant(m).map_err(|e| e.to_string())?;
+                let g = d2.plant(m)?;
                 Ok((
                     Polynomial::new(g.num.to_vec()),
                     Polynomial::new(vec![g.den[0], g.den[1], g.den[2], 1.0]),
@@ -119,7 +119,7 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignRepo
                 [tau],
             )
             .map_err(servo)?;
-            let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(bad)?;
+            let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(&bad)?;
             let designer = PolePlacementDesigner::new(
                 Vector2::new(0.0, 1.0),
                 &[0.0, 1.0],
@@ -128,7 +128,7 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, DesignRepo
                 p.wn,
                 p.max_cond,
             )
-            .map_err(bad)?;
+            .map_err(&bad)?;
             let d2 = designer;
             report(study, at, &designer, &model, |m| {
                 let (n, d) = d2.plant(m);

@@ -120,6 +120,16 @@ impl Draw {
         ]
     }
 
+    /// The draw as `name = value` pairs, for messages.
+    pub fn describe(&self) -> String {
+        DRAW_COLUMNS
+            .iter()
+            .zip(self.values())
+            .map(|(n, v)| format!("{n} = {v:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// The truth scenario of this draw.
     pub fn apply(&self, s: &Scenario) -> Scenario {
         let mut t = s.clone();
@@ -181,6 +191,22 @@ impl Dispersions {
             ));
         }
         Ok(())
+    }
+
+    /// The draw at the corner of the declared widths that is hardest to
+    /// fly: least thrust, most mass, fastest servo (the step's stability
+    /// bound), largest disturbances. Every draw of a campaign lies within
+    /// its bounds.
+    pub fn extreme(&self) -> Draw {
+        Draw {
+            cn_alpha: 1.0 + self.cn_alpha_rel,
+            x_cp: 0.0,
+            thrust: 1.0 - self.thrust_rel,
+            mass: 1.0 + self.mass_rel,
+            servo_tau: 1.0 - self.servo_tau_rel,
+            disturbance: [self.disturbance_max; 4],
+            gust_shift: 0.0,
+        }
     }
 
     /// The draw of run `index` of a campaign with `seed`.

@@ -1,24 +1,107 @@
-//! Error types of the case study.
+//! Error types of the case study, with their cause chains.
+//!
+//! [`InputError`] is bad input: arguments, scenario files, values out of
+//! range, campaign directories that do not fit together. [`Error`] is
+//! everything the tool can meet, with one exit code per kind
+//! ([`Error::exit_code`]): 2 for bad input, 1 for a fault of the system (a
+//! file that cannot be written, a figure that cannot be drawn). Causes are
+//! kept as `source`s; [`chain`] prints them in one line.
 
-/// Bad input: arguments, scenario files, values out of range (exit code 2).
+use std::path::PathBuf;
+
+/// Bad input (exit code 2).
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
-    /// A field is out of its domain.
+    /// A value is out of its domain.
     #[error("{field} = {value}: must be {allowed}")]
     Field {
         /// The TOML path or argument name.
         field: String,
-        /// The value given.
+        /// The value given (numbers in shortest form).
         value: String,
         /// What is allowed.
         allowed: String,
     },
+    /// An option that does not apply, or options that contradict each other.
+    #[error("{option}: {reason}")]
+    Option {
+        /// The option.
+        option: String,
+        /// Why it is refused.
+        reason: String,
+    },
     /// The scenario file could not be parsed (the message names the key).
-    #[error("scenario: {0}")]
-    Parse(String),
-    /// Anything else wrong with the input.
-    #[error("{0}")]
-    Other(String),
+    #[error("scenario {origin}{}", at.as_ref().map_or(String::new(), |(l, c, text)| format!(", line {l}, column {c} ({text})")))]
+    Parse {
+        /// Where the text came from.
+        origin: String,
+        /// Line and column (1-based) of the fault, when known, with the
+        /// line's table and text.
+        at: Option<(usize, usize, String)>,
+        /// The parser's error.
+        #[source]
+        source: TomlError,
+    },
+    /// The vehicle or program cannot be flown.
+    #[error("{context}")]
+    Plant {
+        /// What was being built.
+        context: String,
+        /// The cause.
+        #[source]
+        source: vsc_plants::PlantError,
+    },
+    /// No on-line design exists.
+    #[error("{context}")]
+    Design {
+        /// What was being designed.
+        context: String,
+        /// The cause.
+        #[source]
+        source: vsc_core::design::DesignError,
+    },
+    /// An input file the user named cannot be read: it is missing, or not
+    /// readable by this user.
+    #[error("cannot read the {what} {}", path.display())]
+    Unreadable {
+        /// What the file is (`scenario`, `shard file`).
+        what: &'static str,
+        /// The path.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A campaign or shard directory that is not what it should be.
+    #[error("{dir}/{file}: {reason}")]
+    Campaign {
+        /// The directory.
+        dir: String,
+        /// The file in it.
+        file: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// One run of a campaign whose dispersed truth cannot be flown.
+    #[error("run {run} of the campaign (its draw: {draw})")]
+    Run {
+        /// The run index.
+        run: usize,
+        /// The draw, as `name = value` pairs.
+        draw: String,
+        /// What is wrong with it.
+        #[source]
+        source: Box<InputError>,
+    },
+    /// The dispersions reach a truth that cannot be flown.
+    #[error("dispersions: the extreme draw {draw} gives a truth model that cannot be flown")]
+    Dispersion {
+        /// The extreme draw, as `name = value` pairs.
+        draw: String,
+        /// What is wrong with its truth.
+        #[source]
+        source: Box<InputError>,
+    },
 }
 
 impl InputError {
@@ -39,7 +122,7 @@ impl InputError {
         }
     }
 
-    /// A field error with a numeric value.
+    /// A field error with a numeric value (printed in shortest form).
     pub fn field(field: &str, value: f64, allowed: &str) -> Self {
         Self::Field {
             field: field.to_string(),
@@ -47,4 +130,170 @@ impl InputError {
             allowed: allowed.to_string(),
         }
     }
+
+    /// An option that does not apply.
+    pub fn option(option: &str, reason: &str) -> Self {
+        Self::Option {
+            option: option.to_string(),
+            reason: reason.to_string(),
+        }
+    }
+
+    /// A fault of one file of a campaign directory.
+    pub fn campaign(dir: &std::path::Path, file: &str, reason: impl Into<String>) -> Self {
+        Self::Campaign {
+            dir: dir.display().to_string(),
+            file: file.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// A plant error, as bad input of the scenario: a field error keeps its
+    /// field (under `prefix`, e.g. `servo.`), anything else is kept as the
+    /// cause of `context` (what was being built).
+    pub fn plant(prefix: &str, context: &str, e: vsc_plants::PlantError) -> Self {
+        match e {
+            vsc_plants::PlantError::Field {
+                field,
+                value,
+                allowed,
+            } => Self::field(&format!("{prefix}{field}"), value, allowed),
+            other => Self::Plant {
+                context: context.to_string(),
+                source: other,
+            },
+        }
+    }
+}
+
+/// Every error of the tool.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Bad input (exit code 2).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// A file or directory could not be read, written or moved (exit code 1).
+    #[error("cannot {action} {}", path.display())]
+    Io {
+        /// What was being done (`write`, `read`, `create`, ...).
+        action: &'static str,
+        /// The path.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn (exit code 1).
+    #[error("cannot draw {}", path.display())]
+    Draw {
+        /// The figure's file.
+        path: PathBuf,
+        /// The drawing library's error, as a sentence.
+        #[source]
+        source: DrawError,
+    },
+    /// A fault of the tool itself (exit code 1).
+    #[error("{0}")]
+    Internal(String),
+}
+
+/// A TOML error in one line: the parser's message without its snippet of
+/// the file (the line and column are in [`InputError::Parse`]).
+#[derive(Debug)]
+pub struct TomlError(pub Box<toml::de::Error>);
+
+impl std::fmt::Display for TomlError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.0.message().trim_end())
+    }
+}
+
+impl std::error::Error for TomlError {}
+
+impl InputError {
+    /// A parse error of `text` (read from `origin`), located by line and
+    /// column.
+    pub fn parse(origin: &str, text: Option<&str>, e: toml::de::Error) -> Self {
+        let at = text.zip(e.span()).map(|(t, span)| {
+            let start = span.start.min(t.len());
+            let before = &t.as_bytes()[..start];
+            let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+            let column = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
+            let lines: Vec<&str> = t.lines().collect();
+            let code = |l: &str| l.split('#').next().unwrap_or("").trim().to_string();
+            let here = lines.get(line - 1).map_or(String::new(), |l| code(l));
+            let table = lines[..(line - 1).min(lines.len())]
+                .iter()
+                .rev()
+                .map(|l| code(l))
+                .find(|l| l.starts_with('['))
+                .map(|l| l.trim_matches(|c| c == '[' || c == ']').to_string());
+            let mut shown: String = match table {
+                Some(tb) if !here.starts_with('[') => format!("{tb}: {here}"),
+                _ => here,
+            };
+            if shown.chars().count() > 80 {
+                shown = shown.chars().take(77).collect::<String>() + "...";
+            }
+            (line, column, shown)
+        });
+        Self::Parse {
+            origin: origin.to_string(),
+            at,
+            source: TomlError(Box::new(e)),
+        }
+    }
+}
+
+/// A drawing failure as a sentence (plotters' errors print as debug dumps).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(pub String);
+
+impl Error {
+    /// The exit code of this kind of error: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Input(_) => 2,
+            _ => 1,
+        }
+    }
+
+    /// A failed read of an input file the user named: bad input (exit code
+    /// 2) when the file is missing, not readable by this user, or a
+    /// directory; a fault of the system (exit code 1) otherwise.
+    pub fn read(what: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        use std::io::ErrorKind as K;
+        let path = path.into();
+        match source.kind() {
+            K::NotFound | K::PermissionDenied | K::IsADirectory | K::InvalidData => {
+                InputError::Unreadable { what, path, source }.into()
+            }
+            _ => Error::io("read", path, source),
+        }
+    }
+
+    /// An I/O error with what was done and where.
+    pub fn io(action: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            action,
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+/// `e` and its causes in one line: `first: second: third`.
+pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let msg = c.to_string();
+        if !s.ends_with(&msg) {
+            s.push_str(": ");
+            s.push_str(&msg);
+        }
+        cur = c.source();
+    }
+    s
 }

@@ -1,17 +1,20 @@
 //! `alv-pitch`: the command-line tool of the ALV pitch autopilot study.
 //!
 //! Exit codes: 0 done, 2 bad input (arguments, scenario, values out of
-//! range), 1 anything else (for example a file that cannot be written).
+//! range, options that do not apply, campaign directories that do not fit),
+//! 1 a fault of the system (a file that cannot be written, say). Errors are
+//! printed on one line with their causes.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use alv_pitch::campaign::{self, parse_shard, set_param, Campaign, CampaignError};
-use alv_pitch::design::{design_at, DesignReportError};
-use alv_pitch::output::{coefficients_csv, recorder_csv, write_atomic};
+use alv_pitch::campaign::{self, parse_shard, set_param, Campaign};
+use alv_pitch::design::design_at;
+use alv_pitch::error::{chain, Error};
+use alv_pitch::output::{absolute, coefficients_csv, recorder_csv, Destination, DirectorySet};
 use alv_pitch::plot;
-use alv_pitch::scenario::DEFAULT_TOML;
+use alv_pitch::scenario::{DEFAULT_TOML, MAX_TABLE_POINTS};
 use alv_pitch::{InputError, Law, Scenario, Study};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -23,7 +26,8 @@ use indicatif::{ProgressBar, ProgressStyle};
     about = "CSM vs DSM pitch autopilots of a launch vehicle under unmatched disturbances"
 )]
 struct Cli {
-    /// Scenario file (TOML); the defaults when absent.
+    /// Scenario file (TOML); the defaults when absent. Not for `merge` (the
+    /// shards carry theirs) nor `scenario`.
     #[arg(long, global = true, value_name = "FILE")]
     scenario: Option<PathBuf>,
     #[command(subcommand)]
@@ -41,19 +45,19 @@ enum Cmd {
     /// The nominal flight and the pitch coefficients as CSV.
     Coefficients {
         /// Sampling interval, s.
-        #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
         dt: f64,
-        /// Output file (stdout when absent).
+        /// Output file (`-` or absent: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
     },
     /// The DSM design at one instant, as JSON.
     Design {
         /// Time, s.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         at: f64,
         /// ITAE natural frequency, rad/s (the scenario's when absent).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         wn: Option<f64>,
     },
     /// Simulate one autopilot over the flight.
@@ -61,24 +65,24 @@ enum Cmd {
         /// The autopilot.
         #[arg(long, value_enum)]
         law: LawArg,
-        /// DSM natural frequency, rad/s.
-        #[arg(long, allow_negative_numbers = true)]
+        /// DSM natural frequency, rad/s (with --law dsm only).
+        #[arg(long, allow_hyphen_values = true)]
         wn: Option<f64>,
         /// Switching gain of the chosen law.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         rho: Option<f64>,
         /// Integration and control step, s.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         dt: Option<f64>,
-        /// Trace CSV.
+        /// Trace CSV (`-`: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Metrics JSON.
+        /// Metrics JSON (`-` or absent: standard output).
         #[arg(long)]
         metrics: Option<PathBuf>,
-        /// Record every N-th step in the trace.
-        #[arg(long, default_value_t = 10)]
-        every: usize,
+        /// Record every N-th step in the trace (with --out only; 10 when absent).
+        #[arg(long)]
+        every: Option<usize>,
     },
     /// A Monte Carlo campaign over the scenario's dispersions.
     MonteCarlo {
@@ -94,21 +98,27 @@ enum Cmd {
         /// Worker threads (0: one per core).
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// Run only the k-th of N slices of the campaign ("k/N").
+        /// Run only shard k of N ("k/N", 1 <= k <= N).
         #[arg(long)]
         shard: Option<String>,
-        /// Output directory (created if missing).
+        /// Output directory, written as a set when complete.
         #[arg(long, default_value = "monte-carlo")]
         out: PathBuf,
+        /// Replace an --out that holds something other than a campaign.
+        #[arg(long)]
+        force: bool,
     },
     /// Merge shard directories into what one campaign would have written.
     Merge {
         /// The shard directories.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Output directory (created if missing).
+        /// Output directory, written as a set when complete.
         #[arg(long)]
         out: PathBuf,
+        /// Replace an --out that holds something other than a campaign.
+        #[arg(long)]
+        force: bool,
     },
     /// Metrics against one numeric scenario parameter.
     Sweep {
@@ -116,7 +126,7 @@ enum Cmd {
         #[arg(long)]
         param: String,
         /// Comma-separated values.
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true, required = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
         values: Vec<f64>,
         /// The autopilot.
         #[arg(long, value_enum)]
@@ -124,6 +134,9 @@ enum Cmd {
         /// Output directory for sweep.csv and the figure (CSV on stdout when absent).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an --out that holds something other than a sweep.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -140,56 +153,40 @@ enum LawArg {
     Dsm,
 }
 
-enum AppError {
-    Input(InputError),
-    Other(String),
-}
+/// The largest trace `simulate` records (rows), about 160 MB.
+const MAX_TRACE_ROWS: f64 = 1e6;
 
-impl From<InputError> for AppError {
-    fn from(e: InputError) -> Self {
-        AppError::Input(e)
+impl From<LawArg> for Law {
+    fn from(l: LawArg) -> Self {
+        match l {
+            LawArg::Csm => Law::Csm,
+            LawArg::Dsm => Law::Dsm,
+        }
     }
 }
 
-fn load(path: &Option<PathBuf>) -> Result<Scenario, AppError> {
+fn load(path: &Option<PathBuf>) -> Result<Scenario, Error> {
     match path {
         None => Ok(Scenario::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                AppError::Input(InputError::Other(format!(
-                    "cannot read scenario {}: {e}",
-                    p.display()
-                )))
-            })?;
-            Ok(Scenario::from_toml(&text)?)
+            let text = std::fs::read_to_string(p).map_err(|e| Error::read("scenario", p, e))?;
+            Ok(Scenario::from_toml_named(&text, &p.display().to_string())?)
         }
     }
 }
 
-fn write_or_print(out: &Option<PathBuf>, text: &str) -> Result<(), AppError> {
-    match out {
-        Some(p) => write_atomic(p, text.as_bytes()).map_err(|e| AppError::Other(e.to_string())),
-        None => {
-            print!("{text}");
-            Ok(())
-        }
-    }
+/// Writes `text` to `out` (a file, `-` or absent for standard output).
+fn write_or_print(out: &Option<PathBuf>, text: &str) -> Result<(), Error> {
+    out.as_deref()
+        .map_or(Destination::Stdout, Destination::of)
+        .write(text.as_bytes())
 }
 
-fn finite_arg(name: &str, v: f64, ok: bool, allowed: &str) -> Result<(), AppError> {
+fn finite_arg(name: &str, v: f64, ok: bool, allowed: &str) -> Result<(), Error> {
     if v.is_finite() && ok {
         Ok(())
     } else {
         Err(InputError::field(name, v, allowed).into())
-    }
-}
-
-impl From<DesignReportError> for AppError {
-    fn from(e: DesignReportError) -> Self {
-        match e {
-            DesignReportError::Input(i) => AppError::Input(i),
-            DesignReportError::Other(o) => AppError::Other(o),
-        }
     }
 }
 
@@ -205,31 +202,81 @@ fn ms(d: std::time::Duration) -> String {
     }
 }
 
-impl From<CampaignError> for AppError {
-    fn from(e: CampaignError) -> Self {
-        match e {
-            CampaignError::Input(i) => AppError::Input(i),
-            other => AppError::Other(other.to_string()),
-        }
-    }
+/// Whether `dir` holds a finished sweep (its `sweep.csv` and figure) and
+/// nothing else.
+fn is_sweep(dir: &Path) -> bool {
+    alv_pitch::output::holds_only(dir, &["sweep.csv", "sweep.svg", "sweep.png"])
+        && std::fs::read_to_string(dir.join("sweep.csv")).is_ok_and(|s| s.starts_with("value,"))
 }
 
-fn make_dir(p: &PathBuf) -> Result<(), AppError> {
-    std::fs::create_dir_all(p).map_err(|e| AppError::Other(format!("cannot create {}: {e}", p.display())))
+/// The most values of one sweep (each is a whole flight).
+const MAX_SWEEP_VALUES: usize = 10_000;
+
+/// Refuses an output that would overwrite, or replace the directory of,
+/// the scenario file the command reads.
+fn not_the_scenario(cli_scenario: &Option<PathBuf>, option: &str, out: &Path) -> Result<(), Error> {
+    if let Some(sc) = cli_scenario {
+        let (o, s) = (absolute(out), absolute(sc));
+        if s == o || s.starts_with(&o) {
+            return Err(InputError::option(
+                option,
+                &format!(
+                    "{} is (or holds) the scenario file {}; give another path",
+                    out.display(),
+                    sc.display()
+                ),
+            )
+            .into());
+        }
+    }
+    Ok(())
 }
 
 fn sweep(
-    study_base: Scenario,
+    base: Scenario,
     param: &str,
     values: &[f64],
     law: Law,
     out: &Option<PathBuf>,
-) -> Result<(), AppError> {
+    force: bool,
+) -> Result<(), Error> {
+    let other = match law {
+        Law::Csm => "dsm.",
+        Law::Dsm => "csm.",
+    };
+    if values.len() > MAX_SWEEP_VALUES {
+        return Err(InputError::field("--values", values.len() as f64, "at most 10000 values").into());
+    }
+    if param.starts_with("dispersions.") {
+        return Err(InputError::option(
+            "--param",
+            &format!("{param} is used by monte-carlo only: a sweep flies the nominal truth, every row would be the same"),
+        )
+        .into());
+    }
+    if param.starts_with(other) {
+        return Err(InputError::option(
+            "--param",
+            &format!(
+                "{param} is a parameter of the other autopilot: with --law {} every row would be the same",
+                law.name()
+            ),
+        )
+        .into());
+    }
+    // Every value is checked before the first flight.
+    let scenarios = values
+        .iter()
+        .map(|&v| set_param(&base, param, v))
+        .collect::<Result<Vec<_>, _>>()?;
+    let set = match out {
+        Some(dir) => Some(DirectorySet::open(dir, is_sweep, force)?),
+        None => None,
+    };
     let mut csv = format!("value,{}\n", alv_pitch::Metrics::CSV_COLUMNS.join(","));
     let mut cols: [Vec<f64>; 4] = Default::default();
-    for (i, &v) in values.iter().enumerate() {
+    for (i, (sc, &v)) in scenarios.into_iter().zip(values).enumerate() {
         eprintln!("alv-pitch: sweep {param} = {v:?} ({}/{})", i + 1, values.len());
-        let sc = set_param(&study_base, param, v)?;
         let m = Study::new(sc)?.simulate(law, 0)?.metrics;
         csv.push_str(&format!("{v:?},{}\n", m.csv_fields()));
         for (c, x) in cols.iter_mut().zip([
@@ -241,13 +288,24 @@ fn sweep(
             c.push(x);
         }
     }
-    let Some(dir) = out else {
-        print!("{csv}");
-        return Ok(());
+    let Some(set) = set else {
+        return Destination::Stdout.write(csv.as_bytes());
     };
-    make_dir(dir)?;
-    write_atomic(&dir.join("sweep.csv"), csv.as_bytes()).map_err(|e| AppError::Other(e.to_string()))?;
-    plot::register_fonts().map_err(AppError::Other)?;
+    write_sweep(set.path(), &csv, param, values, law, &cols).map_err(|e| set.shown(e))?;
+    set.commit()
+}
+
+/// Writes `sweep.csv` and the figure of a sweep into `dir`.
+fn write_sweep(
+    dir: &Path,
+    csv: &str,
+    param: &str,
+    values: &[f64],
+    law: Law,
+    cols: &[Vec<f64>; 4],
+) -> Result<(), Error> {
+    alv_pitch::output::write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
+    plot::register_fonts()?;
     let title = format!("{} metrics against {param}", law.name().to_uppercase());
     let one = |ylabel: &'static str, y: &'static str, v: &'_ [f64]| (ylabel, y, v.to_vec());
     let data = [
@@ -274,10 +332,24 @@ fn sweep(
         },
         (1400, 1000),
     )
-    .map_err(AppError::Other)
 }
 
-fn run(cli: Cli) -> Result<(), AppError> {
+/// Refuses the global `--scenario` for a command that does not read it.
+fn no_scenario(cli: &Cli, why: &str) -> Result<(), Error> {
+    if cli.scenario.is_some() {
+        return Err(InputError::option("--scenario", why).into());
+    }
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    match &cli.command {
+        Cmd::Merge { .. } => no_scenario(&cli, "merge uses the scenario the shards were run with")?,
+        Cmd::Scenario { .. } => {
+            no_scenario(&cli, "the scenario command prints the defaults and reads no file")?
+        }
+        _ => {}
+    }
     match cli.command {
         Cmd::MonteCarlo {
             law,
@@ -286,36 +358,38 @@ fn run(cli: Cli) -> Result<(), AppError> {
             threads,
             shard,
             out,
+            force,
         } => {
-            if runs == 0 {
-                return Err(InputError::field("--runs", 0.0, "at least 1").into());
-            }
             let shard = match shard {
                 Some(s) => parse_shard(&s)?,
-                None => [0, 1],
+                None => [1, 1],
             };
             let laws = match law {
                 LawSel::Csm => vec!["csm".to_string()],
                 LawSel::Dsm => vec!["dsm".to_string()],
                 LawSel::Both => vec!["csm".to_string(), "dsm".to_string()],
             };
-            let study = Study::new(load(&cli.scenario)?)?;
-            make_dir(&out)?;
             let c = Campaign {
                 laws,
                 runs,
                 seed,
                 shard,
             };
+            // The arguments first (cheap), then the scenario, then the work.
+            campaign::check_arguments(&c, threads)?;
+            not_the_scenario(&cli.scenario, "--out", &out)?;
+            let study = Study::new(load(&cli.scenario)?)?;
+            campaign::check(&study, &c, threads)?;
             let n = c.range().len();
             let bar = ProgressBar::new(n as u64);
             bar.set_style(
                 ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, ETA {eta}")
-                    .map_err(|e| AppError::Other(e.to_string()))?,
+                    .map_err(|e| Error::Internal(format!("progress bar: {e}")))?,
             );
             let start = Instant::now();
-            campaign::run(&study, &c, threads, &out, &|| bar.inc(1))?;
+            let res = campaign::run(&study, &c, threads, &out, force, &|| bar.inc(1));
             bar.finish_and_clear();
+            res?;
             let secs = start.elapsed().as_secs_f64();
             let flights = n * c.laws.len();
             eprintln!(
@@ -327,38 +401,45 @@ fn run(cli: Cli) -> Result<(), AppError> {
             );
             Ok(())
         }
-        Cmd::Merge { dirs, out } => {
-            make_dir(&out)?;
-            let d: Vec<&std::path::Path> = dirs.iter().map(|p| p.as_path()).collect();
-            campaign::merge(&d, &out)?;
-            Ok(())
+        Cmd::Merge { dirs, out, force } => {
+            let d: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
+            campaign::merge(&d, &out, force)
         }
         Cmd::Sweep {
             param,
             values,
             law,
             out,
+            force,
         } => {
-            let law = match law {
-                LawArg::Csm => Law::Csm,
-                LawArg::Dsm => Law::Dsm,
-            };
-            sweep(load(&cli.scenario)?, &param, &values, law, &out)
+            if force && out.is_none() {
+                return Err(InputError::option("--force", "applies with --out only").into());
+            }
+            if let Some(o) = &out {
+                not_the_scenario(&cli.scenario, "--out", o)?;
+            }
+            sweep(load(&cli.scenario)?, &param, &values, law.into(), &out, force)
         }
         Cmd::Scenario { print_default } => {
             if !print_default {
-                return Err(InputError::Other("scenario: nothing to do (use --print-default)".into()).into());
+                return Err(InputError::option("scenario", "nothing to do (use --print-default)").into());
             }
-            print!("{DEFAULT_TOML}");
-            Ok(())
+            Destination::Stdout.write(DEFAULT_TOML.as_bytes())
         }
         Cmd::Coefficients { dt, out } => {
+            if let Some(p) = &out {
+                if let Destination::File(f) = Destination::of(p) {
+                    not_the_scenario(&cli.scenario, "--out", &f)?;
+                }
+                Destination::of(p).check()?;
+            }
             let study = Study::new(load(&cli.scenario)?)?;
+            let h = study.scenario.program.horizon;
             finite_arg(
                 "--dt",
                 dt,
-                dt > 0.0 && dt <= study.scenario.program.horizon,
-                "in (0, horizon] s",
+                dt > 0.0 && dt <= h && h / dt <= MAX_TABLE_POINTS,
+                "in [horizon/1e6, horizon] s (at most 1e6 rows)",
             )?;
             write_or_print(&out, &coefficients_csv(&study.nominal, dt))
         }
@@ -377,8 +458,8 @@ fn run(cli: Cli) -> Result<(), AppError> {
             })?;
             let h = study.scenario.program.horizon;
             finite_arg("--at", at, (0.0..=h).contains(&at), "a time in [0, horizon] s")?;
-            println!("{}", design_at(&study, at)?);
-            Ok(())
+            let j = design_at(&study, at)?;
+            Destination::Stdout.write(format!("{j}\n").as_bytes())
         }
         Cmd::Simulate {
             law,
@@ -389,45 +470,98 @@ fn run(cli: Cli) -> Result<(), AppError> {
             metrics,
             every,
         } => {
+            let law = Law::from(law);
+            if wn.is_some() && law == Law::Csm {
+                return Err(InputError::option(
+                    "--wn",
+                    "applies to --law dsm only (the CSM has no natural frequency)",
+                )
+                .into());
+            }
+            if every.is_some() && out.is_none() {
+                return Err(InputError::option(
+                    "--every",
+                    "applies with --out only (no trace is written without it)",
+                )
+                .into());
+            }
+            let every = every.unwrap_or(10);
+            if every == 0 {
+                return Err(InputError::field("--every", 0.0, "at least 1").into());
+            }
+            let trace_to = out.as_deref().map(Destination::of);
+            let metrics_to = metrics.as_deref().map_or(Destination::Stdout, Destination::of);
+            if let Some(t) = &trace_to {
+                let same = match (t, &metrics_to) {
+                    (Destination::Stdout, Destination::Stdout) => true,
+                    (Destination::File(a), Destination::File(b)) => absolute(a) == absolute(b),
+                    _ => false,
+                };
+                if same {
+                    return Err(InputError::option(
+                        "--metrics",
+                        "names the same destination as --out; give two different files",
+                    )
+                    .into());
+                }
+            }
+            for (d, option) in trace_to.iter().zip(["--out"]).chain([(&metrics_to, "--metrics")]) {
+                if let Destination::File(p) = d {
+                    not_the_scenario(&cli.scenario, option, p)?;
+                }
+                d.check()?;
+            }
             let mut sc = load(&cli.scenario)?;
-            let law = match law {
-                LawArg::Csm => Law::Csm,
-                LawArg::Dsm => Law::Dsm,
-            };
             if let Some(wn) = wn {
-                finite_arg("--wn", wn, wn > 0.0 && wn <= 200.0, "in (0, 200] rad/s")?;
                 sc.dsm.wn = wn;
             }
             if let Some(rho) = rho {
-                finite_arg("--rho", rho, rho >= 0.0, "a finite number >= 0")?;
                 match law {
                     Law::Csm => sc.csm.rho = rho,
                     Law::Dsm => sc.dsm.rho = rho,
                 }
             }
             if let Some(dt) = dt {
-                finite_arg("--dt", dt, dt > 0.0, "a finite step > 0 s")?;
                 sc.integrator.dt = dt;
             }
-            if every == 0 {
-                return Err(InputError::Other("--every = 0: must be at least 1".into()).into());
-            }
-            // A bad value given as --dt is reported under that name.
+            // A bad value given as an argument is reported under its name.
             let start = Instant::now();
             let study = Study::new(sc).map_err(|e| {
-                if dt.is_some() {
+                let e = if dt.is_some() {
                     e.renamed("integrator.dt", "--dt")
                 } else {
                     e
+                };
+                let e = if wn.is_some() {
+                    e.renamed("dsm.wn", "--wn")
+                } else {
+                    e
+                };
+                match (rho, law) {
+                    (Some(_), Law::Csm) => e.renamed("csm.rho", "--rho"),
+                    (Some(_), Law::Dsm) => e.renamed("dsm.rho", "--rho"),
+                    _ => e,
                 }
             })?;
+            let steps = study.span().steps as f64;
+            if trace_to.is_some() && steps / every as f64 > MAX_TRACE_ROWS {
+                return Err(InputError::field(
+                    "--every",
+                    every as f64,
+                    &format!(
+                        "at least {:?} for a trace of at most 1e6 rows",
+                        (steps / MAX_TRACE_ROWS).ceil()
+                    ),
+                )
+                .into());
+            }
             let nominal_time = start.elapsed();
-            let every = if out.is_some() { every } else { 0 };
+            let every = if trace_to.is_some() { every } else { 0 };
             let mut flight = study.prepare(law, None)?;
             let setup_time = start.elapsed();
             let run = flight.fly(&study, every);
             eprintln!(
-                "alv-pitch: {} over {} s: set-up {} ms (nominal flight {} ms), flight {} ms ({} steps)",
+                "alv-pitch: {} over {:?} s: set-up {} ms (nominal flight {} ms), flight {} ms ({} steps)",
                 law.name(),
                 study.scenario.program.horizon,
                 ms(setup_time),
@@ -435,22 +569,19 @@ fn run(cli: Cli) -> Result<(), AppError> {
                 ms(run.flight_time),
                 run.metrics.steps
             );
-            if let Some(t) = run.metrics.lost_at {
+            if let (Some(t), Some(r)) = (run.metrics.lost_at, run.metrics.lost_reason) {
                 eprintln!(
-                    "warning: {} lost control at t = {t} s (completed: false)",
-                    law.name()
+                    "warning: {} lost control at t = {t:?} s ({}; completed: false)",
+                    law.name(),
+                    r.name()
                 );
             }
-            if let (Some(p), Some(tr)) = (&out, &run.trace) {
-                write_atomic(p, recorder_csv(tr).as_bytes()).map_err(|e| AppError::Other(e.to_string()))?;
+            if let (Some(to), Some(tr)) = (&trace_to, &run.trace) {
+                to.write(recorder_csv(tr).as_bytes())?;
             }
-            let m = serde_json::to_string(&run.metrics).map_err(|e| AppError::Other(e.to_string()))?;
-            match metrics {
-                Some(p) => write_atomic(&p, format!("{m}\n").as_bytes())
-                    .map_err(|e| AppError::Other(e.to_string()))?,
-                None => println!("{m}"),
-            }
-            Ok(())
+            let m =
+                serde_json::to_string(&run.metrics).map_err(|e| Error::Internal(format!("metrics: {e}")))?;
+            metrics_to.write(format!("{m}\n").as_bytes())
         }
     }
 }
@@ -466,13 +597,9 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(AppError::Input(e)) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-        Err(AppError::Other(e)) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
+        Err(e) => {
+            eprintln!("error: {}", chain(&e));
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -6,6 +6,8 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::error::{DrawError, Error};
+
 /// One curve.
 pub struct Line<'a> {
     /// Legend text.
@@ -45,11 +47,27 @@ const COLORS: [RGBColor; 5] = [
 ];
 
 /// Registers the fonts once; plotters needs every family it draws with.
-pub fn register_fonts() -> Result<(), String> {
+///
+/// # Errors
+/// [`Error::Internal`] if the shipped font cannot be read.
+pub fn register_fonts() -> Result<(), Error> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
-        .map_err(|_| "cannot register the DejaVu Sans font".to_string())?;
+        .map_err(|_| Error::Internal("cannot register the DejaVu Sans font".into()))?;
     plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold())
-        .map_err(|_| "cannot register the DejaVu Sans Bold font".to_string())
+        .map_err(|_| Error::Internal("cannot register the DejaVu Sans Bold font".into()))
+}
+
+/// A drawing error as a sentence (plotters prints some of its errors as
+/// debug dumps). Figures are drawn in memory, so what is left is the
+/// library's own faults: fonts and layout.
+fn sentence<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> DrawError {
+    match e {
+        DrawingAreaErrorKind::BackendError(inner) => {
+            DrawError(format!("the drawing backend failed: {inner}"))
+        }
+        DrawingAreaErrorKind::SharingError => DrawError("the drawing area is shared".into()),
+        DrawingAreaErrorKind::LayoutError => DrawError("the figure's layout does not fit".into()),
+    }
 }
 
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -63,11 +81,11 @@ fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure<'_>) -> Result<(), String>
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure<'_>) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    let err = sentence::<DB::ErrorType>;
     root.fill(&WHITE).map_err(err)?;
     let root = root
         .titled(f.title, ("sans-serif", 26).into_font().style(FontStyle::Bold))
@@ -114,30 +132,60 @@ where
     root.present().map_err(err)
 }
 
-/// Writes `<base>.svg` and `<base>.png`, each to a temporary file renamed
-/// into place.
+/// The figure as an SVG document.
 ///
 /// # Errors
-/// A message naming the file.
-pub fn write(base: &Path, f: &Figure<'_>, size: (u32, u32)) -> Result<(), String> {
-    let dir = base.parent().unwrap_or(Path::new("."));
+/// [`DrawError`] if plotters cannot draw it.
+pub fn svg(f: &Figure<'_>, size: (u32, u32)) -> Result<String, DrawError> {
+    let mut text = String::new();
+    draw(SVGBackend::with_string(&mut text, size).into_drawing_area(), f)?;
+    Ok(text)
+}
+
+/// The figure as a PNG image.
+///
+/// # Errors
+/// [`DrawError`] if plotters cannot draw it or the image cannot be encoded.
+pub fn png(f: &Figure<'_>, (w, h): (u32, u32)) -> Result<Vec<u8>, DrawError> {
+    use image::ImageEncoder;
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    draw(
+        BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(),
+        f,
+    )?;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| DrawError(format!("cannot encode the PNG image: {e}")))?;
+    Ok(out)
+}
+
+/// Writes `<base>.svg` and `<base>.png`. Both are drawn in memory first and
+/// then written with [`write_atomic`](crate::output::write_atomic): a
+/// failure leaves neither a partial file nor a temporary one, and an OS
+/// fault is reported as a sentence with the path.
+///
+/// # Errors
+/// [`Error::Draw`] naming the file if it cannot be drawn; [`Error::Io`] if
+/// it cannot be written.
+pub fn write(base: &Path, f: &Figure<'_>, size: (u32, u32)) -> Result<(), Error> {
+    let dir = match base.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
     let stem = base
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    for ext in ["svg", "png"] {
-        let tmp = dir.join(format!(".{stem}.tmp.{ext}"));
-        let out = dir.join(format!("{stem}.{ext}"));
-        let res = if ext == "svg" {
-            draw(SVGBackend::new(&tmp, size).into_drawing_area(), f)
-        } else {
-            draw(BitMapBackend::new(&tmp, size).into_drawing_area(), f)
-        };
-        res.and_then(|_| std::fs::rename(&tmp, &out).map_err(|e| e.to_string()))
-            .map_err(|e| {
-                let _ = std::fs::remove_file(&tmp);
-                format!("{}: {e}", out.display())
-            })?;
-    }
-    Ok(())
+    let path = |ext: &str| dir.join(format!("{stem}.{ext}"));
+    let svg = svg(f, size).map_err(|source| Error::Draw {
+        path: path("svg"),
+        source,
+    })?;
+    let png = png(f, size).map_err(|source| Error::Draw {
+        path: path("png"),
+        source,
+    })?;
+    crate::output::write_atomic(&path("svg"), svg.as_bytes())?;
+    crate::output::write_atomic(&path("png"), &png)
 }

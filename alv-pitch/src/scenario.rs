@@ -303,6 +303,19 @@ pub struct Scenario {
     pub dispersions: crate::dispersion::Dispersions,
 }
 
+/// Most integration steps of one flight (`program.horizon / integrator.dt`):
+/// bounds the work of a run (about 10 s a flight at this size).
+pub const MAX_STEPS: f64 = 1e8;
+
+/// Most points of the nominal tables (`program.horizon / program.table_dt`):
+/// bounds their memory (about 0.2 GB).
+pub const MAX_TABLE_POINTS: f64 = 1e6;
+
+/// Largest switching gain `rho` of either law (rad/s^2 for the CSM, rad
+/// for the DSM): far beyond anything the servo's rate limit can follow, and
+/// small enough that every product in the law stays finite.
+pub const MAX_GAIN: f64 = 1e6;
+
 /// The default scenario as commented TOML.
 pub const DEFAULT_TOML: &str = include_str!("default_scenario.toml");
 
@@ -324,7 +337,17 @@ impl Scenario {
     /// # Errors
     /// [`InputError`] naming the TOML path of the bad field.
     pub fn from_toml(text: &str) -> Result<Self, InputError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| InputError::Parse(e.to_string()))?;
+        Self::from_toml_named(text, "text")
+    }
+
+    /// Parses TOML read from `origin` (a file name, for messages) and
+    /// validates.
+    ///
+    /// # Errors
+    /// [`InputError::Parse`] naming `origin` and the key, or the first bad
+    /// field.
+    pub fn from_toml_named(text: &str, origin: &str) -> Result<Self, InputError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| InputError::parse(origin, Some(text), e))?;
         s.validate()?;
         Ok(s)
     }
@@ -334,14 +357,9 @@ impl Scenario {
     /// # Errors
     /// [`InputError::Field`] for the first bad field.
     pub fn validate(&self) -> Result<(), InputError> {
-        self.vehicle.validate().map_err(|e| match e {
-            vsc_plants::PlantError::Field {
-                field,
-                value,
-                allowed,
-            } => InputError::field(&format!("vehicle.{field}"), value, allowed),
-            other => InputError::Other(other.to_string()),
-        })?;
+        self.vehicle
+            .validate()
+            .map_err(|e| InputError::plant("vehicle.", "vehicle", e))?;
         let p = &self.program;
         positive("program.t_kick", p.t_kick)?;
         positive("program.tau_kick", p.tau_kick)?;
@@ -366,8 +384,11 @@ impl Scenario {
         check(
             "program.table_dt",
             p.table_dt,
-            p.table_dt > 0.0 && p.table_dt <= 0.1 && p.table_dt <= p.horizon / 10.0,
-            "in (0, 0.1] s and at most horizon/10",
+            p.table_dt > 0.0
+                && p.table_dt <= 0.1
+                && p.table_dt <= p.horizon / 10.0
+                && p.horizon / p.table_dt <= MAX_TABLE_POINTS,
+            "in (0, 0.1] s, at most horizon/10 and at least horizon/1e6 (at most 1e6 table points)",
         )?;
         let d = &self.disturbances;
         for (f, v) in [
@@ -408,12 +429,18 @@ impl Scenario {
             h > 0.0 && h * fastest <= 1.4 && h <= p.table_dt,
             "in (0, 1.4 / max(gyro.wn, 1/servo.tau)] s and at most program.table_dt",
         )?;
+        check(
+            "integrator.dt",
+            h,
+            p.horizon / h <= MAX_STEPS,
+            "at least program.horizon / 1e8 s (at most 1e8 steps a flight)",
+        )?;
         positive("csm.k", self.csm.k)?;
         check(
             "csm.rho",
             self.csm.rho,
-            self.csm.rho >= 0.0,
-            "a finite number >= 0",
+            (0.0..=MAX_GAIN).contains(&self.csm.rho),
+            "in [0, 1e6]",
         )?;
         positive("csm.eps", self.csm.eps)?;
         check(
@@ -425,8 +452,8 @@ impl Scenario {
         check(
             "dsm.rho",
             self.dsm.rho,
-            self.dsm.rho >= 0.0,
-            "a finite number >= 0",
+            (0.0..=MAX_GAIN).contains(&self.dsm.rho),
+            "in [0, 1e6]",
         )?;
         positive("dsm.eps", self.dsm.eps)?;
         check(

@@ -20,7 +20,6 @@ use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::{Nominal, PitchPlane, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
-use vsc_plants::PlantError;
 
 use crate::autopilot::{self, CsmController, DsmController, Gyro, PitchLaw, RateDsmController};
 use crate::error::InputError;
@@ -88,7 +87,7 @@ impl Study {
     pub fn new(scenario: Scenario) -> Result<Self, InputError> {
         scenario.validate()?;
         let nominal = Nominal::compute(&scenario.vehicle, &scenario.program)
-            .map_err(|e| InputError::Other(e.to_string()))?;
+            .map_err(|e| InputError::plant("vehicle.", "the nominal flight cannot be computed", e))?;
         Ok(Self { scenario, nominal })
     }
 
@@ -112,8 +111,13 @@ impl Study {
     /// [`InputError`] when the truth scenario is not valid.
     pub fn truth(&self, truth: &Scenario) -> Result<Truth, InputError> {
         truth.validate()?;
-        let nominal =
-            Nominal::compute(&truth.vehicle, &truth.program).map_err(|e| InputError::Other(e.to_string()))?;
+        let nominal = Nominal::compute(&truth.vehicle, &truth.program).map_err(|e| {
+            InputError::plant(
+                "vehicle.",
+                "the nominal flight of the truth cannot be computed",
+                e,
+            )
+        })?;
         Ok(Truth {
             nominal,
             servo: truth.servo,
@@ -140,24 +144,11 @@ impl Study {
             None => (&self.nominal, s.servo, s.disturbances),
         };
         let (f11, f12) = disturbances.signals();
-        let servo =
-            FirstOrderActuator::new(servo.tau, servo.rate_limit_deg_s.to_radians()).map_err(|e| match e {
-                PlantError::Field {
-                    field,
-                    value,
-                    allowed,
-                } => InputError::field(&format!("servo.{field}"), value, allowed),
-                other => InputError::Other(other.to_string()),
-            })?;
+        let servo = FirstOrderActuator::new(servo.tau, servo.rate_limit_deg_s.to_radians())
+            .map_err(|e| InputError::plant("servo.", "the servo cannot be built", e))?;
         let plant = PitchPlane { flight, f11, f12 };
-        let gyro = SecondOrderSensor::new(s.gyro.wn, s.gyro.zeta).map_err(|e| match e {
-            PlantError::Field {
-                field,
-                value,
-                allowed,
-            } => InputError::field(&format!("gyro.{field}"), value, allowed),
-            other => InputError::Other(other.to_string()),
-        })?;
+        let gyro = SecondOrderSensor::new(s.gyro.wn, s.gyro.zeta)
+            .map_err(|e| InputError::plant("gyro.", "the rate gyro cannot be built", e))?;
         Ok(FeedbackLoop::new(plant, controller)
             .with_actuator(servo)
             .with_sensor(ChannelSensor::new(gyro)))
@@ -266,7 +257,7 @@ where
     let mut x0 = <PitchLoop<'a, C> as ClosedLoop>::State::zeros();
     x0.as_mut_slice()[..3].copy_from_slice(plant0.as_slice());
     let mut acc = Accumulator::new(loss, sys.controller.boundary_layer());
-    let mut lost_at = None;
+    let mut lost = None;
     let mut row = [0.0; 20];
     simulate(sys, &Rk4, x0, span, |st| {
         let p = st.system.parts(st.x.as_slice());
@@ -287,12 +278,21 @@ where
             sigma: st.system.controller.sigma(),
             rate_limited: st.system.actuator.is_rate_limited(delta, delta_c),
         };
-        // The sum is finite when every state is (a state beyond 1e308 would
-        // overflow it and count as lost too): one test for all.
-        let sum = st.x.as_slice().iter().fold(delta_c, |a, v| a + v);
+        // The sum is finite when every state, the command and the running
+        // sums of the metrics after this step are (a value beyond 1e308
+        // would overflow it and count as lost too): one test for all.
+        let sum =
+            st.x.as_slice()
+                .iter()
+                .fold(delta_c + acc.sums_after(delta_c), |a, v| a + v);
         let finite = (sum * 0.0) == 0.0;
-        if !finite || acc.lost(&obs) {
-            lost_at = Some(st.t);
+        let reason = if finite {
+            acc.lost(&obs)
+        } else {
+            Some(LostReason::NonFinite)
+        };
+        if let Some(r) = reason {
+            lost = Some((st.t, r));
             return Flow::Stop;
         }
         acc.add(&obs, span.h);
@@ -328,7 +328,7 @@ where
         Flow::Continue
     });
     let held = sys.controller.design().map_or(0, |d| d.held_steps);
-    acc.finish(law, lost_at, held, sys.held_steps())
+    acc.finish(law, lost, held, sys.held_steps())
 }
 
 /// The names of the trace columns of a law.
@@ -357,7 +357,35 @@ struct Observation {
     rate_limited: bool,
 }
 
-/// The metrics of one run (spec section 8 and 9).
+/// Why a run was lost.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum LostReason {
+    /// A state, the command or a metric left the finite numbers.
+    #[serde(rename = "non-finite")]
+    NonFinite,
+    /// `|theta_e|` exceeded `loss.theta_e_max_deg`.
+    #[serde(rename = "theta_e")]
+    ThetaE,
+    /// `|alpha|` exceeded `loss.alpha_max_deg` above `loss.alpha_min_speed`.
+    #[serde(rename = "alpha")]
+    Alpha,
+}
+
+impl LostReason {
+    /// The reason's name in the outputs: `non-finite`, `theta_e` or `alpha`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LostReason::NonFinite => "non-finite",
+            LostReason::ThetaE => "theta_e",
+            LostReason::Alpha => "alpha",
+        }
+    }
+}
+
+/// The metrics of one run (spec section 8 and 9). Every number is finite:
+/// a run whose state, command or metrics leave the finite numbers is lost
+/// with [`LostReason::NonFinite`], and its metrics are those of the steps
+/// before.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Metrics {
     /// `"csm"` or `"dsm"`.
@@ -395,11 +423,13 @@ pub struct Metrics {
     /// Control steps at which the loop held the last command because the
     /// autopilot could not form one (a singular input gain).
     pub held_commands: u64,
+    /// Why the run was lost (`None` for a completed run).
+    pub lost_reason: Option<LostReason>,
 }
 
 impl Metrics {
     /// The CSV columns of [`Metrics::csv_fields`].
-    pub const CSV_COLUMNS: [&'static str; 10] = [
+    pub const CSV_COLUMNS: [&'static str; 11] = [
         "completed",
         "lost_at",
         "max_abs_theta_e_deg",
@@ -410,10 +440,11 @@ impl Metrics {
         "max_abs_alpha_deg",
         "tv_delta_c_deg",
         "held_steps",
+        "lost_reason",
     ];
 
-    /// The metrics as CSV fields (no newline), floats in shortest round-trip form and an
-    /// empty `lost_at` for a completed run.
+    /// The metrics as CSV fields (no newline), floats in shortest round-trip form, and
+    /// empty `lost_at` and `lost_reason` for a completed run.
     pub fn csv_fields(&self) -> String {
         let lost = self.lost_at.map(|t| format!("{t:?}")).unwrap_or_default();
         let mut s = format!("{},{lost},", self.completed);
@@ -431,6 +462,8 @@ impl Metrics {
             ],
         );
         s.pop();
+        s.push(',');
+        s.push_str(self.lost_reason.map_or("", LostReason::name));
         s
     }
 }
@@ -453,6 +486,7 @@ struct Accumulator {
     theta_e_max: f64,
     alpha_max: f64,
     alpha_speed: f64,
+    last_t: f64,
 }
 
 impl Accumulator {
@@ -474,12 +508,29 @@ impl Accumulator {
             theta_e_max: loss.theta_e_max_deg.to_radians(),
             alpha_max: loss.alpha_max_deg.to_radians(),
             alpha_speed: loss.alpha_min_speed,
+            last_t: 0.0,
         }
     }
 
+    /// Whether the observation is beyond the loss thresholds, and which.
     #[inline(always)]
-    fn lost(&self, o: &Observation) -> bool {
-        o.theta_e.abs() > self.theta_e_max || (o.speed > self.alpha_speed && o.alpha.abs() > self.alpha_max)
+    fn lost(&self, o: &Observation) -> Option<LostReason> {
+        if o.theta_e.abs() > self.theta_e_max {
+            Some(LostReason::ThetaE)
+        } else if o.speed > self.alpha_speed && o.alpha.abs() > self.alpha_max {
+            Some(LostReason::Alpha)
+        } else {
+            None
+        }
+    }
+
+    /// A bound of the running sums after a step with command `delta_c`
+    /// (finite when each of them will be): the total variation's increment
+    /// is `|delta_c - last|`; those of the other sums are bounded by the
+    /// loss thresholds, checked before they are added.
+    #[inline(always)]
+    fn sums_after(&self, delta_c: f64) -> f64 {
+        self.tv + (delta_c - self.last_dc).abs() + self.itae + self.sum_te2
     }
 
     #[inline(always)]
@@ -512,14 +563,16 @@ impl Accumulator {
         }
         self.rate_limited += u64::from(o.rate_limited);
         self.steps += 1;
+        self.last_t = o.t;
     }
 
-    fn finish(&self, law: Law, lost_at: Option<f64>, held: u64, held_commands: u64) -> Metrics {
+    fn finish(&self, law: Law, lost: Option<(f64, LostReason)>, held: u64, held_commands: u64) -> Metrics {
         let n = self.steps.max(1) as f64;
-        Metrics {
+        let mut m = Metrics {
             law: law.name(),
-            completed: lost_at.is_none(),
-            lost_at,
+            completed: lost.is_none(),
+            lost_at: lost.map(|l| l.0),
+            lost_reason: lost.map(|l| l.1),
             max_abs_theta_e_deg: self.max_te.to_degrees(),
             rms_theta_e_deg: (self.sum_te2 / n).sqrt().to_degrees(),
             max_abs_q_e_deg_s: self.max_qe.to_degrees(),
@@ -532,7 +585,24 @@ impl Accumulator {
             steps: self.steps,
             sigma_sign_changes: self.sign_changes,
             rate_limited_steps: self.rate_limited,
+        };
+        // The per-step test keeps the sums finite; a metric can still
+        // overflow in its conversion to degrees: then the run is lost too.
+        let floats = [
+            m.max_abs_theta_e_deg,
+            m.rms_theta_e_deg,
+            m.max_abs_q_e_deg_s,
+            m.itae_theta_e,
+            m.max_abs_delta_deg,
+            m.max_abs_alpha_deg,
+            m.tv_delta_c_deg,
+        ];
+        if m.completed && !floats.iter().all(|v| v.is_finite()) {
+            m.completed = false;
+            m.lost_at = Some(self.last_t);
+            m.lost_reason = Some(LostReason::NonFinite);
         }
+        m
     }
 }
 

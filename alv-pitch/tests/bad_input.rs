@@ -156,6 +156,9 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         Just("0.0".to_string()),
         Just("-1.0".to_string()),
         Just("1e300".to_string()),
+        Just("1e308".to_string()),
+        Just("1e-300".to_string()),
+        Just("-1e308".to_string()),
         Just("\"x\"".to_string()),
         Just("[]".to_string()),
         Just("true".to_string()),
@@ -226,8 +229,21 @@ proptest! {
                                         prop_assert_eq!(m.steps, (t / span.h).round() as u64);
                                     }
                                 }
-                                // Metrics of the steps taken are finite, and RMS <= max.
-                                prop_assert!(m.max_abs_theta_e_deg.is_finite() && m.tv_delta_c_deg.is_finite());
+                                // Every metric is finite, or the run is lost for a stated reason.
+                                for v in [
+                                    m.max_abs_theta_e_deg,
+                                    m.rms_theta_e_deg,
+                                    m.max_abs_q_e_deg_s,
+                                    m.itae_theta_e,
+                                    m.max_abs_delta_deg,
+                                    m.max_abs_alpha_deg,
+                                    m.tv_delta_c_deg,
+                                ] {
+                                    prop_assert!(v.is_finite() || m.lost_reason.is_some(), "{:?}", m);
+                                }
+                                prop_assert_eq!(m.completed, m.lost_reason.is_none());
+                                prop_assert_eq!(m.completed, m.lost_at.is_none());
+                                // RMS <= max.
                                 prop_assert!(m.rms_theta_e_deg <= m.max_abs_theta_e_deg * (1.0 + 1e-12));
                                 // (A lost run also tried a design at the step where it was lost.)
                                 prop_assert!(m.held_steps <= m.steps + 1 && m.rate_limited_steps <= m.steps);
@@ -283,16 +299,34 @@ fn every_command_is_byte_for_byte_reproducible() {
 }
 
 #[test]
+#[cfg(unix)]
 fn a_failed_write_leaves_the_previous_file_intact() {
     let dir = tmpdir("atomic");
-    let p = dir.join("metrics.json");
+    let p = dir.join("coefficients.csv");
     std::fs::write(&p, b"old and good").unwrap();
-    // Make the temporary file impossible to create: a directory stands at its path.
-    let tmp = dir.join(format!(".metrics.json.tmp{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
-    assert!(write_atomic(&p, b"new").is_err());
+    // A file-size limit of 512 bytes (SIGXFSZ ignored, so the write fails
+    // with EFBIG instead of killing the process) stops the write part-way.
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f 1; exec '{}' coefficients --dt 0.01 --out '{}'",
+            env!("CARGO_BIN_EXE_alv-pitch"),
+            p.display()
+        ))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&*p.to_string_lossy()) && err.contains("too large"),
+        "{err}"
+    );
     assert_eq!(std::fs::read(&p).unwrap(), b"old and good");
-    std::fs::remove_dir_all(&tmp).unwrap();
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "a temporary file survived: {left:?}");
     write_atomic(&p, b"new").unwrap();
     assert_eq!(std::fs::read(&p).unwrap(), b"new");
     // A missing output directory is a clear error (exit 1), not a crash.

@@ -49,13 +49,13 @@ fn thread_count_and_sharding_do_not_change_a_byte() {
         laws: vec!["csm".into(), "dsm".into()],
         runs: 8,
         seed: 11,
-        shard: [0, 1],
+        shard: [1, 1],
     };
     let (d1, d2) = (tmp("t1"), tmp("t2"));
-    campaign::run(&st, &c, 1, &d1, &|| {}).unwrap();
-    campaign::run(&st, &c, 2, &d2, &|| {}).unwrap();
+    campaign::run(&st, &c, 1, &d1, false, &|| {}).unwrap();
+    campaign::run(&st, &c, 2, &d2, false, &|| {}).unwrap();
     same(&d1, &d2);
-    let shards: Vec<PathBuf> = (0..4)
+    let shards: Vec<PathBuf> = (1..=4)
         .map(|k| {
             let d = tmp(&format!("s{k}"));
             campaign::run(
@@ -66,6 +66,7 @@ fn thread_count_and_sharding_do_not_change_a_byte() {
                 },
                 2,
                 &d,
+                false,
                 &|| {},
             )
             .unwrap();
@@ -74,10 +75,10 @@ fn thread_count_and_sharding_do_not_change_a_byte() {
         .collect();
     let merged = tmp("merged");
     let refs: Vec<&Path> = shards.iter().rev().map(|p| p.as_path()).collect();
-    campaign::merge(&refs, &merged).unwrap();
+    campaign::merge(&refs, &merged, false).unwrap();
     same(&d1, &merged);
     // Incomplete or foreign shards are refused.
-    assert!(campaign::merge(&refs[..3], &tmp("bad")).is_err());
+    assert!(campaign::merge(&refs[..3], &tmp("bad"), false).is_err());
     let runs = std::fs::read_to_string(d1.join("runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 8 * 2);
     for d in shards.iter().chain([&d1, &d2, &merged]) {

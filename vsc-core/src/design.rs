@@ -88,7 +88,7 @@ pub enum DesignError {
         order: usize,
     },
     /// The natural frequency is not finite and positive.
-    #[error("natural frequency wn = {wn} must be finite and > 0")]
+    #[error("natural frequency wn = {wn:?} must be finite and > 0")]
     BadFrequency {
         /// The frequency given.
         wn: f64,

@@ -281,7 +281,7 @@ pub struct ServoAugmented<P, const M: usize> {
 
 /// A time constant that is not finite and positive.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
-#[error("actuator time constant tau[{channel}] = {tau} s must be finite and > 0")]
+#[error("actuator time constant tau[{channel}] = {tau:?} s must be finite and > 0")]
 pub struct BadTimeConstant {
     /// The channel.
     pub channel: usize,

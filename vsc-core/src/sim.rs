@@ -266,13 +266,13 @@ pub fn zoh_step<L: ClosedLoop + ?Sized, I: Integrator>(
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum SpanError {
     /// The step is not finite and positive.
-    #[error("step h = {h} s must be finite and > 0")]
+    #[error("step h = {h:?} s must be finite and > 0")]
     Step {
         /// The step given.
         h: f64,
     },
     /// The interval is not finite, or ends before it starts.
-    #[error("interval [{t0}, {t_end}] s must be finite with t_end >= t0")]
+    #[error("interval [{t0:?}, {t_end:?}] s must be finite with t_end >= t0")]
     Interval {
         /// Start given.
         t0: f64,
@@ -280,7 +280,7 @@ pub enum SpanError {
         t_end: f64,
     },
     /// More steps than [`Span::MAX_STEPS`].
-    #[error("{steps:e} steps of h = {h} s exceed the limit of {max:e}", max = Span::MAX_STEPS as f64)]
+    #[error("{steps:e} steps of h = {h:?} s exceed the limit of {max:e}", max = Span::MAX_STEPS as f64)]
     TooLong {
         /// Steps asked for.
         steps: f64,

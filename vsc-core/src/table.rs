@@ -33,7 +33,7 @@ impl Lerp for f64 {
 
 /// Why a series could not be built.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
-#[error("a uniform series needs 2 to 2^32 samples and a finite start and step dt > 0 (got {samples} samples, t0 = {t0}, dt = {dt})")]
+#[error("a uniform series needs 2 to 2^32 samples and a finite start and step dt > 0 (got {samples} samples, t0 = {t0:?}, dt = {dt:?})")]
 pub struct SeriesError {
     /// Number of samples given.
     pub samples: usize,

@@ -32,7 +32,7 @@ pub mod table;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PlantError {
     /// A parameter is out of its domain.
-    #[error("{field} = {value}: must be {allowed}")]
+    #[error("{field} = {value:?}: must be {allowed}")]
     Field {
         /// The field's name.
         field: &'static str,
@@ -47,8 +47,20 @@ pub enum PlantError {
         /// What is wrong.
         reason: String,
     },
+    /// The vehicle cannot lift off: its sea-level thrust at t = 0 is not
+    /// above its lift-off weight.
+    #[error(
+        "does not lift off: the sea-level thrust thrust_vac - p0 exit_area = {thrust:?} N \
+         is not above the weight mass0 g0 = {weight:?} N"
+    )]
+    NoLiftOff {
+        /// Sea-level thrust at t = 0, N.
+        thrust: f64,
+        /// Lift-off weight, N.
+        weight: f64,
+    },
     /// The nominal trajectory left the finite numbers.
-    #[error("nominal trajectory is not finite at t = {t} s")]
+    #[error("nominal trajectory is not finite at t = {t:?} s")]
     Trajectory {
         /// Time, s.
         t: f64,

@@ -15,7 +15,7 @@ use crate::PlantError;
 /// A piecewise-linear table `y(x)`, clamped at its ends.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
-#[cfg_attr(feature = "serde", serde(try_from = "Vec<[f64; 2]>", into = "Vec<[f64; 2]>"))]
+#[cfg_attr(feature = "serde", serde(try_from = "Vec<Vec<f64>>", into = "Vec<[f64; 2]>"))]
 pub struct Table1 {
     x: Vec<f64>,
     y: Vec<f64>,
@@ -24,6 +24,28 @@ pub struct Table1 {
 impl TryFrom<Vec<[f64; 2]>> for Table1 {
     type Error = PlantError;
     fn try_from(points: Vec<[f64; 2]>) -> Result<Self, PlantError> {
+        Table1::new(&points)
+    }
+}
+
+/// Rows read from a file: each must be exactly `[x, y]` (a fixed-size
+/// array would silently drop extra elements).
+impl TryFrom<Vec<Vec<f64>>> for Table1 {
+    type Error = PlantError;
+    fn try_from(rows: Vec<Vec<f64>>) -> Result<Self, PlantError> {
+        let points = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| match r.as_slice() {
+                &[x, y] => Ok([x, y]),
+                _ => Err(PlantError::Table {
+                    reason: format!(
+                        "point {i} has {} elements: each point must be exactly [x, y]",
+                        r.len()
+                    ),
+                }),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         Table1::new(&points)
     }
 }
@@ -49,13 +71,13 @@ impl Table1 {
         for (i, p) in points.iter().enumerate() {
             if !p[0].is_finite() || !p[1].is_finite() {
                 return Err(PlantError::Table {
-                    reason: format!("point {i} = [{}, {}] is not finite", p[0], p[1]),
+                    reason: format!("point {i} = [{:?}, {:?}] is not finite", p[0], p[1]),
                 });
             }
             if i > 0 && !(p[0] > points[i - 1][0]) {
                 return Err(PlantError::Table {
                     reason: format!(
-                        "abscissae must strictly increase: point {i} has x = {} after {}",
+                        "abscissae must strictly increase: point {i} has x = {:?} after {:?}",
                         p[0],
                         points[i - 1][0]
                     ),

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use alv_pitch::cases::{cases, metrics_json, metrics_markdown, run_case};
+use alv_pitch::error::{chain, Error};
 use alv_pitch::output::write_atomic;
 use alv_pitch::plot::{register_fonts, write, Figure, Line, Panel};
 use alv_pitch::{Law, Scenario, Study};
@@ -36,12 +37,12 @@ fn one<'a>(ylabel: &'a str, label: &'a str, y: &'a [f64]) -> Panel<'a> {
     }
 }
 
-fn reproduce(out: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+fn reproduce(out: &Path) -> Result<(), Error> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io("create", out, e))?;
     register_fonts()?;
     let deg = 180.0 / std::f64::consts::PI;
     let base = Scenario::default();
-    let study = Study::new(base.clone()).map_err(|e| e.to_string())?;
+    let study = Study::new(base.clone())?;
     let nom = study.nominal.points();
     let stride = (0.1 / study.nominal.dt()).round() as usize;
     let pts: Vec<_> = nom.iter().step_by(stride).collect();
@@ -115,8 +116,8 @@ fn reproduce(out: &Path) -> Result<(), String> {
     )?;
 
     eprintln!("[2/4] figures 4-6: CSM and DSM runs at the defaults");
-    let csm = study.simulate(Law::Csm, 10).map_err(|e| e.to_string())?;
-    let dsm = study.simulate(Law::Dsm, 10).map_err(|e| e.to_string())?;
+    let csm = study.simulate(Law::Csm, 10)?;
+    let dsm = study.simulate(Law::Dsm, 10)?;
     for (run, name, title) in [
         (
             &csm,
@@ -179,13 +180,14 @@ fn reproduce(out: &Path) -> Result<(), String> {
     let mut rows = Vec::new();
     for (i, c) in cs.into_iter().enumerate() {
         eprintln!("      case {:2}: {}", i + 1, c.label);
-        let m = run_case(&c, 0).map_err(|e| e.to_string())?.metrics;
+        let m = run_case(&c, 0)?.metrics;
         rows.push((c, m));
     }
     eprintln!("[4/4] writing metrics.md and metrics.json");
-    write_atomic(&out.join("metrics.md"), metrics_markdown(&rows).as_bytes()).map_err(|e| e.to_string())?;
-    let j = serde_json::to_string_pretty(&metrics_json(&rows)).map_err(|e| e.to_string())?;
-    write_atomic(&out.join("metrics.json"), format!("{j}\n").as_bytes()).map_err(|e| e.to_string())?;
+    write_atomic(&out.join("metrics.md"), metrics_markdown(&rows).as_bytes())?;
+    let j = serde_json::to_string_pretty(&metrics_json(&rows))
+        .map_err(|e| Error::Internal(format!("metrics.json: {e}")))?;
+    write_atomic(&out.join("metrics.json"), format!("{j}\n").as_bytes())?;
     eprintln!("wrote figures and metrics to {}", out.display());
     Ok(())
 }
@@ -214,8 +216,8 @@ fn main() -> ExitCode {
             match reproduce(&out) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(1)
+                    eprintln!("error: {}", chain(&e));
+                    ExitCode::from(e.exit_code())
                 }
             }
         }

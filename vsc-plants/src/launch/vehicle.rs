@@ -118,7 +118,8 @@ impl Vehicle {
     ///
     /// # Errors
     /// [`PlantError::Field`] naming the first bad field (its name in the
-    /// struct and in TOML).
+    /// struct and in TOML); [`PlantError::NoLiftOff`] when the sea-level
+    /// thrust at t = 0 is not above the lift-off weight `mass0 g0`.
     pub fn validate(&self) -> Result<(), PlantError> {
         for (f, v) in [
             ("mass0", self.mass0),
@@ -177,6 +178,11 @@ impl Vehicle {
                 value: self.x_gimbal,
                 allowed: "aft of the centre of mass (larger than x_cg0 and x_cg1)",
             });
+        }
+        let thrust = self.thrust(0.0, crate::atmosphere::Us76::new().at(0.0).pressure);
+        let weight = self.mass0 * crate::atmosphere::G0;
+        if !(thrust > weight) {
+            return Err(PlantError::NoLiftOff { thrust, weight });
         }
         Ok(())
     }
