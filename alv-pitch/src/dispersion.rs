@@ -39,6 +39,16 @@ pub struct Dispersions {
     pub disturbance_max: f64,
     /// Half-width of the gust timing shift, s.
     pub gust_timing_s: f64,
+    /// Grid of each dispersed truth trajectory and its coefficients, s
+    /// (the study's own nominal keeps `program.table_dt`). At 0.1 s a truth
+    /// costs about 0.25 ms and the metrics of the default campaign move by at
+    /// most 1e-4 relative from a 0.01 s grid (`examples/truth_grid.rs`).
+    #[serde(default = "default_truth_table_dt")]
+    pub truth_table_dt: f64,
+}
+
+fn default_truth_table_dt() -> f64 {
+    0.1
 }
 
 impl Default for Dispersions {
@@ -52,6 +62,7 @@ impl Default for Dispersions {
             disturbance_min: 0.5,
             disturbance_max: 1.5,
             gust_timing_s: 5.0,
+            truth_table_dt: default_truth_table_dt(),
         }
     }
 }
@@ -130,9 +141,11 @@ impl Draw {
             .join(", ")
     }
 
-    /// The truth scenario of this draw.
+    /// The truth scenario of this draw, on the truth grid
+    /// `dispersions.truth_table_dt`.
     pub fn apply(&self, s: &Scenario) -> Scenario {
         let mut t = s.clone();
+        t.program.table_dt = s.dispersions.truth_table_dt;
         let v = &mut t.vehicle;
         v.cn_alpha = scale_table(&v.cn_alpha, |y| y * self.cn_alpha);
         v.x_cp = scale_table(&v.x_cp, |y| y + self.x_cp);
@@ -170,10 +183,18 @@ impl Dispersions {
             ("dispersions.servo_tau_rel", self.servo_tau_rel, 0.9),
             ("dispersions.x_cp_m", self.x_cp_m, 5.0),
             ("dispersions.gust_timing_s", self.gust_timing_s, 20.0),
+            ("dispersions.truth_table_dt", self.truth_table_dt, 0.1),
         ] {
             if !(v.is_finite() && (0.0..=max).contains(&v)) {
                 return Err(InputError::field(f, v, &format!("in [0, {max}]")));
             }
+        }
+        if !(self.truth_table_dt > 0.0) {
+            return Err(InputError::field(
+                "dispersions.truth_table_dt",
+                self.truth_table_dt,
+                "in (0, 0.1] s",
+            ));
         }
         let (a, b) = (self.disturbance_min, self.disturbance_max);
         if !(a.is_finite() && a >= 0.0) {

@@ -389,14 +389,18 @@ fn run(cli: Cli) -> Result<(), Error> {
             let start = Instant::now();
             let res = campaign::run(&study, &c, threads, &out, force, &|| bar.inc(1));
             bar.finish_and_clear();
-            res?;
-            let secs = start.elapsed().as_secs_f64();
-            let flights = n * c.laws.len();
+            let report = res?;
+            let total = start.elapsed().as_secs_f64();
+            let flying = report.flying.as_secs_f64();
             eprintln!(
-                "alv-pitch: {flights} flights ({n} runs x {} law(s)) in {secs:.2} s, {:.1} flights/s, {} thread(s); wrote {}",
+                "alv-pitch: {} flights ({} runs x {} law(s)) in {flying:.2} s on {} thread(s): {:.1} flights/s; \
+                 summary and figures {:.2} s; wrote {}",
+                report.flights,
+                report.runs,
                 c.laws.len(),
-                flights as f64 / secs,
-                if threads == 0 { rayon::current_num_threads() } else { threads },
+                report.threads,
+                report.flights_per_second(),
+                total - flying,
                 out.display()
             );
             Ok(())

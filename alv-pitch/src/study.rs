@@ -65,6 +65,47 @@ pub struct Truth {
     pub disturbances: Disturbances,
 }
 
+/// The DSM of the scenario's reading.
+#[derive(Clone, Debug)]
+enum DsmAutopilot<'a> {
+    Attitude(DsmController<'a>),
+    Rate(RateDsmController<'a>),
+}
+
+/// The autopilots of a study, designed once on its nominal flight; each
+/// [`Autopilots::flight`] clones one into a loop against a truth.
+#[derive(Clone, Debug)]
+pub struct Autopilots<'a> {
+    csm: CsmController<'a>,
+    dsm: Option<DsmAutopilot<'a>>,
+}
+
+impl<'a> Autopilots<'a> {
+    /// The flight of `law` against `truth` (the nominal when `None`).
+    ///
+    /// # Errors
+    /// [`InputError`] for a servo that is not valid, or a law these
+    /// autopilots were not built for.
+    pub fn flight(
+        &self,
+        study: &'a Study,
+        law: Law,
+        truth: Option<&'a Truth>,
+    ) -> Result<Flight<'a>, InputError> {
+        Ok(match (law, &self.dsm) {
+            (Law::Csm, _) => Flight::Csm(study.closed_loop(self.csm.clone(), truth)?),
+            (Law::Dsm, Some(DsmAutopilot::Attitude(c))) => Flight::Dsm(study.closed_loop(c.clone(), truth)?),
+            (Law::Dsm, Some(DsmAutopilot::Rate(c))) => Flight::RateDsm(study.closed_loop(c.clone(), truth)?),
+            (Law::Dsm, None) => {
+                return Err(InputError::option(
+                    "--law",
+                    "these autopilots were built without the DSM",
+                ))
+            }
+        })
+    }
+}
+
 /// The closed loop of the study with autopilot `C`.
 pub type PitchLoop<'a, C> = FeedbackLoop<PitchPlane<'a>, FirstOrderActuator, Gyro, C>;
 
@@ -160,14 +201,27 @@ impl Study {
     /// # Errors
     /// [`InputError`] when the DSM has no good design.
     pub fn prepare<'a>(&'a self, law: Law, truth: Option<&'a Truth>) -> Result<Flight<'a>, InputError> {
+        self.autopilots(&[law])?.flight(self, law, truth)
+    }
+
+    /// The autopilots of `laws`, built once to fly against many truths (a
+    /// campaign): what they design depends on the nominal only.
+    ///
+    /// # Errors
+    /// [`InputError`] when the DSM has no good design.
+    pub fn autopilots(&self, laws: &[Law]) -> Result<Autopilots<'_>, InputError> {
         let s = &self.scenario;
-        Ok(match (law, s.dsm.reading) {
-            (Law::Csm, _) => Flight::Csm(self.closed_loop(self.csm(), truth)?),
-            (Law::Dsm, DsmReading::Attitude) => Flight::Dsm(self.closed_loop(self.dsm()?, truth)?),
-            (Law::Dsm, DsmReading::RateAllPoles) => Flight::RateDsm(
-                self.closed_loop(autopilot::rate_dsm(&s.dsm, s.servo.tau, &self.nominal)?, truth)?,
-            ),
-        })
+        let dsm = if laws.contains(&Law::Dsm) {
+            Some(match s.dsm.reading {
+                DsmReading::Attitude => DsmAutopilot::Attitude(self.dsm()?),
+                DsmReading::RateAllPoles => {
+                    DsmAutopilot::Rate(autopilot::rate_dsm(&s.dsm, s.servo.tau, &self.nominal)?)
+                }
+            })
+        } else {
+            None
+        };
+        Ok(Autopilots { csm: self.csm(), dsm })
     }
 
     /// Runs one law over the horizon against the nominal truth, recording

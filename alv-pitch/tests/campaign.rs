@@ -182,3 +182,136 @@ fn sweep_reports_one_row_per_value_and_names_a_bad_parameter() {
         );
     }
 }
+
+mod selection {
+    use alv_pitch::campaign::summary::{from_key, order_key, Selection, COLLECT};
+    use proptest::prelude::*;
+
+    /// Nearest-rank percentiles by sorting, the definition.
+    fn by_sorting(v: &[f64], qs: &[f64]) -> Vec<f64> {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        qs.iter()
+            .map(|&q| {
+                if s.is_empty() {
+                    return 0.0;
+                }
+                let r = ((q / 100.0) * s.len() as f64).ceil() as usize;
+                s[r.clamp(1, s.len()) - 1]
+            })
+            .collect()
+    }
+
+    /// The selection, fed every value in every pass until it is done.
+    fn by_selection(v: &[f64], qs: &[f64]) -> (Vec<f64>, usize) {
+        let mut sel = Selection::new(1, qs);
+        let mut passes = 0;
+        loop {
+            for &x in v {
+                sel.add(0, x);
+            }
+            sel.end_pass();
+            passes += 1;
+            if sel.done() {
+                return (sel.results(0), passes);
+            }
+            assert!(passes <= 9, "no convergence");
+        }
+    }
+
+    fn values() -> impl Strategy<Value = Vec<f64>> {
+        prop_oneof![
+            proptest::collection::vec(-1e3..1e3f64, 0..3000),
+            // Many ties and a few distinct values.
+            proptest::collection::vec(
+                prop_oneof![Just(0.0), Just(-0.0), Just(1.5), Just(-2.25)],
+                0..3000
+            ),
+            // Values clustered within a few ulps (the last bits decide).
+            proptest::collection::vec(0..64u64, 0..3000).prop_map(|v| v
+                .into_iter()
+                .map(|k| f64::from_bits(1.0f64.to_bits() + k))
+                .collect()),
+            // Wide ranges of magnitude and sign.
+            proptest::collection::vec(any::<f64>().prop_filter("finite", |x| x.is_finite()), 0..3000),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #[test]
+        fn radix_selection_is_the_sorted_nearest_rank(v in values(), q in 0.0..=100.0f64) {
+            let qs = [q, 5.0, 50.0, 95.0, 99.0, 100.0];
+            let (got, passes) = by_selection(&v, &qs);
+            let want = by_sorting(&v, &qs);
+            for (g, w) in got.iter().zip(&want) {
+                prop_assert_eq!(g.to_bits(), w.to_bits(), "{:?} vs {:?}", got, want);
+            }
+            prop_assert!(passes <= 9);
+        }
+
+        #[test]
+        fn the_order_key_orders_and_inverts(a in any::<f64>(), b in any::<f64>()) {
+            prop_assume!(a.is_finite() && b.is_finite());
+            prop_assert_eq!(from_key(order_key(a)).to_bits(), a.to_bits());
+            prop_assert_eq!(order_key(a).cmp(&order_key(b)), a.total_cmp(&b));
+        }
+    }
+
+    #[test]
+    fn more_ties_than_can_be_collected_resolve_bit_by_bit() {
+        let n = 10 * COLLECT as usize;
+        let mut v = vec![0.125; n];
+        v.extend([3.0, -7.0, 1e-300]);
+        let qs = [1.0, 50.0, 99.99, 100.0];
+        let (got, passes) = by_selection(&v, &qs);
+        assert_eq!(got, by_sorting(&v, &qs));
+        // The ties are found by all eight digits of their key.
+        assert_eq!(passes, 8);
+    }
+}
+
+#[test]
+fn the_summary_is_the_sorted_percentiles_of_the_written_rows() {
+    let st = short_study();
+    let c = Campaign {
+        laws: vec!["csm".into(), "dsm".into()],
+        runs: 30,
+        seed: 4,
+        shard: [1, 1],
+    };
+    let d = tmp("summary");
+    campaign::run(&st, &c, 2, &d, false, &|| {}).unwrap();
+    let runs = std::fs::read_to_string(d.join("runs.csv")).unwrap();
+    let header: Vec<&str> = runs.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    for law in ["csm", "dsm"] {
+        let rows: Vec<Vec<&str>> = runs
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|r| r[1] == law)
+            .collect();
+        assert_eq!(summary[law]["runs"], rows.len());
+        for metric in ["max_abs_theta_e_deg", "max_abs_alpha_deg", "max_abs_delta_deg"] {
+            let mut v: Vec<f64> = rows.iter().map(|r| r[col(metric)].parse().unwrap()).collect();
+            v.sort_by(f64::total_cmp);
+            let at = |q: f64| v[(((q / 100.0) * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+            for (key, q) in [("p50", 50.0), ("p95", 95.0), ("p99", 99.0), ("max", 100.0)] {
+                assert_eq!(
+                    summary[law][metric][key].as_f64().unwrap(),
+                    at(q),
+                    "{law} {metric} {key}"
+                );
+            }
+        }
+        let done = rows.iter().filter(|r| r[col("completed")] == "true").count();
+        assert_eq!(
+            summary[law]["completed_fraction"].as_f64().unwrap(),
+            done as f64 / rows.len() as f64
+        );
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

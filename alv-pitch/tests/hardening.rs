@@ -597,8 +597,8 @@ fn runaway_sizes_are_refused_before_any_work() {
             "--threads",
         ),
         (
-            vec!["monte-carlo", "--law", "both", "--runs", "10000000"],
-            "--shard k/N",
+            vec!["monte-carlo", "--law", "both", "--runs", "10000001"],
+            "--runs",
         ),
         (
             vec![

@@ -1,0 +1,427 @@
+//! The files of a campaign directory: streamed writers with their checksums,
+//! the manifest, and [`merge`], which verifies every shard while it streams
+//! its rows into the merged files.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use sha2::{Digest, Sha256};
+
+use super::{
+    is_campaign, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
+    TRACES_HEADER,
+};
+use crate::error::{Error, InputError};
+use crate::output::DirectorySet;
+
+/// The longest line a shard file may hold (a trace row of the longest
+/// horizon is about 5 MB).
+const MAX_LINE: usize = 16 << 20;
+
+/// The largest manifest read.
+const MAX_MANIFEST: u64 = 1 << 20;
+
+/// SHA-256 of `bytes`.
+pub(super) fn sha256(bytes: &[u8]) -> [u8; 32] {
+    Sha256::digest(bytes).into()
+}
+
+/// Lower-case hexadecimal.
+pub(super) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// One data file written as a stream, with its checksum and row count.
+struct Stream {
+    path: PathBuf,
+    out: BufWriter<File>,
+    hash: Sha256,
+    rows: usize,
+}
+
+impl Stream {
+    fn create(path: PathBuf, header: &str) -> Result<Self, Error> {
+        let f = File::create(&path).map_err(|e| Error::io("write", &path, e))?;
+        let mut s = Self {
+            path,
+            out: BufWriter::with_capacity(1 << 16, f),
+            hash: Sha256::new(),
+            rows: 0,
+        };
+        s.write(header)?;
+        s.rows = 0;
+        Ok(s)
+    }
+
+    /// Appends whole lines.
+    fn write(&mut self, lines: &str) -> Result<(), Error> {
+        self.hash.update(lines.as_bytes());
+        self.rows += lines.bytes().filter(|&b| b == b'\n').count();
+        self.out
+            .write_all(lines.as_bytes())
+            .map_err(|e| Error::io("write", &self.path, e))
+    }
+
+    /// Flushes to the disk; the file's SHA-256 and data rows.
+    fn finish(self) -> Result<(String, usize), Error> {
+        let path = self.path;
+        let f = self
+            .out
+            .into_inner()
+            .map_err(|e| Error::io("write", &path, e.into_error()))?;
+        f.sync_all().map_err(|e| Error::io("write", &path, e))?;
+        Ok((hex(&self.hash.finalize()), self.rows))
+    }
+}
+
+/// The two data files of a campaign directory being written.
+pub(super) struct Writers {
+    runs: Stream,
+    traces: Stream,
+}
+
+impl Writers {
+    /// Creates `runs.csv` and `traces.csv` in `dir`, with their headers.
+    pub(super) fn create(dir: &Path) -> Result<Self, Error> {
+        Ok(Self {
+            runs: Stream::create(dir.join("runs.csv"), &metrics_csv_header())?,
+            traces: Stream::create(dir.join("traces.csv"), TRACES_HEADER)?,
+        })
+    }
+
+    /// Appends the rows of one run (or of several, in order).
+    pub(super) fn push(&mut self, runs: &str, traces: &str) -> Result<(), Error> {
+        self.runs.write(runs)?;
+        self.traces.write(traces)
+    }
+
+    /// Flushes both files and writes the manifest of campaign `c` with
+    /// scenario fingerprint `scenario`.
+    pub(super) fn finish(self, dir: &Path, c: &Campaign, scenario: &str) -> Result<(), Error> {
+        let (runs_sha256, rows) = self.runs.finish()?;
+        let (traces_sha256, trace_rows) = self.traces.finish()?;
+        if rows != trace_rows || rows != c.range().len() * c.laws.len() {
+            return Err(Error::Internal(format!(
+                "wrote {rows} runs rows and {trace_rows} trace rows for {} runs of {} laws",
+                c.range().len(),
+                c.laws.len()
+            )));
+        }
+        let r = c.range();
+        let m = Manifest {
+            format: FORMAT,
+            kind: KIND.into(),
+            laws: c.laws.clone(),
+            runs: c.runs,
+            seed: c.seed,
+            shard: c.shard,
+            range: [r.start, r.end],
+            scenario: scenario.into(),
+            rows,
+            runs_sha256,
+            traces_sha256,
+        };
+        let j =
+            serde_json::to_string_pretty(&m).map_err(|e| Error::Internal(format!("campaign.json: {e}")))?;
+        let p = dir.join("campaign.json");
+        std::fs::write(&p, format!("{j}\n")).map_err(|e| Error::io("write", p, e))
+    }
+}
+
+/// Opens file `name` of campaign directory `dir` for reading: bad input if
+/// the directory or the file is missing.
+pub(super) fn open(dir: &Path, name: &str) -> Result<File, Error> {
+    if !dir.is_dir() {
+        return Err(InputError::campaign(dir, name, "cannot be read: the shard is not a directory").into());
+    }
+    let p = dir.join(name);
+    File::open(&p).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            Error::Input(InputError::campaign(dir, name, "is missing"))
+        } else {
+            Error::read("shard file", &p, e)
+        }
+    })
+}
+
+/// The manifest of `dir`, checked for what can be checked alone.
+pub(super) fn manifest(dir: &Path) -> Result<Manifest, Error> {
+    let bad = |what: String| -> Error { InputError::campaign(dir, "campaign.json", what).into() };
+    let mut text = String::new();
+    open(dir, "campaign.json")?
+        .take(MAX_MANIFEST)
+        .read_to_string(&mut text)
+        .map_err(|_| bad("is not UTF-8 text".into()))?;
+    let m: Manifest =
+        serde_json::from_str(&text).map_err(|e| bad(format!("is not a campaign manifest ({e})")))?;
+    if m.format != FORMAT || m.kind != KIND {
+        return Err(bad(format!(
+            "is format {} of kind {:?}; this version reads format {FORMAT} of {KIND:?}",
+            m.format, m.kind
+        )));
+    }
+    let [k, n] = m.shard;
+    if k == 0 || k > n || m.runs == 0 || m.runs > MAX_RUNS || n > m.runs || m.laws.is_empty() {
+        return Err(bad("has an impossible shard, runs or laws".into()));
+    }
+    if m.laws.iter().any(|l| l != "csm" && l != "dsm") {
+        return Err(bad(format!(
+            "has laws {:?}; a campaign flies csm and dsm",
+            m.laws
+        )));
+    }
+    let range = shard_range(m.runs, m.shard);
+    if m.range != [range.start, range.end] || m.rows != range.len() * m.laws.len() {
+        return Err(bad("has a range or row count that does not fit its shard".into()));
+    }
+    Ok(m)
+}
+
+/// A data file read line by line, hashing what it reads.
+pub(super) struct Lines {
+    dir: PathBuf,
+    name: &'static str,
+    r: BufReader<File>,
+    hash: Sha256,
+    buf: String,
+}
+
+impl Lines {
+    /// Opens file `name` of `dir`.
+    pub(super) fn open(dir: &Path, name: &'static str) -> Result<Self, Error> {
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            name,
+            r: BufReader::with_capacity(1 << 16, open(dir, name)?),
+            hash: Sha256::new(),
+            buf: String::new(),
+        })
+    }
+
+    fn bad(&self, what: String) -> Error {
+        InputError::campaign(&self.dir, self.name, what).into()
+    }
+
+    /// The next line without its end, `None` at the end of the file.
+    ///
+    /// # Errors
+    /// Bad input for a line that is not UTF-8, longer than [`MAX_LINE`] or
+    /// without its end (a cut file).
+    pub(super) fn next_line(&mut self) -> Result<Option<&str>, Error> {
+        self.buf.clear();
+        let n = (&mut self.r)
+            .take(MAX_LINE as u64 + 1)
+            .read_line(&mut self.buf)
+            .map_err(|e| {
+                if e.kind() == std::io::ErrorKind::InvalidData {
+                    self.bad("is not UTF-8 text".into())
+                } else {
+                    Error::io("read", self.dir.join(self.name), e)
+                }
+            })?;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.hash.update(self.buf.as_bytes());
+        if !self.buf.ends_with('\n') {
+            return Err(self.bad(if n > MAX_LINE {
+                format!("has a line longer than {MAX_LINE} bytes")
+            } else {
+                "is cut: its last line has no end".into()
+            }));
+        }
+        Ok(Some(self.buf.trim_end_matches('\n')))
+    }
+
+    /// The SHA-256 of everything read.
+    fn digest(self) -> String {
+        hex(&self.hash.finalize())
+    }
+}
+
+/// Reads data file `name` of shard `dir`, checks its header, every row
+/// (index and law in the order of `range` and `laws`, and `body` on the
+/// fields) and its checksum against `sum`, handing each row to `out`.
+#[allow(clippy::too_many_arguments)]
+fn copy_checked(
+    dir: &Path,
+    name: &'static str,
+    header: &str,
+    range: std::ops::Range<usize>,
+    laws: &[String],
+    sum: &str,
+    body: impl Fn(&[&str]) -> Result<(), String>,
+    mut out: impl FnMut(&str) -> Result<(), Error>,
+) -> Result<(), Error> {
+    let bad = |what: String| -> Error { InputError::campaign(dir, name, what).into() };
+    let mut lines = Lines::open(dir, name)?;
+    if lines.next_line()? != Some(header.trim_end_matches('\n')) {
+        return Err(bad("does not start with the expected header".into()));
+    }
+    let mut expected = range.flat_map(|i| laws.iter().map(move |l| (i, l)));
+    let mut n = 0;
+    while let Some(line) = lines.next_line()? {
+        n += 1;
+        let fields: Vec<&str> = line.split(',').collect();
+        let Some((i, law)) = expected.next() else {
+            return Err(bad(format!("has more rows than its shard holds (row {n})")));
+        };
+        let (idx, l) = (
+            fields.first().copied().unwrap_or(""),
+            fields.get(1).copied().unwrap_or(""),
+        );
+        if idx.parse::<usize>().ok() != Some(i) || l != law {
+            return Err(bad(format!(
+                "row {n} is run {idx} law {l}, expected run {i} law {law} (a row missing, repeated or out of order)"
+            )));
+        }
+        body(&fields).map_err(|e| bad(format!("row {n} (run {i}, {law}): {e}")))?;
+        let mut row = String::with_capacity(line.len() + 1);
+        row.push_str(line);
+        row.push('\n');
+        out(&row)?;
+    }
+    if let Some((i, law)) = expected.next() {
+        return Err(bad(format!("ends before run {i} law {law}")));
+    }
+    if lines.digest() != sum {
+        return Err(bad(
+            "does not match its checksum in campaign.json (changed or cut)".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Merges shard directories into `out`: checks that their manifests belong to one
+/// campaign and cover every shard once, then streams their rows in run order into the
+/// merged files while verifying every file (see the module docs of [`super`]), and
+/// finalizes, writing `out` as a set. Memory does not grow with the runs.
+///
+/// # Errors
+/// [`Error::Input`] naming the shard and the file when the shards do not fit together or
+/// one is corrupt, or when `out` is one of them; `out` keeps its previous contents then.
+pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
+    if shards.is_empty() {
+        return Err(InputError::option("merge", "needs at least one shard directory").into());
+    }
+    let o = crate::output::absolute(out);
+    for s in shards {
+        let c = crate::output::absolute(s);
+        if c == o || o.starts_with(&c) || c.starts_with(&o) {
+            return Err(InputError::option(
+                "--out",
+                &format!(
+                    "{} is (or holds, or is inside) the shard {}; give another directory",
+                    out.display(),
+                    s.display()
+                ),
+            )
+            .into());
+        }
+    }
+    let mut parts = shards
+        .iter()
+        .map(|d| manifest(d).map(|m| (d.to_path_buf(), m)))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let (first_dir, first) = parts[0].clone();
+    let n = first.shard[1];
+    for (dir, m) in &parts {
+        if m.laws != first.laws || m.runs != first.runs || m.seed != first.seed || m.shard[1] != n {
+            return Err(InputError::campaign(
+                dir,
+                "campaign.json",
+                format!(
+                    "belongs to another campaign ({:?}, {} runs, seed {}, {} shards; the first has {:?}, {} runs, seed {}, {n} shards)",
+                    m.laws, m.runs, m.seed, m.shard[1], first.laws, first.runs, first.seed
+                ),
+            )
+            .into());
+        }
+        if m.scenario != first.scenario {
+            return Err(InputError::campaign(
+                dir,
+                "campaign.json",
+                format!(
+                    "was run with another scenario than {} (fingerprints differ)",
+                    first_dir.display()
+                ),
+            )
+            .into());
+        }
+    }
+    parts.sort_by_key(|(_, m)| m.shard[0]);
+    for w in parts.windows(2) {
+        if w[0].1.shard[0] == w[1].1.shard[0] {
+            return Err(InputError::option(
+                "merge",
+                &format!(
+                    "shard {}/{n} is given twice ({} and {})",
+                    w[0].1.shard[0],
+                    w[0].0.display(),
+                    w[1].0.display()
+                ),
+            )
+            .into());
+        }
+    }
+    let have: Vec<usize> = parts.iter().map(|(_, m)| m.shard[0]).collect();
+    let missing: Vec<String> = (1..=n)
+        .filter(|k| !have.contains(k))
+        .map(|k| format!("{k}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(InputError::option("merge", &format!("shard(s) {} missing", missing.join(", "))).into());
+    }
+    let whole = Campaign {
+        laws: first.laws.clone(),
+        runs: first.runs,
+        seed: first.seed,
+        shard: [1, 1],
+    };
+    let set = DirectorySet::open(out, is_campaign, force)?;
+    let written = (|| {
+        let mut w = Writers::create(set.path())?;
+        let header = metrics_csv_header();
+        let width = header.trim_end().split(',').count();
+        for (dir, m) in &parts {
+            let range = shard_range(m.runs, m.shard);
+            copy_checked(
+                dir,
+                "runs.csv",
+                &header,
+                range.clone(),
+                &m.laws,
+                &m.runs_sha256,
+                |f| {
+                    if f.len() == width {
+                        Ok(())
+                    } else {
+                        Err(format!("{} fields, expected {width}", f.len()))
+                    }
+                },
+                |row| w.runs.write(row),
+            )?;
+            copy_checked(
+                dir,
+                "traces.csv",
+                TRACES_HEADER,
+                range,
+                &m.laws,
+                &m.traces_sha256,
+                |f| {
+                    if f.get(2..).unwrap_or(&[]).iter().all(|v| v.parse::<f64>().is_ok()) {
+                        Ok(())
+                    } else {
+                        Err("a sample that is not a number".into())
+                    }
+                },
+                |row| w.traces.write(row),
+            )?;
+        }
+        w.finish(set.path(), &whole, &first.scenario)?;
+        summary::finalize(set.path())
+    })();
+    written.map_err(|e| set.shown(e))?;
+    set.commit()
+}

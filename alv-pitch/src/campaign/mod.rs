@@ -1,0 +1,417 @@
+//! Monte Carlo dispersion campaigns and parameter sweeps.
+//!
+//! A campaign flies `runs` dispersed truth models (see [`crate::dispersion`]) against
+//! each chosen autopilot, which keeps designing from the nominal coefficients. Run `i`
+//! depends only on `(seed, i)`; runs execute in parallel (rayon) in chunks, and each
+//! chunk's rows are written in index order as it completes, so the outputs do not depend
+//! on the thread count and the memory does not grow with the runs.
+//!
+//! # The directory
+//! A campaign directory holds `campaign.json` (the [`Manifest`]: what was run, a SHA-256
+//! fingerprint of the scenario, the rows and the SHA-256 of each data file), `runs.csv`
+//! (one row per run and law: the metrics and the draw) and `traces.csv` (theta_e every
+//! [`TRACE_DT`] s), and, once complete, `summary.json`, `envelope.{svg,png}` (p5-p95 of
+//! theta_e(t)) and `histogram.{svg,png}` (of max |theta_e|). It is written as a set
+//! ([`crate::output::DirectorySet`]): in a temporary sibling under a lock, moved into place
+//! when complete.
+//!
+//! # Shards
+//! Shard `k/N` (`1 <= k <= N`, as cargo-nextest's `--partition count:k/N`) holds the runs
+//! `[(k-1) n / N, k n / N)` and no summary. [`merge`] verifies every shard (the manifest,
+//! each file's checksum, every row: width, index, law, order, no gap or repeat) while it
+//! streams the rows in run order into the merged files, and finalizes by the same code as an
+//! unsharded campaign, so the result is the same byte for byte.
+//!
+//! # Memory
+//! Nothing is held per run: rows stream to the files in chunks of [`CHUNK_PER_THREAD`]
+//! runs a thread; the summary's percentiles are exact order statistics found by a radix
+//! selection in a few passes over the written files ([`summary`]), with a fixed memory.
+
+mod files;
+pub mod summary;
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, InputError};
+use crate::output::{push_row, DirectorySet};
+use crate::study::{Law, Study};
+
+pub use files::merge;
+
+/// The header of `traces.csv`: run index, law, then theta_e (deg) every [`TRACE_DT`] s.
+const TRACES_HEADER: &str = "index,law,theta_e_deg...\n";
+
+/// Spacing of the recorded theta_e traces, s.
+pub const TRACE_DT: f64 = 0.5;
+
+/// The format of `campaign.json` written by this version.
+pub const FORMAT: u32 = 2;
+
+/// The largest number of runs of a campaign.
+pub const MAX_RUNS: usize = 10_000_000;
+
+/// The most worker threads.
+pub const MAX_THREADS: usize = 256;
+
+/// Runs a thread flies between two writes of the rows: the rows of at most
+/// `CHUNK_PER_THREAD x threads` runs are in memory at once.
+pub const CHUNK_PER_THREAD: usize = 32;
+
+/// What a campaign runs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Campaign {
+    /// The laws, `["csm"]`, `["dsm"]` or both.
+    pub laws: Vec<String>,
+    /// Number of runs of the whole campaign.
+    pub runs: usize,
+    /// The seed.
+    pub seed: u64,
+    /// This directory's shard `[k, N]`, `1 <= k <= N` (`[1, 1]` for a whole campaign).
+    pub shard: [usize; 2],
+}
+
+/// The runs `[(k-1) n / N, k n / N)` of shard `k/N` (computed without overflow).
+pub fn shard_range(runs: usize, [k, n]: [usize; 2]) -> std::ops::Range<usize> {
+    let at = |j: usize| ((j as u128 * runs as u128) / n.max(1) as u128) as usize;
+    at(k.saturating_sub(1))..at(k)
+}
+
+impl Campaign {
+    /// The run indices of this shard.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        shard_range(self.runs, self.shard)
+    }
+
+    /// Whether this is a whole campaign (one shard).
+    pub fn is_whole(&self) -> bool {
+        self.shard == [1, 1]
+    }
+}
+
+/// `campaign.json`: what a directory holds and how to check it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: u32,
+    /// `"monte-carlo"`.
+    pub kind: String,
+    /// The laws.
+    pub laws: Vec<String>,
+    /// Runs of the whole campaign.
+    pub runs: usize,
+    /// The seed.
+    pub seed: u64,
+    /// `[k, N]`, 1-based.
+    pub shard: [usize; 2],
+    /// The run indices `[first, end)` of this directory.
+    pub range: [usize; 2],
+    /// SHA-256 of the scenario's canonical TOML.
+    pub scenario: String,
+    /// Data rows of `runs.csv` and `traces.csv`.
+    pub rows: usize,
+    /// SHA-256 of `runs.csv`.
+    pub runs_sha256: String,
+    /// SHA-256 of `traces.csv`.
+    pub traces_sha256: String,
+}
+
+const KIND: &str = "monte-carlo";
+
+/// The fingerprint of a scenario: the SHA-256 of its canonical TOML.
+pub fn fingerprint(s: &crate::Scenario) -> String {
+    files::hex(&files::sha256(toml::to_string(s).unwrap_or_default().as_bytes()))
+}
+
+/// Parses `k/N` with `1 <= k <= N`.
+///
+/// # Errors
+/// [`InputError::Field`] naming `--shard`.
+pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
+    let bad = || InputError::Field {
+        field: "--shard".into(),
+        value: s.into(),
+        allowed: "k/N with 1 <= k <= N (shards are numbered from 1)".into(),
+    };
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok([k, n])
+}
+
+fn laws(c: &Campaign) -> Result<Vec<Law>, InputError> {
+    c.laws
+        .iter()
+        .map(|l| match l.as_str() {
+            "csm" => Ok(Law::Csm),
+            "dsm" => Ok(Law::Dsm),
+            other => Err(InputError::Field {
+                field: "--law".into(),
+                value: other.into(),
+                allowed: "csm, dsm or both".into(),
+            }),
+        })
+        .collect()
+}
+
+/// Checks the arguments of a campaign alone (before the scenario is read).
+///
+/// # Errors
+/// [`InputError`] naming `--runs`, `--shard`, `--threads` or `--law`.
+pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
+    if c.runs == 0 || c.runs > MAX_RUNS {
+        return Err(InputError::Field {
+            field: "--runs".into(),
+            value: c.runs.to_string(),
+            allowed: format!("1 to {MAX_RUNS}"),
+        });
+    }
+    let [k, n] = c.shard;
+    if k == 0 || k > n || n > c.runs {
+        return Err(InputError::Field {
+            field: "--shard".into(),
+            value: format!("{k}/{n}"),
+            allowed: format!("k/N with 1 <= k <= N <= --runs ({})", c.runs),
+        });
+    }
+    if threads > MAX_THREADS {
+        return Err(InputError::Field {
+            field: "--threads".into(),
+            value: threads.to_string(),
+            allowed: format!("0 (one per core) to {MAX_THREADS}"),
+        });
+    }
+    laws(c)?;
+    Ok(())
+}
+
+/// Checks what a campaign would take before anything is allocated or
+/// written: its arguments and the extreme draw of the dispersions (a truth
+/// model that cannot be flown is refused here, not at run 9 317).
+///
+/// # Errors
+/// [`InputError`] naming the argument or the dispersion.
+pub fn check(study: &Study, c: &Campaign, threads: usize) -> Result<(), InputError> {
+    check_arguments(c, threads)?;
+    let extreme = study.scenario.dispersions.extreme();
+    extreme
+        .apply(&study.scenario)
+        .validate()
+        .map_err(|e| InputError::Dispersion {
+            draw: extreme.describe(),
+            source: Box::new(e),
+        })
+}
+
+/// The files a campaign directory may hold.
+pub const CAMPAIGN_FILES: [&str; 8] = [
+    "campaign.json",
+    "runs.csv",
+    "traces.csv",
+    "summary.json",
+    "envelope.svg",
+    "envelope.png",
+    "histogram.svg",
+    "histogram.png",
+];
+
+/// Whether `dir` holds a finished campaign (a readable manifest) and nothing
+/// else: a directory with a file of the user's in it is not replaced
+/// without `--force`.
+pub fn is_campaign(dir: &Path) -> bool {
+    crate::output::holds_only(dir, &CAMPAIGN_FILES)
+        && std::fs::read(dir.join("campaign.json"))
+            .ok()
+            .and_then(|b| serde_json::from_slice::<Manifest>(&b).ok())
+            .is_some_and(|m| m.kind == KIND)
+}
+
+/// What a campaign did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Report {
+    /// Runs flown (each against every law).
+    pub runs: usize,
+    /// Flights flown (`runs x laws`).
+    pub flights: usize,
+    /// Threads that flew them.
+    pub threads: usize,
+    /// Wall time of the flights and of writing their rows (the summary and
+    /// figures excluded).
+    pub flying: Duration,
+}
+
+impl Report {
+    /// Flights a second over [`Report::flying`].
+    pub fn flights_per_second(&self) -> f64 {
+        self.flights as f64 / self.flying.as_secs_f64().max(1e-12)
+    }
+}
+
+/// The rows of one run: its `runs.csv` lines and its `traces.csv` lines
+/// (one of each per law).
+pub type Rows = (String, String);
+
+/// Flies this campaign's shard with `threads` worker threads (0: one per
+/// core), calling `progress` after each run and handing the rows of every
+/// run to `sink` in index order. The autopilots are designed once; each run
+/// builds only what its draw changes (its truth flight, on the grid
+/// `dispersions.truth_table_dt`). This is the engine of [`run`] and of the
+/// campaign benchmark.
+///
+/// # Errors
+/// [`InputError`] for bad arguments (checked first) or a run whose
+/// dispersed truth cannot be flown (naming the run and its draw); what
+/// `sink` returns.
+pub fn fly(
+    study: &Study,
+    c: &Campaign,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+    mut sink: impl FnMut(&Rows) -> Result<(), Error>,
+) -> Result<Report, Error> {
+    check(study, c, threads)?;
+    let laws = laws(c)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Internal(format!("cannot start the thread pool: {e}")))?;
+    let autopilots = study.autopilots(&laws)?;
+    let every = (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize;
+    let disp = study.scenario.dispersions;
+    let one = |i: usize| -> Result<Rows, InputError> {
+        let draw = disp.draw(c.seed, i as u64);
+        let in_run = |e: InputError| InputError::Run {
+            run: i,
+            draw: draw.describe(),
+            source: Box::new(e),
+        };
+        let truth = study.truth(&draw.apply(&study.scenario)).map_err(in_run)?;
+        let mut runs_rows = String::new();
+        let mut trace_rows = String::new();
+        for &law in &laws {
+            let r = autopilots
+                .flight(study, law, Some(&truth))
+                .map_err(in_run)?
+                .fly(study, every);
+            let m = &r.metrics;
+            let mut row = format!("{i},{},{},", law.name(), m.csv_fields());
+            push_row(&mut row, &draw.values());
+            runs_rows.push_str(&row);
+            let te = r
+                .trace
+                .as_ref()
+                .and_then(|t| t.channel("theta_e"))
+                .unwrap_or_default();
+            trace_rows.push_str(&format!("{i},{},", law.name()));
+            let deg: Vec<f64> = te.iter().map(|v| v.to_degrees()).collect();
+            push_row(&mut trace_rows, &deg);
+        }
+        progress();
+        Ok((runs_rows, trace_rows))
+    };
+    let range = c.range();
+    let chunk = CHUNK_PER_THREAD * pool.current_num_threads();
+    let start = Instant::now();
+    let mut i0 = range.start;
+    while i0 < range.end {
+        let i1 = (i0 + chunk).min(range.end);
+        let rows: Vec<Result<Rows, InputError>> =
+            pool.install(|| (i0..i1).into_par_iter().map(one).collect());
+        for r in rows {
+            sink(&r?)?;
+        }
+        i0 = i1;
+    }
+    Ok(Report {
+        runs: range.len(),
+        flights: range.len() * laws.len(),
+        threads: pool.current_num_threads(),
+        flying: start.elapsed(),
+    })
+}
+
+/// Runs this campaign's shard into `out` with `threads` worker threads (0: one per
+/// core) and a callback after each run (for a progress bar). Writes the directory as a
+/// set, streaming the rows; an existing non-empty `out` must be a finished campaign,
+/// unless `force`.
+///
+/// # Errors
+/// [`Error`] for bad input (checked before anything is written) or a failed write; `out`
+/// keeps its previous contents then.
+pub fn run(
+    study: &Study,
+    c: &Campaign,
+    threads: usize,
+    out: &Path,
+    force: bool,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Report, Error> {
+    check(study, c, threads)?;
+    // Refuse a busy or foreign `out` before the work, not after it.
+    let set = DirectorySet::open(out, is_campaign, force)?;
+    let written = (|| {
+        let mut w = files::Writers::create(set.path())?;
+        let report = fly(study, c, threads, progress, |(runs, traces)| w.push(runs, traces))?;
+        w.finish(set.path(), c, &fingerprint(&study.scenario))?;
+        if c.is_whole() {
+            summary::finalize(set.path())?;
+        }
+        Ok(report)
+    })();
+    let report = written.map_err(|e| set.shown(e))?;
+    set.commit()?;
+    Ok(report)
+}
+
+/// The header of `runs.csv`.
+fn metrics_csv_header() -> String {
+    let mut h = vec!["index", "law"];
+    h.extend(crate::study::Metrics::CSV_COLUMNS);
+    h.extend(crate::dispersion::DRAW_COLUMNS);
+    let mut s = h.join(",");
+    s.push('\n');
+    s
+}
+
+/// Sets the numeric scenario parameter at TOML path `param` (e.g. `dsm.wn`).
+///
+/// # Errors
+/// [`InputError`] naming the parameter when it does not exist, is not a number, or the
+/// value makes the scenario invalid.
+pub fn set_param(s: &crate::Scenario, param: &str, value: f64) -> Result<crate::Scenario, InputError> {
+    let mut v = toml::Value::try_from(s)
+        .map_err(|e| InputError::parse("serialised for --param", None, serde::de::Error::custom(e)))?;
+    let mut cur = &mut v;
+    for key in param.split('.') {
+        cur = cur.get_mut(key).ok_or_else(|| InputError::Field {
+            field: "--param".into(),
+            value: param.into(),
+            allowed: "a numeric scenario parameter such as dsm.wn, csm.rho or vehicle.cmq".into(),
+        })?;
+    }
+    match cur {
+        toml::Value::Float(_) | toml::Value::Integer(_) => *cur = toml::Value::Float(value),
+        _ => {
+            return Err(InputError::Field {
+                field: "--param".into(),
+                value: param.into(),
+                allowed: "a numeric (not a table or text) parameter".into(),
+            })
+        }
+    }
+    let out: crate::Scenario = v
+        .try_into()
+        .map_err(|e: toml::de::Error| InputError::parse(&format!("with {param} = {value:?}"), None, e))?;
+    out.validate()
+        .map_err(|e| e.renamed(param, &format!("{param} (--values)")))?;
+    Ok(out)
+}
