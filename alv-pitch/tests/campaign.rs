@@ -315,3 +315,62 @@ fn the_summary_is_the_sorted_percentiles_of_the_written_rows() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn rows_stream_out_in_index_order_while_the_campaign_flies() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let mut s = Scenario::default();
+    s.program.horizon = 5.0;
+    let st = Study::new(s).unwrap();
+    let c = Campaign {
+        laws: vec!["csm".into()],
+        runs: 100,
+        seed: 2,
+        shard: [1, 1],
+    };
+    let flown = AtomicUsize::new(0);
+    let mut seen = Vec::new();
+    let mut flown_at_first = None;
+    let report = campaign::fly(
+        &st,
+        &c,
+        1,
+        &|| {
+            flown.fetch_add(1, Ordering::Relaxed);
+        },
+        |(runs, _)| {
+            flown_at_first.get_or_insert(flown.load(Ordering::Relaxed));
+            seen.push(runs.split(',').next().unwrap().parse::<usize>().unwrap());
+            Ok(())
+        },
+    )
+    .unwrap();
+    // The first rows leave after one chunk, not after the campaign.
+    assert_eq!(flown_at_first, Some(campaign::CHUNK_PER_THREAD));
+    assert_eq!(seen, (0..100).collect::<Vec<_>>());
+    assert_eq!((report.runs, report.flights, report.threads), (100, 100, 1));
+}
+
+#[test]
+fn the_truth_grid_has_a_default_and_a_domain() {
+    // A scenario written before the field existed still reads, with the default.
+    let old: String = alv_pitch::scenario::DEFAULT_TOML
+        .lines()
+        .filter(|l| !l.starts_with("truth_table_dt"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let s = Scenario::from_toml(&old).unwrap();
+    assert_eq!(s.dispersions.truth_table_dt, 0.1);
+    // The truth of a draw is on that grid; the study keeps its own.
+    let st = Study::new(s.clone()).unwrap();
+    let truth = st
+        .truth(&st.scenario.dispersions.draw(1, 0).apply(&st.scenario))
+        .unwrap();
+    assert!((truth.nominal.dt() - 0.1).abs() < 1e-12 && (st.nominal.dt() - 0.01).abs() < 1e-12);
+    for bad in ["0.0", "-0.1", "0.2", "nan"] {
+        let text = alv_pitch::scenario::DEFAULT_TOML
+            .replace("truth_table_dt = 0.1", &format!("truth_table_dt = {bad}"));
+        let e = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(e.contains("dispersions.truth_table_dt"), "{e}");
+    }
+}

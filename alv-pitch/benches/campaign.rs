@@ -1,0 +1,45 @@
+//! A 200-run Monte Carlo campaign through the engine of `alv-pitch
+//! monte-carlo` (`campaign::fly`: draws, truth flights, autopilot flights,
+//! rows formatted), its files and summary left out. `docs/campaigns.md`
+//! reports the figures; the CLI's flights/s line measures the same phase.
+//!
+//! `cargo bench -p alv-pitch --bench campaign`
+
+use std::hint::black_box;
+
+use alv_pitch::campaign::{self, Campaign};
+use alv_pitch::{Scenario, Study};
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn bench(c: &mut Criterion) {
+    let study = Study::new(Scenario::default()).unwrap();
+    let mut g = c.benchmark_group("campaign of 200 runs");
+    g.sample_size(10);
+    for (name, laws, threads) in [
+        ("dsm, 2 threads", vec!["dsm"], 2),
+        ("dsm, 1 thread", vec!["dsm"], 1),
+        ("both laws, 2 threads", vec!["csm", "dsm"], 2),
+    ] {
+        let c = Campaign {
+            laws: laws.into_iter().map(String::from).collect(),
+            runs: 200,
+            seed: 1,
+            shard: [1, 1],
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut bytes = 0;
+                campaign::fly(&study, &c, threads, &|| {}, |(r, t)| {
+                    bytes += r.len() + t.len();
+                    Ok(())
+                })
+                .unwrap();
+                black_box(bytes)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
