@@ -1,6 +1,8 @@
 //! Offline analysis of dynamic size with faer (feature `faer`): an
-//! independent root finder and exact 2-norm condition numbers, used to
-//! cross-check the nalgebra and stack-matrix paths.
+//! independent root finder, eigenvalues and poles of matrices of any order
+//! (the frozen closed loops of [`crate::frozen`]), singular values and exact
+//! 2-norm condition numbers, used to cross-check the nalgebra and
+//! stack-matrix paths.
 
 use alloc::vec::Vec;
 use faer::Mat;
@@ -37,4 +39,68 @@ pub fn cond2(rows: usize, cols: usize, entry: impl Fn(usize, usize) -> f64) -> R
     let max = s.iter().copied().fold(0.0, f64::max);
     let min = s.iter().copied().fold(f64::INFINITY, f64::min);
     Ok(max / min)
+}
+
+/// Eigenvalues of a real square matrix (faer, dynamic size), sorted by
+/// increasing modulus, then imaginary part.
+///
+/// # Errors
+/// [`CoreError::NoConvergence`] if faer's eigenvalue solver fails, or the
+/// matrix is not square.
+pub fn eigenvalues(m: &nalgebra::DMatrix<f64>) -> Result<Vec<Complex<f64>>, CoreError> {
+    let n = m.nrows();
+    if n != m.ncols() {
+        return Err(CoreError::NoConvergence);
+    }
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let f = Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
+    let ev = f.eigenvalues().map_err(|_| CoreError::NoConvergence)?;
+    let mut v: Vec<Complex<f64>> = ev.iter().map(|z| Complex::new(z.re, z.im)).collect();
+    v.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
+    Ok(v)
+}
+
+/// A pole with its natural frequency and damping.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pole {
+    /// The pole, rad/s.
+    pub s: Complex<f64>,
+    /// Natural frequency `|s|`, rad/s.
+    pub wn: f64,
+    /// Damping ratio `-Re(s) / |s|` (negative for an unstable pole; NaN
+    /// for a pole at the origin, where it is undefined).
+    pub zeta: f64,
+}
+
+impl Pole {
+    /// The pole `s` with its natural frequency and damping.
+    pub fn new(s: Complex<f64>) -> Self {
+        let wn = s.norm();
+        let zeta = if wn > 0.0 { -s.re / wn } else { f64::NAN };
+        Self { s, wn, zeta }
+    }
+}
+
+/// The eigenvalues of `m` as poles (see [`eigenvalues`]).
+///
+/// # Errors
+/// As [`eigenvalues`].
+pub fn poles(m: &nalgebra::DMatrix<f64>) -> Result<Vec<Pole>, CoreError> {
+    Ok(eigenvalues(m)?.into_iter().map(Pole::new).collect())
+}
+
+/// Singular values of a dense matrix, largest first (faer's SVD).
+///
+/// # Errors
+/// [`CoreError::NoConvergence`] if the SVD fails.
+pub fn singular_values(m: &nalgebra::DMatrix<f64>) -> Result<Vec<f64>, CoreError> {
+    if m.is_empty() {
+        return Ok(Vec::new());
+    }
+    let f = Mat::<f64>::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
+    let mut s = f.singular_values().map_err(|_| CoreError::NoConvergence)?;
+    s.sort_by(|a, b| b.total_cmp(a));
+    Ok(s)
 }

@@ -289,4 +289,8 @@ where
                 .derivative(&s.controller, &y, &applied, &p.controller),
         })
     }
+
+    fn held_steps(&self) -> u64 {
+        self.held_steps
+    }
 }

@@ -20,7 +20,12 @@
 //! - [`feedback`]: the closed loop of plant, actuator, sensor and controller;
 //! - [`sim`]: fixed-step integrators with stage samples, the
 //!   zero-order-hold driver and traces;
-//! - [`table`]: uniform time series for coefficient schedules.
+//! - [`table`]: uniform time series for coefficient schedules;
+//! - [`frozen`]: the loop frozen at an instant and linearised in its linear
+//!   regime (boundary layer, limits inactive), and broken at the command;
+//! - [`margins`] (feature `faer`): gain, phase and delay margins and the
+//!   Nyquist count of a SISO loop; [`analysis`] (feature `faer`):
+//!   eigenvalues, poles, singular values of any size.
 //!
 //! ## Flying a plant in a few lines
 //! ```
@@ -90,8 +95,11 @@ pub mod blocks;
 pub mod controller;
 pub mod design;
 pub mod feedback;
+pub mod frozen;
 pub mod linalg;
 pub mod manifold;
+#[cfg(feature = "faer")]
+pub mod margins;
 pub mod plant;
 pub mod poly;
 pub mod reaching;

@@ -186,6 +186,12 @@ pub trait ClosedLoop {
     ) -> Self::Control;
     /// The closed-loop derivative with the held control `u`.
     fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State;
+    /// Control steps at which no command could be formed and the last one
+    /// was held (0 for a loop that always forms one). The frozen-time
+    /// analysis ([`crate::frozen`]) reads it to refuse a held command.
+    fn held_steps(&self) -> u64 {
+        0
+    }
 }
 
 impl<T: ClosedLoop + ?Sized> ClosedLoop for &mut T {
@@ -215,6 +221,9 @@ impl<T: ClosedLoop + ?Sized> ClosedLoop for &mut T {
     #[inline(always)]
     fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State {
         (**self).derivative(s, x, u)
+    }
+    fn held_steps(&self) -> u64 {
+        (**self).held_steps()
     }
 }
 

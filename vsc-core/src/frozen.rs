@@ -1,0 +1,302 @@
+//! Frozen-time linearisation of a closed loop: the linear loop at one
+//! instant, and the loop broken at the actuator command.
+//!
+//! # The frozen loop
+//! At an instant `t` every coefficient of the loop (plant, actuator, sensor,
+//! the controller's design model and on-line design) is frozen at its value
+//! at `t`, and the loop is linearised about a base state `x0` in its linear
+//! regime (every saturation inside its linear range: a boundary-layer law
+//! with `|sigma| < eps`, an actuator below its rate limit):
+//!
+//! ```text
+//!     x' = A x + B u,    u = K x        A = df/dx,  B = df/du,  K = dk/dx
+//! ```
+//!
+//! `f(x, u)` is the loop's derivative with the command `u` held
+//! ([`ClosedLoop::derivative`]) and `k(x)` its control
+//! ([`ClosedLoop::control`]) at `t`; `x` is the stacked closed-loop state,
+//! `u` the command (the actuator's input). The frozen closed loop is
+//! `x' = (A + B K) x` ([`FrozenLoop::closed`]). The reference and the
+//! disturbances are offsets of the affine loop and do not enter `A`, `B`,
+//! `K`. A sampled loop is treated as continuous: its zero-order hold of
+//! period `h` adds a delay of about `h / 2`, to be read against the delay
+//! margin.
+//!
+//! # The broken loop
+//! Broken at command channel `i` (the other channels closed),
+//!
+//! ```text
+//!     L(s) = -K_i (sI - A_i)^{-1} B_i,     A_i = A + sum_{j != i} B_j K_j
+//! ```
+//!
+//! is the return ratio with the negative-feedback sign: closing the loop
+//! gives `1 / (1 + L)`, so the margins of python-control's
+//! `stability_margins` (and [`crate::margins`]) apply to it as they stand
+//! ([`FrozenLoop::broken`]).
+//!
+//! # How the derivatives are taken
+//! In its linear regime the loop is affine in `x` and `u`, so a central
+//! difference has no truncation error, only rounding. Each column is taken
+//! at two step sizes (`1e-6` and `5e-7` of `max(|x0_i|, 1)`), which must
+//! agree: a saturation, a rate limit or any other kink met within the step
+//! is [`LinearizeError::NotAffine`], never a wrong matrix. A held command
+//! (a singular input gain at `t`) is [`LinearizeError::Held`]: a loop that
+//! holds has no linear control law there.
+//!
+//! Controller memory is left untouched: every control evaluation runs on a
+//! clone of the loop, so a reaching law with states (super-twisting, say)
+//! is linearised with its states frozen at their values in `sys`.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::poly::StateSpace;
+use crate::sim::ClosedLoop;
+use crate::state::StateVector;
+
+/// Why a loop could not be linearised at an instant.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LinearizeError {
+    /// The derivative or the control is not affine about the base state
+    /// (a saturation or limit is met within the difference step).
+    #[error(
+        "the loop is not linear about the base state at t = {t:?} s: d{what}/d{wrt}[{index}] changes \
+         from {first:?} to {second:?} when the difference step is halved (a saturation or limit is \
+         active at, or within {step:?} of, the base state)"
+    )]
+    NotAffine {
+        /// The instant, s.
+        t: f64,
+        /// `"f"` (the derivative) or `"k"` (the control).
+        what: &'static str,
+        /// `"x"` (the state) or `"u"` (the command).
+        wrt: &'static str,
+        /// The index of the perturbed variable.
+        index: usize,
+        /// The difference step.
+        step: f64,
+        /// The largest entry of the column at the first step.
+        first: f64,
+        /// The same entry at the half step.
+        second: f64,
+    },
+    /// The controller formed no command at the instant (the loop held it).
+    #[error("the controller formed no command at t = {t:?} s (singular input gain): no linear control law there")]
+    Held {
+        /// The instant, s.
+        t: f64,
+    },
+    /// The base state, its command or derivative is not finite.
+    #[error("the {what} at the base state is not finite at t = {t:?} s")]
+    NotFinite {
+        /// The instant, s.
+        t: f64,
+        /// What was not finite.
+        what: &'static str,
+    },
+}
+
+/// The loop frozen at one instant, linearised about a base state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrozenLoop {
+    /// The instant, s.
+    pub t: f64,
+    /// The base state `x0` (the loop's stacked state).
+    pub x0: DVector<f64>,
+    /// The base command `u0 = k(x0)`.
+    pub u0: DVector<f64>,
+    /// `A = df/dx` (n x n).
+    pub a: DMatrix<f64>,
+    /// `B = df/du` (n x m).
+    pub b: DMatrix<f64>,
+    /// `K = dk/dx` (m x n).
+    pub k: DMatrix<f64>,
+}
+
+impl FrozenLoop {
+    /// The number of states `n`.
+    pub fn states(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// The number of command channels `m`.
+    pub fn inputs(&self) -> usize {
+        self.b.ncols()
+    }
+
+    /// The frozen closed-loop matrix `A + B K`.
+    pub fn closed(&self) -> DMatrix<f64> {
+        &self.a + &self.b * &self.k
+    }
+
+    /// The loop broken at command channel `channel`, the others closed:
+    /// `L(s) = -K_i (sI - A_i)^{-1} B_i` with the negative-feedback sign
+    /// (see the module docs); `None` for a channel out of range.
+    pub fn broken(&self, channel: usize) -> Option<StateSpace> {
+        if channel >= self.inputs() {
+            return None;
+        }
+        let mut a = self.a.clone();
+        for j in (0..self.inputs()).filter(|&j| j != channel) {
+            a += self.b.column(j) * self.k.row(j);
+        }
+        Some(StateSpace {
+            a,
+            b: self.b.column(channel).into_owned(),
+            c: -self.k.row(channel).transpose(),
+            d: 0.0,
+        })
+    }
+}
+
+/// Differences of `g` about `x0` along each coordinate, at steps
+/// `rel * max(|x0_i|, 1)` and half of it, checked to agree.
+fn jacobian(
+    t: f64,
+    what: &'static str,
+    wrt: &'static str,
+    x0: &[f64],
+    rows: usize,
+    mut g: impl FnMut(&[f64]) -> DVector<f64>,
+) -> Result<DMatrix<f64>, LinearizeError> {
+    const REL: f64 = 1e-6;
+    let n = x0.len();
+    let mut out = DMatrix::zeros(rows, n);
+    let mut x = x0.to_vec();
+    let mut column = |i: usize, step: f64, x: &mut [f64]| {
+        x[i] = x0[i] + step;
+        let plus = g(x);
+        x[i] = x0[i] - step;
+        let minus = g(x);
+        x[i] = x0[i];
+        let mag = plus.amax().max(minus.amax());
+        ((plus - minus) / (2.0 * step), mag)
+    };
+    for i in 0..n {
+        let step = REL * x0[i].abs().max(1.0);
+        let (c1, mag) = column(i, step, &mut x);
+        let (c2, _) = column(i, 0.5 * step, &mut x);
+        // Rounding of the two values differenced, over the step, with room;
+        // a kink changes a column by the gain of the saturated element.
+        let tol = 1e3 * f64::EPSILON * mag / step + 1e-6 * c1.amax();
+        for r in 0..rows {
+            let (v1, v2) = (c1[r], c2[r]);
+            if !(v1.is_finite() && v2.is_finite()) || (v1 - v2).abs() > tol {
+                return Err(LinearizeError::NotAffine {
+                    t,
+                    what,
+                    wrt,
+                    index: i,
+                    step,
+                    first: v1,
+                    second: v2,
+                });
+            }
+        }
+        out.set_column(i, &c1);
+    }
+    Ok(out)
+}
+
+/// The loop `sys` frozen at `t` and linearised about the stacked state `x0`
+/// (see the module docs); `h` is the control period handed to
+/// [`ClosedLoop::control`], s.
+///
+/// # Errors
+/// [`LinearizeError`] when the loop is not affine about `x0`, holds its
+/// command at `t`, or is not finite there.
+pub fn linearize<L>(sys: &L, t: f64, h: f64, x0: &L::State) -> Result<FrozenLoop, LinearizeError>
+where
+    L: ClosedLoop + Clone,
+    L::Control: StateVector,
+{
+    let s = sys.sample(t);
+    let p = sys.preview(t);
+    let held0 = sys.held_steps();
+    let mut held = false;
+    let mut control = |x: &L::State| -> L::Control {
+        let mut c = sys.clone();
+        let u = c.control(t, &s, &p, x, h);
+        held |= c.held_steps() != held0;
+        u
+    };
+    let u0 = control(x0);
+    let f0 = sys.derivative(&s, x0, &u0);
+    let x0s = StateVector::as_slice(x0);
+    let (n, m) = (x0s.len(), StateVector::as_slice(&u0).len());
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    for (what, v) in [
+        ("state", x0s),
+        ("command", StateVector::as_slice(&u0)),
+        ("derivative", StateVector::as_slice(&f0)),
+    ] {
+        if !finite(v) {
+            return Err(LinearizeError::NotFinite { t, what });
+        }
+    }
+    let vec = |v: &[f64]| DVector::from_column_slice(v);
+    let a = jacobian(t, "f", "x", x0s, n, |x| {
+        vec(StateVector::as_slice(&sys.derivative(&s, &L::State::from_slice(x), &u0)))
+    })?;
+    let b = jacobian(t, "f", "u", StateVector::as_slice(&u0), n, |u| {
+        vec(StateVector::as_slice(&sys.derivative(&s, x0, &L::Control::from_slice(u))))
+    })?;
+    let k = jacobian(t, "k", "x", x0s, m, |x| {
+        vec(StateVector::as_slice(&control(&L::State::from_slice(x))))
+    })?;
+    if held {
+        return Err(LinearizeError::Held { t });
+    }
+    Ok(FrozenLoop {
+        t,
+        x0: vec(x0s),
+        u0: vec(StateVector::as_slice(&u0)),
+        a,
+        b,
+        k,
+    })
+}
+
+/// A loop with its time frozen at `t`: every sample, preview and control is
+/// taken at `t` whatever the integrator's time. Simulating it shows the
+/// response of the frozen loop (the one [`linearize`] linearises).
+#[derive(Clone, Debug)]
+pub struct FrozenTime<L> {
+    /// The loop.
+    pub inner: L,
+    /// The frozen instant, s.
+    pub t: f64,
+}
+
+impl<L: ClosedLoop> ClosedLoop for FrozenTime<L> {
+    type State = L::State;
+    type Control = L::Control;
+    type Sample = L::Sample;
+    type Preview = L::Preview;
+
+    fn sample(&self, _t: f64) -> L::Sample {
+        self.inner.sample(self.t)
+    }
+
+    fn preview(&self, _t: f64) -> L::Preview {
+        self.inner.preview(self.t)
+    }
+
+    fn control(&mut self, _t: f64, s: &L::Sample, p: &L::Preview, x: &L::State, h: f64) -> L::Control {
+        self.inner.control(self.t, s, p, x, h)
+    }
+
+    fn derivative(&self, s: &L::Sample, x: &L::State, u: &L::Control) -> L::State {
+        self.inner.derivative(s, x, u)
+    }
+
+    fn held_steps(&self) -> u64 {
+        self.inner.held_steps()
+    }
+}
+
+/// The matrix as rows of numbers, for messages and exports.
+pub fn rows(m: &DMatrix<f64>) -> alloc::vec::Vec<alloc::vec::Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
+}

@@ -1,0 +1,355 @@
+//! Stability margins of a SISO loop `L(s)`, exactly (feature `faer`).
+//!
+//! # Convention
+//! `L(s) = C (sI - A)^{-1} B + D` is the return ratio with the
+//! negative-feedback sign: the closed loop is `1 / (1 + L)`, the convention
+//! of python-control's `stability_margins` and of MATLAB's `margin` (and the
+//! one [`FrozenLoop::broken`](crate::frozen::FrozenLoop::broken) exports).
+//!
+//! # What is computed
+//! - **Gain crossovers** `|L(jw)| = 1`, each with its phase margin
+//!   `PM = 180 deg + arg L(jw)`, wrapped to `(-180, 180]` deg.
+//! - **Phase crossovers** `arg L(jw) = -180 deg` (`Im L = 0`, `Re L < 0`),
+//!   including `w = 0` when `L(0)` is finite and negative, each with its
+//!   gain margin `k = -1 / Re L(jw)`: the loop gain `k L` passes through
+//!   `-1` there. For a nominally stable loop, stability holds for gains in
+//!   `(k_low, k_high)`: [`Margins::gain_margin_low`] is the largest `k < 1`
+//!   (the gain-reduction margin of an open-loop unstable plant, negative in
+//!   dB) and [`Margins::gain_margin_high`] the smallest `k > 1`.
+//! - **Delay margin**: the smallest `PM / w` over the gain crossovers, with
+//!   `PM` taken in `[0, 360)` deg (a pure delay only lags).
+//! - **Nyquist**: the counter-clockwise encirclements of `-1` by `L` along
+//!   a contour just right of the imaginary axis (`Re s = sigma_0`,
+//!   `sigma_0 = 1e-9 R`, `R` the largest pole modulus or 1, so poles on the
+//!   axis count as stable), from the winding of `1 + L`; with `P` open-loop
+//!   poles right of the contour, `Z = P - ccw` closed-loop poles lie right
+//!   of it. [`Margins::closed_loop_unstable`] counts them independently,
+//!   from the eigenvalues of the closed loop; the two agree for a correct
+//!   analysis.
+//!
+//! # How the crossings are found
+//! `L(jw)` is evaluated by a dense complex solve on a logarithmic grid of
+//! 50 points a decade from `1e-8 R` to `1e4 R`, refined by bisection until
+//! consecutive points differ by less than 15 deg of phase and 30 % of gain
+//! (so no crossing is stepped over). Each sign change of `ln |L|` or of
+//! `Im L / |L|` is then refined by bisection in `ln w` to 1e-14 relative:
+//! the crossings are exact to rounding, not read off the grid. A sign
+//! change of `Im L` that is a jump through a pole or a zero on the axis, or
+//! a crossing of the positive real axis, is not a phase crossover.
+
+use alloc::vec::Vec;
+use nalgebra::{Complex, DMatrix};
+
+use crate::analysis::eigenvalues;
+use crate::poly::StateSpace;
+use crate::CoreError;
+
+/// A gain crossover `|L(jw)| = 1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GainCrossover {
+    /// Frequency, rad/s.
+    pub w: f64,
+    /// Phase margin `180 + arg L(jw)`, deg, in `(-180, 180]`.
+    pub phase_margin_deg: f64,
+}
+
+impl GainCrossover {
+    /// The delay that brings this crossover to `-180 deg`: the phase margin
+    /// taken in `[0, 360)` deg, over `w`; s.
+    pub fn delay_margin(&self) -> f64 {
+        self.phase_margin_deg.rem_euclid(360.0).to_radians() / self.w
+    }
+}
+
+/// A phase crossover `arg L(jw) = -180 deg`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhaseCrossover {
+    /// Frequency, rad/s (0 for the crossing of a finite, negative `L(0)`).
+    pub w: f64,
+    /// The gain factor `k = -1 / Re L(jw)` that puts `k L(jw)` on `-1`.
+    pub gain_margin: f64,
+}
+
+impl PhaseCrossover {
+    /// The gain margin in dB, `20 log10 k`.
+    pub fn gain_margin_db(&self) -> f64 {
+        20.0 * self.gain_margin.log10()
+    }
+}
+
+/// The margins of one loop (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Margins {
+    /// Every gain crossover, by increasing frequency.
+    pub gain_crossovers: Vec<GainCrossover>,
+    /// Every phase crossover, by increasing frequency.
+    pub phase_crossovers: Vec<PhaseCrossover>,
+    /// Open-loop poles right of the Nyquist contour (unstable).
+    pub open_loop_unstable: usize,
+    /// Closed-loop poles right of the contour, from the closed loop's
+    /// eigenvalues.
+    pub closed_loop_unstable: usize,
+    /// Counter-clockwise encirclements of `-1` by `L` (the Nyquist count).
+    pub nyquist_ccw: i64,
+    /// The abscissa of the contour, `sigma_0`, rad/s.
+    pub contour: f64,
+}
+
+impl Margins {
+    /// The gain-reduction margin: the largest phase-crossover gain below 1.
+    pub fn gain_margin_low(&self) -> Option<&PhaseCrossover> {
+        self.phase_crossovers
+            .iter()
+            .filter(|p| p.gain_margin < 1.0)
+            .max_by(|a, b| a.gain_margin.total_cmp(&b.gain_margin))
+    }
+
+    /// The gain-increase margin: the smallest phase-crossover gain above 1.
+    pub fn gain_margin_high(&self) -> Option<&PhaseCrossover> {
+        self.phase_crossovers
+            .iter()
+            .filter(|p| p.gain_margin >= 1.0)
+            .min_by(|a, b| a.gain_margin.total_cmp(&b.gain_margin))
+    }
+
+    /// The gain crossover of the smallest `|PM|`.
+    pub fn phase_margin(&self) -> Option<&GainCrossover> {
+        self.gain_crossovers
+            .iter()
+            .min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()))
+    }
+
+    /// The gain crossover of the smallest delay margin, and that margin (s).
+    pub fn delay_margin(&self) -> Option<(&GainCrossover, f64)> {
+        self.gain_crossovers
+            .iter()
+            .map(|g| (g, g.delay_margin()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// Closed-loop poles right of the contour by the Nyquist criterion,
+    /// `P - ccw`.
+    pub fn nyquist_closed_loop_unstable(&self) -> i64 {
+        self.open_loop_unstable as i64 - self.nyquist_ccw
+    }
+
+    /// Whether the closed loop is stable by its eigenvalues and by the
+    /// Nyquist count.
+    pub fn is_stable(&self) -> bool {
+        self.closed_loop_unstable == 0 && self.nyquist_closed_loop_unstable() == 0
+    }
+}
+
+/// Why margins could not be computed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MarginError {
+    /// `1 + D = 0`: the closed loop is not defined.
+    #[error("1 + D = 0: the loop closed around L has an algebraic loop and no closed-loop matrix")]
+    AlgebraicLoop,
+    /// The matrices are not of matching sizes.
+    #[error("the state-space matrices do not fit: A is {rows}x{cols}, B has {b} rows, C has {c} entries")]
+    Shape {
+        /// Rows of `A`.
+        rows: usize,
+        /// Columns of `A`.
+        cols: usize,
+        /// Rows of `B`.
+        b: usize,
+        /// Entries of `C`.
+        c: usize,
+    },
+    /// An entry is not finite.
+    #[error("the loop has a non-finite entry")]
+    NotFinite,
+    /// The eigenvalue solver failed.
+    #[error(transparent)]
+    Eigen(#[from] CoreError),
+    /// The winding of `1 + L` is not a whole number of turns (a closed-loop
+    /// pole on the contour).
+    #[error("the winding of 1 + L is {turns:?} half-turns, not a whole number: a closed-loop pole lies on the imaginary axis")]
+    Winding {
+        /// The half-turns counted.
+        turns: f64,
+    },
+}
+
+/// `L(s)` at a complex `s`, or infinity at a pole.
+pub fn response(l: &StateSpace, s: Complex<f64>) -> Complex<f64> {
+    l.eval_complex(s)
+        .unwrap_or(Complex::new(f64::INFINITY, f64::INFINITY))
+}
+
+/// One point of a frequency sweep.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    w: f64,
+    v: Complex<f64>,
+}
+
+/// The angle of `b / a` in (-pi, pi].
+fn turn(a: Complex<f64>, b: Complex<f64>) -> f64 {
+    (b * a.conj()).arg()
+}
+
+/// A sweep of `f(w)` from `w0` to `w1` (log grid), refined until
+/// consecutive values differ by < 15 deg and < 30 % in modulus.
+fn sweep(f: &impl Fn(f64) -> Complex<f64>, w0: f64, w1: f64, start_at_zero: bool) -> Vec<Point> {
+    const PER_DECADE: f64 = 50.0;
+    const MAX_DEPTH: usize = 40;
+    let decades = (w1 / w0).log10();
+    let n = (decades * PER_DECADE).ceil().max(2.0) as usize;
+    let mut grid: Vec<f64> = (0..=n)
+        .map(|i| w0 * 10f64.powf(decades * i as f64 / n as f64))
+        .collect();
+    if start_at_zero {
+        grid.insert(0, 0.0);
+    }
+    let close = |a: &Point, b: &Point| {
+        let (ma, mb) = (a.v.norm(), b.v.norm());
+        if !(ma.is_finite() && mb.is_finite()) {
+            return false;
+        }
+        let ratio = if ma.min(mb) > 0.0 { ma.max(mb) / ma.min(mb) } else { f64::INFINITY };
+        turn(a.v, b.v).abs() < 15f64.to_radians() && ratio < 1.3
+    };
+    let mut out = Vec::with_capacity(grid.len() * 2);
+    let first = Point { w: grid[0], v: f(grid[0]) };
+    out.push(first);
+    for &w in &grid[1..] {
+        // Depth-first refinement of (last, w).
+        let mut stack = alloc::vec![(Point { w, v: f(w) }, 0usize)];
+        while let Some((b, depth)) = stack.pop() {
+            let a = *out.last().expect("the sweep starts with a point");
+            if depth >= MAX_DEPTH || close(&a, &b) {
+                out.push(b);
+                continue;
+            }
+            let wm = if a.w > 0.0 { (a.w * b.w).sqrt() } else { 0.5 * b.w };
+            stack.push((b, depth + 1));
+            stack.push((Point { w: wm, v: f(wm) }, depth + 1));
+        }
+    }
+    out
+}
+
+/// The root of `g` between `a` and `b` (opposite signs), by bisection in
+/// `ln w` to 1e-14 relative.
+fn bisect(g: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let ga = g(a);
+    for _ in 0..200 {
+        let m = if a > 0.0 { (a * b).sqrt() } else { 0.5 * (a + b) };
+        if (b - a) <= 1e-14 * b || m <= a || m >= b {
+            break;
+        }
+        if (g(m) > 0.0) == (ga > 0.0) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    let m = if a > 0.0 { (a * b).sqrt() } else { 0.5 * (a + b) };
+    m
+}
+
+/// The margins of the loop `l` (see the module docs).
+///
+/// # Errors
+/// [`MarginError`] for matrices that do not fit or are not finite, an
+/// algebraic loop, an eigenvalue failure, or a closed-loop pole on the axis.
+pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
+    let n = l.a.nrows();
+    if l.a.ncols() != n || l.b.len() != n || l.c.len() != n {
+        return Err(MarginError::Shape {
+            rows: n,
+            cols: l.a.ncols(),
+            b: l.b.len(),
+            c: l.c.len(),
+        });
+    }
+    let finite = l.a.iter().chain(l.b.iter()).chain(l.c.iter()).all(|v| v.is_finite());
+    if !finite || !l.d.is_finite() {
+        return Err(MarginError::NotFinite);
+    }
+    if 1.0 + l.d == 0.0 {
+        return Err(MarginError::AlgebraicLoop);
+    }
+    let closed: DMatrix<f64> = &l.a - &l.b * l.c.transpose() / (1.0 + l.d);
+    let (ol, cl) = (eigenvalues(&l.a)?, eigenvalues(&closed)?);
+    let radius = ol
+        .iter()
+        .chain(cl.iter())
+        .map(|z| z.norm())
+        .fold(1.0f64, f64::max);
+    let sigma0 = 1e-9 * radius;
+    let right = |v: &[Complex<f64>]| v.iter().filter(|z| z.re > sigma0).count();
+
+    // Crossings on the imaginary axis.
+    let on_axis = |w: f64| response(l, Complex::new(0.0, w));
+    let pts = sweep(&on_axis, 1e-8 * radius, 1e4 * radius, false);
+    let log_gain = |w: f64| on_axis(w).norm().ln();
+    let sin_phase = |w: f64| {
+        let v = on_axis(w);
+        v.im / v.norm()
+    };
+    let mut gain_crossovers = Vec::new();
+    let mut phase_crossovers = Vec::new();
+    // L(0) is finite where no open-loop pole lies at the origin (within the
+    // contour's offset, the eigenvalues' accuracy).
+    let pole_at_origin = ol.iter().any(|z| z.norm() <= sigma0);
+    if let Some(v0) = (!pole_at_origin)
+        .then(|| l.eval_complex(Complex::new(0.0, 0.0)))
+        .flatten()
+    {
+        if v0.re < 0.0 && v0.im.abs() <= 1e-12 * v0.norm() {
+            phase_crossovers.push(PhaseCrossover {
+                w: 0.0,
+                gain_margin: -1.0 / v0.re,
+            });
+        }
+    }
+    for pair in pts.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let (ga, gb) = (a.v.norm().ln(), b.v.norm().ln());
+        if ga.is_finite() && gb.is_finite() && (ga > 0.0) != (gb > 0.0) {
+            let w = bisect(&log_gain, a.w, b.w);
+            let v = on_axis(w);
+            let pm = 180.0 + v.arg().to_degrees();
+            let pm = if pm > 180.0 { pm - 360.0 } else { pm };
+            gain_crossovers.push(GainCrossover { w, phase_margin_deg: pm });
+        }
+        let (sa, sb) = (a.v.im, b.v.im);
+        if sa.is_finite() && sb.is_finite() && sa != 0.0 && (sa > 0.0) != (sb > 0.0) {
+            let w = bisect(&sin_phase, a.w, b.w);
+            let v = on_axis(w);
+            // A crossing of the negative real axis, not a jump through a
+            // pole or zero, nor the positive real axis.
+            if v.re < 0.0 && v.im.abs() <= 1e-6 * v.norm() {
+                phase_crossovers.push(PhaseCrossover {
+                    w,
+                    gain_margin: -1.0 / v.re,
+                });
+            }
+        }
+    }
+
+    // Nyquist: the winding of 1 + L along Re s = sigma0, w from 0 to the top
+    // of the sweep, doubled by symmetry, plus the tail to 1 + D.
+    let one_plus = |w: f64| Complex::new(1.0, 0.0) + response(l, Complex::new(sigma0, w));
+    let line = sweep(&one_plus, 1e-3 * sigma0, 1e4 * radius, true);
+    let mut half: f64 = line.windows(2).map(|p| turn(p[0].v, p[1].v)).sum();
+    if let Some(last) = line.last() {
+        half += turn(last.v, Complex::new(1.0 + l.d, 0.0));
+    }
+    let turns = half / core::f64::consts::PI;
+    if (turns - turns.round()).abs() > 0.05 {
+        return Err(MarginError::Winding { turns });
+    }
+    Ok(Margins {
+        gain_crossovers,
+        phase_crossovers,
+        open_loop_unstable: right(&ol),
+        closed_loop_unstable: right(&cl),
+        nyquist_ccw: turns.round() as i64,
+        contour: sigma0,
+    })
+}
