@@ -36,10 +36,12 @@
 //!
 //! # How the derivatives are taken
 //! In its linear regime the loop is affine in `x` and `u`, so a central
-//! difference has no truncation error, only rounding. Each column is taken
-//! at two step sizes (`1e-6` and `5e-7` of `max(|x0_i|, 1)`), which must
-//! agree: a saturation, a rate limit or any other kink met within the step
-//! is [`LinearizeError::NotAffine`], never a wrong matrix. A held command
+//! difference has no truncation error, only rounding. Each column is a
+//! central difference of step `1e-6 max(|x0_i|, 1)` whose forward and
+//! backward halves must agree: a saturation, a rate limit or any other kink
+//! met within the step is [`LinearizeError::NotAffine`], never a wrong
+//! matrix. (A base state outside a boundary layer is linear too, with the
+//! layer's gain zero: keep `|sigma| < eps` at the base.) A held command
 //! (a singular input gain at `t`) is [`LinearizeError::Held`]: a loop that
 //! holds has no linear control law there.
 //!
@@ -59,9 +61,9 @@ pub enum LinearizeError {
     /// The derivative or the control is not affine about the base state
     /// (a saturation or limit is met within the difference step).
     #[error(
-        "the loop is not linear about the base state at t = {t:?} s: d{what}/d{wrt}[{index}] changes \
-         from {first:?} to {second:?} when the difference step is halved (a saturation or limit is \
-         active at, or within {step:?} of, the base state)"
+        "the loop is not linear about the base state at t = {t:?} s: d{what}/d{wrt}[{index}] is \
+         {forward:?} forward and {backward:?} backward (a saturation or limit is met within {step:?} \
+         of the base state)"
     )]
     NotAffine {
         /// The instant, s.
@@ -74,10 +76,10 @@ pub enum LinearizeError {
         index: usize,
         /// The difference step.
         step: f64,
-        /// The largest entry of the column at the first step.
-        first: f64,
-        /// The same entry at the half step.
-        second: f64,
+        /// The forward difference of the first entry that disagrees.
+        forward: f64,
+        /// Its backward difference.
+        backward: f64,
     },
     /// The controller formed no command at the instant (the loop held it).
     #[error("the controller formed no command at t = {t:?} s (singular input gain): no linear control law there")]
@@ -162,24 +164,23 @@ fn jacobian(
     let n = x0.len();
     let mut out = DMatrix::zeros(rows, n);
     let mut x = x0.to_vec();
-    let mut column = |i: usize, step: f64, x: &mut [f64]| {
-        x[i] = x0[i] + step;
-        let plus = g(x);
-        x[i] = x0[i] - step;
-        let minus = g(x);
-        x[i] = x0[i];
-        let mag = plus.amax().max(minus.amax());
-        ((plus - minus) / (2.0 * step), mag)
-    };
+    let g0 = g(&x);
     for i in 0..n {
         let step = REL * x0[i].abs().max(1.0);
-        let (c1, mag) = column(i, step, &mut x);
-        let (c2, _) = column(i, 0.5 * step, &mut x);
-        // Rounding of the two values differenced, over the step, with room;
-        // a kink changes a column by the gain of the saturated element.
-        let tol = 1e3 * f64::EPSILON * mag / step + 1e-6 * c1.amax();
+        x[i] = x0[i] + step;
+        let plus = g(&x);
+        x[i] = x0[i] - step;
+        let minus = g(&x);
+        x[i] = x0[i];
+        let forward = (&plus - &g0) / step;
+        let backward = (&g0 - &minus) / step;
+        // Rounding of the values differenced, over the step, with room; a
+        // kink within the step changes one side by the gain of the
+        // saturated element.
+        let mag = plus.amax().max(minus.amax()).max(g0.amax());
+        let tol = 1e3 * f64::EPSILON * mag / step + 1e-6 * forward.amax().max(backward.amax());
         for r in 0..rows {
-            let (v1, v2) = (c1[r], c2[r]);
+            let (v1, v2) = (forward[r], backward[r]);
             if !(v1.is_finite() && v2.is_finite()) || (v1 - v2).abs() > tol {
                 return Err(LinearizeError::NotAffine {
                     t,
@@ -187,12 +188,12 @@ fn jacobian(
                     wrt,
                     index: i,
                     step,
-                    first: v1,
-                    second: v2,
+                    forward: v1,
+                    backward: v2,
                 });
             }
         }
-        out.set_column(i, &c1);
+        out.set_column(i, &((plus - minus) / (2.0 * step)));
     }
     Ok(out)
 }

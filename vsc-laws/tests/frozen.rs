@@ -1,0 +1,138 @@
+//! Frozen-time linearisation of framework loops with known linear laws:
+//! the closed-loop matrix inside the boundary layer, the broken loop's sign,
+//! and the refusals (a kink within the step, a held command).
+
+use approx::assert_relative_eq;
+use nalgebra::{DMatrix, Matrix1, SVector};
+use vsc_core::controller::SmcController;
+use vsc_core::feedback::FeedbackLoop;
+use vsc_core::frozen::{linearize, FrozenTime, LinearizeError};
+use vsc_core::manifold::Regulation;
+use vsc_core::plant::{RegularForm, RegularModel, RegularPlant};
+use vsc_core::sim::{simulate, ClosedLoop, Flow, Rk4, Span};
+use vsc_laws::csm::RegularManifold;
+use vsc_laws::reaching::Saturation;
+use vsc_plants::actuator::FirstOrderActuator;
+use vsc_plants::catalog::DoubleIntegrator;
+
+const LAMBDA: f64 = 2.0;
+const LAW: Saturation = Saturation { rho: 0.5, eps: 0.01 };
+
+fn csm() -> SmcController<DoubleIntegrator, vsc_core::controller::Split, RegularManifold<Regulation, 1, 1>, Saturation, 1, 1> {
+    SmcController::new(
+        DoubleIntegrator::default(),
+        RegularManifold::new(Matrix1::new(LAMBDA), Regulation),
+        LAW,
+    )
+}
+
+fn assert_matrix(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) {
+    assert_eq!(a.shape(), b.shape());
+    for (x, y) in a.iter().zip(b.iter()) {
+        assert!((x - y).abs() <= tol * (1.0 + y.abs()), "{a} vs {b}");
+    }
+}
+
+#[test]
+fn a_csm_on_a_double_integrator_has_the_hand_derived_frozen_loop() {
+    // u = -lambda x2 - (rho/eps) sigma, sigma = lambda x1 + x2, inside the layer.
+    let sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), csm());
+    let k = LAW.rho / LAW.eps;
+    let x0 = SVector::<f64, 2>::new(0.3, -0.6 + 1e-4);
+    let f = linearize(&sys, 1.0, 1e-3, &x0).unwrap();
+    assert_matrix(&f.a, &DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]), 1e-9);
+    assert_matrix(&f.b, &DMatrix::from_row_slice(2, 1, &[0.0, 1.0]), 1e-9);
+    assert_matrix(&f.k, &DMatrix::from_row_slice(1, 2, &[-k * LAMBDA, -(LAMBDA + k)]), 1e-9);
+    // Poles -lambda (the sliding mode) and -rho/eps (the layer).
+    let cl = f.closed();
+    assert_relative_eq!(cl.trace(), -(LAMBDA + k), max_relative = 1e-9);
+    assert_relative_eq!(cl.determinant(), LAMBDA * k, max_relative = 1e-9);
+    // The broken loop has the negative-feedback sign: A - B C = A + B K.
+    let l = f.broken(0).unwrap();
+    assert_matrix(&(&l.a - &l.b * l.c.transpose()), &cl, 1e-12);
+    assert!(f.broken(1).is_none());
+}
+
+#[test]
+fn an_actuator_adds_its_lag_and_the_controller_reads_through_it() {
+    let tau = 0.05;
+    let sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), csm())
+        .with_actuator(FirstOrderActuator::new(tau, f64::INFINITY).unwrap());
+    let k = LAW.rho / LAW.eps;
+    let x0 = SVector::<f64, 3>::new(0.1, -0.2, 0.05);
+    let f = linearize(&sys, 0.0, 1e-3, &x0).unwrap();
+    let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0 / tau]);
+    assert_matrix(&f.a, &a, 1e-9);
+    assert_matrix(&f.b, &DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0 / tau]), 1e-9);
+    assert_matrix(&f.k, &DMatrix::from_row_slice(1, 3, &[-k * LAMBDA, -(LAMBDA + k), 0.0]), 1e-9);
+}
+
+#[test]
+fn the_frozen_matrix_predicts_the_loop_inside_the_boundary_layer() {
+    let tau = 0.05;
+    let sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), csm())
+        .with_actuator(FirstOrderActuator::new(tau, f64::INFINITY).unwrap());
+    let x0 = SVector::<f64, 3>::new(0.1, -0.2, 0.0);
+    let f = linearize(&sys, 0.0, 1e-3, &x0).unwrap();
+    let cl = f.closed();
+    // The difference of two flights is the linear response (the loop is
+    // affine in its layer); the flights use a fine step so that the hold
+    // adds little.
+    let dx = SVector::<f64, 3>::new(1e-5, -1e-5, 2e-5);
+    let h = 1e-5;
+    let span = Span::new(0.0, 0.2, h).unwrap();
+    let fly = |x: SVector<f64, 3>| {
+        let mut s = FrozenTime { inner: sys.clone(), t: 0.0 };
+        simulate(&mut s, &Rk4, x, &span, |_| Flow::Continue).x
+    };
+    let diff = fly(x0 + dx) - fly(x0);
+    let lin = (cl * 0.2).exp() * nalgebra::DVector::from_column_slice(dx.as_slice());
+    for i in 0..3 {
+        assert!((diff[i] - lin[i]).abs() <= 2e-3 * dx.amax(), "{diff} vs {lin}");
+    }
+}
+
+#[test]
+fn a_kink_within_the_step_is_refused_not_linearised() {
+    let sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), csm());
+    // sigma = lambda x1 + x2 exactly on the edge of the layer.
+    let x0 = SVector::<f64, 2>::new(0.0, LAW.eps);
+    match linearize(&sys, 0.0, 1e-3, &x0) {
+        Err(LinearizeError::NotAffine { what: "k", wrt: "x", .. }) => {}
+        other => panic!("{other:?}"),
+    }
+    let msg = linearize(&sys, 0.0, 1e-3, &x0).unwrap_err().to_string();
+    assert!(msg.contains("not linear") && msg.contains("t = 0.0 s"), "{msg}");
+    let bad = SVector::<f64, 2>::new(f64::NAN, 0.0);
+    assert!(matches!(
+        linearize(&sys, 0.0, 1e-3, &bad),
+        Err(LinearizeError::NotFinite { what: "state", .. })
+    ));
+}
+
+/// `x1' = x2`, `x2' = g(t) u` with `g(0) = 0`: no control law at t = 0.
+#[derive(Clone, Copy, Debug)]
+struct Vanishing;
+
+impl RegularForm<1, 1> for Vanishing {
+    fn model(&self, t: f64) -> RegularModel<1, 1> {
+        let mut m = RegularModel::zeros();
+        m.a12 = Matrix1::new(1.0);
+        m.b2 = Matrix1::new(t);
+        m
+    }
+}
+
+#[test]
+fn a_held_command_is_refused() {
+    let c = SmcController::new(Vanishing, RegularManifold::new(Matrix1::new(LAMBDA), Regulation), LAW);
+    let sys = FeedbackLoop::new(RegularPlant::new(Vanishing), c);
+    let x0 = SVector::<f64, 2>::new(0.0, 0.0);
+    assert!(matches!(linearize(&sys, 0.0, 1e-3, &x0), Err(LinearizeError::Held { .. })));
+    let f = linearize(&sys, 2.0, 1e-3, &x0).unwrap();
+    assert_relative_eq!(f.b[(1, 0)], 2.0, max_relative = 1e-9);
+    // G = 2: the control halves, the loop is the same.
+    assert_relative_eq!(f.k[(0, 1)], -(LAMBDA + LAW.rho / LAW.eps) / 2.0, max_relative = 1e-9);
+    // The linearisation left the loop as it was.
+    assert_eq!(ClosedLoop::held_steps(&sys), 0);
+}
