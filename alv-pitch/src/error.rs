@@ -60,6 +60,24 @@ pub enum InputError {
         #[source]
         source: vsc_core::design::DesignError,
     },
+    /// The loop has no linear model at an instant (frozen-time analysis).
+    #[error("{context}")]
+    Linearize {
+        /// The instant and law.
+        context: String,
+        /// The cause.
+        #[source]
+        source: vsc_core::frozen::LinearizeError,
+    },
+    /// The margins of a frozen loop cannot be computed.
+    #[error("{context}")]
+    Margins {
+        /// The instant and law.
+        context: String,
+        /// The cause.
+        #[source]
+        source: vsc_core::margins::MarginError,
+    },
     /// An input file the user named cannot be read: it is missing, or not
     /// readable by this user.
     #[error("cannot read the {what} {}", path.display())]

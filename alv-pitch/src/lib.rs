@@ -8,12 +8,14 @@
 //! ([`autopilot`]), the framework's closed loop flown against a truth plant
 //! with servo and gyro, and its metrics ([`study`]), the comparison cases of
 //! the reproduction ([`cases`]), one on-line design inspected ([`design`]),
-//! Monte Carlo campaigns ([`campaign`], [`dispersion`]) and the outputs of
+//! Monte Carlo campaigns ([`campaign`], [`dispersion`]), the frozen-time
+//! margins and poles along the flight ([`analysis`]) and the outputs of
 //! the command-line tool ([`output`], [`plot`]).
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod analysis;
 pub mod autopilot;
 pub mod campaign;
 pub mod cases;

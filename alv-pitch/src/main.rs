@@ -60,6 +60,38 @@ enum Cmd {
         #[arg(long, allow_hyphen_values = true)]
         wn: Option<f64>,
     },
+    /// Frozen-time margins and closed-loop poles along the flight, the loop
+    /// broken at the servo command (docs/analysis.md lists the columns).
+    ///
+    /// At each instant the plant, servo (without its rate limit), gyro,
+    /// compensator and the law's boundary-layer gain are frozen and
+    /// linearised on the reference. Instants with no linear loop are
+    /// skipped with a note on standard error.
+    ///
+    /// Example: alv-pitch analyze --law dsm --every 1 --out m.csv --loop-at 40 --loop-out l.json
+    Analyze {
+        /// The autopilot.
+        #[arg(long, value_enum)]
+        law: LawArg,
+        /// One instant, s.
+        #[arg(long, allow_hyphen_values = true, conflicts_with = "every")]
+        at: Option<f64>,
+        /// Spacing of the instants 0, DT, 2 DT, ... up to the horizon, s (1
+        /// when neither --at nor --every is given).
+        #[arg(long, allow_hyphen_values = true)]
+        every: Option<f64>,
+        /// Margins and poles CSV (`-` or absent: standard output; not
+        /// written when only --loop-at/--loop-out are given).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The instant of the exported broken loop, s.
+        #[arg(long, allow_hyphen_values = true, requires = "loop_out")]
+        loop_at: Option<f64>,
+        /// The broken loop at --loop-at as JSON {t, law, states, a, b, c, d,
+        /// margins, closed_loop_poles}, row-major (`-`: standard output).
+        #[arg(long, requires = "loop_at")]
+        loop_out: Option<PathBuf>,
+    },
     /// Simulate one autopilot over the flight.
     Simulate {
         /// The autopilot.
@@ -342,6 +374,136 @@ fn no_scenario(cli: &Cli, why: &str) -> Result<(), Error> {
     Ok(())
 }
 
+/// `analyze`: margins and poles at the instants asked, and the broken loop
+/// at one instant.
+fn analyze(
+    scenario: &Option<PathBuf>,
+    law: Law,
+    at: Option<f64>,
+    every: Option<f64>,
+    out: Option<PathBuf>,
+    loop_at: Option<f64>,
+    loop_out: Option<PathBuf>,
+) -> Result<(), Error> {
+    use alv_pitch::analysis;
+    let table = out.is_some() || at.is_some() || every.is_some() || loop_out.is_none();
+    let csv_to = table.then(|| out.as_deref().map_or(Destination::Stdout, Destination::of));
+    let json_to = loop_out.as_deref().map(Destination::of);
+    if let (Some(Destination::File(a)), Some(Destination::File(b))) = (&csv_to, &json_to) {
+        if absolute(a) == absolute(b) {
+            return Err(InputError::option(
+                "--loop-out",
+                "names the same file as --out; give two different files",
+            )
+            .into());
+        }
+    }
+    if matches!(
+        (&csv_to, &json_to),
+        (Some(Destination::Stdout), Some(Destination::Stdout))
+    ) {
+        return Err(InputError::option(
+            "--loop-out",
+            "and the CSV would both go to standard output; give --out FILE",
+        )
+        .into());
+    }
+    if let Some(dt) = every {
+        finite_arg("--every", dt, dt > 0.0, "a spacing > 0 s")?;
+    }
+    for (d, option) in csv_to
+        .iter()
+        .zip(["--out"])
+        .chain(json_to.iter().zip(["--loop-out"]))
+    {
+        if let Destination::File(p) = d {
+            not_the_scenario(scenario, option, p)?;
+        }
+        d.check()?;
+    }
+    let study = Study::new(load(scenario)?)?;
+    let horizon = study.nominal.horizon();
+    let times = match (at, every) {
+        (Some(t), _) => {
+            finite_arg(
+                "--at",
+                t,
+                (0.0..=horizon).contains(&t),
+                "a time in [0, horizon] s",
+            )?;
+            vec![t]
+        }
+        (None, dt) => {
+            let dt = dt.unwrap_or(1.0);
+            if horizon / dt + 1.0 > analysis::MAX_INSTANTS as f64 {
+                return Err(InputError::field(
+                    "--every",
+                    dt,
+                    &format!(
+                        "at least {:?} s for at most 100000 instants",
+                        horizon / (analysis::MAX_INSTANTS - 1) as f64
+                    ),
+                )
+                .into());
+            }
+            analysis::instants(&study, 0.0, dt)
+        }
+    };
+    if let Some(t) = loop_at {
+        finite_arg(
+            "--loop-at",
+            t,
+            (0.0..=horizon).contains(&t),
+            "a time in [0, horizon] s",
+        )?;
+    }
+    let start = Instant::now();
+    if let Some(to) = &csv_to {
+        let a = analysis::analyse(&study, law, &times)?;
+        for (t, e) in &a.skipped {
+            eprintln!("alv-pitch: t = {t:?} s skipped: {}", chain(e));
+        }
+        if a.rows.is_empty() {
+            // Nothing to write: the (first) reason is the error.
+            return Err(a
+                .skipped
+                .into_iter()
+                .next()
+                .expect("at least one instant")
+                .1
+                .into());
+        }
+        to.write(analysis::csv(&a.rows).as_bytes())?;
+        if let Destination::File(p) = to {
+            eprintln!(
+                "alv-pitch: wrote {} instants of the {} loop to {} in {} ms",
+                a.rows.len(),
+                law.name(),
+                p.display(),
+                ms(start.elapsed())
+            );
+        }
+    }
+    if let (Some(t), Some(to)) = (loop_at, &json_to) {
+        let mut a = analysis::analyse(&study, law, &[t])?;
+        let f = match a.rows.pop() {
+            Some(f) => f,
+            None => return Err(a.skipped.remove(0).1.into()),
+        };
+        let text = serde_json::to_string_pretty(&analysis::loop_json(&f))
+            .map_err(|e| Error::Internal(format!("loop JSON: {e}")))?;
+        to.write(format!("{text}\n").as_bytes())?;
+        if let Destination::File(p) = to {
+            eprintln!(
+                "alv-pitch: wrote the {} loop at t = {t:?} s to {}",
+                law.name(),
+                p.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match &cli.command {
         Cmd::Merge { .. } => no_scenario(&cli, "merge uses the scenario the shards were run with")?,
@@ -447,6 +609,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             )?;
             write_or_print(&out, &coefficients_csv(&study.nominal, dt))
         }
+        Cmd::Analyze {
+            law,
+            at,
+            every,
+            out,
+            loop_at,
+            loop_out,
+        } => analyze(&cli.scenario, law.into(), at, every, out, loop_at, loop_out),
         Cmd::Design { at, wn } => {
             let mut sc = load(&cli.scenario)?;
             if let Some(wn) = wn {

@@ -45,9 +45,12 @@
 //! (a singular input gain at `t`) is [`LinearizeError::Held`]: a loop that
 //! holds has no linear control law there.
 //!
-//! Controller memory is left untouched: every control evaluation runs on a
-//! clone of the loop, so a reaching law with states (super-twisting, say)
-//! is linearised with its states frozen at their values in `sys`.
+//! The loop `sys` is left untouched. The linearisation runs on a clone that
+//! has formed its command at `t`, so that its memory is the one of `t` (an
+//! on-line design redesigned at `t` enters both the control and the
+//! compensator's dynamics); every further control evaluation runs on a
+//! clone of that one. A reaching law with states (super-twisting, say) is
+//! linearised with its states frozen.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -82,7 +85,9 @@ pub enum LinearizeError {
         backward: f64,
     },
     /// The controller formed no command at the instant (the loop held it).
-    #[error("the controller formed no command at t = {t:?} s (singular input gain): no linear control law there")]
+    #[error(
+        "the controller formed no command at t = {t:?} s (singular input gain): no linear control law there"
+    )]
     Held {
         /// The instant, s.
         t: f64,
@@ -150,19 +155,25 @@ impl FrozenLoop {
     }
 }
 
-/// Differences of `g` about `x0` along each coordinate, at steps
-/// `rel * max(|x0_i|, 1)` and half of it, checked to agree.
+/// Central differences of `g` about `x0` along each coordinate, at steps
+/// `1e-6 max(|x0_i|, 1)`, whose forward and backward halves must agree to
+/// rounding. `scale` bounds the magnitude of the terms that make up each
+/// entry of `g` besides `J x0` (the offsets the result may cancel), so that
+/// rounding is judged by the terms and not by a cancelled result.
 fn jacobian(
     t: f64,
     what: &'static str,
     wrt: &'static str,
     x0: &[f64],
-    rows: usize,
+    scale: &DVector<f64>,
     mut g: impl FnMut(&[f64]) -> DVector<f64>,
 ) -> Result<DMatrix<f64>, LinearizeError> {
     const REL: f64 = 1e-6;
     let n = x0.len();
+    let rows = scale.len();
     let mut out = DMatrix::zeros(rows, n);
+    let mut gap = DMatrix::zeros(rows, n);
+    let mut steps = alloc::vec![0.0; n];
     let mut x = x0.to_vec();
     let g0 = g(&x);
     for i in 0..n {
@@ -172,28 +183,30 @@ fn jacobian(
         x[i] = x0[i] - step;
         let minus = g(&x);
         x[i] = x0[i];
-        let forward = (&plus - &g0) / step;
-        let backward = (&g0 - &minus) / step;
-        // Rounding of the values differenced, over the step, with room; a
-        // kink within the step changes one side by the gain of the
-        // saturated element.
-        let mag = plus.amax().max(minus.amax()).max(g0.amax());
-        let tol = 1e3 * f64::EPSILON * mag / step + 1e-6 * forward.amax().max(backward.amax());
-        for r in 0..rows {
-            let (v1, v2) = (forward[r], backward[r]);
-            if !(v1.is_finite() && v2.is_finite()) || (v1 - v2).abs() > tol {
+        // Forward minus backward difference: zero for an affine map, up to
+        // rounding; a kink within the step makes it the kink's gain jump.
+        gap.set_column(i, &((&plus - &g0 * 2.0 + &minus) / step));
+        out.set_column(i, &((plus - minus) / (2.0 * step)));
+        steps[i] = step;
+    }
+    for r in 0..rows {
+        let terms = scale[r] + g0[r].abs() + (0..n).map(|k| (out[(r, k)] * x0[k]).abs()).sum::<f64>();
+        for i in 0..n {
+            let v = out[(r, i)];
+            let tol = 1e3 * f64::EPSILON * terms / steps[i] + 1e-6 * v.abs();
+            if !(v.is_finite() && gap[(r, i)].abs() <= tol) {
+                let half = 0.5 * gap[(r, i)];
                 return Err(LinearizeError::NotAffine {
                     t,
                     what,
                     wrt,
                     index: i,
-                    step,
-                    forward: v1,
-                    backward: v2,
+                    step: steps[i],
+                    forward: v + half,
+                    backward: v - half,
                 });
             }
         }
-        out.set_column(i, &((plus - minus) / (2.0 * step)));
     }
     Ok(out)
 }
@@ -212,16 +225,21 @@ where
 {
     let s = sys.sample(t);
     let p = sys.preview(t);
-    let held0 = sys.held_steps();
-    let mut held = false;
+    // The loop after forming its command at t: its memory (an on-line
+    // design, say) is the one of t, for the derivative as for the control.
+    let mut base = sys.clone();
+    let held0 = base.held_steps();
+    let u0 = base.control(t, &s, &p, x0, h);
+    let mut held = base.held_steps() != held0;
+    let base = base;
+    let held1 = base.held_steps();
     let mut control = |x: &L::State| -> L::Control {
-        let mut c = sys.clone();
+        let mut c = base.clone();
         let u = c.control(t, &s, &p, x, h);
-        held |= c.held_steps() != held0;
+        held |= c.held_steps() != held1;
         u
     };
-    let u0 = control(x0);
-    let f0 = sys.derivative(&s, x0, &u0);
+    let f0 = base.derivative(&s, x0, &u0);
     let x0s = StateVector::as_slice(x0);
     let (n, m) = (x0s.len(), StateVector::as_slice(&u0).len());
     let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
@@ -235,13 +253,24 @@ where
         }
     }
     let vec = |v: &[f64]| DVector::from_column_slice(v);
-    let a = jacobian(t, "f", "x", x0s, n, |x| {
-        vec(StateVector::as_slice(&sys.derivative(&s, &L::State::from_slice(x), &u0)))
+    let zeros = |r: usize| DVector::zeros(r);
+    let a = jacobian(t, "f", "x", x0s, &zeros(n), |x| {
+        vec(StateVector::as_slice(&base.derivative(
+            &s,
+            &L::State::from_slice(x),
+            &u0,
+        )))
     })?;
-    let b = jacobian(t, "f", "u", StateVector::as_slice(&u0), n, |u| {
-        vec(StateVector::as_slice(&sys.derivative(&s, x0, &L::Control::from_slice(u))))
+    // The state's terms in f, beside those of the command.
+    let state_terms = DVector::from_fn(n, |r, _| (0..n).map(|k| (a[(r, k)] * x0s[k]).abs()).sum());
+    let b = jacobian(t, "f", "u", StateVector::as_slice(&u0), &state_terms, |u| {
+        vec(StateVector::as_slice(&base.derivative(
+            &s,
+            x0,
+            &L::Control::from_slice(u),
+        )))
     })?;
-    let k = jacobian(t, "k", "x", x0s, m, |x| {
+    let k = jacobian(t, "k", "x", x0s, &zeros(m), |x| {
         vec(StateVector::as_slice(&control(&L::State::from_slice(x))))
     })?;
     if held {

@@ -41,7 +41,7 @@ use alloc::vec::Vec;
 use nalgebra::{Complex, DMatrix};
 
 use crate::analysis::eigenvalues;
-use crate::poly::StateSpace;
+use crate::poly::{Polynomial, StateSpace, TransferFunction};
 use crate::CoreError;
 
 /// A gain crossover `|L(jw)| = 1`.
@@ -209,11 +209,18 @@ fn sweep(f: &impl Fn(f64) -> Complex<f64>, w0: f64, w1: f64, start_at_zero: bool
         if !(ma.is_finite() && mb.is_finite()) {
             return false;
         }
-        let ratio = if ma.min(mb) > 0.0 { ma.max(mb) / ma.min(mb) } else { f64::INFINITY };
+        let ratio = if ma.min(mb) > 0.0 {
+            ma.max(mb) / ma.min(mb)
+        } else {
+            f64::INFINITY
+        };
         turn(a.v, b.v).abs() < 15f64.to_radians() && ratio < 1.3
     };
     let mut out = Vec::with_capacity(grid.len() * 2);
-    let first = Point { w: grid[0], v: f(grid[0]) };
+    let first = Point {
+        w: grid[0],
+        v: f(grid[0]),
+    };
     out.push(first);
     for &w in &grid[1..] {
         // Depth-first refinement of (last, w).
@@ -247,8 +254,11 @@ fn bisect(g: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
             b = m;
         }
     }
-    let m = if a > 0.0 { (a * b).sqrt() } else { 0.5 * (a + b) };
-    m
+    if a > 0.0 {
+        (a * b).sqrt()
+    } else {
+        0.5 * (a + b)
+    }
 }
 
 /// The margins of the loop `l` (see the module docs).
@@ -266,7 +276,11 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
             c: l.c.len(),
         });
     }
-    let finite = l.a.iter().chain(l.b.iter()).chain(l.c.iter()).all(|v| v.is_finite());
+    let finite =
+        l.a.iter()
+            .chain(l.b.iter())
+            .chain(l.c.iter())
+            .all(|v| v.is_finite());
     if !finite || !l.d.is_finite() {
         return Err(MarginError::NotFinite);
     }
@@ -315,7 +329,10 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
             let v = on_axis(w);
             let pm = 180.0 + v.arg().to_degrees();
             let pm = if pm > 180.0 { pm - 360.0 } else { pm };
-            gain_crossovers.push(GainCrossover { w, phase_margin_deg: pm });
+            gain_crossovers.push(GainCrossover {
+                w,
+                phase_margin_deg: pm,
+            });
         }
         let (sa, sb) = (a.v.im, b.v.im);
         if sa.is_finite() && sb.is_finite() && sa != 0.0 && (sa > 0.0) != (sb > 0.0) {
@@ -352,4 +369,80 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
         nyquist_ccw: turns.round() as i64,
         contour: sigma0,
     })
+}
+
+/// The characteristic polynomial `det(sI - m)` from the eigenvalues of `m`.
+fn characteristic(m: &DMatrix<f64>) -> Result<Polynomial, CoreError> {
+    Ok(Polynomial::from_roots(&eigenvalues(m)?))
+}
+
+/// The transfer function `N/D` of the SISO loop `l`: `D = det(sI - A)` and
+/// `N = (1 + D_l) det(sI - A_cl) - det(sI - A)`, with `A_cl` the closed
+/// loop (so that `1 + L = (1 + D_l) det(sI - A_cl) / det(sI - A)`), both
+/// from eigenvalues. An independent path to `L(s)` for cross-checks; the
+/// state-space evaluation of [`margins`] is the better conditioned one.
+///
+/// # Errors
+/// As [`margins`].
+pub fn transfer_function(l: &StateSpace) -> Result<TransferFunction, MarginError> {
+    if 1.0 + l.d == 0.0 {
+        return Err(MarginError::AlgebraicLoop);
+    }
+    let closed: DMatrix<f64> = &l.a - &l.b * l.c.transpose() / (1.0 + l.d);
+    let den = characteristic(&l.a)?;
+    let num = &characteristic(&closed)?.scale(1.0 + l.d) - &den;
+    Ok(TransferFunction::new(num, den)?)
+}
+
+/// `p(jw) = R(w) + j I(w)` as two real polynomials in `w`.
+fn on_axis(p: &Polynomial) -> (Polynomial, Polynomial) {
+    let n = p.coeffs().len();
+    let (mut re, mut im) = (alloc::vec![0.0; n], alloc::vec![0.0; n]);
+    for (k, &c) in p.coeffs().iter().enumerate() {
+        let sign = if (k / 2) % 2 == 0 { 1.0 } else { -1.0 };
+        if k % 2 == 0 {
+            re[k] = sign * c;
+        } else {
+            im[k] = sign * c;
+        }
+    }
+    (Polynomial::new(re), Polynomial::new(im))
+}
+
+/// The gain and phase crossover frequencies of `N/D` by python-control's
+/// method: the positive real roots of `|N(jw)|^2 - |D(jw)|^2` and of
+/// `Im(N(jw) conj D(jw))` (the latter where `Re L < 0`), with `s` scaled by
+/// `w_scale` (rad/s) to balance the coefficients. An independent check of
+/// [`margins`]; its accuracy falls with the spread of the coefficients.
+///
+/// # Errors
+/// [`CoreError`] if a root finder fails.
+pub fn polynomial_crossings(tf: &TransferFunction, w_scale: f64) -> Result<(Vec<f64>, Vec<f64>), CoreError> {
+    let (n, d) = (tf.num.scale_variable(w_scale), tf.den.scale_variable(w_scale));
+    // One factor for both keeps N/D.
+    let lead = d
+        .coeffs()
+        .iter()
+        .chain(n.coeffs())
+        .fold(0.0f64, |m, c| m.max(c.abs()));
+    let (n, d) = (n.scale(1.0 / lead), d.scale(1.0 / lead));
+    let (rn, inn) = on_axis(&n);
+    let (rd, id) = on_axis(&d);
+    let gain = &(&(&rn * &rn) + &(&inn * &inn)) - &(&(&rd * &rd) + &(&id * &id));
+    let phase = &(&inn * &rd) - &(&rn * &id);
+    let positive = |p: &Polynomial| -> Result<Vec<f64>, CoreError> {
+        let mut v: Vec<f64> = crate::analysis::roots(p)?
+            .into_iter()
+            .filter(|z| z.im.abs() <= 1e-7 * z.norm().max(1e-300) && z.re > 0.0)
+            .map(|z| z.re * w_scale)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        Ok(v)
+    };
+    let wg = positive(&gain)?;
+    let wp = positive(&phase)?
+        .into_iter()
+        .filter(|&w| tf.eval_complex(Complex::new(0.0, w)).re < 0.0)
+        .collect();
+    Ok((wg, wp))
 }

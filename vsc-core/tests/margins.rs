@@ -5,7 +5,7 @@ use approx::assert_relative_eq;
 use nalgebra::{Complex, DMatrix, DVector};
 use proptest::prelude::*;
 use vsc_core::analysis::{eigenvalues, roots};
-use vsc_core::margins::{margins, Margins};
+use vsc_core::margins::{margins, polynomial_crossings, transfer_function, Margins};
 use vsc_core::poly::{Polynomial, StateSpace, TransferFunction};
 
 fn ss(num: &[f64], den: &[f64]) -> StateSpace {
@@ -31,41 +31,15 @@ fn positive_real_roots(p: &Polynomial) -> Vec<f64> {
     v
 }
 
-/// `p(jw) = R(w) + j I(w)` as two real polynomials in `w`.
-fn on_axis(p: &Polynomial) -> (Polynomial, Polynomial) {
-    let n = p.coeffs().len();
-    let mut re = vec![0.0; n];
-    let mut im = vec![0.0; n];
-    for (k, &c) in p.coeffs().iter().enumerate() {
-        let sign = if (k / 2) % 2 == 0 { 1.0 } else { -1.0 };
-        if k % 2 == 0 {
-            re[k] = sign * c;
-        } else {
-            im[k] = sign * c;
-        }
-    }
-    (Polynomial::new(re), Polynomial::new(im))
-}
-
-/// The crossings from the polynomials `|N|^2 - |D|^2` and `Im(N conj D)`
-/// (python-control's method), independent of the frequency sweep.
-fn polynomial_crossings(tf: &TransferFunction) -> (Vec<f64>, Vec<f64>) {
-    let (rn, inn) = on_axis(&tf.num);
-    let (rd, id) = on_axis(&tf.den);
-    let gain = &(&(&rn * &rn) + &(&inn * &inn)) - &(&(&rd * &rd) + &(&id * &id));
-    let phase = &(&inn * &rd) - &(&rn * &id);
-    let wg = positive_real_roots(&gain);
-    let wp: Vec<f64> = positive_real_roots(&phase)
-        .into_iter()
-        .filter(|&w| tf.eval_complex(Complex::new(0.0, w)).re < 0.0)
-        .collect();
-    (wg, wp)
-}
-
 fn check_against_polynomials(tf: &TransferFunction, m: &Margins) {
-    let (wg, wp) = polynomial_crossings(tf);
+    let (wg, wp) = polynomial_crossings(tf, 1.0).unwrap();
     let gc: Vec<f64> = m.gain_crossovers.iter().map(|g| g.w).collect();
-    let pc: Vec<f64> = m.phase_crossovers.iter().filter(|p| p.w > 0.0).map(|p| p.w).collect();
+    let pc: Vec<f64> = m
+        .phase_crossovers
+        .iter()
+        .filter(|p| p.w > 0.0)
+        .map(|p| p.w)
+        .collect();
     assert_eq!(gc.len(), wg.len(), "gain crossovers {gc:?} vs {wg:?}");
     assert_eq!(pc.len(), wp.len(), "phase crossovers {pc:?} vs {wp:?}");
     for (a, b) in gc.iter().zip(&wg).chain(pc.iter().zip(&wp)) {
@@ -126,7 +100,11 @@ fn a_first_order_lag_has_infinite_gain_margin() {
             let w = (k * k - 1.0).sqrt();
             let g = m.phase_margin().unwrap();
             assert_relative_eq!(g.w, w, max_relative = 1e-10);
-            assert_relative_eq!(g.phase_margin_deg, 180.0 - w.atan().to_degrees(), max_relative = 1e-10);
+            assert_relative_eq!(
+                g.phase_margin_deg,
+                180.0 - w.atan().to_degrees(),
+                max_relative = 1e-10
+            );
         } else {
             assert!(m.gain_crossovers.is_empty());
         }
@@ -150,10 +128,17 @@ fn an_open_loop_unstable_loop_has_a_gain_reduction_margin() {
         assert_relative_eq!(hi.gain_margin, 540.0 / k, max_relative = 1e-10);
         assert_relative_eq!(hi.w, 35f64.sqrt(), max_relative = 1e-10);
         assert_eq!(m.open_loop_unstable, 1);
-        assert_eq!(m.nyquist_ccw, 1, "one counter-clockwise encirclement stabilises P = 1");
+        assert_eq!(
+            m.nyquist_ccw, 1,
+            "one counter-clockwise encirclement stabilises P = 1"
+        );
         assert_eq!(m.closed_loop_unstable, 0);
         assert!(m.is_stable());
-        let tf = TransferFunction::new(Polynomial::from_descending(&[k]), Polynomial::from_descending(&den)).unwrap();
+        let tf = TransferFunction::new(
+            Polynomial::from_descending(&[k]),
+            Polynomial::from_descending(&den),
+        )
+        .unwrap();
         check_against_polynomials(&tf, &m);
     }
     // Below K = 50 the loop gain is too low: one pole stays right.
@@ -174,7 +159,11 @@ fn a_higher_order_loop_agrees_with_the_polynomial_crossings() {
         let m = margins(&tf.controllable_canonical().unwrap()).unwrap();
         most = most.max(m.gain_crossovers.len() + m.phase_crossovers.len());
         check_against_polynomials(&tf, &m);
-        assert_eq!(m.closed_loop_unstable as i64, m.nyquist_closed_loop_unstable(), "{m:?}");
+        assert_eq!(
+            m.closed_loop_unstable as i64,
+            m.nyquist_closed_loop_unstable(),
+            "{m:?}"
+        );
     }
     assert!(most >= 2, "{most}");
     // A lightly damped resonance above the first crossover, peaking above
@@ -182,7 +171,11 @@ fn a_higher_order_loop_agrees_with_the_polynomial_crossings() {
     let den = &Polynomial::from_real_roots(&[0.0, -1.0]) * &Polynomial::from_descending(&[1.0, 0.4, 100.0]);
     let tf = TransferFunction::new(Polynomial::constant(800.0), den).unwrap();
     let m = margins(&tf.controllable_canonical().unwrap()).unwrap();
-    assert_eq!((m.gain_crossovers.len(), m.phase_crossovers.len()), (3, 1), "{m:?}");
+    assert_eq!(
+        (m.gain_crossovers.len(), m.phase_crossovers.len()),
+        (3, 1),
+        "{m:?}"
+    );
     check_against_polynomials(&tf, &m);
     assert_eq!(m.closed_loop_unstable as i64, m.nyquist_closed_loop_unstable());
 }
@@ -192,7 +185,13 @@ fn margins_do_not_depend_on_the_realisation() {
     let l = ss(&[2.0, 3.0], &[1.0, 4.0, 6.0, 4.0, 0.0]);
     let n = l.a.nrows();
     // A fixed, well-conditioned similarity transform.
-    let t = DMatrix::from_fn(n, n, |i, j| if i == j { 2.0 } else { 0.3 * ((i + 2 * j) as f64).sin() });
+    let t = DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            2.0
+        } else {
+            0.3 * ((i + 2 * j) as f64).sin()
+        }
+    });
     let ti = t.clone().try_inverse().unwrap();
     let l2 = StateSpace {
         a: &ti * &l.a * &t,
@@ -201,20 +200,34 @@ fn margins_do_not_depend_on_the_realisation() {
         d: 0.0,
     };
     let (m1, m2) = (margins(&l).unwrap(), margins(&l2).unwrap());
-    assert_eq!(m1.gain_crossovers.len(), m2.gain_crossovers.len(), "{m1:?}\n{m2:?}");
+    assert_eq!(
+        m1.gain_crossovers.len(),
+        m2.gain_crossovers.len(),
+        "{m1:?}\n{m2:?}"
+    );
     for (a, b) in m1.gain_crossovers.iter().zip(&m2.gain_crossovers) {
         assert_relative_eq!(a.w, b.w, max_relative = 1e-9);
         assert_relative_eq!(a.phase_margin_deg, b.phase_margin_deg, max_relative = 1e-8);
     }
-    assert_eq!(m1.phase_crossovers.len(), m2.phase_crossovers.len(), "{m1:?}\n{m2:?}");
-    assert_eq!((m1.nyquist_ccw, m1.closed_loop_unstable), (m2.nyquist_ccw, m2.closed_loop_unstable));
+    assert_eq!(
+        m1.phase_crossovers.len(),
+        m2.phase_crossovers.len(),
+        "{m1:?}\n{m2:?}"
+    );
+    assert_eq!(
+        (m1.nyquist_ccw, m1.closed_loop_unstable),
+        (m2.nyquist_ccw, m2.closed_loop_unstable)
+    );
 }
 
 #[test]
 fn bad_loops_are_errors() {
     let mut l = ss(&[1.0], &[1.0, 1.0]);
     l.d = -1.0;
-    assert!(matches!(margins(&l), Err(vsc_core::margins::MarginError::AlgebraicLoop)));
+    assert!(matches!(
+        margins(&l),
+        Err(vsc_core::margins::MarginError::AlgebraicLoop)
+    ));
     let mut l = ss(&[1.0], &[1.0, 1.0]);
     l.a[(0, 0)] = f64::NAN;
     assert!(margins(&l).is_err());
@@ -245,5 +258,19 @@ proptest! {
             // rare near-multiple ones, whose error is sqrt(eps)-sized.
             prop_assert!((a - b).norm() <= 1e-6 * scale, "{a} vs {b} for {m}");
         }
+    }
+}
+
+#[test]
+fn the_transfer_function_of_a_realisation_is_recovered() {
+    let tf = TransferFunction::new(
+        Polynomial::from_descending(&[2.0, 3.0]),
+        Polynomial::from_descending(&[1.0, 4.0, 6.0, 4.0, 0.0]),
+    )
+    .unwrap();
+    let back = transfer_function(&tf.controllable_canonical().unwrap()).unwrap();
+    for w in [0.1, 1.0, 7.0] {
+        let s = Complex::new(0.0, w);
+        assert!((back.eval_complex(s) - tf.eval_complex(s)).norm() <= 1e-10 * tf.eval_complex(s).norm());
     }
 }

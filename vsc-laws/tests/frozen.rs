@@ -18,7 +18,14 @@ use vsc_plants::catalog::DoubleIntegrator;
 const LAMBDA: f64 = 2.0;
 const LAW: Saturation = Saturation { rho: 0.5, eps: 0.01 };
 
-fn csm() -> SmcController<DoubleIntegrator, vsc_core::controller::Split, RegularManifold<Regulation, 1, 1>, Saturation, 1, 1> {
+fn csm() -> SmcController<
+    DoubleIntegrator,
+    vsc_core::controller::Split,
+    RegularManifold<Regulation, 1, 1>,
+    Saturation,
+    1,
+    1,
+> {
     SmcController::new(
         DoubleIntegrator::default(),
         RegularManifold::new(Matrix1::new(LAMBDA), Regulation),
@@ -42,7 +49,11 @@ fn a_csm_on_a_double_integrator_has_the_hand_derived_frozen_loop() {
     let f = linearize(&sys, 1.0, 1e-3, &x0).unwrap();
     assert_matrix(&f.a, &DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]), 1e-9);
     assert_matrix(&f.b, &DMatrix::from_row_slice(2, 1, &[0.0, 1.0]), 1e-9);
-    assert_matrix(&f.k, &DMatrix::from_row_slice(1, 2, &[-k * LAMBDA, -(LAMBDA + k)]), 1e-9);
+    assert_matrix(
+        &f.k,
+        &DMatrix::from_row_slice(1, 2, &[-k * LAMBDA, -(LAMBDA + k)]),
+        1e-9,
+    );
     // Poles -lambda (the sliding mode) and -rho/eps (the layer).
     let cl = f.closed();
     assert_relative_eq!(cl.trace(), -(LAMBDA + k), max_relative = 1e-9);
@@ -64,7 +75,11 @@ fn an_actuator_adds_its_lag_and_the_controller_reads_through_it() {
     let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0 / tau]);
     assert_matrix(&f.a, &a, 1e-9);
     assert_matrix(&f.b, &DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0 / tau]), 1e-9);
-    assert_matrix(&f.k, &DMatrix::from_row_slice(1, 3, &[-k * LAMBDA, -(LAMBDA + k), 0.0]), 1e-9);
+    assert_matrix(
+        &f.k,
+        &DMatrix::from_row_slice(1, 3, &[-k * LAMBDA, -(LAMBDA + k), 0.0]),
+        1e-9,
+    );
 }
 
 #[test]
@@ -82,7 +97,10 @@ fn the_frozen_matrix_predicts_the_loop_inside_the_boundary_layer() {
     let h = 1e-5;
     let span = Span::new(0.0, 0.2, h).unwrap();
     let fly = |x: SVector<f64, 3>| {
-        let mut s = FrozenTime { inner: sys.clone(), t: 0.0 };
+        let mut s = FrozenTime {
+            inner: sys.clone(),
+            t: 0.0,
+        };
         simulate(&mut s, &Rk4, x, &span, |_| Flow::Continue).x
     };
     let diff = fly(x0 + dx) - fly(x0);
@@ -98,7 +116,9 @@ fn a_kink_within_the_step_is_refused_not_linearised() {
     // sigma = lambda x1 + x2 exactly on the edge of the layer.
     let x0 = SVector::<f64, 2>::new(0.0, LAW.eps);
     match linearize(&sys, 0.0, 1e-3, &x0) {
-        Err(LinearizeError::NotAffine { what: "k", wrt: "x", .. }) => {}
+        Err(LinearizeError::NotAffine {
+            what: "k", wrt: "x", ..
+        }) => {}
         other => panic!("{other:?}"),
     }
     let msg = linearize(&sys, 0.0, 1e-3, &x0).unwrap_err().to_string();
@@ -125,14 +145,25 @@ impl RegularForm<1, 1> for Vanishing {
 
 #[test]
 fn a_held_command_is_refused() {
-    let c = SmcController::new(Vanishing, RegularManifold::new(Matrix1::new(LAMBDA), Regulation), LAW);
+    let c = SmcController::new(
+        Vanishing,
+        RegularManifold::new(Matrix1::new(LAMBDA), Regulation),
+        LAW,
+    );
     let sys = FeedbackLoop::new(RegularPlant::new(Vanishing), c);
     let x0 = SVector::<f64, 2>::new(0.0, 0.0);
-    assert!(matches!(linearize(&sys, 0.0, 1e-3, &x0), Err(LinearizeError::Held { .. })));
+    assert!(matches!(
+        linearize(&sys, 0.0, 1e-3, &x0),
+        Err(LinearizeError::Held { .. })
+    ));
     let f = linearize(&sys, 2.0, 1e-3, &x0).unwrap();
     assert_relative_eq!(f.b[(1, 0)], 2.0, max_relative = 1e-9);
     // G = 2: the control halves, the loop is the same.
-    assert_relative_eq!(f.k[(0, 1)], -(LAMBDA + LAW.rho / LAW.eps) / 2.0, max_relative = 1e-9);
+    assert_relative_eq!(
+        f.k[(0, 1)],
+        -(LAMBDA + LAW.rho / LAW.eps) / 2.0,
+        max_relative = 1e-9
+    );
     // The linearisation left the loop as it was.
     assert_eq!(ClosedLoop::held_steps(&sys), 0);
 }

@@ -1,0 +1,443 @@
+//! Frozen-time linear analysis of the autopilots along the flight: the
+//! closed-loop poles and the stability margins of the loop broken at the
+//! servo command, at each instant, with the framework's
+//! [`vsc_core::frozen`] and [`vsc_core::margins`].
+//!
+//! # The frozen loop
+//! At an instant `t` the truth pitch plane (the nominal vehicle), the servo
+//! `1 / (tau s + 1)` without its rate limit, the rate gyro, the
+//! compensator states `z` of the DSM and the law's boundary-layer gain are
+//! frozen at `t` and linearised about the state on the reference: `v_z = 0`,
+//! `q = q_c(t)`, `theta = theta_c(t)`, `delta = 0`, the gyro reading `q_c`
+//! at rest, `z = 0`. There `theta_e = q_e = 0` and `sigma = 0` for both
+//! laws, inside the boundary layer, where both laws are linear:
+//!
+//! ```text
+//!     CSM:  delta_c = (1/M_delta) [ q_c' + K q_e - M_vz v_z - M_q q_m + (rho/eps) S ]
+//!     DSM:  delta_c = delta - tau_s d(W e)/dt - (rho/eps) Im          (variant b)
+//! ```
+//!
+//! (`rho/eps` in rad/s^2 per rad/s for the CSM, rad per rad for the DSM).
+//! The disturbances and the reference are offsets of the affine loop and do
+//! not change it. States, in order: `v_z` (m/s), `q` (rad/s), `theta` (rad),
+//! `delta` (rad), the gyro's `q_m` (rad/s) and `q_m'` (rad/s^2), and for
+//! the DSM `z1` (rad s^2), `z2` (rad s).
+//!
+//! # The broken loop
+//! `L(s)` is the loop broken at the servo command `delta_c`: from the
+//! command the servo receives back to the command the autopilot forms, with
+//! the sign that makes the closed loop `1 / (1 + L)`
+//! ([`FrozenLoop::broken`]). Its margins are those of python-control's
+//! `stability_margins` and MATLAB's `margin`.
+//!
+//! # Honest limits
+//! - Frozen-time analysis of a time-varying loop is a heuristic: it holds
+//!   when the coefficients vary slowly against the loop's bandwidth.
+//!   [`Frozen::slowness`] measures it: the larger relative rate of the
+//!   plant's equations and of the control gains, over the crossover.
+//! - Outside the boundary layer (`|sigma| >= eps`) the laws switch and are
+//!   not linear; the servo's rate limit is left out.
+//! - The loop is sampled (zero-order hold every `h` = 1 ms): the hold adds
+//!   a delay of about `h / 2` that the continuous analysis does not hold;
+//!   read it against the delay margin.
+
+use nalgebra::SVector;
+use vsc_core::analysis::{poles, Pole};
+use vsc_core::feedback::LoopSample;
+use vsc_core::frozen::{linearize, FrozenLoop};
+use vsc_core::margins::{margins, Margins};
+use vsc_core::sim::ClosedLoop;
+use vsc_plants::actuator::FirstOrderActuator;
+use vsc_plants::launch::PitchSample;
+
+use crate::autopilot::PitchLaw;
+use crate::error::InputError;
+use crate::study::{Flight, Law, PitchLoop, Study};
+
+/// Half the interval over which the coefficients' rate of change is
+/// measured, s.
+const RATE_DT: f64 = 0.5;
+
+/// The analysis at one instant.
+#[derive(Clone, Debug)]
+pub struct Frozen {
+    /// The instant, s.
+    pub t: f64,
+    /// The law.
+    pub law: Law,
+    /// The linear loop.
+    pub frozen: FrozenLoop,
+    /// The margins of the loop broken at the servo command.
+    pub margins: Margins,
+    /// The frozen closed-loop poles, by increasing natural frequency.
+    pub poles: Vec<Pole>,
+    /// The larger relative rate of change of the plant's equations (rows of
+    /// the plant and servo block of `A`), 1/s.
+    pub plant_rate: f64,
+    /// The relative rate of change of the control gains `K`, 1/s.
+    pub gain_rate: f64,
+    /// Whether the DSM's on-line design held (the design in force is not
+    /// the one of this instant).
+    pub design_held: bool,
+}
+
+impl Frozen {
+    /// The slowness ratio: the larger of the two rates over the crossover
+    /// frequency of the smallest phase margin (dimensionless; frozen-time
+    /// analysis is meaningful for values well below 1). NaN without a gain
+    /// crossover.
+    pub fn slowness(&self) -> f64 {
+        self.margins
+            .phase_margin()
+            .map_or(f64::NAN, |g| self.plant_rate.max(self.gain_rate) / g.w)
+    }
+
+    /// The least-damped pole (NaN damping counts as none).
+    pub fn least_damped(&self) -> Option<&Pole> {
+        self.poles
+            .iter()
+            .filter(|p| p.zeta.is_finite())
+            .min_by(|a, b| a.zeta.total_cmp(&b.zeta))
+    }
+}
+
+/// The names of the loop states of a law, with units.
+pub fn state_names(law: Law) -> &'static [&'static str] {
+    match law {
+        Law::Csm => &[
+            "v_z_m_s",
+            "q_rad_s",
+            "theta_rad",
+            "delta_rad",
+            "q_m_rad_s",
+            "q_m_dot_rad_s2",
+        ],
+        Law::Dsm => &[
+            "v_z_m_s",
+            "q_rad_s",
+            "theta_rad",
+            "delta_rad",
+            "q_m_rad_s",
+            "q_m_dot_rad_s2",
+            "z1_rad_s2",
+            "z2_rad_s",
+        ],
+    }
+}
+
+/// Relative rate of change of the rows `rows` of `m`, between the loops at
+/// `t - dt` and `t + dt`: the largest `|row(t+dt) - row(t-dt)| / (2 dt |row(t)|)`.
+fn row_rate(
+    m: impl Fn(&FrozenLoop) -> nalgebra::DMatrix<f64>,
+    at: &FrozenLoop,
+    before: &FrozenLoop,
+    after: &FrozenLoop,
+    rows: std::ops::Range<usize>,
+) -> f64 {
+    let dt = after.t - before.t;
+    let (m0, m1, m2) = (m(at), m(before), m(after));
+    rows.filter_map(|i| {
+        let n = m0.row(i).norm();
+        (n > 0.0 && dt > 0.0).then(|| (m2.row(i) - m1.row(i)).norm() / (dt * n))
+    })
+    .fold(0.0, f64::max)
+}
+
+/// The linear loop of `sys` at `t` about the state on the reference.
+fn frozen_loop<'a, C, const N: usize>(
+    sys: &PitchLoop<'a, C>,
+    t: f64,
+    h: f64,
+    law: Law,
+) -> Result<(FrozenLoop, bool), InputError>
+where
+    C: PitchLaw + Clone,
+    PitchLoop<'a, C>: ClosedLoop<
+            State = SVector<f64, N>,
+            Control = SVector<f64, 1>,
+            Sample = LoopSample<PitchSample, C::Sample>,
+        > + Clone,
+{
+    let context = || format!("{} at t = {t:?} s", law.name());
+    let s = sys.sample(t);
+    let cmd = C::command(&s.controller);
+    let mut x0 = SVector::<f64, N>::zeros();
+    x0[1] = cmd.q;
+    x0[2] = cmd.theta;
+    x0[PitchLoop::<'a, C>::SENSOR] = cmd.q;
+    // The law at the base state: inside its boundary layer, and whether the
+    // design in force is this instant's.
+    let mut probe = sys.clone();
+    let held_before = probe.controller.design().map_or(0, |d| d.held_steps);
+    let p = probe.preview(t);
+    let _ = probe.control(t, &s, &p, &x0, h);
+    let design_held = probe.controller.design().map_or(0, |d| d.held_steps) > held_before;
+    let sigma = probe.controller.sigma();
+    let eps = probe.controller.boundary_layer();
+    if !(sigma.abs() < 0.5 * eps) {
+        return Err(InputError::option(
+            "--at",
+            &format!(
+                "{}: sigma = {sigma:?} is not inside the boundary layer (eps = {eps:?}) at the reference state",
+                context()
+            ),
+        ));
+    }
+    let f = linearize(sys, t, h, &x0).map_err(|source| InputError::Linearize {
+        context: format!("no linear loop for {}", context()),
+        source,
+    })?;
+    Ok((f, design_held))
+}
+
+/// The analysis of `sys` at `t` (see the module docs).
+fn analyse_loop<'a, C, const N: usize>(
+    study: &Study,
+    sys: &PitchLoop<'a, C>,
+    t: f64,
+    law: Law,
+) -> Result<Frozen, InputError>
+where
+    C: PitchLaw + Clone,
+    PitchLoop<'a, C>: ClosedLoop<
+            State = SVector<f64, N>,
+            Control = SVector<f64, 1>,
+            Sample = LoopSample<PitchSample, C::Sample>,
+        > + Clone,
+{
+    let h = study.scenario.integrator.dt;
+    let horizon = study.nominal.horizon();
+    let (frozen, design_held) = frozen_loop(sys, t, h, law)?;
+    // The rates of change, from the loops a little before and after (one
+    // side only at the ends of the flight, or where the other side has no
+    // linear loop, as at lift-off).
+    let side = |t: f64| {
+        (0.0..=horizon)
+            .contains(&t)
+            .then(|| frozen_loop(sys, t, h, law).ok().map(|f| f.0))
+            .flatten()
+    };
+    let before = side(t - RATE_DT).unwrap_or_else(|| frozen.clone());
+    let after = side(t + RATE_DT).unwrap_or_else(|| frozen.clone());
+    let plant_rate = row_rate(|f| f.a.clone(), &frozen, &before, &after, 0..2);
+    let gain_rate = row_rate(|f| f.k.clone(), &frozen, &before, &after, 0..1);
+    let context = || format!("{} at t = {t:?} s", law.name());
+    let l = frozen.broken(0).expect("the pitch loop has one command channel");
+    let margins = margins(&l).map_err(|source| InputError::Margins {
+        context: format!("no margins for {}", context()),
+        source,
+    })?;
+    let poles = poles(&frozen.closed()).map_err(|e| InputError::Margins {
+        context: format!("no closed-loop poles for {}", context()),
+        source: e.into(),
+    })?;
+    Ok(Frozen {
+        t,
+        law,
+        frozen,
+        margins,
+        poles,
+        plant_rate,
+        gain_rate,
+        design_held,
+    })
+}
+
+/// The analysis of a law at several instants.
+#[derive(Debug)]
+pub struct Analysis {
+    /// The instants analysed.
+    pub rows: Vec<Frozen>,
+    /// The instants with no linear loop, and why (lift-off, where the
+    /// control has no authority, for instance).
+    pub skipped: Vec<(f64, InputError)>,
+}
+
+/// The frozen-time analysis of `law` at each instant of `times` (s).
+///
+/// # Errors
+/// [`InputError`] for an instant outside the flight or a law without a good
+/// design; an instant with no linear loop is [`Analysis::skipped`].
+pub fn analyse(study: &Study, law: Law, times: &[f64]) -> Result<Analysis, InputError> {
+    let horizon = study.nominal.horizon();
+    for &t in times {
+        if !(t >= 0.0 && t <= horizon) {
+            return Err(InputError::field(
+                "--at",
+                t,
+                &format!("an instant of the flight, in [0, {horizon:?}] s"),
+            ));
+        }
+    }
+    let mut flight = study.prepare(law, None)?;
+    let tau = study.scenario.servo.tau;
+    let servo = FirstOrderActuator::new(tau, f64::INFINITY)
+        .map_err(|e| InputError::plant("servo.", "the servo cannot be built", e))?;
+    match &mut flight {
+        Flight::Csm(l) => l.actuator = servo,
+        Flight::Dsm(l) => l.actuator = servo,
+        Flight::RateDsm(l) => l.actuator = servo,
+    }
+    let mut out = Analysis {
+        rows: Vec::with_capacity(times.len()),
+        skipped: Vec::new(),
+    };
+    for &t in times {
+        let r = match &flight {
+            Flight::Csm(l) => analyse_loop(study, l, t, law),
+            Flight::Dsm(l) => analyse_loop(study, l, t, law),
+            Flight::RateDsm(l) => analyse_loop(study, l, t, law),
+        };
+        match r {
+            Ok(f) => out.rows.push(f),
+            Err(e) => out.skipped.push((t, e)),
+        }
+    }
+    Ok(out)
+}
+
+/// The instants `first, first + every, ...` up to the horizon.
+pub fn instants(study: &Study, first: f64, every: f64) -> Vec<f64> {
+    let horizon = study.nominal.horizon();
+    let n = ((horizon - first) / every + 1e-9).floor().max(0.0) as usize;
+    (0..=n).map(|k| first + k as f64 * every).collect()
+}
+
+/// The most instants one analysis may hold.
+pub const MAX_INSTANTS: usize = 100_000;
+
+/// The columns of the margins CSV (see docs/analysis.md for their meaning),
+/// before the pole columns `pole<k>_re_rad_s`, `pole<k>_im_rad_s`.
+pub const CSV_COLUMNS: [&str; 24] = [
+    "t_s",
+    "law",
+    "gm_low_db",
+    "w_gm_low_rad_s",
+    "gm_high_db",
+    "w_gm_high_rad_s",
+    "pm_deg",
+    "w_pm_rad_s",
+    "delay_margin_ms",
+    "w_delay_margin_rad_s",
+    "gain_crossovers",
+    "phase_crossovers",
+    "ol_unstable_poles",
+    "nyquist_ccw",
+    "cl_unstable_poles",
+    "stable",
+    "min_damping",
+    "wn_min_damping_rad_s",
+    "slowest_pole_rad_s",
+    "fastest_pole_rad_s",
+    "plant_rate_1_s",
+    "gain_rate_1_s",
+    "slowness",
+    "design_held",
+];
+
+/// A number for the CSV: shortest round-trip form, `inf` and `NaN` as
+/// Python's `float` reads them.
+fn num(v: f64) -> String {
+    format!("{v:?}")
+}
+
+/// The margins and poles of `rows` (one law) as CSV with a header.
+pub fn csv(rows: &[Frozen]) -> String {
+    let n = rows.first().map_or(0, |f| f.poles.len());
+    let mut head: Vec<String> = CSV_COLUMNS.iter().map(|s| s.to_string()).collect();
+    for k in 1..=n {
+        head.push(format!("pole{k}_re_rad_s"));
+        head.push(format!("pole{k}_im_rad_s"));
+    }
+    let mut out = head.join(",");
+    out.push('\n');
+    for f in rows {
+        let m = &f.margins;
+        let (gl, wl) = m
+            .gain_margin_low()
+            .map_or((f64::NEG_INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
+        let (gh, wh) = m
+            .gain_margin_high()
+            .map_or((f64::INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
+        let (pm, wp) = m
+            .phase_margin()
+            .map_or((f64::NAN, f64::NAN), |g| (g.phase_margin_deg, g.w));
+        let (dm, wd) = m
+            .delay_margin()
+            .map_or((f64::NAN, f64::NAN), |(g, d)| (d * 1e3, g.w));
+        let (zeta, wz) = f.least_damped().map_or((f64::NAN, f64::NAN), |p| (p.zeta, p.wn));
+        let slowest = f.poles.first().map_or(f64::NAN, |p| p.wn);
+        let fastest = f.poles.last().map_or(f64::NAN, |p| p.wn);
+        let mut fields = vec![
+            num(f.t),
+            f.law.name().to_string(),
+            num(gl),
+            num(wl),
+            num(gh),
+            num(wh),
+            num(pm),
+            num(wp),
+            num(dm),
+            num(wd),
+            m.gain_crossovers.len().to_string(),
+            m.phase_crossovers.len().to_string(),
+            m.open_loop_unstable.to_string(),
+            m.nyquist_ccw.to_string(),
+            m.closed_loop_unstable.to_string(),
+            u8::from(m.is_stable()).to_string(),
+            num(zeta),
+            num(wz),
+            num(slowest),
+            num(fastest),
+            num(f.plant_rate),
+            num(f.gain_rate),
+            num(f.slowness()),
+            u8::from(f.design_held).to_string(),
+        ];
+        for p in &f.poles {
+            fields.push(num(p.s.re));
+            fields.push(num(p.s.im));
+        }
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// The loop broken at the servo command at one instant, as JSON: `t`,
+/// `law`, the state names, `a`, `b`, `c`, `d` row-major (`b` a column,
+/// `c` a row), the convention, and this tool's margins and poles to compare.
+pub fn loop_json(f: &Frozen) -> serde_json::Value {
+    let l = f
+        .frozen
+        .broken(0)
+        .expect("the pitch loop has one command channel");
+    let n = l.a.nrows();
+    let a: Vec<Vec<f64>> = (0..n).map(|i| l.a.row(i).iter().copied().collect()).collect();
+    let b: Vec<Vec<f64>> = l.b.iter().map(|v| vec![*v]).collect();
+    let c: Vec<Vec<f64>> = vec![l.c.iter().copied().collect()];
+    let m = &f.margins;
+    let opt = |v: Option<f64>| v.map_or(serde_json::Value::Null, |x| serde_json::json!(x));
+    serde_json::json!({
+        "t": f.t,
+        "law": f.law.name(),
+        "convention": "L(s) = c (sI - a)^-1 b + d, broken at the servo command delta_c; the closed loop is 1/(1 + L) (negative feedback), as python-control's stability_margins and MATLAB's margin take it",
+        "states": state_names(f.law),
+        "a": a,
+        "b": b,
+        "c": c,
+        "d": [[l.d]],
+        "margins": {
+            "gain_crossovers": m.gain_crossovers.iter().map(|g| serde_json::json!({"w_rad_s": g.w, "pm_deg": g.phase_margin_deg})).collect::<Vec<_>>(),
+            "phase_crossovers": m.phase_crossovers.iter().map(|p| serde_json::json!({"w_rad_s": p.w, "gm": p.gain_margin, "gm_db": p.gain_margin_db()})).collect::<Vec<_>>(),
+            "gm_low_db": opt(m.gain_margin_low().map(|p| p.gain_margin_db())),
+            "gm_high_db": opt(m.gain_margin_high().map(|p| p.gain_margin_db())),
+            "pm_deg": opt(m.phase_margin().map(|g| g.phase_margin_deg)),
+            "delay_margin_s": opt(m.delay_margin().map(|d| d.1)),
+            "open_loop_unstable_poles": m.open_loop_unstable,
+            "nyquist_ccw": m.nyquist_ccw,
+            "closed_loop_unstable_poles": m.closed_loop_unstable,
+        },
+        "closed_loop_poles": f.poles.iter().map(|p| [p.s.re, p.s.im]).collect::<Vec<_>>(),
+    })
+}
