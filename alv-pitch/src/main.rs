@@ -351,6 +351,7 @@ fn write_sweep(
         .map(|(yl, l, v)| plot::Panel {
             ylabel: yl,
             lines: vec![plot::Line { label: l, y: v }],
+            log: false,
         })
         .collect();
     plot::write(

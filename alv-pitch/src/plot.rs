@@ -20,8 +20,10 @@ pub struct Line<'a> {
 pub struct Panel<'a> {
     /// Y-axis label with unit.
     pub ylabel: &'a str,
-    /// The curves.
+    /// The curves (a value that is not finite breaks a curve).
     pub lines: Vec<Line<'a>>,
+    /// A logarithmic y axis (values that are not positive are left out).
+    pub log: bool,
 }
 
 /// A figure: a title, the abscissa and its label, and panels on a grid.
@@ -81,6 +83,65 @@ fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The runs of finite points of one curve (a value that is not finite, or
+/// not positive on a log axis, breaks the curve).
+fn runs(x: &[f64], y: &[f64], log: bool) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    for (&a, &b) in x.iter().zip(y) {
+        if a.is_finite() && b.is_finite() && (!log || b > 0.0) {
+            out.last_mut().expect("one run at least").push((a, b));
+        } else if !out.last().expect("one run at least").is_empty() {
+            out.push(Vec::new());
+        }
+    }
+    out.retain(|r| !r.is_empty());
+    out
+}
+
+/// The mesh, curves and legend of one panel, on a linear or log y axis.
+fn panel<'a, DB, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+    f: &Figure<'_>,
+    p: &Panel<'_>,
+) -> Result<(), DrawError>
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let err = sentence::<DB::ErrorType>;
+    chart
+        .configure_mesh()
+        .x_desc(f.xlabel)
+        .y_desc(p.ylabel)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    for (i, l) in p.lines.iter().enumerate() {
+        let c = COLORS[i % COLORS.len()];
+        for (k, run) in runs(f.x, l.y, p.log).into_iter().enumerate() {
+            let series = chart
+                .draw_series(LineSeries::new(run, c.stroke_width(2)))
+                .map_err(err)?;
+            if k == 0 {
+                series
+                    .label(l.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2)));
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(err)
+}
+
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure<'_>) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
@@ -93,40 +154,157 @@ where
     let areas = root.split_evenly(f.grid);
     let (x0, x1) = range(f.x.iter().copied());
     for (area, p) in areas.iter().zip(&f.panels) {
-        let (y0, y1) = range(p.lines.iter().flat_map(|l| l.y.iter().copied()));
+        let builder = || {
+            let mut b = ChartBuilder::on(area);
+            b.margin(12).x_label_area_size(42).y_label_area_size(78);
+            b
+        };
+        let ys = p.lines.iter().flat_map(|l| l.y.iter().copied());
+        if p.log {
+            let (lo, hi) = ys
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+            let (lo, hi) = if lo.is_finite() {
+                (lo / 1.5, hi * 1.5)
+            } else {
+                (0.1, 10.0)
+            };
+            let mut chart = builder()
+                .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
+                .map_err(err)?;
+            panel(&mut chart, f, p)?;
+        } else {
+            let (y0, y1) = range(ys.filter(|v| v.is_finite()));
+            let mut chart = builder().build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
+            panel(&mut chart, f, p)?;
+        }
+    }
+    root.present().map_err(err)
+}
+
+/// A figure that can be drawn on the SVG and bitmap backends.
+pub trait Drawable {
+    /// Draws it as SVG.
+    ///
+    /// # Errors
+    /// [`DrawError`] if plotters cannot draw it.
+    fn draw_svg(&self, root: DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), DrawError>;
+    /// Draws it on a bitmap.
+    ///
+    /// # Errors
+    /// [`DrawError`] if plotters cannot draw it.
+    fn draw_bitmap(&self, root: DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), DrawError>;
+}
+
+impl Drawable for Figure<'_> {
+    fn draw_svg(&self, root: DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), DrawError> {
+        draw(root, self)
+    }
+    fn draw_bitmap(&self, root: DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), DrawError> {
+        draw(root, self)
+    }
+}
+
+impl Drawable for Scatter<'_> {
+    fn draw_svg(&self, root: DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), DrawError> {
+        draw_scatter(root, self)
+    }
+    fn draw_bitmap(&self, root: DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), DrawError> {
+        draw_scatter(root, self)
+    }
+}
+
+/// Points of one scatter panel, each with a colour value in `[0, 1]`.
+pub struct ScatterPanel<'a> {
+    /// Panel caption.
+    pub caption: &'a str,
+    /// X-axis label with unit.
+    pub xlabel: &'a str,
+    /// Y-axis label with unit.
+    pub ylabel: &'a str,
+    /// Abscissae (drawn on a log axis; values that are not positive are left out).
+    pub x: &'a [f64],
+    /// Ordinates.
+    pub y: &'a [f64],
+    /// Colour values in `[0, 1]` (dark blue to yellow).
+    pub c: &'a [f64],
+    /// The y range.
+    pub y_range: (f64, f64),
+}
+
+/// A scatter figure: a title and panels on a grid, x on a log axis, each
+/// point coloured by a value (time, say).
+pub struct Scatter<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// Panels, filled row by row.
+    pub panels: Vec<ScatterPanel<'a>>,
+    /// Grid `(rows, cols)`.
+    pub grid: (usize, usize),
+}
+
+/// A perceptually ordered colour map (viridis, by its anchors) at `v` in `[0, 1]`.
+pub fn colour(v: f64) -> RGBColor {
+    const ANCHORS: [(u8, u8, u8); 5] = [
+        (68, 1, 84),
+        (59, 82, 139),
+        (33, 145, 140),
+        (94, 201, 98),
+        (253, 231, 37),
+    ];
+    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    let x = v * (ANCHORS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(ANCHORS.len() - 2);
+    let f = x - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * f).round() as u8;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+fn draw_scatter<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Scatter<'_>) -> Result<(), DrawError>
+where
+    DB::ErrorType: 'static,
+{
+    let err = sentence::<DB::ErrorType>;
+    root.fill(&WHITE).map_err(err)?;
+    let root = root
+        .titled(f.title, ("sans-serif", 24).into_font().style(FontStyle::Bold))
+        .map_err(err)?;
+    for (area, p) in root.split_evenly(f.grid).iter().zip(&f.panels) {
+        let xs = p.x.iter().copied().filter(|v| v.is_finite() && *v > 0.0);
+        let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let (lo, hi) = if lo.is_finite() {
+            (lo / 2.0, hi * 2.0)
+        } else {
+            (0.1, 10.0)
+        };
         let mut chart = ChartBuilder::on(area)
             .margin(12)
+            .caption(p.caption, ("sans-serif", 18))
             .x_label_area_size(42)
-            .y_label_area_size(78)
-            .build_cartesian_2d(x0..x1, y0..y1)
+            .y_label_area_size(70)
+            .build_cartesian_2d((lo..hi).log_scale(), p.y_range.0..p.y_range.1)
             .map_err(err)?;
         chart
             .configure_mesh()
-            .x_desc(f.xlabel)
+            .x_desc(p.xlabel)
             .y_desc(p.ylabel)
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
-        for (i, l) in p.lines.iter().enumerate() {
-            let c = COLORS[i % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    f.x.iter().copied().zip(l.y.iter().copied()),
-                    c.stroke_width(2),
-                ))
-                .map_err(err)?
-                .label(l.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2)));
-        }
+        let pts =
+            p.x.iter()
+                .zip(p.y)
+                .zip(p.c)
+                .filter(|((x, y), _)| x.is_finite() && **x > 0.0 && y.is_finite());
         chart
-            .configure_series_labels()
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
+            .draw_series(pts.map(|((&x, &y), &c)| Circle::new((x, y), 3, colour(c).filled())))
             .map_err(err)?;
     }
     root.present().map_err(err)
@@ -136,9 +314,9 @@ where
 ///
 /// # Errors
 /// [`DrawError`] if plotters cannot draw it.
-pub fn svg(f: &Figure<'_>, size: (u32, u32)) -> Result<String, DrawError> {
+pub fn svg(f: &impl Drawable, size: (u32, u32)) -> Result<String, DrawError> {
     let mut text = String::new();
-    draw(SVGBackend::with_string(&mut text, size).into_drawing_area(), f)?;
+    f.draw_svg(SVGBackend::with_string(&mut text, size).into_drawing_area())?;
     Ok(text)
 }
 
@@ -146,13 +324,10 @@ pub fn svg(f: &Figure<'_>, size: (u32, u32)) -> Result<String, DrawError> {
 ///
 /// # Errors
 /// [`DrawError`] if plotters cannot draw it or the image cannot be encoded.
-pub fn png(f: &Figure<'_>, (w, h): (u32, u32)) -> Result<Vec<u8>, DrawError> {
+pub fn png(f: &impl Drawable, (w, h): (u32, u32)) -> Result<Vec<u8>, DrawError> {
     use image::ImageEncoder;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
-    draw(
-        BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(),
-        f,
-    )?;
+    f.draw_bitmap(BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area())?;
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new(&mut out)
         .write_image(&rgb, w, h, image::ColorType::Rgb8)
@@ -168,7 +343,7 @@ pub fn png(f: &Figure<'_>, (w, h): (u32, u32)) -> Result<Vec<u8>, DrawError> {
 /// # Errors
 /// [`Error::Draw`] naming the file if it cannot be drawn; [`Error::Io`] if
 /// it cannot be written.
-pub fn write(base: &Path, f: &Figure<'_>, size: (u32, u32)) -> Result<(), Error> {
+pub fn write(base: &Path, f: &impl Drawable, size: (u32, u32)) -> Result<(), Error> {
     let dir = match base.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),

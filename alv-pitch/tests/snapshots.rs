@@ -129,3 +129,53 @@ fn metrics() {
     }
     insta::assert_snapshot!("metrics", s);
 }
+
+/// The frozen-time margins of both laws every 10 s, with the structural
+/// facts (open-loop unstable poles, Nyquist encirclements, crossings) exact.
+#[test]
+fn margins() {
+    let st = study();
+    let times = alv_pitch::analysis::instants(&st, 0.0, 10.0);
+    let mut out = String::new();
+    for law in [Law::Csm, Law::Dsm] {
+        let a = alv_pitch::analysis::analyse(&st, law, &times).unwrap();
+        assert!(a.skipped.is_empty());
+        let opt = |v: Option<f64>| v.map_or("none".to_string(), |x| r(x, 5, 1e-9));
+        let rows = a.rows.iter().map(|f| {
+            let m = &f.margins;
+            let z = f.least_damped().unwrap();
+            vec![
+                r(f.t, 5, 1e-9),
+                opt(m.gain_margin_low().map(|p| p.gain_margin_db())),
+                opt(m.gain_margin_high().map(|p| p.gain_margin_db())),
+                opt(m.phase_margin().map(|g| g.phase_margin_deg)),
+                opt(m.phase_margin().map(|g| g.w)),
+                opt(m.delay_margin().map(|d| d.1 * 1e3)),
+                r(z.zeta, 5, 1e-9),
+                r(z.wn, 5, 1e-9),
+                format!("{}/{}", m.gain_crossovers.len(), m.phase_crossovers.len()),
+                format!(
+                    "{}/{}/{}",
+                    m.open_loop_unstable, m.nyquist_ccw, m.closed_loop_unstable
+                ),
+            ]
+        });
+        let _ = writeln!(out, "{}", law.name());
+        out.push_str(&table(
+            &[
+                "t_s",
+                "gm_low_db",
+                "gm_high_db",
+                "pm_deg",
+                "w_pm_rad_s",
+                "dm_ms",
+                "min_zeta",
+                "wn_min_zeta",
+                "crossings_g/p",
+                "P/ccw/Z",
+            ],
+            rows,
+        ));
+    }
+    insta::assert_snapshot!(out);
+}

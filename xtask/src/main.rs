@@ -1,13 +1,15 @@
-//! `cargo xtask reproduce-figures [--out DIR]`: the six figures of the
-//! study (SVG and PNG), `metrics.md` and `metrics.json`.
+//! `cargo xtask reproduce-figures [--out DIR]`: the eight figures of the
+//! study (SVG and PNG), `metrics.md`, `metrics.json`, and the frozen-time
+//! margins of both laws (`margins_csm.csv`, `margins_dsm.csv`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use alv_pitch::analysis::{analyse, csv as margins_csv, instants, Frozen};
 use alv_pitch::cases::{cases, metrics_json, metrics_markdown, run_case};
 use alv_pitch::error::{chain, Error};
 use alv_pitch::output::write_atomic;
-use alv_pitch::plot::{register_fonts, write, Figure, Line, Panel};
+use alv_pitch::plot::{register_fonts, write, Figure, Line, Panel, Scatter, ScatterPanel};
 use alv_pitch::{Law, Scenario, Study};
 
 const USAGE: &str = "usage: cargo xtask reproduce-figures [--out DIR]";
@@ -34,7 +36,125 @@ fn one<'a>(ylabel: &'a str, label: &'a str, y: &'a [f64]) -> Panel<'a> {
     Panel {
         ylabel,
         lines: vec![Line { label, y }],
+        log: false,
     }
+}
+
+/// Figures 7 and 8 and the margins CSVs: the frozen-time analysis of both
+/// laws every second of the flight.
+fn margins(out: &Path, study: &Study) -> Result<(), Error> {
+    let times = instants(study, 0.0, 1.0);
+    let mut rows: Vec<Vec<Frozen>> = Vec::new();
+    for law in [Law::Csm, Law::Dsm] {
+        let a = analyse(study, law, &times)?;
+        for (t, e) in &a.skipped {
+            eprintln!("      {} at t = {t:?} s skipped: {}", law.name(), chain(e));
+        }
+        write_atomic(
+            &out.join(format!("margins_{}.csv", law.name())),
+            margins_csv(&a.rows).as_bytes(),
+        )?;
+        rows.push(a.rows);
+    }
+    let col = |r: &[Frozen], f: &dyn Fn(&Frozen) -> f64| r.iter().map(f).collect::<Vec<f64>>();
+    let t: Vec<f64> = col(&rows[0], &|f| f.t);
+    let same_grid = rows[1].iter().map(|f| f.t).eq(t.iter().copied());
+    if !same_grid {
+        return Err(Error::Internal(
+            "the two laws were analysed at different instants".into(),
+        ));
+    }
+    let get = |f: &dyn Fn(&Frozen) -> f64| [col(&rows[0], f), col(&rows[1], f)];
+    let gm_low = get(&|f| {
+        f.margins
+            .gain_margin_low()
+            .map_or(f64::NAN, |p| p.gain_margin_db())
+    });
+    let gm_high = get(&|f| {
+        f.margins
+            .gain_margin_high()
+            .map_or(f64::NAN, |p| p.gain_margin_db())
+    });
+    let pm = get(&|f| f.margins.phase_margin().map_or(f64::NAN, |g| g.phase_margin_deg));
+    let dm = get(&|f| f.margins.delay_margin().map_or(f64::NAN, |d| d.1 * 1e3));
+    let wc = get(&|f| f.margins.phase_margin().map_or(f64::NAN, |g| g.w));
+    let hold = vec![0.5 * study.scenario.integrator.dt * 1e3; t.len()];
+    fn two<'a>(ylabel: &'a str, v: &'a [Vec<f64>; 2], log: bool) -> Panel<'a> {
+        Panel {
+            ylabel,
+            lines: vec![
+                Line {
+                    label: "CSM",
+                    y: &v[0],
+                },
+                Line {
+                    label: "DSM",
+                    y: &v[1],
+                },
+            ],
+            log,
+        }
+    }
+    let mut dm_panel = two("delay margin (ms)", &dm, true);
+    dm_panel.lines.push(Line {
+        label: "half the control step (the hold's delay)",
+        y: &hold,
+    });
+    write(
+        &out.join("fig7_margins"),
+        &Figure {
+            title: "Figure 7: frozen-time margins along the flight (loop broken at the servo command)",
+            xlabel: "t (s)",
+            x: &t,
+            panels: vec![
+                two("gain-reduction margin (dB)", &gm_low, false),
+                two("gain-increase margin (dB; DSM: infinite)", &gm_high, false),
+                two("phase margin (deg)", &pm, false),
+                dm_panel,
+                two("crossover frequency (rad/s)", &wc, true),
+            ],
+            grid: (5, 1),
+        },
+        (1200, 1700),
+    )?;
+    let horizon = study.nominal.horizon();
+    let pole_data: Vec<[Vec<f64>; 3]> = rows
+        .iter()
+        .map(|r| {
+            let mut v: [Vec<f64>; 3] = Default::default();
+            for f in r {
+                for p in &f.poles {
+                    v[0].push(p.wn);
+                    v[1].push(p.zeta);
+                    v[2].push(f.t / horizon);
+                }
+            }
+            v
+        })
+        .collect();
+    fn panel<'a>(caption: &'a str, d: &'a [Vec<f64>; 3]) -> ScatterPanel<'a> {
+        ScatterPanel {
+            caption,
+            xlabel: "natural frequency (rad/s)",
+            ylabel: "damping ratio",
+            x: &d[0],
+            y: &d[1],
+            c: &d[2],
+            y_range: (-0.05, 1.05),
+        }
+    }
+    write(
+        &out.join("fig8_poles"),
+        &Scatter {
+            title: "Figure 8: frozen closed-loop poles, coloured by time (0 s dark blue, 100 s yellow)",
+            panels: vec![
+                panel("CSM (6 states)", &pole_data[0]),
+                panel("DSM (8 states)", &pole_data[1]),
+            ],
+            grid: (1, 2),
+        },
+        (1600, 700),
+    )
 }
 
 fn reproduce(out: &Path) -> Result<(), Error> {
@@ -50,7 +170,7 @@ fn reproduce(out: &Path) -> Result<(), Error> {
     let get =
         |f: &dyn Fn(&vsc_plants::launch::NominalPoint) -> f64| pts.iter().map(|p| f(p)).collect::<Vec<f64>>();
 
-    eprintln!("[1/4] figures 1-3: coefficients, pitch program, disturbances");
+    eprintln!("[1/5] figures 1-3: coefficients, pitch program, disturbances");
     let (zv, zq, zt, zd) = (
         get(&|p| p.coeffs.zv),
         get(&|p| p.coeffs.zq),
@@ -115,7 +235,7 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         (1200, 900),
     )?;
 
-    eprintln!("[2/4] figures 4-6: CSM and DSM runs at the defaults");
+    eprintln!("[2/5] figures 4-6: CSM and DSM runs at the defaults");
     let csm = study.simulate(Law::Csm, 10)?;
     let dsm = study.simulate(Law::Dsm, 10)?;
     for (run, name, title) in [
@@ -175,7 +295,10 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         (1200, 1500),
     )?;
 
-    eprintln!("[3/4] metrics of every case");
+    eprintln!("[3/5] figures 7-8: frozen-time margins and poles along the flight");
+    margins(out, &study)?;
+
+    eprintln!("[4/5] metrics of every case");
     let cs = cases(&base);
     let mut rows = Vec::new();
     for (i, c) in cs.into_iter().enumerate() {
@@ -183,7 +306,7 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         let m = run_case(&c, 0)?.metrics;
         rows.push((c, m));
     }
-    eprintln!("[4/4] writing metrics.md and metrics.json");
+    eprintln!("[5/5] writing metrics.md and metrics.json");
     write_atomic(&out.join("metrics.md"), metrics_markdown(&rows).as_bytes())?;
     let j = serde_json::to_string_pretty(&metrics_json(&rows))
         .map_err(|e| Error::Internal(format!("metrics.json: {e}")))?;

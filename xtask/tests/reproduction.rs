@@ -44,6 +44,8 @@ fn every_figure_is_committed_in_both_formats() {
         "fig4_csm",
         "fig5_dsm",
         "fig6_w_indices",
+        "fig7_margins",
+        "fig8_poles",
     ] {
         let png = std::fs::read(root().join(format!("figures/{f}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG", "{f}.png is not a PNG");
@@ -85,6 +87,8 @@ fn reproduce_figures_writes_every_file_and_reproduces_the_committed_ones() {
         "fig4_csm",
         "fig5_dsm",
         "fig6_w_indices",
+        "fig7_margins",
+        "fig8_poles",
     ] {
         names.push(format!("{f}.svg"));
         names.push(format!("{f}.png"));
@@ -96,6 +100,20 @@ fn reproduce_figures_writes_every_file_and_reproduces_the_committed_ones() {
             fresh == committed,
             "figures/{n} is not what the code draws: run cargo xtask reproduce-figures"
         );
+    }
+    // The margins along the flight: one row a second, the columns of
+    // docs/analysis.md, every law stable in its boundary layer.
+    for law in ["csm", "dsm"] {
+        let text = std::fs::read_to_string(out.join(format!("margins_{law}.csv"))).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 102, "margins_{law}.csv");
+        let head: Vec<&str> = lines[0].split(',').collect();
+        let stable = head.iter().position(|h| *h == "stable").unwrap();
+        assert!(
+            lines[1..].iter().all(|l| l.split(',').nth(stable) == Some("1")),
+            "margins_{law}.csv"
+        );
+        assert!(root().join(format!("figures/margins_{law}.csv")).exists());
     }
     // Bad arguments are bad input.
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_xtask"))

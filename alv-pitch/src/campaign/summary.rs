@@ -375,6 +375,7 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
                     y: cc,
                 },
             ],
+            log: false,
         })
         .collect();
     let title = format!(
@@ -397,6 +398,7 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
         .map(|(cnt, l)| Panel {
             ylabel: "runs",
             lines: vec![Line { label: l, y: cnt }],
+            log: false,
         })
         .collect();
     let title = format!("Monte Carlo: histogram of max |theta_e| (deg), {} runs", c.runs);
