@@ -21,7 +21,7 @@ use crate::scenario::Scenario;
 
 /// The declared dispersions (half-widths of uniform distributions).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Dispersions {
     /// Relative half-width of the `CN_alpha` factor.
     pub cn_alpha_rel: f64,
@@ -88,16 +88,16 @@ pub struct Draw {
 
 /// Names of the draw's columns in `runs.csv`.
 pub const DRAW_COLUMNS: [&str; 10] = [
-    "cn_alpha",
-    "x_cp",
-    "thrust",
-    "mass",
-    "servo_tau",
-    "f11_step",
-    "f11_gust",
-    "f12_step",
-    "f12_sine",
-    "gust_shift",
+    "cn_alpha_factor",
+    "x_cp_shift_m",
+    "thrust_factor",
+    "mass_factor",
+    "servo_tau_factor",
+    "f11_step_factor",
+    "f11_gust_factor",
+    "f12_step_factor",
+    "f12_sine_factor",
+    "gust_shift_s",
 ];
 
 impl Draw {

@@ -30,17 +30,35 @@ struct Cli {
     /// shards carry theirs) nor `scenario`.
     #[arg(long, global = true, value_name = "FILE")]
     scenario: Option<PathBuf>,
+    /// Change one scenario parameter, PATH=VALUE (repeatable, applied in
+    /// order after --scenario): --set dsm.wn=8 --set dsm.variant=a. The
+    /// same checks and messages as in a file.
+    #[arg(long = "set", global = true, value_name = "PATH=VALUE")]
+    set: Vec<String>,
     #[command(subcommand)]
     command: Cmd,
 }
 
 #[derive(Subcommand, Debug)]
 enum Cmd {
-    /// Print the default scenario as commented TOML.
+    /// Print a scenario: the effective one (defaults, then --scenario FILE,
+    /// then each --set), the commented defaults, or a file checked.
+    ///
+    /// A scenario file holds only what it changes; every other field keeps
+    /// its default, and unknown keys are refused.
+    ///
+    /// Examples:
+    ///   alv-pitch scenario --print-default > my.toml
+    ///   alv-pitch scenario --check my.toml --set dsm.wn=8
+    ///   alv-pitch --set csm.rho=0.1 scenario
     Scenario {
-        /// Print the defaults (the only action of this command).
-        #[arg(long)]
+        /// Print the defaults as commented TOML (every parameter, with units).
+        #[arg(long, conflicts_with = "check")]
         print_default: bool,
+        /// Check FILE (with any --set) and print the effective scenario, or
+        /// the error (exit 2).
+        #[arg(long, value_name = "FILE")]
+        check: Option<PathBuf>,
     },
     /// The nominal flight and the pitch coefficients as CSV.
     Coefficients {
@@ -197,14 +215,21 @@ impl From<LawArg> for Law {
     }
 }
 
-fn load(path: &Option<PathBuf>) -> Result<Scenario, Error> {
-    match path {
-        None => Ok(Scenario::default()),
+/// The scenario of a command: the defaults, the `--scenario` file over
+/// them, then each `--set` in order, validated once.
+fn load(path: &Option<PathBuf>, sets: &[String]) -> Result<Scenario, Error> {
+    let mut sc = match path {
+        None => Scenario::default(),
         Some(p) => {
             let text = std::fs::read_to_string(p).map_err(|e| Error::read("scenario", p, e))?;
-            Ok(Scenario::from_toml_named(&text, &p.display().to_string())?)
+            Scenario::parse_toml_named(&text, &p.display().to_string())?
         }
+    };
+    for s in sets {
+        sc = sc.with_set(s)?;
     }
+    sc.validate()?;
+    Ok(sc)
 }
 
 /// Writes `text` to `out` (a file, `-` or absent for standard output).
@@ -238,7 +263,11 @@ fn ms(d: std::time::Duration) -> String {
 /// nothing else.
 fn is_sweep(dir: &Path) -> bool {
     alv_pitch::output::holds_only(dir, &["sweep.csv", "sweep.svg", "sweep.png"])
-        && std::fs::read_to_string(dir.join("sweep.csv")).is_ok_and(|s| s.starts_with("value,"))
+        && std::fs::read_to_string(dir.join("sweep.csv")).is_ok_and(|s| {
+            s.lines()
+                .next()
+                .is_some_and(|h| h.contains(",completed,lost_at_s,"))
+        })
 }
 
 /// The most values of one sweep (each is a whole flight).
@@ -305,7 +334,7 @@ fn sweep(
         Some(dir) => Some(DirectorySet::open(dir, is_sweep, force)?),
         None => None,
     };
-    let mut csv = format!("value,{}\n", alv_pitch::Metrics::CSV_COLUMNS.join(","));
+    let mut csv = format!("{param},{}\n", alv_pitch::Metrics::CSV_COLUMNS.join(","));
     let mut cols: [Vec<f64>; 4] = Default::default();
     for (i, (sc, &v)) in scenarios.into_iter().zip(values).enumerate() {
         eprintln!("alv-pitch: sweep {param} = {v:?} ({}/{})", i + 1, values.len());
@@ -324,7 +353,13 @@ fn sweep(
         return Destination::Stdout.write(csv.as_bytes());
     };
     write_sweep(set.path(), &csv, param, values, law, &cols).map_err(|e| set.shown(e))?;
-    set.commit()
+    set.commit()?;
+    eprintln!(
+        "alv-pitch: wrote sweep.csv ({} rows) and sweep.svg/png to {}",
+        values.len(),
+        out.as_deref().map_or(String::new(), |p| p.display().to_string())
+    );
+    Ok(())
 }
 
 /// Writes `sweep.csv` and the figure of a sweep into `dir`.
@@ -377,8 +412,10 @@ fn no_scenario(cli: &Cli, why: &str) -> Result<(), Error> {
 
 /// `analyze`: margins and poles at the instants asked, and the broken loop
 /// at one instant.
+#[allow(clippy::too_many_arguments)] // one per option of the command
 fn analyze(
     scenario: &Option<PathBuf>,
+    sets: &[String],
     law: Law,
     at: Option<f64>,
     every: Option<f64>,
@@ -422,7 +459,7 @@ fn analyze(
         }
         d.check()?;
     }
-    let study = Study::new(load(scenario)?)?;
+    let study = Study::new(load(scenario, sets)?)?;
     let horizon = study.nominal.horizon();
     let times = match (at, every) {
         (Some(t), _) => {
@@ -507,10 +544,20 @@ fn analyze(
 
 fn run(cli: Cli) -> Result<(), Error> {
     match &cli.command {
-        Cmd::Merge { .. } => no_scenario(&cli, "merge uses the scenario the shards were run with")?,
-        Cmd::Scenario { .. } => {
-            no_scenario(&cli, "the scenario command prints the defaults and reads no file")?
+        Cmd::Merge { .. } => {
+            no_scenario(&cli, "merge uses the scenario the shards were run with")?;
+            if !cli.set.is_empty() {
+                return Err(
+                    InputError::option("--set", "merge uses the scenario the shards were run with").into(),
+                );
+            }
         }
+        Cmd::Scenario { check: Some(_), .. } => {
+            no_scenario(&cli, "give the file to check once, with --check")?
+        }
+        Cmd::Scenario {
+            print_default: true, ..
+        } => no_scenario(&cli, "--print-default prints the defaults and reads no file")?,
         _ => {}
     }
     match cli.command {
@@ -541,7 +588,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             // The arguments first (cheap), then the scenario, then the work.
             campaign::check_arguments(&c, threads)?;
             not_the_scenario(&cli.scenario, "--out", &out)?;
-            let study = Study::new(load(&cli.scenario)?)?;
+            let study = Study::new(load(&cli.scenario, &cli.set)?)?;
             campaign::check(&study, &c, threads)?;
             let n = c.range().len();
             let bar = ProgressBar::new(n as u64);
@@ -570,7 +617,9 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Cmd::Merge { dirs, out, force } => {
             let d: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
-            campaign::merge(&d, &out, force)
+            campaign::merge(&d, &out, force)?;
+            eprintln!("alv-pitch: merged {} shard(s) into {}", d.len(), out.display());
+            Ok(())
         }
         Cmd::Sweep {
             param,
@@ -585,13 +634,39 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(o) = &out {
                 not_the_scenario(&cli.scenario, "--out", o)?;
             }
-            sweep(load(&cli.scenario)?, &param, &values, law.into(), &out, force)
+            sweep(
+                load(&cli.scenario, &cli.set)?,
+                &param,
+                &values,
+                law.into(),
+                &out,
+                force,
+            )
         }
-        Cmd::Scenario { print_default } => {
-            if !print_default {
-                return Err(InputError::option("scenario", "nothing to do (use --print-default)").into());
+        Cmd::Scenario { print_default, check } => {
+            if print_default {
+                if !cli.set.is_empty() {
+                    return Err(InputError::option(
+                        "--set",
+                        "does not apply to --print-default (the defaults are printed as they are)",
+                    )
+                    .into());
+                }
+                return Destination::Stdout.write(DEFAULT_TOML.as_bytes());
             }
-            Destination::Stdout.write(DEFAULT_TOML.as_bytes())
+            let file = check.or(cli.scenario);
+            let sc = load(&file, &cli.set)?;
+            let text =
+                toml::to_string(&sc).map_err(|e| Error::Internal(format!("the scenario as TOML: {e}")))?;
+            let origin = file
+                .as_ref()
+                .map_or("the defaults".to_string(), |p| p.display().to_string());
+            let sets = if cli.set.is_empty() {
+                String::new()
+            } else {
+                format!(" with --set {}", cli.set.join(" --set "))
+            };
+            Destination::Stdout.write(format!("# the effective scenario: {origin}{sets}\n{text}").as_bytes())
         }
         Cmd::Coefficients { dt, out } => {
             if let Some(p) = &out {
@@ -600,7 +675,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
                 Destination::of(p).check()?;
             }
-            let study = Study::new(load(&cli.scenario)?)?;
+            let study = Study::new(load(&cli.scenario, &cli.set)?)?;
             let h = study.scenario.program.horizon;
             finite_arg(
                 "--dt",
@@ -608,7 +683,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                 dt > 0.0 && dt <= h && h / dt <= MAX_TABLE_POINTS,
                 "in [horizon/1e6, horizon] s (at most 1e6 rows)",
             )?;
-            write_or_print(&out, &coefficients_csv(&study.nominal, dt))
+            let csv = coefficients_csv(&study.nominal, dt);
+            write_or_print(&out, &csv)?;
+            if let Some(p) = out.as_deref().filter(|p| p.as_os_str() != "-") {
+                eprintln!(
+                    "alv-pitch: wrote {} rows of the coefficients to {}",
+                    csv.lines().count() - 1,
+                    p.display()
+                );
+            }
+            Ok(())
         }
         Cmd::Analyze {
             law,
@@ -617,9 +701,18 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             loop_at,
             loop_out,
-        } => analyze(&cli.scenario, law.into(), at, every, out, loop_at, loop_out),
+        } => analyze(
+            &cli.scenario,
+            &cli.set,
+            law.into(),
+            at,
+            every,
+            out,
+            loop_at,
+            loop_out,
+        ),
         Cmd::Design { at, wn } => {
-            let mut sc = load(&cli.scenario)?;
+            let mut sc = load(&cli.scenario, &cli.set)?;
             if let Some(wn) = wn {
                 sc.dsm.wn = wn;
             }
@@ -686,7 +779,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
                 d.check()?;
             }
-            let mut sc = load(&cli.scenario)?;
+            let mut sc = load(&cli.scenario, &cli.set)?;
             if let Some(wn) = wn {
                 sc.dsm.wn = wn;
             }
@@ -753,10 +846,21 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if let (Some(to), Some(tr)) = (&trace_to, &run.trace) {
                 to.write(recorder_csv(tr).as_bytes())?;
+                if let Destination::File(p) = to {
+                    eprintln!(
+                        "alv-pitch: wrote the trace ({} rows, every {every} steps) to {}",
+                        tr.rows().count(),
+                        p.display()
+                    );
+                }
             }
             let m =
                 serde_json::to_string(&run.metrics).map_err(|e| Error::Internal(format!("metrics: {e}")))?;
-            metrics_to.write(format!("{m}\n").as_bytes())
+            metrics_to.write(format!("{m}\n").as_bytes())?;
+            if let Destination::File(p) = &metrics_to {
+                eprintln!("alv-pitch: wrote the metrics to {}", p.display());
+            }
+            Ok(())
         }
     }
 }

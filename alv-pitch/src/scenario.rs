@@ -14,7 +14,7 @@ use crate::error::InputError;
 /// The unmatched disturbances (the paper's Figure 3), entering the `v_z`
 /// (`f11`, m/s^2) and `q` (`f12`, rad/s^2) equations.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Disturbances {
     /// Step in `f11`, m/s^2.
     pub f11_step: f64,
@@ -128,7 +128,7 @@ impl Disturbances {
 
 /// The thrust-vector servo (eq. 16).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Servo {
     /// Time constant, s.
     pub tau: f64,
@@ -147,7 +147,7 @@ impl Default for Servo {
 
 /// The rate gyro (eq. 17).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Gyro {
     /// Natural frequency, rad/s.
     pub wn: f64,
@@ -167,7 +167,7 @@ impl Default for Gyro {
 /// The step of the fixed-step integrator (the `[integrator]` table; the
 /// method is RK4, [`vsc_core::sim::Rk4`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct IntegratorStep {
     /// Step `h` of RK4 and of the zero-order-hold control, s.
     pub dt: f64,
@@ -181,7 +181,7 @@ impl Default for IntegratorStep {
 
 /// The conventional sliding manifold autopilot (eq. 18-20).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Csm {
     /// Manifold slope `K`, 1/s.
     pub k: f64,
@@ -226,7 +226,7 @@ pub enum DsmReading {
 
 /// The dynamic sliding manifold autopilot (eq. 21-25).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Dsm {
     /// Natural frequency of the ITAE prototype, rad/s.
     pub wn: f64,
@@ -257,7 +257,7 @@ impl Default for Dsm {
 
 /// When a run counts as lost.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Loss {
     /// Largest tolerated |theta_e|, deg.
     pub theta_e_max_deg: f64,
@@ -279,7 +279,7 @@ impl Default for Loss {
 
 /// Every parameter of a run.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Scenario {
     /// The vehicle.
     pub vehicle: Vehicle,
@@ -350,6 +350,81 @@ impl Scenario {
         let s: Scenario = toml::from_str(text).map_err(|e| InputError::parse(origin, Some(text), e))?;
         s.validate()?;
         Ok(s)
+    }
+
+    /// The scenario parsed from `text` (reported as `origin`), not yet
+    /// validated: fields it does not hold keep their defaults.
+    ///
+    /// # Errors
+    /// [`InputError::Parse`] with the line, column and table of the error.
+    pub fn parse_toml_named(text: &str, origin: &str) -> Result<Self, InputError> {
+        toml::from_str(text).map_err(|e| InputError::parse(origin, Some(text), e))
+    }
+
+    /// The scenario with one parameter changed by `assignment`, `PATH=VALUE`
+    /// (the option `--set`): `PATH` is the TOML path of the field
+    /// (`dsm.wn`, `servo.tau`, `dsm.variant`), `VALUE` a TOML value (`8`,
+    /// `1e-3`, `"b"`; a bare word is read as text). Not validated: the
+    /// caller validates once every assignment is applied, and the message of
+    /// a bad value names the field (`dsm.wn`).
+    ///
+    /// # Errors
+    /// [`InputError::Option`] for an assignment without `=`, an unknown
+    /// path (with the keys that exist there) or a table given a value;
+    /// [`InputError::Parse`] for a value of the wrong type.
+    pub fn with_set(&self, assignment: &str) -> Result<Self, InputError> {
+        let bad = |why: String| InputError::option("--set", &why);
+        let (path, value) = assignment.split_once('=').ok_or_else(|| {
+            bad(format!(
+                "{assignment:?}: give PATH=VALUE, for instance --set dsm.wn=8"
+            ))
+        })?;
+        let (path, value) = (path.trim(), value.trim());
+        let mut root = toml::Value::try_from(self)
+            .map_err(|e| InputError::parse("serialised for --set", None, serde::de::Error::custom(e)))?;
+        let mut cur = &mut root;
+        let mut walked = String::new();
+        for key in path.split('.') {
+            let here = if walked.is_empty() {
+                "the scenario".to_string()
+            } else {
+                walked.clone()
+            };
+            let table = cur
+                .as_table_mut()
+                .ok_or_else(|| bad(format!("{path}: {here} is a value, not a table")))?;
+            let keys: Vec<String> = table.keys().cloned().collect();
+            cur = table.get_mut(key).ok_or_else(|| {
+                bad(format!(
+                    "{path}: {here} has no {key:?}; it has {}",
+                    keys.join(", ")
+                ))
+            })?;
+            if !walked.is_empty() {
+                walked.push('.');
+            }
+            walked.push_str(key);
+        }
+        if cur.is_table() {
+            let keys: Vec<String> = cur
+                .as_table()
+                .map(|t| t.keys().cloned().collect())
+                .unwrap_or_default();
+            return Err(bad(format!(
+                "{path} is a table; set one of its keys: {}",
+                keys.join(", ")
+            )));
+        }
+        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        *cur = match (&*cur, parsed) {
+            (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+            (_, v) => v,
+        };
+        root.try_into()
+            .map_err(|e: toml::de::Error| InputError::parse(&format!("--set {path}={value}"), None, e))
     }
 
     /// Checks every field against its domain.

@@ -485,11 +485,11 @@ impl Metrics {
     /// The CSV columns of [`Metrics::csv_fields`].
     pub const CSV_COLUMNS: [&'static str; 11] = [
         "completed",
-        "lost_at",
+        "lost_at_s",
         "max_abs_theta_e_deg",
         "rms_theta_e_deg",
         "max_abs_q_e_deg_s",
-        "itae_theta_e",
+        "itae_theta_e_rad_s2",
         "max_abs_delta_deg",
         "max_abs_alpha_deg",
         "tv_delta_c_deg",
@@ -512,11 +512,11 @@ impl Metrics {
                 self.max_abs_delta_deg,
                 self.max_abs_alpha_deg,
                 self.tv_delta_c_deg,
-                self.held_steps as f64,
             ],
         );
         s.pop();
-        s.push(',');
+        // A count is written as an integer.
+        s.push_str(&format!(",{},", self.held_steps));
         s.push_str(self.lost_reason.map_or("", LostReason::name));
         s
     }

@@ -115,7 +115,12 @@ fn malformed_scenarios_exit_2_and_name_the_field() {
         (with("dsm", "reading", "\"x\""), "reading"),
         (with("dsm", "max_cond", "0.5"), "dsm.max_cond"),
         (with("loss", "alpha_max_deg", "100.0"), "loss.alpha_max_deg"),
-        (DEFAULT_TOML[..DEFAULT_TOML.len() / 2].to_string(), "scenario"),
+        // A file cut inside a value (a file cut between lines is a valid
+        // partial scenario: the rest keeps its defaults).
+        (
+            DEFAULT_TOML[..DEFAULT_TOML.find("rho = 0.1").unwrap() + 5].to_string(),
+            "scenario",
+        ),
     ];
     assert!(cases.len() >= 30);
     for (i, (text, field)) in cases.iter().enumerate() {

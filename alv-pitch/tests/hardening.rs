@@ -730,7 +730,10 @@ fn a_vehicle_that_cannot_lift_off_and_malformed_tables_are_bad_input() {
         ],
     );
     clean(code, &err, 2, "dispersions: the extreme draw");
-    assert!(err.contains("thrust = 0.5") && err.contains("lift off"), "{err}");
+    assert!(
+        err.contains("thrust_factor = 0.5") && err.contains("lift off"),
+        "{err}"
+    );
     assert!(!root.join("mc").exists());
     std::fs::remove_dir_all(&root).ok();
 }

@@ -10,7 +10,6 @@ use sha2::{Digest, Sha256};
 
 use super::{
     is_campaign, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
-    TRACES_HEADER,
 };
 use crate::error::{Error, InputError};
 use crate::output::DirectorySet;
@@ -83,10 +82,10 @@ pub(super) struct Writers {
 
 impl Writers {
     /// Creates `runs.csv` and `traces.csv` in `dir`, with their headers.
-    pub(super) fn create(dir: &Path) -> Result<Self, Error> {
+    pub(super) fn create(dir: &Path, traces_header: &str) -> Result<Self, Error> {
         Ok(Self {
             runs: Stream::create(dir.join("runs.csv"), &metrics_csv_header())?,
-            traces: Stream::create(dir.join("traces.csv"), TRACES_HEADER)?,
+            traces: Stream::create(dir.join("traces.csv"), traces_header)?,
         })
     }
 
@@ -379,9 +378,25 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
         seed: first.seed,
         shard: [1, 1],
     };
+    // The traces' header of the first shard, which every shard must share.
+    let traces_header = {
+        let mut lines = Lines::open(&first_dir, "traces.csv")?;
+        match lines.next_line()? {
+            Some(h) if super::is_traces_header(h) => format!("{h}\n"),
+            _ => {
+                return Err(InputError::campaign(
+                    &first_dir,
+                    "traces.csv",
+                    "does not start with a traces header (index,law,theta_e_deg_at_0s,...)",
+                )
+                .into())
+            }
+        }
+    };
+    let samples = traces_header.trim_end().split(',').count() - 2;
     let set = DirectorySet::open(out, is_campaign, force)?;
     let written = (|| {
-        let mut w = Writers::create(set.path())?;
+        let mut w = Writers::create(set.path(), &traces_header)?;
         let header = metrics_csv_header();
         let width = header.trim_end().split(',').count();
         for (dir, m) in &parts {
@@ -405,12 +420,20 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
             copy_checked(
                 dir,
                 "traces.csv",
-                TRACES_HEADER,
+                &traces_header,
                 range,
                 &m.laws,
                 &m.traces_sha256,
                 |f| {
-                    if f.get(2..).unwrap_or(&[]).iter().all(|v| v.parse::<f64>().is_ok()) {
+                    let values = f.get(2..).unwrap_or(&[]);
+                    if values.len() != samples {
+                        return Err(format!("{} samples, expected {samples}", values.len()));
+                    }
+                    // Numbers, then (a lost run) empty fields only.
+                    let filled = values.iter().take_while(|v| !v.is_empty()).count();
+                    if values[..filled].iter().all(|v| v.parse::<f64>().is_ok())
+                        && values[filled..].iter().all(|v| v.is_empty())
+                    {
                         Ok(())
                     } else {
                         Err("a sample that is not a number".into())

@@ -42,8 +42,41 @@ use crate::study::{Law, Study};
 
 pub use files::merge;
 
-/// The header of `traces.csv`: run index, law, then theta_e (deg) every [`TRACE_DT`] s.
-const TRACES_HEADER: &str = "index,law,theta_e_deg...\n";
+/// The prefix of the sample columns of `traces.csv`.
+const TRACE_COLUMN: &str = "theta_e_deg_at_";
+
+/// The header of `traces.csv` for `samples` samples every [`TRACE_DT`] s:
+/// `index,law,theta_e_deg_at_0s,theta_e_deg_at_0.5s,...` (one named column
+/// per sample time; a run lost before the end leaves the later fields
+/// empty, so that every row has the header's width).
+pub fn traces_header(samples: usize) -> String {
+    let mut h = String::from("index,law");
+    for k in 0..samples {
+        let t = k as f64 * TRACE_DT;
+        h.push(',');
+        h.push_str(TRACE_COLUMN);
+        // Shortest form: 0, 0.5, 1, 1.5, ...
+        let text = format!("{t:?}");
+        h.push_str(text.strip_suffix(".0").unwrap_or(&text));
+        h.push('s');
+    }
+    h.push('\n');
+    h
+}
+
+/// Whether `line` is a header [`traces_header`] writes (any sample count).
+pub(crate) fn is_traces_header(line: &str) -> bool {
+    let fields: Vec<&str> = line.trim_end().split(',').collect();
+    fields.len() > 2
+        && fields[..2] == ["index", "law"]
+        && traces_header(fields.len() - 2).trim_end() == line.trim_end()
+}
+
+/// The number of trace samples of a flight of `study`.
+pub(crate) fn trace_samples(study: &Study) -> usize {
+    let every = (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize;
+    study.span().steps / every + 1
+}
 
 /// Spacing of the recorded theta_e traces, s.
 pub const TRACE_DT: f64 = 0.5;
@@ -286,6 +319,7 @@ pub fn fly(
         .map_err(|e| Error::Internal(format!("cannot start the thread pool: {e}")))?;
     let autopilots = study.autopilots(&laws)?;
     let every = (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize;
+    let samples = trace_samples(study);
     let disp = study.scenario.dispersions;
     let one = |i: usize| -> Result<Rows, InputError> {
         let draw = disp.draw(c.seed, i as u64);
@@ -312,8 +346,14 @@ pub fn fly(
                 .and_then(|t| t.channel("theta_e"))
                 .unwrap_or_default();
             trace_rows.push_str(&format!("{i},{},", law.name()));
-            let deg: Vec<f64> = te.iter().map(|v| v.to_degrees()).collect();
+            let deg: Vec<f64> = te.iter().take(samples).map(|v| v.to_degrees()).collect();
             push_row(&mut trace_rows, &deg);
+            // A lost run's later samples are empty fields.
+            trace_rows.pop();
+            for _ in deg.len()..samples {
+                trace_rows.push(',');
+            }
+            trace_rows.push('\n');
         }
         progress();
         Ok((runs_rows, trace_rows))
@@ -359,7 +399,7 @@ pub fn run(
     // Refuse a busy or foreign `out` before the work, not after it.
     let set = DirectorySet::open(out, is_campaign, force)?;
     let written = (|| {
-        let mut w = files::Writers::create(set.path())?;
+        let mut w = files::Writers::create(set.path(), &traces_header(trace_samples(study)))?;
         let report = fly(study, c, threads, progress, |(runs, traces)| w.push(runs, traces))?;
         w.finish(set.path(), c, &fingerprint(&study.scenario))?;
         if c.is_whole() {

@@ -9,7 +9,7 @@ use crate::atmosphere::G0;
 /// The pitch-over program.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PitchProgram {
     /// Start of the kick `t_k`, s.
     pub t_kick: f64,

@@ -9,7 +9,7 @@ use crate::PlantError;
 /// A launch vehicle for atmospheric pitch-plane flight.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Vehicle {
     /// Lift-off mass, kg.
     pub mass0: f64,
