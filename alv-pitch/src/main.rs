@@ -23,11 +23,17 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[command(
     name = "alv-pitch",
     version,
-    about = "CSM vs DSM pitch autopilots of a launch vehicle under unmatched disturbances"
+    about = "CSM vs DSM pitch autopilots of a launch vehicle under unmatched disturbances",
+    long_about = "CSM vs DSM pitch autopilots of a launch vehicle under unmatched disturbances.\n\n\
+                  Every command reads the default scenario, a scenario file over it (--scenario, holding \
+                  only what it changes) and --set assignments over both. Units are SI with angles in \
+                  radians unless a name ends in _deg or _deg_s. `alv-pitch <command> --help` has an \
+                  example and the units of every option.",
+    after_long_help = EXIT_CODES
 )]
 struct Cli {
-    /// Scenario file (TOML); the defaults when absent. Not for `merge` (the
-    /// shards carry theirs) nor `scenario`.
+    /// Scenario file (TOML) holding only what it changes; the defaults when
+    /// absent. Not for `merge` (the shards carry theirs).
     #[arg(long, global = true, value_name = "FILE")]
     scenario: Option<PathBuf>,
     /// Change one scenario parameter, PATH=VALUE (repeatable, applied in
@@ -51,6 +57,7 @@ enum Cmd {
     ///   alv-pitch scenario --print-default > my.toml
     ///   alv-pitch scenario --check my.toml --set dsm.wn=8
     ///   alv-pitch --set csm.rho=0.1 scenario
+    #[command(after_long_help = EXIT_CODES)]
     Scenario {
         /// Print the defaults as commented TOML (every parameter, with units).
         #[arg(long, conflicts_with = "check")]
@@ -61,8 +68,16 @@ enum Cmd {
         check: Option<PathBuf>,
     },
     /// The nominal flight and the pitch coefficients as CSV.
+    ///
+    /// Columns t (s), V (m/s), h (m), mach, qbar (Pa), theta_c (rad), q_c
+    /// (rad/s), qdot_c (rad/s^2), Zv (1/s), Zq (m/s), Ztheta (m/s^2), Zdelta
+    /// (m/s^2), Mvz (1/(m s)), Mq (1/s), Mdelta (1/s^2), c (m/s^2)
+    /// (docs/outputs.md).
+    ///
+    /// Example: alv-pitch coefficients --dt 0.5 --out coeffs.csv
+    #[command(after_long_help = EXIT_CODES)]
     Coefficients {
-        /// Sampling interval, s.
+        /// Sampling interval, s (on the nominal's 10 ms grid).
         #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
         dt: f64,
         /// Output file (`-` or absent: standard output).
@@ -70,6 +85,13 @@ enum Cmd {
         out: Option<PathBuf>,
     },
     /// The DSM design at one instant, as JSON.
+    ///
+    /// The frozen plant's coefficients, W(s)'s indices a1 (rad/rad), a2 (1/s),
+    /// a3 (1/s^2), b2 (1/s), the free pole p (1/s), the condition number of
+    /// the normalised design system and the closed-loop poles (rad/s).
+    ///
+    /// Example: alv-pitch design --at 40 --wn 5
+    #[command(after_long_help = EXIT_CODES)]
     Design {
         /// Time, s.
         #[arg(long, allow_hyphen_values = true)]
@@ -87,6 +109,7 @@ enum Cmd {
     /// skipped with a note on standard error.
     ///
     /// Example: alv-pitch analyze --law dsm --every 1 --out m.csv --loop-at 40 --loop-out l.json
+    #[command(after_long_help = EXIT_CODES)]
     Analyze {
         /// The autopilot.
         #[arg(long, value_enum)]
@@ -111,6 +134,16 @@ enum Cmd {
         loop_out: Option<PathBuf>,
     },
     /// Simulate one autopilot over the flight.
+    ///
+    /// Writes the metrics as JSON and, with --out, a trace CSV with the
+    /// columns t (s), theta_c, theta (rad), q_c, q, q_m (rad/s), vz (m/s),
+    /// alpha, delta, delta_c, theta_e (rad), q_e (rad/s), sigma (rad/s for
+    /// the CSM, rad for the DSM), f11 (m/s^2), f12 (rad/s^2), and for the DSM
+    /// a1, a2, a3, b2, p (docs/outputs.md). A run that loses control is a
+    /// result (exit 0, "completed": false, a warning).
+    ///
+    /// Example: alv-pitch simulate --law dsm --rho 0.01 --out trace.csv --metrics m.json
+    #[command(after_long_help = EXIT_CODES)]
     Simulate {
         /// The autopilot.
         #[arg(long, value_enum)]
@@ -118,7 +151,8 @@ enum Cmd {
         /// DSM natural frequency, rad/s (with --law dsm only).
         #[arg(long, allow_hyphen_values = true)]
         wn: Option<f64>,
-        /// Switching gain of the chosen law.
+        /// Switching gain of the chosen law: rad/s^2 for the CSM, rad for the
+        /// DSM.
         #[arg(long, allow_hyphen_values = true)]
         rho: Option<f64>,
         /// Integration and control step, s.
@@ -135,6 +169,14 @@ enum Cmd {
         every: Option<usize>,
     },
     /// A Monte Carlo campaign over the scenario's dispersions.
+    ///
+    /// Writes runs.csv (metrics and draw of each run and law), traces.csv
+    /// (theta_e in deg every 0.5 s), summary.json, the histogram and envelope
+    /// figures and campaign.json into --out, as a set when complete
+    /// (docs/campaigns.md, docs/outputs.md).
+    ///
+    /// Example: alv-pitch monte-carlo --law both --runs 1000 --seed 7 --out mc
+    #[command(after_long_help = EXIT_CODES)]
     MonteCarlo {
         /// The autopilot(s).
         #[arg(long, value_enum)]
@@ -159,6 +201,12 @@ enum Cmd {
         force: bool,
     },
     /// Merge shard directories into what one campaign would have written.
+    ///
+    /// Every shard is verified (manifest, scenario fingerprint, checksums,
+    /// every row) before the merged set is committed.
+    ///
+    /// Example: alv-pitch merge shard1 shard2 shard3 --out mc
+    #[command(after_long_help = EXIT_CODES)]
     Merge {
         /// The shard directories.
         #[arg(required = true)]
@@ -171,6 +219,12 @@ enum Cmd {
         force: bool,
     },
     /// Metrics against one numeric scenario parameter.
+    ///
+    /// Flies the nominal truth once per value; sweep.csv has the parameter's
+    /// value (in its scenario unit) and the metrics, and the figure plots them.
+    ///
+    /// Example: alv-pitch sweep --param dsm.wn --values 1,2,5,10,20 --law dsm --out sweep-wn
+    #[command(after_long_help = EXIT_CODES)]
     Sweep {
         /// TOML path of the parameter, e.g. dsm.wn, csm.rho, csm.k, dsm.eps, vehicle.cmq.
         #[arg(long)]
@@ -189,6 +243,12 @@ enum Cmd {
         force: bool,
     },
 }
+
+/// The exit codes, in every command's long help.
+const EXIT_CODES: &str = "Exit codes:\n  0  done (a run that loses control is a result)\n  \
+                          2  bad input: arguments, options that do not apply, the scenario or a --set, \
+                          values out of range, a missing input file; the message names the field and the value\n  \
+                          1  a fault of the system: a file that cannot be written (with the path and the OS's words)";
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum LawSel {
