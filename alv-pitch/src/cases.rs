@@ -149,3 +149,32 @@ pub fn metrics_json(rows: &[(Case, Metrics)]) -> serde_json::Value {
             .collect(),
     )
 }
+
+/// A recorded channel of a run, scaled (empty when the run has no trace).
+pub fn channel(run: &Run, name: &str, scale: f64) -> Vec<f64> {
+    run.trace
+        .as_ref()
+        .and_then(|t| t.channel(name))
+        .unwrap_or_default()
+        .into_iter()
+        .map(|v| v * scale)
+        .collect()
+}
+
+/// The data of the CSM-vs-DSM comparison figure (Figure 9) from the two
+/// runs' traces: `t` (s), `|theta_e|` of the CSM and of the DSM, `theta_e`
+/// of each, and `delta_c` of each (deg).
+pub fn comparison(csm: &Run, dsm: &Run) -> [Vec<f64>; 7] {
+    let deg = 180.0 / std::f64::consts::PI;
+    let (tc, td) = (channel(csm, "theta_e", deg), channel(dsm, "theta_e", deg));
+    let abs = |v: &[f64]| v.iter().map(|x| x.abs()).collect::<Vec<f64>>();
+    [
+        channel(dsm, "t", 1.0),
+        abs(&tc),
+        abs(&td),
+        tc,
+        td,
+        channel(csm, "delta_c", deg),
+        channel(dsm, "delta_c", deg),
+    ]
+}

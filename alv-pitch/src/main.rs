@@ -396,9 +396,11 @@ fn sweep(
     };
     let mut csv = format!("{param},{}\n", alv_pitch::Metrics::CSV_COLUMNS.join(","));
     let mut cols: [Vec<f64>; 4] = Default::default();
+    let mut lost = Vec::with_capacity(values.len());
     for (i, (sc, &v)) in scenarios.into_iter().zip(values).enumerate() {
         eprintln!("alv-pitch: sweep {param} = {v:?} ({}/{})", i + 1, values.len());
         let m = Study::new(sc)?.simulate(law, 0)?.metrics;
+        lost.push(!m.completed);
         csv.push_str(&format!("{v:?},{}\n", m.csv_fields()));
         for (c, x) in cols.iter_mut().zip([
             m.max_abs_theta_e_deg,
@@ -412,7 +414,7 @@ fn sweep(
     let Some(set) = set else {
         return Destination::Stdout.write(csv.as_bytes());
     };
-    write_sweep(set.path(), &csv, param, values, law, &cols).map_err(|e| set.shown(e))?;
+    write_sweep(set.path(), &csv, param, values, law, &cols, &lost).map_err(|e| set.shown(e))?;
     set.commit()?;
     eprintln!(
         "alv-pitch: wrote sweep.csv ({} rows) and sweep.svg/png to {}",
@@ -423,6 +425,7 @@ fn sweep(
 }
 
 /// Writes `sweep.csv` and the figure of a sweep into `dir`.
+#[allow(clippy::too_many_arguments)] // the sweep's data
 fn write_sweep(
     dir: &Path,
     csv: &str,
@@ -430,33 +433,62 @@ fn write_sweep(
     values: &[f64],
     law: Law,
     cols: &[Vec<f64>; 4],
+    lost: &[bool],
 ) -> Result<(), Error> {
     alv_pitch::output::write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
     plot::register_fonts()?;
     let title = format!("{} metrics against {param}", law.name().to_uppercase());
-    let one = |ylabel: &'static str, y: &'static str, v: &'_ [f64]| (ylabel, y, v.to_vec());
-    let data = [
-        one("max |theta_e| (deg)", "max |theta_e|", &cols[0]),
-        one("RMS theta_e (deg)", "RMS theta_e", &cols[1]),
-        one("max |alpha| (deg)", "max |alpha|", &cols[2]),
-        one("TV delta_c (deg)", "total variation of delta_c", &cols[3]),
-    ];
-    let panels = data
+    let xlabel = match alv_pitch::scenario::unit_of(param) {
+        Some(u) => format!("{param} ({u})"),
+        None => param.to_string(),
+    };
+    // A log axis where the values span decades.
+    let (lo, hi) = values
         .iter()
-        .map(|(yl, l, v)| plot::Panel {
-            ylabel: yl,
-            lines: vec![plot::Line { label: l, y: v }],
-            log: false,
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let log_x = lo > 0.0 && hi / lo >= 30.0;
+    let names = [
+        ("max |θ_e| (deg)", "max |θ_e|"),
+        ("RMS θ_e (deg)", "RMS θ_e"),
+        ("max |α| (deg)", "max |α|"),
+        ("TV δ_c (deg)", "total variation of δ_c"),
+    ];
+    // The metrics of lost runs (over the flight up to the loss), marked.
+    let marked: Vec<Vec<f64>> = cols
+        .iter()
+        .map(|c| {
+            c.iter()
+                .zip(lost)
+                .map(|(&v, &l)| if l { v } else { f64::NAN })
+                .collect()
+        })
+        .collect();
+    let any_lost = lost.iter().any(|&l| l);
+    let panels = names
+        .iter()
+        .zip(cols)
+        .zip(&marked)
+        .map(|(((yl, l), v), m)| {
+            let mut lines = vec![plot::Line::new(l, v).styled(plot::Style::LineMarkers)];
+            if any_lost {
+                lines.push(
+                    plot::Line::new("lost control (metrics up to the loss)", m).styled(plot::Style::Crosses),
+                );
+            }
+            plot::Panel {
+                ylabel: yl,
+                lines,
+                log: false,
+            }
         })
         .collect();
     plot::write(
         &dir.join("sweep"),
         &plot::Figure {
-            title: &title,
-            xlabel: param,
-            x: values,
-            panels,
-            grid: (2, 2),
+            log_x,
+            ..plot::Figure::new(&title, &xlabel, values, panels, (2, 2))
         },
         (1400, 1000),
     )

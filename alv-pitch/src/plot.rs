@@ -8,12 +8,57 @@ use plotters::prelude::*;
 
 use crate::error::{DrawError, Error};
 
+/// How a curve is drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Style<'a> {
+    /// A line (broken where a value is not finite).
+    Line,
+    /// A line with a marker at each point.
+    LineMarkers,
+    /// Markers only (crosses), for marked points such as lost runs.
+    Crosses,
+    /// A band filled between this curve and `lower` (same abscissae).
+    BandTo(&'a [f64]),
+    /// Bars from 0 to each value, centred on the abscissae, as wide as
+    /// their spacing (a histogram).
+    Bars,
+}
+
 /// One curve.
+#[derive(Clone, Copy, Debug)]
 pub struct Line<'a> {
     /// Legend text.
     pub label: &'a str,
-    /// Values against the figure's abscissa.
+    /// Values against the abscissa.
     pub y: &'a [f64],
+    /// Its own abscissa (the figure's when `None`).
+    pub x: Option<&'a [f64]>,
+    /// How it is drawn.
+    pub style: Style<'a>,
+}
+
+impl<'a> Line<'a> {
+    /// A line of `y` against the figure's abscissa.
+    pub fn new(label: &'a str, y: &'a [f64]) -> Self {
+        Self {
+            label,
+            y,
+            x: None,
+            style: Style::Line,
+        }
+    }
+
+    /// The same curve against its own abscissa `x`.
+    pub fn against(mut self, x: &'a [f64]) -> Self {
+        self.x = Some(x);
+        self
+    }
+
+    /// The same curve drawn with `style`.
+    pub fn styled(mut self, style: Style<'a>) -> Self {
+        self.style = style;
+        self
+    }
 }
 
 /// One panel: a y-axis label and its curves.
@@ -28,7 +73,7 @@ pub struct Panel<'a> {
 
 /// A figure: a title, the abscissa and its label, and panels on a grid.
 pub struct Figure<'a> {
-    /// Title.
+    /// Title (its font shrinks to fit the width).
     pub title: &'a str,
     /// X-axis label with unit.
     pub xlabel: &'a str,
@@ -38,6 +83,32 @@ pub struct Figure<'a> {
     pub panels: Vec<Panel<'a>>,
     /// Grid `(rows, cols)`.
     pub grid: (usize, usize),
+    /// Abscissa intervals shaded on every panel (the disturbance windows of
+    /// a time plot), with the legend text of the shading.
+    pub shade: (&'a [(f64, f64)], &'a str),
+    /// A logarithmic x axis.
+    pub log_x: bool,
+}
+
+impl<'a> Figure<'a> {
+    /// A figure with no shading and a linear x axis.
+    pub fn new(
+        title: &'a str,
+        xlabel: &'a str,
+        x: &'a [f64],
+        panels: Vec<Panel<'a>>,
+        grid: (usize, usize),
+    ) -> Self {
+        Self {
+            title,
+            xlabel,
+            x,
+            panels,
+            grid,
+            shade: (&[], ""),
+            log_x: false,
+        }
+    }
 }
 
 const COLORS: [RGBColor; 5] = [
@@ -83,12 +154,72 @@ fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The range of an axis over `v`: linear with 8 % padding (and `top` more
+/// headroom above, for the legend), or logarithmic over the positive values.
+fn axis(v: impl Iterator<Item = f64>, log: bool, top: f64) -> (f64, f64) {
+    if log {
+        let (lo, hi) = v
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        if lo.is_finite() {
+            (lo / 1.5, hi * 1.5 * (1.0 + 10.0 * top))
+        } else {
+            (0.1, 10.0)
+        }
+    } else {
+        let (lo, hi) = range(v.filter(|v| v.is_finite()));
+        (lo, hi + top * (hi - lo))
+    }
+}
+
+/// Decimals for the tick labels of a linear axis: the fewest that write
+/// every tick exactly (to a millionth of their spacing), so that an axis
+/// has one precision and integer steps have none.
+fn decimals(ticks: &[f64]) -> usize {
+    let step = ticks
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(f64::INFINITY, f64::min);
+    if !(step.is_finite() && step > 0.0) {
+        return 1;
+    }
+    (0..=12)
+        .find(|&d| {
+            let k = 10f64.powi(d as i32);
+            ticks
+                .iter()
+                .all(|v| ((v * k).round() / k - v).abs() <= 1e-6 * step)
+        })
+        .unwrap_or(12)
+}
+
+/// A tick label: fixed decimals (linear axes) or the shortest form (log
+/// axes), never `-0`.
+fn tick(v: f64, decimals: Option<usize>) -> String {
+    let text = match decimals {
+        Some(d) => format!("{v:.d$}"),
+        None if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) => format!("{v:.0e}"),
+        None => {
+            let t = format!("{v:.6}");
+            let t = t.trim_end_matches('0');
+            t.trim_end_matches('.').to_string()
+        }
+    };
+    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        "0".to_string()
+    } else {
+        text
+    }
+}
+
 /// The runs of finite points of one curve (a value that is not finite, or
 /// not positive on a log axis, breaks the curve).
-fn runs(x: &[f64], y: &[f64], log: bool) -> Vec<Vec<(f64, f64)>> {
+fn runs(x: &[f64], y: &[f64], log_x: bool, log: bool) -> Vec<Vec<(f64, f64)>> {
     let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
     for (&a, &b) in x.iter().zip(y) {
-        if a.is_finite() && b.is_finite() && (!log || b > 0.0) {
+        if a.is_finite() && b.is_finite() && (!log || b > 0.0) && (!log_x || a > 0.0) {
             out.last_mut().expect("one run at least").push((a, b));
         } else if !out.last().expect("one run at least").is_empty() {
             out.push(Vec::new());
@@ -98,48 +229,147 @@ fn runs(x: &[f64], y: &[f64], log: bool) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
-/// The mesh, curves and legend of one panel, on a linear or log y axis.
-fn panel<'a, DB, Y>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+/// The shading colour of [`Figure::shade`].
+const SHADE: RGBColor = RGBColor(253, 236, 206);
+
+/// The mesh, shading, curves and legend of one panel, on linear or log axes.
+fn panel<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     f: &Figure<'_>,
     p: &Panel<'_>,
+    ranges: ((f64, f64), (f64, f64)),
+    first: bool,
 ) -> Result<(), DrawError>
 where
     DB: DrawingBackend + 'a,
     DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
 {
     let err = sentence::<DB::ErrorType>;
+    let ((x0, x1), (y0, y1)) = ranges;
+    // The ticks the mesh will label (10 a panel, plotters' default).
+    let spec = chart.as_coord_spec();
+    let (tx, ty) = (
+        spec.x_spec().key_points(10usize),
+        spec.y_spec().key_points(10usize),
+    );
+    let (dx, dy) = ((!f.log_x).then(|| decimals(&tx)), (!p.log).then(|| decimals(&ty)));
+    let (fx, fy) = (move |v: &f64| tick(*v, dx), move |v: &f64| tick(*v, dy));
     chart
         .configure_mesh()
         .x_desc(f.xlabel)
         .y_desc(p.ylabel)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
-        .light_line_style(RGBColor(235, 235, 235))
+        .light_line_style(WHITE.mix(0.0))
+        .bold_line_style(RGBColor(225, 225, 225))
         .draw()
         .map_err(err)?;
+    let (shade, shade_label) = f.shade;
+    if !shade.is_empty() {
+        let s = chart
+            .draw_series(
+                shade
+                    .iter()
+                    .map(|&(a, b)| Rectangle::new([(a.max(x0), y0), (b.min(x1), y1)], SHADE.filled())),
+            )
+            .map_err(err)?;
+        if first && !shade_label.is_empty() {
+            s.label(shade_label)
+                .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 22, y + 6)], SHADE.filled()));
+        }
+    }
     for (i, l) in p.lines.iter().enumerate() {
         let c = COLORS[i % COLORS.len()];
-        for (k, run) in runs(f.x, l.y, p.log).into_iter().enumerate() {
-            let series = chart
-                .draw_series(LineSeries::new(run, c.stroke_width(2)))
-                .map_err(err)?;
-            if k == 0 {
-                series
+        let x = l.x.unwrap_or(f.x);
+        match l.style {
+            Style::Line | Style::LineMarkers => {
+                for (k, run) in runs(x, l.y, f.log_x, p.log).into_iter().enumerate() {
+                    let pts = run.clone();
+                    let series = chart
+                        .draw_series(LineSeries::new(run, c.stroke_width(2)))
+                        .map_err(err)?;
+                    if k == 0 {
+                        series.label(l.label).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2))
+                        });
+                    }
+                    if l.style == Style::LineMarkers {
+                        chart
+                            .draw_series(pts.into_iter().map(|pt| Circle::new(pt, 4, c.filled())))
+                            .map_err(err)?;
+                    }
+                }
+            }
+            Style::Crosses => {
+                let pts: Vec<(f64, f64)> = runs(x, l.y, f.log_x, p.log).into_iter().flatten().collect();
+                if !pts.is_empty() {
+                    chart
+                        .draw_series(pts.into_iter().map(|pt| Cross::new(pt, 7, c.stroke_width(3))))
+                        .map_err(err)?
+                        .label(l.label)
+                        .legend(move |(x, y)| Cross::new((x + 11, y), 6, c.stroke_width(3)));
+                }
+            }
+            Style::BandTo(lower) => {
+                let pts: Vec<(f64, f64, f64)> = x
+                    .iter()
+                    .zip(l.y)
+                    .zip(lower)
+                    .filter(|((a, b), c)| a.is_finite() && b.is_finite() && c.is_finite())
+                    .map(|((&a, &b), &c)| (a, b, c))
+                    .collect();
+                if pts.len() >= 2 {
+                    let mut poly: Vec<(f64, f64)> = pts.iter().map(|&(a, b, _)| (a, b)).collect();
+                    poly.extend(pts.iter().rev().map(|&(a, _, c)| (a, c)));
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.25).filled())))
+                        .map_err(err)?
+                        .label(l.label)
+                        .legend(move |(x, y)| {
+                            Rectangle::new([(x, y - 6), (x + 22, y + 6)], c.mix(0.25).filled())
+                        });
+                }
+            }
+            Style::Bars => {
+                let w = if x.len() >= 2 { (x[1] - x[0]).abs() } else { 1.0 };
+                let bars: Vec<(f64, f64)> = x
+                    .iter()
+                    .zip(l.y)
+                    .filter(|(a, b)| a.is_finite() && b.is_finite())
+                    .map(|(&a, &b)| (a, b))
+                    .collect();
+                chart
+                    .draw_series(bars.into_iter().map(|(a, b)| {
+                        Rectangle::new(
+                            [(a - 0.45 * w, 0.0f64.max(y0)), (a + 0.45 * w, b)],
+                            c.mix(0.8).filled(),
+                        )
+                    }))
+                    .map_err(err)?
                     .label(l.label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2)));
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 22, y + 6)], c.mix(0.8).filled()));
             }
         }
     }
     chart
         .configure_series_labels()
         .label_font(("sans-serif", 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(160, 160, 160))
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(err)
+}
+
+/// The title's font size: 26 px, less for a title that would not fit
+/// `width` (DejaVu Sans is about 0.55 em a character).
+fn title_size(title: &str, width: u32) -> u32 {
+    let chars = title.chars().count().max(1) as f64;
+    ((0.95 * width as f64 / (0.55 * chars)).floor() as u32).clamp(12, 26)
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure<'_>) -> Result<(), DrawError>
@@ -148,37 +378,92 @@ where
 {
     let err = sentence::<DB::ErrorType>;
     root.fill(&WHITE).map_err(err)?;
+    let width = root.dim_in_pixel().0;
     let root = root
-        .titled(f.title, ("sans-serif", 26).into_font().style(FontStyle::Bold))
+        .titled(
+            f.title,
+            ("sans-serif", title_size(f.title, width))
+                .into_font()
+                .style(FontStyle::Bold),
+        )
         .map_err(err)?;
     let areas = root.split_evenly(f.grid);
-    let (x0, x1) = range(f.x.iter().copied());
-    for (area, p) in areas.iter().zip(&f.panels) {
+    for (k, (area, p)) in areas.iter().zip(&f.panels).enumerate() {
         let builder = || {
             let mut b = ChartBuilder::on(area);
             b.margin(12).x_label_area_size(42).y_label_area_size(78);
             b
         };
-        let ys = p.lines.iter().flat_map(|l| l.y.iter().copied());
-        if p.log {
-            let (lo, hi) = ys
-                .filter(|v| v.is_finite() && *v > 0.0)
+        let xs = p.lines.iter().flat_map(|l| l.x.unwrap_or(f.x).iter().copied());
+        let xr = if f.log_x {
+            axis(xs, true, 0.0)
+        } else {
+            let (lo, hi) = xs
+                .filter(|v| v.is_finite())
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                     (a.min(v), b.max(v))
                 });
-            let (lo, hi) = if lo.is_finite() {
-                (lo / 1.5, hi * 1.5)
+            if lo.is_finite() && hi > lo {
+                // Bars need half a bin on each side.
+                let half = p
+                    .lines
+                    .iter()
+                    .filter(|l| l.style == Style::Bars)
+                    .map(|l| {
+                        let x = l.x.unwrap_or(f.x);
+                        if x.len() >= 2 {
+                            0.5 * (x[1] - x[0]).abs()
+                        } else {
+                            0.0
+                        }
+                    })
+                    .fold(0.0, f64::max);
+                (lo - half, hi + half)
             } else {
-                (0.1, 10.0)
-            };
-            let mut chart = builder()
-                .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
-                .map_err(err)?;
-            panel(&mut chart, f, p)?;
-        } else {
-            let (y0, y1) = range(ys.filter(|v| v.is_finite()));
-            let mut chart = builder().build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
-            panel(&mut chart, f, p)?;
+                range(
+                    std::iter::once(lo)
+                        .chain(std::iter::once(hi))
+                        .filter(|v| v.is_finite()),
+                )
+            }
+        };
+        let mut ys: Vec<f64> = p.lines.iter().flat_map(|l| l.y.iter().copied()).collect();
+        for l in &p.lines {
+            match l.style {
+                Style::BandTo(lower) => ys.extend_from_slice(lower),
+                Style::Bars => ys.push(0.0),
+                _ => {}
+            }
+        }
+        // Headroom above the data for the legend.
+        let yr = axis(ys.into_iter(), p.log, 0.3);
+        let ranges = (xr, yr);
+        let first = k == 0;
+        match (f.log_x, p.log) {
+            (false, false) => {
+                let mut c = builder()
+                    .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+                    .map_err(err)?;
+                panel(&mut c, f, p, ranges, first)?;
+            }
+            (false, true) => {
+                let mut c = builder()
+                    .build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale())
+                    .map_err(err)?;
+                panel(&mut c, f, p, ranges, first)?;
+            }
+            (true, false) => {
+                let mut c = builder()
+                    .build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1)
+                    .map_err(err)?;
+                panel(&mut c, f, p, ranges, first)?;
+            }
+            (true, true) => {
+                let mut c = builder()
+                    .build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale())
+                    .map_err(err)?;
+                panel(&mut c, f, p, ranges, first)?;
+            }
         }
     }
     root.present().map_err(err)

@@ -111,6 +111,25 @@ impl Disturbances {
         (a.at(t), b.at(t))
     }
 
+    /// The windows `(start, end)` (s) in which a disturbance of non-zero
+    /// amplitude acts, in the order step f11, gust f11, step f12, sine f12.
+    pub fn windows(&self) -> Vec<(f64, f64)> {
+        [
+            (self.f11_step, self.f11_step_start, self.f11_step_end),
+            (
+                self.f11_gust,
+                self.f11_gust_start,
+                self.f11_gust_start + self.f11_gust_duration,
+            ),
+            (self.f12_step, self.f12_step_start, self.f12_step_end),
+            (self.f12_sine, self.f12_sine_start, self.f12_sine_end),
+        ]
+        .into_iter()
+        .filter(|(a, s, e)| *a != 0.0 && e > s)
+        .map(|(_, s, e)| (s, e))
+        .collect()
+    }
+
     /// Times at which a disturbance starts or ends, in increasing order.
     pub fn switch_times(&self) -> Vec<f64> {
         let (a, b) = self.signals();
@@ -275,6 +294,26 @@ impl Default for Loss {
             alpha_min_speed: 50.0,
         }
     }
+}
+
+/// The unit of the scenario parameter at the TOML path `param` (`dsm.wn`:
+/// `rad/s`), as the commented default states it, or `None` where it states
+/// none.
+pub fn unit_of(param: &str) -> Option<String> {
+    let (table, key) = param.rsplit_once('.')?;
+    let mut current = String::new();
+    for line in DEFAULT_TOML.lines() {
+        let code = line.split('#').next().unwrap_or("").trim();
+        if let Some(name) = code.strip_prefix('[').and_then(|c| c.strip_suffix(']')) {
+            current = name.trim().to_string();
+        } else if current == table && code.split('=').next().map(str::trim) == Some(key) {
+            let comment = line.split_once('#')?.1.trim();
+            let unit = comment.rsplit_once(", ").map(|(_, u)| u)?;
+            let unit = unit.split(" (").next().unwrap_or(unit).trim();
+            return (!unit.is_empty()).then(|| unit.to_string());
+        }
+    }
+    None
 }
 
 /// Every parameter of a run.

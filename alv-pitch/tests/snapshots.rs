@@ -19,14 +19,18 @@
 use std::fmt::Write as _;
 
 use alv_pitch::{Law, Scenario, Study};
+use vsc_core::sim::SnapshotText;
 
-/// `v` with `sig` significant digits, 0 below `floor`.
+/// `v` with `sig` significant digits, 0 below `floor`: the framework's
+/// snapshot form ([`SnapshotText`]), which users' own snapshots use too.
 fn r(v: f64, sig: usize, floor: f64) -> String {
-    if v.abs() < floor {
-        "0".to_string()
-    } else {
-        format!("{:.*e}", sig - 1, v)
+    SnapshotText {
+        digits: sig,
+        floor,
+        every: 1,
+        columns: &[],
     }
+    .value(v)
 }
 
 fn table(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> String {
@@ -72,12 +76,13 @@ fn trajectory(law: Law) -> (String, alv_pitch::Run) {
     let every = (1.0 / st.scenario.integrator.dt).round() as usize;
     let run = st.simulate(law, every).unwrap();
     let tr = run.trace.as_ref().unwrap();
-    let cols = ["t", "theta_e", "q_e", "delta", "delta_c", "alpha", "sigma"];
-    let idx: Vec<usize> = cols.iter().map(|c| tr.index(c).unwrap()).collect();
-    let rows = tr
-        .rows()
-        .map(|row| idx.iter().map(|&j| r(row[j], 5, 1e-9)).collect());
-    (table(&cols, rows), run)
+    let text = SnapshotText {
+        digits: 5,
+        floor: 1e-9,
+        every: 1,
+        columns: &["t", "theta_e", "q_e", "delta", "delta_c", "alpha", "sigma"],
+    };
+    (text.render(tr).unwrap(), run)
 }
 
 #[test]
@@ -91,13 +96,13 @@ fn trajectory_dsm_and_w_indices() {
     let (t, run) = trajectory(Law::Dsm);
     insta::assert_snapshot!("trajectory_dsm", t);
     let tr = run.trace.as_ref().unwrap();
-    let cols = ["t", "a1", "a2", "a3", "b2", "p"];
-    let idx: Vec<usize> = cols.iter().map(|c| tr.index(c).unwrap()).collect();
-    let rows = tr
-        .rows()
-        .step_by(5)
-        .map(|row| idx.iter().map(|&j| r(row[j], 5, 1e-9)).collect());
-    insta::assert_snapshot!("w_indices", table(&cols, rows));
+    let text = SnapshotText {
+        digits: 5,
+        floor: 1e-9,
+        every: 5,
+        columns: &["t", "a1", "a2", "a3", "b2", "p"],
+    };
+    insta::assert_snapshot!("w_indices", text.render(tr).unwrap());
 }
 
 #[test]
@@ -177,5 +182,36 @@ fn margins() {
             rows,
         ));
     }
+    insta::assert_snapshot!(out);
+}
+
+/// The data behind the CSM-vs-DSM figure (Figure 9), every 5 s, and the
+/// shaded disturbance windows: what the figure shows, not its pixels.
+#[test]
+fn figure_data() {
+    let st = study();
+    let every = (0.1 / st.scenario.integrator.dt).round() as usize;
+    let (csm, dsm) = (
+        st.simulate(Law::Csm, every).unwrap(),
+        st.simulate(Law::Dsm, every).unwrap(),
+    );
+    let [t, ac, ad, _, _, dc, dd] = alv_pitch::cases::comparison(&csm, &dsm);
+    let rows = (0..t.len()).step_by(50).map(|k| {
+        [t[k], ac[k], ad[k], dc[k], dd[k]]
+            .iter()
+            .map(|&v| r(v, 4, 1e-9))
+            .collect()
+    });
+    let mut out = table(
+        &[
+            "t_s",
+            "abs_theta_e_csm_deg",
+            "abs_theta_e_dsm_deg",
+            "delta_c_csm_deg",
+            "delta_c_dsm_deg",
+        ],
+        rows,
+    );
+    let _ = writeln!(out, "windows_s {:?}", st.scenario.disturbances.windows());
     insta::assert_snapshot!(out);
 }

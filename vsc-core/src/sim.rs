@@ -547,3 +547,76 @@ impl Recorder {
         self.data.chunks_exact(self.names.len().max(1))
     }
 }
+
+/// A stable text form of a [`Recorder`] for snapshot regression tests
+/// (insta, say): chosen columns, every `every`-th row, each value with
+/// `digits` significant digits in scientific notation, and values below
+/// `floor` in magnitude as `0`, so that a one-ulp change of a libm cannot
+/// move the text but a change of behaviour does.
+///
+/// ```
+/// use vsc_core::sim::{Recorder, SnapshotText};
+///
+/// let mut r = Recorder::new(["t", "x", "u"], 3);
+/// r.push(&[0.0, 1.0, 0.25]);
+/// r.push(&[0.5, 0.606530659712633, -3e-12]);
+/// r.push(&[1.0, 0.36787944117144233, 0.1]);
+/// let text = SnapshotText { digits: 4, floor: 1e-9, every: 1, columns: &["t", "x", "u"] }
+///     .render(&r)
+///     .unwrap();
+/// assert_eq!(text, "t x u\n0 1.000e0 2.500e-1\n5.000e-1 6.065e-1 0\n1.000e0 3.679e-1 1.000e-1\n");
+/// ```
+///
+/// In a test of your own plant (with `insta` as a dev-dependency):
+///
+/// ```ignore
+/// let (_, trace) = vsc_core::sim::record(&mut sys, &Rk4, x0, &span, 100);
+/// let text = SnapshotText { digits: 5, floor: 1e-9, every: 10, columns: &["t", "x0", "x1", "u0"] };
+/// insta::assert_snapshot!(text.render(&trace).unwrap());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SnapshotText<'a> {
+    /// Significant digits of each value (at least 1).
+    pub digits: usize,
+    /// Values of smaller magnitude print as `0` (in the channel's unit).
+    pub floor: f64,
+    /// Every `every`-th row, from the first (0 or 1: every row).
+    pub every: usize,
+    /// The columns, by channel name, in order.
+    pub columns: &'a [&'a str],
+}
+
+impl SnapshotText<'_> {
+    /// One value: `0` below the floor, else `digits` significant digits.
+    pub fn value(&self, v: f64) -> String {
+        if v.abs() < self.floor {
+            alloc::string::String::from("0")
+        } else {
+            alloc::format!("{:.*e}", self.digits.max(1) - 1, v)
+        }
+    }
+
+    /// The text: a header of the column names, then one line a row, values
+    /// separated by single spaces, each line ending in a newline.
+    ///
+    /// # Errors
+    /// The name of a column the recorder does not have.
+    pub fn render(&self, r: &Recorder) -> Result<String, String> {
+        let idx = self
+            .columns
+            .iter()
+            .map(|c| {
+                r.index(c)
+                    .ok_or_else(|| alloc::format!("no channel {c:?} in the trace"))
+            })
+            .collect::<Result<Vec<usize>, String>>()?;
+        let mut out = self.columns.join(" ");
+        out.push('\n');
+        for row in r.rows().step_by(self.every.max(1)) {
+            let line: Vec<String> = idx.iter().map(|&j| self.value(row[j])).collect();
+            out.push_str(&line.join(" "));
+            out.push('\n');
+        }
+        Ok(out)
+    }
+}

@@ -12,6 +12,45 @@
 //!
 //! `no_std` (with `alloc`) without the default `std` feature; nothing here
 //! allocates per step.
+//!
+//! ## Quick start: a CSM on a double integrator, flown and snapshotted
+//! `sigma = 2 x1 + x2` with a boundary-layer law: the state reaches the
+//! manifold, then slides on it with `x1' = -2 x1`. The last lines guard the
+//! trajectory against drift with an insta snapshot of its stable text form
+//! ([`vsc_core::sim::SnapshotText`]; `cargo insta review` accepts a change).
+//!
+//! ```
+//! use vsc_core::controller::SmcController;
+//! use vsc_core::feedback::FeedbackLoop;
+//! use vsc_core::manifold::Regulation;
+//! use vsc_core::nalgebra::{Matrix1, SVector};
+//! use vsc_core::plant::RegularPlant;
+//! use vsc_core::sim::{record, Rk4, SnapshotText, Span};
+//! use vsc_laws::csm::RegularManifold;
+//! use vsc_laws::reaching::Saturation;
+//! use vsc_plants::catalog::DoubleIntegrator;
+//!
+//! let manifold = RegularManifold::new(Matrix1::new(2.0), Regulation);
+//! let law = Saturation { rho: 1.0, eps: 0.01 };
+//! let controller = SmcController::new(DoubleIntegrator::default(), manifold, law);
+//! let mut sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), controller);
+//! let x0 = sys.state(SVector::<f64, 2>::new(1.0, 0.0));
+//! let (end, trace) = record(&mut sys, &Rk4, x0, &Span::new(0.0, 3.0, 1e-3).unwrap(), 500);
+//! // On the manifold: x2 = -2 x1.
+//! assert!((end.x[1] + 2.0 * end.x[0]).abs() < 1e-3);
+//!
+//! let text = SnapshotText { digits: 4, floor: 1e-9, every: 1, columns: &["t", "x0", "x1"] };
+//! insta::assert_snapshot!(text.render(&trace).unwrap(), @r"
+//! t x0 x1
+//! 0 1.000e0 0
+//! 5.000e-1 9.080e-1 -3.162e-1
+//! 1.000e0 7.160e-1 -4.325e-1
+//! 1.500e0 4.874e-1 -4.752e-1
+//! 2.000e0 2.452e-1 -4.871e-1
+//! 2.500e0 9.022e-2 -1.804e-1
+//! 3.000e0 3.319e-2 -6.638e-2
+//! ");
+//! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.

@@ -21,23 +21,75 @@ fn root() -> PathBuf {
         .to_path_buf()
 }
 
-fn column(run: &alv_pitch::Run, name: &str, scale: f64) -> Vec<f64> {
-    run.trace
-        .as_ref()
-        .and_then(|t| t.channel(name))
-        .unwrap_or_default()
-        .into_iter()
-        .map(|v| v * scale)
-        .collect()
-}
+use alv_pitch::cases::channel as column;
 
 /// A panel with one curve.
 fn one<'a>(ylabel: &'a str, label: &'a str, y: &'a [f64]) -> Panel<'a> {
     Panel {
         ylabel,
-        lines: vec![Line { label, y }],
+        lines: vec![Line::new(label, y)],
         log: false,
     }
+}
+
+/// The legend text of the shaded disturbance windows.
+const WINDOWS: &str = "disturbance windows";
+
+/// A time plot with the disturbance windows shaded.
+fn timed<'a>(
+    title: &'a str,
+    t: &'a [f64],
+    panels: Vec<Panel<'a>>,
+    grid: (usize, usize),
+    windows: &'a [(f64, f64)],
+) -> Figure<'a> {
+    Figure {
+        shade: (windows, WINDOWS),
+        ..Figure::new(title, "t (s)", t, panels, grid)
+    }
+}
+
+/// Figure 9: the CSM at the paper's constants and the DSM at the defaults
+/// on shared axes: a linear panel where the CSM's ramp shows, a log panel
+/// of |theta_e| where the DSM's 0.1 deg shows, and the commands.
+fn comparison(
+    out: &Path,
+    csm: &alv_pitch::Run,
+    dsm: &alv_pitch::Run,
+    windows: &[(f64, f64)],
+) -> Result<(), Error> {
+    let [t, ac, ad, tc, td, dc, dd] = alv_pitch::cases::comparison(csm, dsm);
+    let panels = vec![
+        Panel {
+            ylabel: "θ_e (deg)",
+            lines: vec![
+                Line::new("CSM, paper constants (ρ = 0.01 < f12)", &tc),
+                Line::new("DSM, defaults", &td),
+            ],
+            log: false,
+        },
+        Panel {
+            ylabel: "|θ_e| (deg), log scale",
+            lines: vec![Line::new("CSM", &ac), Line::new("DSM", &ad)],
+            log: true,
+        },
+        Panel {
+            ylabel: "δ_c (deg)",
+            lines: vec![Line::new("CSM", &dc), Line::new("DSM", &dd)],
+            log: false,
+        },
+    ];
+    write(
+        &out.join("fig9_csm_vs_dsm"),
+        &timed(
+            "Figure 9: CSM (paper constants) and DSM (defaults) on shared axes, under the same disturbances",
+            &t,
+            panels,
+            (3, 1),
+            windows,
+        ),
+        (1200, 1300),
+    )
 }
 
 /// Figures 7 and 8 and the margins CSVs: the frozen-time analysis of both
@@ -82,39 +134,30 @@ fn margins(out: &Path, study: &Study) -> Result<(), Error> {
     fn two<'a>(ylabel: &'a str, v: &'a [Vec<f64>; 2], log: bool) -> Panel<'a> {
         Panel {
             ylabel,
-            lines: vec![
-                Line {
-                    label: "CSM",
-                    y: &v[0],
-                },
-                Line {
-                    label: "DSM",
-                    y: &v[1],
-                },
-            ],
+            lines: vec![Line::new("CSM", &v[0]), Line::new("DSM", &v[1])],
             log,
         }
     }
     let mut dm_panel = two("delay margin (ms)", &dm, true);
-    dm_panel.lines.push(Line {
-        label: "half the control step (the hold's delay)",
-        y: &hold,
-    });
+    dm_panel
+        .lines
+        .push(Line::new("half the control step (the hold's delay)", &hold));
+    let windows = study.scenario.disturbances.windows();
     write(
         &out.join("fig7_margins"),
-        &Figure {
-            title: "Figure 7: frozen-time margins along the flight (loop broken at the servo command)",
-            xlabel: "t (s)",
-            x: &t,
-            panels: vec![
+        &timed(
+            "Figure 7: frozen-time margins along the flight (loop broken at the servo command)",
+            &t,
+            vec![
                 two("gain-reduction margin (dB)", &gm_low, false),
                 two("gain-increase margin (dB; DSM: infinite)", &gm_high, false),
                 two("phase margin (deg)", &pm, false),
                 dm_panel,
-                two("crossover frequency (rad/s)", &wc, true),
+                two("crossover ωc (rad/s)", &wc, true),
             ],
-            grid: (5, 1),
-        },
+            (5, 1),
+            &windows,
+        ),
         (1200, 1700),
     )?;
     let horizon = study.nominal.horizon();
@@ -183,71 +226,69 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         get(&|p| p.coeffs.mdelta),
         get(&|p| p.coeffs.c),
     );
+    let windows = base.disturbances.windows();
     write(
         &out.join("fig1_coefficients"),
-        &Figure {
-            title: "Figure 1: time-varying pitch coefficients of ALV-1 along the nominal",
-            xlabel: "t (s)",
-            x: &t,
-            panels: vec![
+        &Figure::new(
+            "Figure 1: time-varying pitch coefficients of ALV-1 along the nominal flight",
+            "t (s)",
+            &t,
+            vec![
                 one("Z_v (1/s)", "Z_v", &zv),
                 one("Z_q (m/s)", "Z_q", &zq),
-                one("Z_theta (m/s^2)", "Z_theta", &zt),
-                one("Z_delta (m/s^2)", "Z_delta", &zd),
-                one("M_vz (1/(m s))", "M_vz", &mvz),
+                one("Z_θ (m/s²)", "Z_θ", &zt),
+                one("Z_δ (m/s²)", "Z_δ", &zd),
+                one("M_vz (1/(m·s))", "M_vz", &mvz),
                 one("M_q (1/s)", "M_q", &mq),
-                one("M_delta (1/s^2)", "M_delta", &md),
-                one("c (m/s^2)", "gravity term c", &c),
+                one("M_δ (1/s²)", "M_δ", &md),
+                one("c (m/s²)", "gravity term c", &c),
             ],
-            grid: (4, 2),
-        },
+            (4, 2),
+        ),
         (1400, 1500),
     )?;
     let (thc, qc) = (get(&|p| p.theta_c * deg), get(&|p| p.q_c * deg));
     write(
         &out.join("fig2_pitch_program"),
-        &Figure {
-            title: "Figure 2: pitch program to be tracked",
-            xlabel: "t (s)",
-            x: &t,
-            panels: vec![
-                one("theta_c (deg)", "theta_c", &thc),
-                one("q_c (deg/s)", "q_c", &qc),
-            ],
-            grid: (2, 1),
-        },
+        &Figure::new(
+            "Figure 2: pitch program to be tracked",
+            "t (s)",
+            &t,
+            vec![one("θ_c (deg)", "θ_c", &thc), one("q_c (deg/s)", "q_c", &qc)],
+            (2, 1),
+        ),
         (1200, 900),
     )?;
     let tf: Vec<f64> = (0..=10_000).map(|k| k as f64 * 0.01).collect();
     let (f11, f12): (Vec<f64>, Vec<f64>) = tf.iter().map(|&t| base.disturbances.at(t)).unzip();
     write(
         &out.join("fig3_disturbances"),
-        &Figure {
-            title: "Figure 3: unmatched disturbances",
-            xlabel: "t (s)",
-            x: &tf,
-            panels: vec![
-                one("f11 (m/s^2)", "f11 (v_z equation)", &f11),
-                one("f12 (rad/s^2)", "f12 (q equation)", &f12),
+        &timed(
+            "Figure 3: unmatched disturbances",
+            &tf,
+            vec![
+                one("f11 (m/s²)", "f11 (v_z equation)", &f11),
+                one("f12 (rad/s²)", "f12 (q equation)", &f12),
             ],
-            grid: (2, 1),
-        },
+            (2, 1),
+            &windows,
+        ),
         (1200, 900),
     )?;
 
-    eprintln!("[2/5] figures 4-6: CSM and DSM runs at the defaults");
+    eprintln!("[2/5] figures 4-6 and 9: CSM and DSM runs at the defaults");
     let csm = study.simulate(Law::Csm, 10)?;
     let dsm = study.simulate(Law::Dsm, 10)?;
     for (run, name, title) in [
         (
             &csm,
             "fig4_csm",
-            "Figure 4: CSM autopilot (paper constants K = 1, rho = 0.01, eps = 1e-3)",
+            "Figure 4: CSM autopilot at the paper's constants (K = 1 1/s, ρ = 0.01 rad/s², ε = 1e-3 rad/s)",
         ),
         (
             &dsm,
             "fig5_dsm",
-            "Figure 5: DSM autopilot (variant b, wn = 5 rad/s, rho = 0.1, eps = 1e-3)",
+            "Figure 5: DSM autopilot, variant b (with the equivalent control), ωn = 5 rad/s, ρ = 0.1 rad, ε = 1e-3 rad",
         ),
     ] {
         let tt = column(run, "t", 1.0);
@@ -258,17 +299,17 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         );
         write(
             &out.join(name),
-            &Figure {
+            &timed(
                 title,
-                xlabel: "t (s)",
-                x: &tt,
-                panels: vec![
-                    one("theta_e (deg)", "pitch angle error", &te),
-                    one("q_e (deg/s)", "pitch rate error", &qe),
-                    one("delta_c (deg)", "controller command", &dc),
+                &tt,
+                vec![
+                    one("θ_e (deg)", "pitch angle error θ_e", &te),
+                    one("q_e (deg/s)", "pitch rate error q_e", &qe),
+                    one("δ_c (deg)", "command δ_c", &dc),
                 ],
-                grid: (3, 1),
-            },
+                (3, 1),
+                &windows,
+            ),
             (1200, 1200),
         )?;
     }
@@ -279,21 +320,22 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         .collect();
     write(
         &out.join("fig6_w_indices"),
-        &Figure {
-            title: "Figure 6: indices of W(s) = (a1 s^2 + a2 s + a3)/(s^2 + b2 s) designed on-line, and the free pole p",
-            xlabel: "t (s)",
-            x: &tt,
-            panels: vec![
+        &timed(
+            "Figure 6: W(s) = (a1 s² + a2 s + a3)/(s² + b2 s) designed on-line, and the free pole p",
+            &tt,
+            vec![
                 one("a1 (rad/rad)", "a1", &w[0]),
                 one("a2 (1/s)", "a2", &w[1]),
-                one("a3 (1/s^2)", "a3", &w[2]),
+                one("a3 (1/s²)", "a3", &w[2]),
                 one("b2 (1/s)", "b2", &w[3]),
                 one("p (1/s)", "free pole p (closed-loop root -p)", &w[4]),
             ],
-            grid: (5, 1),
-        },
+            (5, 1),
+            &windows,
+        ),
         (1200, 1500),
     )?;
+    comparison(out, &csm, &dsm, &windows)?;
 
     eprintln!("[3/5] figures 7-8: frozen-time margins and poles along the flight");
     margins(out, &study)?;

@@ -46,6 +46,7 @@ fn every_figure_is_committed_in_both_formats() {
         "fig6_w_indices",
         "fig7_margins",
         "fig8_poles",
+        "fig9_csm_vs_dsm",
     ] {
         let png = std::fs::read(root().join(format!("figures/{f}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG", "{f}.png is not a PNG");
@@ -89,6 +90,7 @@ fn reproduce_figures_writes_every_file_and_reproduces_the_committed_ones() {
         "fig6_w_indices",
         "fig7_margins",
         "fig8_poles",
+        "fig9_csm_vs_dsm",
     ] {
         names.push(format!("{f}.svg"));
         names.push(format!("{f}.png"));

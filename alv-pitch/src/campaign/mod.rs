@@ -9,8 +9,8 @@
 //! # The directory
 //! A campaign directory holds `campaign.json` (the [`Manifest`]: what was run, a SHA-256
 //! fingerprint of the scenario, the rows and the SHA-256 of each data file), `runs.csv`
-//! (one row per run and law: the metrics and the draw) and `traces.csv` (theta_e every
-//! [`TRACE_DT`] s), and, once complete, `summary.json`, `envelope.{svg,png}` (p5-p95 of
+//! (one row per run and law: the metrics and the draw) and `traces.csv` (theta_e in deg
+//! every [`TRACE_DT`] s, one named column a sample, see [`traces_header`]), and, once complete, `summary.json`, `envelope.{svg,png}` (p5-p95 of
 //! theta_e(t)) and `histogram.{svg,png}` (of max |theta_e|). It is written as a set
 //! ([`crate::output::DirectorySet`]): in a temporary sibling under a lock, moved into place
 //! when complete.

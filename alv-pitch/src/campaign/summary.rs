@@ -14,7 +14,7 @@ use std::path::Path;
 use super::files::{manifest, Lines};
 use super::TRACE_DT;
 use crate::error::{Error, InputError};
-use crate::plot::{register_fonts, write, Figure, Line, Panel};
+use crate::plot::{register_fonts, write, Figure, Line, Panel, Style};
 
 /// Candidates of a query below which they are collected and sorted.
 pub const COLLECT: u64 = 1024;
@@ -221,7 +221,8 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
     let mut stats = Selection::new(3 * nl, &STATS);
     let mut envelope = Selection::default();
     let (mut rows, mut completed) = (vec![0u64; nl], vec![0u64; nl]);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    // The histogram's range of each law (its own bins), from the first pass.
+    let (mut lo, mut hi) = (vec![f64::INFINITY; nl], vec![f64::NEG_INFINITY; nl]);
     let bins = 30;
     let mut counts = vec![vec![0.0; bins]; nl];
     let mut pass = 0;
@@ -230,13 +231,8 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
         let mut traces = Lines::open(dir, "traces.csv")?;
         runs.next_line()?;
         traces.next_line()?;
-        // The histogram's bins, from the range found in the first pass.
-        let (hlo, hhi) = if lo.is_finite() && hi > lo {
-            (lo, hi)
-        } else {
-            (0.0, 1.0)
-        };
-        let w = (hhi - hlo) / bins as f64;
+        // Each law's bins, from the range found in the first pass.
+        let edges: Vec<(f64, f64)> = (0..nl).map(|l| bin_range(lo[l], hi[l], bins)).collect();
         while let Some(line) = runs.next_line()? {
             let f: Vec<&str> = line.split(',').collect();
             let law = c
@@ -254,9 +250,10 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
             if pass == 0 {
                 rows[law] += 1;
                 completed[law] += u64::from(done);
-                lo = lo.min(te);
-                hi = hi.max(te);
+                lo[law] = lo[law].min(te);
+                hi[law] = hi[law].max(te);
             } else if pass == 1 {
+                let (hlo, w) = edges[law];
                 let b = ((te - hlo) / w).max(0.0) as usize;
                 counts[law][b.min(bins - 1)] += 1.0;
             }
@@ -357,58 +354,64 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
             out
         })
         .collect();
-    let labels: Vec<[String; 3]> = c
+    let labels: Vec<[String; 2]> = c
         .laws
         .iter()
-        .map(|l| [format!("{l} p5"), format!("{l} median"), format!("{l} p95")])
+        .map(|l| [format!("{l}: p5 to p95"), format!("{l}: median")])
         .collect();
     let panels: Vec<Panel<'_>> = env
         .iter()
         .zip(&labels)
         .map(|([a, b, cc], lab)| Panel {
-            ylabel: "theta_e (deg)",
+            ylabel: "θ_e (deg)",
             lines: vec![
-                Line { label: &lab[0], y: a },
-                Line { label: &lab[1], y: b },
-                Line {
-                    label: &lab[2],
-                    y: cc,
-                },
+                Line::new(&lab[0], cc).styled(Style::BandTo(a)),
+                Line::new(&lab[1], b),
             ],
             log: false,
         })
         .collect();
     let title = format!(
-        "Monte Carlo: p5-p95 envelope of theta_e, runs that completed, of {} dispersed (seed {})",
+        "Monte Carlo: p5-p95 envelope of θ_e over the completed runs of {} dispersed (seed {})",
         c.runs, c.seed
     );
     stacked(&dir.join("envelope"), &title, "t (s)", &t, panels)?;
-    // Histograms of max |theta_e| on 30 common bins, drawn as counts against bin centres.
-    let (lo, hi) = if lo.is_finite() && hi > lo {
-        (lo, hi)
-    } else {
-        (0.0, 1.0)
-    };
-    let w = (hi - lo) / bins as f64;
-    let centres: Vec<f64> = (0..bins).map(|k| lo + (k as f64 + 0.5) * w).collect();
+    // Histograms of max |theta_e|, each law on its own 30 bins, as bars.
+    let centres: Vec<Vec<f64>> = (0..nl)
+        .map(|l| {
+            let (b0, w) = bin_range(lo[l], hi[l], bins);
+            (0..bins).map(|k| b0 + (k as f64 + 0.5) * w).collect()
+        })
+        .collect();
     let hl: Vec<String> = c.laws.iter().map(|l| format!("{l}: runs per bin")).collect();
     let panels: Vec<Panel<'_>> = counts
         .iter()
         .zip(&hl)
-        .map(|(cnt, l)| Panel {
+        .zip(&centres)
+        .map(|((cnt, l), x)| Panel {
             ylabel: "runs",
-            lines: vec![Line { label: l, y: cnt }],
+            lines: vec![Line::new(l, cnt).against(x).styled(Style::Bars)],
             log: false,
         })
         .collect();
-    let title = format!("Monte Carlo: histogram of max |theta_e| (deg), {} runs", c.runs);
-    stacked(
-        &dir.join("histogram"),
-        &title,
-        "max |theta_e| (deg), bin centre",
-        &centres,
-        panels,
-    )
+    let title = format!(
+        "Monte Carlo: histogram of max |θ_e| (deg), {} runs, each law on its own bins",
+        c.runs
+    );
+    stacked(&dir.join("histogram"), &title, "max |θ_e| (deg)", &[], panels)
+}
+
+/// The first edge and the width of `bins` bins over `[lo, hi]` (a unit
+/// range where the values do not spread).
+fn bin_range(lo: f64, hi: f64, bins: usize) -> (f64, f64) {
+    let (a, b) = if lo.is_finite() && hi > lo {
+        (lo, hi)
+    } else if lo.is_finite() {
+        (lo - 0.5, lo + 0.5)
+    } else {
+        (0.0, 1.0)
+    };
+    (a, (b - a) / bins as f64)
 }
 
 /// Writes a figure of panels stacked in one column, 450 px a panel.
@@ -416,13 +419,7 @@ fn stacked(base: &Path, title: &str, xlabel: &str, x: &[f64], panels: Vec<Panel<
     let rows = panels.len().max(1);
     write(
         base,
-        &Figure {
-            title,
-            xlabel,
-            x,
-            panels,
-            grid: (rows, 1),
-        },
+        &Figure::new(title, xlabel, x, panels, (rows, 1)),
         (1200, 450 * rows as u32),
     )
 }
