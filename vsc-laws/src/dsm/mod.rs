@@ -19,6 +19,18 @@
 //! `W` at `s = 0` gives integral action and rejects constant unmatched
 //! disturbances, which a static manifold cannot.
 //!
+//! **A trap with step references.** At `t = 0`, with the compensator at
+//! rest, `sigma(0) = x2(0) + d e(0)`, `d` the feed-through of `W`: a step
+//! `e(0)` starts the loop off the manifold by `d e(0)`, and with a small
+//! `rho` reaching it takes about `|d e(0)| / rho` (the law's reaching time).
+//! Start on the manifold (`x2(0) = -d e(0)`) or smooth the reference.
+//!
+//! **Its linear margins.** In the boundary layer the law is linear:
+//! [`vsc_core::frozen::linearize`] freezes the loop at an instant and
+//! `vsc_core::margins` (feature `faer`) gives its gain, phase and delay margins. With the
+//! equivalent control and an exact actuator model the loop's crossover sits
+//! at the reaching law's layer gain `rho / eps` (1/s), whatever `W` is.
+//!
 //! `W` is realised in controllable canonical form ([`Compensator`]), whose
 //! states `z` are integrated with the plant. The equivalent control of
 //! eq. 13 follows from
