@@ -211,13 +211,7 @@ fn margins_agree_with_the_polynomial_method_and_nyquist_with_the_eigenvalues() {
                 v
             };
             let (wg, wp) = (dedup(wg), dedup(wp));
-            let gc: Vec<f64> = m.gain_crossovers.iter().map(|g| g.w).collect();
-            let pc: Vec<f64> = m
-                .phase_crossovers
-                .iter()
-                .filter(|p| p.w > 0.0)
-                .map(|p| p.w)
-                .collect();
+            let (gc, pc) = m.frequencies();
             assert_eq!(gc.len(), wg.len(), "{law:?} t = {}: {gc:?} vs {wg:?}", row.t);
             assert_eq!(pc.len(), wp.len(), "{law:?} t = {}: {pc:?} vs {wp:?}", row.t);
             for (x, y) in gc.iter().zip(&wg).chain(pc.iter().zip(&wp)) {

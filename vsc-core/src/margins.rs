@@ -127,6 +127,20 @@ impl Margins {
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
+    /// The frequencies of the gain crossovers and of the phase crossovers
+    /// above `w = 0` (rad/s), by increasing frequency: what
+    /// [`polynomial_crossings`] finds, to compare.
+    pub fn frequencies(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.gain_crossovers.iter().map(|g| g.w).collect(),
+            self.phase_crossovers
+                .iter()
+                .filter(|p| p.w > 0.0)
+                .map(|p| p.w)
+                .collect(),
+        )
+    }
+
     /// Closed-loop poles right of the contour by the Nyquist criterion,
     /// `P - ccw`.
     pub fn nyquist_closed_loop_unstable(&self) -> i64 {

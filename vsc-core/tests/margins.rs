@@ -33,13 +33,7 @@ fn positive_real_roots(p: &Polynomial) -> Vec<f64> {
 
 fn check_against_polynomials(tf: &TransferFunction, m: &Margins) {
     let (wg, wp) = polynomial_crossings(tf, 1.0).unwrap();
-    let gc: Vec<f64> = m.gain_crossovers.iter().map(|g| g.w).collect();
-    let pc: Vec<f64> = m
-        .phase_crossovers
-        .iter()
-        .filter(|p| p.w > 0.0)
-        .map(|p| p.w)
-        .collect();
+    let (gc, pc) = m.frequencies();
     assert_eq!(gc.len(), wg.len(), "gain crossovers {gc:?} vs {wg:?}");
     assert_eq!(pc.len(), wp.len(), "phase crossovers {pc:?} vs {wp:?}");
     for (a, b) in gc.iter().zip(&wg).chain(pc.iter().zip(&wp)) {
