@@ -42,7 +42,7 @@
 //!   read it against the delay margin.
 
 use nalgebra::SVector;
-use vsc_core::analysis::{poles, Pole};
+use vsc_core::analysis::{eigenvector_condition, poles, Pole};
 use vsc_core::feedback::LoopSample;
 use vsc_core::frozen::{linearize, FrozenLoop};
 use vsc_core::margins::{margins, Margins};
@@ -79,6 +79,9 @@ pub struct Frozen {
     /// Whether the DSM's on-line design held (the design in force is not
     /// the one of this instant).
     pub design_held: bool,
+    /// The condition number of the closed loop's eigenvector matrix: the
+    /// poles move by at most this times `||dA||_2` (Bauer-Fike).
+    pub eig_cond: f64,
 }
 
 impl Frozen {
@@ -227,10 +230,13 @@ where
         context: format!("no margins for {}", context()),
         source,
     })?;
-    let poles = poles(&frozen.closed()).map_err(|e| InputError::Margins {
+    let closed = frozen.closed();
+    let no_poles = |e: vsc_core::CoreError| InputError::Margins {
         context: format!("no closed-loop poles for {}", context()),
         source: e.into(),
-    })?;
+    };
+    let poles = poles(&closed).map_err(no_poles)?;
+    let eig_cond = eigenvector_condition(&closed).map_err(no_poles)?;
     Ok(Frozen {
         t,
         law,
@@ -240,6 +246,7 @@ where
         plant_rate,
         gain_rate,
         design_held,
+        eig_cond,
     })
 }
 
@@ -308,7 +315,7 @@ pub const MAX_INSTANTS: usize = 100_000;
 
 /// The columns of the margins CSV (see docs/analysis.md for their meaning),
 /// before the pole columns `pole<k>_re_rad_s`, `pole<k>_im_rad_s`.
-pub const CSV_COLUMNS: [&str; 24] = [
+pub const CSV_COLUMNS: [&str; 25] = [
     "t_s",
     "law",
     "gm_low_db",
@@ -333,6 +340,7 @@ pub const CSV_COLUMNS: [&str; 24] = [
     "gain_rate_1_s",
     "slowness",
     "design_held",
+    "eig_cond",
 ];
 
 /// A number for the CSV: shortest round-trip form, `inf` and `NaN` as
@@ -393,6 +401,7 @@ pub fn csv(rows: &[Frozen]) -> String {
             num(f.gain_rate),
             num(f.slowness()),
             u8::from(f.design_held).to_string(),
+            num(f.eig_cond),
         ];
         for p in &f.poles {
             fields.push(num(p.s.re));

@@ -104,3 +104,34 @@ pub fn singular_values(m: &nalgebra::DMatrix<f64>) -> Result<Vec<f64>, CoreError
     s.sort_by(|a, b| b.total_cmp(a));
     Ok(s)
 }
+
+/// The 2-norm condition number `s_max / s_min` of the matrix of unit
+/// eigenvectors of `m` (faer's eigendecomposition and complex SVD). By the
+/// Bauer-Fike theorem a perturbation `dA` moves every eigenvalue of `m` by
+/// at most this number times `||dA||_2`: 1 for a normal matrix, large near
+/// a defective one (infinite for a defective one).
+///
+/// # Errors
+/// [`CoreError::NoConvergence`] if faer's solvers fail, or the matrix is not
+/// square.
+pub fn eigenvector_condition(m: &nalgebra::DMatrix<f64>) -> Result<f64, CoreError> {
+    let n = m.nrows();
+    if n != m.ncols() {
+        return Err(CoreError::NoConvergence);
+    }
+    if n == 0 {
+        return Ok(1.0);
+    }
+    let f = Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
+    let e = f.eigen().map_err(|_| CoreError::NoConvergence)?;
+    let u = e.U();
+    // Unit columns, so that the number does not depend on their scaling.
+    let v = Mat::<faer::c64>::from_fn(n, n, |i, j| {
+        let norm = (0..n).map(|k| u[(k, j)].norm_sqr()).sum::<f64>().sqrt();
+        u[(i, j)] / faer::c64::new(norm.max(f64::MIN_POSITIVE), 0.0)
+    });
+    let s = v.singular_values().map_err(|_| CoreError::NoConvergence)?;
+    let max = s.iter().copied().fold(0.0, f64::max);
+    let min = s.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok(if min > 0.0 { max / min } else { f64::INFINITY })
+}

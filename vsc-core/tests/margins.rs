@@ -268,3 +268,24 @@ fn the_transfer_function_of_a_realisation_is_recovered() {
         assert!((back.eval_complex(s) - tf.eval_complex(s)).norm() <= 1e-10 * tf.eval_complex(s).norm());
     }
 }
+
+#[test]
+fn the_eigenvector_condition_is_one_for_normal_matrices_and_grows_near_defective_ones() {
+    use vsc_core::analysis::eigenvector_condition;
+    // A rotation-like normal matrix and a symmetric one.
+    let normal = DMatrix::from_row_slice(2, 2, &[0.0, -2.0, 2.0, 0.0]);
+    assert!((eigenvector_condition(&normal).unwrap() - 1.0).abs() < 1e-9);
+    let sym = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, -1.0]);
+    assert!((eigenvector_condition(&sym).unwrap() - 1.0).abs() < 1e-9);
+    // [[a, b], [0, c]]: unit eigenvectors (1, 0) and (b, c - a)/r; the
+    // condition of that 2x2 matrix, by nalgebra's SVD (another path).
+    for (a, b, c) in [(1.0f64, 1.0f64, 2.0f64), (1.0, 100.0, 1.01), (-3.0, 0.5, 4.0)] {
+        let m = DMatrix::from_row_slice(2, 2, &[a, b, 0.0, c]);
+        let r: f64 = (b * b + (c - a) * (c - a)).sqrt();
+        let v = DMatrix::from_row_slice(2, 2, &[1.0, b / r, 0.0, (c - a) / r]);
+        let sv = v.singular_values();
+        let want = sv.max() / sv.min();
+        let got = eigenvector_condition(&m).unwrap();
+        assert_relative_eq!(got, want, max_relative = 1e-8);
+    }
+}
