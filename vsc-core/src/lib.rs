@@ -19,7 +19,8 @@
 //!   controller that composes them (eq. 11, 13);
 //! - [`feedback`]: the closed loop of plant, actuator, sensor and controller;
 //! - [`sim`]: fixed-step integrators with stage samples, the
-//!   zero-order-hold driver and traces;
+//!   zero-order-hold driver, traces, and their stable text form for
+//!   snapshot tests ([`sim::SnapshotText`]);
 //! - [`table`]: uniform time series for coefficient schedules;
 //! - [`frozen`]: the loop frozen at an instant and linearised in its linear
 //!   regime (boundary layer, limits inactive), and broken at the command;
