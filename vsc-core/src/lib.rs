@@ -24,8 +24,8 @@
 //! - [`table`]: uniform time series for coefficient schedules;
 //! - [`frozen`]: the loop frozen at an instant and linearised in its linear
 //!   regime (boundary layer, limits inactive), and broken at the command;
-//! - [`margins`] (feature `faer`): gain, phase and delay margins and the
-//!   Nyquist count of a SISO loop; [`analysis`] (feature `faer`):
+//! - `margins` (feature `faer`): gain, phase and delay margins and the
+//!   Nyquist count of a SISO loop; `analysis` (feature `faer`):
 //!   eigenvalues, poles, singular values of any size.
 //!
 //! ## Flying a plant in a few lines
