@@ -31,7 +31,7 @@
 //!
 //! is the return ratio with the negative-feedback sign: closing the loop
 //! gives `1 / (1 + L)`, so the margins of python-control's
-//! `stability_margins` (and [`crate::margins`]) apply to it as they stand
+//! `stability_margins` (and `vsc_core::margins`, feature `faer`) apply to it as they stand
 //! ([`FrozenLoop::broken`]).
 //!
 //! # How the derivatives are taken
