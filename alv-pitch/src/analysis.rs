@@ -44,7 +44,7 @@
 use nalgebra::SVector;
 use vsc_core::analysis::{eigenvector_condition, poles, Pole};
 use vsc_core::feedback::LoopSample;
-use vsc_core::frozen::{linearize, FrozenLoop};
+use vsc_core::frozen::{linearize_loop, rows, FrozenLoop};
 use vsc_core::margins::{margins, Margins};
 use vsc_core::sim::ClosedLoop;
 use vsc_plants::actuator::FirstOrderActuator;
@@ -131,7 +131,7 @@ pub fn state_names(law: Law) -> &'static [&'static str] {
 /// Relative rate of change of the rows `rows` of `m`, between the loops at
 /// `t - dt` and `t + dt`: the largest `|row(t+dt) - row(t-dt)| / (2 dt |row(t)|)`.
 fn row_rate(
-    m: impl Fn(&FrozenLoop) -> nalgebra::DMatrix<f64>,
+    m: impl Fn(&FrozenLoop) -> &nalgebra::DMatrix<f64>,
     at: &FrozenLoop,
     before: &FrozenLoop,
     after: &FrozenLoop,
@@ -146,6 +146,26 @@ fn row_rate(
     .fold(0.0, f64::max)
 }
 
+/// The pitch loops of a law `C` with `N` states, as this module analyses
+/// them.
+trait Analysed<C: PitchLaw, const N: usize>:
+    ClosedLoop<
+        State = SVector<f64, N>,
+        Control = SVector<f64, 1>,
+        Sample = LoopSample<PitchSample, C::Sample>,
+    > + Clone
+{
+}
+
+impl<T, C: PitchLaw, const N: usize> Analysed<C, N> for T where
+    T: ClosedLoop<
+            State = SVector<f64, N>,
+            Control = SVector<f64, 1>,
+            Sample = LoopSample<PitchSample, C::Sample>,
+        > + Clone
+{
+}
+
 /// The linear loop of `sys` at `t` about the state on the reference.
 fn frozen_loop<'a, C, const N: usize>(
     sys: &PitchLoop<'a, C>,
@@ -155,11 +175,7 @@ fn frozen_loop<'a, C, const N: usize>(
 ) -> Result<(FrozenLoop, bool), InputError>
 where
     C: PitchLaw + Clone,
-    PitchLoop<'a, C>: ClosedLoop<
-            State = SVector<f64, N>,
-            Control = SVector<f64, 1>,
-            Sample = LoopSample<PitchSample, C::Sample>,
-        > + Clone,
+    PitchLoop<'a, C>: Analysed<C, N>,
 {
     let context = || format!("{} at t = {t:?} s", law.name());
     let s = sys.sample(t);
@@ -168,15 +184,16 @@ where
     x0[1] = cmd.q;
     x0[2] = cmd.theta;
     x0[PitchLoop::<'a, C>::SENSOR] = cmd.q;
+    let held_before = sys.controller.design().map_or(0, |d| d.held_steps);
+    let (f, at) = linearize_loop(sys, t, h, &x0).map_err(|source| InputError::Linearize {
+        context: format!("no linear loop for {}", context()),
+        source,
+    })?;
     // The law at the base state: inside its boundary layer, and whether the
     // design in force is this instant's.
-    let mut probe = sys.clone();
-    let held_before = probe.controller.design().map_or(0, |d| d.held_steps);
-    let p = probe.preview(t);
-    let _ = probe.control(t, &s, &p, &x0, h);
-    let design_held = probe.controller.design().map_or(0, |d| d.held_steps) > held_before;
-    let sigma = probe.controller.sigma();
-    let eps = probe.controller.boundary_layer();
+    let design_held = at.controller.design().map_or(0, |d| d.held_steps) > held_before;
+    let sigma = at.controller.sigma();
+    let eps = at.controller.boundary_layer();
     if !(sigma.abs() < 0.5 * eps) {
         return Err(InputError::option(
             "--at",
@@ -186,10 +203,6 @@ where
             ),
         ));
     }
-    let f = linearize(sys, t, h, &x0).map_err(|source| InputError::Linearize {
-        context: format!("no linear loop for {}", context()),
-        source,
-    })?;
     Ok((f, design_held))
 }
 
@@ -202,11 +215,7 @@ fn analyse_loop<'a, C, const N: usize>(
 ) -> Result<Frozen, InputError>
 where
     C: PitchLaw + Clone,
-    PitchLoop<'a, C>: ClosedLoop<
-            State = SVector<f64, N>,
-            Control = SVector<f64, 1>,
-            Sample = LoopSample<PitchSample, C::Sample>,
-        > + Clone,
+    PitchLoop<'a, C>: Analysed<C, N>,
 {
     let h = study.scenario.integrator.dt;
     let horizon = study.nominal.horizon();
@@ -222,8 +231,8 @@ where
     };
     let before = side(t - RATE_DT).unwrap_or_else(|| frozen.clone());
     let after = side(t + RATE_DT).unwrap_or_else(|| frozen.clone());
-    let plant_rate = row_rate(|f| f.a.clone(), &frozen, &before, &after, 0..2);
-    let gain_rate = row_rate(|f| f.k.clone(), &frozen, &before, &after, 0..1);
+    let plant_rate = row_rate(|f| &f.a, &frozen, &before, &after, 0..2);
+    let gain_rate = row_rate(|f| &f.k, &frozen, &before, &after, 0..1);
     let context = || format!("{} at t = {t:?} s", law.name());
     let l = frozen.broken(0).expect("the pitch loop has one command channel");
     let margins = margins(&l).map_err(|source| InputError::Margins {
@@ -421,8 +430,7 @@ pub fn loop_json(f: &Frozen) -> serde_json::Value {
         .frozen
         .broken(0)
         .expect("the pitch loop has one command channel");
-    let n = l.a.nrows();
-    let a: Vec<Vec<f64>> = (0..n).map(|i| l.a.row(i).iter().copied().collect()).collect();
+    let a = rows(&l.a);
     let b: Vec<Vec<f64>> = l.b.iter().map(|v| vec![*v]).collect();
     let c: Vec<Vec<f64>> = vec![l.c.iter().copied().collect()];
     let m = &f.margins;

@@ -62,12 +62,14 @@
 //! `q_c' - (M_vz v_z + M_q q_m + M_delta delta)`.
 
 use nalgebra::{Matrix1x2, Vector2, Vector3};
-use vsc_core::controller::SmcController;
+use vsc_core::controller::{Coordinates, SmcController};
 use vsc_core::design::{DesignError, Prototype};
-use vsc_core::plant::ServoAugmented;
+use vsc_core::manifold::Reference;
+use vsc_core::plant::{RegularForm, ServoAugmented};
 use vsc_laws::csm::RegularManifold;
 use vsc_laws::dsm::{
-    ClosedFormDesigner, DynamicManifold, OnlineDesign, PolePlacementDesigner, TabulatedCondition,
+    ClosedFormDesigner, CompensatorDesigner, DynamicManifold, ExactCondition, OnlineDesign,
+    PolePlacementDesigner, TabulatedCondition,
 };
 use vsc_laws::reaching::Saturation;
 use vsc_plants::launch::{
@@ -149,7 +151,7 @@ fn no_design(p: &Dsm) -> impl Fn(DesignError) -> InputError + '_ {
 }
 
 /// A servo time constant the design model refuses, as bad input of `servo.tau`.
-pub(crate) fn bad_servo(tau: f64) -> impl Fn(vsc_core::plant::BadTimeConstant) -> InputError {
+fn bad_servo(tau: f64) -> impl Fn(vsc_core::plant::BadTimeConstant) -> InputError {
     move |_| InputError::field("servo.tau", tau, "a finite number > 0")
 }
 
@@ -157,6 +159,56 @@ pub(crate) fn bad_servo(tau: f64) -> impl Fn(vsc_core::plant::BadTimeConstant) -
 /// model of time constant `servo_tau`.
 fn servo_augmented<P>(plant: P, servo_tau: f64) -> Result<ServoAugmented<P, 1>, InputError> {
     ServoAugmented::new(plant, [servo_tau]).map_err(bad_servo(servo_tau))
+}
+
+/// The design model of the attitude reading: the nominal pitch plane
+/// behind the servo model.
+///
+/// # Errors
+/// [`InputError`] for a servo time constant that is not valid.
+pub fn attitude_model(
+    nominal: &Nominal,
+    servo_tau: f64,
+) -> Result<ServoAugmented<PitchModel<'_>, 1>, InputError> {
+    servo_augmented(PitchModel { flight: nominal }, servo_tau)
+}
+
+/// The design model of the rejected rate reading.
+///
+/// # Errors
+/// As [`attitude_model`].
+pub fn rate_model(
+    nominal: &Nominal,
+    servo_tau: f64,
+) -> Result<ServoAugmented<PitchRateModel<'_>, 1>, InputError> {
+    servo_augmented(PitchRateModel { flight: nominal }, servo_tau)
+}
+
+/// The attitude reading's designer with the exact condition number (the
+/// flight tabulates it, see [`dsm`]).
+///
+/// # Errors
+/// [`InputError`] for a bad `wn`.
+pub fn attitude_designer(p: &Dsm) -> Result<ClosedFormDesigner<ExactCondition>, InputError> {
+    ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), p.wn, p.max_cond).map_err(bad_wn(p))
+}
+
+/// The rejected rate reading's designer: all four poles at ITAE-4 by the
+/// general Sylvester solver.
+///
+/// # Errors
+/// [`InputError`] for a bad `wn`.
+pub fn rate_designer(p: &Dsm) -> Result<PolePlacementDesigner<2, 2>, InputError> {
+    let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(bad_wn(p))?;
+    PolePlacementDesigner::new(
+        Vector2::new(0.0, 1.0),
+        &[0.0, 1.0],
+        t4.coeffs(),
+        0,
+        p.wn,
+        p.max_cond,
+    )
+    .map_err(bad_wn(p))
 }
 
 /// The law of both DSM variants: `rho` (rad) acts through `G^{-1} = tau_s`.
@@ -174,8 +226,8 @@ fn dsm_law(p: &Dsm, servo_tau: f64) -> Saturation {
 /// # Errors
 /// [`InputError`] for a bad `wn` or when no instant gives a good design.
 pub fn dsm<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result<DsmController<'a>, InputError> {
-    let model = servo_augmented(PitchModel { flight: nominal }, servo_tau)?;
-    let exact = ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), p.wn, p.max_cond).map_err(bad_wn(p))?;
+    let model = attitude_model(nominal, servo_tau)?;
+    let exact = attitude_designer(p)?;
     let table = exact
         .tabulate(&model, 0.0, nominal.horizon(), COND_TABLE_DT)
         .map_err(bad_wn(p))?;
@@ -204,17 +256,8 @@ pub fn rate_dsm<'a>(
     servo_tau: f64,
     nominal: &'a Nominal,
 ) -> Result<RateDsmController<'a>, InputError> {
-    let model = servo_augmented(PitchRateModel { flight: nominal }, servo_tau)?;
-    let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(bad_wn(p))?;
-    let designer = PolePlacementDesigner::new(
-        Vector2::new(0.0, 1.0),
-        &[0.0, 1.0],
-        t4.coeffs(),
-        0,
-        p.wn,
-        p.max_cond,
-    )
-    .map_err(bad_wn(p))?;
+    let model = rate_model(nominal, servo_tau)?;
+    let designer = rate_designer(p)?;
     let manifold = DynamicManifold::first_good(
         Vector2::new(0.0, 1.0),
         PitchReference::new(nominal, ServoRate),
@@ -260,23 +303,16 @@ impl PitchLaw for CsmController<'_> {
     }
 }
 
-impl PitchLaw for DsmController<'_> {
-    fn sigma(&self) -> f64 {
-        self.last.map_or(0.0, |p| p.sigma[0])
-    }
-    fn boundary_layer(&self) -> f64 {
-        self.laws[0].eps
-    }
-    fn design(&self) -> Option<&OnlineDesign<2>> {
-        Some(&self.manifold.design)
-    }
-    #[inline(always)]
-    fn command(sample: &Self::Sample) -> &Command {
-        sample
-    }
-}
-
-impl PitchLaw for RateDsmController<'_> {
+/// Both DSM readings: a dynamic manifold with a second-order compensator on
+/// the pitch program.
+impl<D, K, R, G, const N1: usize> PitchLaw
+    for SmcController<D, K, DynamicManifold<R, G, N1, 2>, Saturation, N1, 1>
+where
+    D: RegularForm<N1, 1>,
+    K: Coordinates<N1, 1>,
+    R: Reference<N1, 1, Sample = Command>,
+    G: CompensatorDesigner<N1, 2>,
+{
     fn sigma(&self) -> f64 {
         self.last.map_or(0.0, |p| p.sigma[0])
     }

@@ -8,13 +8,12 @@
 //! `D(s) Q(s) - N(s) P(s)` of that design on its plant.
 
 use serde_json::json;
-use vsc_core::design::{DesignError, Prototype};
-use vsc_core::nalgebra::{Vector2, Vector3};
-use vsc_core::plant::{RegularForm, RegularModel, ServoAugmented};
+use vsc_core::design::DesignError;
+use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::poly::Polynomial;
-use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner, Design, PolePlacementDesigner};
-use vsc_plants::launch::{PitchModel, PitchRateModel};
+use vsc_laws::dsm::{CompensatorDesigner, Design};
 
+use crate::autopilot::{attitude_designer, attitude_model, rate_designer, rate_model};
 use crate::error::{Error, InputError};
 use crate::scenario::DsmReading;
 use crate::Study;
@@ -88,23 +87,13 @@ fn report<const N1: usize>(
 pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, Error> {
     let s = &study.scenario;
     let p = &s.dsm;
-    let bad = crate::autopilot::bad_wn(p);
     let tau = s.servo.tau;
-    let servo = crate::autopilot::bad_servo(tau);
     match p.reading {
         DsmReading::Attitude => {
-            let model = ServoAugmented::new(
-                PitchModel {
-                    flight: &study.nominal,
-                },
-                [tau],
-            )
-            .map_err(servo)?;
-            let designer =
-                ClosedFormDesigner::itae(Vector3::new(0.0, 0.0, 1.0), p.wn, p.max_cond).map_err(&bad)?;
-            let d2 = designer.clone();
+            let model = attitude_model(&study.nominal, tau)?;
+            let designer = attitude_designer(p)?;
             report(study, at, &designer, &model, |m| {
-                let g = d2.plant(m)?;
+                let g = designer.plant(m)?;
                 Ok((
                     Polynomial::new(g.num.to_vec()),
                     Polynomial::new(vec![g.den[0], g.den[1], g.den[2], 1.0]),
@@ -112,26 +101,10 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, Error> {
             })
         }
         DsmReading::RateAllPoles => {
-            let model = ServoAugmented::new(
-                PitchRateModel {
-                    flight: &study.nominal,
-                },
-                [tau],
-            )
-            .map_err(servo)?;
-            let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(&bad)?;
-            let designer = PolePlacementDesigner::new(
-                Vector2::new(0.0, 1.0),
-                &[0.0, 1.0],
-                t4.coeffs(),
-                0,
-                p.wn,
-                p.max_cond,
-            )
-            .map_err(&bad)?;
-            let d2 = designer;
+            let model = rate_model(&study.nominal, tau)?;
+            let designer = rate_designer(p)?;
             report(study, at, &designer, &model, |m| {
-                let (n, d) = d2.plant(m);
+                let (n, d) = designer.plant(m);
                 let mut den = d.as_slice().to_vec();
                 den.push(1.0);
                 Ok((Polynomial::new(n.as_slice().to_vec()), Polynomial::new(den)))

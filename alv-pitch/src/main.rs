@@ -494,6 +494,36 @@ fn write_sweep(
     )
 }
 
+/// Checks the single-file outputs of a command, `(destination, option)`,
+/// before any work: no two name the same destination (standard output
+/// counts as one), none is or holds the scenario file, and each can take a
+/// file.
+fn check_outputs(scenario: &Option<PathBuf>, outputs: &[(&Destination, &str)]) -> Result<(), Error> {
+    for (i, &(a, first)) in outputs.iter().enumerate() {
+        for &(b, second) in &outputs[i + 1..] {
+            let same = match (a, b) {
+                (Destination::Stdout, Destination::Stdout) => true,
+                (Destination::File(x), Destination::File(y)) => absolute(x) == absolute(y),
+                _ => false,
+            };
+            if same {
+                return Err(InputError::option(
+                    second,
+                    &format!("names the same destination as {first}; give two different files"),
+                )
+                .into());
+            }
+        }
+    }
+    for &(d, option) in outputs {
+        if let Destination::File(p) = d {
+            not_the_scenario(scenario, option, p)?;
+        }
+        d.check()?;
+    }
+    Ok(())
+}
+
 /// Refuses the global `--scenario` for a command that does not read it.
 fn no_scenario(cli: &Cli, why: &str) -> Result<(), Error> {
     if cli.scenario.is_some() {
@@ -519,38 +549,15 @@ fn analyze(
     let table = out.is_some() || at.is_some() || every.is_some() || loop_out.is_none();
     let csv_to = table.then(|| out.as_deref().map_or(Destination::Stdout, Destination::of));
     let json_to = loop_out.as_deref().map(Destination::of);
-    if let (Some(Destination::File(a)), Some(Destination::File(b))) = (&csv_to, &json_to) {
-        if absolute(a) == absolute(b) {
-            return Err(InputError::option(
-                "--loop-out",
-                "names the same file as --out; give two different files",
-            )
-            .into());
-        }
-    }
-    if matches!(
-        (&csv_to, &json_to),
-        (Some(Destination::Stdout), Some(Destination::Stdout))
-    ) {
-        return Err(InputError::option(
-            "--loop-out",
-            "and the CSV would both go to standard output; give --out FILE",
-        )
-        .into());
-    }
     if let Some(dt) = every {
         finite_arg("--every", dt, dt > 0.0, "a spacing > 0 s")?;
     }
-    for (d, option) in csv_to
+    let outputs: Vec<(&Destination, &str)> = csv_to
         .iter()
-        .zip(["--out"])
-        .chain(json_to.iter().zip(["--loop-out"]))
-    {
-        if let Destination::File(p) = d {
-            not_the_scenario(scenario, option, p)?;
-        }
-        d.check()?;
-    }
+        .map(|d| (d, "--out"))
+        .chain(json_to.iter().map(|d| (d, "--loop-out")))
+        .collect();
+    check_outputs(scenario, &outputs)?;
     let study = Study::new(load(scenario, sets)?)?;
     let horizon = study.nominal.horizon();
     let times = match (at, every) {
@@ -762,10 +769,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Cmd::Coefficients { dt, out } => {
             if let Some(p) = &out {
-                if let Destination::File(f) = Destination::of(p) {
-                    not_the_scenario(&cli.scenario, "--out", &f)?;
-                }
-                Destination::of(p).check()?;
+                check_outputs(&cli.scenario, &[(&Destination::of(p), "--out")])?;
             }
             let study = Study::new(load(&cli.scenario, &cli.set)?)?;
             let h = study.scenario.program.horizon;
@@ -851,26 +855,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let trace_to = out.as_deref().map(Destination::of);
             let metrics_to = metrics.as_deref().map_or(Destination::Stdout, Destination::of);
-            if let Some(t) = &trace_to {
-                let same = match (t, &metrics_to) {
-                    (Destination::Stdout, Destination::Stdout) => true,
-                    (Destination::File(a), Destination::File(b)) => absolute(a) == absolute(b),
-                    _ => false,
-                };
-                if same {
-                    return Err(InputError::option(
-                        "--metrics",
-                        "names the same destination as --out; give two different files",
-                    )
-                    .into());
-                }
-            }
-            for (d, option) in trace_to.iter().zip(["--out"]).chain([(&metrics_to, "--metrics")]) {
-                if let Destination::File(p) = d {
-                    not_the_scenario(&cli.scenario, option, p)?;
-                }
-                d.check()?;
-            }
+            let outputs: Vec<(&Destination, &str)> = trace_to
+                .iter()
+                .map(|d| (d, "--out"))
+                .chain([(&metrics_to, "--metrics")])
+                .collect();
+            check_outputs(&cli.scenario, &outputs)?;
             let mut sc = load(&cli.scenario, &cli.set)?;
             if let Some(wn) = wn {
                 sc.dsm.wn = wn;

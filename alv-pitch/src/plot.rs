@@ -288,7 +288,11 @@ where
         match l.style {
             Style::Line | Style::LineMarkers => {
                 for (k, run) in runs(x, l.y, f.log_x, p.log).into_iter().enumerate() {
-                    let pts = run.clone();
+                    if l.style == Style::LineMarkers {
+                        chart
+                            .draw_series(run.iter().map(|&pt| Circle::new(pt, 4, c.filled())))
+                            .map_err(err)?;
+                    }
                     let series = chart
                         .draw_series(LineSeries::new(run, c.stroke_width(2)))
                         .map_err(err)?;
@@ -296,11 +300,6 @@ where
                         series.label(l.label).legend(move |(x, y)| {
                             PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2))
                         });
-                    }
-                    if l.style == Style::LineMarkers {
-                        chart
-                            .draw_series(pts.into_iter().map(|pt| Circle::new(pt, 4, c.filled())))
-                            .map_err(err)?;
                     }
                 }
             }

@@ -412,15 +412,44 @@ impl Scenario {
     /// path (with the keys that exist there) or a table given a value;
     /// [`InputError::Parse`] for a value of the wrong type.
     pub fn with_set(&self, assignment: &str) -> Result<Self, InputError> {
-        let bad = |why: String| InputError::option("--set", &why);
         let (path, value) = assignment.split_once('=').ok_or_else(|| {
-            bad(format!(
-                "{assignment:?}: give PATH=VALUE, for instance --set dsm.wn=8"
-            ))
+            InputError::option(
+                "--set",
+                &format!("{assignment:?}: give PATH=VALUE, for instance --set dsm.wn=8"),
+            )
         })?;
         let (path, value) = (path.trim(), value.trim());
-        let mut root = toml::Value::try_from(self)
-            .map_err(|e| InputError::parse("serialised for --set", None, serde::de::Error::custom(e)))?;
+        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        self.assign("--set", path, parsed, false)
+    }
+
+    /// The scenario with the field at the TOML path `path` replaced by
+    /// `value` (an integer for a float field is taken as the float), not
+    /// validated; `option` is the command-line option named in messages,
+    /// and with `numeric` only a number may be replaced.
+    ///
+    /// # Errors
+    /// [`InputError::Option`] for an unknown path (with the keys that exist
+    /// there), a table given a value, or a field that is not a number when
+    /// `numeric`; [`InputError::Parse`] for a value of the wrong type.
+    pub fn assign(
+        &self,
+        option: &str,
+        path: &str,
+        value: toml::Value,
+        numeric: bool,
+    ) -> Result<Self, InputError> {
+        let bad = |why: String| InputError::option(option, &why);
+        let mut root = toml::Value::try_from(self).map_err(|e| {
+            InputError::parse(
+                &format!("serialised for {option}"),
+                None,
+                serde::de::Error::custom(e),
+            )
+        })?;
         let mut cur = &mut root;
         let mut walked = String::new();
         for key in path.split('.') {
@@ -444,26 +473,26 @@ impl Scenario {
             }
             walked.push_str(key);
         }
-        if cur.is_table() {
-            let keys: Vec<String> = cur
-                .as_table()
-                .map(|t| t.keys().cloned().collect())
-                .unwrap_or_default();
+        if let Some(t) = cur.as_table() {
+            let keys: Vec<&str> = t.keys().map(String::as_str).collect();
             return Err(bad(format!(
                 "{path} is a table; set one of its keys: {}",
                 keys.join(", ")
             )));
         }
-        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
-            .ok()
-            .and_then(|mut t| t.remove("v"))
-            .unwrap_or_else(|| toml::Value::String(value.to_string()));
-        *cur = match (&*cur, parsed) {
+        let is_number = matches!(cur, toml::Value::Float(_) | toml::Value::Integer(_));
+        if numeric && !is_number {
+            return Err(bad(format!(
+                "{path} is not a number ({cur}); give a numeric parameter"
+            )));
+        }
+        let shown = value.to_string();
+        *cur = match (&*cur, value) {
             (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
             (_, v) => v,
         };
         root.try_into()
-            .map_err(|e: toml::de::Error| InputError::parse(&format!("--set {path}={value}"), None, e))
+            .map_err(|e: toml::de::Error| InputError::parse(&format!("{option} {path}={shown}"), None, e))
     }
 
     /// Checks every field against its domain.

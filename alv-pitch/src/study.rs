@@ -497,23 +497,26 @@ impl Metrics {
         "lost_reason",
     ];
 
+    /// The float metrics, in the order of [`Metrics::CSV_COLUMNS`] (the
+    /// third to the ninth column).
+    pub fn floats(&self) -> [f64; 7] {
+        [
+            self.max_abs_theta_e_deg,
+            self.rms_theta_e_deg,
+            self.max_abs_q_e_deg_s,
+            self.itae_theta_e,
+            self.max_abs_delta_deg,
+            self.max_abs_alpha_deg,
+            self.tv_delta_c_deg,
+        ]
+    }
+
     /// The metrics as CSV fields (no newline), floats in shortest round-trip form, and
     /// empty `lost_at` and `lost_reason` for a completed run.
     pub fn csv_fields(&self) -> String {
         let lost = self.lost_at.map(|t| format!("{t:?}")).unwrap_or_default();
         let mut s = format!("{},{lost},", self.completed);
-        crate::output::push_row(
-            &mut s,
-            &[
-                self.max_abs_theta_e_deg,
-                self.rms_theta_e_deg,
-                self.max_abs_q_e_deg_s,
-                self.itae_theta_e,
-                self.max_abs_delta_deg,
-                self.max_abs_alpha_deg,
-                self.tv_delta_c_deg,
-            ],
-        );
+        crate::output::push_row(&mut s, &self.floats());
         s.pop();
         // A count is written as an integer.
         s.push_str(&format!(",{},", self.held_steps));
@@ -642,16 +645,7 @@ impl Accumulator {
         };
         // The per-step test keeps the sums finite; a metric can still
         // overflow in its conversion to degrees: then the run is lost too.
-        let floats = [
-            m.max_abs_theta_e_deg,
-            m.rms_theta_e_deg,
-            m.max_abs_q_e_deg_s,
-            m.itae_theta_e,
-            m.max_abs_delta_deg,
-            m.max_abs_alpha_deg,
-            m.tv_delta_c_deg,
-        ];
-        if m.completed && !floats.iter().all(|v| v.is_finite()) {
+        if m.completed && !m.floats().iter().all(|v| v.is_finite()) {
             m.completed = false;
             m.lost_at = Some(self.last_t);
             m.lost_reason = Some(LostReason::NonFinite);

@@ -235,15 +235,7 @@ proptest! {
                                     }
                                 }
                                 // Every metric is finite, or the run is lost for a stated reason.
-                                for v in [
-                                    m.max_abs_theta_e_deg,
-                                    m.rms_theta_e_deg,
-                                    m.max_abs_q_e_deg_s,
-                                    m.itae_theta_e,
-                                    m.max_abs_delta_deg,
-                                    m.max_abs_alpha_deg,
-                                    m.tv_delta_c_deg,
-                                ] {
+                                for v in m.floats() {
                                     prop_assert!(v.is_finite() || m.lost_reason.is_some(), "{:?}", m);
                                 }
                                 prop_assert_eq!(m.completed, m.lost_reason.is_none());

@@ -5,9 +5,6 @@
 //!
 //! (One test binary, one counting allocator.)
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use alv_pitch::scenario::Disturbances;
 use alv_pitch::study::{fly, Flight, Law};
 use alv_pitch::{Scenario, Study};
@@ -15,24 +12,11 @@ use vsc_core::nalgebra::SVector;
 use vsc_core::sim::Recorder;
 use vsc_laws::reaching::{ReachingBound, Saturation};
 
-struct Counting;
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-fn allocations() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-}
+// Counts the allocations of the current thread (the framework's counting
+// allocator), so that tests running in parallel do not see each other's.
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: vsc_core::testing::CountingAllocator = vsc_core::testing::CountingAllocator;
+use vsc_core::testing::allocations;
 
 /// `(t, theta_e, sigma)` of a recorded run, `theta_e` in deg.
 fn series(tr: &Recorder) -> Vec<(f64, f64, f64)> {

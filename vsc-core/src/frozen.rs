@@ -223,6 +223,20 @@ where
     L: ClosedLoop + Clone,
     L::Control: StateVector,
 {
+    linearize_loop(sys, t, h, x0).map(|(f, _)| f)
+}
+
+/// [`linearize`], and the loop it linearised: `sys` after forming its
+/// command at `x0` and `t`, whose memory is the one of `t` (its on-line
+/// design, its last sliding variable), for the caller to inspect.
+///
+/// # Errors
+/// As [`linearize`].
+pub fn linearize_loop<L>(sys: &L, t: f64, h: f64, x0: &L::State) -> Result<(FrozenLoop, L), LinearizeError>
+where
+    L: ClosedLoop + Clone,
+    L::Control: StateVector,
+{
     let s = sys.sample(t);
     let p = sys.preview(t);
     // The loop after forming its command at t: its memory (an on-line
@@ -230,9 +244,9 @@ where
     let mut base = sys.clone();
     let held0 = base.held_steps();
     let u0 = base.control(t, &s, &p, x0, h);
-    let mut held = base.held_steps() != held0;
     let base = base;
     let held1 = base.held_steps();
+    let mut held = held1 != held0;
     let mut control = |x: &L::State| -> L::Control {
         let mut c = base.clone();
         let u = c.control(t, &s, &p, x, h);
@@ -276,14 +290,15 @@ where
     if held {
         return Err(LinearizeError::Held { t });
     }
-    Ok(FrozenLoop {
+    let frozen = FrozenLoop {
         t,
         x0: vec(x0s),
         u0: vec(StateVector::as_slice(&u0)),
         a,
         b,
         k,
-    })
+    };
+    Ok((frozen, base))
 }
 
 /// A loop with its time frozen at `t`: every sample, preview and control is

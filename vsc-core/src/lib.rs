@@ -22,6 +22,8 @@
 //!   zero-order-hold driver, traces, and their stable text form for
 //!   snapshot tests ([`sim::SnapshotText`]);
 //! - [`table`]: uniform time series for coefficient schedules;
+//! - `testing` (feature `std`): a counting global allocator, to check that
+//!   a per-step path allocates nothing;
 //! - [`frozen`]: the loop frozen at an instant and linearised in its linear
 //!   regime (boundary layer, limits inactive), and broken at the command;
 //! - `margins` (feature `faer`): gain, phase and delay margins and the
@@ -107,6 +109,8 @@ pub mod reaching;
 pub mod sim;
 pub mod state;
 pub mod table;
+#[cfg(feature = "std")]
+pub mod testing;
 
 pub use nalgebra;
 

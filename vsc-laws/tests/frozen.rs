@@ -9,7 +9,7 @@ use vsc_core::feedback::FeedbackLoop;
 use vsc_core::frozen::{linearize, FrozenTime, LinearizeError};
 use vsc_core::manifold::Regulation;
 use vsc_core::plant::{RegularForm, RegularModel, RegularPlant};
-use vsc_core::sim::{simulate, ClosedLoop, Flow, Rk4, Span};
+use vsc_core::sim::{simulate, Flow, Rk4, Span};
 use vsc_laws::csm::RegularManifold;
 use vsc_laws::reaching::Saturation;
 use vsc_plants::actuator::FirstOrderActuator;
@@ -164,6 +164,12 @@ fn a_held_command_is_refused() {
         -(LAMBDA + LAW.rho / LAW.eps) / 2.0,
         max_relative = 1e-9
     );
-    // The linearisation left the loop as it was.
-    assert_eq!(ClosedLoop::held_steps(&sys), 0);
+    // The loop returned is the one linearised: it formed its command at the
+    // base state (sigma = lambda x1 + x2 there); the one it was cloned from
+    // formed none.
+    let xb = SVector::<f64, 2>::new(1e-3, 0.0);
+    let (_, at) = vsc_core::frozen::linearize_loop(&sys, 2.0, 1e-3, &xb).unwrap();
+    let sigma = at.controller.last.unwrap().sigma[0];
+    assert_relative_eq!(sigma, LAMBDA * 1e-3, max_relative = 1e-12);
+    assert!(sys.controller.last.is_none());
 }

@@ -5,9 +5,6 @@
 //! allocator (one per test binary, so this file holds every test that needs
 //! it).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use approx::assert_relative_eq;
 use nalgebra::{Complex, Matrix1, Matrix2, Matrix3, SMatrix, SVector, Vector1, Vector2, Vector3};
 use proptest::prelude::*;
@@ -31,26 +28,11 @@ use vsc_plants::catalog::DoubleIntegrator;
 use vsc_plants::ltv::ScheduledPlant;
 use vsc_plants::signal::{Pulse, Signal};
 
-// Counts allocations of the current thread only, so that tests running in
-// parallel do not see each other's allocations.
-struct Counting;
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-fn allocations() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-}
+// Counts the allocations of the current thread (the framework's counting
+// allocator), so that tests running in parallel do not see each other's.
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: vsc_core::testing::CountingAllocator = vsc_core::testing::CountingAllocator;
+use vsc_core::testing::allocations;
 
 const H: f64 = 1e-3;
 

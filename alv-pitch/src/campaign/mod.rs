@@ -30,6 +30,7 @@
 mod files;
 pub mod summary;
 
+use std::fmt::Write as _;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -345,13 +346,13 @@ pub fn fly(
                 .as_ref()
                 .and_then(|t| t.channel("theta_e"))
                 .unwrap_or_default();
-            trace_rows.push_str(&format!("{i},{},", law.name()));
-            let deg: Vec<f64> = te.iter().take(samples).map(|v| v.to_degrees()).collect();
-            push_row(&mut trace_rows, &deg);
-            // A lost run's later samples are empty fields.
-            trace_rows.pop();
-            for _ in deg.len()..samples {
+            // One field a sample time; a lost run's later samples are empty.
+            trace_rows.push_str(&format!("{i},{}", law.name()));
+            for k in 0..samples {
                 trace_rows.push(',');
+                if let Some(v) = te.get(k) {
+                    let _ = write!(trace_rows, "{:?}", v.to_degrees());
+                }
             }
             trace_rows.push('\n');
         }
@@ -428,29 +429,7 @@ fn metrics_csv_header() -> String {
 /// [`InputError`] naming the parameter when it does not exist, is not a number, or the
 /// value makes the scenario invalid.
 pub fn set_param(s: &crate::Scenario, param: &str, value: f64) -> Result<crate::Scenario, InputError> {
-    let mut v = toml::Value::try_from(s)
-        .map_err(|e| InputError::parse("serialised for --param", None, serde::de::Error::custom(e)))?;
-    let mut cur = &mut v;
-    for key in param.split('.') {
-        cur = cur.get_mut(key).ok_or_else(|| InputError::Field {
-            field: "--param".into(),
-            value: param.into(),
-            allowed: "a numeric scenario parameter such as dsm.wn, csm.rho or vehicle.cmq".into(),
-        })?;
-    }
-    match cur {
-        toml::Value::Float(_) | toml::Value::Integer(_) => *cur = toml::Value::Float(value),
-        _ => {
-            return Err(InputError::Field {
-                field: "--param".into(),
-                value: param.into(),
-                allowed: "a numeric (not a table or text) parameter".into(),
-            })
-        }
-    }
-    let out: crate::Scenario = v
-        .try_into()
-        .map_err(|e: toml::de::Error| InputError::parse(&format!("with {param} = {value:?}"), None, e))?;
+    let out = s.assign("--param", param, toml::Value::Float(value), true)?;
     out.validate()
         .map_err(|e| e.renamed(param, &format!("{param} (--values)")))?;
     Ok(out)
