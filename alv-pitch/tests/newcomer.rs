@@ -217,6 +217,10 @@ fn every_writer_says_what_it_wrote() {
             ],
             "wrote sweep.csv (2 rows)",
         ),
+        (
+            vec!["analyze", "--law", "dsm", "--every", "25", "--out", "a.csv"],
+            "wrote 5 instants of the dsm loop to a.csv",
+        ),
     ] {
         let (code, _, err) = run(&args, &d);
         assert_eq!(code, Some(0), "{args:?}: {err}");
@@ -227,5 +231,15 @@ fn every_writer_says_what_it_wrote() {
         .ends_with("}\n"));
     let sweep = std::fs::read_to_string(d.join("sw/sweep.csv")).unwrap();
     assert!(sweep.starts_with("csm.k,completed,lost_at_s,"), "{sweep}");
+    // Every CSV a command wrote: a newline at the end, every row the
+    // header's width, no field a header lacks (what csv.DictReader needs).
+    for f in ["t.csv", "c.csv", "sw/sweep.csv", "a.csv"] {
+        let text = std::fs::read_to_string(d.join(f)).unwrap();
+        assert!(text.ends_with('\n'), "{f}");
+        let rows = csv(&text);
+        assert!(rows.len() > 1, "{f}");
+        assert!(rows.iter().all(|r| r.len() == rows[0].len()), "{f} is ragged");
+        assert!(rows[0].iter().all(|h| !h.is_empty()), "{f} has an unnamed column");
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

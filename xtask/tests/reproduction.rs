@@ -125,3 +125,18 @@ fn reproduce_figures_writes_every_file_and_reproduces_the_committed_ones() {
     assert_eq!(bad.status.code(), Some(2));
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn the_readme_shows_every_figure_and_the_first_command_shows_progress() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    for k in 1..=9 {
+        let shown = readme
+            .lines()
+            .any(|l| l.contains(&format!("](figures/fig{k}_")) && l.contains(".png)"));
+        assert!(shown, "README.md does not show Figure {k}");
+    }
+    // The alias of the first command does not hide cargo's build progress.
+    let config = std::fs::read_to_string(root().join(".cargo/config.toml")).unwrap();
+    let alias = config.lines().find(|l| l.starts_with("xtask")).unwrap();
+    assert!(!alias.contains("--quiet") && !alias.contains(" -q"), "{alias}");
+}
