@@ -197,12 +197,8 @@ impl Dispersions {
             ));
         }
         let (a, b) = (self.disturbance_min, self.disturbance_max);
-        if !(a.is_finite() && a >= 0.0) {
-            return Err(InputError::field(
-                "dispersions.disturbance_min",
-                a,
-                "a finite number >= 0",
-            ));
+        if !(a.is_finite() && (0.0..=10.0).contains(&a)) {
+            return Err(InputError::field("dispersions.disturbance_min", a, "in [0, 10]"));
         }
         if !(b.is_finite() && b >= a && b <= 10.0) {
             return Err(InputError::field(
@@ -216,17 +212,35 @@ impl Dispersions {
 
     /// The draw at the corner of the declared widths that is hardest to
     /// fly: least thrust, most mass, fastest servo (the step's stability
-    /// bound), largest disturbances. Every draw of a campaign lies within
-    /// its bounds.
+    /// bound), largest disturbances, with the `x_cp` and gust shifts at
+    /// their upper ends. Every draw of a campaign lies between this corner
+    /// and [`Dispersions::lightest`].
     pub fn extreme(&self) -> Draw {
         Draw {
             cn_alpha: 1.0 + self.cn_alpha_rel,
-            x_cp: 0.0,
+            x_cp: self.x_cp_m,
             thrust: 1.0 - self.thrust_rel,
             mass: 1.0 + self.mass_rel,
             servo_tau: 1.0 - self.servo_tau_rel,
             disturbance: [self.disturbance_max; 4],
-            gust_shift: 0.0,
+            gust_shift: self.gust_timing_s,
+        }
+    }
+
+    /// The opposite corner of the declared widths: most thrust, least mass
+    /// and `CN_alpha`, slowest servo, smallest disturbances, and the `x_cp`
+    /// and gust shifts at their other ends. With [`Dispersions::extreme`]
+    /// it bounds every dispersed parameter from both sides, so a campaign
+    /// whose two corners validate flies only truths within the ranges.
+    pub fn lightest(&self) -> Draw {
+        Draw {
+            cn_alpha: 1.0 - self.cn_alpha_rel,
+            x_cp: -self.x_cp_m,
+            thrust: 1.0 + self.thrust_rel,
+            mass: 1.0 - self.mass_rel,
+            servo_tau: 1.0 + self.servo_tau_rel,
+            disturbance: [self.disturbance_min; 4],
+            gust_shift: -self.gust_timing_s,
         }
     }
 

@@ -90,6 +90,40 @@ pub enum InputError {
         #[source]
         source: std::io::Error,
     },
+    /// An input file the user named is not a regular file (a device, a
+    /// FIFO, a socket or a directory): refused before it is read, so that
+    /// nothing can hang or stream without end.
+    #[error("the {what} {} is {kind}; give a regular file", path.display())]
+    NotRegular {
+        /// What the file is (`scenario`, `shard file`).
+        what: &'static str,
+        /// The path.
+        path: PathBuf,
+        /// What it is instead.
+        kind: &'static str,
+    },
+    /// An input file the user named is larger than such a file can be.
+    #[error("the {what} {} is larger than {} bytes; such a file is far smaller", path.display(), max)]
+    TooLarge {
+        /// What the file is.
+        what: &'static str,
+        /// The path.
+        path: PathBuf,
+        /// The most bytes read.
+        max: u64,
+    },
+    /// A path the user gave cannot name a file: a loop of symbolic links,
+    /// a name too long, or a file where a directory should be.
+    #[error("cannot {action} {}", path.display())]
+    Path {
+        /// What was being done.
+        action: &'static str,
+        /// The path.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
     /// A campaign or shard directory that is not what it should be.
     #[error("{dir}/{file}: {reason}")]
     Campaign {
@@ -143,17 +177,27 @@ impl InputError {
     /// A field error with a numeric value (printed in shortest form).
     pub fn field(field: &str, value: f64, allowed: &str) -> Self {
         Self::Field {
-            field: field.to_string(),
+            field: clip(field, MAX_SHOWN),
             value: format!("{value:?}"),
             allowed: allowed.to_string(),
         }
     }
 
-    /// An option that does not apply.
+    /// A field error with a value given as text (shown clipped).
+    pub fn text_field(field: &str, value: &str, allowed: &str) -> Self {
+        Self::Field {
+            field: clip(field, MAX_SHOWN),
+            value: clip(value, MAX_SHOWN),
+            allowed: allowed.to_string(),
+        }
+    }
+
+    /// An option that does not apply (both texts shown clipped: they may
+    /// quote what the user typed).
     pub fn option(option: &str, reason: &str) -> Self {
         Self::Option {
-            option: option.to_string(),
-            reason: reason.to_string(),
+            option: clip(option, MAX_SHOWN),
+            reason: clip(reason, 4 * MAX_SHOWN),
         }
     }
 
@@ -283,6 +327,14 @@ impl Error {
     pub fn read(what: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         use std::io::ErrorKind as K;
         let path = path.into();
+        if is_path_fault(&source) {
+            return InputError::Path {
+                action: "read",
+                path,
+                source,
+            }
+            .into();
+        }
         match source.kind() {
             K::NotFound | K::PermissionDenied | K::IsADirectory | K::InvalidData => {
                 InputError::Unreadable { what, path, source }.into()
@@ -291,13 +343,47 @@ impl Error {
         }
     }
 
-    /// An I/O error with what was done and where.
+    /// An I/O error with what was done and where: bad input (exit code 2)
+    /// when the path itself cannot name a file (a loop of symbolic links, a
+    /// name too long, a file where a directory should be), a fault of the
+    /// system (exit code 1) otherwise.
     pub fn io(action: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            action,
-            path: path.into(),
-            source,
+        let path = path.into();
+        if is_path_fault(&source) {
+            return InputError::Path { action, path, source }.into();
         }
+        Error::Io { action, path, source }
+    }
+}
+
+/// Whether `e` says that a path cannot name a file at all (its fault, not
+/// the system's).
+fn is_path_fault(e: &std::io::Error) -> bool {
+    #[cfg(unix)]
+    {
+        matches!(
+            e.raw_os_error(),
+            Some(libc::ELOOP) | Some(libc::ENAMETOOLONG) | Some(libc::ENOTDIR)
+        )
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = e;
+        false
+    }
+}
+
+/// The most characters of a value the user gave that a message shows.
+pub const MAX_SHOWN: usize = 200;
+
+/// The most characters of a whole message (the rest is cut, saying how much).
+pub const MAX_MESSAGE: usize = 2000;
+
+/// `s` cut to `max` characters, saying how many bytes were left out.
+pub fn clip(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max) {
+        None => s.to_string(),
+        Some((at, _)) => format!("{}... ({} more bytes)", &s[..at], s.len() - at),
     }
 }
 
@@ -313,5 +399,6 @@ pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
         }
         cur = c.source();
     }
-    s
+    // One line, of a bounded length, whatever the causes quote.
+    clip(&s.replace(['\n', '\r'], " "), MAX_MESSAGE)
 }

@@ -8,7 +8,8 @@
 //! ([`autopilot`]), the framework's closed loop flown against a truth plant
 //! with servo and gyro, and its metrics ([`study`]), the comparison cases of
 //! the reproduction ([`cases`]), one on-line design inspected ([`design`]),
-//! Monte Carlo campaigns ([`campaign`], [`dispersion`]), the frozen-time
+//! Monte Carlo campaigns ([`campaign`], [`dispersion`]), parameter sweeps
+//! ([`sweep`]), the frozen-time
 //! margins and poles along the flight ([`analysis`]) and the outputs of
 //! the command-line tool ([`output`], [`plot`]).
 #![deny(missing_docs)]
@@ -26,6 +27,7 @@ pub mod output;
 pub mod plot;
 pub mod scenario;
 pub mod study;
+pub mod sweep;
 
 pub use error::InputError;
 pub use scenario::Scenario;

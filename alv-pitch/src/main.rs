@@ -9,14 +9,24 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use alv_pitch::campaign::{self, parse_shard, set_param, Campaign};
+use alv_pitch::campaign::{self, parse_shard, Campaign};
 use alv_pitch::design::design_at;
 use alv_pitch::error::{chain, Error};
-use alv_pitch::output::{absolute, coefficients_csv, recorder_csv, Destination, DirectorySet};
-use alv_pitch::plot;
+use alv_pitch::output::{absolute, coefficients_csv, read_input, recorder_csv, Destination};
 use alv_pitch::scenario::{DEFAULT_TOML, MAX_TABLE_POINTS};
+use alv_pitch::sweep;
 use alv_pitch::{InputError, Law, Scenario, Study};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
+use std::io::Write as _;
+
+/// Writes a line to standard error, and carries on if it cannot: a
+/// diagnostic that cannot be shown (`2>/dev/full`) must not lose the
+/// results, nor turn a success into a panic.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser, Debug)]
@@ -32,17 +42,53 @@ use indicatif::{ProgressBar, ProgressStyle};
     after_long_help = EXIT_CODES
 )]
 struct Cli {
+    /// The scenario options given before the command.
+    #[command(flatten)]
+    top: ScenarioArgs,
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+/// The scenario a command reads. They may stand before the command, after
+/// it, or both: the `--set`s apply in the order written, those before the
+/// command first; `--scenario` is given once.
+#[derive(Args, Debug, Default, Clone)]
+struct ScenarioArgs {
     /// Scenario file (TOML) holding only what it changes; the defaults when
-    /// absent. Not for `merge` (the shards carry theirs).
-    #[arg(long, global = true, value_name = "FILE")]
+    /// absent.
+    #[arg(long, value_name = "FILE")]
     scenario: Option<PathBuf>,
     /// Change one scenario parameter, PATH=VALUE (repeatable, applied in
     /// order after --scenario): --set dsm.wn=8 --set dsm.variant=a. The
     /// same checks and messages as in a file.
-    #[arg(long = "set", global = true, value_name = "PATH=VALUE")]
+    #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
-    #[command(subcommand)]
-    command: Cmd,
+}
+
+impl ScenarioArgs {
+    /// The options before the command (`self`) and after it, as one.
+    ///
+    /// # Errors
+    /// [`InputError::Option`] for `--scenario` given on both sides.
+    fn then(&self, after: &ScenarioArgs) -> Result<ScenarioArgs, InputError> {
+        let scenario = match (&self.scenario, &after.scenario) {
+            (Some(a), Some(b)) => {
+                return Err(InputError::option(
+                    "--scenario",
+                    &format!(
+                        "given twice ({} before the command, {} after it); give one scenario file",
+                        a.display(),
+                        b.display()
+                    ),
+                ))
+            }
+            (a, b) => a.clone().or_else(|| b.clone()),
+        };
+        Ok(ScenarioArgs {
+            scenario,
+            set: self.set.iter().chain(&after.set).cloned().collect(),
+        })
+    }
 }
 
 #[derive(Subcommand, Debug)]
@@ -59,6 +105,8 @@ enum Cmd {
     ///   alv-pitch --set csm.rho=0.1 scenario
     #[command(after_long_help = EXIT_CODES)]
     Scenario {
+        #[command(flatten)]
+        sc: ScenarioArgs,
         /// Print the defaults as commented TOML (every parameter, with units).
         #[arg(long, conflicts_with = "check")]
         print_default: bool,
@@ -77,6 +125,8 @@ enum Cmd {
     /// Example: alv-pitch coefficients --dt 0.5 --out coeffs.csv
     #[command(after_long_help = EXIT_CODES)]
     Coefficients {
+        #[command(flatten)]
+        sc: ScenarioArgs,
         /// Sampling interval, s (on the nominal's 10 ms grid).
         #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
         dt: f64,
@@ -93,6 +143,8 @@ enum Cmd {
     /// Example: alv-pitch design --at 40 --wn 5
     #[command(after_long_help = EXIT_CODES)]
     Design {
+        #[command(flatten)]
+        sc: ScenarioArgs,
         /// Time, s.
         #[arg(long, allow_hyphen_values = true)]
         at: f64,
@@ -111,6 +163,8 @@ enum Cmd {
     /// Example: alv-pitch analyze --law dsm --every 1 --out m.csv --loop-at 40 --loop-out l.json
     #[command(after_long_help = EXIT_CODES)]
     Analyze {
+        #[command(flatten)]
+        sc: ScenarioArgs,
         /// The autopilot.
         #[arg(long, value_enum)]
         law: LawArg,
@@ -145,6 +199,8 @@ enum Cmd {
     /// Example: alv-pitch simulate --law dsm --rho 0.01 --out trace.csv --metrics m.json
     #[command(after_long_help = EXIT_CODES)]
     Simulate {
+        #[command(flatten)]
+        sc: ScenarioArgs,
         /// The autopilot.
         #[arg(long, value_enum)]
         law: LawArg,
@@ -165,7 +221,7 @@ enum Cmd {
         #[arg(long)]
         metrics: Option<PathBuf>,
         /// Record every N-th step in the trace (with --out only; 10 when absent).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
         every: Option<usize>,
     },
     /// A Monte Carlo campaign over the scenario's dispersions.
@@ -178,17 +234,19 @@ enum Cmd {
     /// Example: alv-pitch monte-carlo --law both --runs 1000 --seed 7 --out mc
     #[command(after_long_help = EXIT_CODES)]
     MonteCarlo {
+        #[command(flatten)]
+        sc: ScenarioArgs,
         /// The autopilot(s).
         #[arg(long, value_enum)]
         law: LawSel,
         /// Number of dispersed runs.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
         runs: usize,
         /// Seed of the campaign.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole::<u64>)]
         seed: u64,
         /// Worker threads (0: one per core).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = whole::<usize>)]
         threads: usize,
         /// Run only shard k of N ("k/N", 1 <= k <= N).
         #[arg(long)]
@@ -226,6 +284,8 @@ enum Cmd {
     /// Example: alv-pitch sweep --param dsm.wn --values 1,2,5,10,20 --law dsm --out sweep-wn
     #[command(after_long_help = EXIT_CODES)]
     Sweep {
+        #[command(flatten)]
+        sc: ScenarioArgs,
         /// TOML path of the parameter, e.g. dsm.wn, csm.rho, csm.k, dsm.eps, vehicle.cmq.
         #[arg(long)]
         param: String,
@@ -242,6 +302,17 @@ enum Cmd {
         #[arg(long)]
         force: bool,
     },
+}
+
+/// A whole number of the type `T`, with a message that says so (clap's
+/// own would be "invalid digit found in string").
+fn whole<T: std::str::FromStr>(s: &str) -> Result<T, String> {
+    s.trim().parse().map_err(|_| {
+        format!(
+            "must be a whole number 0, 1, 2, ... (of at most {} bits)",
+            8 * std::mem::size_of::<T>()
+        )
+    })
 }
 
 /// The exit codes, in every command's long help.
@@ -263,6 +334,10 @@ enum LawArg {
     Dsm,
 }
 
+/// The largest scenario file read, bytes (the commented default is about
+/// 5 kB; a table of a thousand points is about 40 kB).
+const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
 /// The largest trace `simulate` records (rows), about 160 MB.
 const MAX_TRACE_ROWS: f64 = 1e6;
 
@@ -277,15 +352,15 @@ impl From<LawArg> for Law {
 
 /// The scenario of a command: the defaults, the `--scenario` file over
 /// them, then each `--set` in order, validated once.
-fn load(path: &Option<PathBuf>, sets: &[String]) -> Result<Scenario, Error> {
-    let mut sc = match path {
+fn load(args: &ScenarioArgs) -> Result<Scenario, Error> {
+    let mut sc = match &args.scenario {
         None => Scenario::default(),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| Error::read("scenario", p, e))?;
+            let text = read_input("scenario", p, MAX_SCENARIO_BYTES)?;
             Scenario::parse_toml_named(&text, &p.display().to_string())?
         }
     };
-    for s in sets {
+    for s in &args.set {
         sc = sc.with_set(s)?;
     }
     sc.validate()?;
@@ -319,20 +394,6 @@ fn ms(d: std::time::Duration) -> String {
     }
 }
 
-/// Whether `dir` holds a finished sweep (its `sweep.csv` and figure) and
-/// nothing else.
-fn is_sweep(dir: &Path) -> bool {
-    alv_pitch::output::holds_only(dir, &["sweep.csv", "sweep.svg", "sweep.png"])
-        && std::fs::read_to_string(dir.join("sweep.csv")).is_ok_and(|s| {
-            s.lines()
-                .next()
-                .is_some_and(|h| h.contains(",completed,lost_at_s,"))
-        })
-}
-
-/// The most values of one sweep (each is a whole flight).
-const MAX_SWEEP_VALUES: usize = 10_000;
-
 /// Refuses an output that would overwrite, or replace the directory of,
 /// the scenario file the command reads.
 fn not_the_scenario(cli_scenario: &Option<PathBuf>, option: &str, out: &Path) -> Result<(), Error> {
@@ -351,147 +412,6 @@ fn not_the_scenario(cli_scenario: &Option<PathBuf>, option: &str, out: &Path) ->
         }
     }
     Ok(())
-}
-
-fn sweep(
-    base: Scenario,
-    param: &str,
-    values: &[f64],
-    law: Law,
-    out: &Option<PathBuf>,
-    force: bool,
-) -> Result<(), Error> {
-    let other = match law {
-        Law::Csm => "dsm.",
-        Law::Dsm => "csm.",
-    };
-    if values.len() > MAX_SWEEP_VALUES {
-        return Err(InputError::field("--values", values.len() as f64, "at most 10000 values").into());
-    }
-    if param.starts_with("dispersions.") {
-        return Err(InputError::option(
-            "--param",
-            &format!("{param} is used by monte-carlo only: a sweep flies the nominal truth, every row would be the same"),
-        )
-        .into());
-    }
-    if param.starts_with(other) {
-        return Err(InputError::option(
-            "--param",
-            &format!(
-                "{param} is a parameter of the other autopilot: with --law {} every row would be the same",
-                law.name()
-            ),
-        )
-        .into());
-    }
-    // Every value is checked before the first flight.
-    let scenarios = values
-        .iter()
-        .map(|&v| set_param(&base, param, v))
-        .collect::<Result<Vec<_>, _>>()?;
-    let set = match out {
-        Some(dir) => Some(DirectorySet::open(dir, is_sweep, force)?),
-        None => None,
-    };
-    let mut csv = format!("{param},{}\n", alv_pitch::Metrics::CSV_COLUMNS.join(","));
-    let mut cols: [Vec<f64>; 4] = Default::default();
-    let mut lost = Vec::with_capacity(values.len());
-    for (i, (sc, &v)) in scenarios.into_iter().zip(values).enumerate() {
-        eprintln!("alv-pitch: sweep {param} = {v:?} ({}/{})", i + 1, values.len());
-        let m = Study::new(sc)?.simulate(law, 0)?.metrics;
-        lost.push(!m.completed);
-        csv.push_str(&format!("{v:?},{}\n", m.csv_fields()));
-        for (c, x) in cols.iter_mut().zip([
-            m.max_abs_theta_e_deg,
-            m.rms_theta_e_deg,
-            m.max_abs_alpha_deg,
-            m.tv_delta_c_deg,
-        ]) {
-            c.push(x);
-        }
-    }
-    let Some(set) = set else {
-        return Destination::Stdout.write(csv.as_bytes());
-    };
-    write_sweep(set.path(), &csv, param, values, law, &cols, &lost).map_err(|e| set.shown(e))?;
-    set.commit()?;
-    eprintln!(
-        "alv-pitch: wrote sweep.csv ({} rows) and sweep.svg/png to {}",
-        values.len(),
-        out.as_deref().map_or(String::new(), |p| p.display().to_string())
-    );
-    Ok(())
-}
-
-/// Writes `sweep.csv` and the figure of a sweep into `dir`.
-#[allow(clippy::too_many_arguments)] // the sweep's data
-fn write_sweep(
-    dir: &Path,
-    csv: &str,
-    param: &str,
-    values: &[f64],
-    law: Law,
-    cols: &[Vec<f64>; 4],
-    lost: &[bool],
-) -> Result<(), Error> {
-    alv_pitch::output::write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
-    plot::register_fonts()?;
-    let title = format!("{} metrics against {param}", law.name().to_uppercase());
-    let xlabel = match alv_pitch::scenario::unit_of(param) {
-        Some(u) => format!("{param} ({u})"),
-        None => param.to_string(),
-    };
-    // A log axis where the values span decades.
-    let (lo, hi) = values
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let log_x = lo > 0.0 && hi / lo >= 30.0;
-    let names = [
-        ("max |θ_e| (deg)", "max |θ_e|"),
-        ("RMS θ_e (deg)", "RMS θ_e"),
-        ("max |α| (deg)", "max |α|"),
-        ("TV δ_c (deg)", "total variation of δ_c"),
-    ];
-    // The metrics of lost runs (over the flight up to the loss), marked.
-    let marked: Vec<Vec<f64>> = cols
-        .iter()
-        .map(|c| {
-            c.iter()
-                .zip(lost)
-                .map(|(&v, &l)| if l { v } else { f64::NAN })
-                .collect()
-        })
-        .collect();
-    let any_lost = lost.iter().any(|&l| l);
-    let panels = names
-        .iter()
-        .zip(cols)
-        .zip(&marked)
-        .map(|(((yl, l), v), m)| {
-            let mut lines = vec![plot::Line::new(l, v).styled(plot::Style::LineMarkers)];
-            if any_lost {
-                lines.push(
-                    plot::Line::new("lost control (metrics up to the loss)", m).styled(plot::Style::Crosses),
-                );
-            }
-            plot::Panel {
-                ylabel: yl,
-                lines,
-                log: false,
-            }
-        })
-        .collect();
-    plot::write(
-        &dir.join("sweep"),
-        &plot::Figure {
-            log_x,
-            ..plot::Figure::new(&title, &xlabel, values, panels, (2, 2))
-        },
-        (1400, 1000),
-    )
 }
 
 /// Checks the single-file outputs of a command, `(destination, option)`,
@@ -524,20 +444,11 @@ fn check_outputs(scenario: &Option<PathBuf>, outputs: &[(&Destination, &str)]) -
     Ok(())
 }
 
-/// Refuses the global `--scenario` for a command that does not read it.
-fn no_scenario(cli: &Cli, why: &str) -> Result<(), Error> {
-    if cli.scenario.is_some() {
-        return Err(InputError::option("--scenario", why).into());
-    }
-    Ok(())
-}
-
 /// `analyze`: margins and poles at the instants asked, and the broken loop
 /// at one instant.
 #[allow(clippy::too_many_arguments)] // one per option of the command
 fn analyze(
-    scenario: &Option<PathBuf>,
-    sets: &[String],
+    sc: &ScenarioArgs,
     law: Law,
     at: Option<f64>,
     every: Option<f64>,
@@ -557,8 +468,8 @@ fn analyze(
         .map(|d| (d, "--out"))
         .chain(json_to.iter().map(|d| (d, "--loop-out")))
         .collect();
-    check_outputs(scenario, &outputs)?;
-    let study = Study::new(load(scenario, sets)?)?;
+    check_outputs(&sc.scenario, &outputs)?;
+    let study = Study::new(load(sc)?)?;
     let horizon = study.nominal.horizon();
     let times = match (at, every) {
         (Some(t), _) => {
@@ -598,7 +509,7 @@ fn analyze(
     if let Some(to) = &csv_to {
         let a = analysis::analyse(&study, law, &times)?;
         for (t, e) in &a.skipped {
-            eprintln!("alv-pitch: t = {t:?} s skipped: {}", chain(e));
+            note!("alv-pitch: t = {t:?} s skipped: {}", chain(e));
         }
         if a.rows.is_empty() {
             // Nothing to write: the (first) reason is the error.
@@ -612,7 +523,7 @@ fn analyze(
         }
         to.write(analysis::csv(&a.rows).as_bytes())?;
         if let Destination::File(p) = to {
-            eprintln!(
+            note!(
                 "alv-pitch: wrote {} instants of the {} loop to {} in {} ms",
                 a.rows.len(),
                 law.name(),
@@ -631,7 +542,7 @@ fn analyze(
             .map_err(|e| Error::Internal(format!("loop JSON: {e}")))?;
         to.write(format!("{text}\n").as_bytes())?;
         if let Destination::File(p) = to {
-            eprintln!(
+            note!(
                 "alv-pitch: wrote the {} loop at t = {t:?} s to {}",
                 law.name(),
                 p.display()
@@ -642,25 +553,23 @@ fn analyze(
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
-    match &cli.command {
-        Cmd::Merge { .. } => {
-            no_scenario(&cli, "merge uses the scenario the shards were run with")?;
-            if !cli.set.is_empty() {
-                return Err(
-                    InputError::option("--set", "merge uses the scenario the shards were run with").into(),
-                );
-            }
-        }
-        Cmd::Scenario { check: Some(_), .. } => {
-            no_scenario(&cli, "give the file to check once, with --check")?
-        }
-        Cmd::Scenario {
-            print_default: true, ..
-        } => no_scenario(&cli, "--print-default prints the defaults and reads no file")?,
-        _ => {}
-    }
+    let top = &cli.top;
     match cli.command {
+        Cmd::Merge { dirs, out, force } => {
+            let why = "merge uses the scenario the shards were run with";
+            if top.scenario.is_some() {
+                return Err(InputError::option("--scenario", why).into());
+            }
+            if !top.set.is_empty() {
+                return Err(InputError::option("--set", why).into());
+            }
+            let d: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
+            campaign::merge(&d, &out, force)?;
+            note!("alv-pitch: merged {} shard(s) into {}", d.len(), out.display());
+            Ok(())
+        }
         Cmd::MonteCarlo {
+            sc,
             law,
             runs,
             seed,
@@ -669,6 +578,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             force,
         } => {
+            let sc = top.then(&sc)?;
             let shard = match shard {
                 Some(s) => parse_shard(&s)?,
                 None => [1, 1],
@@ -686,8 +596,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             // The arguments first (cheap), then the scenario, then the work.
             campaign::check_arguments(&c, threads)?;
-            not_the_scenario(&cli.scenario, "--out", &out)?;
-            let study = Study::new(load(&cli.scenario, &cli.set)?)?;
+            not_the_scenario(&sc.scenario, "--out", &out)?;
+            let study = Study::new(load(&sc)?)?;
             campaign::check(&study, &c, threads)?;
             let n = c.range().len();
             let bar = ProgressBar::new(n as u64);
@@ -701,7 +611,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let report = res?;
             let total = start.elapsed().as_secs_f64();
             let flying = report.flying.as_secs_f64();
-            eprintln!(
+            note!(
                 "alv-pitch: {} flights ({} runs x {} law(s)) in {flying:.2} s on {} thread(s): {:.1} flights/s; \
                  summary and figures {:.2} s; wrote {}",
                 report.flights,
@@ -714,37 +624,61 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Cmd::Merge { dirs, out, force } => {
-            let d: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
-            campaign::merge(&d, &out, force)?;
-            eprintln!("alv-pitch: merged {} shard(s) into {}", d.len(), out.display());
-            Ok(())
-        }
         Cmd::Sweep {
+            sc,
             param,
             values,
             law,
             out,
             force,
         } => {
+            let sc = top.then(&sc)?;
             if force && out.is_none() {
                 return Err(InputError::option("--force", "applies with --out only").into());
             }
             if let Some(o) = &out {
-                not_the_scenario(&cli.scenario, "--out", o)?;
+                not_the_scenario(&sc.scenario, "--out", o)?;
             }
-            sweep(
-                load(&cli.scenario, &cli.set)?,
-                &param,
-                &values,
-                law.into(),
-                &out,
-                force,
-            )
+            let base = load(&sc)?;
+            let law = Law::from(law);
+            // Every value is checked before the first flight, and the
+            // directory before the work.
+            sweep::scenarios(&base, &param, &values, law)?;
+            let m = sweep::manifest(&base, &param, &values, law);
+            let set = match &out {
+                Some(dir) => Some(sweep::open(dir, &m, force)?),
+                None => None,
+            };
+            let n = values.len();
+            let result = sweep::fly(&base, &param, &values, law, |i, v| {
+                note!("alv-pitch: sweep {param} = {v:?} ({}/{n})", i + 1)
+            })?;
+            let Some(set) = set else {
+                return Destination::Stdout.write(result.csv().as_bytes());
+            };
+            sweep::write(set.path(), &result).map_err(|e| set.shown(e))?;
+            set.commit()?;
+            note!(
+                "alv-pitch: wrote sweep.csv ({n} rows), sweep.json and sweep.svg/png to {}",
+                out.as_deref().map_or(String::new(), |p| p.display().to_string())
+            );
+            Ok(())
         }
-        Cmd::Scenario { print_default, check } => {
+        Cmd::Scenario {
+            sc,
+            print_default,
+            check,
+        } => {
+            let sc = top.then(&sc)?;
             if print_default {
-                if !cli.set.is_empty() {
+                if sc.scenario.is_some() {
+                    return Err(InputError::option(
+                        "--scenario",
+                        "--print-default prints the defaults and reads no file",
+                    )
+                    .into());
+                }
+                if !sc.set.is_empty() {
                     return Err(InputError::option(
                         "--set",
                         "does not apply to --print-default (the defaults are printed as they are)",
@@ -753,25 +687,36 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
                 return Destination::Stdout.write(DEFAULT_TOML.as_bytes());
             }
-            let file = check.or(cli.scenario);
-            let sc = load(&file, &cli.set)?;
-            let text =
-                toml::to_string(&sc).map_err(|e| Error::Internal(format!("the scenario as TOML: {e}")))?;
-            let origin = file
+            if check.is_some() && sc.scenario.is_some() {
+                return Err(
+                    InputError::option("--scenario", "give the file to check once, with --check").into(),
+                );
+            }
+            let sc = ScenarioArgs {
+                scenario: check.or(sc.scenario),
+                set: sc.set,
+            };
+            let scenario = load(&sc)?;
+            let text = toml::to_string(&scenario)
+                .map_err(|e| Error::Internal(format!("the scenario as TOML: {e}")))?;
+            let origin = sc
+                .scenario
                 .as_ref()
                 .map_or("the defaults".to_string(), |p| p.display().to_string());
-            let sets = if cli.set.is_empty() {
+            let sets = if sc.set.is_empty() {
                 String::new()
             } else {
-                format!(" with --set {}", cli.set.join(" --set "))
+                format!(" with --set {}", sc.set.join(" --set "))
             };
-            Destination::Stdout.write(format!("# the effective scenario: {origin}{sets}\n{text}").as_bytes())
+            let origin = alv_pitch::error::clip(&format!("{origin}{sets}"), 1000).replace('\n', " ");
+            Destination::Stdout.write(format!("# the effective scenario: {origin}\n{text}").as_bytes())
         }
-        Cmd::Coefficients { dt, out } => {
+        Cmd::Coefficients { sc, dt, out } => {
+            let sc = top.then(&sc)?;
             if let Some(p) = &out {
-                check_outputs(&cli.scenario, &[(&Destination::of(p), "--out")])?;
+                check_outputs(&sc.scenario, &[(&Destination::of(p), "--out")])?;
             }
-            let study = Study::new(load(&cli.scenario, &cli.set)?)?;
+            let study = Study::new(load(&sc)?)?;
             let h = study.scenario.program.horizon;
             finite_arg(
                 "--dt",
@@ -779,10 +724,24 @@ fn run(cli: Cli) -> Result<(), Error> {
                 dt > 0.0 && dt <= h && h / dt <= MAX_TABLE_POINTS,
                 "in [horizon/1e6, horizon] s (at most 1e6 rows)",
             )?;
+            // Rows are the nominal's grid points: a spacing off that grid
+            // is refused, never rounded to it.
+            let grid = study.nominal.dt();
+            let k = dt / grid;
+            if k.round() < 1.0 || (k - k.round()).abs() > 1e-9 * k {
+                return Err(InputError::field(
+                    "--dt",
+                    dt,
+                    &format!(
+                        "a whole multiple of the nominal's grid program.table_dt = {grid:?} s (rows are its points)"
+                    ),
+                )
+                .into());
+            }
             let csv = coefficients_csv(&study.nominal, dt);
             write_or_print(&out, &csv)?;
             if let Some(p) = out.as_deref().filter(|p| p.as_os_str() != "-") {
-                eprintln!(
+                note!(
                     "alv-pitch: wrote {} rows of the coefficients to {}",
                     csv.lines().count() - 1,
                     p.display()
@@ -791,29 +750,23 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Cmd::Analyze {
+            sc,
             law,
             at,
             every,
             out,
             loop_at,
             loop_out,
-        } => analyze(
-            &cli.scenario,
-            &cli.set,
-            law.into(),
-            at,
-            every,
-            out,
-            loop_at,
-            loop_out,
-        ),
-        Cmd::Design { at, wn } => {
-            let mut sc = load(&cli.scenario, &cli.set)?;
+        } => analyze(&top.then(&sc)?, law.into(), at, every, out, loop_at, loop_out),
+        Cmd::Design { sc, at, wn } => {
+            let sc = top.then(&sc)?;
+            one_source(&sc, "dsm.wn", "--wn", wn.is_some())?;
+            let mut scenario = load(&sc)?;
             if let Some(wn) = wn {
-                sc.dsm.wn = wn;
+                scenario.dsm.wn = wn;
             }
             // A bad value given as --wn is reported under that name.
-            let study = Study::new(sc).map_err(|e| {
+            let study = Study::new(scenario).map_err(|e| {
                 if wn.is_some() {
                     e.renamed("dsm.wn", "--wn")
                 } else {
@@ -826,6 +779,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             Destination::Stdout.write(format!("{j}\n").as_bytes())
         }
         Cmd::Simulate {
+            sc,
             law,
             wn,
             rho,
@@ -833,133 +787,218 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             metrics,
             every,
-        } => {
-            let law = Law::from(law);
-            if wn.is_some() && law == Law::Csm {
-                return Err(InputError::option(
-                    "--wn",
-                    "applies to --law dsm only (the CSM has no natural frequency)",
-                )
-                .into());
-            }
-            if every.is_some() && out.is_none() {
-                return Err(InputError::option(
-                    "--every",
-                    "applies with --out only (no trace is written without it)",
-                )
-                .into());
-            }
-            let every = every.unwrap_or(10);
-            if every == 0 {
-                return Err(InputError::field("--every", 0.0, "at least 1").into());
-            }
-            let trace_to = out.as_deref().map(Destination::of);
-            let metrics_to = metrics.as_deref().map_or(Destination::Stdout, Destination::of);
-            let outputs: Vec<(&Destination, &str)> = trace_to
-                .iter()
-                .map(|d| (d, "--out"))
-                .chain([(&metrics_to, "--metrics")])
-                .collect();
-            check_outputs(&cli.scenario, &outputs)?;
-            let mut sc = load(&cli.scenario, &cli.set)?;
-            if let Some(wn) = wn {
-                sc.dsm.wn = wn;
-            }
-            if let Some(rho) = rho {
-                match law {
-                    Law::Csm => sc.csm.rho = rho,
-                    Law::Dsm => sc.dsm.rho = rho,
-                }
-            }
-            if let Some(dt) = dt {
-                sc.integrator.dt = dt;
-            }
-            // A bad value given as an argument is reported under its name.
-            let start = Instant::now();
-            let study = Study::new(sc).map_err(|e| {
-                let e = if dt.is_some() {
-                    e.renamed("integrator.dt", "--dt")
-                } else {
-                    e
-                };
-                let e = if wn.is_some() {
-                    e.renamed("dsm.wn", "--wn")
-                } else {
-                    e
-                };
-                match (rho, law) {
-                    (Some(_), Law::Csm) => e.renamed("csm.rho", "--rho"),
-                    (Some(_), Law::Dsm) => e.renamed("dsm.rho", "--rho"),
-                    _ => e,
-                }
-            })?;
-            let steps = study.span().steps as f64;
-            if trace_to.is_some() && steps / every as f64 > MAX_TRACE_ROWS {
-                return Err(InputError::field(
-                    "--every",
-                    every as f64,
-                    &format!(
-                        "at least {:?} for a trace of at most 1e6 rows",
-                        (steps / MAX_TRACE_ROWS).ceil()
-                    ),
-                )
-                .into());
-            }
-            let nominal_time = start.elapsed();
-            let every = if trace_to.is_some() { every } else { 0 };
-            let mut flight = study.prepare(law, None)?;
-            let setup_time = start.elapsed();
-            let run = flight.fly(&study, every);
-            eprintln!(
-                "alv-pitch: {} over {:?} s: set-up {} ms (nominal flight {} ms), flight {} ms ({} steps)",
-                law.name(),
-                study.scenario.program.horizon,
-                ms(setup_time),
-                ms(nominal_time),
-                ms(run.flight_time),
-                run.metrics.steps
-            );
-            if let (Some(t), Some(r)) = (run.metrics.lost_at, run.metrics.lost_reason) {
-                eprintln!(
-                    "warning: {} lost control at t = {t:?} s ({}; completed: false)",
-                    law.name(),
-                    r.name()
-                );
-            }
-            if let (Some(to), Some(tr)) = (&trace_to, &run.trace) {
-                to.write(recorder_csv(tr).as_bytes())?;
-                if let Destination::File(p) = to {
-                    eprintln!(
-                        "alv-pitch: wrote the trace ({} rows, every {every} steps) to {}",
-                        tr.rows().count(),
-                        p.display()
-                    );
-                }
-            }
-            let m =
-                serde_json::to_string(&run.metrics).map_err(|e| Error::Internal(format!("metrics: {e}")))?;
-            metrics_to.write(format!("{m}\n").as_bytes())?;
-            if let Destination::File(p) = &metrics_to {
-                eprintln!("alv-pitch: wrote the metrics to {}", p.display());
-            }
-            Ok(())
-        }
+        } => simulate(&top.then(&sc)?, law.into(), wn, rho, dt, out, metrics, every),
     }
 }
 
+/// Refuses an option that sets the scenario field `path` (`--wn` sets
+/// `dsm.wn`) given together with a `--set` of that field: one of the two
+/// would be dropped without a word.
+fn one_source(sc: &ScenarioArgs, path: &str, option: &str, given: bool) -> Result<(), Error> {
+    let set_too = sc
+        .set
+        .iter()
+        .any(|s| s.split_once('=').is_some_and(|(p, _)| p.trim() == path));
+    if given && set_too {
+        return Err(InputError::option(
+            option,
+            &format!("and --set {path}=... both set {path}; give one of them"),
+        )
+        .into());
+    }
+    Ok(())
+}
+
+/// `simulate`: one flight, its metrics and (with `out`) its trace.
+#[allow(clippy::too_many_arguments)] // one per option of the command
+fn simulate(
+    sc: &ScenarioArgs,
+    law: Law,
+    wn: Option<f64>,
+    rho: Option<f64>,
+    dt: Option<f64>,
+    out: Option<PathBuf>,
+    metrics: Option<PathBuf>,
+    every: Option<usize>,
+) -> Result<(), Error> {
+    if wn.is_some() && law == Law::Csm {
+        return Err(InputError::option(
+            "--wn",
+            "applies to --law dsm only (the CSM has no natural frequency)",
+        )
+        .into());
+    }
+    if every.is_some() && out.is_none() {
+        return Err(InputError::option(
+            "--every",
+            "applies with --out only (no trace is written without it)",
+        )
+        .into());
+    }
+    let every = every.unwrap_or(10);
+    if every == 0 {
+        return Err(InputError::field("--every", 0.0, "at least 1").into());
+    }
+    let trace_to = out.as_deref().map(Destination::of);
+    let metrics_to = metrics.as_deref().map_or(Destination::Stdout, Destination::of);
+    let outputs: Vec<(&Destination, &str)> = trace_to
+        .iter()
+        .map(|d| (d, "--out"))
+        .chain([(&metrics_to, "--metrics")])
+        .collect();
+    check_outputs(&sc.scenario, &outputs)?;
+    one_source(sc, "dsm.wn", "--wn", wn.is_some())?;
+    let rho_path = match law {
+        Law::Csm => "csm.rho",
+        Law::Dsm => "dsm.rho",
+    };
+    one_source(sc, rho_path, "--rho", rho.is_some())?;
+    one_source(sc, "integrator.dt", "--dt", dt.is_some())?;
+    let mut scenario = load(sc)?;
+    if let Some(wn) = wn {
+        scenario.dsm.wn = wn;
+    }
+    if let Some(rho) = rho {
+        match law {
+            Law::Csm => scenario.csm.rho = rho,
+            Law::Dsm => scenario.dsm.rho = rho,
+        }
+    }
+    if let Some(dt) = dt {
+        scenario.integrator.dt = dt;
+    }
+    // A bad value given as an argument is reported under its name.
+    let start = Instant::now();
+    let study = Study::new(scenario).map_err(|e| {
+        let e = if dt.is_some() {
+            e.renamed("integrator.dt", "--dt")
+        } else {
+            e
+        };
+        let e = if wn.is_some() {
+            e.renamed("dsm.wn", "--wn")
+        } else {
+            e
+        };
+        match (rho, law) {
+            (Some(_), Law::Csm) => e.renamed("csm.rho", "--rho"),
+            (Some(_), Law::Dsm) => e.renamed("dsm.rho", "--rho"),
+            _ => e,
+        }
+    })?;
+    let steps = study.span().steps as f64;
+    if trace_to.is_some() && steps / every as f64 > MAX_TRACE_ROWS {
+        return Err(InputError::field(
+            "--every",
+            every as f64,
+            &format!(
+                "at least {:?} for a trace of at most 1e6 rows",
+                (steps / MAX_TRACE_ROWS).ceil()
+            ),
+        )
+        .into());
+    }
+    let nominal_time = start.elapsed();
+    let every = if trace_to.is_some() { every } else { 0 };
+    let mut flight = study.prepare(law, None)?;
+    let setup_time = start.elapsed();
+    let run = flight.fly(&study, every);
+    note!(
+        "alv-pitch: {} over {:?} s: set-up {} ms (nominal flight {} ms), flight {} ms ({} steps)",
+        law.name(),
+        study.scenario.program.horizon,
+        ms(setup_time),
+        ms(nominal_time),
+        ms(run.flight_time),
+        run.metrics.steps
+    );
+    if let (Some(t), Some(r)) = (run.metrics.lost_at, run.metrics.lost_reason) {
+        note!(
+            "warning: {} lost control at t = {t:?} s ({}; completed: false)",
+            law.name(),
+            r.name()
+        );
+    }
+    if let (Some(to), Some(tr)) = (&trace_to, &run.trace) {
+        to.write(recorder_csv(tr).as_bytes())?;
+        if let Destination::File(p) = to {
+            note!(
+                "alv-pitch: wrote the trace ({} rows, every {every} steps) to {}",
+                tr.rows().count(),
+                p.display()
+            );
+        }
+    }
+    let m = serde_json::to_string(&run.metrics).map_err(|e| Error::Internal(format!("metrics: {e}")))?;
+    metrics_to.write(format!("{m}\n").as_bytes())?;
+    if let Destination::File(p) = &metrics_to {
+        note!("alv-pitch: wrote the metrics to {}", p.display());
+    }
+    Ok(())
+}
+
+/// A clap error (or help) in the tool's terms: help and version go to
+/// standard output (exit 0, or 1 when it cannot be written), an error to
+/// standard error on one line (exit 2).
+fn clap_exit(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind as K;
+    if matches!(e.kind(), K::DisplayHelp | K::DisplayVersion) {
+        let text = e.render().to_string();
+        let mut out = std::io::stdout().lock();
+        return match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(err) => {
+                let what = if e.kind() == K::DisplayHelp {
+                    "help"
+                } else {
+                    "version"
+                };
+                note!("error: cannot write the {what} to standard output: {err}");
+                ExitCode::from(1)
+            }
+        };
+    }
+    let text = e.render().to_string();
+    let mut parts: Vec<String> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l).to_string())
+        .collect();
+    if e.kind() == K::DisplayHelpOnMissingArgumentOrSubcommand {
+        parts = vec![format!(
+            "a command is needed: {} (alv-pitch --help tells what each does)",
+            Cli::command()
+                .get_subcommands()
+                .map(|c| c.get_name().to_string())
+                .filter(|n| n != "help")
+                .collect::<Vec<_>>()
+                .join(", ")
+        )];
+    }
+    let line = alv_pitch::error::clip(&parts.join("; "), alv_pitch::error::MAX_MESSAGE);
+    note!("error: {line} (see --help)");
+    ExitCode::from(2)
+}
+
 fn main() -> ExitCode {
+    // A write past a file-size limit (ulimit -f) fails with EFBIG and is
+    // reported, instead of killing the process with SIGXFSZ and leaving
+    // its temporary files behind.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to "ignore" before any thread
+    // starts; no handler runs.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
-        Err(e) => {
-            let code = e.exit_code();
-            let _ = e.print();
-            return ExitCode::from(code as u8);
-        }
+        Err(e) => return clap_exit(e),
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", chain(&e));
+            note!("error: {}", chain(&e));
             ExitCode::from(e.exit_code())
         }
     }

@@ -307,7 +307,10 @@ pub fn unit_of(param: &str) -> Option<String> {
         if let Some(name) = code.strip_prefix('[').and_then(|c| c.strip_suffix(']')) {
             current = name.trim().to_string();
         } else if current == table && code.split('=').next().map(str::trim) == Some(key) {
+            // `what, unit; range LO to HI`: the unit ends the text before
+            // the range.
             let comment = line.split_once('#')?.1.trim();
+            let comment = comment.split(';').next().unwrap_or(comment);
             let unit = comment.rsplit_once(", ").map(|(_, u)| u)?;
             let unit = unit.split(" (").next().unwrap_or(unit).trim();
             return (!unit.is_empty()).then(|| unit.to_string());
@@ -366,8 +369,43 @@ fn check(field: &str, v: f64, ok: bool, allowed: &str) -> Result<(), InputError>
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<(), InputError> {
-    check(field, v, v > 0.0, "a finite number > 0")
+/// `v` in `[lo, hi]`, the message stating the range in `unit`.
+fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), InputError> {
+    check(
+        field,
+        v,
+        v >= lo && v <= hi,
+        &format!(
+            "in [{lo:?}, {hi:?}]{}{unit}",
+            if unit.is_empty() { "" } else { " " }
+        ),
+    )
+}
+
+/// `v` in `(0, hi]`, the message stating the range in `unit`.
+fn positive_to(field: &str, v: f64, hi: f64, unit: &str) -> Result<(), InputError> {
+    check(
+        field,
+        v,
+        v > 0.0 && v <= hi,
+        &format!("in (0, {hi:?}]{}{unit}", if unit.is_empty() { "" } else { " " }),
+    )
+}
+
+/// `step` divides `span` into a whole number of steps (to 1e-9 relative):
+/// a step that does not is refused, never rounded behind the user's back.
+fn divides(field: &str, step: f64, span_field: &str, span: f64) -> Result<(), InputError> {
+    let n = (span / step).round();
+    check(
+        field,
+        step,
+        n >= 1.0 && (n * step - span).abs() <= 1e-9 * span,
+        &format!(
+            "a whole fraction of {span_field} = {span:?} s (the nearest are {:?} and {:?} s)",
+            span / n.max(1.0),
+            span / (n + 1.0)
+        ),
+    )
 }
 
 impl Scenario {
@@ -419,10 +457,27 @@ impl Scenario {
             )
         })?;
         let (path, value) = (path.trim(), value.trim());
-        let parsed = toml::from_str::<toml::Table>(&format!("v = {value}"))
-            .ok()
-            .and_then(|mut t| t.remove("v"))
-            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        // One value, on one line: a line break would let the TOML parser
+        // read a second assignment, which would then be dropped.
+        if assignment.chars().any(char::is_control) {
+            return Err(InputError::option(
+                "--set",
+                &format!(
+                    "{assignment:?} holds a line break or another control character; give one PATH=VALUE per --set"
+                ),
+            ));
+        }
+        let parsed = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+            Ok(mut t) if t.len() == 1 => t.remove("v"),
+            Ok(_) => {
+                return Err(InputError::option(
+                    "--set",
+                    &format!("{assignment:?}: VALUE must be one TOML value"),
+                ))
+            }
+            Err(_) => None,
+        }
+        .unwrap_or_else(|| toml::Value::String(value.to_string()));
         self.assign("--set", path, parsed, false)
     }
 
@@ -504,41 +559,47 @@ impl Scenario {
             .validate()
             .map_err(|e| InputError::plant("vehicle.", "vehicle", e))?;
         let p = &self.program;
-        positive("program.t_kick", p.t_kick)?;
-        positive("program.tau_kick", p.tau_kick)?;
-        check(
-            "program.q_kick_deg_s",
-            p.q_kick_deg_s,
-            p.q_kick_deg_s.abs() <= 10.0,
-            "a finite rate in [-10, 10] deg/s",
-        )?;
-        check(
-            "program.theta0_deg",
-            p.theta0_deg,
-            (0.0..=90.0).contains(&p.theta0_deg),
-            "an angle in [0, 90] deg",
-        )?;
         check(
             "program.horizon",
             p.horizon,
             p.horizon > 0.0 && p.horizon <= self.vehicle.burn_time,
-            "in (0, vehicle.burn_time] s",
+            &format!("in (0, vehicle.burn_time = {:?}] s", self.vehicle.burn_time),
+        )?;
+        positive_to("program.t_kick", p.t_kick, 1000.0, "s")?;
+        positive_to("program.tau_kick", p.tau_kick, 1000.0, "s")?;
+        within("program.q_kick_deg_s", p.q_kick_deg_s, -10.0, 10.0, "deg/s")?;
+        within("program.theta0_deg", p.theta0_deg, 0.0, 90.0, "deg")?;
+        positive_to("program.table_dt", p.table_dt, 0.1, "s")?;
+        check(
+            "program.table_dt",
+            p.table_dt,
+            p.table_dt <= p.horizon / 10.0,
+            &format!("at most program.horizon / 10 = {:?} s", p.horizon / 10.0),
         )?;
         check(
             "program.table_dt",
             p.table_dt,
-            p.table_dt > 0.0
-                && p.table_dt <= 0.1
-                && p.table_dt <= p.horizon / 10.0
-                && p.horizon / p.table_dt <= MAX_TABLE_POINTS,
-            "in (0, 0.1] s, at most horizon/10 and at least horizon/1e6 (at most 1e6 table points)",
+            p.horizon / p.table_dt <= MAX_TABLE_POINTS,
+            &format!(
+                "at least program.horizon / 1e6 = {:?} s (at most 1e6 table points)",
+                p.horizon / MAX_TABLE_POINTS
+            ),
         )?;
+        divides("program.table_dt", p.table_dt, "program.horizon", p.horizon)?;
         let d = &self.disturbances;
         for (f, v) in [
             ("disturbances.f11_step", d.f11_step),
             ("disturbances.f11_gust", d.f11_gust),
+        ] {
+            within(f, v, -100.0, 100.0, "m/s^2 (10 g)")?;
+        }
+        for (f, v) in [
             ("disturbances.f12_step", d.f12_step),
             ("disturbances.f12_sine", d.f12_sine),
+        ] {
+            within(f, v, -10.0, 10.0, "rad/s^2")?;
+        }
+        for (f, v) in [
             ("disturbances.f11_step_start", d.f11_step_start),
             ("disturbances.f11_step_end", d.f11_step_end),
             ("disturbances.f11_gust_start", d.f11_gust_start),
@@ -547,19 +608,46 @@ impl Scenario {
             ("disturbances.f12_sine_start", d.f12_sine_start),
             ("disturbances.f12_sine_end", d.f12_sine_end),
         ] {
-            check(f, v, true, "a finite number")?;
+            within(f, v, -1e4, 1e4, "s")?;
         }
-        positive("disturbances.f11_gust_duration", d.f11_gust_duration)?;
-        positive("disturbances.f12_sine_period", d.f12_sine_period)?;
-        positive("servo.tau", self.servo.tau)?;
-        positive("servo.rate_limit_deg_s", self.servo.rate_limit_deg_s)?;
-        positive("gyro.wn", self.gyro.wn)?;
-        check(
-            "gyro.zeta",
-            self.gyro.zeta,
-            self.gyro.zeta > 0.0 && self.gyro.zeta <= 5.0,
-            "in (0, 5]",
+        for (f, end, start, sf) in [
+            (
+                "disturbances.f11_step_end",
+                d.f11_step_end,
+                d.f11_step_start,
+                "f11_step_start",
+            ),
+            (
+                "disturbances.f12_step_end",
+                d.f12_step_end,
+                d.f12_step_start,
+                "f12_step_start",
+            ),
+            (
+                "disturbances.f12_sine_end",
+                d.f12_sine_end,
+                d.f12_sine_start,
+                "f12_sine_start",
+            ),
+        ] {
+            check(
+                f,
+                end,
+                end >= start,
+                &format!("at least {sf} = {start:?} s (a window ends after it starts)"),
+            )?;
+        }
+        positive_to("disturbances.f11_gust_duration", d.f11_gust_duration, 1e4, "s")?;
+        positive_to("disturbances.f12_sine_period", d.f12_sine_period, 1e4, "s")?;
+        within("servo.tau", self.servo.tau, 1e-3, 1.0, "s")?;
+        positive_to(
+            "servo.rate_limit_deg_s",
+            self.servo.rate_limit_deg_s,
+            1000.0,
+            "deg/s",
         )?;
+        positive_to("gyro.wn", self.gyro.wn, 1e4, "rad/s")?;
+        positive_to("gyro.zeta", self.gyro.zeta, 5.0, "")?;
         // Explicit RK4 is stable for |h lambda| < 2.78 on the real axis; the
         // fastest modes are the gyro's (|lambda| = wn) and the servo's
         // (1/tau). Ask for a margin of two, and a step that resolves the
@@ -569,60 +657,38 @@ impl Scenario {
         check(
             "integrator.dt",
             h,
-            h > 0.0 && h * fastest <= 1.4 && h <= p.table_dt,
-            "in (0, 1.4 / max(gyro.wn, 1/servo.tau)] s and at most program.table_dt",
+            h > 0.0 && h * fastest <= 1.4,
+            &format!(
+                "in (0, 1.4 / max(gyro.wn, 1/servo.tau) = {:?}] s (RK4's stability with a margin of two)",
+                1.4 / fastest
+            ),
+        )?;
+        check(
+            "integrator.dt",
+            h,
+            h <= p.table_dt,
+            &format!("at most program.table_dt = {:?} s", p.table_dt),
         )?;
         check(
             "integrator.dt",
             h,
             p.horizon / h <= MAX_STEPS,
-            "at least program.horizon / 1e8 s (at most 1e8 steps a flight)",
+            &format!(
+                "at least program.horizon / 1e8 = {:?} s (at most 1e8 steps a flight)",
+                p.horizon / MAX_STEPS
+            ),
         )?;
-        positive("csm.k", self.csm.k)?;
-        check(
-            "csm.rho",
-            self.csm.rho,
-            (0.0..=MAX_GAIN).contains(&self.csm.rho),
-            "in [0, 1e6]",
-        )?;
-        positive("csm.eps", self.csm.eps)?;
-        check(
-            "dsm.wn",
-            self.dsm.wn,
-            self.dsm.wn > 0.0 && self.dsm.wn <= 200.0,
-            "in (0, 200] rad/s",
-        )?;
-        check(
-            "dsm.rho",
-            self.dsm.rho,
-            (0.0..=MAX_GAIN).contains(&self.dsm.rho),
-            "in [0, 1e6]",
-        )?;
-        positive("dsm.eps", self.dsm.eps)?;
-        check(
-            "dsm.max_cond",
-            self.dsm.max_cond,
-            self.dsm.max_cond >= 1.0,
-            "a finite number >= 1",
-        )?;
-        check(
-            "loss.theta_e_max_deg",
-            self.loss.theta_e_max_deg,
-            self.loss.theta_e_max_deg > 0.0 && self.loss.theta_e_max_deg <= 180.0,
-            "in (0, 180] deg",
-        )?;
-        check(
-            "loss.alpha_max_deg",
-            self.loss.alpha_max_deg,
-            self.loss.alpha_max_deg > 0.0 && self.loss.alpha_max_deg <= 90.0,
-            "in (0, 90] deg",
-        )?;
-        check(
-            "loss.alpha_min_speed",
-            self.loss.alpha_min_speed,
-            self.loss.alpha_min_speed >= 0.0,
-            "a finite number >= 0",
-        )?;
+        divides("integrator.dt", h, "program.horizon", p.horizon)?;
+        positive_to("csm.k", self.csm.k, 100.0, "1/s")?;
+        within("csm.rho", self.csm.rho, 0.0, MAX_GAIN, "rad/s^2")?;
+        positive_to("csm.eps", self.csm.eps, 10.0, "rad/s")?;
+        positive_to("dsm.wn", self.dsm.wn, 200.0, "rad/s")?;
+        within("dsm.rho", self.dsm.rho, 0.0, MAX_GAIN, "rad")?;
+        positive_to("dsm.eps", self.dsm.eps, 1.0, "rad")?;
+        within("dsm.max_cond", self.dsm.max_cond, 1.0, 1e16, "")?;
+        positive_to("loss.theta_e_max_deg", self.loss.theta_e_max_deg, 180.0, "deg")?;
+        positive_to("loss.alpha_max_deg", self.loss.alpha_max_deg, 90.0, "deg")?;
+        within("loss.alpha_min_speed", self.loss.alpha_min_speed, 0.0, 1e4, "m/s")?;
         self.dispersions.validate()
     }
 }

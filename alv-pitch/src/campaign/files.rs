@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::{
-    is_campaign, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
+    is_campaign_of, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
 };
 use crate::error::{Error, InputError};
 use crate::output::DirectorySet;
@@ -19,7 +19,7 @@ use crate::output::DirectorySet;
 const MAX_LINE: usize = 16 << 20;
 
 /// The largest manifest read.
-const MAX_MANIFEST: u64 = 1 << 20;
+pub(super) const MAX_MANIFEST: u64 = 1 << 20;
 
 /// SHA-256 of `bytes`.
 pub(super) fn sha256(bytes: &[u8]) -> [u8; 32] {
@@ -131,17 +131,27 @@ impl Writers {
 /// Opens file `name` of campaign directory `dir` for reading: bad input if
 /// the directory or the file is missing.
 pub(super) fn open(dir: &Path, name: &str) -> Result<File, Error> {
-    if !dir.is_dir() {
-        return Err(InputError::campaign(dir, name, "cannot be read: the shard is not a directory").into());
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(
+                InputError::campaign(dir, name, "cannot be read: the shard is not a directory").into(),
+            )
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(
+                InputError::campaign(dir, name, "cannot be read: the shard directory does not exist").into(),
+            )
+        }
+        Err(e) => return Err(Error::read("shard directory", dir, e)),
     }
     let p = dir.join(name);
-    File::open(&p).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            Error::Input(InputError::campaign(dir, name, "is missing"))
-        } else {
-            Error::read("shard file", &p, e)
+    match std::fs::symlink_metadata(&p) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            Err(Error::Input(InputError::campaign(dir, name, "is missing")))
         }
-    })
+        _ => crate::output::open_input("shard file", &p),
+    }
 }
 
 /// The manifest of `dir`, checked for what can be checked alone.
@@ -292,6 +302,39 @@ fn copy_checked(
     Ok(())
 }
 
+/// Which of the shards `1..=n` are not in `have` (sorted, distinct), as runs
+/// of consecutive shards and at most eight of them: `shard(s) 2/16 to 5/16,
+/// 9/16 missing (5 of 16)`. The message does not grow with the shards.
+fn missing_shards(have: &[usize], n: usize) -> String {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut count = 0;
+    let mut next = 1;
+    for k in have.iter().copied().chain([n + 1]) {
+        if k > next {
+            runs.push((next, k - 1));
+            count += k - next;
+        }
+        next = k + 1;
+    }
+    let shown: Vec<String> = runs
+        .iter()
+        .take(8)
+        .map(|&(a, b)| {
+            if a == b {
+                format!("{a}/{n}")
+            } else {
+                format!("{a}/{n} to {b}/{n}")
+            }
+        })
+        .collect();
+    let more = if runs.len() > 8 {
+        format!(" and {} more ranges", runs.len() - 8)
+    } else {
+        String::new()
+    };
+    format!("shard(s) {}{more} missing ({count} of {n})", shown.join(", "))
+}
+
 /// Merges shard directories into `out`: checks that their manifests belong to one
 /// campaign and cover every shard once, then streams their rows in run order into the
 /// merged files while verifying every file (see the module docs of [`super`]), and
@@ -365,12 +408,8 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
         }
     }
     let have: Vec<usize> = parts.iter().map(|(_, m)| m.shard[0]).collect();
-    let missing: Vec<String> = (1..=n)
-        .filter(|k| !have.contains(k))
-        .map(|k| format!("{k}/{n}"))
-        .collect();
-    if !missing.is_empty() {
-        return Err(InputError::option("merge", &format!("shard(s) {} missing", missing.join(", "))).into());
+    if have.len() < n {
+        return Err(InputError::option("merge", &missing_shards(&have, n)).into());
     }
     let whole = Campaign {
         laws: first.laws.clone(),
@@ -394,7 +433,7 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
         }
     };
     let samples = traces_header.trim_end().split(',').count() - 2;
-    let set = DirectorySet::open(out, is_campaign, force)?;
+    let set = DirectorySet::open(out, |d| is_campaign_of(d, &whole, &first.scenario), force)?;
     let written = (|| {
         let mut w = Writers::create(set.path(), &traces_header)?;
         let header = metrics_csv_header();

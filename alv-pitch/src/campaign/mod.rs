@@ -236,14 +236,29 @@ pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
 /// [`InputError`] naming the argument or the dispersion.
 pub fn check(study: &Study, c: &Campaign, threads: usize) -> Result<(), InputError> {
     check_arguments(c, threads)?;
-    let extreme = study.scenario.dispersions.extreme();
-    extreme
-        .apply(&study.scenario)
-        .validate()
-        .map_err(|e| InputError::Dispersion {
-            draw: extreme.describe(),
-            source: Box::new(e),
-        })
+    let h = study.scenario.integrator.dt;
+    let per_sample = TRACE_DT / h;
+    if (per_sample.round() - per_sample).abs() > 1e-9 * per_sample {
+        return Err(InputError::field(
+            "integrator.dt",
+            h,
+            &format!("a whole fraction of the campaign's trace spacing {TRACE_DT:?} s (traces.csv names its columns by the time)"),
+        ));
+    }
+    let d = &study.scenario.dispersions;
+    for corner in [d.extreme(), d.lightest()] {
+        corner
+            .apply(&study.scenario)
+            .validate()
+            .map_err(|e| InputError::Dispersion {
+                draw: corner.describe(),
+                source: Box::new(e.renamed(
+                    "program.table_dt",
+                    "dispersions.truth_table_dt (the dispersed truth's program.table_dt)",
+                )),
+            })?;
+    }
+    Ok(())
 }
 
 /// The files a campaign directory may hold.
@@ -258,15 +273,37 @@ pub const CAMPAIGN_FILES: [&str; 8] = [
     "histogram.png",
 ];
 
+/// The manifest of a finished campaign in `dir` (which holds campaign
+/// files only), if it holds one.
+fn finished(dir: &Path) -> Option<Manifest> {
+    if !crate::output::holds_only(dir, &CAMPAIGN_FILES) {
+        return None;
+    }
+    crate::output::read_input("manifest", &dir.join("campaign.json"), files::MAX_MANIFEST)
+        .ok()
+        .and_then(|text| serde_json::from_str::<Manifest>(&text).ok())
+        .filter(|m| m.kind == KIND)
+}
+
 /// Whether `dir` holds a finished campaign (a readable manifest) and nothing
-/// else: a directory with a file of the user's in it is not replaced
-/// without `--force`.
+/// else.
 pub fn is_campaign(dir: &Path) -> bool {
-    crate::output::holds_only(dir, &CAMPAIGN_FILES)
-        && std::fs::read(dir.join("campaign.json"))
-            .ok()
-            .and_then(|b| serde_json::from_slice::<Manifest>(&b).ok())
-            .is_some_and(|m| m.kind == KIND)
+    finished(dir).is_some()
+}
+
+/// Whether `dir` holds a finished run of the same campaign as `c` on the
+/// scenario of fingerprint `scenario`: the same laws, runs, seed, shard and
+/// scenario, and nothing else. Only such a directory is replaced without
+/// `--force`: rerunning a campaign into its own directory replaces it, but a
+/// typo in `--out` or `--shard` never destroys another campaign.
+pub fn is_campaign_of(dir: &Path, c: &Campaign, scenario: &str) -> bool {
+    finished(dir).is_some_and(|m| {
+        m.laws == c.laws
+            && m.runs == c.runs
+            && m.seed == c.seed
+            && m.shard == c.shard
+            && m.scenario == scenario
+    })
 }
 
 /// What a campaign did.
@@ -398,11 +435,12 @@ pub fn run(
 ) -> Result<Report, Error> {
     check(study, c, threads)?;
     // Refuse a busy or foreign `out` before the work, not after it.
-    let set = DirectorySet::open(out, is_campaign, force)?;
+    let scenario = fingerprint(&study.scenario);
+    let set = DirectorySet::open(out, |d| is_campaign_of(d, c, &scenario), force)?;
     let written = (|| {
         let mut w = files::Writers::create(set.path(), &traces_header(trace_samples(study)))?;
         let report = fly(study, c, threads, progress, |(runs, traces)| w.push(runs, traces))?;
-        w.finish(set.path(), c, &fingerprint(&study.scenario))?;
+        w.finish(set.path(), c, &scenario)?;
         if c.is_whole() {
             summary::finalize(set.path())?;
         }

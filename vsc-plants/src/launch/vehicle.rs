@@ -114,36 +114,45 @@ impl Vehicle {
         core::f64::consts::PI * self.diameter * self.diameter / 4.0
     }
 
-    /// Checks every field.
+    /// Checks every field against the range a real launch vehicle can
+    /// have (from a sounding rocket to a heavy launcher; the commented
+    /// default scenario states each range).
+    ///
+    /// | field | range |
+    /// |---|---|
+    /// | `mass0` | 1 to 1e7 kg |
+    /// | `propellant` | > 0 and < `mass0` |
+    /// | `burn_time` | 1 to 1000 s |
+    /// | `thrust_vac` | > 0 N, the sea-level thrust above the lift-off weight and at most 100 times it |
+    /// | `exit_area` | 0 to 100 m^2 |
+    /// | `length` | 1 to 200 m |
+    /// | `diameter` | 0.05 m to `length` |
+    /// | `x_cg0`, `x_cg1`, `x_gimbal`, `x_exit` | stations in (0, `length`] m, the gimbal aft of the centre of mass, the exit at or aft of the gimbal |
+    /// | `inertia0`, `inertia1` | > 0 and at most `m length^2 / 4` (all the mass at the two ends) |
+    /// | `cmq` | -1000 to 0 |
+    /// | `cn_alpha` | 0 to 20 per rad |
+    /// | `x_cp` | stations in [0, `length`] m |
+    /// | `cd` | 0 to 5 |
+    /// | the tables' Mach numbers | 0 to 50 |
     ///
     /// # Errors
     /// [`PlantError::Field`] naming the first bad field (its name in the
     /// struct and in TOML); [`PlantError::NoLiftOff`] when the sea-level
     /// thrust at t = 0 is not above the lift-off weight `mass0 g0`.
     pub fn validate(&self) -> Result<(), PlantError> {
-        for (f, v) in [
-            ("mass0", self.mass0),
-            ("propellant", self.propellant),
-            ("burn_time", self.burn_time),
-            ("thrust_vac", self.thrust_vac),
-            ("length", self.length),
-            ("diameter", self.diameter),
-            ("x_cg0", self.x_cg0),
-            ("x_cg1", self.x_cg1),
-            ("inertia0", self.inertia0),
-            ("inertia1", self.inertia1),
-            ("x_gimbal", self.x_gimbal),
-            ("x_exit", self.x_exit),
-        ] {
-            positive(f, v)?;
-        }
-        if !(self.exit_area.is_finite() && self.exit_area >= 0.0) {
-            return Err(PlantError::Field {
-                field: "exit_area",
-                value: self.exit_area,
-                allowed: "a finite number >= 0",
-            });
-        }
+        let within = |field: &'static str, v: f64, lo: f64, hi: f64, allowed: &'static str| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(PlantError::Field {
+                    field,
+                    value: v,
+                    allowed,
+                })
+            }
+        };
+        within("mass0", self.mass0, 1.0, 1e7, "in [1, 1e7] kg")?;
+        positive("propellant", self.propellant)?;
         if self.propellant >= self.mass0 {
             return Err(PlantError::Field {
                 field: "propellant",
@@ -151,19 +160,24 @@ impl Vehicle {
                 allowed: "less than mass0",
             });
         }
-        if !self.cmq.is_finite() || self.cmq > 0.0 {
-            return Err(PlantError::Field {
-                field: "cmq",
-                value: self.cmq,
-                allowed: "a finite number <= 0 (damping)",
-            });
-        }
+        within("burn_time", self.burn_time, 1.0, 1000.0, "in [1, 1000] s")?;
+        positive("thrust_vac", self.thrust_vac)?;
+        within("exit_area", self.exit_area, 0.0, 100.0, "in [0, 100] m^2")?;
+        within("length", self.length, 1.0, 200.0, "in [1, 200] m")?;
+        within(
+            "diameter",
+            self.diameter,
+            0.05,
+            self.length,
+            "in [0.05 m, length]",
+        )?;
         for (f, v) in [
             ("x_cg0", self.x_cg0),
             ("x_cg1", self.x_cg1),
             ("x_gimbal", self.x_gimbal),
             ("x_exit", self.x_exit),
         ] {
+            positive(f, v)?;
             if v > self.length {
                 return Err(PlantError::Field {
                     field: f,
@@ -179,10 +193,49 @@ impl Vehicle {
                 allowed: "aft of the centre of mass (larger than x_cg0 and x_cg1)",
             });
         }
+        if self.x_exit < self.x_gimbal {
+            return Err(PlantError::Field {
+                field: "x_exit",
+                value: self.x_exit,
+                allowed: "at or aft of the gimbal (at least x_gimbal)",
+            });
+        }
+        let burnt_out = self.mass0 - self.propellant;
+        for (f, v, m) in [
+            ("inertia0", self.inertia0, self.mass0),
+            ("inertia1", self.inertia1, burnt_out),
+        ] {
+            positive(f, v)?;
+            if v > m * self.length * self.length / 4.0 {
+                return Err(PlantError::Field {
+                    field: f,
+                    value: v,
+                    allowed: "at most m length^2 / 4 kg m^2 (all the mass at the two ends; m = mass0 at lift-off, mass0 - propellant at burn-out)",
+                });
+            }
+        }
+        within("cmq", self.cmq, -1000.0, 0.0, "in [-1000, 0] (damping)")?;
+        for (f, t, lo, hi, allowed) in [
+            ("cn_alpha", &self.cn_alpha, 0.0, 20.0, "values in [0, 20] per rad"),
+            ("x_cp", &self.x_cp, 0.0, self.length, "stations in [0, length] m"),
+            ("cd", &self.cd, 0.0, 5.0, "values in [0, 5]"),
+        ] {
+            for [mach, y] in t.points() {
+                within(f, mach, 0.0, 50.0, "Mach numbers in [0, 50]")?;
+                within(f, y, lo, hi, allowed)?;
+            }
+        }
         let thrust = self.thrust(0.0, crate::atmosphere::Us76::new().at(0.0).pressure);
         let weight = self.mass0 * crate::atmosphere::G0;
         if !(thrust > weight) {
             return Err(PlantError::NoLiftOff { thrust, weight });
+        }
+        if thrust > 100.0 * weight {
+            return Err(PlantError::Field {
+                field: "thrust_vac",
+                value: self.thrust_vac,
+                allowed: "a lift-off thrust of at most 100 times the lift-off weight mass0 g0",
+            });
         }
         Ok(())
     }

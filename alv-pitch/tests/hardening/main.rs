@@ -14,6 +14,8 @@ use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::{Law, Scenario, Study};
 use proptest::prelude::*;
 
+mod round3;
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
 }
@@ -394,7 +396,7 @@ fn a_campaign_directory_is_written_as_a_set_under_a_lock() {
         .current_dir(&root)
         .arg("-c")
         .arg(format!(
-            "trap '' XFSZ; ulimit -f 8; exec '{}' --scenario '{s}' monte-carlo --law both --runs 8 --seed 9 --out camp",
+            "trap '' XFSZ; ulimit -f 8; exec '{}' --scenario '{s}' monte-carlo --law both --runs 4 --out camp",
             env!("CARGO_BIN_EXE_alv-pitch")
         ))
         .output()
@@ -421,20 +423,29 @@ fn a_campaign_directory_is_written_as_a_set_under_a_lock() {
     let (code, err) = mc("a-file", &[]);
     clean(code, &err, 2, "not a directory");
     assert_eq!(std::fs::read_to_string(root.join("a-file")).unwrap(), "mine");
-    // A shard written over a finished campaign replaces it whole: no old
-    // summary or figures beside the shard's files.
+    // A shard written over a finished campaign is another campaign: refused
+    // without --force; with it, the shard replaces the campaign whole (no
+    // old summary or figures beside the shard's files).
     let (code, err) = mc("camp", &["--shard", "1/2"]);
+    clean(code, &err, 2, "--force");
+    assert_eq!(entries(&root.join("camp")).len(), 8);
+    let (code, err) = mc("camp", &["--shard", "1/2", "--force"]);
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(
         entries(&root.join("camp")),
         ["campaign.json", "runs.csv", "traces.csv"]
     );
-    // A live writer's lock refuses a second writer, which changes nothing.
-    std::fs::write(root.join(".camp.lock"), format!("{}\n", std::process::id())).unwrap();
+    // A live writer's lock (held by this process, as flock) refuses a second
+    // writer, which changes nothing; the lock's text is only shown.
+    let lock = std::fs::File::create(root.join(".camp.lock")).unwrap();
+    lock.lock().unwrap();
+    std::fs::write(root.join(".camp.lock"), "held by pid 1\n").unwrap();
     let before = snapshot(&root.join("camp"));
-    let (code, err) = mc("camp", &[]);
+    let (code, err) = mc("camp", &["--shard", "1/2"]);
     clean(code, &err, 2, "another run is writing it");
+    assert!(err.contains("held by pid 1"), "{err}");
     assert_eq!(snapshot(&root.join("camp")), before);
+    drop(lock);
     // The lock of a process that is gone (killed) is removed with its
     // temporary directory.
     let mut child = Command::new("true").spawn().unwrap();
@@ -443,7 +454,7 @@ fn a_campaign_directory_is_written_as_a_set_under_a_lock() {
     if cfg!(target_os = "linux") && !Path::new(&format!("/proc/{dead}")).exists() {
         std::fs::write(root.join(".camp.lock"), format!("{dead}\n")).unwrap();
         std::fs::create_dir(root.join(format!(".camp.tmp-{dead}-0-1"))).unwrap();
-        let (code, err) = mc("camp", &[]);
+        let (code, err) = mc("camp", &["--shard", "1/2"]);
         assert_eq!(code, Some(0), "{err}");
         assert_eq!(entries(&root), ["a-file", "camp", "mine", "short.toml"]);
     }

@@ -1,0 +1,250 @@
+//! Parameter sweeps: the metrics of the nominal flight against one numeric
+//! scenario parameter.
+//!
+//! A sweep flies the nominal truth once per value of the parameter at the
+//! TOML path `param` (`dsm.wn`, `csm.rho`, `vehicle.cmq`, ...). Its
+//! directory holds `sweep.csv` (the value in its scenario unit, then the
+//! metrics), the figure `sweep.{svg,png}` and `sweep.json`, which names what
+//! was swept (parameter, values, law, the scenario's fingerprint) so that a
+//! rerun of the same sweep may replace the directory and nothing else may
+//! without `--force`.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::campaign::{fingerprint, set_param};
+use crate::error::{Error, InputError};
+use crate::output::{read_input, write_atomic, DirectorySet};
+use crate::plot;
+use crate::study::{Law, Metrics, Study};
+
+/// The most values of one sweep (each is a whole flight).
+pub const MAX_VALUES: usize = 10_000;
+
+/// The files a sweep directory holds.
+pub const SWEEP_FILES: [&str; 4] = ["sweep.csv", "sweep.svg", "sweep.png", "sweep.json"];
+
+/// `sweep.json`: what a sweep directory holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// `"sweep"`.
+    pub kind: String,
+    /// The TOML path swept.
+    pub param: String,
+    /// The values, in order.
+    pub values: Vec<f64>,
+    /// The law flown.
+    pub law: String,
+    /// SHA-256 of the scenario's canonical TOML (before the parameter is set).
+    pub scenario: String,
+}
+
+/// A finished sweep: its CSV and the metrics of each value.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// What was swept.
+    pub manifest: Manifest,
+    /// The metrics of each value, in order.
+    pub metrics: Vec<Metrics>,
+}
+
+impl Sweep {
+    /// `sweep.csv`: the parameter's value (named by its path), then the
+    /// metrics.
+    pub fn csv(&self) -> String {
+        let mut csv = format!("{},{}\n", self.manifest.param, Metrics::CSV_COLUMNS.join(","));
+        for (v, m) in self.manifest.values.iter().zip(&self.metrics) {
+            csv.push_str(&format!("{v:?},{}\n", m.csv_fields()));
+        }
+        csv
+    }
+}
+
+/// Checks a sweep of `param` over `values` with `law` on `base` and returns
+/// the scenario of each value, before any flight.
+///
+/// # Errors
+/// [`InputError`] naming `--param` or `--values`: too many values, a
+/// parameter of the other law or of the dispersions (every row would be the
+/// same), an unknown or non-numeric parameter, or a value out of range.
+pub fn scenarios(
+    base: &crate::Scenario,
+    param: &str,
+    values: &[f64],
+    law: Law,
+) -> Result<Vec<crate::Scenario>, InputError> {
+    let other = match law {
+        Law::Csm => "dsm.",
+        Law::Dsm => "csm.",
+    };
+    if values.len() > MAX_VALUES {
+        return Err(InputError::field(
+            "--values",
+            values.len() as f64,
+            "at most 10000 values",
+        ));
+    }
+    if param.starts_with("dispersions.") {
+        return Err(InputError::option(
+            "--param",
+            &format!("{param} is used by monte-carlo only: a sweep flies the nominal truth, every row would be the same"),
+        ));
+    }
+    if param.starts_with(other) {
+        return Err(InputError::option(
+            "--param",
+            &format!(
+                "{param} is a parameter of the other autopilot: with --law {} every row would be the same",
+                law.name()
+            ),
+        ));
+    }
+    values.iter().map(|&v| set_param(base, param, v)).collect()
+}
+
+/// Flies the sweep (checked by [`scenarios`] first), calling `progress`
+/// with the index and value before each flight.
+///
+/// # Errors
+/// As [`scenarios`]; a scenario that cannot be flown.
+pub fn fly(
+    base: &crate::Scenario,
+    param: &str,
+    values: &[f64],
+    law: Law,
+    mut progress: impl FnMut(usize, f64),
+) -> Result<Sweep, Error> {
+    let all = scenarios(base, param, values, law)?;
+    let mut metrics = Vec::with_capacity(values.len());
+    for (i, (sc, &v)) in all.into_iter().zip(values).enumerate() {
+        progress(i, v);
+        metrics.push(Study::new(sc)?.simulate(law, 0)?.metrics);
+    }
+    Ok(Sweep {
+        manifest: manifest(base, param, values, law),
+        metrics,
+    })
+}
+
+/// The manifest of a sweep.
+pub fn manifest(base: &crate::Scenario, param: &str, values: &[f64], law: Law) -> Manifest {
+    Manifest {
+        kind: "sweep".into(),
+        param: param.into(),
+        values: values.to_vec(),
+        law: law.name().into(),
+        scenario: fingerprint(base),
+    }
+}
+
+/// Whether `dir` holds a finished sweep of identity `m` and nothing else.
+pub fn is_sweep_of(dir: &Path, m: &Manifest) -> bool {
+    crate::output::holds_only(dir, &SWEEP_FILES)
+        && read_input("sweep manifest", &dir.join("sweep.json"), 1 << 24)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
+            .is_some_and(|found| {
+                // Values compared bit for bit (the manifest round-trips).
+                found.kind == m.kind
+                    && found.param == m.param
+                    && found.law == m.law
+                    && found.scenario == m.scenario
+                    && found.values.len() == m.values.len()
+                    && found
+                        .values
+                        .iter()
+                        .zip(&m.values)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
+            })
+}
+
+/// Opens the directory of sweep `m` as a set (see [`DirectorySet::open`]):
+/// only a finished sweep of the same identity is replaced without `force`.
+///
+/// # Errors
+/// As [`DirectorySet::open`].
+pub fn open(out: &Path, m: &Manifest, force: bool) -> Result<DirectorySet, Error> {
+    DirectorySet::open(out, |d| is_sweep_of(d, m), force)
+}
+
+/// Writes `sweep.csv`, `sweep.json` and the figure of `sweep` into `dir`.
+///
+/// # Errors
+/// A file that cannot be written, a figure that cannot be drawn.
+pub fn write(dir: &Path, sweep: &Sweep) -> Result<(), Error> {
+    write_atomic(&dir.join("sweep.csv"), sweep.csv().as_bytes())?;
+    let j = serde_json::to_string_pretty(&sweep.manifest)
+        .map_err(|e| Error::Internal(format!("sweep.json: {e}")))?;
+    write_atomic(&dir.join("sweep.json"), format!("{j}\n").as_bytes())?;
+    figure(dir, sweep)
+}
+
+/// Draws `sweep.{svg,png}` into `dir`.
+fn figure(dir: &Path, sweep: &Sweep) -> Result<(), Error> {
+    let (param, values) = (&sweep.manifest.param, &sweep.manifest.values);
+    plot::register_fonts()?;
+    let title = format!("{} metrics against {param}", sweep.manifest.law.to_uppercase());
+    let xlabel = match crate::scenario::unit_of(param) {
+        Some(u) => format!("{param} ({u})"),
+        None => param.to_string(),
+    };
+    // A log axis where the values span decades.
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let log_x = lo > 0.0 && hi / lo >= 30.0;
+    let names = [
+        ("max |θ_e| (deg)", "max |θ_e|"),
+        ("RMS θ_e (deg)", "RMS θ_e"),
+        ("max |α| (deg)", "max |α|"),
+        ("TV δ_c (deg)", "total variation of δ_c"),
+    ];
+    let cols: [Vec<f64>; 4] = [
+        sweep.metrics.iter().map(|m| m.max_abs_theta_e_deg).collect(),
+        sweep.metrics.iter().map(|m| m.rms_theta_e_deg).collect(),
+        sweep.metrics.iter().map(|m| m.max_abs_alpha_deg).collect(),
+        sweep.metrics.iter().map(|m| m.tv_delta_c_deg).collect(),
+    ];
+    let lost: Vec<bool> = sweep.metrics.iter().map(|m| !m.completed).collect();
+    // The metrics of lost runs (over the flight up to the loss), marked.
+    let marked: Vec<Vec<f64>> = cols
+        .iter()
+        .map(|c| {
+            c.iter()
+                .zip(&lost)
+                .map(|(&v, &l)| if l { v } else { f64::NAN })
+                .collect()
+        })
+        .collect();
+    let any_lost = lost.iter().any(|&l| l);
+    let panels = names
+        .iter()
+        .zip(&cols)
+        .zip(&marked)
+        .map(|(((yl, l), v), m)| {
+            let mut lines = vec![plot::Line::new(l, v).styled(plot::Style::LineMarkers)];
+            if any_lost {
+                lines.push(
+                    plot::Line::new("lost control (metrics up to the loss)", m).styled(plot::Style::Crosses),
+                );
+            }
+            plot::Panel {
+                ylabel: yl,
+                lines,
+                log: false,
+            }
+        })
+        .collect();
+    plot::write(
+        &dir.join("sweep"),
+        &plot::Figure {
+            log_x,
+            ..plot::Figure::new(&title, &xlabel, values, panels, (2, 2))
+        },
+        (1400, 1000),
+    )
+}
