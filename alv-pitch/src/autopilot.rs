@@ -275,7 +275,9 @@ pub fn rate_dsm<'a>(
 
 /// What the study reads from an autopilot for its outputs, beside the
 /// framework's [`Controller`](vsc_core::controller::Controller) contract.
-pub trait PitchLaw: vsc_core::controller::Controller {
+pub trait PitchLaw:
+    vsc_core::controller::Controller<State: vsc_core::state::StateVector<Scalar = f64>>
+{
     /// The sliding variable of the last command, with the paper's sign
     /// (`S` of eq. 18 for the CSM, `Im` of eq. 21 for the DSM).
     fn sigma(&self) -> f64;

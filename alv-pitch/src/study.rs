@@ -305,7 +305,11 @@ pub fn fly<'a, C>(
 ) -> Metrics
 where
     C: PitchLaw,
-    PitchLoop<'a, C>: ClosedLoop<Control = SVector<f64, 1>, Sample = LoopSample<PitchSample, C::Sample>>,
+    PitchLoop<'a, C>: ClosedLoop<
+        State: StateVector<Scalar = f64>,
+        Control = SVector<f64, 1>,
+        Sample = LoopSample<PitchSample, C::Sample>,
+    >,
 {
     // The plant's states come first in the loop state.
     let mut x0 = <PitchLoop<'a, C> as ClosedLoop>::State::zeros();

@@ -93,30 +93,33 @@ impl<V> Default for PassThrough<V> {
     }
 }
 
+/// The (empty) state of a [`PassThrough`] of signals `V`, in their scalar.
+pub type NoState<V> = SVector<<V as StateVector>::Scalar, 0>;
+
 impl<V: StateVector> Actuator for PassThrough<V> {
-    type State = SVector<f64, 0>;
+    type State = NoState<V>;
     type Command = V;
     type Output = V;
     #[inline(always)]
-    fn output(&self, _x: &SVector<f64, 0>, command: &V) -> V {
+    fn output(&self, _x: &NoState<V>, command: &V) -> V {
         *command
     }
     #[inline(always)]
-    fn derivative(&self, x: &SVector<f64, 0>, _command: &V) -> SVector<f64, 0> {
+    fn derivative(&self, x: &NoState<V>, _command: &V) -> NoState<V> {
         *x
     }
 }
 
 impl<V: StateVector> Sensor for PassThrough<V> {
-    type State = SVector<f64, 0>;
+    type State = NoState<V>;
     type Input = V;
     type Output = V;
     #[inline(always)]
-    fn output(&self, _x: &SVector<f64, 0>, input: &V) -> V {
+    fn output(&self, _x: &NoState<V>, input: &V) -> V {
         *input
     }
     #[inline(always)]
-    fn derivative(&self, x: &SVector<f64, 0>, _input: &V) -> SVector<f64, 0> {
+    fn derivative(&self, x: &NoState<V>, _input: &V) -> NoState<V> {
         *x
     }
 }

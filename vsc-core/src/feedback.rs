@@ -128,12 +128,18 @@ pub struct LoopState<XP, XA, XS, XZ> {
 pub type PartsOf<P, A, S, C> =
     LoopState<<P as Plant>::State, <A as Actuator>::State, <S as Sensor>::State, <C as Controller>::State>;
 
+/// The scalar of a loop's plant state, which every block of the loop shares.
+pub type ScalarOf<P> = <<P as Plant>::State as StateVector>::Scalar;
+
 impl<P, A, S, C> FeedbackLoop<P, A, S, C>
 where
     P: Plant,
     A: Actuator,
     S: Sensor,
     C: Controller,
+    A::State: StateVector<Scalar = ScalarOf<P>>,
+    S::State: StateVector<Scalar = ScalarOf<P>>,
+    C::State: StateVector<Scalar = ScalarOf<P>>,
 {
     /// Offset of the actuator states in the stacked state.
     pub const ACTUATOR: usize = P::State::DIM;
@@ -150,7 +156,7 @@ where
     /// If `x` is shorter than [`Self::DIM`]: pass the loop's own state (its
     /// type guarantees the length).
     #[inline(always)]
-    pub fn parts(&self, x: &[f64]) -> PartsOf<P, A, S, C> {
+    pub fn parts(&self, x: &[ScalarOf<P>]) -> PartsOf<P, A, S, C> {
         LoopState {
             plant: take(x, 0),
             actuator: take(x, Self::ACTUATOR),
@@ -164,7 +170,7 @@ where
     /// # Panics
     /// If `out` is shorter than [`Self::DIM`].
     #[inline(always)]
-    pub fn write_parts(&self, parts: &PartsOf<P, A, S, C>, out: &mut [f64]) {
+    pub fn write_parts(&self, parts: &PartsOf<P, A, S, C>, out: &mut [ScalarOf<P>]) {
         put(out, 0, &parts.plant);
         put(out, Self::ACTUATOR, &parts.actuator);
         put(out, Self::SENSOR, &parts.sensor);
@@ -196,6 +202,9 @@ where
     A: Actuator<Output = P::Input>,
     S: Sensor<Input = P::State>,
     C: Controller<Measurement = S::Output, Applied = A::Output, Command = A::Command>,
+    A::State: StateVector<Scalar = ScalarOf<P>>,
+    S::State: StateVector<Scalar = ScalarOf<P>>,
+    C::State: StateVector<Scalar = ScalarOf<P>>,
     <P::State as StateVector>::Dim: DimNameAdd<<A::State as StateVector>::Dim, Output = Const<N2>>,
     Const<N2>: DimNameAdd<<S::State as StateVector>::Dim, Output = Const<N3>>,
     Const<N3>: DimNameAdd<<C::State as StateVector>::Dim, Output = Const<N>>,
@@ -203,14 +212,14 @@ where
     /// The stacked state `[x; xa; xs; z]` of its parts, an `SVector` whose
     /// size the compiler computed from the blocks.
     #[inline(always)]
-    pub fn stack(&self, parts: &PartsOf<P, A, S, C>) -> SVector<f64, N> {
-        let mut x = SVector::<f64, N>::zeros();
+    pub fn stack(&self, parts: &PartsOf<P, A, S, C>) -> SVector<ScalarOf<P>, N> {
+        let mut x = SVector::<ScalarOf<P>, N>::zeros();
         self.write_parts(parts, StateVector::as_mut_slice(&mut x));
         x
     }
 
     /// The state with plant state `x` and every other part zero.
-    pub fn state(&self, x: P::State) -> SVector<f64, N> {
+    pub fn state(&self, x: P::State) -> SVector<ScalarOf<P>, N> {
         self.stack(&LoopState {
             plant: x,
             actuator: StateVector::zeros(),
@@ -226,11 +235,14 @@ where
     A: Actuator<Output = P::Input>,
     S: Sensor<Input = P::State>,
     C: Controller<Measurement = S::Output, Applied = A::Output, Command = A::Command>,
+    A::State: StateVector<Scalar = ScalarOf<P>>,
+    S::State: StateVector<Scalar = ScalarOf<P>>,
+    C::State: StateVector<Scalar = ScalarOf<P>>,
     <P::State as StateVector>::Dim: DimNameAdd<<A::State as StateVector>::Dim, Output = Const<N2>>,
     Const<N2>: DimNameAdd<<S::State as StateVector>::Dim, Output = Const<N3>>,
     Const<N3>: DimNameAdd<<C::State as StateVector>::Dim, Output = Const<N>>,
 {
-    type State = SVector<f64, N>;
+    type State = SVector<ScalarOf<P>, N>;
     type Control = A::Command;
     type Sample = LoopSample<P::Sample, C::Sample>;
     type Preview = C::Preview;
@@ -255,7 +267,7 @@ where
         t: f64,
         s: &Self::Sample,
         pv: &C::Preview,
-        x: &SVector<f64, N>,
+        x: &SVector<ScalarOf<P>, N>,
         h: f64,
     ) -> A::Command {
         let p = self.parts(StateVector::as_slice(x));
@@ -277,7 +289,12 @@ where
     }
 
     #[inline(always)]
-    fn derivative(&self, s: &Self::Sample, x: &SVector<f64, N>, u: &A::Command) -> SVector<f64, N> {
+    fn derivative(
+        &self,
+        s: &Self::Sample,
+        x: &SVector<ScalarOf<P>, N>,
+        u: &A::Command,
+    ) -> SVector<ScalarOf<P>, N> {
         let p = self.parts(StateVector::as_slice(x));
         let (y, applied) = self.signals(&p, u);
         self.stack(&LoopState {

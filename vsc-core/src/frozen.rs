@@ -221,7 +221,8 @@ fn jacobian(
 pub fn linearize<L>(sys: &L, t: f64, h: f64, x0: &L::State) -> Result<FrozenLoop, LinearizeError>
 where
     L: ClosedLoop + Clone,
-    L::Control: StateVector,
+    L::State: StateVector<Scalar = f64>,
+    L::Control: StateVector<Scalar = f64>,
 {
     linearize_loop(sys, t, h, x0).map(|(f, _)| f)
 }
@@ -235,7 +236,8 @@ where
 pub fn linearize_loop<L>(sys: &L, t: f64, h: f64, x0: &L::State) -> Result<(FrozenLoop, L), LinearizeError>
 where
     L: ClosedLoop + Clone,
-    L::Control: StateVector,
+    L::State: StateVector<Scalar = f64>,
+    L::Control: StateVector<Scalar = f64>,
 {
     let s = sys.sample(t);
     let p = sys.preview(t);

@@ -106,6 +106,7 @@ pub mod margins;
 pub mod plant;
 pub mod poly;
 pub mod reaching;
+pub mod scalar;
 pub mod sim;
 pub mod state;
 pub mod table;

@@ -33,7 +33,11 @@ use alloc::string::String;
 use alloc::vec::Vec;
 use nalgebra::SVector;
 
+use crate::scalar::Real;
 use crate::state::StateVector;
+
+/// The scalar of a dynamics' state.
+type ScalarOf<D> = <<D as Dynamics>::State as StateVector>::Scalar;
 
 /// A time-varying vector field `x' = f(t, x)`, its time-dependent part
 /// sampled once per stage time.
@@ -48,7 +52,8 @@ pub trait Dynamics {
     fn derivative(&self, s: &Self::Sample, x: &Self::State) -> Self::State;
 }
 
-/// A closure `f(t, x)` as [`Dynamics`] (its sample is the time).
+/// A closure `f(t, x)` as [`Dynamics`] of `f64` states (its sample is the
+/// time); [`FnDynamicsOf`] takes any scalar.
 #[derive(Clone, Copy, Debug)]
 pub struct FnDynamics<F, const N: usize>(pub F);
 
@@ -65,6 +70,44 @@ where
     #[inline(always)]
     fn derivative(&self, t: &f64, x: &SVector<f64, N>) -> SVector<f64, N> {
         (self.0)(*t, x)
+    }
+}
+
+/// A closure `f(t, x)` as [`Dynamics`] of `SVector<T, N>` states, for any
+/// [`Real`] `T` (`f32`, or [`Lanes`](crate::scalar::Lanes) of several
+/// runs): `FnDynamicsOf::new(|t, x: &SVector<f32, 2>| ...)`.
+#[derive(Clone, Copy, Debug)]
+pub struct FnDynamicsOf<F, T, const N: usize> {
+    f: F,
+    scalar: core::marker::PhantomData<fn() -> T>,
+}
+
+impl<F, T: Real, const N: usize> FnDynamicsOf<F, T, N>
+where
+    F: Fn(f64, &SVector<T, N>) -> SVector<T, N>,
+{
+    /// The closure as dynamics.
+    pub fn new(f: F) -> Self {
+        Self {
+            f,
+            scalar: core::marker::PhantomData,
+        }
+    }
+}
+
+impl<F, T: Real, const N: usize> Dynamics for FnDynamicsOf<F, T, N>
+where
+    F: Fn(f64, &SVector<T, N>) -> SVector<T, N>,
+{
+    type State = SVector<T, N>;
+    type Sample = f64;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> f64 {
+        t
+    }
+    #[inline(always)]
+    fn derivative(&self, t: &f64, x: &SVector<T, N>) -> SVector<T, N> {
+        (self.f)(*t, x)
     }
 }
 
@@ -124,7 +167,7 @@ impl Integrator for Euler {
         dx0: &D::State,
         t1: f64,
     ) -> (D::State, D::Sample) {
-        (*x + *dx0 * (t1 - t0), f.sample(t1))
+        (*x + dx0.scale(ScalarOf::<D>::from_f64(t1 - t0)), f.sample(t1))
     }
 }
 
@@ -149,11 +192,14 @@ impl Integrator for Rk4 {
         let h2 = 0.5 * h;
         let sm = f.sample(t0 + h2);
         let s1 = f.sample(t1);
+        // The step's constants in the state's scalar (exact for f64; in
+        // every lane for lanes), the operations in the same order.
+        let c = ScalarOf::<D>::from_f64;
         let k1 = *dx0;
-        let k2 = f.derivative(&sm, &(*x + k1 * h2));
-        let k3 = f.derivative(&sm, &(*x + k2 * h2));
-        let k4 = f.derivative(&s1, &(*x + k3 * h));
-        (*x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), s1)
+        let k2 = f.derivative(&sm, &(*x + k1.scale(c(h2))));
+        let k3 = f.derivative(&sm, &(*x + k2.scale(c(h2))));
+        let k4 = f.derivative(&s1, &(*x + k3.scale(c(h))));
+        (*x + (k1 + (k2 + k3).scale(c(2.0)) + k4).scale(c(h / 6.0)), s1)
     }
 }
 
@@ -442,8 +488,9 @@ where
 }
 
 /// [`simulate`] keeping every `every`-th step (and the last) in a
-/// [`Recorder`] with channels `t`, `x0 .. x{n-1}`, `u0 .. u{m-1}`.
-/// `every = 0` is taken as 1.
+/// [`Recorder`] with channels `t`, `x0 .. x{n-1}`, `u0 .. u{m-1}` (as
+/// `f64`; for a scalar of several lanes, one channel a lane: `x0@0`,
+/// `x0@1`, ...). `every = 0` is taken as 1.
 pub fn record<L, I>(
     sys: &mut L,
     integrator: &I,
@@ -458,18 +505,31 @@ where
 {
     let every = every.max(1);
     let (n, m) = (L::State::DIM, L::Control::DIM);
+    let lanes = <<L::State as StateVector>::Scalar as Real>::LANES;
+    let u_lanes = <<L::Control as StateVector>::Scalar as Real>::LANES;
+    let name = |prefix: &'static str, i: usize, l: usize, of: usize| {
+        if of == 1 {
+            format!("{prefix}{i}")
+        } else {
+            format!("{prefix}{i}@{l}")
+        }
+    };
     let names = core::iter::once(String::from("t"))
-        .chain((0..n).map(|i| format!("x{i}")))
-        .chain((0..m).map(|i| format!("u{i}")));
+        .chain((0..n).flat_map(move |i| (0..lanes).map(move |l| name("x", i, l, lanes))))
+        .chain((0..m).flat_map(move |i| (0..u_lanes).map(move |l| name("u", i, l, u_lanes))));
     let mut rec = Recorder::new(names, span.steps / every + 2);
-    let mut row = Vec::with_capacity(1 + n + m);
+    let mut row = Vec::with_capacity(1 + n * lanes + m * u_lanes);
     let last = span.steps;
     let out = simulate(sys, integrator, x0, span, |st| {
         if st.k % every == 0 || st.k == last {
             row.clear();
             row.push(st.t);
-            row.extend_from_slice(st.x.as_slice());
-            row.extend_from_slice(st.u.as_slice());
+            for v in st.x.as_slice() {
+                row.extend((0..lanes).map(|l| v.lane(l)));
+            }
+            for v in st.u.as_slice() {
+                row.extend((0..u_lanes).map(|l| v.lane(l)));
+            }
             rec.push(&row);
         }
         Flow::Continue

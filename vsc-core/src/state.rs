@@ -22,35 +22,42 @@
 //! ```
 
 use core::fmt::Debug;
-use core::ops::{Add, Mul, Sub};
+use core::ops::{Add, Sub};
 use nalgebra::{Const, DimName, SVector};
+
+use crate::scalar::Real;
 
 /// A real state vector of fixed size, `Copy` and on the stack.
 ///
-/// Implemented for `SVector<f64, N>` of every `N`; the integrators and the
-/// closed loop only need these operations.
-pub trait StateVector:
-    Copy + Debug + PartialEq + Add<Output = Self> + Sub<Output = Self> + Mul<f64, Output = Self>
-{
+/// Implemented for `SVector<T, N>` of every `N` and every [`Real`] `T`
+/// (`f64`, `f32`, [`Lanes`](crate::scalar::Lanes)); the integrators and the
+/// closed loop only need these operations. A loop's blocks share one
+/// scalar.
+pub trait StateVector: Copy + Debug + PartialEq + Add<Output = Self> + Sub<Output = Self> {
+    /// The scalar of the entries.
+    type Scalar: Real;
     /// The dimension as a type (`Const<N>`), for type-level stacking.
     type Dim: DimName;
     /// The dimension as a number.
     const DIM: usize;
     /// The zero vector.
     fn zeros() -> Self;
+    /// Every entry times `k`.
+    fn scale(self, k: Self::Scalar) -> Self;
     /// The entries.
-    fn as_slice(&self) -> &[f64];
+    fn as_slice(&self) -> &[Self::Scalar];
     /// The entries, mutable.
-    fn as_mut_slice(&mut self) -> &mut [f64];
+    fn as_mut_slice(&mut self) -> &mut [Self::Scalar];
     /// A vector from the first [`Self::DIM`] entries of `s`.
     ///
     /// # Panics
     /// If `s` is shorter than [`Self::DIM`]; the closed loop only calls it
     /// on sub-slices whose length the type-level stacking guarantees.
-    fn from_slice(s: &[f64]) -> Self;
+    fn from_slice(s: &[Self::Scalar]) -> Self;
 }
 
-impl<const N: usize> StateVector for SVector<f64, N> {
+impl<T: Real, const N: usize> StateVector for SVector<T, N> {
+    type Scalar = T;
     type Dim = Const<N>;
     const DIM: usize = N;
 
@@ -60,17 +67,22 @@ impl<const N: usize> StateVector for SVector<f64, N> {
     }
 
     #[inline(always)]
-    fn as_slice(&self) -> &[f64] {
+    fn scale(self, k: T) -> Self {
+        self * k
+    }
+
+    #[inline(always)]
+    fn as_slice(&self) -> &[T] {
         nalgebra::Matrix::as_slice(self)
     }
 
     #[inline(always)]
-    fn as_mut_slice(&mut self) -> &mut [f64] {
+    fn as_mut_slice(&mut self) -> &mut [T] {
         nalgebra::Matrix::as_mut_slice(self)
     }
 
     #[inline(always)]
-    fn from_slice(s: &[f64]) -> Self {
+    fn from_slice(s: &[T]) -> Self {
         let s = &s[..N];
         SVector::from_fn(|i, _| s[i])
     }
@@ -78,12 +90,12 @@ impl<const N: usize> StateVector for SVector<f64, N> {
 
 /// Copies `part` into `out` at `offset` (a helper of the stacked layouts).
 #[inline(always)]
-pub(crate) fn put<V: StateVector>(out: &mut [f64], offset: usize, part: &V) {
+pub(crate) fn put<V: StateVector>(out: &mut [V::Scalar], offset: usize, part: &V) {
     out[offset..offset + V::DIM].copy_from_slice(part.as_slice());
 }
 
 /// Reads the part of type `V` at `offset`.
 #[inline(always)]
-pub(crate) fn take<V: StateVector>(x: &[f64], offset: usize) -> V {
+pub(crate) fn take<V: StateVector>(x: &[V::Scalar], offset: usize) -> V {
     V::from_slice(&x[offset..offset + V::DIM])
 }

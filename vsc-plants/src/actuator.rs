@@ -12,20 +12,28 @@
 //! rad/s, positions in rad. As a [`vsc_core::blocks::Actuator`] its state is
 //! `[delta]` and it applies `delta`.
 
+//!
+//! The actuator is generic over the scalar `T` of the loop (`f64` by
+//! default; `f32`; [`Lanes`] of several runs, whose actuators
+//! [`FirstOrderActuator::pack`] puts into the lanes): the limits are
+//! selects, so each lane is limited on its own.
+
 use vsc_core::blocks::Actuator;
 use vsc_core::nalgebra::SVector;
+use vsc_core::scalar::{Lanes, Real};
 
 use crate::PlantError;
 
-/// A first-order actuator with rate limit and optional position limit.
+/// A first-order actuator with rate limit and optional position limit, in
+/// the scalar `T`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FirstOrderActuator {
-    tau: f64,
-    inv_tau: f64,
-    rate_limit: f64,
-    position_limit: f64,
+pub struct FirstOrderActuator<T = f64> {
+    tau: T,
+    inv_tau: T,
+    rate_limit: T,
+    position_limit: T,
     /// `tau r_max`: the command offset beyond which the rate is limited.
-    limited_offset: f64,
+    limited_offset: T,
 }
 
 impl FirstOrderActuator {
@@ -91,52 +99,69 @@ impl FirstOrderActuator {
         self.position_limit
     }
 
+    /// The actuators of `L` runs in the lanes of one (lane `i` is
+    /// `each[i]`, bit for bit).
+    pub fn pack<const L: usize>(each: [&Self; L]) -> FirstOrderActuator<Lanes<L>> {
+        let lanes = |f: fn(&Self) -> f64| Lanes::from_lanes(|i| f(each[i]));
+        FirstOrderActuator {
+            tau: lanes(|a| a.tau),
+            inv_tau: lanes(|a| a.inv_tau),
+            rate_limit: lanes(|a| a.rate_limit),
+            position_limit: lanes(|a| a.position_limit),
+            limited_offset: lanes(|a| a.limited_offset),
+        }
+    }
+}
+
+impl<T: Real> FirstOrderActuator<T> {
+    /// The same actuator in another scalar (`f32`, say), each parameter
+    /// rounded once.
+    pub fn to_scalar<U: Real>(&self) -> FirstOrderActuator<U> {
+        let c = |v: T| U::from_lanes(|i| v.lane(i.min(T::LANES - 1)));
+        FirstOrderActuator {
+            tau: c(self.tau),
+            inv_tau: c(self.inv_tau),
+            rate_limit: c(self.rate_limit),
+            position_limit: c(self.position_limit),
+            limited_offset: c(self.limited_offset),
+        }
+    }
+
     /// Whether the rate limit is active for position `delta` and command
     /// `command` (`|command - delta| > tau r_max`, which needs no division).
     #[inline(always)]
-    pub fn is_rate_limited(&self, delta: f64, command: f64) -> bool {
-        (command - delta).abs() > self.limited_offset
+    pub fn is_rate_limited(&self, delta: T, command: T) -> T::Mask {
+        (command - delta).abs().gt(self.limited_offset)
     }
 
     /// `d delta / dt` for position `delta` and command `command` (the
     /// reciprocal of `tau` is kept, so the per-step path does not divide).
     #[inline(always)]
-    pub fn rate(&self, delta: f64, command: f64) -> f64 {
+    pub fn rate(&self, delta: T, command: T) -> T {
         // At a position limit, only the rate back into the range is allowed:
         // the rate's bounds are selected, then applied by plain compares
-        // (no branches around the arithmetic, no NaN fix-ups of min/max).
-        let upper = if delta >= self.position_limit {
-            0.0
-        } else {
-            self.rate_limit
-        };
-        let lower = if delta <= -self.position_limit {
-            0.0
-        } else {
-            -self.rate_limit
-        };
+        // (selects, lane by lane; no NaN fix-ups of min/max).
+        let zero = T::zero();
+        let upper = T::select(delta.ge(self.position_limit), zero, self.rate_limit);
+        let lower = T::select(delta.le(-self.position_limit), zero, -self.rate_limit);
         let r = (command - delta) * self.inv_tau;
-        let r = if r > upper { upper } else { r };
-        if r < lower {
-            lower
-        } else {
-            r
-        }
+        let r = T::select(r.gt(upper), upper, r);
+        T::select(r.lt(lower), lower, r)
     }
 }
 
-impl Actuator for FirstOrderActuator {
-    type State = SVector<f64, 1>;
-    type Command = SVector<f64, 1>;
-    type Output = SVector<f64, 1>;
+impl<T: Real> Actuator for FirstOrderActuator<T> {
+    type State = SVector<T, 1>;
+    type Command = SVector<T, 1>;
+    type Output = SVector<T, 1>;
 
     #[inline(always)]
-    fn output(&self, x: &SVector<f64, 1>, _command: &SVector<f64, 1>) -> SVector<f64, 1> {
+    fn output(&self, x: &SVector<T, 1>, _command: &SVector<T, 1>) -> SVector<T, 1> {
         *x
     }
 
     #[inline(always)]
-    fn derivative(&self, x: &SVector<f64, 1>, command: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::<f64, 1>::new(self.rate(x[0], command[0]))
+    fn derivative(&self, x: &SVector<T, 1>, command: &SVector<T, 1>) -> SVector<T, 1> {
+        SVector::<T, 1>::new(self.rate(x[0], command[0]))
     }
 }

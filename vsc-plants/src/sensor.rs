@@ -9,9 +9,13 @@
 //! whole plant state, perfectly except channel `K`, which it reads through a
 //! scalar sensor: the launch vehicle's autopilot reads `v_z` and `theta`
 //! directly and `q` through the gyro.
+//!
+//! Both are generic over the scalar `T` of the loop (`f64` by default; the
+//! gyros of several runs go into [`Lanes`] with [`SecondOrderSensor::pack`]).
 
 use vsc_core::blocks::Sensor;
 use vsc_core::nalgebra::SVector;
+use vsc_core::scalar::{Lanes, Real};
 
 use crate::PlantError;
 
@@ -19,11 +23,11 @@ use crate::PlantError;
 /// rate gyro of the paper's eq. 17 has `wn = 80 pi rad/s`, `zeta = 0.25`),
 /// with state `[y, y']`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SecondOrderSensor {
-    wn: f64,
-    zeta: f64,
-    wn2: f64,
-    two_zeta_wn: f64,
+pub struct SecondOrderSensor<T = f64> {
+    wn: T,
+    zeta: T,
+    wn2: T,
+    two_zeta_wn: T,
 }
 
 impl SecondOrderSensor {
@@ -70,26 +74,52 @@ impl SecondOrderSensor {
         self.zeta
     }
 
+    /// The sensors of `L` runs in the lanes of one (lane `i` is `each[i]`,
+    /// bit for bit).
+    pub fn pack<const L: usize>(each: [&Self; L]) -> SecondOrderSensor<Lanes<L>> {
+        let lanes = |f: fn(&Self) -> f64| Lanes::from_lanes(|i| f(each[i]));
+        SecondOrderSensor {
+            wn: lanes(|s| s.wn),
+            zeta: lanes(|s| s.zeta),
+            wn2: lanes(|s| s.wn2),
+            two_zeta_wn: lanes(|s| s.two_zeta_wn),
+        }
+    }
+}
+
+impl<T: Real> SecondOrderSensor<T> {
+    /// The same sensor in another scalar (`f32`, say), each parameter
+    /// rounded once.
+    pub fn to_scalar<U: Real>(&self) -> SecondOrderSensor<U> {
+        let c = |v: T| U::from_lanes(|i| v.lane(i.min(T::LANES - 1)));
+        SecondOrderSensor {
+            wn: c(self.wn),
+            zeta: c(self.zeta),
+            wn2: c(self.wn2),
+            two_zeta_wn: c(self.two_zeta_wn),
+        }
+    }
+
     /// `[y', y'']` for state `[y, y']` and measured input `u`.
     #[inline(always)]
-    pub fn derivative(&self, y: f64, ydot: f64, u: f64) -> [f64; 2] {
+    pub fn derivative(&self, y: T, ydot: T, u: T) -> [T; 2] {
         [ydot, self.wn2 * (u - y) - self.two_zeta_wn * ydot]
     }
 }
 
-impl Sensor for SecondOrderSensor {
-    type State = SVector<f64, 2>;
-    type Input = SVector<f64, 1>;
-    type Output = SVector<f64, 1>;
+impl<T: Real> Sensor for SecondOrderSensor<T> {
+    type State = SVector<T, 2>;
+    type Input = SVector<T, 1>;
+    type Output = SVector<T, 1>;
 
     #[inline(always)]
-    fn output(&self, x: &SVector<f64, 2>, _input: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::<f64, 1>::new(x[0])
+    fn output(&self, x: &SVector<T, 2>, _input: &SVector<T, 1>) -> SVector<T, 1> {
+        SVector::<T, 1>::new(x[0])
     }
 
     #[inline(always)]
-    fn derivative(&self, x: &SVector<f64, 2>, input: &SVector<f64, 1>) -> SVector<f64, 2> {
-        SVector::<f64, 2>::from(SecondOrderSensor::derivative(self, x[0], x[1], input[0]))
+    fn derivative(&self, x: &SVector<T, 2>, input: &SVector<T, 1>) -> SVector<T, 2> {
+        SVector::<T, 2>::from(SecondOrderSensor::derivative(self, x[0], x[1], input[0]))
     }
 }
 
@@ -113,23 +143,23 @@ impl<S, const N: usize, const K: usize> ChannelSensor<S, N, K> {
     }
 }
 
-impl<S, const N: usize, const K: usize> Sensor for ChannelSensor<S, N, K>
+impl<S, T: Real, const N: usize, const K: usize> Sensor for ChannelSensor<S, N, K>
 where
-    S: Sensor<Input = SVector<f64, 1>, Output = SVector<f64, 1>>,
+    S: Sensor<Input = SVector<T, 1>, Output = SVector<T, 1>>,
 {
     type State = S::State;
-    type Input = SVector<f64, N>;
-    type Output = SVector<f64, N>;
+    type Input = SVector<T, N>;
+    type Output = SVector<T, N>;
 
     #[inline(always)]
-    fn output(&self, x: &S::State, input: &SVector<f64, N>) -> SVector<f64, N> {
+    fn output(&self, x: &S::State, input: &SVector<T, N>) -> SVector<T, N> {
         let mut y = *input;
-        y[K] = self.sensor.output(x, &SVector::<f64, 1>::new(input[K]))[0];
+        y[K] = self.sensor.output(x, &SVector::<T, 1>::new(input[K]))[0];
         y
     }
 
     #[inline(always)]
-    fn derivative(&self, x: &S::State, input: &SVector<f64, N>) -> S::State {
-        self.sensor.derivative(x, &SVector::<f64, 1>::new(input[K]))
+    fn derivative(&self, x: &S::State, input: &SVector<T, N>) -> S::State {
+        self.sensor.derivative(x, &SVector::<T, 1>::new(input[K]))
     }
 }

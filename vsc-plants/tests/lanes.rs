@@ -1,0 +1,111 @@
+//! The servo and the gyro over any scalar: several runs' blocks packed into
+//! lanes compute, lane by lane, bit for bit what each run's block computes
+//! (the rate and position limits included, as selects), and in `f32` they
+//! track `f64` within f32's rounding.
+
+use vsc_core::blocks::{Actuator, Sensor};
+use vsc_core::nalgebra::SVector;
+use vsc_core::scalar::{Lanes, Mask, Real};
+use vsc_core::sim::{FnDynamicsOf, Integrator, Rk4};
+use vsc_plants::actuator::FirstOrderActuator;
+use vsc_plants::sensor::SecondOrderSensor;
+
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan()
+}
+
+#[test]
+fn packed_servos_limit_each_lane_on_its_own() {
+    let servos = [
+        FirstOrderActuator::new(0.1, 25f64.to_radians()).unwrap(),
+        FirstOrderActuator::new(0.08, 25f64.to_radians())
+            .unwrap()
+            .with_position_limit(0.1)
+            .unwrap(),
+        FirstOrderActuator::new(0.12, f64::INFINITY).unwrap(),
+        FirstOrderActuator::new(0.02, 1.0)
+            .unwrap()
+            .with_position_limit(0.05)
+            .unwrap(),
+    ];
+    let packed = FirstOrderActuator::pack([&servos[0], &servos[1], &servos[2], &servos[3]]);
+    // States on both sides of each limit, a NaN, commands of both signs.
+    let deltas = [0.0, 0.1, -0.2, 0.05, 0.12, f64::NAN, -0.05, 1e-3];
+    let commands = [0.5, -0.5, 1e-4, 0.3, -3.0, 0.0, f64::INFINITY, -0.06];
+    let mut limited = 0;
+    for d in deltas {
+        for c in commands {
+            for shift in 0..4 {
+                // Each lane its own state and command.
+                let x = Lanes::<4>::from_lanes(|i| deltas[(i + shift) % 8] * 0.5 + d);
+                let u = Lanes::<4>::from_lanes(|i| commands[(i + 2 * shift) % 8] + c);
+                let got = packed.derivative(&SVector::<Lanes<4>, 1>::new(x), &SVector::<Lanes<4>, 1>::new(u));
+                let mask = packed.is_rate_limited(x, u);
+                for (l, s) in servos.iter().enumerate() {
+                    let want = s.derivative(&SVector::<f64, 1>::new(x.0[l]), &SVector::<f64, 1>::new(u.0[l]));
+                    assert!(
+                        same(got[0].0[l], want[0]),
+                        "lane {l}: {:?} vs {:?}",
+                        got[0].0[l],
+                        want[0]
+                    );
+                    assert_eq!(mask.lane(l), s.is_rate_limited(x.0[l], u.0[l]));
+                    limited += usize::from(mask.lane(l));
+                }
+            }
+        }
+    }
+    assert!(limited > 50, "the rate limit was hardly exercised: {limited}");
+}
+
+#[test]
+fn a_servo_and_gyro_chain_integrates_in_lanes_as_it_does_alone() {
+    let servos = [0.1, 0.07, 0.13, 0.09].map(|tau| FirstOrderActuator::new(tau, 25f64.to_radians()).unwrap());
+    let gyros = [(251.0, 0.25), (200.0, 0.4), (300.0, 0.2), (251.0, 0.7)]
+        .map(|(wn, z)| SecondOrderSensor::new(wn, z).unwrap());
+    let servo = FirstOrderActuator::pack([&servos[0], &servos[1], &servos[2], &servos[3]]);
+    let gyro = SecondOrderSensor::pack([&gyros[0], &gyros[1], &gyros[2], &gyros[3]]);
+    // delta' from the servo under a square-wave command; the gyro reads delta.
+    fn chain<
+        T: Real,
+        A: Actuator<State = SVector<T, 1>, Command = SVector<T, 1>>,
+        S: Sensor<State = SVector<T, 2>, Input = SVector<T, 1>>,
+    >(
+        a: &A,
+        s: &S,
+        t: f64,
+        x: &SVector<T, 3>,
+    ) -> SVector<T, 3> {
+        let c = T::from_f64(if (t * 2.0) as i64 % 2 == 0 { 0.2 } else { -0.2 });
+        let d = a.derivative(&SVector::<T, 1>::new(x[0]), &SVector::<T, 1>::new(c));
+        let g = s.derivative(&SVector::<T, 2>::new(x[1], x[2]), &SVector::<T, 1>::new(x[0]));
+        SVector::<T, 3>::new(d[0], g[0], g[1])
+    }
+    let h = 1e-3;
+    let lanes = FnDynamicsOf::new(|t, x: &SVector<Lanes<4>, 3>| chain(&servo, &gyro, t, x));
+    let mut xl = SVector::<Lanes<4>, 3>::zeros();
+    let mut xs = [SVector::<f64, 3>::zeros(); 4];
+    let mut xf = SVector::<f32, 3>::zeros();
+    let (servo32, gyro32) = (servos[0].to_scalar::<f32>(), gyros[0].to_scalar::<f32>());
+    let mut worst32: f64 = 0.0;
+    for k in 0..3000 {
+        let t = k as f64 * h;
+        xl = Rk4.advance(&lanes, t, &xl, h);
+        for (l, x) in xs.iter_mut().enumerate() {
+            let one = FnDynamicsOf::new(|t, x: &SVector<f64, 3>| chain(&servos[l], &gyros[l], t, x));
+            *x = Rk4.advance(&one, t, x, h);
+            for i in 0..3 {
+                assert!(same(xl[i].0[l], x[i]), "step {k} lane {l} x{i}");
+            }
+        }
+        let f32s = FnDynamicsOf::new(|t, x: &SVector<f32, 3>| chain(&servo32, &gyro32, t, x));
+        xf = Rk4.advance(&f32s, t, &xf, h);
+        worst32 = worst32.max((xf[1] as f64 - xs[0][1]).abs());
+    }
+    // The servo hit its rate limit (a 0.4 rad swing at 25 deg/s takes 0.9 s).
+    assert!(xs.iter().all(|x| x[0].abs() < 0.2 + 1e-9));
+    // f32: about 20 roundings a step of a state of size 0.2, over 3000
+    // steps of a contracting chain.
+    let bound = 20.0 * 3000.0 * <f32 as Real>::UNIT_ROUNDOFF * 0.2;
+    assert!(worst32 > 0.0 && worst32 < bound, "{worst32:e} vs {bound:e}");
+}
