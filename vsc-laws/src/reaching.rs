@@ -199,6 +199,16 @@ impl ReachingBound for PowerRate {
 /// `v' = -k2 sign(sigma)`, advanced once per control step. With a matched
 /// perturbation whose rate is bounded by `L`, the usual sufficient gains
 /// are `k2 > L`, `k1 > sqrt(k2)` (e.g. `k1 = 1.5 sqrt(L)`, `k2 = 1.1 L`).
+///
+/// # Why the integral is sampled
+/// `v` is the controller's memory, and the controller is sampled: it reads
+/// `sigma` at the control instants and holds its command between them (the
+/// loop's zero-order hold). Its integrand `-k2 sign(sigma_k)` is then
+/// constant over a step, so `v_{k+1} = v_k - h k2 sign(sigma_k)` is the
+/// exact integral of what the controller knows, not an Euler approximation
+/// of it, and it is what a flight computer runs. Integrating `v` with the
+/// plant would make it read `sigma` between control instants, which a
+/// sampled controller cannot.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SuperTwisting {
     /// Gain `k1`.
