@@ -150,6 +150,14 @@ pub trait Real:
     }
 }
 
+/// `v` in the scalar `U`, lane by lane, each lane rounded once (`f64` to
+/// `f32`, say). A one-lane value goes into every lane of `U`; of a value of
+/// several lanes, `U`'s lane `i` takes lane `i` (or the last, past it).
+#[inline(always)]
+pub fn convert<T: Real, U: Real>(v: T) -> U {
+    U::from_lanes(|i| v.lane(i.min(T::LANES - 1)))
+}
+
 macro_rules! primitive {
     ($t:ty) => {
         impl Real for $t {

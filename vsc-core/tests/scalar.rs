@@ -78,6 +78,14 @@ fn masks_combine_lane_by_lane() {
     assert_eq!(<f32 as Real>::UNIT_ROUNDOFF, f32::EPSILON as f64 / 2.0);
     assert_eq!(Lanes::<8>::from_f64(3.0).0, [3.0; 8]);
     assert_eq!(Lanes::<4>::from_lanes(|i| i as f64).lane(3), 3.0);
+    // Conversions: f64 to f32 rounds once; one lane fills all; lanes to one
+    // lane takes the first.
+    assert_eq!(vsc_core::scalar::convert::<f64, f32>(0.1), 0.1f32);
+    assert_eq!(vsc_core::scalar::convert::<f64, Lanes<4>>(2.5), Lanes([2.5; 4]));
+    assert_eq!(
+        vsc_core::scalar::convert::<Lanes<4>, f64>(Lanes([1.0, 2.0, 3.0, 4.0])),
+        1.0
+    );
 }
 
 /// A damped pendulum under a saturated PD law: a branch (the saturation)

@@ -20,7 +20,7 @@
 
 use vsc_core::blocks::Actuator;
 use vsc_core::nalgebra::SVector;
-use vsc_core::scalar::{Lanes, Real};
+use vsc_core::scalar::{convert, Lanes, Real};
 
 use crate::PlantError;
 
@@ -117,7 +117,7 @@ impl<T: Real> FirstOrderActuator<T> {
     /// The same actuator in another scalar (`f32`, say), each parameter
     /// rounded once.
     pub fn to_scalar<U: Real>(&self) -> FirstOrderActuator<U> {
-        let c = |v: T| U::from_lanes(|i| v.lane(i.min(T::LANES - 1)));
+        let c = convert::<T, U>;
         FirstOrderActuator {
             tau: c(self.tau),
             inv_tau: c(self.inv_tau),

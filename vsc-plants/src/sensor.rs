@@ -15,7 +15,7 @@
 
 use vsc_core::blocks::Sensor;
 use vsc_core::nalgebra::SVector;
-use vsc_core::scalar::{Lanes, Real};
+use vsc_core::scalar::{convert, Lanes, Real};
 
 use crate::PlantError;
 
@@ -91,7 +91,7 @@ impl<T: Real> SecondOrderSensor<T> {
     /// The same sensor in another scalar (`f32`, say), each parameter
     /// rounded once.
     pub fn to_scalar<U: Real>(&self) -> SecondOrderSensor<U> {
-        let c = |v: T| U::from_lanes(|i| v.lane(i.min(T::LANES - 1)));
+        let c = convert::<T, U>;
         SecondOrderSensor {
             wn: c(self.wn),
             zeta: c(self.zeta),
