@@ -643,14 +643,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             let law = Law::from(law);
             // Every value is checked before the first flight, and the
             // directory before the work.
-            sweep::scenarios(&base, &param, &values, law)?;
+            let scenarios = sweep::scenarios(&base, &param, &values, law)?;
             let m = sweep::manifest(&base, &param, &values, law);
             let set = match &out {
                 Some(dir) => Some(sweep::open(dir, &m, force)?),
                 None => None,
             };
             let n = values.len();
-            let result = sweep::fly(&base, &param, &values, law, |i, v| {
+            let result = sweep::fly(m, scenarios, |i, v| {
                 note!("alv-pitch: sweep {param} = {v:?} ({}/{n})", i + 1)
             })?;
             let Some(set) = set else {

@@ -104,28 +104,32 @@ pub fn scenarios(
     values.iter().map(|&v| set_param(base, param, v)).collect()
 }
 
-/// Flies the sweep (checked by [`scenarios`] first), calling `progress`
-/// with the index and value before each flight.
+/// Flies the sweep `manifest` over its `scenarios` (from [`scenarios`]:
+/// one a value, checked before the first flight), calling `progress` with
+/// the index and value before each flight.
 ///
 /// # Errors
-/// As [`scenarios`]; a scenario that cannot be flown.
+/// A scenario that cannot be flown.
 pub fn fly(
-    base: &crate::Scenario,
-    param: &str,
-    values: &[f64],
-    law: Law,
+    manifest: Manifest,
+    scenarios: Vec<crate::Scenario>,
     mut progress: impl FnMut(usize, f64),
 ) -> Result<Sweep, Error> {
-    let all = scenarios(base, param, values, law)?;
-    let mut metrics = Vec::with_capacity(values.len());
-    for (i, (sc, &v)) in all.into_iter().zip(values).enumerate() {
+    let mut metrics = Vec::with_capacity(scenarios.len());
+    for (i, (sc, &v)) in scenarios.into_iter().zip(&manifest.values).enumerate() {
         progress(i, v);
-        metrics.push(Study::new(sc)?.simulate(law, 0)?.metrics);
+        metrics.push(Study::new(sc)?.simulate(law_of(&manifest)?, 0)?.metrics);
     }
-    Ok(Sweep {
-        manifest: manifest(base, param, values, law),
-        metrics,
-    })
+    Ok(Sweep { manifest, metrics })
+}
+
+/// The law a manifest names.
+fn law_of(m: &Manifest) -> Result<Law, InputError> {
+    match m.law.as_str() {
+        "csm" => Ok(Law::Csm),
+        "dsm" => Ok(Law::Dsm),
+        other => Err(InputError::text_field("law", other, "csm or dsm")),
+    }
 }
 
 /// The manifest of a sweep.
