@@ -5,24 +5,28 @@
 //! `V = sigma^2 / 2` (paper eq. 9) it must satisfy `sigma r(sigma) < 0` for
 //! `sigma != 0` outside its boundary layer (paper eq. 10).
 
-/// A reaching law `sigma' = r(sigma)` for one channel.
-pub trait ReachingLaw {
+use crate::scalar::Real;
+
+/// A reaching law `sigma' = r(sigma)` for one channel, in the scalar `T`
+/// (`f64` by default; a law of several runs in [`Lanes`](crate::scalar::Lanes)
+/// switches each lane on its own).
+pub trait ReachingLaw<T: Real = f64> {
     /// The prescribed rate `r(sigma)`.
-    fn rate(&self, sigma: f64) -> f64;
+    fn rate(&self, sigma: T) -> T;
 
     /// Advances internal states over one control step `h` (s), for laws
     /// with memory such as super-twisting. Nothing by default.
-    fn update(&mut self, _sigma: f64, _h: f64) {}
+    fn update(&mut self, _sigma: T, _h: f64) {}
 
     /// Resets internal states.
     fn reset(&mut self) {}
 }
 
-impl<T: ReachingLaw + ?Sized> ReachingLaw for &mut T {
-    fn rate(&self, sigma: f64) -> f64 {
+impl<T: Real, L: ReachingLaw<T> + ?Sized> ReachingLaw<T> for &mut L {
+    fn rate(&self, sigma: T) -> T {
         (**self).rate(sigma)
     }
-    fn update(&mut self, sigma: f64, h: f64) {
+    fn update(&mut self, sigma: T, h: f64) {
         (**self).update(sigma, h)
     }
     fn reset(&mut self) {

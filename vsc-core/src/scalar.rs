@@ -13,6 +13,7 @@
 //!   lane: a branch of a scalar law (a saturation, a sign, a rate limit, a
 //!   held design, the loss test) becomes a select, so that every lane
 //!   takes its own side;
+//! - `abs`, `sqrt`, `sin`, `cos`, `tanh`, `exp` and `powf`, lane by lane;
 //! - lane access ([`Real::lane`], [`Real::from_lanes`]) for what leaves the
 //!   loop (metrics, traces), which is per run.
 //!
@@ -141,6 +142,12 @@ pub trait Real:
     fn sin(self) -> Self;
     /// The cosine.
     fn cos(self) -> Self;
+    /// The hyperbolic tangent.
+    fn tanh(self) -> Self;
+    /// `e^self`.
+    fn exp(self) -> Self;
+    /// `self^p`.
+    fn powf(self, p: Self) -> Self;
     /// `self` clamped to `[lo, hi]` by two compares (`lo <= hi`): a NaN
     /// stays NaN, as a saturation of a lost run must not hide it.
     #[inline(always)]
@@ -211,6 +218,18 @@ macro_rules! primitive {
             #[inline(always)]
             fn cos(self) -> Self {
                 num_traits::Float::cos(self)
+            }
+            #[inline(always)]
+            fn tanh(self) -> Self {
+                num_traits::Float::tanh(self)
+            }
+            #[inline(always)]
+            fn exp(self) -> Self {
+                num_traits::Float::exp(self)
+            }
+            #[inline(always)]
+            fn powf(self, p: Self) -> Self {
+                num_traits::Float::powf(self, p)
             }
         }
     };
@@ -358,5 +377,19 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     fn cos(self) -> Self {
         Self(core::array::from_fn(|i| num_traits::Float::cos(self.0[i])))
+    }
+    #[inline(always)]
+    fn tanh(self) -> Self {
+        Self(core::array::from_fn(|i| num_traits::Float::tanh(self.0[i])))
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        Self(core::array::from_fn(|i| num_traits::Float::exp(self.0[i])))
+    }
+    #[inline(always)]
+    fn powf(self, p: Self) -> Self {
+        Self(core::array::from_fn(|i| {
+            num_traits::Float::powf(self.0[i], p.0[i])
+        }))
     }
 }

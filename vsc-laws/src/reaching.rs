@@ -19,18 +19,21 @@
 //! (2011); super-twisting is Levant's (1993) second-order algorithm, whose
 //! discontinuity acts on `v'` only, so the control is continuous.
 
+//!
+//! Every law is generic over the scalar `T` of its gains and of `sigma`
+//! (`f64` by default): its branches (the sign, the saturation) are
+//! selects, so laws of several runs in [`Lanes`](vsc_core::scalar::Lanes)
+//! switch each lane on its own, bit for bit as the run's own law would.
+
 use num_traits::Float;
 use vsc_core::reaching::ReachingLaw;
+use vsc_core::scalar::Real;
 
+/// `sign(s)`: 1, -1, or 0 at zero (and for NaN), lane by lane.
 #[inline(always)]
-fn sign(s: f64) -> f64 {
-    if s > 0.0 {
-        1.0
-    } else if s < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+fn sign<T: Real>(s: T) -> T {
+    let zero = T::zero();
+    T::select(s.gt(zero), T::one(), T::select(s.lt(zero), -T::one(), zero))
 }
 
 /// Reaching-time facts of a law, for tests and docs.
@@ -49,14 +52,14 @@ pub trait ReachingBound {
 
 /// `r = -rho sign(sigma)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sign {
+pub struct Sign<T = f64> {
     /// Switching gain `rho`.
-    pub rho: f64,
+    pub rho: T,
 }
 
-impl ReachingLaw for Sign {
+impl<T: Real> ReachingLaw<T> for Sign<T> {
     #[inline(always)]
-    fn rate(&self, s: f64) -> f64 {
+    fn rate(&self, s: T) -> T {
         -self.rho * sign(s)
     }
 }
@@ -70,17 +73,17 @@ impl ReachingBound for Sign {
 /// `r = -rho sat(sigma / eps)`: the boundary-layer law of the paper's
 /// eq. 20 and 25.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Saturation {
+pub struct Saturation<T = f64> {
     /// Switching gain `rho`.
-    pub rho: f64,
+    pub rho: T,
     /// Boundary-layer half-width `eps`.
-    pub eps: f64,
+    pub eps: T,
 }
 
-impl ReachingLaw for Saturation {
+impl<T: Real> ReachingLaw<T> for Saturation<T> {
     #[inline(always)]
-    fn rate(&self, s: f64) -> f64 {
-        -self.rho * (s / self.eps).clamp(-1.0, 1.0)
+    fn rate(&self, s: T) -> T {
+        -self.rho * (s / self.eps).clamp_to(-T::one(), T::one())
     }
 }
 
@@ -95,17 +98,17 @@ impl ReachingBound for Saturation {
 
 /// `r = -rho tanh(sigma / eps)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Smooth {
+pub struct Smooth<T = f64> {
     /// Gain `rho`.
-    pub rho: f64,
+    pub rho: T,
     /// Width `eps`.
-    pub eps: f64,
+    pub eps: T,
 }
 
-impl ReachingLaw for Smooth {
+impl<T: Real> ReachingLaw<T> for Smooth<T> {
     #[inline(always)]
-    fn rate(&self, s: f64) -> f64 {
-        -self.rho * Float::tanh(s / self.eps)
+    fn rate(&self, s: T) -> T {
+        -self.rho * (s / self.eps).tanh()
     }
 }
 
@@ -122,16 +125,16 @@ impl ReachingBound for Smooth {
 /// `r = -rho sign(sigma) - k sigma` (Gao and Hung's constant plus
 /// proportional rate).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ConstantProportional {
+pub struct ConstantProportional<T = f64> {
     /// Constant rate `rho`.
-    pub rho: f64,
+    pub rho: T,
     /// Proportional rate `k`, 1/s.
-    pub k: f64,
+    pub k: T,
 }
 
-impl ReachingLaw for ConstantProportional {
+impl<T: Real> ReachingLaw<T> for ConstantProportional<T> {
     #[inline(always)]
-    fn rate(&self, s: f64) -> f64 {
+    fn rate(&self, s: T) -> T {
         -self.rho * sign(s) - self.k * s
     }
 }
@@ -146,21 +149,21 @@ impl ReachingBound for ConstantProportional {
 /// `0 < d0 < 1` (Fallaha et al.'s exponential reaching law: fast far from
 /// the manifold, gentle near it).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Exponential {
+pub struct Exponential<T = f64> {
     /// Gain `k`.
-    pub k: f64,
+    pub k: T,
     /// `d0` in (0, 1).
-    pub d0: f64,
+    pub d0: T,
     /// `a > 0`.
-    pub a: f64,
+    pub a: T,
     /// `p > 0`.
-    pub p: f64,
+    pub p: T,
 }
 
-impl ReachingLaw for Exponential {
+impl<T: Real> ReachingLaw<T> for Exponential<T> {
     #[inline(always)]
-    fn rate(&self, s: f64) -> f64 {
-        let n = self.d0 + (1.0 - self.d0) * Float::exp(-self.a * Float::powf(Float::abs(s), self.p));
+    fn rate(&self, s: T) -> T {
+        let n = self.d0 + (T::one() - self.d0) * (-self.a * s.abs().powf(self.p)).exp();
         -self.k * sign(s) / n
     }
 }
@@ -173,17 +176,17 @@ impl ReachingBound for Exponential {
 
 /// `r = -k |sigma|^alpha sign(sigma)`, `0 < alpha < 1` (Gao and Hung's power rate).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PowerRate {
+pub struct PowerRate<T = f64> {
     /// Gain `k`.
-    pub k: f64,
+    pub k: T,
     /// Exponent `alpha` in (0, 1).
-    pub alpha: f64,
+    pub alpha: T,
 }
 
-impl ReachingLaw for PowerRate {
+impl<T: Real> ReachingLaw<T> for PowerRate<T> {
     #[inline(always)]
-    fn rate(&self, s: f64) -> f64 {
-        -self.k * Float::powf(Float::abs(s), self.alpha) * sign(s)
+    fn rate(&self, s: T) -> T {
+        -self.k * s.abs().powf(self.alpha) * sign(s)
     }
 }
 
@@ -210,13 +213,13 @@ impl ReachingBound for PowerRate {
 /// plant would make it read `sigma` between control instants, which a
 /// sampled controller cannot.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SuperTwisting {
+pub struct SuperTwisting<T = f64> {
     /// Gain `k1`.
-    pub k1: f64,
+    pub k1: T,
     /// Gain `k2`.
-    pub k2: f64,
+    pub k2: T,
     /// The integral state `v`.
-    pub v: f64,
+    pub v: T,
 }
 
 impl SuperTwisting {
@@ -226,17 +229,17 @@ impl SuperTwisting {
     }
 }
 
-impl ReachingLaw for SuperTwisting {
+impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
     #[inline(always)]
-    fn rate(&self, s: f64) -> f64 {
-        -self.k1 * Float::sqrt(Float::abs(s)) * sign(s) + self.v
+    fn rate(&self, s: T) -> T {
+        -self.k1 * s.abs().sqrt() * sign(s) + self.v
     }
     #[inline(always)]
-    fn update(&mut self, s: f64, h: f64) {
-        self.v -= self.k2 * sign(s) * h;
+    fn update(&mut self, s: T, h: f64) {
+        self.v -= self.k2 * sign(s) * T::from_f64(h);
     }
     fn reset(&mut self) {
-        self.v = 0.0;
+        self.v = T::zero();
     }
 }
 
