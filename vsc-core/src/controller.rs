@@ -24,7 +24,6 @@
 //! `y = [x1; x2]`, [`Augmented`] reads `x1 = y` and `x2` = the applied input
 //! (the servo-augmented form of [`crate::plant::ServoAugmented`]).
 
-use core::marker::PhantomData;
 use nalgebra::{Const, DimNameAdd, SMatrix, SVector};
 
 use crate::manifold::SlidingManifold;
@@ -202,7 +201,6 @@ pub struct SmcController<D, K, S, R, const N1: usize, const M: usize> {
     pub equivalent: bool,
     /// The parts of the last control computed.
     pub last: Option<ControlParts<M>>,
-    _n1: PhantomData<[(); N1]>,
 }
 
 impl<D, S, R, const N1: usize, const M: usize> SmcController<D, Split, S, R, N1, M>
@@ -222,7 +220,6 @@ where
             laws: core::array::from_fn(|_| law.clone()),
             equivalent: true,
             last: None,
-            _n1: PhantomData,
         }
     }
 }
@@ -245,7 +242,6 @@ where
             laws: self.laws,
             equivalent: self.equivalent,
             last: self.last,
-            _n1: PhantomData,
         }
     }
 

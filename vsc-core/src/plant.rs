@@ -33,29 +33,31 @@
 use core::marker::PhantomData;
 use nalgebra::{Const, DimNameAdd, SMatrix, SVector};
 
+use crate::scalar::Real;
+
 use crate::state::StateVector;
 
 /// The linear (possibly time-varying, frozen at one instant) model of a
 /// regular-form plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RegularModel<const N1: usize, const M: usize> {
+pub struct RegularModel<const N1: usize, const M: usize, T = f64> {
     /// `A11`, N1 x N1.
-    pub a11: SMatrix<f64, N1, N1>,
+    pub a11: SMatrix<T, N1, N1>,
     /// `A12`, N1 x M.
-    pub a12: SMatrix<f64, N1, M>,
+    pub a12: SMatrix<T, N1, M>,
     /// `A21`, M x N1.
-    pub a21: SMatrix<f64, M, N1>,
+    pub a21: SMatrix<T, M, N1>,
     /// `A22`, M x M.
-    pub a22: SMatrix<f64, M, M>,
+    pub a22: SMatrix<T, M, M>,
     /// `B2`, M x M, invertible.
-    pub b2: SMatrix<f64, M, M>,
+    pub b2: SMatrix<T, M, M>,
     /// Known affine term of the `x1` equation.
-    pub c1: SVector<f64, N1>,
+    pub c1: SVector<T, N1>,
     /// Known affine term of the `x2` equation.
-    pub c2: SVector<f64, M>,
+    pub c2: SVector<T, M>,
 }
 
-impl<const N1: usize, const M: usize> RegularModel<N1, M> {
+impl<T: Real, const N1: usize, const M: usize> RegularModel<N1, M, T> {
     /// A model with every block zero except `B2 = I`.
     pub fn zeros() -> Self {
         Self {
@@ -71,25 +73,25 @@ impl<const N1: usize, const M: usize> RegularModel<N1, M> {
 
     /// `x1'` of the model (no disturbance).
     #[inline(always)]
-    pub fn x1_dot(&self, x1: &SVector<f64, N1>, x2: &SVector<f64, M>) -> SVector<f64, N1> {
+    pub fn x1_dot(&self, x1: &SVector<T, N1>, x2: &SVector<T, M>) -> SVector<T, N1> {
         self.a11 * x1 + self.a12 * x2 + self.c1
     }
 
     /// `x2'` of the model at `u = 0` (no disturbance).
     #[inline(always)]
-    pub fn x2_drift(&self, x1: &SVector<f64, N1>, x2: &SVector<f64, M>) -> SVector<f64, M> {
+    pub fn x2_drift(&self, x1: &SVector<T, N1>, x2: &SVector<T, M>) -> SVector<T, M> {
         self.a21 * x1 + self.a22 * x2 + self.c2
     }
 }
 
-/// A plant in regular form.
-pub trait RegularForm<const N1: usize, const M: usize> {
+/// A plant in regular form, in the scalar `T` (`f64` by default).
+pub trait RegularForm<const N1: usize, const M: usize, T: Real = f64> {
     /// The model at time `t` (s).
-    fn model(&self, t: f64) -> RegularModel<N1, M>;
+    fn model(&self, t: f64) -> RegularModel<N1, M, T>;
 
     /// The disturbances `(F1, F2)` at time `t`: unknown to the controller,
     /// applied by the truth derivative. Zero unless overridden.
-    fn disturbance(&self, _t: f64) -> (SVector<f64, N1>, SVector<f64, M>) {
+    fn disturbance(&self, _t: f64) -> (SVector<T, N1>, SVector<T, M>) {
         (SVector::zeros(), SVector::zeros())
     }
 
@@ -98,21 +100,23 @@ pub trait RegularForm<const N1: usize, const M: usize> {
     fn derivative(
         &self,
         t: f64,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, M>,
-        u: &SVector<f64, M>,
-    ) -> (SVector<f64, N1>, SVector<f64, M>) {
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, M>,
+        u: &SVector<T, M>,
+    ) -> (SVector<T, N1>, SVector<T, M>) {
         let m = self.model(t);
         let (f1, f2) = self.disturbance(t);
         (m.x1_dot(x1, x2) + f1, m.x2_drift(x1, x2) + m.b2 * u + f2)
     }
 }
 
-impl<T: RegularForm<N1, M> + ?Sized, const N1: usize, const M: usize> RegularForm<N1, M> for &T {
-    fn model(&self, t: f64) -> RegularModel<N1, M> {
+impl<P: RegularForm<N1, M, T> + ?Sized, T: Real, const N1: usize, const M: usize> RegularForm<N1, M, T>
+    for &P
+{
+    fn model(&self, t: f64) -> RegularModel<N1, M, T> {
         (**self).model(t)
     }
-    fn disturbance(&self, t: f64) -> (SVector<f64, N1>, SVector<f64, M>) {
+    fn disturbance(&self, t: f64) -> (SVector<T, N1>, SVector<T, M>) {
         (**self).disturbance(t)
     }
 }
@@ -151,47 +155,48 @@ impl<T: Plant + ?Sized> Plant for &T {
 
 /// A regular-form plant at one instant: its model and disturbances.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RegularSample<const N1: usize, const M: usize> {
+pub struct RegularSample<const N1: usize, const M: usize, T = f64> {
     /// Time, s.
     pub t: f64,
     /// The model.
-    pub model: RegularModel<N1, M>,
+    pub model: RegularModel<N1, M, T>,
     /// `F1`.
-    pub f1: SVector<f64, N1>,
+    pub f1: SVector<T, N1>,
     /// `F2`.
-    pub f2: SVector<f64, M>,
+    pub f2: SVector<T, M>,
 }
 
 /// A [`RegularForm`] flown as the truth plant, state `[x1; x2]` of size
 /// `N1 + M` (computed at the type level), input `u`.
 #[derive(Clone, Copy, Debug)]
-pub struct RegularPlant<P, const N1: usize, const M: usize> {
+pub struct RegularPlant<P, const N1: usize, const M: usize, T = f64> {
     /// The regular-form plant.
     pub plant: P,
-    _dims: PhantomData<([(); N1], [(); M])>,
+    // Const parameters need no marker; the scalar does.
+    _scalar: PhantomData<fn() -> T>,
 }
 
-impl<P: RegularForm<N1, M>, const N1: usize, const M: usize> RegularPlant<P, N1, M> {
+impl<P: RegularForm<N1, M, T>, T: Real, const N1: usize, const M: usize> RegularPlant<P, N1, M, T> {
     /// Wraps `plant`.
     pub fn new(plant: P) -> Self {
         Self {
             plant,
-            _dims: PhantomData,
+            _scalar: PhantomData,
         }
     }
 }
 
-impl<P, const N1: usize, const M: usize, const N: usize> Plant for RegularPlant<P, N1, M>
+impl<P, T: Real, const N1: usize, const M: usize, const N: usize> Plant for RegularPlant<P, N1, M, T>
 where
-    P: RegularForm<N1, M>,
+    P: RegularForm<N1, M, T>,
     Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
 {
-    type State = SVector<f64, N>;
-    type Input = SVector<f64, M>;
-    type Sample = RegularSample<N1, M>;
+    type State = SVector<T, N>;
+    type Input = SVector<T, M>;
+    type Sample = RegularSample<N1, M, T>;
 
     #[inline(always)]
-    fn sample(&self, t: f64) -> RegularSample<N1, M> {
+    fn sample(&self, t: f64) -> RegularSample<N1, M, T> {
         let (f1, f2) = self.plant.disturbance(t);
         RegularSample {
             t,
@@ -202,13 +207,8 @@ where
     }
 
     #[inline(always)]
-    fn derivative(
-        &self,
-        s: &RegularSample<N1, M>,
-        x: &SVector<f64, N>,
-        u: &SVector<f64, M>,
-    ) -> SVector<f64, N> {
-        let (x1, x2) = split_regular::<N1, M, N>(x);
+    fn derivative(&self, s: &RegularSample<N1, M, T>, x: &SVector<T, N>, u: &SVector<T, M>) -> SVector<T, N> {
+        let (x1, x2) = split_regular::<T, N1, M, N>(x);
         let m = &s.model;
         let d1 = m.x1_dot(&x1, &x2) + s.f1;
         let d2 = m.x2_drift(&x1, &x2) + m.b2 * u + s.f2;
@@ -218,9 +218,9 @@ where
 
 /// Splits `[x1; x2]` (the sizes add up by the type-level bound of the caller).
 #[inline(always)]
-pub fn split_regular<const N1: usize, const M: usize, const N: usize>(
-    x: &SVector<f64, N>,
-) -> (SVector<f64, N1>, SVector<f64, M>)
+pub fn split_regular<T: Real, const N1: usize, const M: usize, const N: usize>(
+    x: &SVector<T, N>,
+) -> (SVector<T, N1>, SVector<T, M>)
 where
     Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
 {
@@ -230,14 +230,14 @@ where
 
 /// Stacks `[x1; x2]`.
 #[inline(always)]
-pub fn join_regular<const N1: usize, const M: usize, const N: usize>(
-    x1: &SVector<f64, N1>,
-    x2: &SVector<f64, M>,
-) -> SVector<f64, N>
+pub fn join_regular<T: Real, const N1: usize, const M: usize, const N: usize>(
+    x1: &SVector<T, N1>,
+    x2: &SVector<T, M>,
+) -> SVector<T, N>
 where
     Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
 {
-    let mut x = SVector::<f64, N>::zeros();
+    let mut x = SVector::<T, N>::zeros();
     let s = StateVector::as_mut_slice(&mut x);
     crate::state::put(s, 0, x1);
     crate::state::put(s, N1, x2);
@@ -246,24 +246,24 @@ where
 
 /// A linear plant frozen at one instant: `x' = A x + B v + c`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LinearModel<const N: usize, const M: usize> {
+pub struct LinearModel<const N: usize, const M: usize, T = f64> {
     /// `A`, N x N.
-    pub a: SMatrix<f64, N, N>,
+    pub a: SMatrix<T, N, N>,
     /// `B`, N x M.
-    pub b: SMatrix<f64, N, M>,
+    pub b: SMatrix<T, N, M>,
     /// The known affine term `c`.
-    pub c: SVector<f64, N>,
+    pub c: SVector<T, N>,
 }
 
 /// A linear time-varying plant `x' = A(t) x + B(t) v + c(t)` (a model: no
-/// disturbance).
-pub trait LinearPlant<const N: usize, const M: usize> {
+/// disturbance), in the scalar `T` (`f64` by default).
+pub trait LinearPlant<const N: usize, const M: usize, T: Real = f64> {
     /// The model at time `t` (s).
-    fn linear(&self, t: f64) -> LinearModel<N, M>;
+    fn linear(&self, t: f64) -> LinearModel<N, M, T>;
 }
 
-impl<T: LinearPlant<N, M> + ?Sized, const N: usize, const M: usize> LinearPlant<N, M> for &T {
-    fn linear(&self, t: f64) -> LinearModel<N, M> {
+impl<P: LinearPlant<N, M, T> + ?Sized, T: Real, const N: usize, const M: usize> LinearPlant<N, M, T> for &P {
+    fn linear(&self, t: f64) -> LinearModel<N, M, T> {
         (**self).linear(t)
     }
 }
@@ -273,10 +273,10 @@ impl<T: LinearPlant<N, M> + ?Sized, const N: usize, const M: usize> LinearPlant<
 /// (see the module docs). The actuators here are the design model's: the
 /// truth actuator may add rate and position limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ServoAugmented<P, const M: usize> {
+pub struct ServoAugmented<P, const M: usize, T = f64> {
     /// The linear plant.
     pub plant: P,
-    inv_tau: SVector<f64, M>,
+    inv_tau: SVector<T, M>,
 }
 
 /// A time constant that is not finite and positive.
@@ -306,12 +306,12 @@ impl<P, const M: usize> ServoAugmented<P, M> {
     }
 }
 
-impl<P, const N: usize, const M: usize> RegularForm<N, M> for ServoAugmented<P, M>
+impl<P, T: Real, const N: usize, const M: usize> RegularForm<N, M, T> for ServoAugmented<P, M, T>
 where
-    P: LinearPlant<N, M>,
+    P: LinearPlant<N, M, T>,
 {
     #[inline(always)]
-    fn model(&self, t: f64) -> RegularModel<N, M> {
+    fn model(&self, t: f64) -> RegularModel<N, M, T> {
         let l = self.plant.linear(t);
         RegularModel {
             a11: l.a,

@@ -255,3 +255,63 @@ fn a_feedback_loop_flies_in_lanes_bit_for_bit_and_in_f32_within_its_epsilon() {
     }
     assert_eq!(<Lanes<4> as Zero>::zero(), Lanes([0.0; 4]));
 }
+
+/// A mass-spring-damper `x'' = -k x - c x' + u + F2(t)` in regular form
+/// (`x1 = x`, `x2 = x'`), its gains and disturbance amplitude in the scalar
+/// `T`: per lane, a different run.
+#[derive(Clone, Copy, Debug)]
+struct Msd<T> {
+    k: T,
+    c: T,
+    amp: T,
+}
+
+impl<T: Real> vsc_core::plant::RegularForm<1, 1, T> for Msd<T> {
+    fn model(&self, _t: f64) -> vsc_core::plant::RegularModel<1, 1, T> {
+        let mut m = vsc_core::plant::RegularModel::<1, 1, T>::zeros();
+        m.a12[0] = T::one();
+        m.a21[0] = -self.k;
+        m.a22[0] = -self.c;
+        m
+    }
+    fn disturbance(&self, t: f64) -> (SVector<T, 1>, SVector<T, 1>) {
+        (
+            SVector::zeros(),
+            SVector::<T, 1>::new(self.amp * T::from_f64(t).sin()),
+        )
+    }
+}
+
+#[test]
+fn a_regular_form_plant_flies_in_lanes_as_each_run_flies_alone() {
+    use vsc_core::plant::RegularPlant;
+    let (k, c, amp) = ([1.0, 4.0, 0.5, 9.0], [0.2, 1.0, 0.0, 3.0], [0.0, 0.3, 1.0, 0.1]);
+    let span = Span::new(0.0, 5.0, 1e-3).unwrap();
+    let lanes = {
+        let plant = RegularPlant::new(Msd {
+            k: Lanes(k),
+            c: Lanes(c),
+            amp: Lanes(amp),
+        });
+        let mut sys = FeedbackLoop::new(plant, pd::<Lanes<4>>());
+        let x = sys.state(SVector::<Lanes<4>, 2>::new(
+            Lanes([1.0, -1.0, 0.5, 2.0]),
+            Lanes([0.0; 4]),
+        ));
+        simulate(&mut sys, &Rk4, x, &span, |_| Flow::Continue).x
+    };
+    for l in 0..4 {
+        let plant = RegularPlant::new(Msd {
+            k: k[l],
+            c: c[l],
+            amp: amp[l],
+        });
+        let mut sys = FeedbackLoop::new(plant, pd::<f64>());
+        let x0 = [1.0, -1.0, 0.5, 2.0][l];
+        let x = sys.state(SVector::<f64, 2>::new(x0, 0.0));
+        let alone = simulate(&mut sys, &Rk4, x, &span, |_| Flow::Continue).x;
+        for i in 0..3 {
+            assert_eq!(lanes[i].lane(l).to_bits(), alone[i].to_bits(), "lane {l} x{i}");
+        }
+    }
+}
