@@ -579,6 +579,11 @@ fn run(cli: Cli) -> Result<(), Error> {
             force,
         } => {
             let sc = top.then(&sc)?;
+            match law {
+                LawSel::Csm => sets_apply(&sc, &["dsm"], "the campaign flies the CSM only")?,
+                LawSel::Dsm => sets_apply(&sc, &["csm"], "the campaign flies the DSM only")?,
+                LawSel::Both => {}
+            }
             let shard = match shard {
                 Some(s) => parse_shard(&s)?,
                 None => [1, 1],
@@ -636,6 +641,13 @@ fn run(cli: Cli) -> Result<(), Error> {
             if force && out.is_none() {
                 return Err(InputError::option("--force", "applies with --out only").into());
             }
+            let flown = Law::from(law);
+            sets_apply(
+                &sc,
+                &["dispersions", other_law(flown)],
+                "a sweep flies the nominal truth with one law",
+            )?;
+            one_source(&sc, &param, "--param", true)?;
             if let Some(o) = &out {
                 not_the_scenario(&sc.scenario, "--out", o)?;
             }
@@ -713,6 +725,20 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Cmd::Coefficients { sc, dt, out } => {
             let sc = top.then(&sc)?;
+            sets_apply(
+                &sc,
+                &[
+                    "disturbances",
+                    "servo",
+                    "gyro",
+                    "integrator",
+                    "csm",
+                    "dsm",
+                    "loss",
+                    "dispersions",
+                ],
+                "the coefficients depend on the vehicle and the program only",
+            )?;
             if let Some(p) = &out {
                 check_outputs(&sc.scenario, &[(&Destination::of(p), "--out")])?;
             }
@@ -757,9 +783,23 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             loop_at,
             loop_out,
-        } => analyze(&top.then(&sc)?, law.into(), at, every, out, loop_at, loop_out),
+        } => {
+            let sc = top.then(&sc)?;
+            let law = Law::from(law);
+            sets_apply(
+                &sc,
+                &["dispersions", other_law(law)],
+                "the analysis linearises the nominal loop of one law",
+            )?;
+            analyze(&sc, law, at, every, out, loop_at, loop_out)
+        }
         Cmd::Design { sc, at, wn } => {
             let sc = top.then(&sc)?;
+            sets_apply(
+                &sc,
+                &["csm", "dispersions", "disturbances", "loss"],
+                "the DSM design depends on the nominal flight, the servo and the dsm table",
+            )?;
             one_source(&sc, "dsm.wn", "--wn", wn.is_some())?;
             let mut scenario = load(&sc)?;
             if let Some(wn) = wn {
@@ -788,6 +828,28 @@ fn run(cli: Cli) -> Result<(), Error> {
             metrics,
             every,
         } => simulate(&top.then(&sc)?, law.into(), wn, rho, dt, out, metrics, every),
+    }
+}
+
+/// Refuses a `--set` whose table the command does not read (its value
+/// would change nothing the command reports): `ignored` lists the tables
+/// (`dispersions`, the other law's `csm`/`dsm`) and `why` says why.
+fn sets_apply(sc: &ScenarioArgs, ignored: &[&str], why: &str) -> Result<(), Error> {
+    for s in &sc.set {
+        let path = s.split_once('=').map_or(s.as_str(), |(p, _)| p.trim());
+        let table = path.split('.').next().unwrap_or("");
+        if ignored.contains(&table) {
+            return Err(InputError::option("--set", &format!("{path} changes nothing here: {why}")).into());
+        }
+    }
+    Ok(())
+}
+
+/// The table of the other law than `law`.
+fn other_law(law: Law) -> &'static str {
+    match law {
+        Law::Csm => "dsm",
+        Law::Dsm => "csm",
     }
 }
 
@@ -821,6 +883,11 @@ fn simulate(
     metrics: Option<PathBuf>,
     every: Option<usize>,
 ) -> Result<(), Error> {
+    sets_apply(
+        sc,
+        &["dispersions", other_law(law)],
+        "simulate flies the nominal truth with one law",
+    )?;
     if wn.is_some() && law == Law::Csm {
         return Err(InputError::option(
             "--wn",

@@ -178,6 +178,50 @@ fn scenario_options_before_and_after_the_command_all_apply_in_order() {
         &["--scenario", "s.toml", "scenario", "--scenario", "s.toml"],
     );
     clean(code, &err, 2, "--scenario");
+    // A --set the command does not read would change nothing it reports.
+    for (args, names) in [
+        (
+            vec!["simulate", "--law", "dsm", "--set", "csm.rho=0.1"],
+            "csm.rho changes nothing here",
+        ),
+        (
+            vec!["--set", "dispersions.mass_rel=0.3", "simulate", "--law", "csm"],
+            "dispersions.mass_rel",
+        ),
+        (
+            vec!["analyze", "--law", "csm", "--at", "10", "--set", "dsm.wn=8"],
+            "dsm.wn",
+        ),
+        (
+            vec!["coefficients", "--set", "dsm.wn=8"],
+            "vehicle and the program only",
+        ),
+        (vec!["design", "--at", "10", "--set", "csm.k=2"], "csm.k"),
+        (
+            vec![
+                "monte-carlo",
+                "--law",
+                "csm",
+                "--runs",
+                "1",
+                "--out",
+                "x",
+                "--set",
+                "dsm.rho=1",
+            ],
+            "the CSM only",
+        ),
+        (
+            vec![
+                "sweep", "--param", "dsm.wn", "--values", "3", "--law", "dsm", "--set", "dsm.wn=8",
+            ],
+            "--param",
+        ),
+    ] {
+        let (code, err) = run_in(&root, &args);
+        clean(code, &err, 2, names);
+    }
+    assert!(!root.join("x").exists());
     // An option and a --set of the same field: one would be dropped.
     for args in [
         vec!["--set", "dsm.wn=8", "simulate", "--law", "dsm", "--wn", "5"],
