@@ -1034,7 +1034,7 @@ fn clap_exit(e: clap::Error) -> ExitCode {
         .collect();
     if e.kind() == K::DisplayHelpOnMissingArgumentOrSubcommand {
         parts = vec![format!(
-            "a command is needed: {} (alv-pitch --help tells what each does)",
+            "a command is needed: {}",
             Cli::command()
                 .get_subcommands()
                 .map(|c| c.get_name().to_string())
