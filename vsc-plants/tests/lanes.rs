@@ -88,8 +88,11 @@ fn a_servo_and_gyro_chain_integrates_in_lanes_as_it_does_alone() {
     let mut xf = SVector::<f32, 3>::zeros();
     let (servo32, gyro32) = (servos[0].to_scalar::<f32>(), gyros[0].to_scalar::<f32>());
     let mut worst32: f64 = 0.0;
+    let mut limited = 0;
     for k in 0..3000 {
         let t = k as f64 * h;
+        let command = if (t * 2.0) as i64 % 2 == 0 { 0.2 } else { -0.2 };
+        limited += usize::from(servos[0].is_rate_limited(xs[0][0], command));
         xl = Rk4.advance(&lanes, t, &xl, h);
         for (l, x) in xs.iter_mut().enumerate() {
             let one = FnDynamicsOf::new(|t, x: &SVector<f64, 3>| chain(&servos[l], &gyros[l], t, x));
@@ -102,7 +105,10 @@ fn a_servo_and_gyro_chain_integrates_in_lanes_as_it_does_alone() {
         xf = Rk4.advance(&f32s, t, &xf, h);
         worst32 = worst32.max((xf[1] as f64 - xs[0][1]).abs());
     }
-    // The servo hit its rate limit (a 0.4 rad swing at 25 deg/s takes 0.9 s).
+    // The servo rode its rate limit after each switch (a 0.4 rad swing at
+    // 25 deg/s takes 0.9 s, the half period is 0.5 s), and never passed the
+    // command (a first-order lag does not overshoot).
+    assert!(limited > 1000, "{limited} rate-limited steps");
     assert!(xs.iter().all(|x| x[0].abs() < 0.2 + 1e-9));
     // f32: about 20 roundings a step of a state of size 0.2, over 3000
     // steps of a contracting chain.
