@@ -399,15 +399,27 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
     let dir = parent_of(&target);
     let name = name_of(&target);
     remove_dead_temporaries(dir, &name);
-    let tmp = dir.join(unique("tmp", &name));
-    let held = Held::take(&tmp, true).map_err(|e| match e {
-        NotHeld::Io(e) => Error::io("write", path, e),
-        NotHeld::Busy(_) => Error::io(
-            "write",
-            path,
-            std::io::Error::new(std::io::ErrorKind::AlreadyExists, "its temporary file is in use"),
-        ),
-    })?;
+    // A temporary is ours once held; another writer's sweep may remove it
+    // in the instant between creating and locking it, so take a new name
+    // then (a name is never reused).
+    let mut attempt = 0;
+    let (tmp, held) = loop {
+        let tmp = dir.join(unique("tmp", &name));
+        match Held::take(&tmp, true) {
+            Ok(h) => break (tmp, h),
+            Err(NotHeld::Io(e)) if e.kind() != std::io::ErrorKind::AlreadyExists || attempt >= 8 => {
+                return Err(Error::io("write", path, e))
+            }
+            Err(NotHeld::Busy(_)) if attempt >= 8 => {
+                return Err(Error::io(
+                    "write",
+                    path,
+                    std::io::Error::new(std::io::ErrorKind::AlreadyExists, "its temporary file is in use"),
+                ))
+            }
+            Err(_) => attempt += 1,
+        }
+    };
     let res = (|| {
         let mut f = &held.file;
         if let Ok(m) = std::fs::metadata(&target) {

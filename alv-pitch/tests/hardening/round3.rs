@@ -876,3 +876,30 @@ fn messages_are_one_bounded_line_with_one_exit_code_per_kind() {
     }
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[test]
+fn concurrent_writers_of_one_file_all_succeed_and_leave_one_whole_file() {
+    let root = fresh("r3-concurrent");
+    let target = root.join("out.csv");
+    std::thread::scope(|s| {
+        for w in 0..6 {
+            let target = &target;
+            s.spawn(move || {
+                for i in 0..60 {
+                    let body = format!("writer {w} write {i}\n").repeat(200);
+                    alv_pitch::output::write_atomic(target, body.as_bytes())
+                        .unwrap_or_else(|e| panic!("writer {w} write {i}: {}", alv_pitch::error::chain(&e)));
+                }
+            });
+        }
+    });
+    // One whole write of one writer, and no temporary left by anyone.
+    let text = std::fs::read_to_string(&target).unwrap();
+    let first = text.lines().next().unwrap().to_string();
+    assert!(
+        text.lines().all(|l| l == first) && text.lines().count() == 200,
+        "a mixed file"
+    );
+    assert_eq!(entries(&root), ["out.csv"]);
+    std::fs::remove_dir_all(&root).ok();
+}
