@@ -753,8 +753,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             // Rows are the nominal's grid points: a spacing off that grid
             // is refused, never rounded to it.
             let grid = study.nominal.dt();
-            let k = dt / grid;
-            if k.round() < 1.0 || (k - k.round()).abs() > 1e-9 * k {
+            if alv_pitch::scenario::whole_steps(dt, grid).is_none() {
                 return Err(InputError::field(
                     "--dt",
                     dt,
@@ -831,12 +830,17 @@ fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
+/// The TOML path of a `--set PATH=VALUE` (the whole text without `=`).
+fn set_path(assignment: &str) -> &str {
+    assignment.split_once('=').map_or(assignment, |(p, _)| p).trim()
+}
+
 /// Refuses a `--set` whose table the command does not read (its value
 /// would change nothing the command reports): `ignored` lists the tables
 /// (`dispersions`, the other law's `csm`/`dsm`) and `why` says why.
 fn sets_apply(sc: &ScenarioArgs, ignored: &[&str], why: &str) -> Result<(), Error> {
     for s in &sc.set {
-        let path = s.split_once('=').map_or(s.as_str(), |(p, _)| p.trim());
+        let path = set_path(s);
         let table = path.split('.').next().unwrap_or("");
         if ignored.contains(&table) {
             return Err(InputError::option("--set", &format!("{path} changes nothing here: {why}")).into());
@@ -857,10 +861,7 @@ fn other_law(law: Law) -> &'static str {
 /// `dsm.wn`) given together with a `--set` of that field: one of the two
 /// would be dropped without a word.
 fn one_source(sc: &ScenarioArgs, path: &str, option: &str, given: bool) -> Result<(), Error> {
-    let set_too = sc
-        .set
-        .iter()
-        .any(|s| s.split_once('=').is_some_and(|(p, _)| p.trim() == path));
+    let set_too = sc.set.iter().any(|s| set_path(s) == path);
     if given && set_too {
         return Err(InputError::option(
             option,

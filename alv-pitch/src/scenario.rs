@@ -392,6 +392,14 @@ fn positive_to(field: &str, v: f64, hi: f64, unit: &str) -> Result<(), InputErro
     )
 }
 
+/// The number of steps `step` makes of `span`, when it is a whole number
+/// (to 1e-9 relative) of at least one: the one test of "a whole fraction"
+/// behind every step, spacing and grid the tool accepts.
+pub fn whole_steps(span: f64, step: f64) -> Option<usize> {
+    let n = (span / step).round();
+    (n >= 1.0 && (n * step - span).abs() <= 1e-9 * span).then_some(n as usize)
+}
+
 /// `step` divides `span` into a whole number of steps (to 1e-9 relative):
 /// a step that does not is refused, never rounded behind the user's back.
 fn divides(field: &str, step: f64, span_field: &str, span: f64) -> Result<(), InputError> {
@@ -399,7 +407,7 @@ fn divides(field: &str, step: f64, span_field: &str, span: f64) -> Result<(), In
     check(
         field,
         step,
-        n >= 1.0 && (n * step - span).abs() <= 1e-9 * span,
+        whole_steps(span, step).is_some(),
         &format!(
             "a whole fraction of {span_field} = {span:?} s (the nearest are {:?} and {:?} s)",
             span / n.max(1.0),

@@ -237,8 +237,7 @@ pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
 pub fn check(study: &Study, c: &Campaign, threads: usize) -> Result<(), InputError> {
     check_arguments(c, threads)?;
     let h = study.scenario.integrator.dt;
-    let per_sample = TRACE_DT / h;
-    if (per_sample.round() - per_sample).abs() > 1e-9 * per_sample {
+    if crate::scenario::whole_steps(TRACE_DT, h).is_none() {
         return Err(InputError::field(
             "integrator.dt",
             h,
@@ -283,12 +282,6 @@ fn finished(dir: &Path) -> Option<Manifest> {
         .ok()
         .and_then(|text| serde_json::from_str::<Manifest>(&text).ok())
         .filter(|m| m.kind == KIND)
-}
-
-/// Whether `dir` holds a finished campaign (a readable manifest) and nothing
-/// else.
-pub fn is_campaign(dir: &Path) -> bool {
-    finished(dir).is_some()
 }
 
 /// Whether `dir` holds a finished run of the same campaign as `c` on the
