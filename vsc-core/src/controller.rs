@@ -23,8 +23,19 @@
 //! and the applied input (the actuator's output): [`Split`] reads
 //! `y = [x1; x2]`, [`Augmented`] reads `x1 = y` and `x2` = the applied input
 //! (the servo-augmented form of [`crate::plant::ServoAugmented`]).
+//!
+//! # The scalar
+//! The controller is generic over the scalar `T` of its signals (`f64` by
+//! default, `f32` on a flight computer, [`Lanes`](crate::scalar::Lanes) for
+//! the runs of a campaign). Its design model, the inverse of `G` and the
+//! manifold's on-line redesign depend on time alone and are computed in
+//! `T::Elem`, once for all lanes (see [`SlidingManifold`]); `sigma`, the
+//! drift and `u` are computed lane by lane. A singular `G` is a function
+//! of time alone too, so all lanes hold together.
 
 use nalgebra::{Const, DimNameAdd, SMatrix, SVector};
+
+use crate::scalar::{Element, Real};
 
 use crate::manifold::SlidingManifold;
 use crate::plant::{RegularForm, RegularModel};
@@ -105,32 +116,28 @@ pub struct ControlInput<'a, C: Controller + ?Sized> {
 }
 
 /// How a controller reads its design model's regular-form state from the
-/// measurement `y` and the applied input.
-pub trait Coordinates<const N1: usize, const M: usize> {
+/// measurement `y` and the applied input, in the scalar `T`.
+pub trait Coordinates<const N1: usize, const M: usize, T: Real = f64> {
     /// The measurement read.
-    type Measurement: StateVector;
+    type Measurement: StateVector<Scalar = T>;
     /// The applied input read.
-    type Applied: StateVector;
+    type Applied: StateVector<Scalar = T>;
     /// `(x1, x2)`.
-    fn regular(&self, y: &Self::Measurement, applied: &Self::Applied) -> (SVector<f64, N1>, SVector<f64, M>);
+    fn regular(&self, y: &Self::Measurement, applied: &Self::Applied) -> (SVector<T, N1>, SVector<T, M>);
 }
 
 /// `y = [x1; x2]` (the applied input is not read).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Split;
 
-impl<const N1: usize, const M: usize, const N: usize> Coordinates<N1, M> for Split
+impl<T: Real, const N1: usize, const M: usize, const N: usize> Coordinates<N1, M, T> for Split
 where
     Const<N1>: DimNameAdd<Const<M>, Output = Const<N>>,
 {
-    type Measurement = SVector<f64, N>;
-    type Applied = SVector<f64, M>;
+    type Measurement = SVector<T, N>;
+    type Applied = SVector<T, M>;
     #[inline(always)]
-    fn regular(
-        &self,
-        y: &SVector<f64, N>,
-        _applied: &SVector<f64, M>,
-    ) -> (SVector<f64, N1>, SVector<f64, M>) {
+    fn regular(&self, y: &SVector<T, N>, _applied: &SVector<T, M>) -> (SVector<T, N1>, SVector<T, M>) {
         let s = StateVector::as_slice(y);
         (take(s, 0), take(s, N1))
     }
@@ -141,54 +148,52 @@ where
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Augmented;
 
-impl<const N1: usize, const M: usize> Coordinates<N1, M> for Augmented {
-    type Measurement = SVector<f64, N1>;
-    type Applied = SVector<f64, M>;
+impl<T: Real, const N1: usize, const M: usize> Coordinates<N1, M, T> for Augmented {
+    type Measurement = SVector<T, N1>;
+    type Applied = SVector<T, M>;
     #[inline(always)]
-    fn regular(
-        &self,
-        y: &SVector<f64, N1>,
-        applied: &SVector<f64, M>,
-    ) -> (SVector<f64, N1>, SVector<f64, M>) {
+    fn regular(&self, y: &SVector<T, N1>, applied: &SVector<T, M>) -> (SVector<T, N1>, SVector<T, M>) {
         (*y, *applied)
     }
 }
 
 /// The parts of one control evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControlParts<const M: usize> {
+pub struct ControlParts<const M: usize, T = f64> {
     /// The sliding variable.
-    pub sigma: SVector<f64, M>,
+    pub sigma: SVector<T, M>,
     /// Equivalent control.
-    pub u_eq: SVector<f64, M>,
+    pub u_eq: SVector<T, M>,
     /// Reaching (discontinuous) part.
-    pub u_disc: SVector<f64, M>,
+    pub u_disc: SVector<T, M>,
 }
 
-impl<const M: usize> ControlParts<M> {
+impl<T: Real, const M: usize> ControlParts<M, T> {
     /// The total control `u_eq + u_disc`.
     #[inline(always)]
-    pub fn u(&self) -> SVector<f64, M> {
+    pub fn u(&self) -> SVector<T, M> {
         self.u_eq + self.u_disc
     }
 }
 
-/// The preview of a [`SmcController`] at one control instant.
+/// The preview of a [`SmcController`] at one control instant, in the
+/// element scalar `E` (shared by the lanes).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SmcPreview<const N1: usize, const M: usize, P> {
+pub struct SmcPreview<const N1: usize, const M: usize, P, E = f64> {
     /// The design model at the instant.
-    pub model: RegularModel<N1, M>,
+    pub model: RegularModel<N1, M, E>,
     /// The inverse of the input gain `G` (`None` when singular).
-    pub gain_inverse: Option<SMatrix<f64, M, M>>,
+    pub gain_inverse: Option<SMatrix<E, M, M>>,
     /// The manifold's preview (its on-line redesign).
     pub manifold: P,
 }
 
 /// A sliding-mode controller: a design model, a manifold, and one reaching
-/// law per channel, each with its own state (see the module docs).
+/// law per channel, each with its own state (see the module docs), in the
+/// scalar `T` (`f64` by default).
 #[derive(Clone, Debug)]
-pub struct SmcController<D, K, S, R, const N1: usize, const M: usize> {
-    /// The design model the control is computed on.
+pub struct SmcController<D, K, S, R, const N1: usize, const M: usize, T = f64> {
+    /// The design model the control is computed on (in `T::Elem`).
     pub model: D,
     /// How the design model's state is read from the loop.
     pub coordinates: K,
@@ -200,14 +205,15 @@ pub struct SmcController<D, K, S, R, const N1: usize, const M: usize> {
     /// switching law, as in the paper's eq. 25).
     pub equivalent: bool,
     /// The parts of the last control computed.
-    pub last: Option<ControlParts<M>>,
+    pub last: Option<ControlParts<M, T>>,
 }
 
-impl<D, S, R, const N1: usize, const M: usize> SmcController<D, Split, S, R, N1, M>
+impl<D, S, R, T, const N1: usize, const M: usize> SmcController<D, Split, S, R, N1, M, T>
 where
-    D: RegularForm<N1, M>,
-    S: SlidingManifold<N1, M>,
-    R: ReachingLaw + Clone,
+    T: Real,
+    D: RegularForm<N1, M, T::Elem>,
+    S: SlidingManifold<N1, M, T>,
+    R: ReachingLaw<T> + Clone,
 {
     /// A controller with design model `model`, manifold `manifold` and a copy
     /// of `law` on every channel; equivalent control on; the measurement
@@ -224,17 +230,18 @@ where
     }
 }
 
-impl<D, K, S, R, const N1: usize, const M: usize> SmcController<D, K, S, R, N1, M>
+impl<D, K, S, R, T, const N1: usize, const M: usize> SmcController<D, K, S, R, N1, M, T>
 where
-    D: RegularForm<N1, M>,
-    S: SlidingManifold<N1, M>,
-    R: ReachingLaw,
+    T: Real,
+    D: RegularForm<N1, M, T::Elem>,
+    S: SlidingManifold<N1, M, T>,
+    R: ReachingLaw<T>,
 {
     /// The same controller reading its state through `coordinates`.
-    pub fn with_coordinates<K2: Coordinates<N1, M>>(
+    pub fn with_coordinates<K2: Coordinates<N1, M, T>>(
         self,
         coordinates: K2,
-    ) -> SmcController<D, K2, S, R, N1, M> {
+    ) -> SmcController<D, K2, S, R, N1, M, T> {
         SmcController {
             model: self.model,
             coordinates,
@@ -254,7 +261,7 @@ where
     /// The preview at the control instant `t`: the design model at `t`, the
     /// inverse of the input gain, and the manifold's preview on it.
     #[inline(always)]
-    pub fn preview_at(&self, t: f64) -> SmcPreview<N1, M, S::Preview> {
+    pub fn preview_at(&self, t: f64) -> SmcPreview<N1, M, S::Preview, T::Elem> {
         let model = self.model.model(t);
         SmcPreview {
             gain_inverse: invert(&self.manifold.input_gain(t, &model)),
@@ -277,23 +284,25 @@ where
         &mut self,
         t: f64,
         s: &S::Sample,
-        p: &SmcPreview<N1, M, S::Preview>,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, M>,
+        p: &SmcPreview<N1, M, S::Preview, T::Elem>,
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, M>,
         z: &S::State,
         h: f64,
-    ) -> Result<ControlParts<M>, ControlError> {
-        let model = &p.model;
-        self.manifold.update(t, model, &p.manifold);
+    ) -> Result<ControlParts<M, T>, ControlError> {
+        self.manifold.update(t, &p.model, &p.manifold);
         let sigma = self.manifold.sigma(s, x1, x2, z);
-        let mut r = SVector::<f64, M>::zeros();
+        let mut r = SVector::<T, M>::zeros();
         for (i, law) in self.laws.iter_mut().enumerate() {
             r[i] = law.rate(sigma[i]);
             law.update(sigma[i], h);
         }
-        let ginv = p.gain_inverse.ok_or(ControlError::SingularInputGain)?;
+        let ginv = p
+            .gain_inverse
+            .ok_or(ControlError::SingularInputGain)?
+            .map(T::splat);
         let u_eq = if self.equivalent {
-            -(ginv * self.manifold.drift(s, x1, x2, z, model))
+            -(ginv * self.manifold.drift(s, x1, x2, z, &p.model.splat::<T>()))
         } else {
             SVector::zeros()
         };
@@ -307,24 +316,25 @@ where
 
 /// `G^{-1}`, or `None` when `G` is singular or its inverse is not finite.
 #[inline(always)]
-fn invert<const M: usize>(g: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
+fn invert<E: Element, const M: usize>(g: &SMatrix<E, M, M>) -> Option<SMatrix<E, M, M>> {
     let inv = g.try_inverse()?;
-    inv.iter().all(|v| v.is_finite()).then_some(inv)
+    inv.iter().all(|v| Real::is_finite(*v)).then_some(inv)
 }
 
-impl<D, K, S, R, const N1: usize, const M: usize> Controller for SmcController<D, K, S, R, N1, M>
+impl<D, K, S, R, T, const N1: usize, const M: usize> Controller for SmcController<D, K, S, R, N1, M, T>
 where
-    D: RegularForm<N1, M>,
-    K: Coordinates<N1, M>,
-    S: SlidingManifold<N1, M>,
-    R: ReachingLaw,
+    T: Real,
+    D: RegularForm<N1, M, T::Elem>,
+    K: Coordinates<N1, M, T>,
+    S: SlidingManifold<N1, M, T>,
+    R: ReachingLaw<T>,
 {
     type Measurement = K::Measurement;
     type Applied = K::Applied;
-    type Command = SVector<f64, M>;
+    type Command = SVector<T, M>;
     type State = S::State;
     type Sample = S::Sample;
-    type Preview = SmcPreview<N1, M, S::Preview>;
+    type Preview = SmcPreview<N1, M, S::Preview, T::Elem>;
 
     #[inline(always)]
     fn sample(&self, t: f64) -> S::Sample {
@@ -337,7 +347,7 @@ where
     }
 
     #[inline(always)]
-    fn control(&mut self, i: &ControlInput<'_, Self>) -> Result<SVector<f64, M>, ControlError> {
+    fn control(&mut self, i: &ControlInput<'_, Self>) -> Result<SVector<T, M>, ControlError> {
         let (x1, x2) = self.coordinates.regular(i.y, i.applied);
         let parts = self.evaluate(i.t, i.sample, i.preview, &x1, &x2, i.z, i.h)?;
         self.last = Some(parts);

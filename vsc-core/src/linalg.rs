@@ -7,6 +7,8 @@
 //! non-finite solution: a zero pivot or a non-finite result gives `None`.
 
 use nalgebra::{SMatrix, SVector};
+
+use crate::scalar::{Element, Real};
 use num_traits::Float;
 
 /// Solution of a fixed-size linear system with its conditioning.
@@ -127,28 +129,28 @@ pub fn siso_transfer<const N: usize>(
     (num, den)
 }
 
-/// An output row `y = h^T x`, with a fast path for the common case
-/// `y = x_k` (a unit row): then `h^T v` is `v_k`, exactly, without the
-/// products by zero.
+/// An output row `y = h^T x` in the element scalar `E` (`f64` by
+/// default), with a fast path for the common case `y = x_k` (a unit row):
+/// then `h^T v` is `v_k`, exactly, without the products by zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OutputRow<const N: usize> {
-    h: SVector<f64, N>,
+pub struct OutputRow<const N: usize, E = f64> {
+    h: SVector<E, N>,
     unit: Option<usize>,
 }
 
-impl<const N: usize> OutputRow<N> {
+impl<E: Element, const N: usize> OutputRow<N, E> {
     /// The row `h`.
-    pub fn new(h: SVector<f64, N>) -> Self {
-        let ones = h.iter().filter(|&&v| v == 1.0).count();
-        let zeros = h.iter().filter(|&&v| v == 0.0).count();
+    pub fn new(h: SVector<E, N>) -> Self {
+        let ones = h.iter().filter(|&&v| v == E::one()).count();
+        let zeros = h.iter().filter(|&&v| v == E::zero()).count();
         let unit = (ones == 1 && zeros == N - 1)
-            .then(|| h.iter().position(|&v| v == 1.0))
+            .then(|| h.iter().position(|&v| v == E::one()))
             .flatten();
         Self { h, unit }
     }
 
     /// The row `h`.
-    pub fn row(&self) -> &SVector<f64, N> {
+    pub fn row(&self) -> &SVector<E, N> {
         &self.h
     }
 
@@ -157,12 +159,13 @@ impl<const N: usize> OutputRow<N> {
         self.unit
     }
 
-    /// `h^T v`.
+    /// `h^T v`, for `v` in any scalar whose lanes take `E` (every lane by
+    /// the same row).
     #[inline(always)]
-    pub fn dot(&self, v: &SVector<f64, N>) -> f64 {
+    pub fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T {
         match self.unit {
             Some(k) => v[k],
-            None => self.h.dot(v),
+            None => self.h.map(T::splat).dot(v),
         }
     }
 }
@@ -186,11 +189,11 @@ pub fn siso_transfer3(
 /// [`siso_transfer3`] for an [`OutputRow`]: for a unit row `e_k` only row
 /// `k` of the adjugate is formed (the same values, about 30 flops fewer).
 #[inline(always)]
-pub fn siso_transfer3_row(
-    a: &SMatrix<f64, 3, 3>,
-    b: &SVector<f64, 3>,
-    out: &OutputRow<3>,
-) -> ([f64; 3], [f64; 3]) {
+pub fn siso_transfer3_row<E: Element>(
+    a: &SMatrix<E, 3, 3>,
+    b: &SVector<E, 3>,
+    out: &OutputRow<3, E>,
+) -> ([E; 3], [E; 3]) {
     let m = |i: usize, j: usize| a[(i, j)];
     // Principal 2x2 minors, and the characteristic polynomial.
     let p01 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
@@ -202,7 +205,7 @@ pub fn siso_transfer3_row(
         + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
     let d0 = -det;
     // adj(A)_ij = (-1)^(i+j) minor_ji(A), row by row.
-    let adj_row = |i: usize| -> [f64; 3] {
+    let adj_row = |i: usize| -> [E; 3] {
         match i {
             0 => [
                 p12,
@@ -222,8 +225,8 @@ pub fn siso_transfer3_row(
         }
     };
     // Row i of (A + d2 I) b and of adj(A) b.
-    let first = |i: usize| -> f64 { m(i, 0) * b[0] + m(i, 1) * b[1] + m(i, 2) * b[2] + d2 * b[i] };
-    let second = |i: usize| -> f64 {
+    let first = |i: usize| -> E { m(i, 0) * b[0] + m(i, 1) * b[1] + m(i, 2) * b[2] + d2 * b[i] };
+    let second = |i: usize| -> E {
         let r = adj_row(i);
         r[0] * b[0] + r[1] * b[1] + r[2] * b[2]
     };
@@ -231,7 +234,7 @@ pub fn siso_transfer3_row(
         Some(k) => (b[k], first(k), second(k)),
         None => {
             let c = out.row();
-            let mut acc = [0.0; 3];
+            let mut acc = [E::zero(); 3];
             for i in 0..3 {
                 acc[0] += c[i] * b[i];
                 acc[1] += c[i] * first(i);

@@ -32,22 +32,24 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::plant::RegularModel;
+use crate::scalar::Real;
 use crate::state::StateVector;
 
-/// The reference of the regular-form state at one instant.
+/// The reference of the regular-form state at one instant, in the scalar
+/// `T` (`f64` by default).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Setpoint<const N1: usize, const M: usize> {
+pub struct Setpoint<const N1: usize, const M: usize, T = f64> {
     /// `x1d`.
-    pub x1: SVector<f64, N1>,
+    pub x1: SVector<T, N1>,
     /// `x1d'`.
-    pub x1_dot: SVector<f64, N1>,
+    pub x1_dot: SVector<T, N1>,
     /// `x2d`.
-    pub x2: SVector<f64, M>,
+    pub x2: SVector<T, M>,
     /// `x2d'`.
-    pub x2_dot: SVector<f64, M>,
+    pub x2_dot: SVector<T, M>,
 }
 
-impl<const N1: usize, const M: usize> Setpoint<N1, M> {
+impl<T: Real, const N1: usize, const M: usize> Setpoint<N1, M, T> {
     /// The origin, at rest.
     pub fn zero() -> Self {
         Self {
@@ -63,26 +65,26 @@ impl<const N1: usize, const M: usize> Setpoint<N1, M> {
 ///
 /// Its [`Reference::Sample`] is what is computed once per stage time (a
 /// table lookup, say); [`Reference::setpoint`] reads the setpoint from it.
-pub trait Reference<const N1: usize, const M: usize> {
+pub trait Reference<const N1: usize, const M: usize, T: Real = f64> {
     /// The reference's data at one instant.
     type Sample: Copy;
     /// The data at `t` (s).
     fn sample(&self, t: f64) -> Self::Sample;
     /// The setpoint at the instant of `s`.
-    fn setpoint(&self, s: &Self::Sample) -> Setpoint<N1, M>;
+    fn setpoint(&self, s: &Self::Sample) -> Setpoint<N1, M, T>;
 }
 
-impl<F, const N1: usize, const M: usize> Reference<N1, M> for F
+impl<F, T: Real, const N1: usize, const M: usize> Reference<N1, M, T> for F
 where
-    F: Fn(f64) -> Setpoint<N1, M>,
+    F: Fn(f64) -> Setpoint<N1, M, T>,
 {
-    type Sample = Setpoint<N1, M>;
+    type Sample = Setpoint<N1, M, T>;
     #[inline(always)]
-    fn sample(&self, t: f64) -> Setpoint<N1, M> {
+    fn sample(&self, t: f64) -> Setpoint<N1, M, T> {
         self(t)
     }
     #[inline(always)]
-    fn setpoint(&self, s: &Setpoint<N1, M>) -> Setpoint<N1, M> {
+    fn setpoint(&self, s: &Setpoint<N1, M, T>) -> Setpoint<N1, M, T> {
         *s
     }
 }
@@ -91,21 +93,27 @@ where
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Regulation;
 
-impl<const N1: usize, const M: usize> Reference<N1, M> for Regulation {
+impl<T: Real, const N1: usize, const M: usize> Reference<N1, M, T> for Regulation {
     type Sample = ();
     #[inline(always)]
     fn sample(&self, _t: f64) {}
     #[inline(always)]
-    fn setpoint(&self, _s: &()) -> Setpoint<N1, M> {
+    fn setpoint(&self, _s: &()) -> Setpoint<N1, M, T> {
         Setpoint::zero()
     }
 }
 
 /// A sliding manifold for a regular-form design model with `N1` unmatched
-/// and `M` matched states.
-pub trait SlidingManifold<const N1: usize, const M: usize> {
-    /// Compensator states `z` (`SVector<f64, 0>` for a static manifold).
-    type State: StateVector;
+/// and `M` matched states, in the scalar `T` (`f64` by default).
+///
+/// What depends on time alone (the preview, the input gain, the update) is
+/// in `T::Elem`, the scalar of one lane: the lanes of a campaign fly one
+/// autopilot, whose design model and on-line redesign are the same in every
+/// lane, so they are computed once. What reads the state (`sigma`, the
+/// drift, the compensator's rate) is in `T`.
+pub trait SlidingManifold<const N1: usize, const M: usize, T: Real = f64> {
+    /// Compensator states `z` (`SVector<T, 0>` for a static manifold).
+    type State: StateVector<Scalar = T>;
     /// Time-dependent data at one instant (its reference, for example).
     type Sample: Copy;
     /// The time-only part of the update at a control instant (`()` for a
@@ -118,30 +126,31 @@ pub trait SlidingManifold<const N1: usize, const M: usize> {
     /// The time-only part of the update at the control instant `t`, with the
     /// design model `model` at `t`: computed one step ahead, it must not
     /// depend on the state (an on-line redesign, say).
-    fn preview(&self, t: f64, model: &RegularModel<N1, M>) -> Self::Preview;
+    fn preview(&self, t: f64, model: &RegularModel<N1, M, T::Elem>) -> Self::Preview;
 
     /// The sliding variable `sigma`.
     fn sigma(
         &self,
         s: &Self::Sample,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, M>,
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, M>,
         z: &Self::State,
-    ) -> SVector<f64, M>;
+    ) -> SVector<T, M>;
 
-    /// `sigma'` at `u = 0` under `model` (no disturbance).
+    /// `sigma'` at `u = 0` under `model` (no disturbance; the design model
+    /// in every lane).
     fn drift(
         &self,
         s: &Self::Sample,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, M>,
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, M>,
         z: &Self::State,
-        model: &RegularModel<N1, M>,
-    ) -> SVector<f64, M>;
+        model: &RegularModel<N1, M, T>,
+    ) -> SVector<T, M>;
 
     /// `d sigma' / d u` at time `t` under `model` (`B2` unless overridden).
     /// It depends on time alone, so the controller inverts it one step ahead.
-    fn input_gain(&self, _t: f64, model: &RegularModel<N1, M>) -> SMatrix<f64, M, M> {
+    fn input_gain(&self, _t: f64, model: &RegularModel<N1, M, T::Elem>) -> SMatrix<T::Elem, M, M> {
         model.b2
     }
 
@@ -149,8 +158,8 @@ pub trait SlidingManifold<const N1: usize, const M: usize> {
     fn state_derivative(
         &self,
         _s: &Self::Sample,
-        _x1: &SVector<f64, N1>,
-        _x2: &SVector<f64, M>,
+        _x1: &SVector<T, N1>,
+        _x2: &SVector<T, M>,
         _z: &Self::State,
     ) -> Self::State {
         Self::State::zeros()
@@ -160,5 +169,5 @@ pub trait SlidingManifold<const N1: usize, const M: usize> {
     /// computed, with the design model at `t` and the preview made for `t`
     /// (for on-line redesign: take the new design, or hold). Nothing by
     /// default.
-    fn update(&mut self, _t: f64, _model: &RegularModel<N1, M>, _preview: &Self::Preview) {}
+    fn update(&mut self, _t: f64, _model: &RegularModel<N1, M, T::Elem>, _preview: &Self::Preview) {}
 }

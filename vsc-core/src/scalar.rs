@@ -109,9 +109,16 @@ pub trait Real:
     const UNIT_ROUNDOFF: f64;
     /// The result of a comparison.
     type Mask: Mask;
+    /// The scalar of one lane (`f64` for `f64` and [`Lanes`], `f32` for
+    /// `f32`): what a controller computes from time alone (its design
+    /// model, the inverse of its input gain, an on-line redesign) is in
+    /// this scalar, once for all lanes, which share it.
+    type Elem: Element;
 
     /// `v` in every lane (rounded to the nearest `f32` for `f32`).
     fn from_f64(v: f64) -> Self;
+    /// `e` in every lane (exact).
+    fn splat(e: Self::Elem) -> Self;
     /// A value whose lane `i` is `f(i)`.
     fn from_lanes(f: impl FnMut(usize) -> f64) -> Self;
     /// Lane `i`, as `f64`.
@@ -171,9 +178,14 @@ macro_rules! primitive {
             const LANES: usize = 1;
             const UNIT_ROUNDOFF: f64 = <$t>::EPSILON as f64 / 2.0;
             type Mask = bool;
+            type Elem = $t;
             #[inline(always)]
             fn from_f64(v: f64) -> Self {
                 v as $t
+            }
+            #[inline(always)]
+            fn splat(e: $t) -> Self {
+                e
             }
             #[inline(always)]
             fn from_lanes(mut f: impl FnMut(usize) -> f64) -> Self {
@@ -237,6 +249,22 @@ macro_rules! primitive {
 
 primitive!(f64);
 primitive!(f32);
+
+/// The scalar of one lane, `f64` or `f32`: a [`Real`] of one lane whose
+/// comparisons are `bool`s, ordered, and a nalgebra `RealField` (so that
+/// the design layer may factor and invert its matrices). Generic code over
+/// an `Element` calls the methods the two traits share (`abs`, `sqrt`)
+/// through [`Real`], as `Real::abs(x)`.
+pub trait Element: Real<Mask = bool, Elem = Self> + PartialOrd + nalgebra::RealField {
+    /// As `f64` (exact).
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self.lane(0)
+    }
+}
+
+impl Element for f64 {}
+impl Element for f32 {}
 
 /// `L` lanes of `f64`, one run of a campaign in each: every operation is
 /// the `f64` operation lane by lane (see the module doc).
@@ -334,9 +362,14 @@ impl<const L: usize> Real for Lanes<L> {
     const LANES: usize = L;
     const UNIT_ROUNDOFF: f64 = f64::EPSILON / 2.0;
     type Mask = LaneMask<L>;
+    type Elem = f64;
     #[inline(always)]
     fn from_f64(v: f64) -> Self {
         Self([v; L])
+    }
+    #[inline(always)]
+    fn splat(e: f64) -> Self {
+        Self([e; L])
     }
     #[inline(always)]
     fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {

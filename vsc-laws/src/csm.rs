@@ -26,6 +26,7 @@
 use nalgebra::{SMatrix, SVector};
 use vsc_core::manifold::{Reference, SlidingManifold};
 use vsc_core::plant::RegularModel;
+use vsc_core::scalar::{Element, Real};
 
 /// The binomial coefficients of `(s + lambda)^(N-1)`, ascending in `s`
 /// (the last is 1).
@@ -69,26 +70,30 @@ impl<const N: usize> ErrorManifold<N> {
 
 /// `sigma = S1 (x1 - x1d) + (x2 - x2d)`, tracking a [`Reference`] of the
 /// regular-form state (a closure `Fn(f64) -> Setpoint`, or [`Regulation`](vsc_core::manifold::Regulation)).
+///
+/// `S1` is in the element scalar `E` (`f64` by default); the manifold
+/// evaluates in any scalar whose lanes take `E`.
 #[derive(Clone, Debug)]
-pub struct RegularManifold<R, const N1: usize, const M: usize> {
+pub struct RegularManifold<R, const N1: usize, const M: usize, E = f64> {
     /// The gain `S1` (M x N1).
-    pub s1: SMatrix<f64, M, N1>,
+    pub s1: SMatrix<E, M, N1>,
     /// The reference.
     pub reference: R,
 }
 
-impl<R: Reference<N1, M>, const N1: usize, const M: usize> RegularManifold<R, N1, M> {
+impl<R, E: Element, const N1: usize, const M: usize> RegularManifold<R, N1, M, E> {
     /// `sigma = s1 (x1 - x1d) + (x2 - x2d)` tracking `reference`.
-    pub fn new(s1: SMatrix<f64, M, N1>, reference: R) -> Self {
+    pub fn new(s1: SMatrix<E, M, N1>, reference: R) -> Self {
         Self { s1, reference }
     }
 }
 
-impl<R, const N1: usize, const M: usize> SlidingManifold<N1, M> for RegularManifold<R, N1, M>
+impl<R, T: Real, const N1: usize, const M: usize> SlidingManifold<N1, M, T>
+    for RegularManifold<R, N1, M, T::Elem>
 where
-    R: Reference<N1, M>,
+    R: Reference<N1, M, T>,
 {
-    type State = SVector<f64, 0>;
+    type State = SVector<T, 0>;
     type Sample = R::Sample;
     type Preview = ();
 
@@ -98,30 +103,30 @@ where
     }
 
     #[inline(always)]
-    fn preview(&self, _t: f64, _model: &RegularModel<N1, M>) {}
+    fn preview(&self, _t: f64, _model: &RegularModel<N1, M, T::Elem>) {}
 
     #[inline(always)]
     fn sigma(
         &self,
         s: &R::Sample,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, M>,
-        _z: &SVector<f64, 0>,
-    ) -> SVector<f64, M> {
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, M>,
+        _z: &SVector<T, 0>,
+    ) -> SVector<T, M> {
         let r = self.reference.setpoint(s);
-        self.s1 * (x1 - r.x1) + (x2 - r.x2)
+        self.s1.map(T::splat) * (x1 - r.x1) + (x2 - r.x2)
     }
 
     #[inline(always)]
     fn drift(
         &self,
         s: &R::Sample,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, M>,
-        _z: &SVector<f64, 0>,
-        m: &RegularModel<N1, M>,
-    ) -> SVector<f64, M> {
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, M>,
+        _z: &SVector<T, 0>,
+        m: &RegularModel<N1, M, T>,
+    ) -> SVector<T, M> {
         let r = self.reference.setpoint(s);
-        self.s1 * (m.x1_dot(x1, x2) - r.x1_dot) + m.x2_drift(x1, x2) - r.x2_dot
+        self.s1.map(T::splat) * (m.x1_dot(x1, x2) - r.x1_dot) + m.x2_drift(x1, x2) - r.x2_dot
     }
 }

@@ -48,33 +48,34 @@ use nalgebra::SVector;
 use vsc_core::design::{DesignError, Feedback, Problem, Prototype};
 use vsc_core::linalg::{siso_transfer3_row, OutputRow};
 use vsc_core::plant::{RegularForm, RegularModel};
+use vsc_core::scalar::{Element, Real};
 use vsc_core::table::UniformSeries;
 
 use super::{Compensator, CompensatorDesigner, Design};
 
 /// A third-order design plant of relative degree two,
-/// `G = (n1 s + n0)/(s^3 + d2 s^2 + d1 s + d0)`.
+/// `G = (n1 s + n0)/(s^3 + d2 s^2 + d1 s + d0)`, in the element scalar `E`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ThirdOrderPlant {
+pub struct ThirdOrderPlant<E = f64> {
     /// `[n0, n1]`.
-    pub num: [f64; 2],
+    pub num: [E; 2],
     /// `[d0, d1, d2]` (monic `D`).
-    pub den: [f64; 3],
+    pub den: [E; 3],
 }
 
 /// What a conditioning policy sees of one frozen design.
 #[derive(Clone, Copy, Debug)]
-pub struct FrozenDesign<'a> {
+pub struct FrozenDesign<'a, E = f64> {
     /// Time, s.
     pub t: f64,
     /// The design plant.
-    pub plant: &'a ThirdOrderPlant,
+    pub plant: &'a ThirdOrderPlant<E>,
     /// Lower coefficients `[t0, t1, t2, t3]` of the quartic target.
-    pub target: &'a [f64; 4],
+    pub target: &'a [E; 4],
     /// The normalising frequency, rad/s.
-    pub scale: f64,
+    pub scale: E,
     /// The closed-form solution `[b2, a1, a2, a3, p]`.
-    pub solution: &'a [f64; 5],
+    pub solution: &'a [E; 5],
 }
 
 impl FrozenDesign<'_> {
@@ -97,11 +98,12 @@ impl FrozenDesign<'_> {
     }
 }
 
-/// A way to measure the conditioning of the design system.
-pub trait Conditioning {
+/// A way to measure the conditioning of the design system, in the element
+/// scalar `E` (`f64` by default).
+pub trait Conditioning<E: Element = f64> {
     /// The 1-norm condition number of the frequency-normalised system of
     /// `design` (infinite when singular).
-    fn condition(&self, design: &FrozenDesign<'_>) -> f64;
+    fn condition(&self, design: &FrozenDesign<'_, E>) -> E;
 }
 
 /// The exact 1-norm condition number of the assembled normalised system.
@@ -125,10 +127,10 @@ pub struct TabulatedCondition {
     pub table: UniformSeries<f64>,
 }
 
-impl Conditioning for TabulatedCondition {
+impl<E: Element> Conditioning<E> for TabulatedCondition {
     #[inline(always)]
-    fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
-        self.table.eval(d.t)
+    fn condition(&self, d: &FrozenDesign<'_, E>) -> E {
+        <E as Real>::from_f64(self.table.eval(d.t))
     }
 }
 
@@ -138,9 +140,11 @@ impl Conditioning for TabulatedCondition {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct EstimatedCondition;
 
-impl Conditioning for EstimatedCondition {
+impl<E: Element> Conditioning<E> for EstimatedCondition {
     #[inline(always)]
-    fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
+    fn condition(&self, d: &FrozenDesign<'_, E>) -> E {
+        let abs = |v: E| Real::abs(v);
+        let one = E::one();
         let w = d.scale;
         let ([n0, n1], [d0, d1, d2]) = (d.plant.num, d.plant.den);
         let [t0, t1, t2, t3] = *d.target;
@@ -151,17 +155,19 @@ impl Conditioning for EstimatedCondition {
         let (nn0, nn1) = (n0 / w3, n1 / w2);
         let (tn0, tn1, tn2, tn3) = (t0 / (w2 * w2), t1 / w3, t2 / w2, t3 / w);
         // Columns [b2, a3, a2, a1, p] of A: D s, three shifts of -N, -T4.
-        let norm_a = (dn0.abs() + dn1.abs() + dn2.abs() + 1.0)
-            .max(nn0.abs() + nn1.abs())
-            .max(1.0 + tn0.abs() + tn1.abs() + tn2.abs() + tn3.abs());
-        let norm_b = tn0.abs() + (tn1 - dn0).abs() + (tn2 - dn1).abs() + (tn3 - dn2).abs();
+        let max = |a: E, b: E| if b > a { b } else { a };
+        let norm_a = max(
+            max(abs(dn0) + abs(dn1) + abs(dn2) + one, abs(nn0) + abs(nn1)),
+            one + abs(tn0) + abs(tn1) + abs(tn2) + abs(tn3),
+        );
+        let norm_b = abs(tn0) + abs(tn1 - dn0) + abs(tn2 - dn1) + abs(tn3 - dn2);
         let [b2, a1, a2, a3, p] = *d.solution;
-        let norm_x = (b2 / w).abs() + (a3 / w2).abs() + (a2 / w).abs() + a1.abs() + (p / w).abs();
+        let norm_x = abs(b2 / w) + abs(a3 / w2) + abs(a2 / w) + abs(a1) + abs(p / w);
         let k = norm_a * norm_x / norm_b;
-        if k.is_finite() {
+        if Real::is_finite(k) {
             k
         } else {
-            f64::INFINITY
+            <E as Real>::from_f64(f64::INFINITY)
         }
     }
 }
@@ -169,16 +175,19 @@ impl Conditioning for EstimatedCondition {
 /// The closed-form designer of `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)` for a
 /// three-state single-input design model of relative degree two, closed
 /// loop `T4(s) (s + p)` with `p` free (see the module docs).
+///
+/// It designs in the element scalar `E` (`f64` by default; `f32` on a
+/// flight computer, from [`ClosedFormDesigner::cast`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct ClosedFormDesigner<C = ExactCondition> {
+pub struct ClosedFormDesigner<C = ExactCondition, E = f64> {
     /// Output row `h` (`y = h^T x1`).
-    pub output: OutputRow<3>,
+    pub output: OutputRow<3, E>,
     /// Lower coefficients `[t0, t1, t2, t3]` of the monic quartic target.
-    pub target: [f64; 4],
+    pub target: [E; 4],
     /// Normalising frequency of the conditioning, rad/s.
-    pub scale: f64,
+    pub scale: E,
     /// Designs with a larger condition number are rejected (held).
-    pub max_cond: f64,
+    pub max_cond: E,
     /// How the condition number is measured.
     pub conditioning: C,
 }
@@ -202,8 +211,23 @@ impl ClosedFormDesigner<ExactCondition> {
 }
 
 impl<C> ClosedFormDesigner<C> {
+    /// The same designer in the element scalar `E2` (each constant rounded
+    /// once, `f64` to `f32`, say).
+    pub fn cast<E2: Element>(self) -> ClosedFormDesigner<C, E2> {
+        let e = |v: f64| <E2 as Real>::from_f64(v);
+        ClosedFormDesigner {
+            output: OutputRow::new(self.output.row().map(e)),
+            target: self.target.map(e),
+            scale: e(self.scale),
+            max_cond: e(self.max_cond),
+            conditioning: self.conditioning,
+        }
+    }
+}
+
+impl<C, E: Element> ClosedFormDesigner<C, E> {
     /// The same designer with another conditioning policy.
-    pub fn with_conditioning<C2: Conditioning>(self, conditioning: C2) -> ClosedFormDesigner<C2> {
+    pub fn with_conditioning<C2: Conditioning<E>>(self, conditioning: C2) -> ClosedFormDesigner<C2, E> {
         ClosedFormDesigner {
             output: self.output,
             target: self.target,
@@ -219,11 +243,13 @@ impl<C> ClosedFormDesigner<C> {
     /// [`DesignError::Degrees`] when the relative degree is not two
     /// (`h^T A12` is not zero to 1e-12 of `|h| |A12|`).
     #[inline(always)]
-    pub fn plant(&self, model: &RegularModel<3, 1>) -> Result<ThirdOrderPlant, DesignError> {
+    pub fn plant(&self, model: &RegularModel<3, 1, E>) -> Result<ThirdOrderPlant<E>, DesignError> {
         let b = model.a12.column(0).into_owned();
         let ([n0, n1, n2], den) = siso_transfer3_row(&model.a11, &b, &self.output);
         // Exactly zero for a structural zero (the common case, one test).
-        if n2 != 0.0 && !(n2.abs() <= 1e-12 * self.output.row().norm() * b.norm()) {
+        if n2 != E::zero()
+            && !(Real::abs(n2) <= <E as Real>::from_f64(1e-12) * self.output.row().norm() * b.norm())
+        {
             return Err(DesignError::Degrees {
                 reason: "the closed-form designer needs a design plant of relative degree 2 (h^T A12 = 0)",
             });
@@ -234,27 +260,29 @@ impl<C> ClosedFormDesigner<C> {
     /// `[b2, a1, a2, a3, p]` for `plant`; `None` when a divisor vanishes or
     /// the result is not finite.
     #[inline(always)]
-    pub fn solve(&self, plant: &ThirdOrderPlant) -> Option<[f64; 5]> {
+    pub fn solve(&self, plant: &ThirdOrderPlant<E>) -> Option<[E; 5]> {
         let [t0, t1, t2, t3] = self.target;
         let ([n0, n1], [d0, d1, d2]) = (plant.num, plant.den);
-        if !(n1.abs() > 0.0) {
+        if !(Real::abs(n1) > E::zero()) {
             return None;
         }
-        let im = 1.0 / n1;
+        let im = E::one() / n1;
         let c4 = t3 - d2;
         // (slope in p, constant) of each unknown.
         let (a1p, a1c) = ((d2 - t3) * im, (d2 * c4 - t2 + d1) * im);
         let (a2p, a2c) = ((d1 - n0 * a1p - t2) * im, (d1 * c4 - n0 * a1c - t1 + d0) * im);
         let (a3p, a3c) = ((d0 - n0 * a2p - t1) * im, (d0 * c4 - n0 * a2c - t0) * im);
         let piv = n0 * a3p + t0;
-        if !(piv.abs() > 1e-12 * t0) {
+        if !(Real::abs(piv) > <E as Real>::from_f64(1e-12) * t0) {
             return None;
         }
         let p = -n0 * a3c / piv;
         let out = [p + c4, a1p * p + a1c, a2p * p + a2c, a3p * p + a3c, p];
-        out.iter().all(|v| v.is_finite()).then_some(out)
+        out.iter().all(|v| Real::is_finite(*v)).then_some(out)
     }
+}
 
+impl<C> ClosedFormDesigner<C> {
     /// The exact condition number of the design on `model` at the times
     /// `t0 + k dt` up to `t1` (infinite where singular or the model does not
     /// fit), as a [`TabulatedCondition`] policy.
@@ -300,9 +328,9 @@ impl<C> ClosedFormDesigner<C> {
     }
 }
 
-impl<C: Conditioning> CompensatorDesigner<3, 2> for ClosedFormDesigner<C> {
+impl<C: Conditioning<E>, E: Element> CompensatorDesigner<3, 2, E> for ClosedFormDesigner<C, E> {
     #[inline(always)]
-    fn design(&self, t: f64, model: &RegularModel<3, 1>) -> Result<Design<2>, DesignError> {
+    fn design(&self, t: f64, model: &RegularModel<3, 1, E>) -> Result<Design<2, E>, DesignError> {
         let plant = self.plant(model)?;
         let sol = self
             .solve(&plant)
@@ -315,12 +343,13 @@ impl<C: Conditioning> CompensatorDesigner<3, 2> for ClosedFormDesigner<C> {
             solution: &sol,
         });
         if !(cond <= self.max_cond) {
-            return Err(DesignError::Singular { cond });
+            return Err(DesignError::Singular { cond: cond.to_f64() });
         }
         let [b2, a1, a2, a3, p] = sol;
+        let zero = E::zero();
         Ok(Design {
             w: Compensator::from_indices([a1, a2, a3, b2]),
-            free: [p, 0.0, 0.0, 0.0],
+            free: [p, zero, zero, zero],
             cond,
         })
     }

@@ -11,17 +11,20 @@
 
 use nalgebra::{Complex, SVector};
 use vsc_core::design::MAX_LEN;
+use vsc_core::scalar::{Element, Real};
 
 /// A proper SISO compensator `W = P/Q` of order `NQ` in controllable
-/// canonical form.
+/// canonical form, with coefficients in the element scalar `E` (`f64` by
+/// default); its states and input may be in any scalar whose lanes take
+/// `E` (every lane filtered by the same `W`).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Compensator<const NQ: usize> {
+pub struct Compensator<const NQ: usize, E = f64> {
     /// Lower coefficients `q_0 .. q_{NQ-1}` of the monic `Q`.
-    pub den: [f64; NQ],
+    pub den: [E; NQ],
     /// Output coefficients `c_k` (`P - d Q`, ascending).
-    pub c: [f64; NQ],
+    pub c: [E; NQ],
     /// Feed-through `d` (leading coefficient of `P`).
-    pub d: f64,
+    pub d: E,
 }
 
 impl<const NQ: usize> Compensator<NQ> {
@@ -50,18 +53,6 @@ impl<const NQ: usize> Compensator<NQ> {
         self.d.is_finite() && self.den.iter().chain(self.c.iter()).all(|v| v.is_finite())
     }
 
-    /// [`Compensator::is_finite`] without branches: `v * 0` is zero for a
-    /// finite `v` and NaN otherwise, so their sum is zero exactly when every
-    /// coefficient is finite.
-    #[inline(always)]
-    pub fn is_finite_fast(&self) -> bool {
-        let mut probe = self.d * 0.0;
-        for k in 0..NQ {
-            probe += self.den[k] * 0.0 + self.c[k] * 0.0;
-        }
-        probe == 0.0
-    }
-
     /// The numerator `P`, ascending (`NQ + 1` values in a buffer of `MAX_LEN`).
     pub fn numerator(&self) -> [f64; MAX_LEN] {
         let mut p = [0.0; MAX_LEN];
@@ -86,17 +77,31 @@ impl<const NQ: usize> Compensator<NQ> {
         q[NQ] = 1.0;
         horner(&p[..=NQ]) / horner(&q[..=NQ])
     }
+}
+
+impl<E: Element, const NQ: usize> Compensator<NQ, E> {
+    /// Whether every coefficient is finite, without branches: `v * 0` is
+    /// zero for a finite `v` and NaN otherwise, so their sum is zero exactly
+    /// when every coefficient is finite.
+    #[inline(always)]
+    pub fn is_finite_fast(&self) -> bool {
+        let mut probe = self.d * E::zero();
+        for k in 0..NQ {
+            probe += self.den[k] * E::zero() + self.c[k] * E::zero();
+        }
+        probe == E::zero()
+    }
 
     /// `W e` for states `z`.
     #[inline(always)]
-    pub fn output(&self, z: &SVector<f64, NQ>, e: f64) -> f64 {
-        self.d * e + dot(&self.c, z)
+    pub fn output<T: Real<Elem = E>>(&self, z: &SVector<T, NQ>, e: T) -> T {
+        T::splat(self.d) * e + dot(&self.c, z)
     }
 
     /// `z'` for states `z` and input `e`.
     #[inline(always)]
-    pub fn state_derivative(&self, z: &SVector<f64, NQ>, e: f64) -> SVector<f64, NQ> {
-        let mut dz = SVector::<f64, NQ>::zeros();
+    pub fn state_derivative<T: Real<Elem = E>>(&self, z: &SVector<T, NQ>, e: T) -> SVector<T, NQ> {
+        let mut dz = SVector::<T, NQ>::zeros();
         if NQ == 0 {
             return dz;
         }
@@ -109,28 +114,28 @@ impl<const NQ: usize> Compensator<NQ> {
 
     /// `d(W e)/dt` with the coefficients frozen: `d e' + sum c_k z_k'`.
     #[inline(always)]
-    pub fn output_rate(&self, z: &SVector<f64, NQ>, e: f64, e_dot: f64) -> f64 {
+    pub fn output_rate<T: Real<Elem = E>>(&self, z: &SVector<T, NQ>, e: T, e_dot: T) -> T {
         let dz = self.state_derivative(z, e);
-        self.d * e_dot + dot(&self.c, &dz)
+        T::splat(self.d) * e_dot + dot(&self.c, &dz)
     }
 }
 
 /// `sum_k a_k z_k`, in index order.
 #[inline(always)]
-fn dot<const NQ: usize>(a: &[f64; NQ], z: &SVector<f64, NQ>) -> f64 {
-    let mut s = 0.0;
+fn dot<T: Real, const NQ: usize>(a: &[T::Elem; NQ], z: &SVector<T, NQ>) -> T {
+    let mut s = T::zero();
     for k in 0..NQ {
-        s += a[k] * z[k];
+        s += T::splat(a[k]) * z[k];
     }
     s
 }
 
-impl Compensator<2> {
+impl<E: Element> Compensator<2, E> {
     /// The paper's indices `[a1, a2, a3, b2]` of
     /// `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)` (eq. 22); meaningful when
     /// `Q` has the integrator (`q_0 = 0`).
     #[inline(always)]
-    pub fn indices(&self) -> [f64; 4] {
+    pub fn indices(&self) -> [E; 4] {
         let (a1, b2) = (self.d, self.den[1]);
         [a1, self.c[1] + a1 * b2, self.c[0], b2]
     }
@@ -138,9 +143,9 @@ impl Compensator<2> {
     /// `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)` in controllable canonical form:
     /// `z1' = z2`, `z2' = -b2 z2 + e`, `W e = a1 e + a3 z1 + (a2 - a1 b2) z2`.
     #[inline(always)]
-    pub fn from_indices([a1, a2, a3, b2]: [f64; 4]) -> Self {
+    pub fn from_indices([a1, a2, a3, b2]: [E; 4]) -> Self {
         Self {
-            den: [0.0, b2],
+            den: [E::zero(), b2],
             c: [a3, a2 - a1 * b2],
             d: a1,
         }

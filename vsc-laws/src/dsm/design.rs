@@ -5,30 +5,33 @@ use nalgebra::{Const, DimNameAdd, SVector};
 use vsc_core::design::{DesignError, Feedback, Problem, MAX_LEN};
 use vsc_core::linalg::siso_transfer;
 use vsc_core::plant::RegularModel;
+use vsc_core::scalar::Element;
 
 use super::Compensator;
 
-/// The result of one redesign.
+/// The result of one redesign, in the element scalar `E` (`f64` by
+/// default).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Design<const NQ: usize> {
+pub struct Design<const NQ: usize, E = f64> {
     /// The compensator.
-    pub w: Compensator<NQ>,
+    pub w: Compensator<NQ, E>,
     /// Lower coefficients of the monic free factor `R` of the closed loop
     /// (ascending, the first `free_roots` entries are used).
-    pub free: [f64; 4],
+    pub free: [E; 4],
     /// Condition number of the (frequency-normalised) design system, as the
     /// designer's conditioning policy measures it.
-    pub cond: f64,
+    pub cond: E,
 }
 
-/// Something that designs `W` from the frozen design model at one instant.
-pub trait CompensatorDesigner<const N1: usize, const NQ: usize> {
+/// Something that designs `W` from the frozen design model at one instant,
+/// in the element scalar `E` (`f64` by default).
+pub trait CompensatorDesigner<const N1: usize, const NQ: usize, E: Element = f64> {
     /// A new design at time `t` (s), or why there is none.
     ///
     /// # Errors
     /// [`DesignError`] when the design system is singular, badly
     /// conditioned, or the model does not fit the designer.
-    fn design(&self, t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError>;
+    fn design(&self, t: f64, model: &RegularModel<N1, 1, E>) -> Result<Design<NQ, E>, DesignError>;
 
     /// Whether this designer redesigns at all (`false` for [`FixedDesign`]:
     /// its steps are then not counted as held).
@@ -41,8 +44,8 @@ pub trait CompensatorDesigner<const N1: usize, const NQ: usize> {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FixedDesign;
 
-impl<const N1: usize, const NQ: usize> CompensatorDesigner<N1, NQ> for FixedDesign {
-    fn design(&self, _t: f64, _m: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
+impl<E: Element, const N1: usize, const NQ: usize> CompensatorDesigner<N1, NQ, E> for FixedDesign {
+    fn design(&self, _t: f64, _m: &RegularModel<N1, 1, E>) -> Result<Design<NQ, E>, DesignError> {
         Err(DesignError::Degrees {
             reason: "a fixed design has no designer",
         })
@@ -54,18 +57,18 @@ impl<const N1: usize, const NQ: usize> CompensatorDesigner<N1, NQ> for FixedDesi
 
 /// The compensator in force, with the bookkeeping of held designs.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OnlineDesign<const NQ: usize> {
+pub struct OnlineDesign<const NQ: usize, E = f64> {
     /// The design in force.
-    pub current: Design<NQ>,
+    pub current: Design<NQ, E>,
     /// Control steps at which a redesign was rejected and `current` held.
     pub held_steps: u64,
     /// Control steps at which a redesign was attempted.
     pub attempts: u64,
 }
 
-impl<const NQ: usize> OnlineDesign<NQ> {
+impl<E: Element, const NQ: usize> OnlineDesign<NQ, E> {
     /// Starts from `initial`.
-    pub fn new(initial: Design<NQ>) -> Self {
+    pub fn new(initial: Design<NQ, E>) -> Self {
         Self {
             current: initial,
             held_steps: 0,
@@ -76,7 +79,7 @@ impl<const NQ: usize> OnlineDesign<NQ> {
     /// Takes a redesign if it succeeded, else holds and counts. Returns
     /// whether it held.
     #[inline(always)]
-    pub fn offer(&mut self, candidate: Result<Design<NQ>, DesignError>) -> bool {
+    pub fn offer(&mut self, candidate: Result<Design<NQ, E>, DesignError>) -> bool {
         self.attempts += 1;
         match candidate {
             Ok(d) if d.w.is_finite_fast() => {

@@ -65,25 +65,28 @@ use vsc_core::design::DesignError;
 use vsc_core::linalg::OutputRow;
 use vsc_core::manifold::{Reference, Setpoint, SlidingManifold};
 use vsc_core::plant::{RegularForm, RegularModel};
+use vsc_core::scalar::{Element, Real};
 
 /// `sigma = x2 + W(s) e`, `e = h^T (x1d - x1)`, for a regular-form design
-/// model with `M = 1` (see the module docs).
+/// model with `M = 1` (see the module docs). Its output row and design are
+/// in the element scalar `E` (`f64` by default); it evaluates in any scalar
+/// whose lanes take `E`.
 #[derive(Clone, Debug)]
-pub struct DynamicManifold<R, D, const N1: usize, const NQ: usize> {
+pub struct DynamicManifold<R, D, const N1: usize, const NQ: usize, E = f64> {
     /// Output row `h`.
-    pub output: OutputRow<N1>,
+    pub output: OutputRow<N1, E>,
     /// The reference of `x1`.
     pub reference: R,
     /// The designer run at every control step.
     pub designer: D,
     /// The design in force.
-    pub design: OnlineDesign<NQ>,
+    pub design: OnlineDesign<NQ, E>,
 }
 
-impl<R, D, const N1: usize, const NQ: usize> DynamicManifold<R, D, N1, NQ>
+impl<R, D, E, const N1: usize, const NQ: usize> DynamicManifold<R, D, N1, NQ, E>
 where
-    R: Reference<N1, 1>,
-    D: CompensatorDesigner<N1, NQ>,
+    E: Element,
+    D: CompensatorDesigner<N1, NQ, E>,
 {
     /// A manifold for output `h` tracking `reference`, whose first design
     /// `designer` makes at `t = 0` on the frozen design model `model`.
@@ -91,10 +94,10 @@ where
     /// # Errors
     /// The designer's [`DesignError`] when that first design fails.
     pub fn new(
-        output: SVector<f64, N1>,
+        output: SVector<E, N1>,
         reference: R,
         designer: D,
-        model: &RegularModel<N1, 1>,
+        model: &RegularModel<N1, 1, E>,
     ) -> Result<Self, DesignError> {
         let first = designer.design(0.0, model)?;
         Ok(Self::with_design(output, reference, designer, first))
@@ -107,10 +110,10 @@ where
     /// The last [`DesignError`] when no instant gives a design (or
     /// `times` is empty).
     pub fn first_good(
-        output: SVector<f64, N1>,
+        output: SVector<E, N1>,
         reference: R,
         designer: D,
-        model: &impl RegularForm<N1, 1>,
+        model: &impl RegularForm<N1, 1, E>,
         times: impl IntoIterator<Item = f64>,
     ) -> Result<Self, DesignError> {
         let mut last = DesignError::Degrees {
@@ -126,7 +129,7 @@ where
     }
 
     /// A manifold that starts from the given design.
-    pub fn with_design(output: SVector<f64, N1>, reference: R, designer: D, design: Design<NQ>) -> Self {
+    pub fn with_design(output: SVector<E, N1>, reference: R, designer: D, design: Design<NQ, E>) -> Self {
         Self {
             output: OutputRow::new(output),
             reference,
@@ -137,21 +140,23 @@ where
 
     /// The error `e = h^T (x1d - x1)` at setpoint `r`.
     #[inline(always)]
-    pub fn error(&self, r: &Setpoint<N1, 1>, x1: &SVector<f64, N1>) -> f64 {
+    pub fn error<T: Real<Elem = E>>(&self, r: &Setpoint<N1, 1, T>, x1: &SVector<T, N1>) -> T {
         self.output.dot(&(r.x1 - x1))
     }
 }
 
-impl<R, D, const N1: usize, const NQ: usize> SlidingManifold<N1, 1> for DynamicManifold<R, D, N1, NQ>
+impl<R, D, T, const N1: usize, const NQ: usize> SlidingManifold<N1, 1, T>
+    for DynamicManifold<R, D, N1, NQ, T::Elem>
 where
-    R: Reference<N1, 1>,
-    D: CompensatorDesigner<N1, NQ>,
+    T: Real,
+    R: Reference<N1, 1, T>,
+    D: CompensatorDesigner<N1, NQ, T::Elem>,
 {
-    type State = SVector<f64, NQ>;
+    type State = SVector<T, NQ>;
     type Sample = R::Sample;
     /// The redesign at the instant (`None` when the designer does not
     /// redesign).
-    type Preview = Option<Result<Design<NQ>, DesignError>>;
+    type Preview = Option<Result<Design<NQ, T::Elem>, DesignError>>;
 
     #[inline(always)]
     fn sample(&self, t: f64) -> R::Sample {
@@ -159,7 +164,7 @@ where
     }
 
     #[inline(always)]
-    fn preview(&self, t: f64, model: &RegularModel<N1, 1>) -> Self::Preview {
+    fn preview(&self, t: f64, model: &RegularModel<N1, 1, T::Elem>) -> Self::Preview {
         self.designer.redesigns().then(|| self.designer.design(t, model))
     }
 
@@ -167,43 +172,43 @@ where
     fn sigma(
         &self,
         s: &R::Sample,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, 1>,
-        z: &SVector<f64, NQ>,
-    ) -> SVector<f64, 1> {
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, 1>,
+        z: &SVector<T, NQ>,
+    ) -> SVector<T, 1> {
         let e = self.error(&self.reference.setpoint(s), x1);
-        SVector::<f64, 1>::new(x2[0] + self.design.current.w.output(z, e))
+        SVector::<T, 1>::new(x2[0] + self.design.current.w.output(z, e))
     }
 
     #[inline(always)]
     fn drift(
         &self,
         s: &R::Sample,
-        x1: &SVector<f64, N1>,
-        x2: &SVector<f64, 1>,
-        z: &SVector<f64, NQ>,
-        m: &RegularModel<N1, 1>,
-    ) -> SVector<f64, 1> {
+        x1: &SVector<T, N1>,
+        x2: &SVector<T, 1>,
+        z: &SVector<T, NQ>,
+        m: &RegularModel<N1, 1, T>,
+    ) -> SVector<T, 1> {
         let r = self.reference.setpoint(s);
         let e = self.error(&r, x1);
         let e_dot = self.output.dot(&(r.x1_dot - m.x1_dot(x1, x2)));
-        m.x2_drift(x1, x2) + SVector::<f64, 1>::new(self.design.current.w.output_rate(z, e, e_dot))
+        m.x2_drift(x1, x2) + SVector::<T, 1>::new(self.design.current.w.output_rate(z, e, e_dot))
     }
 
     #[inline(always)]
     fn state_derivative(
         &self,
         s: &R::Sample,
-        x1: &SVector<f64, N1>,
-        _x2: &SVector<f64, 1>,
-        z: &SVector<f64, NQ>,
-    ) -> SVector<f64, NQ> {
+        x1: &SVector<T, N1>,
+        _x2: &SVector<T, 1>,
+        z: &SVector<T, NQ>,
+    ) -> SVector<T, NQ> {
         let e = self.error(&self.reference.setpoint(s), x1);
         self.design.current.w.state_derivative(z, e)
     }
 
     #[inline(always)]
-    fn update(&mut self, _t: f64, _model: &RegularModel<N1, 1>, preview: &Self::Preview) {
+    fn update(&mut self, _t: f64, _model: &RegularModel<N1, 1, T::Elem>, preview: &Self::Preview) {
         if let Some(d) = preview {
             self.design.offer(*d);
         }

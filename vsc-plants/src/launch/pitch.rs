@@ -35,6 +35,7 @@ use vsc_core::controller::Coordinates;
 use vsc_core::manifold::{Reference, Setpoint};
 use vsc_core::nalgebra::{Matrix1, Matrix2, Matrix3, SVector, Vector1, Vector2, Vector3};
 use vsc_core::plant::{LinearModel, LinearPlant, Plant, RegularForm, RegularModel};
+use vsc_core::scalar::Real;
 
 use super::nominal::{Command, Nominal, PitchCoefficients};
 use crate::signal::Signal;
@@ -170,11 +171,11 @@ impl RegularForm<2, 1> for AttitudeRateModel<'_> {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ServoAttitude;
 
-impl Coordinates<3, 1> for ServoAttitude {
-    type Measurement = SVector<f64, 3>;
-    type Applied = SVector<f64, 1>;
+impl<T: Real> Coordinates<3, 1, T> for ServoAttitude {
+    type Measurement = SVector<T, 3>;
+    type Applied = SVector<T, 1>;
     #[inline(always)]
-    fn regular(&self, y: &SVector<f64, 3>, applied: &SVector<f64, 1>) -> (SVector<f64, 3>, SVector<f64, 1>) {
+    fn regular(&self, y: &SVector<T, 3>, applied: &SVector<T, 1>) -> (SVector<T, 3>, SVector<T, 1>) {
         (*y, *applied)
     }
 }
@@ -183,11 +184,11 @@ impl Coordinates<3, 1> for ServoAttitude {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ServoRate;
 
-impl Coordinates<2, 1> for ServoRate {
-    type Measurement = SVector<f64, 3>;
-    type Applied = SVector<f64, 1>;
+impl<T: Real> Coordinates<2, 1, T> for ServoRate {
+    type Measurement = SVector<T, 3>;
+    type Applied = SVector<T, 1>;
     #[inline(always)]
-    fn regular(&self, y: &SVector<f64, 3>, applied: &SVector<f64, 1>) -> (SVector<f64, 2>, SVector<f64, 1>) {
+    fn regular(&self, y: &SVector<T, 3>, applied: &SVector<T, 1>) -> (SVector<T, 2>, SVector<T, 1>) {
         (Vector2::new(y[0], y[1]), *applied)
     }
 }
@@ -197,11 +198,11 @@ impl Coordinates<2, 1> for ServoRate {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AttitudeRate;
 
-impl Coordinates<2, 1> for AttitudeRate {
-    type Measurement = SVector<f64, 3>;
-    type Applied = SVector<f64, 1>;
+impl<T: Real> Coordinates<2, 1, T> for AttitudeRate {
+    type Measurement = SVector<T, 3>;
+    type Applied = SVector<T, 1>;
     #[inline(always)]
-    fn regular(&self, y: &SVector<f64, 3>, _applied: &SVector<f64, 1>) -> (SVector<f64, 2>, SVector<f64, 1>) {
+    fn regular(&self, y: &SVector<T, 3>, _applied: &SVector<T, 1>) -> (SVector<T, 2>, SVector<T, 1>) {
         (Vector2::new(y[0], y[2]), Vector1::new(y[1]))
     }
 }
@@ -225,53 +226,56 @@ impl<'a, K> PitchReference<'a, K> {
     }
 }
 
-impl Reference<3, 1> for PitchReference<'_, ServoAttitude> {
+impl<T: Real> Reference<3, 1, T> for PitchReference<'_, ServoAttitude> {
     type Sample = Command;
     #[inline(always)]
     fn sample(&self, t: f64) -> Command {
         self.flight.command(t)
     }
     #[inline(always)]
-    fn setpoint(&self, c: &Command) -> Setpoint<3, 1> {
+    fn setpoint(&self, c: &Command) -> Setpoint<3, 1, T> {
+        let (zero, v) = (T::zero(), T::from_f64);
         Setpoint {
-            x1: Vector3::new(0.0, c.q, c.theta),
-            x1_dot: Vector3::new(0.0, c.qdot, c.q),
+            x1: Vector3::new(zero, v(c.q), v(c.theta)),
+            x1_dot: Vector3::new(zero, v(c.qdot), v(c.q)),
             x2: Vector1::zeros(),
             x2_dot: Vector1::zeros(),
         }
     }
 }
 
-impl Reference<2, 1> for PitchReference<'_, ServoRate> {
+impl<T: Real> Reference<2, 1, T> for PitchReference<'_, ServoRate> {
     type Sample = Command;
     #[inline(always)]
     fn sample(&self, t: f64) -> Command {
         self.flight.command(t)
     }
     #[inline(always)]
-    fn setpoint(&self, c: &Command) -> Setpoint<2, 1> {
+    fn setpoint(&self, c: &Command) -> Setpoint<2, 1, T> {
+        let (zero, v) = (T::zero(), T::from_f64);
         Setpoint {
-            x1: Vector2::new(0.0, c.q),
-            x1_dot: Vector2::new(0.0, c.qdot),
+            x1: Vector2::new(zero, v(c.q)),
+            x1_dot: Vector2::new(zero, v(c.qdot)),
             x2: Vector1::zeros(),
             x2_dot: Vector1::zeros(),
         }
     }
 }
 
-impl Reference<2, 1> for PitchReference<'_, AttitudeRate> {
+impl<T: Real> Reference<2, 1, T> for PitchReference<'_, AttitudeRate> {
     type Sample = Command;
     #[inline(always)]
     fn sample(&self, t: f64) -> Command {
         self.flight.command(t)
     }
     #[inline(always)]
-    fn setpoint(&self, c: &Command) -> Setpoint<2, 1> {
+    fn setpoint(&self, c: &Command) -> Setpoint<2, 1, T> {
+        let (zero, v) = (T::zero(), T::from_f64);
         Setpoint {
-            x1: Vector2::new(0.0, c.theta),
-            x1_dot: Vector2::new(0.0, c.q),
-            x2: Vector1::new(c.q),
-            x2_dot: Vector1::new(c.qdot),
+            x1: Vector2::new(zero, v(c.theta)),
+            x1_dot: Vector2::new(zero, v(c.q)),
+            x2: Vector1::new(v(c.q)),
+            x2_dot: Vector1::new(v(c.qdot)),
         }
     }
 }
