@@ -62,14 +62,14 @@
 //! `q_c' - (M_vz v_z + M_q q_m + M_delta delta)`.
 
 use nalgebra::{Matrix1x2, Vector2, Vector3};
-use vsc_core::controller::{Coordinates, SmcController};
+use vsc_core::controller::SmcController;
 use vsc_core::design::{DesignError, Prototype};
-use vsc_core::manifold::Reference;
-use vsc_core::plant::{RegularForm, ServoAugmented};
+use vsc_core::plant::ServoAugmented;
+use vsc_core::scalar::Real;
 use vsc_laws::csm::RegularManifold;
 use vsc_laws::dsm::{
-    ClosedFormDesigner, CompensatorDesigner, DynamicManifold, ExactCondition, OnlineDesign,
-    PolePlacementDesigner, TabulatedCondition,
+    ClosedFormDesigner, DynamicManifold, ExactCondition, OnlineDesign, PolePlacementDesigner,
+    TabulatedCondition,
 };
 use vsc_laws::reaching::Saturation;
 use vsc_plants::launch::{
@@ -85,35 +85,39 @@ use crate::scenario::{Csm, Dsm, DsmVariant};
 /// rate gyro (state index 1 of the pitch plane).
 pub type Gyro = ChannelSensor<SecondOrderSensor, 3, 1>;
 
-/// The CSM autopilot (eq. 18-20).
-pub type CsmController<'a> = SmcController<
+/// The CSM autopilot (eq. 18-20), its signals in the scalar `T` (`f64`;
+/// [`Lanes`](vsc_core::scalar::Lanes) in a campaign).
+pub type CsmController<'a, T = f64> = SmcController<
     AttitudeRateModel<'a>,
     AttitudeRate,
     RegularManifold<PitchReference<'a, AttitudeRate>, 2, 1>,
-    Saturation,
+    Saturation<T>,
     2,
     1,
+    T,
 >;
 
 /// The DSM autopilot (eq. 21-25), attitude reading.
-pub type DsmController<'a> = SmcController<
+pub type DsmController<'a, T = f64> = SmcController<
     ServoAugmented<PitchModel<'a>, 1>,
     ServoAttitude,
     DynamicManifold<PitchReference<'a, ServoAttitude>, ClosedFormDesigner<TabulatedCondition>, 3, 2>,
-    Saturation,
+    Saturation<T>,
     3,
     1,
+    T,
 >;
 
 /// The DSM of the rejected rate reading (rate error, all four poles at
 /// ITAE-4, the general solver).
-pub type RateDsmController<'a> = SmcController<
+pub type RateDsmController<'a, T = f64> = SmcController<
     ServoAugmented<PitchRateModel<'a>, 1>,
     ServoRate,
     DynamicManifold<PitchReference<'a, ServoRate>, PolePlacementDesigner<2, 2>, 2, 2>,
-    Saturation,
+    Saturation<T>,
     2,
     1,
+    T,
 >;
 
 /// Spacing of the condition-number table of the closed-form design, s.
@@ -274,58 +278,62 @@ pub fn rate_dsm<'a>(
 }
 
 /// What the study reads from an autopilot for its outputs, beside the
-/// framework's [`Controller`](vsc_core::controller::Controller) contract.
-pub trait PitchLaw:
-    vsc_core::controller::Controller<State: vsc_core::state::StateVector<Scalar = f64>>
+/// framework's [`Controller`](vsc_core::controller::Controller) contract;
+/// its signals in the scalar `T` (`f64`, or the lanes of a campaign).
+pub trait PitchLaw<T: Real<Elem = f64> = f64>:
+    vsc_core::controller::Controller<State: vsc_core::state::StateVector<Scalar = T>>
 {
+    /// The same autopilot with its signals in the scalar `U`: its design
+    /// model, manifold and the design in force are kept.
+    type In<U: Real<Elem = f64>>: PitchLaw<U, Sample = Self::Sample>;
     /// The sliding variable of the last command, with the paper's sign
     /// (`S` of eq. 18 for the CSM, `Im` of eq. 21 for the DSM).
-    fn sigma(&self) -> f64;
+    fn sigma(&self) -> T;
     /// The half-width of the law's boundary layer, in the units of sigma.
     fn boundary_layer(&self) -> f64;
     /// The design in force, if the law has one.
     fn design(&self) -> Option<&OnlineDesign<2>>;
     /// The pitch program in the controller's sample.
     fn command(sample: &Self::Sample) -> &Command;
+    /// This autopilot with its signals in `U` (every lane the same gains).
+    fn in_scalar<U: Real<Elem = f64>>(self) -> Self::In<U>;
 }
 
-impl PitchLaw for CsmController<'_> {
-    fn sigma(&self) -> f64 {
-        self.last.map_or(0.0, |p| -p.sigma[0])
-    }
-    fn boundary_layer(&self) -> f64 {
-        self.laws[0].eps
-    }
-    fn design(&self) -> Option<&OnlineDesign<2>> {
-        None
-    }
-    #[inline(always)]
-    fn command(sample: &Self::Sample) -> &Command {
-        sample
+/// The one law of the study's autopilots, in `U`.
+fn law_in<T: Real<Elem = f64>, U: Real<Elem = f64>>(l: Saturation<T>) -> Saturation<U> {
+    Saturation {
+        rho: U::splat(l.rho.lane(0)),
+        eps: U::splat(l.eps.lane(0)),
     }
 }
 
-/// Both DSM readings: a dynamic manifold with a second-order compensator on
-/// the pitch program.
-impl<D, K, R, G, const N1: usize> PitchLaw
-    for SmcController<D, K, DynamicManifold<R, G, N1, 2>, Saturation, N1, 1>
-where
-    D: RegularForm<N1, 1>,
-    K: Coordinates<N1, 1>,
-    R: Reference<N1, 1, Sample = Command>,
-    G: CompensatorDesigner<N1, 2>,
-{
-    fn sigma(&self) -> f64 {
-        self.last.map_or(0.0, |p| p.sigma[0])
-    }
-    fn boundary_layer(&self) -> f64 {
-        self.laws[0].eps
-    }
-    fn design(&self) -> Option<&OnlineDesign<2>> {
-        Some(&self.manifold.design)
-    }
-    #[inline(always)]
-    fn command(sample: &Self::Sample) -> &Command {
-        sample
-    }
+macro_rules! pitch_law {
+    ($ty:ident, $sign:expr, |$c:ident| $design:expr) => {
+        impl<'a, T: Real<Elem = f64>> PitchLaw<T> for $ty<'a, T> {
+            type In<U: Real<Elem = f64>> = $ty<'a, U>;
+            #[inline(always)]
+            fn sigma(&self) -> T {
+                self.last
+                    .map_or(T::zero(), |p| T::splat($sign) * p.sigma[0])
+            }
+            fn boundary_layer(&self) -> f64 {
+                self.laws[0].eps.lane(0)
+            }
+            fn design(&self) -> Option<&OnlineDesign<2>> {
+                let $c = self;
+                $design
+            }
+            #[inline(always)]
+            fn command(sample: &Self::Sample) -> &Command {
+                sample
+            }
+            fn in_scalar<U: Real<Elem = f64>>(self) -> $ty<'a, U> {
+                self.with_laws(law_in)
+            }
+        }
+    };
 }
+
+pitch_law!(CsmController, -1.0, |_c| None);
+pitch_law!(DsmController, 1.0, |c| Some(&c.manifold.design));
+pitch_law!(RateDsmController, 1.0, |c| Some(&c.manifold.design));

@@ -251,6 +251,11 @@ enum Cmd {
         /// Run only shard k of N ("k/N", 1 <= k <= N).
         #[arg(long)]
         shard: Option<String>,
+        /// Runs flown at once in the vector lanes of one core: 1 (scalar), 4 or
+        /// 8; the outputs are the same byte for byte. Default: the best for this
+        /// CPU (8 with AVX-512, else 4).
+        #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+        lanes: Option<usize>,
         /// Output directory, written as a set when complete.
         #[arg(long, default_value = "monte-carlo")]
         out: PathBuf,
@@ -575,10 +580,21 @@ fn run(cli: Cli) -> Result<(), Error> {
             seed,
             threads,
             shard,
+            lanes,
             out,
             force,
         } => {
             let sc = top.then(&sc)?;
+            // 0 is the default's internal name, not a count to give.
+            if let Some(n @ 0) = lanes {
+                return Err(InputError::text_field(
+                    "--lanes",
+                    &n.to_string(),
+                    "1, 4 or 8 (absent: the best for this CPU)",
+                )
+                .into());
+            }
+            let lanes = lanes.unwrap_or(0);
             match law {
                 LawSel::Csm => sets_apply(&sc, &["dsm"], "the campaign flies the CSM only")?,
                 LawSel::Dsm => sets_apply(&sc, &["csm"], "the campaign flies the DSM only")?,
@@ -601,6 +617,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             // The arguments first (cheap), then the scenario, then the work.
             campaign::check_arguments(&c, threads)?;
+            campaign::check_lanes(lanes)?;
             not_the_scenario(&sc.scenario, "--out", &out)?;
             let study = Study::new(load(&sc)?)?;
             campaign::check(&study, &c, threads)?;
@@ -611,18 +628,20 @@ fn run(cli: Cli) -> Result<(), Error> {
                     .map_err(|e| Error::Internal(format!("progress bar: {e}")))?,
             );
             let start = Instant::now();
-            let res = campaign::run(&study, &c, threads, &out, force, &|| bar.inc(1));
+            let res = campaign::run_in_lanes(&study, &c, threads, lanes, &out, force, &|| bar.inc(1));
             bar.finish_and_clear();
             let report = res?;
             let total = start.elapsed().as_secs_f64();
             let flying = report.flying.as_secs_f64();
             note!(
-                "alv-pitch: {} flights ({} runs x {} law(s)) in {flying:.2} s on {} thread(s): {:.1} flights/s; \
-                 summary and figures {:.2} s; wrote {}",
+                "alv-pitch: {} flights ({} runs x {} law(s)) in {flying:.2} s on {} thread(s) x {} lane(s) ({}): \
+                 {:.1} flights/s; summary and figures {:.2} s; wrote {}",
                 report.flights,
                 report.runs,
                 c.laws.len(),
                 report.threads,
+                report.lanes,
+                campaign::dispatch(report.lanes),
                 report.flights_per_second(),
                 total - flying,
                 out.display()

@@ -15,10 +15,11 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use vsc_core::feedback::{FeedbackLoop, LoopSample};
 use vsc_core::nalgebra::SVector;
+use vsc_core::scalar::{Lanes, Mask, Real};
 use vsc_core::sim::{simulate, ClosedLoop, Flow, Recorder, Rk4, Span};
 use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
-use vsc_plants::launch::{Nominal, PitchPlane, PitchSample};
+use vsc_plants::launch::{Nominal, PitchPlane, PitchPlanes, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
 use crate::autopilot::{self, CsmController, DsmController, Gyro, PitchLaw, RateDsmController};
@@ -106,6 +107,60 @@ impl<'a> Autopilots<'a> {
     }
 }
 
+/// The theta_e samples of `L` flights in lanes (see
+/// [`Autopilots::fly_lanes`]).
+pub type LaneTraces<const L: usize> = [Vec<f64>; L];
+
+impl<'a> Autopilots<'a> {
+    /// Flies `law` against `L` truths in the lanes of one register (lane
+    /// `i` against `truths[i]`) from rest on the pad, the metrics of each
+    /// bit for bit those of its own scalar flight; `traces[i]` gets lane
+    /// `i`'s theta_e (rad) every `every`-th step while it flies (nothing
+    /// for `every = 0`).
+    ///
+    /// # Errors
+    /// [`InputError`] for a servo that is not valid, or a law these
+    /// autopilots were not built for.
+    #[inline(always)]
+    pub fn fly_lanes<const L: usize>(
+        &self,
+        study: &'a Study,
+        law: Law,
+        truths: [&'a Truth; L],
+        every: usize,
+        traces: &mut LaneTraces<L>,
+    ) -> Result<[Metrics; L], InputError> {
+        let s = &study.scenario;
+        let span = study.span();
+        let theta0 = s.program.theta0_deg.to_radians();
+        let x0 = [SVector::<f64, 3>::new(0.0, 0.0, theta0); L];
+        let record = |i: usize, row: &[f64]| traces[i].push(row[THETA_E]);
+        Ok(match (law, &self.dsm) {
+            (Law::Csm, _) => {
+                let mut l = study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths)?;
+                fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
+            }
+            (Law::Dsm, Some(DsmAutopilot::Attitude(c))) => {
+                let mut l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths)?;
+                fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
+            }
+            (Law::Dsm, Some(DsmAutopilot::Rate(c))) => {
+                let mut l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths)?;
+                fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
+            }
+            (Law::Dsm, None) => {
+                return Err(InputError::option(
+                    "--law",
+                    "these autopilots were built without the DSM",
+                ))
+            }
+        })
+    }
+}
+
+/// The column of theta_e in a trace row (see [`trace_columns`]).
+const THETA_E: usize = 10;
+
 /// The closed loop of the study with autopilot `C`.
 pub type PitchLoop<'a, C> = FeedbackLoop<PitchPlane<'a>, FirstOrderActuator, Gyro, C>;
 
@@ -179,6 +234,18 @@ impl Study {
     where
         C: vsc_core::controller::Controller,
     {
+        let (plant, servo, gyro) = self.blocks(truth)?;
+        Ok(FeedbackLoop::new(plant, controller)
+            .with_actuator(servo)
+            .with_sensor(ChannelSensor::new(gyro)))
+    }
+
+    /// The truth plant, servo and gyro of a flight against `truth` (the
+    /// nominal when `None`).
+    fn blocks<'a>(
+        &'a self,
+        truth: Option<&'a Truth>,
+    ) -> Result<(PitchPlane<'a>, FirstOrderActuator, SecondOrderSensor), InputError> {
         let s = &self.scenario;
         let (flight, servo, disturbances) = match truth {
             Some(t) => (&t.nominal, t.servo, t.disturbances),
@@ -190,9 +257,32 @@ impl Study {
         let plant = PitchPlane { flight, f11, f12 };
         let gyro = SecondOrderSensor::new(s.gyro.wn, s.gyro.zeta)
             .map_err(|e| InputError::plant("gyro.", "the rate gyro cannot be built", e))?;
-        Ok(FeedbackLoop::new(plant, controller)
-            .with_actuator(servo)
-            .with_sensor(ChannelSensor::new(gyro)))
+        Ok((plant, servo, gyro))
+    }
+
+    /// The loop of autopilot `controller` (in lanes) against `L` truths,
+    /// lane `i` against `truths[i]`.
+    ///
+    /// # Errors
+    /// [`InputError`] for a servo that is not valid.
+    pub fn lanes_loop<'a, C, const L: usize>(
+        &'a self,
+        controller: C,
+        truths: [&'a Truth; L],
+    ) -> Result<LanesLoop<PitchPlanes<'a, L>, Lanes<L>, C>, InputError>
+    where
+        C: vsc_core::controller::Controller,
+    {
+        let mut each = Vec::with_capacity(L);
+        for t in truths {
+            each.push(self.blocks(Some(t))?);
+        }
+        let plants: [&PitchPlane<'a>; L] = core::array::from_fn(|i| &each[i].0);
+        let servos: [&FirstOrderActuator; L] = core::array::from_fn(|i| &each[i].1);
+        let gyros: [&SecondOrderSensor; L] = core::array::from_fn(|i| &each[i].2);
+        Ok(FeedbackLoop::new(PitchPlanes::pack(plants), controller)
+            .with_actuator(FirstOrderActuator::pack(servos))
+            .with_sensor(ChannelSensor::new(SecondOrderSensor::pack(gyros))))
     }
 
     /// The flight of `law` against `truth` (the nominal when `None`), ready
@@ -311,11 +401,59 @@ where
         Sample = LoopSample<PitchSample, C::Sample>,
     >,
 {
+    let every = if trace.is_some() { every } else { 0 };
+    let record = |_lane: usize, row: &[f64]| {
+        if let Some(tr) = trace.as_deref_mut() {
+            tr.push(row);
+        }
+    };
+    let [m] = fly_lanes::<1, f64, _, C, _>(sys, span, [plant0], law, loss, every, record);
+    m
+}
+
+/// The loop of an autopilot `C` in the scalar `T` against the truth `P`
+/// ([`PitchPlane`] in `f64`, [`PitchPlanes`] in lanes).
+pub type LanesLoop<P, T, C> =
+    FeedbackLoop<P, FirstOrderActuator<T>, ChannelSensor<SecondOrderSensor<T>, 3, 1>, C>;
+
+/// [`fly`] for the `L` runs in the lanes of `T` (`L = T::LANES`; `f64` is
+/// one lane): lane `i` starts from `plant0[i]` and gets the metrics its own
+/// scalar flight would get, bit for bit. A lane that is lost keeps the
+/// metrics of the steps before (its state flies on, unobserved); the
+/// flight ends when every lane is lost or at the end of the span. Every
+/// `every`-th step of each live lane (`0`: none) goes to `record` as the
+/// trace row of [`trace_columns`].
+#[inline(always)]
+pub fn fly_lanes<const L: usize, T, P, C, F>(
+    sys: &mut LanesLoop<P, T, C>,
+    span: &Span,
+    plant0: [SVector<f64, 3>; L],
+    law: Law,
+    loss: &Loss,
+    every: usize,
+    mut record: F,
+) -> [Metrics; L]
+where
+    T: Real<Elem = f64>,
+    P: vsc_core::plant::Plant<State = SVector<T, 3>, Input = SVector<T, 1>, Sample = PitchSample<T>>,
+    C: PitchLaw<T>,
+    LanesLoop<P, T, C>: ClosedLoop<
+        State: StateVector<Scalar = T>,
+        Control = SVector<T, 1>,
+        Sample = LoopSample<PitchSample<T>, C::Sample>,
+    >,
+    F: FnMut(usize, &[f64]),
+{
+    assert_eq!(T::LANES, L, "fly_lanes: L must be the lanes of the scalar");
     // The plant's states come first in the loop state.
-    let mut x0 = <PitchLoop<'a, C> as ClosedLoop>::State::zeros();
-    x0.as_mut_slice()[..3].copy_from_slice(plant0.as_slice());
-    let mut acc = Accumulator::new(loss, sys.controller.boundary_layer());
-    let mut lost = None;
+    let mut x0 = <LanesLoop<P, T, C> as ClosedLoop>::State::zeros();
+    for (k, x) in x0.as_mut_slice()[..3].iter_mut().enumerate() {
+        *x = T::from_lanes(|i| plant0[i][k]);
+    }
+    let layer = sys.controller.boundary_layer();
+    let mut acc: [Accumulator; L] = core::array::from_fn(|_| Accumulator::new(loss, layer));
+    // Per lane: when and why it was lost, and the hold counts then.
+    let mut lost: [Option<(f64, LostReason, u64, u64)>; L] = [None; L];
     let mut row = [0.0; 20];
     simulate(sys, &Rk4, x0, span, |st| {
         let p = st.system.parts(st.x.as_slice());
@@ -324,54 +462,64 @@ where
         let delta_c = st.u[0];
         let (vz, q, theta) = (p.plant[0], p.plant[1], p.plant[2]);
         let (delta, q_m) = (p.actuator[0], p.sensor[0]);
-        let v = pl.coeffs.zq;
-        let obs = Observation {
-            t: st.t,
-            theta_e: cmd.theta - theta,
-            q_e: cmd.q - q_m,
-            delta,
-            delta_c,
-            alpha: if v > 0.0 { vz / v } else { 0.0 },
-            speed: v,
-            sigma: st.system.controller.sigma(),
-            rate_limited: st.system.actuator.is_rate_limited(delta, delta_c),
-        };
-        // The sum is finite when every state, the command and the running
-        // sums of the metrics after this step are (a value beyond 1e308
-        // would overflow it and count as lost too): one test for all.
-        let sum =
-            st.x.as_slice()
-                .iter()
-                .fold(delta_c + acc.sums_after(delta_c), |a, v| a + v);
-        let finite = (sum * 0.0) == 0.0;
-        let reason = if finite {
-            acc.lost(&obs)
-        } else {
-            Some(LostReason::NonFinite)
-        };
-        if let Some(r) = reason {
-            lost = Some((st.t, r));
-            return Flow::Stop;
-        }
-        acc.add(&obs, span.h);
-        if let Some(tr) = trace.as_deref_mut() {
-            if st.k % every == 0 {
+        let sigma = st.system.controller.sigma();
+        let limited = st.system.actuator.is_rate_limited(delta, delta_c);
+        let mut live = false;
+        for i in 0..L {
+            if lost[i].is_some() {
+                continue;
+            }
+            let a = &mut acc[i];
+            let v = pl.coeffs.zq.lane(i);
+            let (vz_i, theta_i, delta_c_i) = (vz.lane(i), theta.lane(i), delta_c.lane(i));
+            let obs = Observation {
+                t: st.t,
+                theta_e: cmd.theta - theta_i,
+                q_e: cmd.q - q_m.lane(i),
+                delta: delta.lane(i),
+                delta_c: delta_c_i,
+                alpha: if v > 0.0 { vz_i / v } else { 0.0 },
+                speed: v,
+                sigma: sigma.lane(i),
+                rate_limited: limited.lane(i),
+            };
+            // The sum is finite when every state, the command and the running
+            // sums of the metrics after this step are (a value beyond 1e308
+            // would overflow it and count as lost too): one test for all.
+            let sum =
+                st.x.as_slice()
+                    .iter()
+                    .fold(delta_c_i + a.sums_after(delta_c_i), |s, x| s + x.lane(i));
+            let finite = (sum * 0.0) == 0.0;
+            let reason = if finite {
+                a.lost(&obs)
+            } else {
+                Some(LostReason::NonFinite)
+            };
+            if let Some(r) = reason {
+                let held = st.system.controller.design().map_or(0, |d| d.held_steps);
+                lost[i] = Some((st.t, r, held, st.system.held_steps()));
+                continue;
+            }
+            a.add(&obs, span.h);
+            live = true;
+            if every > 0 && st.k % every == 0 {
                 let vals = [
                     st.t,
                     cmd.theta,
-                    theta,
+                    theta_i,
                     cmd.q,
-                    q,
-                    q_m,
-                    vz,
+                    q.lane(i),
+                    q_m.lane(i),
+                    vz_i,
                     obs.alpha,
-                    delta,
-                    delta_c,
+                    obs.delta,
+                    delta_c_i,
                     obs.theta_e,
                     obs.q_e,
                     obs.sigma,
-                    pl.f11,
-                    pl.f12,
+                    pl.f11.lane(i),
+                    pl.f12.lane(i),
                 ];
                 row[..15].copy_from_slice(&vals);
                 let mut w = 15;
@@ -380,13 +528,21 @@ where
                     row[15..20].copy_from_slice(&[a1, a2, a3, b2, d.current.free[0]]);
                     w = 20;
                 }
-                tr.push(&row[..w]);
+                record(i, &row[..w]);
             }
         }
-        Flow::Continue
+        if live {
+            Flow::Continue
+        } else {
+            Flow::Stop
+        }
     });
     let held = sys.controller.design().map_or(0, |d| d.held_steps);
-    acc.finish(law, lost, held, sys.held_steps())
+    let commands = sys.held_steps();
+    core::array::from_fn(|i| match lost[i] {
+        Some((t, r, held, commands)) => acc[i].finish(law, Some((t, r)), held, commands),
+        None => acc[i].finish(law, None, held, commands),
+    })
 }
 
 /// The names of the trace columns of a law.

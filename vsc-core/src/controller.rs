@@ -252,6 +252,26 @@ where
         }
     }
 
+    /// The same controller with the reaching laws `f` makes of its own, in
+    /// the scalar `U` (the lanes of a campaign, say): the design model,
+    /// coordinates and manifold (with its design in force) are kept; the
+    /// parts of the last control are dropped.
+    pub fn with_laws<R2, U>(self, f: impl FnMut(R) -> R2) -> SmcController<D, K, S, R2, N1, M, U>
+    where
+        U: Real<Elem = T::Elem>,
+        S: SlidingManifold<N1, M, U>,
+        R2: ReachingLaw<U>,
+    {
+        SmcController {
+            model: self.model,
+            coordinates: self.coordinates,
+            manifold: self.manifold,
+            laws: self.laws.map(f),
+            equivalent: self.equivalent,
+            last: None,
+        }
+    }
+
     /// The same controller without the equivalent control (`u = u_disc`).
     pub fn without_equivalent(mut self) -> Self {
         self.equivalent = false;

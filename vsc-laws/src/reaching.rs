@@ -27,7 +27,7 @@
 
 use num_traits::Float;
 use vsc_core::reaching::ReachingLaw;
-use vsc_core::scalar::Real;
+use vsc_core::scalar::{Element, Real};
 
 /// `sign(s)`: 1, -1, or 0 at zero (and for NaN), lane by lane.
 #[inline(always)]
@@ -78,6 +78,17 @@ pub struct Saturation<T = f64> {
     pub rho: T,
     /// Boundary-layer half-width `eps`.
     pub eps: T,
+}
+
+impl<E: Element> Saturation<E> {
+    /// The same law in the scalar `U` whose lanes take `E` (every lane the
+    /// same gains).
+    pub fn splat<U: Real<Elem = E>>(self) -> Saturation<U> {
+        Saturation {
+            rho: U::splat(self.rho),
+            eps: U::splat(self.eps),
+        }
+    }
 }
 
 impl<T: Real> ReachingLaw<T> for Saturation<T> {

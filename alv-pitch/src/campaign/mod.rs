@@ -308,6 +308,8 @@ pub struct Report {
     pub flights: usize,
     /// Threads that flew them.
     pub threads: usize,
+    /// Runs flown at once in the lanes of one register (1: scalar).
+    pub lanes: usize,
     /// Wall time of the flights and of writing their rows (the summary and
     /// figures excluded).
     pub flying: Duration,
@@ -340,65 +342,236 @@ pub fn fly(
     c: &Campaign,
     threads: usize,
     progress: &(dyn Fn() + Sync),
-    mut sink: impl FnMut(&Rows) -> Result<(), Error>,
+    sink: impl FnMut(&Rows) -> Result<(), Error>,
 ) -> Result<Report, Error> {
-    check(study, c, threads)?;
-    let laws = laws(c)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Internal(format!("cannot start the thread pool: {e}")))?;
-    let autopilots = study.autopilots(&laws)?;
-    let every = (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize;
-    let samples = trace_samples(study);
-    let disp = study.scenario.dispersions;
-    let one = |i: usize| -> Result<Rows, InputError> {
-        let draw = disp.draw(c.seed, i as u64);
-        let in_run = |e: InputError| InputError::Run {
+    fly_in_lanes(study, c, threads, 0, progress, sink)
+}
+
+/// The lane counts a campaign can fly in: 1 (the scalar flight), 4 or 8.
+pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
+
+/// The best lane count for this CPU: 8 with AVX-512, else 4 (AVX2 gives
+/// 4 lanes of `f64`; without it, 4 lanes still save the scalar overhead).
+pub fn best_lanes() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        return 8;
+    }
+    4
+}
+
+/// The vector extension [`fly_in_lanes`] dispatches to on this CPU for
+/// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`).
+pub fn dispatch(lanes: usize) -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if lanes >= 8 && std::arch::is_x86_feature_detected!("avx512f") {
+            return "avx512f";
+        }
+        if lanes >= 4 && std::arch::is_x86_feature_detected!("avx2") {
+            return "avx2";
+        }
+    }
+    "baseline"
+}
+
+/// Checks `--lanes`.
+///
+/// # Errors
+/// [`InputError::Field`] naming `--lanes`.
+pub fn check_lanes(lanes: usize) -> Result<(), InputError> {
+    if lanes == 0 || LANE_COUNTS.contains(&lanes) {
+        Ok(())
+    } else {
+        Err(InputError::Field {
+            field: "--lanes".into(),
+            value: lanes.to_string(),
+            allowed: "1, 4 or 8 (0 or absent: the best for this CPU)".into(),
+        })
+    }
+}
+
+/// What every group of runs shares.
+struct Shared<'a> {
+    study: &'a Study,
+    autopilots: crate::study::Autopilots<'a>,
+    laws: Vec<Law>,
+    c: &'a Campaign,
+    every: usize,
+    samples: usize,
+}
+
+impl Shared<'_> {
+    /// Appends the rows of run `i` flown with `law` (metrics `m`, theta_e
+    /// samples `te` in rad) to `rows`.
+    fn push_rows(&self, rows: &mut Rows, i: usize, law: Law, m: &crate::study::Metrics, te: &[f64]) {
+        let draw = self.study.scenario.dispersions.draw(self.c.seed, i as u64);
+        let mut row = format!("{i},{},{},", law.name(), m.csv_fields());
+        push_row(&mut row, &draw.values());
+        rows.0.push_str(&row);
+        // One field a sample time; a lost run's later samples are empty.
+        let _ = write!(rows.1, "{i},{}", law.name());
+        for k in 0..self.samples {
+            rows.1.push(',');
+            if let Some(v) = te.get(k) {
+                let _ = write!(rows.1, "{:?}", v.to_degrees());
+            }
+        }
+        rows.1.push('\n');
+    }
+
+    /// The truth of run `i`, or its error naming the run and its draw.
+    fn truth(&self, i: usize) -> Result<crate::study::Truth, InputError> {
+        let draw = self.study.scenario.dispersions.draw(self.c.seed, i as u64);
+        self.study
+            .truth(&draw.apply(&self.study.scenario))
+            .map_err(|e| self.in_run(i, e))
+    }
+
+    fn in_run(&self, i: usize, e: InputError) -> InputError {
+        let draw = self.study.scenario.dispersions.draw(self.c.seed, i as u64);
+        InputError::Run {
             run: i,
             draw: draw.describe(),
             source: Box::new(e),
-        };
-        let truth = study.truth(&draw.apply(&study.scenario)).map_err(in_run)?;
-        let mut runs_rows = String::new();
-        let mut trace_rows = String::new();
-        for &law in &laws {
-            let r = autopilots
-                .flight(study, law, Some(&truth))
-                .map_err(in_run)?
-                .fly(study, every);
-            let m = &r.metrics;
-            let mut row = format!("{i},{},{},", law.name(), m.csv_fields());
-            push_row(&mut row, &draw.values());
-            runs_rows.push_str(&row);
+        }
+    }
+
+    /// Run `i`, each law flown by the scalar flight.
+    fn scalar(&self, i: usize) -> Result<Rows, InputError> {
+        let truth = self.truth(i)?;
+        let mut rows = Rows::default();
+        for &law in &self.laws {
+            let r = self
+                .autopilots
+                .flight(self.study, law, Some(&truth))
+                .map_err(|e| self.in_run(i, e))?
+                .fly(self.study, self.every);
             let te = r
                 .trace
                 .as_ref()
                 .and_then(|t| t.channel("theta_e"))
                 .unwrap_or_default();
-            // One field a sample time; a lost run's later samples are empty.
-            trace_rows.push_str(&format!("{i},{}", law.name()));
-            for k in 0..samples {
-                trace_rows.push(',');
-                if let Some(v) = te.get(k) {
-                    let _ = write!(trace_rows, "{:?}", v.to_degrees());
-                }
-            }
-            trace_rows.push('\n');
+            self.push_rows(&mut rows, i, law, &r.metrics, &te);
         }
-        progress();
-        Ok((runs_rows, trace_rows))
+        Ok(rows)
+    }
+
+    /// The runs `first..end` (at most `L`), each law flown in the lanes
+    /// of one register; a short group fills its spare lanes with copies
+    /// of its last run, whose results are dropped.
+    #[inline(always)]
+    fn group<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
+        let n = end - first;
+        let mut truths = Vec::with_capacity(n);
+        for i in first..end {
+            truths.push(self.truth(i)?);
+        }
+        let refs: [&crate::study::Truth; L] = core::array::from_fn(|k| &truths[k.min(n - 1)]);
+        let mut rows = vec![Rows::default(); n];
+        for &law in &self.laws {
+            let mut traces: [Vec<f64>; L] = core::array::from_fn(|_| Vec::with_capacity(self.samples));
+            let metrics = self
+                .autopilots
+                .fly_lanes(self.study, law, refs, self.every, &mut traces)
+                .map_err(|e| self.in_run(first, e))?;
+            for k in 0..n {
+                self.push_rows(&mut rows[k], first + k, law, &metrics[k], &traces[k]);
+            }
+        }
+        Ok(rows)
+    }
+
+    /// [`Shared::group`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn group_avx2<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
+        self.group::<L>(first, end)
+    }
+
+    /// [`Shared::group`] compiled for AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn group_avx512<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
+        self.group::<L>(first, end)
+    }
+
+    /// [`Shared::group`] of `L` lanes on the widest vector unit of this CPU.
+    fn dispatched<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
+        #[cfg(target_arch = "x86_64")]
+        match dispatch(L) {
+            // SAFETY: the CPU has the extension (detected at run time).
+            "avx512f" => return unsafe { self.group_avx512::<L>(first, end) },
+            // SAFETY: as above.
+            "avx2" => return unsafe { self.group_avx2::<L>(first, end) },
+            _ => {}
+        }
+        self.group::<L>(first, end)
+    }
+}
+
+/// [`fly`] with the runs flown `lanes` at a time in the lanes of one
+/// register (`1`: the scalar flight; `0`: [`best_lanes`]). The rows are the
+/// same, byte for byte, for every lane count.
+///
+/// # Errors
+/// As [`fly`]; [`InputError`] naming `--lanes` for a count not in
+/// [`LANE_COUNTS`].
+pub fn fly_in_lanes(
+    study: &Study,
+    c: &Campaign,
+    threads: usize,
+    lanes: usize,
+    progress: &(dyn Fn() + Sync),
+    mut sink: impl FnMut(&Rows) -> Result<(), Error>,
+) -> Result<Report, Error> {
+    check(study, c, threads)?;
+    check_lanes(lanes)?;
+    let lanes = if lanes == 0 { best_lanes() } else { lanes };
+    let laws = laws(c)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Internal(format!("cannot start the thread pool: {e}")))?;
+    let shared = Shared {
+        study,
+        autopilots: study.autopilots(&laws)?,
+        laws: laws.clone(),
+        c,
+        every: (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize,
+        samples: trace_samples(study),
     };
     let range = c.range();
     let chunk = CHUNK_PER_THREAD * pool.current_num_threads();
+    // A chunk holds whole groups of `lanes` runs (but the last).
+    let chunk = chunk.div_ceil(lanes) * lanes;
     let start = Instant::now();
     let mut i0 = range.start;
     while i0 < range.end {
         let i1 = (i0 + chunk).min(range.end);
-        let rows: Vec<Result<Rows, InputError>> =
-            pool.install(|| (i0..i1).into_par_iter().map(one).collect());
-        for r in rows {
-            sink(&r?)?;
+        let groups: Vec<Result<Vec<Rows>, InputError>> = pool.install(|| {
+            (i0..i1)
+                .step_by(lanes)
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map(|g| {
+                    let end = (g + lanes).min(i1);
+                    let rows = match lanes {
+                        8 => shared.dispatched::<8>(g, end),
+                        4 => shared.dispatched::<4>(g, end),
+                        _ => (g..end).map(|i| shared.scalar(i)).collect(),
+                    };
+                    for _ in g..end {
+                        progress();
+                    }
+                    rows
+                })
+                .collect()
+        });
+        for g in groups {
+            for r in g? {
+                sink(&r)?;
+            }
         }
         i0 = i1;
     }
@@ -406,6 +579,7 @@ pub fn fly(
         runs: range.len(),
         flights: range.len() * laws.len(),
         threads: pool.current_num_threads(),
+        lanes,
         flying: start.elapsed(),
     })
 }
@@ -426,13 +600,33 @@ pub fn run(
     force: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Report, Error> {
+    run_in_lanes(study, c, threads, 0, out, force, progress)
+}
+
+/// [`run`] with the runs flown `lanes` at a time (see [`fly_in_lanes`]);
+/// the directory is the same, byte for byte, for every lane count.
+///
+/// # Errors
+/// As [`run`], and [`InputError`] naming `--lanes`.
+pub fn run_in_lanes(
+    study: &Study,
+    c: &Campaign,
+    threads: usize,
+    lanes: usize,
+    out: &Path,
+    force: bool,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Report, Error> {
     check(study, c, threads)?;
+    check_lanes(lanes)?;
     // Refuse a busy or foreign `out` before the work, not after it.
     let scenario = fingerprint(&study.scenario);
     let set = DirectorySet::open(out, |d| is_campaign_of(d, c, &scenario), force)?;
     let written = (|| {
         let mut w = files::Writers::create(set.path(), &traces_header(trace_samples(study)))?;
-        let report = fly(study, c, threads, progress, |(runs, traces)| w.push(runs, traces))?;
+        let report = fly_in_lanes(study, c, threads, lanes, progress, |(runs, traces)| {
+            w.push(runs, traces)
+        })?;
         w.finish(set.path(), c, &scenario)?;
         if c.is_whole() {
             summary::finalize(set.path())?;

@@ -6,6 +6,7 @@
 //! RK4's first stage, and the other stages evaluate the rates only.
 
 use vsc_core::nalgebra::SVector;
+use vsc_core::scalar::Lanes;
 use vsc_core::sim::{Dynamics, Integrator, Rk4};
 use vsc_core::table::{Lerp, UniformSeries};
 
@@ -14,25 +15,45 @@ use super::vehicle::{positive, MassState, Vehicle};
 use crate::atmosphere::{Us76, G0};
 use crate::PlantError;
 
-/// The time-varying pitch coefficients at one instant.
+/// The time-varying pitch coefficients at one instant, in the scalar `T`
+/// (`f64` by default; [`Lanes`] for the truths of several runs, see
+/// [`PitchCoefficients::gather`]).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct PitchCoefficients {
+pub struct PitchCoefficients<T = f64> {
     /// `Z_v`, 1/s.
-    pub zv: f64,
+    pub zv: T,
     /// `Z_q`, m/s.
-    pub zq: f64,
+    pub zq: T,
     /// `Z_theta`, m/s^2.
-    pub ztheta: f64,
+    pub ztheta: T,
     /// `Z_delta`, m/s^2.
-    pub zdelta: f64,
+    pub zdelta: T,
     /// `M_vz`, 1/(m s).
-    pub mvz: f64,
+    pub mvz: T,
     /// `M_q`, 1/s.
-    pub mq: f64,
+    pub mq: T,
     /// `M_delta`, 1/s^2.
-    pub mdelta: f64,
+    pub mdelta: T,
     /// Gravity term `c`, m/s^2.
-    pub c: f64,
+    pub c: T,
+}
+
+impl<const L: usize> PitchCoefficients<Lanes<L>> {
+    /// The coefficients of `each` run in the lanes.
+    #[inline(always)]
+    pub fn gather(each: &[PitchCoefficients; L]) -> Self {
+        let f = |g: fn(&PitchCoefficients) -> f64| Lanes(core::array::from_fn(|i| g(&each[i])));
+        Self {
+            zv: f(|c| c.zv),
+            zq: f(|c| c.zq),
+            ztheta: f(|c| c.ztheta),
+            zdelta: f(|c| c.zdelta),
+            mvz: f(|c| c.mvz),
+            mq: f(|c| c.mq),
+            mdelta: f(|c| c.mdelta),
+            c: f(|c| c.c),
+        }
+    }
 }
 
 impl Lerp for PitchCoefficients {

@@ -35,7 +35,7 @@ use vsc_core::controller::Coordinates;
 use vsc_core::manifold::{Reference, Setpoint};
 use vsc_core::nalgebra::{Matrix1, Matrix2, Matrix3, SVector, Vector1, Vector2, Vector3};
 use vsc_core::plant::{LinearModel, LinearPlant, Plant, RegularForm, RegularModel};
-use vsc_core::scalar::Real;
+use vsc_core::scalar::{Lanes, Real};
 
 use super::nominal::{Command, Nominal, PitchCoefficients};
 use crate::signal::Signal;
@@ -50,15 +50,31 @@ pub fn pitch_blocks(c: &PitchCoefficients) -> (Matrix3<f64>, Vector3<f64>) {
     )
 }
 
-/// The truth pitch plane at one instant.
+/// The truth pitch plane at one instant, in the scalar `T` (`f64` by
+/// default; [`Lanes`] for the truths of several runs).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PitchSample {
+pub struct PitchSample<T = f64> {
     /// The truth coefficients.
-    pub coeffs: PitchCoefficients,
+    pub coeffs: PitchCoefficients<T>,
     /// `f11`, m/s^2.
-    pub f11: f64,
+    pub f11: T,
     /// `f12`, rad/s^2.
-    pub f12: f64,
+    pub f12: T,
+}
+
+/// The truth equations (see the module docs), written once for every
+/// scalar: the rates of `(v_z, q, theta)` at state `x` and servo angle
+/// `delta` under the sample `s`.
+#[inline(always)]
+pub fn pitch_rates<T: Real>(s: &PitchSample<T>, x: &SVector<T, 3>, delta: T) -> SVector<T, 3> {
+    let c = &s.coeffs;
+    let (vz, q, th) = (x[0], x[1], x[2]);
+    // Sums in pairs: a short chain of dependent additions per stage.
+    SVector::<T, 3>::new(
+        (c.zv * vz + c.zq * q) + (c.ztheta * th + c.zdelta * delta) + (c.c + s.f11),
+        (c.mvz * vz + c.mq * q) + (c.mdelta * delta + s.f12),
+        q,
+    )
 }
 
 /// The truth pitch plane of a flight with unmatched disturbances (see the
@@ -89,14 +105,58 @@ impl Plant for PitchPlane<'_> {
 
     #[inline(always)]
     fn derivative(&self, s: &PitchSample, x: &SVector<f64, 3>, u: &SVector<f64, 1>) -> SVector<f64, 3> {
-        let c = &s.coeffs;
-        let (vz, q, th, de) = (x[0], x[1], x[2], u[0]);
-        // Sums in pairs: a short chain of dependent additions per stage.
-        SVector::<f64, 3>::new(
-            (c.zv * vz + c.zq * q) + (c.ztheta * th + c.zdelta * de) + (c.c + s.f11),
-            (c.mvz * vz + c.mq * q) + (c.mdelta * de + s.f12),
-            q,
-        )
+        pitch_rates(s, x, u[0])
+    }
+}
+
+/// The truth pitch planes of `L` runs in the lanes of one state: lane `i`
+/// flies `flights[i]` with the disturbances `f11[i]`, `f12[i]`, bit for bit
+/// as a [`PitchPlane`] of those would (the coefficients and the signals are
+/// evaluated per run, then put into the lanes).
+#[derive(Clone, Copy, Debug)]
+pub struct PitchPlanes<'a, const L: usize> {
+    /// The flight of each lane.
+    pub flights: [&'a Nominal; L],
+    /// The `v_z` disturbance of each lane, m/s^2.
+    pub f11: [Signal; L],
+    /// The `q` disturbance of each lane, rad/s^2.
+    pub f12: [Signal; L],
+}
+
+impl<'a, const L: usize> PitchPlanes<'a, L> {
+    /// The planes of `each` run in the lanes.
+    pub fn pack(each: [&PitchPlane<'a>; L]) -> Self {
+        Self {
+            flights: each.map(|p| p.flight),
+            f11: each.map(|p| p.f11),
+            f12: each.map(|p| p.f12),
+        }
+    }
+}
+
+impl<const L: usize> Plant for PitchPlanes<'_, L> {
+    type State = SVector<Lanes<L>, 3>;
+    type Input = SVector<Lanes<L>, 1>;
+    type Sample = PitchSample<Lanes<L>>;
+
+    #[inline(always)]
+    fn sample(&self, t: f64) -> PitchSample<Lanes<L>> {
+        let each: [PitchCoefficients; L] = core::array::from_fn(|i| self.flights[i].coefficients(t));
+        PitchSample {
+            coeffs: PitchCoefficients::gather(&each),
+            f11: Lanes(core::array::from_fn(|i| self.f11[i].at(t))),
+            f12: Lanes(core::array::from_fn(|i| self.f12[i].at(t))),
+        }
+    }
+
+    #[inline(always)]
+    fn derivative(
+        &self,
+        s: &PitchSample<Lanes<L>>,
+        x: &SVector<Lanes<L>, 3>,
+        u: &SVector<Lanes<L>, 1>,
+    ) -> SVector<Lanes<L>, 3> {
+        pitch_rates(s, x, u[0])
     }
 }
 

@@ -1,0 +1,179 @@
+//! Campaigns flown in the vector lanes: the same bytes for every lane count,
+//! thread count and sharding, short groups, and lanes lost while the others
+//! fly on.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use alv_pitch::campaign::{self, Campaign, Rows};
+use alv_pitch::{Scenario, Study};
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("alv-lanes-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn study(horizon: f64) -> Study {
+    let mut s = Scenario::default();
+    s.program.horizon = horizon;
+    Study::new(s).unwrap()
+}
+
+/// The rows of a campaign flown with `lanes` lanes on `threads` threads.
+fn rows(st: &Study, c: &Campaign, threads: usize, lanes: usize) -> Vec<Rows> {
+    let mut out = Vec::new();
+    let report = campaign::fly_in_lanes(st, c, threads, lanes, &|| {}, |r| {
+        out.push(r.clone());
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(
+        report.lanes,
+        if lanes == 0 { campaign::best_lanes() } else { lanes }
+    );
+    out
+}
+
+fn campaign(laws: &[&str], runs: usize, seed: u64) -> Campaign {
+    Campaign {
+        laws: laws.iter().map(|l| l.to_string()).collect(),
+        runs,
+        seed,
+        shard: [1, 1],
+    }
+}
+
+#[test]
+fn every_lane_count_thread_count_and_sharding_gives_the_same_bytes() {
+    let st = study(20.0);
+    // 13 runs: groups of 4 and 8 end short, and the chunks do not divide
+    // into groups.
+    let c = campaign(&["csm", "dsm"], 13, 5);
+    let scalar = rows(&st, &c, 1, 1);
+    assert_eq!(scalar.len(), 13);
+    for (threads, lanes) in [(1, 4), (2, 4), (1, 8), (2, 8), (2, 0)] {
+        let r = rows(&st, &c, threads, lanes);
+        assert!(
+            r == scalar,
+            "{lanes} lanes on {threads} thread(s) differ from the scalar flight"
+        );
+    }
+    // Shards flown in lanes, merged: the directory of the scalar campaign.
+    let whole = tmp("whole");
+    campaign::run_in_lanes(&st, &c, 1, 1, &whole, false, &|| {}).unwrap();
+    let shards: Vec<PathBuf> = (1..=3)
+        .map(|k| {
+            let d = tmp(&format!("shard{k}"));
+            let s = Campaign {
+                shard: [k, 3],
+                ..c.clone()
+            };
+            campaign::run_in_lanes(&st, &s, 2, [4, 8, 4][k - 1], &d, false, &|| {}).unwrap();
+            d
+        })
+        .collect();
+    let merged = tmp("merged");
+    let refs: Vec<&Path> = shards.iter().map(|p| p.as_path()).collect();
+    campaign::merge(&refs, &merged, false).unwrap();
+    for f in ["runs.csv", "traces.csv", "summary.json", "campaign.json"] {
+        let (a, b) = (
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(merged.join(f)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{f} of the merged lane shards differs from the scalar campaign"
+        );
+    }
+    for d in shards.iter().chain([&whole, &merged]) {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
+
+/// The `lost_at_s` field of each row of `runs.csv` text (empty: completed).
+fn lost_at(rows: &[Rows]) -> Vec<Option<f64>> {
+    rows.iter()
+        .flat_map(|(r, _)| r.lines())
+        .map(|l| l.split(',').nth(3).unwrap().parse().ok())
+        .collect()
+}
+
+#[test]
+fn lanes_lost_early_keep_their_metrics_while_the_others_fly_on() {
+    // The largest |theta_e| of the first 8 CSM runs, scalar, on a short
+    // flight; a loss threshold at their median loses about half of them,
+    // each at its own time.
+    let st = study(30.0);
+    let c = campaign(&["csm"], 8, 21);
+    let free = rows(&st, &c, 1, 1);
+    let max_te: Vec<f64> = free
+        .iter()
+        .map(|(r, _)| r.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        lost_at(&free).iter().all(Option::is_none),
+        "the free flights complete"
+    );
+    let mut sorted = max_te.clone();
+    sorted.sort_by(f64::total_cmp);
+    let threshold = 0.5 * (sorted[3] + sorted[4]);
+    assert!(sorted[3] < sorted[4], "the draws give distinct errors");
+    let mut s = st.scenario.clone();
+    s.loss.theta_e_max_deg = threshold;
+    let tight = Study::new(s).unwrap();
+    let scalar = rows(&tight, &c, 1, 1);
+    let lost = lost_at(&scalar);
+    let n_lost = lost.iter().filter(|l| l.is_some()).count();
+    assert_eq!(n_lost, 4, "half the runs are lost: {lost:?}");
+    for (l, m) in lost.iter().zip(&max_te) {
+        assert_eq!(l.is_some(), *m > threshold);
+        if let Some(t) = l {
+            assert!(*t < 30.0, "lost before the end");
+        }
+    }
+    // Lost and live lanes side by side in one register: the same bytes,
+    // the lost lanes' traces ending where they were lost.
+    for lanes in [4, 8] {
+        let r = rows(&tight, &c, 1, lanes);
+        assert!(
+            r == scalar,
+            "{lanes} lanes with lost runs differ from the scalar flights"
+        );
+    }
+    for ((_, trace), l) in scalar.iter().zip(&lost) {
+        let empty = trace
+            .trim_end()
+            .split(',')
+            .skip(2)
+            .filter(|f| f.is_empty())
+            .count();
+        assert_eq!(empty > 0, l.is_some(), "a lost run's later samples are empty");
+    }
+}
+
+#[test]
+fn the_lane_count_is_checked_by_name() {
+    for bad in ["0", "3", "16", "-4", "x"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
+            .args([
+                "monte-carlo",
+                "--law",
+                "csm",
+                "--runs",
+                "2",
+                "--lanes",
+                bad,
+                "--out",
+            ])
+            .arg(std::env::temp_dir().join(format!("alv-lanes-never-{}", std::process::id())))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "--lanes {bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--lanes"), "--lanes {bad}: {err}");
+        assert!(!err.contains("panicked"), "--lanes {bad}: {err}");
+    }
+    assert!(campaign::check_lanes(4).is_ok() && campaign::check_lanes(5).is_err());
+}
