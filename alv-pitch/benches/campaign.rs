@@ -1,6 +1,7 @@
 //! A 200-run Monte Carlo campaign through the engine of `alv-pitch
-//! monte-carlo` (`campaign::fly`: draws, truth flights, autopilot flights,
-//! rows formatted), its files and summary left out. `docs/campaigns.md`
+//! monte-carlo` (`campaign::fly_in_lanes`: draws, truth flights, autopilot
+//! flights, rows formatted), its files and summary left out, in 1 (scalar),
+//! 4 and 8 lanes back to back. `docs/campaigns.md`
 //! reports the figures; the CLI's flights/s line measures the same phase.
 //!
 //! `cargo bench -p alv-pitch --bench campaign`
@@ -15,10 +16,14 @@ fn bench(c: &mut Criterion) {
     let study = Study::new(Scenario::default()).unwrap();
     let mut g = c.benchmark_group("campaign of 200 runs");
     g.sample_size(10);
-    for (name, laws, threads) in [
-        ("dsm, 2 threads", vec!["dsm"], 2),
-        ("dsm, 1 thread", vec!["dsm"], 1),
-        ("both laws, 2 threads", vec!["csm", "dsm"], 2),
+    for (name, laws, threads, lanes) in [
+        ("dsm, 2 threads, scalar", vec!["dsm"], 2, 1),
+        ("dsm, 2 threads, 4 lanes", vec!["dsm"], 2, 4),
+        ("dsm, 2 threads, 8 lanes", vec!["dsm"], 2, 8),
+        ("dsm, 1 thread, scalar", vec!["dsm"], 1, 1),
+        ("dsm, 1 thread, best lanes", vec!["dsm"], 1, 0),
+        ("both laws, 2 threads, scalar", vec!["csm", "dsm"], 2, 1),
+        ("both laws, 2 threads, best lanes", vec!["csm", "dsm"], 2, 0),
     ] {
         let c = Campaign {
             laws: laws.into_iter().map(String::from).collect(),
@@ -29,7 +34,7 @@ fn bench(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut bytes = 0;
-                campaign::fly(&study, &c, threads, &|| {}, |(r, t)| {
+                campaign::fly_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, t)| {
                     bytes += r.len() + t.len();
                     Ok(())
                 })

@@ -16,7 +16,7 @@ use serde::Serialize;
 use vsc_core::feedback::{FeedbackLoop, LoopSample};
 use vsc_core::nalgebra::SVector;
 use vsc_core::scalar::{Lanes, Mask, Real};
-use vsc_core::sim::{simulate, ClosedLoop, Flow, Recorder, Rk4, Span};
+use vsc_core::sim::{simulate, simulate_inlined, ClosedLoop, Flow, Recorder, Rk4, Span, Step};
 use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::{Nominal, PitchPlane, PitchPlanes, PitchSample};
@@ -431,7 +431,7 @@ pub fn fly_lanes<const L: usize, T, P, C, F>(
     law: Law,
     loss: &Loss,
     every: usize,
-    mut record: F,
+    record: F,
 ) -> [Metrics; L]
 where
     T: Real<Elem = f64>,
@@ -451,98 +451,148 @@ where
         *x = T::from_lanes(|i| plant0[i][k]);
     }
     let layer = sys.controller.boundary_layer();
-    let mut acc: [Accumulator; L] = core::array::from_fn(|_| Accumulator::new(loss, layer));
-    // Per lane: when and why it was lost, and the hold counts then.
-    let mut lost: [Option<(f64, LostReason, u64, u64)>; L] = [None; L];
-    let mut row = [0.0; 20];
-    simulate(sys, &Rk4, x0, span, |st| {
+    let mut o = Observer {
+        acc: Accumulator::<T>::new(loss, layer),
+        lost: [None; L],
+        live: T::Mask::splat(true),
+        row: [0.0; 20],
+        every,
+        h: span.h,
+        record,
+    };
+    // One flight: `simulate` (a function of its own, which the profiles
+    // name); lanes: inlined into the caller, which run-time dispatch
+    // compiles for the vector unit.
+    if L == 1 {
+        simulate(sys, &Rk4, x0, span, |st| o.step::<P, C>(st));
+    } else {
+        simulate_inlined(
+            sys,
+            &Rk4,
+            x0,
+            span,
+            #[inline(always)]
+            |st| o.step::<P, C>(st),
+        );
+    }
+    let held = sys.controller.design().map_or(0, |d| d.held_steps);
+    let commands = sys.held_steps();
+    core::array::from_fn(|i| {
+        let a = o.acc.lane(i);
+        match o.lost[i] {
+            Some((t, r, held, commands)) => a.finish(law, Some((t, r)), held, commands),
+            None => a.finish(law, None, held, commands),
+        }
+    })
+}
+
+/// The observer of [`fly_lanes`]: the running metrics and which lanes
+/// still fly.
+struct Observer<T: Real, F, const L: usize> {
+    acc: Accumulator<T>,
+    /// Per lane: when and why it was lost, and the hold counts then.
+    lost: [Option<(f64, LostReason, u64, u64)>; L],
+    live: T::Mask,
+    row: [f64; 20],
+    every: usize,
+    h: f64,
+    record: F,
+}
+
+impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F, L> {
+    /// Observes one step (inlined into the flight, so that it compiles for
+    /// the flight's vector unit).
+    #[inline(always)]
+    fn step<P, C>(&mut self, st: &Step<'_, LanesLoop<P, T, C>>) -> Flow
+    where
+        P: vsc_core::plant::Plant<State = SVector<T, 3>, Input = SVector<T, 1>, Sample = PitchSample<T>>,
+        C: PitchLaw<T>,
+        LanesLoop<P, T, C>: ClosedLoop<
+            State: StateVector<Scalar = T>,
+            Control = SVector<T, 1>,
+            Sample = LoopSample<PitchSample<T>, C::Sample>,
+        >,
+    {
+        let zero = T::zero();
         let p = st.system.parts(st.x.as_slice());
         let cmd = C::command(&st.sample.controller);
         let pl = &st.sample.plant;
         let delta_c = st.u[0];
         let (vz, q, theta) = (p.plant[0], p.plant[1], p.plant[2]);
         let (delta, q_m) = (p.actuator[0], p.sensor[0]);
-        let sigma = st.system.controller.sigma();
-        let limited = st.system.actuator.is_rate_limited(delta, delta_c);
-        let mut live = false;
-        for i in 0..L {
-            if lost[i].is_some() {
-                continue;
+        let v = pl.coeffs.zq;
+        let obs = Observation {
+            t: st.t,
+            theta_e: T::splat(cmd.theta) - theta,
+            q_e: T::splat(cmd.q) - q_m,
+            delta,
+            delta_c,
+            alpha: T::select(v.gt(zero), vz / v, zero),
+            speed: v,
+            sigma: st.system.controller.sigma(),
+            rate_limited: st.system.actuator.is_rate_limited(delta, delta_c),
+        };
+        // The sum is finite when every state, the command and the running
+        // sums of the metrics after this step are (a value beyond 1e308
+        // would overflow it and count as lost too): one test for all.
+        let sum =
+            st.x.as_slice()
+                .iter()
+                .fold(delta_c + self.acc.sums_after(delta_c), |a, x| a + *x);
+        let finite = (sum * zero).le(zero);
+        let (theta_out, alpha_out) = self.acc.beyond(&obs);
+        let newly = self.live.and(finite.not().or(theta_out).or(alpha_out));
+        if newly.any() {
+            let held = st.system.controller.design().map_or(0, |d| d.held_steps);
+            for (i, l) in self.lost.iter_mut().enumerate() {
+                if newly.lane(i) {
+                    let reason = if !finite.lane(i) {
+                        LostReason::NonFinite
+                    } else if theta_out.lane(i) {
+                        LostReason::ThetaE
+                    } else {
+                        LostReason::Alpha
+                    };
+                    *l = Some((st.t, reason, held, st.system.held_steps()));
+                }
             }
-            let a = &mut acc[i];
-            let v = pl.coeffs.zq.lane(i);
-            let (vz_i, theta_i, delta_c_i) = (vz.lane(i), theta.lane(i), delta_c.lane(i));
-            let obs = Observation {
-                t: st.t,
-                theta_e: cmd.theta - theta_i,
-                q_e: cmd.q - q_m.lane(i),
-                delta: delta.lane(i),
-                delta_c: delta_c_i,
-                alpha: if v > 0.0 { vz_i / v } else { 0.0 },
-                speed: v,
-                sigma: sigma.lane(i),
-                rate_limited: limited.lane(i),
-            };
-            // The sum is finite when every state, the command and the running
-            // sums of the metrics after this step are (a value beyond 1e308
-            // would overflow it and count as lost too): one test for all.
-            let sum =
-                st.x.as_slice()
-                    .iter()
-                    .fold(delta_c_i + a.sums_after(delta_c_i), |s, x| s + x.lane(i));
-            let finite = (sum * 0.0) == 0.0;
-            let reason = if finite {
-                a.lost(&obs)
-            } else {
-                Some(LostReason::NonFinite)
-            };
-            if let Some(r) = reason {
-                let held = st.system.controller.design().map_or(0, |d| d.held_steps);
-                lost[i] = Some((st.t, r, held, st.system.held_steps()));
-                continue;
-            }
-            a.add(&obs, span.h);
-            live = true;
-            if every > 0 && st.k % every == 0 {
+            self.live = self.live.and(newly.not());
+        }
+        if !self.live.any() {
+            return Flow::Stop;
+        }
+        self.acc.add(&obs, self.h, self.live);
+        if self.every > 0 && st.k.is_multiple_of(self.every) {
+            for i in (0..L).filter(|&i| self.live.lane(i)) {
                 let vals = [
                     st.t,
                     cmd.theta,
-                    theta_i,
+                    theta.lane(i),
                     cmd.q,
                     q.lane(i),
                     q_m.lane(i),
-                    vz_i,
-                    obs.alpha,
-                    obs.delta,
-                    delta_c_i,
-                    obs.theta_e,
-                    obs.q_e,
-                    obs.sigma,
+                    vz.lane(i),
+                    obs.alpha.lane(i),
+                    delta.lane(i),
+                    delta_c.lane(i),
+                    obs.theta_e.lane(i),
+                    obs.q_e.lane(i),
+                    obs.sigma.lane(i),
                     pl.f11.lane(i),
                     pl.f12.lane(i),
                 ];
-                row[..15].copy_from_slice(&vals);
+                self.row[..15].copy_from_slice(&vals);
                 let mut w = 15;
                 if let Some(d) = st.system.controller.design() {
                     let [a1, a2, a3, b2] = d.current.w.indices();
-                    row[15..20].copy_from_slice(&[a1, a2, a3, b2, d.current.free[0]]);
+                    self.row[15..20].copy_from_slice(&[a1, a2, a3, b2, d.current.free[0]]);
                     w = 20;
                 }
-                record(i, &row[..w]);
+                (self.record)(i, &self.row[..w]);
             }
         }
-        if live {
-            Flow::Continue
-        } else {
-            Flow::Stop
-        }
-    });
-    let held = sys.controller.design().map_or(0, |d| d.held_steps);
-    let commands = sys.held_steps();
-    core::array::from_fn(|i| match lost[i] {
-        Some((t, r, held, commands)) => acc[i].finish(law, Some((t, r)), held, commands),
-        None => acc[i].finish(law, None, held, commands),
-    })
+        Flow::Continue
+    }
 }
 
 /// The names of the trace columns of a law.
@@ -557,18 +607,18 @@ pub fn trace_columns(law: Law) -> Vec<&'static str> {
     v
 }
 
-/// What the metrics see of one step.
+/// What the metrics see of one step, in the scalar of the flight.
 #[derive(Clone, Copy, Debug)]
-struct Observation {
+struct Observation<T: Real> {
     t: f64,
-    theta_e: f64,
-    q_e: f64,
-    delta: f64,
-    delta_c: f64,
-    alpha: f64,
-    speed: f64,
-    sigma: f64,
-    rate_limited: bool,
+    theta_e: T,
+    q_e: T,
+    delta: T,
+    delta_c: T,
+    alpha: T,
+    speed: T,
+    sigma: T,
+    rate_limited: T::Mask,
 }
 
 /// Why a run was lost.
@@ -685,60 +735,86 @@ impl Metrics {
     }
 }
 
-#[derive(Clone, Debug)]
-struct Accumulator {
-    max_te: f64,
-    sum_te2: f64,
-    max_qe: f64,
-    itae: f64,
-    max_delta: f64,
-    max_alpha: f64,
-    tv: f64,
-    last_dc: f64,
-    last_side: f64,
-    band: f64,
-    sign_changes: u64,
-    steps: u64,
-    rate_limited: u64,
-    theta_e_max: f64,
-    alpha_max: f64,
-    alpha_speed: f64,
-    last_t: f64,
+/// The running metrics of the runs in the lanes of `T`, each lane its own
+/// run's, bit for bit (every branch of the scalar bookkeeping is a select;
+/// counts are whole numbers in `T`, exact below 2^53).
+#[derive(Clone, Copy, Debug)]
+struct Accumulator<T: Real> {
+    max_te: T,
+    sum_te2: T,
+    max_qe: T,
+    itae: T,
+    max_delta: T,
+    max_alpha: T,
+    tv: T,
+    last_dc: T,
+    last_side: T,
+    band: T,
+    sign_changes: T,
+    steps: T,
+    rate_limited: T,
+    theta_e_max: T,
+    alpha_max: T,
+    alpha_speed: T,
+    last_t: T,
 }
 
-impl Accumulator {
+impl<T: Real> Accumulator<T> {
     fn new(loss: &Loss, layer: f64) -> Self {
+        let z = T::zero();
+        let c = T::from_f64;
         Self {
-            max_te: 0.0,
-            sum_te2: 0.0,
-            max_qe: 0.0,
-            itae: 0.0,
-            max_delta: 0.0,
-            max_alpha: 0.0,
-            tv: 0.0,
-            last_dc: 0.0,
-            last_side: 0.0,
-            band: 0.01 * layer,
-            sign_changes: 0,
-            steps: 0,
-            rate_limited: 0,
-            theta_e_max: loss.theta_e_max_deg.to_radians(),
-            alpha_max: loss.alpha_max_deg.to_radians(),
-            alpha_speed: loss.alpha_min_speed,
-            last_t: 0.0,
+            max_te: z,
+            sum_te2: z,
+            max_qe: z,
+            itae: z,
+            max_delta: z,
+            max_alpha: z,
+            tv: z,
+            last_dc: z,
+            last_side: z,
+            band: c(0.01 * layer),
+            sign_changes: z,
+            steps: z,
+            rate_limited: z,
+            theta_e_max: c(loss.theta_e_max_deg.to_radians()),
+            alpha_max: c(loss.alpha_max_deg.to_radians()),
+            alpha_speed: c(loss.alpha_min_speed),
+            last_t: z,
         }
     }
 
-    /// Whether the observation is beyond the loss thresholds, and which.
-    #[inline(always)]
-    fn lost(&self, o: &Observation) -> Option<LostReason> {
-        if o.theta_e.abs() > self.theta_e_max {
-            Some(LostReason::ThetaE)
-        } else if o.speed > self.alpha_speed && o.alpha.abs() > self.alpha_max {
-            Some(LostReason::Alpha)
-        } else {
-            None
+    /// Lane `i`'s accumulator.
+    fn lane(&self, i: usize) -> Accumulator<f64> {
+        let l = |v: T| v.lane(i);
+        Accumulator {
+            max_te: l(self.max_te),
+            sum_te2: l(self.sum_te2),
+            max_qe: l(self.max_qe),
+            itae: l(self.itae),
+            max_delta: l(self.max_delta),
+            max_alpha: l(self.max_alpha),
+            tv: l(self.tv),
+            last_dc: l(self.last_dc),
+            last_side: l(self.last_side),
+            band: l(self.band),
+            sign_changes: l(self.sign_changes),
+            steps: l(self.steps),
+            rate_limited: l(self.rate_limited),
+            theta_e_max: l(self.theta_e_max),
+            alpha_max: l(self.alpha_max),
+            alpha_speed: l(self.alpha_speed),
+            last_t: l(self.last_t),
         }
+    }
+
+    /// Where the observation is beyond the loss thresholds: `(|theta_e|,
+    /// |alpha| above the loss speed)`; `theta_e` is tested first.
+    #[inline(always)]
+    fn beyond(&self, o: &Observation<T>) -> (T::Mask, T::Mask) {
+        let theta = o.theta_e.abs().gt(self.theta_e_max);
+        let alpha = o.speed.gt(self.alpha_speed).and(o.alpha.abs().gt(self.alpha_max));
+        (theta, alpha)
     }
 
     /// A bound of the running sums after a step with command `delta_c`
@@ -746,45 +822,57 @@ impl Accumulator {
     /// is `|delta_c - last|`; those of the other sums are bounded by the
     /// loss thresholds, checked before they are added.
     #[inline(always)]
-    fn sums_after(&self, delta_c: f64) -> f64 {
+    fn sums_after(&self, delta_c: T) -> T {
         self.tv + (delta_c - self.last_dc).abs() + self.itae + self.sum_te2
     }
 
+    /// Adds the observation to the lanes of `live`.
     #[inline(always)]
-    fn add(&mut self, o: &Observation, h: f64) {
+    fn add(&mut self, o: &Observation<T>, h: f64, live: T::Mask) {
+        let zero = T::zero();
+        let one = T::one();
         // The values are finite here (checked before): a plain compare is
         // the maximum, without f64::max's NaN handling.
-        let up = |m: &mut f64, v: f64| {
-            if v > *m {
-                *m = v;
-            }
-        };
-        up(&mut self.max_te, o.theta_e.abs());
-        self.sum_te2 += o.theta_e * o.theta_e;
-        up(&mut self.max_qe, o.q_e.abs());
-        self.itae += o.t * o.theta_e.abs() * h;
-        up(&mut self.max_delta, o.delta.abs());
-        if o.speed > self.alpha_speed {
-            up(&mut self.max_alpha, o.alpha.abs());
-        }
+        let up = |m: &mut T, v: T, when: T::Mask| *m = T::select(when.and(v.gt(*m)), v, *m);
+        let keep = |m: &mut T, v: T| *m = T::select(live, v, *m);
+        up(&mut self.max_te, o.theta_e.abs(), live);
+        let v = self.sum_te2 + o.theta_e * o.theta_e;
+        keep(&mut self.sum_te2, v);
+        up(&mut self.max_qe, o.q_e.abs(), live);
+        let v = self.itae + T::from_f64(o.t) * o.theta_e.abs() * T::from_f64(h);
+        keep(&mut self.itae, v);
+        up(&mut self.max_delta, o.delta.abs(), live);
+        up(
+            &mut self.max_alpha,
+            o.alpha.abs(),
+            live.and(o.speed.gt(self.alpha_speed)),
+        );
         // The first step has no predecessor: its increment is zero.
-        let last = if self.steps == 0 { o.delta_c } else { self.last_dc };
-        self.tv += (o.delta_c - last).abs();
-        self.last_dc = o.delta_c;
-        if o.sigma.abs() > self.band {
-            let side = o.sigma.signum();
-            if self.last_side != 0.0 && side != self.last_side {
-                self.sign_changes += 1;
-            }
-            self.last_side = side;
-        }
-        self.rate_limited += u64::from(o.rate_limited);
-        self.steps += 1;
-        self.last_t = o.t;
+        let last = T::select(self.steps.le(zero), o.delta_c, self.last_dc);
+        let v = self.tv + (o.delta_c - last).abs();
+        keep(&mut self.tv, v);
+        keep(&mut self.last_dc, o.delta_c);
+        let outside = live.and(o.sigma.abs().gt(self.band));
+        let side = T::select(o.sigma.gt(zero), one, -one);
+        let switched = outside
+            .and(self.last_side.lt(zero).or(self.last_side.gt(zero)))
+            .and(side.lt(self.last_side).or(self.last_side.lt(side)));
+        self.sign_changes = T::select(switched, self.sign_changes + one, self.sign_changes);
+        self.last_side = T::select(outside, side, self.last_side);
+        self.rate_limited = T::select(
+            live.and(o.rate_limited),
+            self.rate_limited + one,
+            self.rate_limited,
+        );
+        let v = self.steps + one;
+        keep(&mut self.steps, v);
+        keep(&mut self.last_t, T::from_f64(o.t));
     }
+}
 
+impl Accumulator<f64> {
     fn finish(&self, law: Law, lost: Option<(f64, LostReason)>, held: u64, held_commands: u64) -> Metrics {
-        let n = self.steps.max(1) as f64;
+        let n = self.steps.max(1.0);
         let mut m = Metrics {
             law: law.name(),
             completed: lost.is_none(),
@@ -799,9 +887,9 @@ impl Accumulator {
             tv_delta_c_deg: self.tv.to_degrees(),
             held_steps: held,
             held_commands,
-            steps: self.steps,
-            sigma_sign_changes: self.sign_changes,
-            rate_limited_steps: self.rate_limited,
+            steps: self.steps as u64,
+            sigma_sign_changes: self.sign_changes as u64,
+            rate_limited_steps: self.rate_limited as u64,
         };
         // The per-step test keeps the sums finite; a metric can still
         // overflow in its conversion to degrees: then the run is lost too.

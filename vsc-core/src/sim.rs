@@ -437,7 +437,32 @@ pub struct Outcome<S> {
 /// `t_k` the control is computed, the observer sees the step, and the state
 /// is integrated to `t_{k+1}` (the last instant is observed, not
 /// integrated). Allocates nothing.
+///
+/// It is never inlined: one flight is one function, which profiles name
+/// (`vsc_core::sim::simulate`); [`simulate_inlined`] is the same loop for
+/// callers that need it inlined.
+#[inline(never)]
 pub fn simulate<L, I, F>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    observe: F,
+) -> Outcome<L::State>
+where
+    L: ClosedLoop + ?Sized,
+    I: Integrator,
+    F: FnMut(&Step<'_, L>) -> Flow,
+{
+    simulate_inlined(sys, integrator, x0, span, observe)
+}
+
+/// [`simulate`], inlined into its caller: a caller compiled for a vector
+/// extension (`#[target_feature(enable = "avx2")]`, by run-time dispatch)
+/// flies the whole loop with it, which a call to [`simulate`] (compiled
+/// for the baseline) would not.
+#[inline(always)]
+pub fn simulate_inlined<L, I, F>(
     sys: &mut L,
     integrator: &I,
     x0: L::State,

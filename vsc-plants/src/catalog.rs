@@ -12,6 +12,7 @@
 
 use nalgebra::{Matrix1, SVector, Vector1};
 use vsc_core::plant::{RegularForm, RegularModel};
+use vsc_core::scalar::Real;
 
 pub use crate::launch::pitch::{AttitudeRateModel, PitchModel, PitchPlane, PitchRateModel};
 use crate::signal::Signal;
@@ -25,14 +26,19 @@ pub struct DoubleIntegrator {
     pub f2: Signal,
 }
 
-impl RegularForm<1, 1> for DoubleIntegrator {
-    fn model(&self, _t: f64) -> RegularModel<1, 1> {
+/// In any scalar (`f32` on a flight computer, say): the disturbances are
+/// evaluated in `f64` and rounded once.
+impl<T: Real> RegularForm<1, 1, T> for DoubleIntegrator {
+    fn model(&self, _t: f64) -> RegularModel<1, 1, T> {
         let mut m = RegularModel::zeros();
-        m.a12 = Matrix1::new(1.0);
+        m.a12 = Matrix1::new(T::one());
         m
     }
-    fn disturbance(&self, t: f64) -> (SVector<f64, 1>, SVector<f64, 1>) {
-        (Vector1::new(self.f1.at(t)), Vector1::new(self.f2.at(t)))
+    fn disturbance(&self, t: f64) -> (SVector<T, 1>, SVector<T, 1>) {
+        (
+            Vector1::new(T::from_f64(self.f1.at(t))),
+            Vector1::new(T::from_f64(self.f2.at(t))),
+        )
     }
 }
 

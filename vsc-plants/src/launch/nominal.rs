@@ -38,6 +38,37 @@ pub struct PitchCoefficients<T = f64> {
     pub c: T,
 }
 
+/// Lane by lane the `f64` blend (the same fraction in every lane).
+impl<const L: usize> Lerp for PitchCoefficients<Lanes<L>> {
+    #[inline(always)]
+    fn delta(&self, o: &Self) -> Self {
+        Self {
+            zv: o.zv - self.zv,
+            zq: o.zq - self.zq,
+            ztheta: o.ztheta - self.ztheta,
+            zdelta: o.zdelta - self.zdelta,
+            mvz: o.mvz - self.mvz,
+            mq: o.mq - self.mq,
+            mdelta: o.mdelta - self.mdelta,
+            c: o.c - self.c,
+        }
+    }
+    #[inline(always)]
+    fn step(&self, d: &Self, f: f64) -> Self {
+        let f = Lanes([f; L]);
+        Self {
+            zv: self.zv + f * d.zv,
+            zq: self.zq + f * d.zq,
+            ztheta: self.ztheta + f * d.ztheta,
+            zdelta: self.zdelta + f * d.zdelta,
+            mvz: self.mvz + f * d.mvz,
+            mq: self.mq + f * d.mq,
+            mdelta: self.mdelta + f * d.mdelta,
+            c: self.c + f * d.c,
+        }
+    }
+}
+
 impl<const L: usize> PitchCoefficients<Lanes<L>> {
     /// The coefficients of `each` run in the lanes.
     #[inline(always)]
@@ -318,6 +349,11 @@ impl Nominal {
     /// The horizon, s.
     pub fn horizon(&self) -> f64 {
         self.coeffs.t_end()
+    }
+
+    /// The coefficient table (on the grid of [`Nominal::dt`]).
+    pub fn coefficient_table(&self) -> &UniformSeries<PitchCoefficients> {
+        &self.coeffs
     }
 
     /// Coefficients at `t`, linear between grid points, clamped outside.

@@ -36,6 +36,7 @@ use vsc_core::manifold::{Reference, Setpoint};
 use vsc_core::nalgebra::{Matrix1, Matrix2, Matrix3, SVector, Vector1, Vector2, Vector3};
 use vsc_core::plant::{LinearModel, LinearPlant, Plant, RegularForm, RegularModel};
 use vsc_core::scalar::{Lanes, Real};
+use vsc_core::table::UniformSeries;
 
 use super::nominal::{Command, Nominal, PitchCoefficients};
 use crate::signal::Signal;
@@ -111,9 +112,11 @@ impl Plant for PitchPlane<'_> {
 
 /// The truth pitch planes of `L` runs in the lanes of one state: lane `i`
 /// flies `flights[i]` with the disturbances `f11[i]`, `f12[i]`, bit for bit
-/// as a [`PitchPlane`] of those would (the coefficients and the signals are
-/// evaluated per run, then put into the lanes).
-#[derive(Clone, Copy, Debug)]
+/// as a [`PitchPlane`] of those would. When the flights share one
+/// coefficient grid (a campaign's truths do), their tables are packed into
+/// one of lanes, looked up once for all; otherwise each lane looks up its
+/// own.
+#[derive(Clone, Debug)]
 pub struct PitchPlanes<'a, const L: usize> {
     /// The flight of each lane.
     pub flights: [&'a Nominal; L],
@@ -121,16 +124,42 @@ pub struct PitchPlanes<'a, const L: usize> {
     pub f11: [Signal; L],
     /// The `q` disturbance of each lane, rad/s^2.
     pub f12: [Signal; L],
+    /// The flights' coefficient tables in lanes, when they share a grid.
+    table: Option<UniformSeries<PitchCoefficients<Lanes<L>>>>,
 }
 
 impl<'a, const L: usize> PitchPlanes<'a, L> {
-    /// The planes of `each` run in the lanes.
+    /// The planes of `each` run in the lanes (allocates the packed table).
     pub fn pack(each: [&PitchPlane<'a>; L]) -> Self {
+        let flights = each.map(|p| p.flight);
+        let first = flights[0].coefficient_table();
+        let shared = flights.iter().all(|f| {
+            let t = f.coefficient_table();
+            t.t0() == first.t0() && t.dt() == first.dt() && t.samples().len() == first.samples().len()
+        });
+        let table = shared
+            .then(|| {
+                let samples = (0..first.samples().len())
+                    .map(|k| {
+                        PitchCoefficients::gather(&core::array::from_fn(|i| {
+                            flights[i].coefficient_table().samples()[k]
+                        }))
+                    })
+                    .collect();
+                UniformSeries::new(first.t0(), first.dt(), samples).ok()
+            })
+            .flatten();
         Self {
-            flights: each.map(|p| p.flight),
+            flights,
             f11: each.map(|p| p.f11),
             f12: each.map(|p| p.f12),
+            table,
         }
+    }
+
+    /// Whether the lanes look their coefficients up in one packed table.
+    pub fn is_packed(&self) -> bool {
+        self.table.is_some()
     }
 }
 
@@ -141,9 +170,12 @@ impl<const L: usize> Plant for PitchPlanes<'_, L> {
 
     #[inline(always)]
     fn sample(&self, t: f64) -> PitchSample<Lanes<L>> {
-        let each: [PitchCoefficients; L] = core::array::from_fn(|i| self.flights[i].coefficients(t));
+        let coeffs = match &self.table {
+            Some(table) => table.eval(t),
+            None => PitchCoefficients::gather(&core::array::from_fn(|i| self.flights[i].coefficients(t))),
+        };
         PitchSample {
-            coeffs: PitchCoefficients::gather(&each),
+            coeffs,
             f11: Lanes(core::array::from_fn(|i| self.f11[i].at(t))),
             f12: Lanes(core::array::from_fn(|i| self.f12[i].at(t))),
         }
