@@ -360,9 +360,18 @@ pub fn best_lanes() -> usize {
     4
 }
 
+/// The environment variable that, set to `baseline`, keeps the lanes on the
+/// baseline x86-64 code (for profiling under valgrind 3.19, which does not
+/// decode every AVX2 instruction LLVM emits, or to compare).
+pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
+
 /// The vector extension [`fly_in_lanes`] dispatches to on this CPU for
-/// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`).
+/// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`; see
+/// [`DISPATCH_ENV`]).
 pub fn dispatch(lanes: usize) -> &'static str {
+    if std::env::var_os(DISPATCH_ENV).is_some_and(|v| v == "baseline") {
+        return "baseline";
+    }
     #[cfg(target_arch = "x86_64")]
     {
         if lanes >= 8 && std::arch::is_x86_feature_detected!("avx512f") {

@@ -6,7 +6,7 @@
 //! RK4's first stage, and the other stages evaluate the rates only.
 
 use vsc_core::nalgebra::SVector;
-use vsc_core::scalar::Lanes;
+use vsc_core::scalar::{Lanes, Real};
 use vsc_core::sim::{Dynamics, Integrator, Rk4};
 use vsc_core::table::{Lerp, UniformSeries};
 
@@ -38,8 +38,9 @@ pub struct PitchCoefficients<T = f64> {
     pub c: T,
 }
 
-/// Lane by lane the `f64` blend (the same fraction in every lane).
-impl<const L: usize> Lerp for PitchCoefficients<Lanes<L>> {
+/// The blend in any scalar (in lanes, lane by lane the `f64` blend, the
+/// same fraction in every lane).
+impl<T: Real> Lerp for PitchCoefficients<T> {
     #[inline(always)]
     fn delta(&self, o: &Self) -> Self {
         Self {
@@ -55,7 +56,7 @@ impl<const L: usize> Lerp for PitchCoefficients<Lanes<L>> {
     }
     #[inline(always)]
     fn step(&self, d: &Self, f: f64) -> Self {
-        let f = Lanes([f; L]);
+        let f = T::from_f64(f);
         Self {
             zv: self.zv + f * d.zv,
             zq: self.zq + f * d.zq,
@@ -83,35 +84,6 @@ impl<const L: usize> PitchCoefficients<Lanes<L>> {
             mq: f(|c| c.mq),
             mdelta: f(|c| c.mdelta),
             c: f(|c| c.c),
-        }
-    }
-}
-
-impl Lerp for PitchCoefficients {
-    #[inline(always)]
-    fn delta(&self, o: &Self) -> Self {
-        Self {
-            zv: o.zv - self.zv,
-            zq: o.zq - self.zq,
-            ztheta: o.ztheta - self.ztheta,
-            zdelta: o.zdelta - self.zdelta,
-            mvz: o.mvz - self.mvz,
-            mq: o.mq - self.mq,
-            mdelta: o.mdelta - self.mdelta,
-            c: o.c - self.c,
-        }
-    }
-    #[inline(always)]
-    fn step(&self, d: &Self, f: f64) -> Self {
-        Self {
-            zv: self.zv + f * d.zv,
-            zq: self.zq + f * d.zq,
-            ztheta: self.ztheta + f * d.ztheta,
-            zdelta: self.zdelta + f * d.zdelta,
-            mvz: self.mvz + f * d.mvz,
-            mq: self.mq + f * d.mq,
-            mdelta: self.mdelta + f * d.mdelta,
-            c: self.c + f * d.c,
         }
     }
 }
