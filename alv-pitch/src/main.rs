@@ -252,8 +252,8 @@ enum Cmd {
         #[arg(long)]
         shard: Option<String>,
         /// Runs flown at once in the vector lanes of one core: 1 (scalar), 4 or
-        /// 8; the outputs are the same byte for byte. Default: the best for this
-        /// CPU (8 with AVX-512, else 4).
+        /// 8; the outputs are the same byte for byte. Default: 4, the fastest
+        /// measured (on AVX2; 8 lanes on AVX-512 are no faster).
         #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
         lanes: Option<usize>,
         /// Output directory, written as a set when complete.

@@ -38,7 +38,7 @@ use nalgebra::{Const, DimNameAdd, SMatrix, SVector};
 use crate::scalar::{Element, Real};
 
 use crate::manifold::SlidingManifold;
-use crate::plant::{RegularForm, RegularModel};
+use crate::plant::{mat_vec, RegularForm, RegularModel};
 use crate::reaching::ReachingLaw;
 use crate::state::{take, StateVector};
 
@@ -322,14 +322,14 @@ where
             .ok_or(ControlError::SingularInputGain)?
             .map(T::splat);
         let u_eq = if self.equivalent {
-            -(ginv * self.manifold.drift(s, x1, x2, z, &p.model.splat::<T>()))
+            -mat_vec(&ginv, &self.manifold.drift(s, x1, x2, z, &p.model))
         } else {
             SVector::zeros()
         };
         Ok(ControlParts {
             sigma,
             u_eq,
-            u_disc: ginv * r,
+            u_disc: mat_vec(&ginv, &r),
         })
     }
 }

@@ -137,15 +137,15 @@ pub trait SlidingManifold<const N1: usize, const M: usize, T: Real = f64> {
         z: &Self::State,
     ) -> SVector<T, M>;
 
-    /// `sigma'` at `u = 0` under `model` (no disturbance; the design model
-    /// in every lane).
+    /// `sigma'` at `u = 0` under `model` (no disturbance; one model for
+    /// every lane: [`RegularModel::x1_dot_of`] reads it in `T`).
     fn drift(
         &self,
         s: &Self::Sample,
         x1: &SVector<T, N1>,
         x2: &SVector<T, M>,
         z: &Self::State,
-        model: &RegularModel<N1, M, T>,
+        model: &RegularModel<N1, M, T::Elem>,
     ) -> SVector<T, M>;
 
     /// `d sigma' / d u` at time `t` under `model` (`B2` unless overridden).

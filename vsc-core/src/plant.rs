@@ -89,17 +89,74 @@ impl<T: Real, const N1: usize, const M: usize> RegularModel<N1, M, T> {
         }
     }
 
+    /// `x1'` of the model (no disturbance) for a state in a scalar `U`
+    /// whose lanes take the model's (every lane the same model), without
+    /// a copy of the model in `U`.
+    #[inline(always)]
+    pub fn x1_dot_of<U: Real<Elem = T>>(&self, x1: &SVector<U, N1>, x2: &SVector<U, M>) -> SVector<U, N1>
+    where
+        T: crate::scalar::Element,
+    {
+        mat_vec_by(&self.a11, x1, U::splat) + mat_vec_by(&self.a12, x2, U::splat) + self.c1.map(U::splat)
+    }
+
+    /// `x2'` at `u = 0`, as [`RegularModel::x1_dot_of`].
+    #[inline(always)]
+    pub fn x2_drift_of<U: Real<Elem = T>>(&self, x1: &SVector<U, N1>, x2: &SVector<U, M>) -> SVector<U, M>
+    where
+        T: crate::scalar::Element,
+    {
+        mat_vec_by(&self.a21, x1, U::splat) + mat_vec_by(&self.a22, x2, U::splat) + self.c2.map(U::splat)
+    }
+
     /// `x1'` of the model (no disturbance).
     #[inline(always)]
     pub fn x1_dot(&self, x1: &SVector<T, N1>, x2: &SVector<T, M>) -> SVector<T, N1> {
-        self.a11 * x1 + self.a12 * x2 + self.c1
+        mat_vec(&self.a11, x1) + mat_vec(&self.a12, x2) + self.c1
     }
 
     /// `x2'` of the model at `u = 0` (no disturbance).
     #[inline(always)]
     pub fn x2_drift(&self, x1: &SVector<T, N1>, x2: &SVector<T, M>) -> SVector<T, M> {
-        self.a21 * x1 + self.a22 * x2 + self.c2
+        mat_vec(&self.a21, x1) + mat_vec(&self.a22, x2) + self.c2
     }
+}
+
+/// `a x`, inlined, with the sums in nalgebra's order (column by column:
+/// `y_i = a_i0 x_0 + a_i1 x_1 + ...`, left to right), so that it is bit
+/// for bit `a * x` while compiling into its caller, which may be a clone
+/// for a vector unit that a call to nalgebra's `gemv` would leave.
+#[inline(always)]
+pub fn mat_vec<T: Real, const R: usize, const C: usize>(
+    a: &SMatrix<T, R, C>,
+    x: &SVector<T, C>,
+) -> SVector<T, R> {
+    mat_vec_by(a, x, |v| v)
+}
+
+/// [`mat_vec`] of a matrix of another scalar `A`, each entry put into `T`
+/// by `into` where it is used (`T::splat` for a model shared by lanes).
+#[inline(always)]
+pub fn mat_vec_by<A: Copy + nalgebra::Scalar, T: Real, const R: usize, const C: usize>(
+    a: &SMatrix<A, R, C>,
+    x: &SVector<T, C>,
+    into: impl Fn(A) -> T,
+) -> SVector<T, R> {
+    // Column-major arrays with constant bounds: no index is checked.
+    let (cols, x) = (&a.data.0, &x.data.0[0]);
+    let mut y = [T::zero(); R];
+    if C == 0 {
+        return SVector::from_data(nalgebra::ArrayStorage([y]));
+    }
+    for (i, yi) in y.iter_mut().enumerate() {
+        *yi = into(cols[0][i]) * x[0];
+    }
+    for j in 1..C {
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = into(cols[j][i]) * x[j] + *yi;
+        }
+    }
+    SVector::from_data(nalgebra::ArrayStorage([y]))
 }
 
 /// A plant in regular form, in the scalar `T` (`f64` by default).

@@ -266,6 +266,17 @@ pub trait Element: Real<Mask = bool, Elem = Self> + PartialOrd + nalgebra::RealF
 impl Element for f64 {}
 impl Element for f32 {}
 
+/// `[f(0), ..., f(L - 1)]` by a plain loop, which LLVM vectorises and
+/// inlines where `core::array::from_fn`'s closure machinery may stay a call.
+#[inline(always)]
+pub fn each<V: Copy + Default, const L: usize>(mut f: impl FnMut(usize) -> V) -> [V; L] {
+    let mut out = [V::default(); L];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = f(i);
+    }
+    out
+}
+
 /// `L` lanes of `f64`, one run of a campaign in each: every operation is
 /// the `f64` operation lane by lane (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -291,15 +302,15 @@ impl<const L: usize> Mask for LaneMask<L> {
     }
     #[inline(always)]
     fn and(self, other: Self) -> Self {
-        Self(core::array::from_fn(|i| self.0[i] & other.0[i]))
+        Self(each(|i| self.0[i] & other.0[i]))
     }
     #[inline(always)]
     fn or(self, other: Self) -> Self {
-        Self(core::array::from_fn(|i| self.0[i] | other.0[i]))
+        Self(each(|i| self.0[i] | other.0[i]))
     }
     #[inline(always)]
     fn not(self) -> Self {
-        Self(core::array::from_fn(|i| !self.0[i]))
+        Self(each(|i| !self.0[i]))
     }
     #[inline(always)]
     fn lane(self, i: usize) -> bool {
@@ -313,7 +324,7 @@ macro_rules! lane_op {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                Self(core::array::from_fn(|i| self.0[i] $op o.0[i]))
+                Self(each(|i| self.0[i] $op o.0[i]))
             }
         }
         impl<const L: usize> $atr for Lanes<L> {
@@ -336,7 +347,7 @@ impl<const L: usize> Neg for Lanes<L> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        Self(core::array::from_fn(|i| -self.0[i]))
+        Self(each(|i| -self.0[i]))
     }
 }
 
@@ -373,7 +384,7 @@ impl<const L: usize> Real for Lanes<L> {
     }
     #[inline(always)]
     fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {
-        Self(core::array::from_fn(f))
+        Self(each(f))
     }
     #[inline(always)]
     fn lane(self, i: usize) -> f64 {
@@ -381,48 +392,46 @@ impl<const L: usize> Real for Lanes<L> {
     }
     #[inline(always)]
     fn select(m: LaneMask<L>, a: Self, b: Self) -> Self {
-        Self(core::array::from_fn(|i| if m.0[i] { a.0[i] } else { b.0[i] }))
+        Self(each(|i| if m.0[i] { a.0[i] } else { b.0[i] }))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> LaneMask<L> {
-        LaneMask(core::array::from_fn(|i| self.0[i] < o.0[i]))
+        LaneMask(each(|i| self.0[i] < o.0[i]))
     }
     #[inline(always)]
     fn le(self, o: Self) -> LaneMask<L> {
-        LaneMask(core::array::from_fn(|i| self.0[i] <= o.0[i]))
+        LaneMask(each(|i| self.0[i] <= o.0[i]))
     }
     #[inline(always)]
     fn is_finite(self) -> LaneMask<L> {
-        LaneMask(core::array::from_fn(|i| self.0[i].is_finite()))
+        LaneMask(each(|i| self.0[i].is_finite()))
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        Self(core::array::from_fn(|i| num_traits::Float::abs(self.0[i])))
+        Self(each(|i| num_traits::Float::abs(self.0[i])))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        Self(core::array::from_fn(|i| num_traits::Float::sqrt(self.0[i])))
+        Self(each(|i| num_traits::Float::sqrt(self.0[i])))
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        Self(core::array::from_fn(|i| num_traits::Float::sin(self.0[i])))
+        Self(each(|i| num_traits::Float::sin(self.0[i])))
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        Self(core::array::from_fn(|i| num_traits::Float::cos(self.0[i])))
+        Self(each(|i| num_traits::Float::cos(self.0[i])))
     }
     #[inline(always)]
     fn tanh(self) -> Self {
-        Self(core::array::from_fn(|i| num_traits::Float::tanh(self.0[i])))
+        Self(each(|i| num_traits::Float::tanh(self.0[i])))
     }
     #[inline(always)]
     fn exp(self) -> Self {
-        Self(core::array::from_fn(|i| num_traits::Float::exp(self.0[i])))
+        Self(each(|i| num_traits::Float::exp(self.0[i])))
     }
     #[inline(always)]
     fn powf(self, p: Self) -> Self {
-        Self(core::array::from_fn(|i| {
-            num_traits::Float::powf(self.0[i], p.0[i])
-        }))
+        Self(each(|i| num_traits::Float::powf(self.0[i], p.0[i])))
     }
 }

@@ -25,7 +25,7 @@
 
 use nalgebra::{SMatrix, SVector};
 use vsc_core::manifold::{Reference, SlidingManifold};
-use vsc_core::plant::RegularModel;
+use vsc_core::plant::{mat_vec_by, RegularModel};
 use vsc_core::scalar::{Element, Real};
 
 /// The binomial coefficients of `(s + lambda)^(N-1)`, ascending in `s`
@@ -114,7 +114,7 @@ where
         _z: &SVector<T, 0>,
     ) -> SVector<T, M> {
         let r = self.reference.setpoint(s);
-        self.s1.map(T::splat) * (x1 - r.x1) + (x2 - r.x2)
+        mat_vec_by(&self.s1, &(x1 - r.x1), T::splat) + (x2 - r.x2)
     }
 
     #[inline(always)]
@@ -124,9 +124,9 @@ where
         x1: &SVector<T, N1>,
         x2: &SVector<T, M>,
         _z: &SVector<T, 0>,
-        m: &RegularModel<N1, M, T>,
+        m: &RegularModel<N1, M, T::Elem>,
     ) -> SVector<T, M> {
         let r = self.reference.setpoint(s);
-        self.s1.map(T::splat) * (m.x1_dot(x1, x2) - r.x1_dot) + m.x2_drift(x1, x2) - r.x2_dot
+        mat_vec_by(&self.s1, &(m.x1_dot_of(x1, x2) - r.x1_dot), T::splat) + m.x2_drift_of(x1, x2) - r.x2_dot
     }
 }

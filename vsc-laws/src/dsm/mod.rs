@@ -187,12 +187,12 @@ where
         x1: &SVector<T, N1>,
         x2: &SVector<T, 1>,
         z: &SVector<T, NQ>,
-        m: &RegularModel<N1, 1, T>,
+        m: &RegularModel<N1, 1, T::Elem>,
     ) -> SVector<T, 1> {
         let r = self.reference.setpoint(s);
         let e = self.error(&r, x1);
-        let e_dot = self.output.dot(&(r.x1_dot - m.x1_dot(x1, x2)));
-        m.x2_drift(x1, x2) + SVector::<T, 1>::new(self.design.current.w.output_rate(z, e, e_dot))
+        let e_dot = self.output.dot(&(r.x1_dot - m.x1_dot_of(x1, x2)));
+        m.x2_drift_of(x1, x2) + SVector::<T, 1>::new(self.design.current.w.output_rate(z, e, e_dot))
     }
 
     #[inline(always)]

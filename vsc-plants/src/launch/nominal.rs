@@ -74,7 +74,7 @@ impl<const L: usize> PitchCoefficients<Lanes<L>> {
     /// The coefficients of `each` run in the lanes.
     #[inline(always)]
     pub fn gather(each: &[PitchCoefficients; L]) -> Self {
-        let f = |g: fn(&PitchCoefficients) -> f64| Lanes(core::array::from_fn(|i| g(&each[i])));
+        let f = |g: fn(&PitchCoefficients) -> f64| Lanes(vsc_core::scalar::each(|i| g(&each[i])));
         Self {
             zv: f(|c| c.zv),
             zq: f(|c| c.zq),

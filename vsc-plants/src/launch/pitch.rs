@@ -35,7 +35,7 @@ use vsc_core::controller::Coordinates;
 use vsc_core::manifold::{Reference, Setpoint};
 use vsc_core::nalgebra::{Matrix1, Matrix2, Matrix3, SVector, Vector1, Vector2, Vector3};
 use vsc_core::plant::{LinearModel, LinearPlant, Plant, RegularForm, RegularModel};
-use vsc_core::scalar::{Lanes, Real};
+use vsc_core::scalar::{each, Lanes, Real};
 use vsc_core::table::UniformSeries;
 
 use super::nominal::{Command, Nominal, PitchCoefficients};
@@ -172,12 +172,12 @@ impl<const L: usize> Plant for PitchPlanes<'_, L> {
     fn sample(&self, t: f64) -> PitchSample<Lanes<L>> {
         let coeffs = match &self.table {
             Some(table) => table.eval(t),
-            None => PitchCoefficients::gather(&core::array::from_fn(|i| self.flights[i].coefficients(t))),
+            None => PitchCoefficients::gather(&each(|i| self.flights[i].coefficients(t))),
         };
         PitchSample {
             coeffs,
-            f11: Lanes(core::array::from_fn(|i| self.f11[i].at(t))),
-            f12: Lanes(core::array::from_fn(|i| self.f12[i].at(t))),
+            f11: Lanes(each(|i| self.f11[i].at(t))),
+            f12: Lanes(each(|i| self.f12[i].at(t))),
         }
     }
 
