@@ -302,9 +302,10 @@ pub trait PitchLaw<T: Real<Elem = f64> = f64>:
 /// The one law of the study's autopilots, in `U`.
 fn law_in<T: Real<Elem = f64>, U: Real<Elem = f64>>(l: Saturation<T>) -> Saturation<U> {
     Saturation {
-        rho: U::splat(l.rho.lane(0)),
-        eps: U::splat(l.eps.lane(0)),
+        rho: l.rho.lane(0),
+        eps: l.eps.lane(0),
     }
+    .splat()
 }
 
 macro_rules! pitch_law {

@@ -22,7 +22,7 @@ use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::{Nominal, PitchPlane, PitchPlanes, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
-use crate::autopilot::{self, CsmController, DsmController, Gyro, PitchLaw, RateDsmController};
+use crate::autopilot::{self, CsmController, DsmController, PitchLaw, RateDsmController};
 use crate::error::InputError;
 use crate::scenario::{Disturbances, DsmReading, Loss, Scenario, Servo};
 
@@ -105,13 +105,7 @@ impl<'a> Autopilots<'a> {
             }
         })
     }
-}
 
-/// The theta_e samples of `L` flights in lanes (see
-/// [`Autopilots::fly_lanes`]).
-pub type LaneTraces<const L: usize> = [Vec<f64>; L];
-
-impl<'a> Autopilots<'a> {
     /// Flies `law` against `L` truths in the lanes of one register (lane
     /// `i` against `truths[i]`) from rest on the pad, the metrics of each
     /// bit for bit those of its own scalar flight; `traces[i]` gets lane
@@ -158,11 +152,15 @@ impl<'a> Autopilots<'a> {
     }
 }
 
+/// The theta_e samples of `L` flights in lanes (see
+/// [`Autopilots::fly_lanes`]).
+pub type LaneTraces<const L: usize> = [Vec<f64>; L];
+
 /// The column of theta_e in a trace row (see [`trace_columns`]).
 const THETA_E: usize = 10;
 
 /// The closed loop of the study with autopilot `C`.
-pub type PitchLoop<'a, C> = FeedbackLoop<PitchPlane<'a>, FirstOrderActuator, Gyro, C>;
+pub type PitchLoop<'a, C> = LanesLoop<PitchPlane<'a>, f64, C>;
 
 /// A flight ready to fly: the loop of one law, built against one truth.
 #[derive(Clone, Debug)]

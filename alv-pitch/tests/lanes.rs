@@ -177,3 +177,31 @@ fn the_lane_count_is_checked_by_name() {
     }
     assert!(campaign::check_lanes(4).is_ok() && campaign::check_lanes(5).is_err());
 }
+
+#[test]
+fn truths_on_different_grids_fly_in_lanes_each_on_its_own_table() {
+    // Two truths whose coefficient tables have different grids cannot be
+    // packed into one table: each lane looks its own up, and still flies
+    // its scalar flight bit for bit.
+    let st = study(10.0);
+    let mut fine = st.scenario.clone();
+    fine.program.table_dt = 0.005;
+    let truths = [st.truth(&st.scenario).unwrap(), st.truth(&fine).unwrap()];
+    let l = st.lanes_loop(st.csm(), [&truths[0], &truths[1]]).unwrap();
+    assert!(!l.plant.is_packed(), "different grids are not packed");
+    let same = st.lanes_loop(st.csm(), [&truths[0], &truths[0]]).unwrap();
+    assert!(same.plant.is_packed(), "one grid is packed");
+    let ap = st
+        .autopilots(&[alv_pitch::Law::Csm, alv_pitch::Law::Dsm])
+        .unwrap();
+    for law in [alv_pitch::Law::Csm, alv_pitch::Law::Dsm] {
+        let mut traces = [Vec::new(), Vec::new()];
+        let lanes = ap
+            .fly_lanes(&st, law, [&truths[0], &truths[1]], 0, &mut traces)
+            .unwrap();
+        for (k, t) in truths.iter().enumerate() {
+            let scalar = st.simulate_against(law, 0, t).unwrap().metrics;
+            assert_eq!(lanes[k], scalar, "{law:?} lane {k}");
+        }
+    }
+}

@@ -71,24 +71,6 @@ impl<T: Real, const N1: usize, const M: usize> RegularModel<N1, M, T> {
         }
     }
 
-    /// The same model in the scalar `U` whose lanes take it (every lane
-    /// the same value, exactly).
-    #[inline(always)]
-    pub fn splat<U: Real<Elem = T>>(&self) -> RegularModel<N1, M, U>
-    where
-        T: crate::scalar::Element,
-    {
-        RegularModel {
-            a11: self.a11.map(U::splat),
-            a12: self.a12.map(U::splat),
-            a21: self.a21.map(U::splat),
-            a22: self.a22.map(U::splat),
-            b2: self.b2.map(U::splat),
-            c1: self.c1.map(U::splat),
-            c2: self.c2.map(U::splat),
-        }
-    }
-
     /// `x1'` of the model (no disturbance) for a state in a scalar `U`
     /// whose lanes take the model's (every lane the same model), without
     /// a copy of the model in `U`.

@@ -37,6 +37,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::dispersion::Draw;
 use crate::error::{Error, InputError};
 use crate::output::{push_row, DirectorySet};
 use crate::study::{Law, Study};
@@ -414,10 +415,21 @@ struct Shared<'a> {
 }
 
 impl Shared<'_> {
-    /// Appends the rows of run `i` flown with `law` (metrics `m`, theta_e
-    /// samples `te` in rad) to `rows`.
-    fn push_rows(&self, rows: &mut Rows, i: usize, law: Law, m: &crate::study::Metrics, te: &[f64]) {
-        let draw = self.study.scenario.dispersions.draw(self.c.seed, i as u64);
+    /// The draw of run `i`.
+    fn draw(&self, i: usize) -> Draw {
+        self.study.scenario.dispersions.draw(self.c.seed, i as u64)
+    }
+
+    /// Appends the rows of run `i` (of draw `draw`) flown with `law`
+    /// (metrics `m`, theta_e samples `te` in rad) to `rows`.
+    fn push_rows(
+        &self,
+        rows: &mut Rows,
+        (i, draw): (usize, &Draw),
+        law: Law,
+        m: &crate::study::Metrics,
+        te: &[f64],
+    ) {
         let mut row = format!("{i},{},{},", law.name(), m.csv_fields());
         push_row(&mut row, &draw.values());
         rows.0.push_str(&row);
@@ -432,39 +444,42 @@ impl Shared<'_> {
         rows.1.push('\n');
     }
 
-    /// The truth of run `i`, or its error naming the run and its draw.
-    fn truth(&self, i: usize) -> Result<crate::study::Truth, InputError> {
-        let draw = self.study.scenario.dispersions.draw(self.c.seed, i as u64);
+    /// The truth of run `i` of draw `draw`, or its error naming the run
+    /// and its draw.
+    fn truth(&self, (i, draw): (usize, &Draw)) -> Result<crate::study::Truth, InputError> {
         self.study
             .truth(&draw.apply(&self.study.scenario))
-            .map_err(|e| self.in_run(i, e))
+            .map_err(|e| in_run((i, draw), e))
     }
+}
 
-    fn in_run(&self, i: usize, e: InputError) -> InputError {
-        let draw = self.study.scenario.dispersions.draw(self.c.seed, i as u64);
-        InputError::Run {
-            run: i,
-            draw: draw.describe(),
-            source: Box::new(e),
-        }
+/// `e` as the error of run `i` of draw `draw`.
+fn in_run((i, draw): (usize, &Draw), e: InputError) -> InputError {
+    InputError::Run {
+        run: i,
+        draw: draw.describe(),
+        source: Box::new(e),
     }
+}
 
+impl Shared<'_> {
     /// Run `i`, each law flown by the scalar flight.
     fn scalar(&self, i: usize) -> Result<Rows, InputError> {
-        let truth = self.truth(i)?;
+        let draw = self.draw(i);
+        let truth = self.truth((i, &draw))?;
         let mut rows = Rows::default();
         for &law in &self.laws {
             let r = self
                 .autopilots
                 .flight(self.study, law, Some(&truth))
-                .map_err(|e| self.in_run(i, e))?
+                .map_err(|e| in_run((i, &draw), e))?
                 .fly(self.study, self.every);
             let te = r
                 .trace
                 .as_ref()
                 .and_then(|t| t.channel("theta_e"))
                 .unwrap_or_default();
-            self.push_rows(&mut rows, i, law, &r.metrics, &te);
+            self.push_rows(&mut rows, (i, &draw), law, &r.metrics, &te);
         }
         Ok(rows)
     }
@@ -475,9 +490,10 @@ impl Shared<'_> {
     #[inline(always)]
     fn group<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
         let n = end - first;
+        let draws: Vec<Draw> = (first..end).map(|i| self.draw(i)).collect();
         let mut truths = Vec::with_capacity(n);
-        for i in first..end {
-            truths.push(self.truth(i)?);
+        for (k, d) in draws.iter().enumerate() {
+            truths.push(self.truth((first + k, d))?);
         }
         let refs: [&crate::study::Truth; L] = core::array::from_fn(|k| &truths[k.min(n - 1)]);
         let mut rows = vec![Rows::default(); n];
@@ -486,9 +502,9 @@ impl Shared<'_> {
             let metrics = self
                 .autopilots
                 .fly_lanes(self.study, law, refs, self.every, &mut traces)
-                .map_err(|e| self.in_run(first, e))?;
+                .map_err(|e| in_run((first, &draws[0]), e))?;
             for k in 0..n {
-                self.push_rows(&mut rows[k], first + k, law, &metrics[k], &traces[k]);
+                self.push_rows(&mut rows[k], (first + k, &draws[k]), law, &metrics[k], &traces[k]);
             }
         }
         Ok(rows)
