@@ -64,8 +64,9 @@
 use nalgebra::{Matrix1x2, Vector2, Vector3};
 use vsc_core::controller::SmcController;
 use vsc_core::design::{DesignError, Prototype};
+use vsc_core::onboard::OnBoard;
 use vsc_core::plant::ServoAugmented;
-use vsc_core::scalar::Real;
+use vsc_core::scalar::{Element, Real};
 use vsc_laws::csm::RegularManifold;
 use vsc_laws::dsm::{
     ClosedFormDesigner, DynamicManifold, ExactCondition, OnlineDesign, PolePlacementDesigner,
@@ -283,18 +284,22 @@ pub fn rate_dsm<'a>(
 pub trait PitchLaw<T: Real<Elem = f64> = f64>:
     vsc_core::controller::Controller<State: vsc_core::state::StateVector<Scalar = T>>
 {
-    /// The same autopilot with its signals in the scalar `U`: its design
-    /// model, manifold and the design in force are kept.
-    type In<U: Real<Elem = f64>>: PitchLaw<U, Sample = Self::Sample>;
     /// The sliding variable of the last command, with the paper's sign
     /// (`S` of eq. 18 for the CSM, `Im` of eq. 21 for the DSM).
     fn sigma(&self) -> T;
     /// The half-width of the law's boundary layer, in the units of sigma.
     fn boundary_layer(&self) -> f64;
-    /// The design in force, if the law has one.
-    fn design(&self) -> Option<&OnlineDesign<2>>;
+    /// The design in force (in `f64`), if the law has one.
+    fn design(&self) -> Option<OnlineDesign<2>>;
     /// The pitch program in the controller's sample.
     fn command(sample: &Self::Sample) -> &Command;
+}
+
+/// An autopilot that can fly in the lanes of a campaign.
+pub trait InLanes: PitchLaw {
+    /// The same autopilot with its signals in the scalar `U`: its design
+    /// model, manifold and the design in force are kept.
+    type In<U: Real<Elem = f64>>: PitchLaw<U, Sample = Self::Sample>;
     /// This autopilot with its signals in `U` (every lane the same gains).
     fn in_scalar<U: Real<Elem = f64>>(self) -> Self::In<U>;
 }
@@ -311,7 +316,6 @@ fn law_in<T: Real<Elem = f64>, U: Real<Elem = f64>>(l: Saturation<T>) -> Saturat
 macro_rules! pitch_law {
     ($ty:ident, $sign:expr, |$c:ident| $design:expr) => {
         impl<'a, T: Real<Elem = f64>> PitchLaw<T> for $ty<'a, T> {
-            type In<U: Real<Elem = f64>> = $ty<'a, U>;
             #[inline(always)]
             fn sigma(&self) -> T {
                 self.last
@@ -320,7 +324,7 @@ macro_rules! pitch_law {
             fn boundary_layer(&self) -> f64 {
                 self.laws[0].eps.lane(0)
             }
-            fn design(&self) -> Option<&OnlineDesign<2>> {
+            fn design(&self) -> Option<OnlineDesign<2>> {
                 let $c = self;
                 $design
             }
@@ -328,6 +332,10 @@ macro_rules! pitch_law {
             fn command(sample: &Self::Sample) -> &Command {
                 sample
             }
+        }
+
+        impl<'a> InLanes for $ty<'a> {
+            type In<U: Real<Elem = f64>> = $ty<'a, U>;
             fn in_scalar<U: Real<Elem = f64>>(self) -> $ty<'a, U> {
                 self.with_laws(law_in)
             }
@@ -336,5 +344,131 @@ macro_rules! pitch_law {
 }
 
 pitch_law!(CsmController, -1.0, |_c| None);
-pitch_law!(DsmController, 1.0, |c| Some(&c.manifold.design));
-pitch_law!(RateDsmController, 1.0, |c| Some(&c.manifold.design));
+pitch_law!(DsmController, 1.0, |c| Some(c.manifold.design));
+pitch_law!(RateDsmController, 1.0, |c| Some(c.manifold.design));
+
+/// The CSM autopilot computing in `f32` on an on-board computer (see
+/// [`OnBoard`]): the same law as [`CsmController`], its design model's
+/// coefficients, gains and signals rounded to `f32`.
+pub type CsmOnBoard<'a> = OnBoard<
+    SmcController<
+        AttitudeRateModel<'a>,
+        AttitudeRate,
+        RegularManifold<PitchReference<'a, AttitudeRate>, 2, 1, f32>,
+        Saturation<f32>,
+        2,
+        1,
+        f32,
+    >,
+>;
+
+/// The DSM autopilot (attitude reading) computing in `f32` on an on-board
+/// computer: its design model, on-line redesign, compensator and law in
+/// `f32`.
+pub type DsmOnBoard<'a> = OnBoard<
+    SmcController<
+        ServoAugmented<PitchModel<'a>, 1, f32>,
+        ServoAttitude,
+        DynamicManifold<
+            PitchReference<'a, ServoAttitude>,
+            ClosedFormDesigner<TabulatedCondition, f32>,
+            3,
+            2,
+            f32,
+        >,
+        Saturation<f32>,
+        3,
+        1,
+        f32,
+    >,
+>;
+
+/// `v` rounded to `f32`.
+fn f32_of(v: f64) -> f32 {
+    <f32 as Real>::from_f64(v)
+}
+
+/// The law of `l` in `f32`.
+fn law_f32(l: &Saturation) -> Saturation<f32> {
+    Saturation {
+        rho: f32_of(l.rho),
+        eps: f32_of(l.eps),
+    }
+}
+
+/// [`csm`] on an `f32` on-board computer.
+pub fn csm_on_board<'a>(p: &Csm, nominal: &'a Nominal) -> CsmOnBoard<'a> {
+    let manifold = RegularManifold::new(
+        Matrix1x2::new(0.0, f32_of(p.k)),
+        PitchReference::new(nominal, AttitudeRate),
+    );
+    let law = law_f32(&Saturation {
+        rho: p.rho,
+        eps: p.eps,
+    });
+    OnBoard::new(
+        SmcController::new(AttitudeRateModel { flight: nominal }, manifold, law)
+            .with_coordinates(AttitudeRate),
+    )
+}
+
+/// [`dsm`] on an `f32` on-board computer: the condition table is computed
+/// on the ground in `f64` (as the flight's is), everything of the flight in
+/// `f32`; the first design is the first good one in `f32`.
+///
+/// # Errors
+/// As [`dsm`].
+pub fn dsm_on_board<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result<DsmOnBoard<'a>, InputError> {
+    let ground = attitude_model(nominal, servo_tau)?;
+    let exact = attitude_designer(p)?;
+    let table = exact
+        .tabulate(&ground, 0.0, nominal.horizon(), COND_TABLE_DT)
+        .map_err(bad_wn(p))?;
+    let designer = exact.with_conditioning(table).cast::<f32>();
+    let model = ground.cast::<f32>();
+    let h = Vector3::new(0.0, 0.0, 1.0f32);
+    let manifold = DynamicManifold::first_good(
+        h,
+        PitchReference::new(nominal, ServoAttitude),
+        designer,
+        &model,
+        nominal.points().iter().map(|pt| pt.t),
+    )
+    .map_err(no_design(p))?;
+    let law = law_f32(&dsm_law(p, servo_tau));
+    let c = SmcController::new(model, manifold, law).with_coordinates(ServoAttitude);
+    Ok(OnBoard::new(match p.variant {
+        DsmVariant::A => c.without_equivalent(),
+        DsmVariant::B => c,
+    }))
+}
+
+impl PitchLaw for CsmOnBoard<'_> {
+    fn sigma(&self) -> f64 {
+        self.inner.last.map_or(0.0, |p| -p.sigma[0].to_f64())
+    }
+    fn boundary_layer(&self) -> f64 {
+        self.inner.laws[0].eps.to_f64()
+    }
+    fn design(&self) -> Option<OnlineDesign<2>> {
+        None
+    }
+    fn command(sample: &Command) -> &Command {
+        sample
+    }
+}
+
+impl PitchLaw for DsmOnBoard<'_> {
+    fn sigma(&self) -> f64 {
+        self.inner.last.map_or(0.0, |p| p.sigma[0].to_f64())
+    }
+    fn boundary_layer(&self) -> f64 {
+        self.inner.laws[0].eps.to_f64()
+    }
+    fn design(&self) -> Option<OnlineDesign<2>> {
+        Some(self.inner.manifold.design.cast())
+    }
+    fn command(sample: &Command) -> &Command {
+        sample
+    }
+}

@@ -22,7 +22,7 @@ use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::{Nominal, PitchPlane, PitchPlanes, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
-use crate::autopilot::{self, CsmController, DsmController, PitchLaw, RateDsmController};
+use crate::autopilot::{self, CsmController, DsmController, InLanes, PitchLaw, RateDsmController};
 use crate::error::InputError;
 use crate::scenario::{Disturbances, DsmReading, Loss, Scenario, Servo};
 
@@ -360,19 +360,84 @@ impl Flight<'_> {
     /// gyro and compensator at rest), for off-nominal starts.
     pub fn fly_from(&mut self, study: &Study, every: usize, plant0: SVector<f64, 3>) -> Run {
         let law = self.law();
-        let span = study.span();
-        let s = &study.scenario;
+        match self {
+            Flight::Csm(l) => study.run(l, law, every, plant0),
+            Flight::Dsm(l) => study.run(l, law, every, plant0),
+            Flight::RateDsm(l) => study.run(l, law, every, plant0),
+        }
+    }
+}
+
+impl Study {
+    /// Flies the loop `sys` of `law` over the study's span from `plant0`,
+    /// recording every `every`-th step (`0` records nothing).
+    fn run<'a, C: PitchLaw>(
+        &self,
+        sys: &mut PitchLoop<'a, C>,
+        law: Law,
+        every: usize,
+        plant0: SVector<f64, 3>,
+    ) -> Run
+    where
+        PitchLoop<'a, C>: ClosedLoop<
+            State: StateVector<Scalar = f64>,
+            Control = SVector<f64, 1>,
+            Sample = LoopSample<PitchSample, C::Sample>,
+        >,
+    {
+        let span = self.span();
         let mut trace = (every > 0).then(|| Recorder::new(trace_columns(law), span.steps / every + 2));
         let start = Instant::now();
-        let metrics = match self {
-            Flight::Csm(l) => fly(l, &span, plant0, law, &s.loss, every, trace.as_mut()),
-            Flight::Dsm(l) => fly(l, &span, plant0, law, &s.loss, every, trace.as_mut()),
-            Flight::RateDsm(l) => fly(l, &span, plant0, law, &s.loss, every, trace.as_mut()),
-        };
+        let metrics = fly(
+            sys,
+            &span,
+            plant0,
+            law,
+            &self.scenario.loss,
+            every,
+            trace.as_mut(),
+        );
         Run {
             metrics,
             trace,
             flight_time: start.elapsed(),
+        }
+    }
+
+    /// Runs one law with its autopilot on an `f32` on-board computer
+    /// ([`autopilot::csm_on_board`], [`autopilot::dsm_on_board`]) against
+    /// `truth` (the nominal when `None`), from rest on the pad: the truth,
+    /// servo and gyro in `f64`, the conversion at the computer's interface
+    /// (see [`vsc_core::onboard`]).
+    ///
+    /// # Errors
+    /// [`InputError`] when the DSM has no good design, or for the rejected
+    /// rate reading (its general designer is `f64` only).
+    pub fn simulate_on_board(
+        &self,
+        law: Law,
+        every: usize,
+        truth: Option<&Truth>,
+    ) -> Result<Run, InputError> {
+        let s = &self.scenario;
+        let plant0 = SVector::<f64, 3>::new(0.0, 0.0, s.program.theta0_deg.to_radians());
+        match law {
+            Law::Csm => {
+                let mut l = self.closed_loop(autopilot::csm_on_board(&s.csm, &self.nominal), truth)?;
+                Ok(self.run(&mut l, law, every, plant0))
+            }
+            Law::Dsm => {
+                if s.dsm.reading != DsmReading::Attitude {
+                    return Err(InputError::text_field(
+                        "dsm.reading",
+                        "rate_all_poles",
+                        "\"attitude\" on the f32 on-board computer (the rate reading's general designer is f64 only)",
+                    ));
+                }
+                let c = autopilot::dsm_on_board(&s.dsm, s.servo.tau, &self.nominal)?;
+                let mut l = self.closed_loop(c, truth)?;
+                Ok(self.run(&mut l, law, every, plant0))
+            }
         }
     }
 }

@@ -103,6 +103,7 @@ pub mod linalg;
 pub mod manifold;
 #[cfg(feature = "faer")]
 pub mod margins;
+pub mod onboard;
 pub mod plant;
 pub mod poly;
 pub mod reaching;

@@ -361,6 +361,15 @@ impl<P, const M: usize> ServoAugmented<P, M> {
         }
         Ok(Self { plant, inv_tau })
     }
+
+    /// The same model in the element scalar `E`: `1/tau` rounded once from
+    /// its `f64` value (the plant must give its blocks in `E` too).
+    pub fn cast<E: crate::scalar::Element>(self) -> ServoAugmented<P, M, E> {
+        ServoAugmented {
+            plant: self.plant,
+            inv_tau: self.inv_tau.map(<E as Real>::from_f64),
+        }
+    }
 }
 
 impl<P, T: Real, const N: usize, const M: usize> RegularForm<N, M, T> for ServoAugmented<P, M, T>

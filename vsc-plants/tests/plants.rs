@@ -304,3 +304,48 @@ fn vehicle_round_trips_through_toml() {
     let bad = s.replace("cmq", "cmq_typo");
     assert!(toml::from_str::<Vehicle>(&bad).is_err());
 }
+
+/// The pitch equations are stated once in matrix form (`pitch_blocks`) and
+/// once as the truth's ordered sums (`pitch_rates`); the design models are
+/// read from the blocks. They must agree: the truth without disturbances is
+/// `A x + B delta + c`, the rate model is its `(v_z, q)` part, and the
+/// attitude-rate regular form is the same equations reordered.
+#[test]
+fn the_truth_and_every_design_model_are_the_same_pitch_equations() {
+    use vsc_core::nalgebra::{Vector1, Vector2, Vector3};
+    use vsc_core::plant::{LinearPlant, RegularForm};
+    use vsc_plants::launch::{
+        pitch_blocks, pitch_rates, AttitudeRateModel, PitchModel, PitchRateModel, PitchSample,
+    };
+    let n = nominal();
+    let (x, delta) = (Vector3::new(3.0, -0.02, 1.1), 0.013);
+    for t in [0.0, 17.5, 60.0, 99.0] {
+        let c = n.coefficients(t);
+        let s = PitchSample {
+            coeffs: c,
+            f11: 0.0,
+            f12: 0.0,
+        };
+        let truth = pitch_rates(&s, &x, delta);
+        let (a, b, k) = pitch_blocks(&c);
+        let blocks = a * x + b * delta + k;
+        assert_relative_eq!(truth, blocks, max_relative = 1e-14, epsilon = 1e-14);
+        // The models read the same blocks.
+        let m = LinearPlant::<3, 1>::linear(&PitchModel { flight: &n }, t);
+        assert_eq!((m.a, m.b, m.c), (a, b, k));
+        let r = LinearPlant::<2, 1>::linear(&PitchRateModel { flight: &n }, t);
+        let xr = Vector2::new(x[0], x[1]);
+        let rate = r.a * xr + r.b * delta;
+        // Without theta, v_z' loses Z_theta theta + c; q' is all there.
+        assert_relative_eq!(rate[1], truth[1], max_relative = 1e-14);
+        assert_relative_eq!(rate[0], truth[0] - c.ztheta * x[2] - c.c, max_relative = 1e-12);
+        let g = RegularForm::<2, 1>::model(&AttitudeRateModel { flight: &n }, t);
+        let (x1, x2) = (Vector2::new(x[0], x[2]), Vector1::new(x[1]));
+        let x1_dot = g.a11 * x1 + g.a12 * x2 + g.c1;
+        let x2_dot = g.a21 * x1 + g.a22 * x2 + g.b2 * delta + g.c2;
+        // The regular form leaves Z_delta delta out of v_z' (module docs).
+        assert_relative_eq!(x1_dot[0], truth[0] - c.zdelta * delta, max_relative = 1e-12);
+        assert_relative_eq!(x1_dot[1], truth[2], max_relative = 1e-14);
+        assert_relative_eq!(x2_dot[0], truth[1], max_relative = 1e-14);
+    }
+}

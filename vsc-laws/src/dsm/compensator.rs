@@ -130,6 +130,19 @@ fn dot<T: Real, const NQ: usize>(a: &[T::Elem; NQ], z: &SVector<T, NQ>) -> T {
     s
 }
 
+impl<E: Element, const NQ: usize> Compensator<NQ, E> {
+    /// The same compensator in the element scalar `E2` (each coefficient
+    /// through `f64`: exact from `f32` to `f64`, rounded once the other way).
+    pub fn cast<E2: Element>(&self) -> Compensator<NQ, E2> {
+        let e = |v: E| <E2 as Real>::from_f64(v.to_f64());
+        Compensator {
+            den: self.den.map(e),
+            c: self.c.map(e),
+            d: e(self.d),
+        }
+    }
+}
+
 impl<E: Element> Compensator<2, E> {
     /// The paper's indices `[a1, a2, a3, b2]` of
     /// `W = (a1 s^2 + a2 s + a3)/(s^2 + b2 s)` (eq. 22); meaningful when

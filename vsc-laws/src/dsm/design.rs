@@ -23,6 +23,19 @@ pub struct Design<const NQ: usize, E = f64> {
     pub cond: E,
 }
 
+impl<E: Element, const NQ: usize> Design<NQ, E> {
+    /// The same design in the element scalar `E2` (see
+    /// [`Compensator::cast`]).
+    pub fn cast<E2: Element>(&self) -> Design<NQ, E2> {
+        let e = |v: E| <E2 as vsc_core::scalar::Real>::from_f64(v.to_f64());
+        Design {
+            w: self.w.cast(),
+            free: self.free.map(e),
+            cond: e(self.cond),
+        }
+    }
+}
+
 /// Something that designs `W` from the frozen design model at one instant,
 /// in the element scalar `E` (`f64` by default).
 pub trait CompensatorDesigner<const N1: usize, const NQ: usize, E: Element = f64> {
@@ -73,6 +86,15 @@ impl<E: Element, const NQ: usize> OnlineDesign<NQ, E> {
             current: initial,
             held_steps: 0,
             attempts: 0,
+        }
+    }
+
+    /// The same bookkeeping with the design in the element scalar `E2`.
+    pub fn cast<E2: Element>(&self) -> OnlineDesign<NQ, E2> {
+        OnlineDesign {
+            current: self.current.cast(),
+            held_steps: self.held_steps,
+            attempts: self.attempts,
         }
     }
 

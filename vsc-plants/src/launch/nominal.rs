@@ -70,6 +70,25 @@ impl<T: Real> Lerp for PitchCoefficients<T> {
     }
 }
 
+impl PitchCoefficients {
+    /// The coefficients in the scalar `U` (each rounded once, to `f32` for
+    /// an on-board computer; in every lane alike for [`Lanes`]).
+    #[inline(always)]
+    pub fn cast<U: Real>(&self) -> PitchCoefficients<U> {
+        let v = U::from_f64;
+        PitchCoefficients {
+            zv: v(self.zv),
+            zq: v(self.zq),
+            ztheta: v(self.ztheta),
+            zdelta: v(self.zdelta),
+            mvz: v(self.mvz),
+            mq: v(self.mq),
+            mdelta: v(self.mdelta),
+            c: v(self.c),
+        }
+    }
+}
+
 impl<const L: usize> PitchCoefficients<Lanes<L>> {
     /// The coefficients of `each` run in the lanes.
     #[inline(always)]

@@ -35,19 +35,25 @@ use vsc_core::controller::Coordinates;
 use vsc_core::manifold::{Reference, Setpoint};
 use vsc_core::nalgebra::{Matrix1, Matrix2, Matrix3, SVector, Vector1, Vector2, Vector3};
 use vsc_core::plant::{LinearModel, LinearPlant, Plant, RegularForm, RegularModel};
-use vsc_core::scalar::{each, Lanes, Real};
+use vsc_core::scalar::{each, Element, Lanes, Real};
 use vsc_core::table::UniformSeries;
 
 use super::nominal::{Command, Nominal, PitchCoefficients};
 use crate::signal::Signal;
 
-/// The `x1` blocks `(A, B)` of the pitch plane `(v_z, q, theta)` with input
-/// `delta`, for frozen coefficients.
+/// The pitch equations without disturbances in matrix form: the blocks
+/// `(A, B, c)` of `x' = A x + B delta + c` for the state `(v_z, q, theta)`
+/// and frozen coefficients, in any scalar. Every design model below is read
+/// from these blocks; the truth's [`pitch_rates`] are the same sums in the
+/// order that keeps a short chain of dependent additions (a test holds
+/// them equal).
 #[inline(always)]
-pub fn pitch_blocks(c: &PitchCoefficients) -> (Matrix3<f64>, Vector3<f64>) {
+pub fn pitch_blocks<T: Real>(c: &PitchCoefficients<T>) -> (Matrix3<T>, Vector3<T>, Vector3<T>) {
+    let (zero, one) = (T::zero(), T::one());
     (
-        Matrix3::new(c.zv, c.zq, c.ztheta, c.mvz, c.mq, 0.0, 0.0, 1.0, 0.0),
-        Vector3::new(c.zdelta, c.mdelta, 0.0),
+        Matrix3::new(c.zv, c.zq, c.ztheta, c.mvz, c.mq, zero, zero, one, zero),
+        Vector3::new(c.zdelta, c.mdelta, zero),
+        Vector3::new(c.c, zero, zero),
     )
 }
 
@@ -200,16 +206,13 @@ pub struct PitchModel<'a> {
     pub flight: &'a Nominal,
 }
 
-impl LinearPlant<3, 1> for PitchModel<'_> {
+/// In any element scalar: the nominal's coefficients are looked up in
+/// `f64` and rounded once into `E` (`f32` on an on-board computer).
+impl<E: Element> LinearPlant<3, 1, E> for PitchModel<'_> {
     #[inline(always)]
-    fn linear(&self, t: f64) -> LinearModel<3, 1> {
-        let c = self.flight.coefficients(t);
-        let (a, b) = pitch_blocks(&c);
-        LinearModel {
-            a,
-            b,
-            c: Vector3::new(c.c, 0.0, 0.0),
-        }
+    fn linear(&self, t: f64) -> LinearModel<3, 1, E> {
+        let (a, b, c) = pitch_blocks(&self.flight.coefficients(t).cast::<E>());
+        LinearModel { a, b, c }
     }
 }
 
@@ -222,13 +225,14 @@ pub struct PitchRateModel<'a> {
     pub flight: &'a Nominal,
 }
 
-impl LinearPlant<2, 1> for PitchRateModel<'_> {
+impl<E: Element> LinearPlant<2, 1, E> for PitchRateModel<'_> {
     #[inline(always)]
-    fn linear(&self, t: f64) -> LinearModel<2, 1> {
-        let c = self.flight.coefficients(t);
+    fn linear(&self, t: f64) -> LinearModel<2, 1, E> {
+        // The (v_z, q) rows and columns of the pitch blocks.
+        let (a, b, _) = pitch_blocks(&self.flight.coefficients(t).cast::<E>());
         LinearModel {
-            a: Matrix2::new(c.zv, c.zq, c.mvz, c.mq),
-            b: Vector2::new(c.zdelta, c.mdelta),
+            a: a.fixed_view::<2, 2>(0, 0).into_owned(),
+            b: b.fixed_rows::<2>(0).into_owned(),
             c: Vector2::zeros(),
         }
     }
@@ -242,18 +246,22 @@ pub struct AttitudeRateModel<'a> {
     pub flight: &'a Nominal,
 }
 
-impl RegularForm<2, 1> for AttitudeRateModel<'_> {
+impl<E: Element> RegularForm<2, 1, E> for AttitudeRateModel<'_> {
     #[inline(always)]
-    fn model(&self, t: f64) -> RegularModel<2, 1> {
-        let c = self.flight.coefficients(t);
+    fn model(&self, t: f64) -> RegularModel<2, 1, E> {
+        // The pitch blocks with the states reordered to x1 = (v_z, theta),
+        // x2 = q (index 0, 2 and 1 of (v_z, q, theta)); the q row's input
+        // M_delta is the regular form's B2, the v_z row's Z_delta left out.
+        let (a, b, c) = pitch_blocks(&self.flight.coefficients(t).cast::<E>());
+        let x1 = [0, 2];
         RegularModel {
-            a11: Matrix2::new(c.zv, c.ztheta, 0.0, 0.0),
-            a12: Vector2::new(c.zq, 1.0),
-            a21: Vector2::new(c.mvz, 0.0).transpose(),
-            a22: Matrix1::new(c.mq),
-            b2: Matrix1::new(c.mdelta),
-            c1: Vector2::new(c.c, 0.0),
-            c2: Vector1::zeros(),
+            a11: Matrix2::from_fn(|i, j| a[(x1[i], x1[j])]),
+            a12: Vector2::from_fn(|i, _| a[(x1[i], 1)]),
+            a21: Vector2::from_fn(|j, _| a[(1, x1[j])]).transpose(),
+            a22: Matrix1::new(a[(1, 1)]),
+            b2: Matrix1::new(b[1]),
+            c1: Vector2::from_fn(|i, _| c[x1[i]]),
+            c2: Vector1::new(c[1]),
         }
     }
 }
