@@ -45,6 +45,19 @@
 //! (a singular input gain at `t`) is [`LinearizeError::Held`]: a loop that
 //! holds has no linear control law there.
 //!
+//! **Why not dual numbers.** Forward-mode dual numbers would give the
+//! matrices exactly, but the differences are already exact up to rounding:
+//! against hand-derived frozen loops (`vsc-laws/tests/frozen.rs`) they are
+//! within 3e-11 relative, as `u |f| / step` predicts (`u = 1.1e-16`, step
+//! `1e-6`), two orders inside the 1e-9 to which the margins are compared
+//! with python-control. Duals would not be cheaper either: a loop of `n`
+//! states and `m` commands costs `4n + 2m` evaluations here (34 for the
+//! study's DSM), and one evaluation in duals of `n + m` partials about as
+//! many scalar operations. And they would lose the kink test: a dual takes
+//! the derivative of the branch it is on, so a saturation met at the base
+//! state would give a one-sided matrix instead of
+//! [`LinearizeError::NotAffine`]. The differences are kept.
+//!
 //! The loop `sys` is left untouched. The linearisation runs on a clone that
 //! has formed its command at `t`, so that its memory is the one of `t` (an
 //! on-line design redesigned at `t` enters both the control and the

@@ -35,9 +35,12 @@ fn csm() -> SmcController<
 
 fn assert_matrix(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) {
     assert_eq!(a.shape(), b.shape());
+    let mut worst = 0.0f64;
     for (x, y) in a.iter().zip(b.iter()) {
+        worst = worst.max((x - y).abs() / (1.0 + y.abs()));
         assert!((x - y).abs() <= tol * (1.0 + y.abs()), "{a} vs {b}");
     }
+    println!("central differences within {worst:e} of the exact matrix (tolerance {tol:e})");
 }
 
 #[test]
