@@ -1,0 +1,171 @@
+//! `alv-pitch analyze`: frozen-time margins and closed-loop poles along the flight, the loop
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use alv_pitch::error::{chain, Error};
+use alv_pitch::output::Destination;
+use alv_pitch::{InputError, Law, Study};
+use clap::Args;
+
+use super::args::{LawArg, ScenarioArgs};
+use super::common::{check_outputs, finite_arg, load, ms, other_law, sets_apply};
+
+// The options of the command (its help is the variant's doc in `Cmd`).
+#[derive(Args, Debug)]
+pub(crate) struct AnalyzeCmd {
+    #[command(flatten)]
+    pub(super) sc: ScenarioArgs,
+    /// The autopilot.
+    #[arg(long, value_enum)]
+    pub(super) law: LawArg,
+    /// One instant, s.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "every")]
+    pub(super) at: Option<f64>,
+    /// Spacing of the instants 0, DT, 2 DT, ... up to the horizon, s (1
+    /// when neither --at nor --every is given).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(super) every: Option<f64>,
+    /// Margins and poles CSV (`-` or absent: standard output; not
+    /// written when only --loop-at/--loop-out are given).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+    /// The instant of the exported broken loop, s.
+    #[arg(long, allow_hyphen_values = true, requires = "loop_out")]
+    pub(super) loop_at: Option<f64>,
+    /// The broken loop at --loop-at as JSON {t, law, states, a, b, c, d,
+    /// margins, closed_loop_poles}, row-major (`-`: standard output).
+    #[arg(long, requires = "loop_at")]
+    pub(super) loop_out: Option<PathBuf>,
+}
+
+impl AnalyzeCmd {
+    /// Runs the command, with `top` the scenario options given before it.
+    pub(super) fn run(self, top: &ScenarioArgs) -> Result<(), Error> {
+        let Self {
+            sc,
+            law,
+            at,
+            every,
+            out,
+            loop_at,
+            loop_out,
+        } = self;
+        let sc = top.then(&sc)?;
+        let law = Law::from(law);
+        sets_apply(
+            &sc,
+            &["dispersions", other_law(law)],
+            "the analysis linearises the nominal loop of one law",
+        )?;
+        analyze(&sc, law, at, every, out, loop_at, loop_out)
+    }
+}
+
+/// `analyze`: margins and poles at the instants asked, and the broken loop
+/// at one instant.
+#[allow(clippy::too_many_arguments)] // one per option of the command
+fn analyze(
+    sc: &ScenarioArgs,
+    law: Law,
+    at: Option<f64>,
+    every: Option<f64>,
+    out: Option<PathBuf>,
+    loop_at: Option<f64>,
+    loop_out: Option<PathBuf>,
+) -> Result<(), Error> {
+    use alv_pitch::analysis;
+    let table = out.is_some() || at.is_some() || every.is_some() || loop_out.is_none();
+    let csv_to = table.then(|| out.as_deref().map_or(Destination::Stdout, Destination::of));
+    let json_to = loop_out.as_deref().map(Destination::of);
+    if let Some(dt) = every {
+        finite_arg("--every", dt, dt > 0.0, "a spacing > 0 s")?;
+    }
+    let outputs: Vec<(&Destination, &str)> = csv_to
+        .iter()
+        .map(|d| (d, "--out"))
+        .chain(json_to.iter().map(|d| (d, "--loop-out")))
+        .collect();
+    check_outputs(&sc.scenario, &outputs)?;
+    let study = Study::new(load(sc)?)?;
+    let horizon = study.nominal.horizon();
+    let times = match (at, every) {
+        (Some(t), _) => {
+            finite_arg(
+                "--at",
+                t,
+                (0.0..=horizon).contains(&t),
+                "a time in [0, horizon] s",
+            )?;
+            vec![t]
+        }
+        (None, dt) => {
+            let dt = dt.unwrap_or(1.0);
+            if horizon / dt + 1.0 > analysis::MAX_INSTANTS as f64 {
+                return Err(InputError::field(
+                    "--every",
+                    dt,
+                    &format!(
+                        "at least {:?} s for at most 100000 instants",
+                        horizon / (analysis::MAX_INSTANTS - 1) as f64
+                    ),
+                )
+                .into());
+            }
+            analysis::instants(&study, 0.0, dt)
+        }
+    };
+    if let Some(t) = loop_at {
+        finite_arg(
+            "--loop-at",
+            t,
+            (0.0..=horizon).contains(&t),
+            "a time in [0, horizon] s",
+        )?;
+    }
+    let start = Instant::now();
+    if let Some(to) = &csv_to {
+        let a = analysis::analyse(&study, law, &times)?;
+        for (t, e) in &a.skipped {
+            note!("alv-pitch: t = {t:?} s skipped: {}", chain(e));
+        }
+        if a.rows.is_empty() {
+            // Nothing to write: the (first) reason is the error.
+            return Err(a
+                .skipped
+                .into_iter()
+                .next()
+                .expect("at least one instant")
+                .1
+                .into());
+        }
+        to.write(analysis::csv(&a.rows).as_bytes())?;
+        if let Destination::File(p) = to {
+            note!(
+                "alv-pitch: wrote {} instants of the {} loop to {} in {} ms",
+                a.rows.len(),
+                law.name(),
+                p.display(),
+                ms(start.elapsed())
+            );
+        }
+    }
+    if let (Some(t), Some(to)) = (loop_at, &json_to) {
+        let mut a = analysis::analyse(&study, law, &[t])?;
+        let f = match a.rows.pop() {
+            Some(f) => f,
+            None => return Err(a.skipped.remove(0).1.into()),
+        };
+        let text = serde_json::to_string_pretty(&analysis::loop_json(&f))
+            .map_err(|e| Error::Internal(format!("loop JSON: {e}")))?;
+        to.write(format!("{text}\n").as_bytes())?;
+        if let Destination::File(p) = to {
+            note!(
+                "alv-pitch: wrote the {} loop at t = {t:?} s to {}",
+                law.name(),
+                p.display()
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,81 @@
+//! `alv-pitch coefficients`: the nominal flight and the pitch coefficients as CSV.
+
+use std::path::PathBuf;
+
+use alv_pitch::error::Error;
+use alv_pitch::output::{coefficients_csv, Destination};
+use alv_pitch::scenario::MAX_TABLE_POINTS;
+use alv_pitch::{InputError, Study};
+use clap::Args;
+
+use super::args::ScenarioArgs;
+use super::common::{check_outputs, finite_arg, load, sets_apply, write_or_print};
+
+// The options of the command (its help is the variant's doc in `Cmd`).
+#[derive(Args, Debug)]
+pub(crate) struct CoefficientsCmd {
+    #[command(flatten)]
+    pub(super) sc: ScenarioArgs,
+    /// Sampling interval, s (on the nominal's 10 ms grid).
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+    pub(super) dt: f64,
+    /// Output file (`-` or absent: standard output).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+}
+
+impl CoefficientsCmd {
+    /// Runs the command, with `top` the scenario options given before it.
+    pub(super) fn run(self, top: &ScenarioArgs) -> Result<(), Error> {
+        let Self { sc, dt, out } = self;
+        let sc = top.then(&sc)?;
+        sets_apply(
+            &sc,
+            &[
+                "disturbances",
+                "servo",
+                "gyro",
+                "integrator",
+                "csm",
+                "dsm",
+                "loss",
+                "dispersions",
+            ],
+            "the coefficients depend on the vehicle and the program only",
+        )?;
+        if let Some(p) = &out {
+            check_outputs(&sc.scenario, &[(&Destination::of(p), "--out")])?;
+        }
+        let study = Study::new(load(&sc)?)?;
+        let h = study.scenario.program.horizon;
+        finite_arg(
+            "--dt",
+            dt,
+            dt > 0.0 && dt <= h && h / dt <= MAX_TABLE_POINTS,
+            "in [horizon/1e6, horizon] s (at most 1e6 rows)",
+        )?;
+        // Rows are the nominal's grid points: a spacing off that grid
+        // is refused, never rounded to it.
+        let grid = study.nominal.dt();
+        if alv_pitch::scenario::whole_steps(dt, grid).is_none() {
+            return Err(InputError::field(
+                    "--dt",
+                    dt,
+                    &format!(
+                        "a whole multiple of the nominal's grid program.table_dt = {grid:?} s (rows are its points)"
+                    ),
+                )
+                .into());
+        }
+        let csv = coefficients_csv(&study.nominal, dt);
+        write_or_print(&out, &csv)?;
+        if let Some(p) = out.as_deref().filter(|p| p.as_os_str() != "-") {
+            note!(
+                "alv-pitch: wrote {} rows of the coefficients to {}",
+                csv.lines().count() - 1,
+                p.display()
+            );
+        }
+        Ok(())
+    }
+}

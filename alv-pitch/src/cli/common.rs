@@ -1,0 +1,157 @@
+//! What the commands share: reading the scenario, checking outputs and
+//! options, writing text.
+
+use std::path::{Path, PathBuf};
+
+use alv_pitch::error::Error;
+use alv_pitch::output::{absolute, read_input, Destination};
+use alv_pitch::{InputError, Law, Scenario};
+
+use super::args::ScenarioArgs;
+
+/// The largest scenario file read, bytes (the commented default is about
+/// 5 kB; a table of a thousand points is about 40 kB).
+pub(super) const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// The scenario of a command: the defaults, the `--scenario` file over
+/// them, then each `--set` in order, validated once.
+pub(super) fn load(args: &ScenarioArgs) -> Result<Scenario, Error> {
+    let mut sc = match &args.scenario {
+        None => Scenario::default(),
+        Some(p) => {
+            let text = read_input("scenario", p, MAX_SCENARIO_BYTES)?;
+            Scenario::parse_toml_named(&text, &p.display().to_string())?
+        }
+    };
+    for s in &args.set {
+        sc = sc.with_set(s)?;
+    }
+    sc.validate()?;
+    Ok(sc)
+}
+
+/// Writes `text` to `out` (a file, `-` or absent for standard output).
+pub(super) fn write_or_print(out: &Option<PathBuf>, text: &str) -> Result<(), Error> {
+    out.as_deref()
+        .map_or(Destination::Stdout, Destination::of)
+        .write(text.as_bytes())
+}
+
+pub(super) fn finite_arg(name: &str, v: f64, ok: bool, allowed: &str) -> Result<(), Error> {
+    if v.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(InputError::field(name, v, allowed).into())
+    }
+}
+
+/// `d` in ms with three significant digits.
+pub(super) fn ms(d: std::time::Duration) -> String {
+    let v = d.as_secs_f64() * 1e3;
+    if v >= 100.0 {
+        format!("{v:.0}")
+    } else if v >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+/// Refuses an output that would overwrite, or replace the directory of,
+/// the scenario file the command reads.
+pub(super) fn not_the_scenario(
+    cli_scenario: &Option<PathBuf>,
+    option: &str,
+    out: &Path,
+) -> Result<(), Error> {
+    if let Some(sc) = cli_scenario {
+        let (o, s) = (absolute(out), absolute(sc));
+        if s == o || s.starts_with(&o) {
+            return Err(InputError::option(
+                option,
+                &format!(
+                    "{} is (or holds) the scenario file {}; give another path",
+                    out.display(),
+                    sc.display()
+                ),
+            )
+            .into());
+        }
+    }
+    Ok(())
+}
+
+/// Checks the single-file outputs of a command, `(destination, option)`,
+/// before any work: no two name the same destination (standard output
+/// counts as one), none is or holds the scenario file, and each can take a
+/// file.
+pub(super) fn check_outputs(
+    scenario: &Option<PathBuf>,
+    outputs: &[(&Destination, &str)],
+) -> Result<(), Error> {
+    for (i, &(a, first)) in outputs.iter().enumerate() {
+        for &(b, second) in &outputs[i + 1..] {
+            let same = match (a, b) {
+                (Destination::Stdout, Destination::Stdout) => true,
+                (Destination::File(x), Destination::File(y)) => absolute(x) == absolute(y),
+                _ => false,
+            };
+            if same {
+                return Err(InputError::option(
+                    second,
+                    &format!("names the same destination as {first}; give two different files"),
+                )
+                .into());
+            }
+        }
+    }
+    for &(d, option) in outputs {
+        if let Destination::File(p) = d {
+            not_the_scenario(scenario, option, p)?;
+        }
+        d.check()?;
+    }
+    Ok(())
+}
+
+/// The TOML path of a `--set PATH=VALUE` (the whole text without `=`).
+pub(super) fn set_path(assignment: &str) -> &str {
+    assignment.split_once('=').map_or(assignment, |(p, _)| p).trim()
+}
+
+/// Refuses a `--set` whose table the command does not read (its value
+/// would change nothing the command reports): `ignored` lists the tables
+/// (`dispersions`, the other law's `csm`/`dsm`) and `why` says why.
+pub(super) fn sets_apply(sc: &ScenarioArgs, ignored: &[&str], why: &str) -> Result<(), Error> {
+    for s in &sc.set {
+        let path = set_path(s);
+        let table = path.split('.').next().unwrap_or("");
+        if ignored.contains(&table) {
+            return Err(InputError::option("--set", &format!("{path} changes nothing here: {why}")).into());
+        }
+    }
+    Ok(())
+}
+
+/// The table of the other law than `law`.
+pub(super) fn other_law(law: Law) -> &'static str {
+    match law {
+        Law::Csm => "dsm",
+        Law::Dsm => "csm",
+    }
+}
+
+/// Refuses an option that sets the scenario field `path` (`--wn` sets
+/// `dsm.wn`) given together with a `--set` of that field: one of the two
+/// would be dropped without a word.
+pub(super) fn one_source(sc: &ScenarioArgs, path: &str, option: &str, given: bool) -> Result<(), Error> {
+    let set_too = sc.set.iter().any(|s| set_path(s) == path);
+    if given && set_too {
+        return Err(InputError::option(
+            option,
+            &format!("and --set {path}=... both set {path}; give one of them"),
+        )
+        .into());
+    }
+    Ok(())
+}

@@ -1,0 +1,126 @@
+//! `alv-pitch monte-carlo`: a Monte Carlo campaign over the scenario's dispersions.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use alv_pitch::campaign::{self, parse_shard, Campaign};
+use alv_pitch::error::Error;
+use alv_pitch::{InputError, Study};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::args::{whole, LawSel, ScenarioArgs};
+use super::common::{load, not_the_scenario, sets_apply};
+
+// The options of the command (its help is the variant's doc in `Cmd`).
+#[derive(Args, Debug)]
+pub(crate) struct MonteCarloCmd {
+    #[command(flatten)]
+    pub(super) sc: ScenarioArgs,
+    /// The autopilot(s).
+    #[arg(long, value_enum)]
+    pub(super) law: LawSel,
+    /// Number of dispersed runs.
+    #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    pub(super) runs: usize,
+    /// Seed of the campaign.
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole::<u64>)]
+    pub(super) seed: u64,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    pub(super) threads: usize,
+    /// Run only shard k of N ("k/N", 1 <= k <= N).
+    #[arg(long)]
+    pub(super) shard: Option<String>,
+    /// Runs flown at once in the vector lanes of one core: 1 (scalar), 4 or
+    /// 8; the outputs are the same byte for byte. Default: 4, the fastest
+    /// measured (on AVX2; 8 lanes on AVX-512 are no faster).
+    #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    pub(super) lanes: Option<usize>,
+    /// Output directory, written as a set when complete.
+    #[arg(long, default_value = "monte-carlo")]
+    pub(super) out: PathBuf,
+    /// Replace an --out that holds something other than a campaign.
+    #[arg(long)]
+    pub(super) force: bool,
+}
+
+impl MonteCarloCmd {
+    /// Runs the command, with `top` the scenario options given before it.
+    pub(super) fn run(self, top: &ScenarioArgs) -> Result<(), Error> {
+        let Self {
+            sc,
+            law,
+            runs,
+            seed,
+            threads,
+            shard,
+            lanes,
+            out,
+            force,
+        } = self;
+        let sc = top.then(&sc)?;
+        // 0 is the default's internal name, not a count to give.
+        if let Some(n @ 0) = lanes {
+            return Err(InputError::text_field(
+                "--lanes",
+                &n.to_string(),
+                "1, 4 or 8 (absent: the best for this CPU)",
+            )
+            .into());
+        }
+        let lanes = lanes.unwrap_or(0);
+        match law {
+            LawSel::Csm => sets_apply(&sc, &["dsm"], "the campaign flies the CSM only")?,
+            LawSel::Dsm => sets_apply(&sc, &["csm"], "the campaign flies the DSM only")?,
+            LawSel::Both => {}
+        }
+        let shard = match shard {
+            Some(s) => parse_shard(&s)?,
+            None => [1, 1],
+        };
+        let laws = match law {
+            LawSel::Csm => vec!["csm".to_string()],
+            LawSel::Dsm => vec!["dsm".to_string()],
+            LawSel::Both => vec!["csm".to_string(), "dsm".to_string()],
+        };
+        let c = Campaign {
+            laws,
+            runs,
+            seed,
+            shard,
+        };
+        // The arguments first (cheap), then the scenario, then the work.
+        campaign::check_arguments(&c, threads)?;
+        campaign::check_lanes(lanes)?;
+        not_the_scenario(&sc.scenario, "--out", &out)?;
+        let study = Study::new(load(&sc)?)?;
+        campaign::check(&study, &c, threads)?;
+        let n = c.range().len();
+        let bar = ProgressBar::new(n as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, ETA {eta}")
+                .map_err(|e| Error::Internal(format!("progress bar: {e}")))?,
+        );
+        let start = Instant::now();
+        let res = campaign::run_in_lanes(&study, &c, threads, lanes, &out, force, &|| bar.inc(1));
+        bar.finish_and_clear();
+        let report = res?;
+        let total = start.elapsed().as_secs_f64();
+        let flying = report.flying.as_secs_f64();
+        note!(
+                "alv-pitch: {} flights ({} runs x {} law(s)) in {flying:.2} s on {} thread(s) x {} lane(s) ({}): \
+                 {:.1} flights/s; summary and figures {:.2} s; wrote {}",
+                report.flights,
+                report.runs,
+                c.laws.len(),
+                report.threads,
+                report.lanes,
+                campaign::dispatch(report.lanes),
+                report.flights_per_second(),
+                total - flying,
+                out.display()
+            );
+        Ok(())
+    }
+}

@@ -1,0 +1,194 @@
+//! `alv-pitch simulate`: simulate one autopilot over the flight.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use alv_pitch::error::Error;
+use alv_pitch::output::{recorder_csv, Destination};
+use alv_pitch::{InputError, Law, Study};
+use clap::Args;
+
+use super::args::{whole, LawArg, ScenarioArgs};
+use super::common::{check_outputs, load, ms, one_source, other_law, sets_apply};
+
+// The options of the command (its help is the variant's doc in `Cmd`).
+#[derive(Args, Debug)]
+pub(crate) struct SimulateCmd {
+    #[command(flatten)]
+    pub(super) sc: ScenarioArgs,
+    /// The autopilot.
+    #[arg(long, value_enum)]
+    pub(super) law: LawArg,
+    /// DSM natural frequency, rad/s (with --law dsm only).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(super) wn: Option<f64>,
+    /// Switching gain of the chosen law: rad/s^2 for the CSM, rad for the
+    /// DSM.
+    #[arg(long, allow_hyphen_values = true)]
+    pub(super) rho: Option<f64>,
+    /// Integration and control step, s.
+    #[arg(long, allow_hyphen_values = true)]
+    pub(super) dt: Option<f64>,
+    /// Trace CSV (`-`: standard output).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+    /// Metrics JSON (`-` or absent: standard output).
+    #[arg(long)]
+    pub(super) metrics: Option<PathBuf>,
+    /// Record every N-th step in the trace (with --out only; 10 when absent).
+    #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    pub(super) every: Option<usize>,
+}
+
+impl SimulateCmd {
+    /// Runs the command, with `top` the scenario options given before it.
+    pub(super) fn run(self, top: &ScenarioArgs) -> Result<(), Error> {
+        let Self {
+            sc,
+            law,
+            wn,
+            rho,
+            dt,
+            out,
+            metrics,
+            every,
+        } = self;
+        simulate(&top.then(&sc)?, law.into(), wn, rho, dt, out, metrics, every)
+    }
+}
+
+/// The largest trace `simulate` records (rows), about 160 MB.
+const MAX_TRACE_ROWS: f64 = 1e6;
+
+/// `simulate`: one flight, its metrics and (with `out`) its trace.
+#[allow(clippy::too_many_arguments)] // one per option of the command
+fn simulate(
+    sc: &ScenarioArgs,
+    law: Law,
+    wn: Option<f64>,
+    rho: Option<f64>,
+    dt: Option<f64>,
+    out: Option<PathBuf>,
+    metrics: Option<PathBuf>,
+    every: Option<usize>,
+) -> Result<(), Error> {
+    sets_apply(
+        sc,
+        &["dispersions", other_law(law)],
+        "simulate flies the nominal truth with one law",
+    )?;
+    if wn.is_some() && law == Law::Csm {
+        return Err(InputError::option(
+            "--wn",
+            "applies to --law dsm only (the CSM has no natural frequency)",
+        )
+        .into());
+    }
+    if every.is_some() && out.is_none() {
+        return Err(InputError::option(
+            "--every",
+            "applies with --out only (no trace is written without it)",
+        )
+        .into());
+    }
+    let every = every.unwrap_or(10);
+    if every == 0 {
+        return Err(InputError::field("--every", 0.0, "at least 1").into());
+    }
+    let trace_to = out.as_deref().map(Destination::of);
+    let metrics_to = metrics.as_deref().map_or(Destination::Stdout, Destination::of);
+    let outputs: Vec<(&Destination, &str)> = trace_to
+        .iter()
+        .map(|d| (d, "--out"))
+        .chain([(&metrics_to, "--metrics")])
+        .collect();
+    check_outputs(&sc.scenario, &outputs)?;
+    one_source(sc, "dsm.wn", "--wn", wn.is_some())?;
+    let rho_path = match law {
+        Law::Csm => "csm.rho",
+        Law::Dsm => "dsm.rho",
+    };
+    one_source(sc, rho_path, "--rho", rho.is_some())?;
+    one_source(sc, "integrator.dt", "--dt", dt.is_some())?;
+    let mut scenario = load(sc)?;
+    if let Some(wn) = wn {
+        scenario.dsm.wn = wn;
+    }
+    if let Some(rho) = rho {
+        match law {
+            Law::Csm => scenario.csm.rho = rho,
+            Law::Dsm => scenario.dsm.rho = rho,
+        }
+    }
+    if let Some(dt) = dt {
+        scenario.integrator.dt = dt;
+    }
+    // A bad value given as an argument is reported under its name.
+    let start = Instant::now();
+    let study = Study::new(scenario).map_err(|e| {
+        let e = if dt.is_some() {
+            e.renamed("integrator.dt", "--dt")
+        } else {
+            e
+        };
+        let e = if wn.is_some() {
+            e.renamed("dsm.wn", "--wn")
+        } else {
+            e
+        };
+        match (rho, law) {
+            (Some(_), Law::Csm) => e.renamed("csm.rho", "--rho"),
+            (Some(_), Law::Dsm) => e.renamed("dsm.rho", "--rho"),
+            _ => e,
+        }
+    })?;
+    let steps = study.span().steps as f64;
+    if trace_to.is_some() && steps / every as f64 > MAX_TRACE_ROWS {
+        return Err(InputError::field(
+            "--every",
+            every as f64,
+            &format!(
+                "at least {:?} for a trace of at most 1e6 rows",
+                (steps / MAX_TRACE_ROWS).ceil()
+            ),
+        )
+        .into());
+    }
+    let nominal_time = start.elapsed();
+    let every = if trace_to.is_some() { every } else { 0 };
+    let mut flight = study.prepare(law, None)?;
+    let setup_time = start.elapsed();
+    let run = flight.fly(&study, every);
+    note!(
+        "alv-pitch: {} over {:?} s: set-up {} ms (nominal flight {} ms), flight {} ms ({} steps)",
+        law.name(),
+        study.scenario.program.horizon,
+        ms(setup_time),
+        ms(nominal_time),
+        ms(run.flight_time),
+        run.metrics.steps
+    );
+    if let (Some(t), Some(r)) = (run.metrics.lost_at, run.metrics.lost_reason) {
+        note!(
+            "warning: {} lost control at t = {t:?} s ({}; completed: false)",
+            law.name(),
+            r.name()
+        );
+    }
+    if let (Some(to), Some(tr)) = (&trace_to, &run.trace) {
+        to.write(recorder_csv(tr).as_bytes())?;
+        if let Destination::File(p) = to {
+            note!(
+                "alv-pitch: wrote the trace ({} rows, every {every} steps) to {}",
+                tr.rows().count(),
+                p.display()
+            );
+        }
+    }
+    let m = serde_json::to_string(&run.metrics).map_err(|e| Error::Internal(format!("metrics: {e}")))?;
+    metrics_to.write(format!("{m}\n").as_bytes())?;
+    if let Destination::File(p) = &metrics_to {
+        note!("alv-pitch: wrote the metrics to {}", p.display());
+    }
+    Ok(())
+}

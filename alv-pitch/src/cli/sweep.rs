@@ -1,0 +1,86 @@
+//! `alv-pitch sweep`: metrics against one numeric scenario parameter.
+
+use std::path::PathBuf;
+
+use alv_pitch::error::Error;
+use alv_pitch::output::Destination;
+use alv_pitch::sweep;
+use alv_pitch::{InputError, Law};
+use clap::Args;
+
+use super::args::{LawArg, ScenarioArgs};
+use super::common::{load, not_the_scenario, one_source, other_law, sets_apply};
+
+// The options of the command (its help is the variant's doc in `Cmd`).
+#[derive(Args, Debug)]
+pub(crate) struct SweepCmd {
+    #[command(flatten)]
+    pub(super) sc: ScenarioArgs,
+    /// TOML path of the parameter, e.g. dsm.wn, csm.rho, csm.k, dsm.eps, vehicle.cmq.
+    #[arg(long)]
+    pub(super) param: String,
+    /// Comma-separated values.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+    pub(super) values: Vec<f64>,
+    /// The autopilot.
+    #[arg(long, value_enum)]
+    pub(super) law: LawArg,
+    /// Output directory for sweep.csv and the figure (CSV on stdout when absent).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+    /// Replace an --out that holds something other than a sweep.
+    #[arg(long)]
+    pub(super) force: bool,
+}
+
+impl SweepCmd {
+    /// Runs the command, with `top` the scenario options given before it.
+    pub(super) fn run(self, top: &ScenarioArgs) -> Result<(), Error> {
+        let Self {
+            sc,
+            param,
+            values,
+            law,
+            out,
+            force,
+        } = self;
+        let sc = top.then(&sc)?;
+        if force && out.is_none() {
+            return Err(InputError::option("--force", "applies with --out only").into());
+        }
+        let flown = Law::from(law);
+        sets_apply(
+            &sc,
+            &["dispersions", other_law(flown)],
+            "a sweep flies the nominal truth with one law",
+        )?;
+        one_source(&sc, &param, "--param", true)?;
+        if let Some(o) = &out {
+            not_the_scenario(&sc.scenario, "--out", o)?;
+        }
+        let base = load(&sc)?;
+        let law = Law::from(law);
+        // Every value is checked before the first flight, and the
+        // directory before the work.
+        let scenarios = sweep::scenarios(&base, &param, &values, law)?;
+        let m = sweep::manifest(&base, &param, &values, law);
+        let set = match &out {
+            Some(dir) => Some(sweep::open(dir, &m, force)?),
+            None => None,
+        };
+        let n = values.len();
+        let result = sweep::fly(m, scenarios, |i, v| {
+            note!("alv-pitch: sweep {param} = {v:?} ({}/{n})", i + 1)
+        })?;
+        let Some(set) = set else {
+            return Destination::Stdout.write(result.csv().as_bytes());
+        };
+        sweep::write(set.path(), &result).map_err(|e| set.shown(e))?;
+        set.commit()?;
+        note!(
+            "alv-pitch: wrote sweep.csv ({n} rows), sweep.json and sweep.svg/png to {}",
+            out.as_deref().map_or(String::new(), |p| p.display().to_string())
+        );
+        Ok(())
+    }
+}
