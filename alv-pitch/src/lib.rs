@@ -23,11 +23,14 @@ pub mod cases;
 pub mod design;
 pub mod dispersion;
 pub mod error;
+pub mod flight;
+pub mod metrics;
 pub mod output;
 pub mod plot;
 pub mod scenario;
 pub mod study;
 pub mod sweep;
+pub mod trace;
 
 pub use error::InputError;
 pub use scenario::Scenario;
