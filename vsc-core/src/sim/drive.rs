@@ -1,0 +1,315 @@
+//! The driver: a [`ClosedLoop`] flown over a [`Span`] with its command held
+//! over each step ([`simulate`], [`zoh_step`]).
+
+use crate::state::StateVector;
+
+use super::integrate::{Dynamics, Integrator};
+
+/// A closed loop sampled with a zero-order hold: the control is computed
+/// at the start of each step and held while the state is integrated.
+pub trait ClosedLoop {
+    /// The closed-loop state.
+    type State: StateVector;
+    /// What the controller hands to the plant side (held over a step).
+    type Control: Copy;
+    /// What depends on time alone, at one instant.
+    type Sample: Copy;
+    /// The part of the control at one control instant that depends on time
+    /// alone.
+    type Preview: Copy;
+    /// The sample at `t`.
+    fn sample(&self, t: f64) -> Self::Sample;
+    /// The preview of the control at `t` (must not depend on the state).
+    fn preview(&self, t: f64) -> Self::Preview;
+    /// The control at the start of a step of length `h`, with the sample
+    /// `s` and the preview `p` at `t` (may update controller memory such as
+    /// on-line designs or reaching-law states).
+    fn control(
+        &mut self,
+        t: f64,
+        s: &Self::Sample,
+        p: &Self::Preview,
+        x: &Self::State,
+        h: f64,
+    ) -> Self::Control;
+    /// The closed-loop derivative with the held control `u`.
+    fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State;
+    /// Control steps at which no command could be formed and the last one
+    /// was held (0 for a loop that always forms one). The frozen-time
+    /// analysis ([`crate::frozen`]) reads it to refuse a held command.
+    fn held_steps(&self) -> u64 {
+        0
+    }
+}
+
+impl<T: ClosedLoop + ?Sized> ClosedLoop for &mut T {
+    type State = T::State;
+    type Control = T::Control;
+    type Sample = T::Sample;
+    type Preview = T::Preview;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> Self::Sample {
+        (**self).sample(t)
+    }
+    #[inline(always)]
+    fn preview(&self, t: f64) -> Self::Preview {
+        (**self).preview(t)
+    }
+    #[inline(always)]
+    fn control(
+        &mut self,
+        t: f64,
+        s: &Self::Sample,
+        p: &Self::Preview,
+        x: &Self::State,
+        h: f64,
+    ) -> Self::Control {
+        (**self).control(t, s, p, x, h)
+    }
+    #[inline(always)]
+    fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State {
+        (**self).derivative(s, x, u)
+    }
+    fn held_steps(&self) -> u64 {
+        (**self).held_steps()
+    }
+}
+
+/// A closed loop with its control held: the vector field of one step.
+#[derive(Debug)]
+pub struct Held<'a, L: ClosedLoop + ?Sized> {
+    /// The loop.
+    pub system: &'a L,
+    /// The held control.
+    pub control: L::Control,
+}
+
+impl<L: ClosedLoop + ?Sized> Dynamics for Held<'_, L> {
+    type State = L::State;
+    type Sample = L::Sample;
+    #[inline(always)]
+    fn sample(&self, t: f64) -> L::Sample {
+        self.system.sample(t)
+    }
+    #[inline(always)]
+    fn derivative(&self, s: &L::Sample, x: &L::State) -> L::State {
+        self.system.derivative(s, x, &self.control)
+    }
+}
+
+/// One zero-order-hold step from `t0` (sample `s0`) to `t1`: the control at
+/// `t0` (previewed here), then the integrator. Returns the new state, the
+/// sample at `t1` and the control that was held.
+#[inline(always)]
+pub fn zoh_step<L: ClosedLoop + ?Sized, I: Integrator>(
+    sys: &mut L,
+    integrator: &I,
+    t0: f64,
+    s0: &L::Sample,
+    x: &L::State,
+    t1: f64,
+) -> (L::State, L::Sample, L::Control) {
+    let p = sys.preview(t0);
+    let u = sys.control(t0, s0, &p, x, t1 - t0);
+    let held = Held {
+        system: &*sys,
+        control: u,
+    };
+    let (x1, s1) = integrator.step(&held, t0, s0, x, t1);
+    (x1, s1, u)
+}
+
+/// Why a span is not valid.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum SpanError {
+    /// The step is not finite and positive.
+    #[error("step h = {h:?} s must be finite and > 0")]
+    Step {
+        /// The step given.
+        h: f64,
+    },
+    /// The interval is not finite, or ends before it starts.
+    #[error("interval [{t0:?}, {t_end:?}] s must be finite with t_end >= t0")]
+    Interval {
+        /// Start given.
+        t0: f64,
+        /// End given.
+        t_end: f64,
+    },
+    /// More steps than [`Span::MAX_STEPS`].
+    #[error("{steps:e} steps of h = {h:?} s exceed the limit of {max:e}", max = Span::MAX_STEPS as f64)]
+    TooLong {
+        /// Steps asked for.
+        steps: f64,
+        /// The step given.
+        h: f64,
+    },
+}
+
+/// The time grid `t_k = t0 + k h`, `k = 0..=steps`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    /// Start, s.
+    pub t0: f64,
+    /// Step, s.
+    pub h: f64,
+    /// Number of steps (the grid has `steps + 1` instants).
+    pub steps: usize,
+}
+
+impl Span {
+    /// The largest number of steps accepted (10^10).
+    pub const MAX_STEPS: usize = 10_000_000_000;
+
+    /// From `t0` to (the grid point nearest to) `t_end` with step `h`.
+    ///
+    /// # Errors
+    /// [`SpanError`] for a step or interval that is not finite, or too many
+    /// steps.
+    pub fn new(t0: f64, t_end: f64, h: f64) -> Result<Self, SpanError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SpanError::Step { h });
+        }
+        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+            return Err(SpanError::Interval { t0, t_end });
+        }
+        let n = num_traits::Float::round((t_end - t0) / h);
+        if !(n <= Self::MAX_STEPS as f64) {
+            return Err(SpanError::TooLong { steps: n, h });
+        }
+        Ok(Self {
+            t0,
+            h,
+            steps: n as usize,
+        })
+    }
+
+    /// The instant `t_k`.
+    #[inline(always)]
+    pub fn time(&self, k: usize) -> f64 {
+        self.t0 + k as f64 * self.h
+    }
+
+    /// The last instant.
+    pub fn t_end(&self) -> f64 {
+        self.time(self.steps)
+    }
+}
+
+/// What an observer of [`simulate`] sees of one step, at its start.
+#[derive(Debug)]
+pub struct Step<'a, L: ClosedLoop + ?Sized> {
+    /// Index `k` of the step.
+    pub k: usize,
+    /// Its time `t_k`, s.
+    pub t: f64,
+    /// The state at `t_k`.
+    pub x: &'a L::State,
+    /// The control computed at `t_k` (held over the step).
+    pub u: &'a L::Control,
+    /// The loop's sample at `t_k`.
+    pub sample: &'a L::Sample,
+    /// The loop, after its control at `t_k`.
+    pub system: &'a L,
+}
+
+/// Whether a simulation goes on after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    /// Integrate the step and go on.
+    Continue,
+    /// Stop here (the step was observed, not integrated).
+    Stop,
+}
+
+/// How a simulation ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome<S> {
+    /// Time of the last step observed, s.
+    pub t: f64,
+    /// The state at that time.
+    pub x: S,
+    /// Number of steps observed.
+    pub observed: usize,
+    /// Whether the observer stopped the run before the end of the span.
+    pub stopped: bool,
+}
+
+/// Flies `sys` from `x0` over `span` with zero-order hold: at each instant
+/// `t_k` the control is computed, the observer sees the step, and the state
+/// is integrated to `t_{k+1}` (the last instant is observed, not
+/// integrated). Allocates nothing.
+///
+/// It is never inlined: one flight is one function, which profiles name
+/// (`vsc_core::sim::simulate`); [`simulate_inlined`] is the same loop for
+/// callers that need it inlined.
+#[inline(never)]
+pub fn simulate<L, I, F>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    observe: F,
+) -> Outcome<L::State>
+where
+    L: ClosedLoop + ?Sized,
+    I: Integrator,
+    F: FnMut(&Step<'_, L>) -> Flow,
+{
+    simulate_inlined(sys, integrator, x0, span, observe)
+}
+
+/// [`simulate`], inlined into its caller: a caller compiled for a vector
+/// extension (`#[target_feature(enable = "avx2")]`, by run-time dispatch)
+/// flies the whole loop with it, which a call to [`simulate`] (compiled
+/// for the baseline) would not.
+#[inline(always)]
+pub fn simulate_inlined<L, I, F>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    mut observe: F,
+) -> Outcome<L::State>
+where
+    L: ClosedLoop + ?Sized,
+    I: Integrator,
+    F: FnMut(&Step<'_, L>) -> Flow,
+{
+    let mut x = x0;
+    let mut t = span.time(0);
+    let mut s = sys.sample(t);
+    let mut p = sys.preview(t);
+    let mut k = 0;
+    loop {
+        let u = sys.control(t, &s, &p, &x, span.h);
+        let flow = observe(&Step {
+            k,
+            t,
+            x: &x,
+            u: &u,
+            sample: &s,
+            system: &*sys,
+        });
+        if flow == Flow::Stop || k == span.steps {
+            return Outcome {
+                t,
+                x,
+                observed: k + 1,
+                stopped: flow == Flow::Stop,
+            };
+        }
+        let t1 = span.time(k + 1);
+        // The next control's time-only part, ahead of the integration.
+        p = sys.preview(t1);
+        let held = Held {
+            system: &*sys,
+            control: u,
+        };
+        let (x1, s1) = integrator.step(&held, t, &s, &x, t1);
+        x = x1;
+        s = s1;
+        t = t1;
+        k += 1;
+    }
+}

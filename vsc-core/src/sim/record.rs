@@ -1,0 +1,206 @@
+//! Recording a flight: [`record`], the [`Recorder`] of rows and its
+//! [`SnapshotText`] for snapshot tests.
+
+use alloc::format;
+use alloc::string::String;
+use alloc::vec::Vec;
+
+use crate::scalar::Real;
+use crate::state::StateVector;
+
+use super::drive::{simulate, ClosedLoop, Flow, Outcome, Span};
+use super::integrate::Integrator;
+
+/// [`simulate`] keeping every `every`-th step (and the last) in a
+/// [`Recorder`] with channels `t`, `x0 .. x{n-1}`, `u0 .. u{m-1}` (as
+/// `f64`; for a scalar of several lanes, one channel a lane: `x0@0`,
+/// `x0@1`, ...). `every = 0` is taken as 1.
+pub fn record<L, I>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    every: usize,
+) -> (Outcome<L::State>, Recorder)
+where
+    L: ClosedLoop + ?Sized,
+    L::Control: StateVector,
+    I: Integrator,
+{
+    let every = every.max(1);
+    let (n, m) = (L::State::DIM, L::Control::DIM);
+    let lanes = <<L::State as StateVector>::Scalar as Real>::LANES;
+    let u_lanes = <<L::Control as StateVector>::Scalar as Real>::LANES;
+    let name = |prefix: &'static str, i: usize, l: usize, of: usize| {
+        if of == 1 {
+            format!("{prefix}{i}")
+        } else {
+            format!("{prefix}{i}@{l}")
+        }
+    };
+    let names = core::iter::once(String::from("t"))
+        .chain((0..n).flat_map(move |i| (0..lanes).map(move |l| name("x", i, l, lanes))))
+        .chain((0..m).flat_map(move |i| (0..u_lanes).map(move |l| name("u", i, l, u_lanes))));
+    let mut rec = Recorder::new(names, span.steps / every + 2);
+    let mut row = Vec::with_capacity(1 + n * lanes + m * u_lanes);
+    let last = span.steps;
+    let out = simulate(sys, integrator, x0, span, |st| {
+        if st.k % every == 0 || st.k == last {
+            row.clear();
+            row.push(st.t);
+            for v in st.x.as_slice() {
+                row.extend((0..lanes).map(|l| v.lane(l)));
+            }
+            for v in st.u.as_slice() {
+                row.extend((0..u_lanes).map(|l| v.lane(l)));
+            }
+            rec.push(&row);
+        }
+        Flow::Continue
+    });
+    (out, rec)
+}
+
+/// A table of named channels sampled at common instants, stored row-major.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Recorder {
+    names: Vec<String>,
+    data: Vec<f64>,
+}
+
+impl Recorder {
+    /// An empty recorder with the given channel names and room for
+    /// `capacity` rows.
+    pub fn new<S: Into<String>>(names: impl IntoIterator<Item = S>, capacity: usize) -> Self {
+        let names: Vec<String> = names.into_iter().map(Into::into).collect();
+        let data = Vec::with_capacity(capacity * names.len());
+        Self { names, data }
+    }
+
+    /// Channel names.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Appends one row.
+    ///
+    /// # Panics
+    /// If the row does not have one value per channel (a programming error).
+    pub fn push(&mut self, row: &[f64]) {
+        assert_eq!(
+            row.len(),
+            self.names.len(),
+            "row length must equal the number of channels"
+        );
+        self.data.extend_from_slice(row);
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        if self.names.is_empty() {
+            0
+        } else {
+            self.data.len() / self.names.len()
+        }
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let w = self.names.len();
+        &self.data[i * w..(i + 1) * w]
+    }
+
+    /// Index of a channel by name.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// A channel's values by name.
+    pub fn channel(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.index(name)?;
+        Some((0..self.len()).map(|i| self.row(i)[j]).collect())
+    }
+
+    /// Iterates over rows.
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
+        self.data.chunks_exact(self.names.len().max(1))
+    }
+}
+
+/// A stable text form of a [`Recorder`] for snapshot regression tests
+/// (insta, say): chosen columns, every `every`-th row, each value with
+/// `digits` significant digits in scientific notation, and values below
+/// `floor` in magnitude as `0`, so that a one-ulp change of a libm cannot
+/// move the text but a change of behaviour does.
+///
+/// ```
+/// use vsc_core::sim::{Recorder, SnapshotText};
+///
+/// let mut r = Recorder::new(["t", "x", "u"], 3);
+/// r.push(&[0.0, 1.0, 0.25]);
+/// r.push(&[0.5, 0.606530659712633, -3e-12]);
+/// r.push(&[1.0, 0.36787944117144233, 0.1]);
+/// let text = SnapshotText { digits: 4, floor: 1e-9, every: 1, columns: &["t", "x", "u"] }
+///     .render(&r)
+///     .unwrap();
+/// assert_eq!(text, "t x u\n0 1.000e0 2.500e-1\n5.000e-1 6.065e-1 0\n1.000e0 3.679e-1 1.000e-1\n");
+/// ```
+///
+/// In a test of your own plant (with `insta` as a dev-dependency):
+///
+/// ```ignore
+/// let (_, trace) = vsc_core::sim::record(&mut sys, &Rk4, x0, &span, 100);
+/// let text = SnapshotText { digits: 5, floor: 1e-9, every: 10, columns: &["t", "x0", "x1", "u0"] };
+/// insta::assert_snapshot!(text.render(&trace).unwrap());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SnapshotText<'a> {
+    /// Significant digits of each value (at least 1).
+    pub digits: usize,
+    /// Values of smaller magnitude print as `0` (in the channel's unit).
+    pub floor: f64,
+    /// Every `every`-th row, from the first (0 or 1: every row).
+    pub every: usize,
+    /// The columns, by channel name, in order.
+    pub columns: &'a [&'a str],
+}
+
+impl SnapshotText<'_> {
+    /// One value: `0` below the floor, else `digits` significant digits.
+    pub fn value(&self, v: f64) -> String {
+        if v.abs() < self.floor {
+            alloc::string::String::from("0")
+        } else {
+            alloc::format!("{:.*e}", self.digits.max(1) - 1, v)
+        }
+    }
+
+    /// The text: a header of the column names, then one line a row, values
+    /// separated by single spaces, each line ending in a newline.
+    ///
+    /// # Errors
+    /// The name of a column the recorder does not have.
+    pub fn render(&self, r: &Recorder) -> Result<String, String> {
+        let idx = self
+            .columns
+            .iter()
+            .map(|c| {
+                r.index(c)
+                    .ok_or_else(|| alloc::format!("no channel {c:?} in the trace"))
+            })
+            .collect::<Result<Vec<usize>, String>>()?;
+        let mut out = self.columns.join(" ");
+        out.push('\n');
+        for row in r.rows().step_by(self.every.max(1)) {
+            let line: Vec<String> = idx.iter().map(|&j| self.value(row[j])).collect();
+            out.push_str(&line.join(" "));
+            out.push('\n');
+        }
+        Ok(out)
+    }
+}
