@@ -17,11 +17,18 @@ fn main() {
     for law in laws {
         let mut best = f64::INFINITY;
         let mut check = 0.0;
+        let mut first = None;
         for _ in 0..n {
             let mut flight = study.prepare(law, None).expect("design exists");
             let run = flight.fly(&study, 0);
             best = best.min(run.flight_time.as_secs_f64());
             check += run.metrics.max_abs_theta_e_deg;
+            // Every repetition is the same flight, to the bit.
+            let m = first.get_or_insert_with(|| run.metrics.clone());
+            assert_eq!(*m, run.metrics, "{}: a repeated flight differs", law.name());
+        }
+        if let Some(m) = &first {
+            assert!(m.completed, "{}: the default flight completes", law.name());
         }
         println!(
             "{}: best of {n} flights {:.2} ms (check {check:.6})",

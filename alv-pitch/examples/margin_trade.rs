@@ -31,6 +31,23 @@ fn row(sc: Scenario, law: Law, label: &str) -> Result<String, alv_pitch::InputEr
     let dm = worst(&|f| f.margins.delay_margin().map(|d| d.1 * 1e3), false);
     let wc = worst(&|f| f.margins.phase_margin().map(|g| g.w), true);
     let unstable = a.rows.iter().filter(|f| !f.margins.is_stable()).count();
+    // What the columns mean: a gain-reduction margin is a loss of gain (dB
+    // <= 0), a gain-increase margin a rise (dB >= 0), and a stable loop's
+    // worst phase margin is positive.
+    assert!(
+        gm_low.is_none_or(|g| g <= 0.0),
+        "{label}: gain-reduction margin {gm_low:?} dB"
+    );
+    assert!(
+        gm_high.is_none_or(|g| g >= 0.0),
+        "{label}: gain-increase margin {gm_high:?} dB"
+    );
+    if unstable == 0 {
+        assert!(
+            pm.is_none_or(|p| p > 0.0),
+            "{label}: stable with phase margin {pm:?} deg"
+        );
+    }
     let metrics = study.simulate(law, 0)?.metrics;
     Ok(format!(
         "| {label} | {} | {} | {} | {} | {} | {unstable} | {:.4} |",

@@ -22,7 +22,11 @@ fn main() {
             for i in 0..n {
                 let draw = disp.draw(1, i);
                 let sc = draw.apply(&study.scenario);
-                let fine = study.truth(&sc).expect("valid truth");
+                // The reference on the study's grid (a campaign's draw puts
+                // its truth on dispersions.truth_table_dt).
+                let mut fine_sc = sc.clone();
+                fine_sc.program.table_dt = study.scenario.program.table_dt;
+                let fine = study.truth(&fine_sc).expect("valid truth");
                 let mut coarse_sc = sc.clone();
                 coarse_sc.program.table_dt = grid;
                 let start = Instant::now();
@@ -40,6 +44,14 @@ fn main() {
                 drms = drms.max((a.rms_theta_e_deg - b.rms_theta_e_deg).abs());
                 dal = dal.max((a.max_abs_alpha_deg - b.max_abs_alpha_deg).abs());
                 dtv = dtv.max(((a.tv_delta_c_deg - b.tv_delta_c_deg) / a.tv_delta_c_deg).abs());
+            }
+            // The study's own grid builds the same truth: no difference at all.
+            if grid == study.scenario.program.table_dt {
+                assert_eq!(
+                    (dte, drms, dal, dtv, verdicts),
+                    (0.0, 0.0, 0.0, 0.0, 0),
+                    "{grid} s: the study's grid"
+                );
             }
             println!(
                 "{grid} | {:.3} | {} | {dte:.2e} | {rte:.2e} | {drms:.2e} | {dal:.2e} | {dtv:.2e} | {verdicts}",

@@ -256,8 +256,29 @@ fn analyze_writes_the_margins_and_the_loop_that_python_control_reads() {
     assert!(text.ends_with('\n'));
     let lines: Vec<&str> = text.lines().collect();
     let head: Vec<&str> = lines[0].split(',').collect();
-    assert_eq!(&head[..CSV_COLUMNS.len()], &CSV_COLUMNS[..]);
-    assert_eq!(head.len(), CSV_COLUMNS.len() + 2 * state_names(Law::Dsm).len());
+    // The header a python-control script reads, spelled out (not the
+    // writer's constant), then the real and imaginary part of one pole per
+    // closed-loop state; docs/analysis.md lists every column.
+    let expected = "t_s,law,gm_low_db,w_gm_low_rad_s,gm_high_db,w_gm_high_rad_s,pm_deg,w_pm_rad_s,\
+                    delay_margin_ms,w_delay_margin_rad_s,gain_crossovers,phase_crossovers,ol_unstable_poles,\
+                    nyquist_ccw,cl_unstable_poles,stable,min_damping,wn_min_damping_rad_s,slowest_pole_rad_s,\
+                    fastest_pole_rad_s,plant_rate_1_s,gain_rate_1_s,slowness,design_held,eig_cond";
+    let expected: Vec<&str> = expected.split(',').collect();
+    assert_eq!(&head[..expected.len()], &expected[..]);
+    let states = state_names(Law::Dsm);
+    assert_eq!(
+        states.len(),
+        8,
+        "v_z, q, theta, delta, the gyro's two and W's two"
+    );
+    assert_eq!(head.len(), expected.len() + 2 * states.len());
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/analysis.md")).unwrap();
+    for c in &expected {
+        assert!(
+            doc.contains(&format!("`{c}`")),
+            "docs/analysis.md does not list `{c}`"
+        );
+    }
     assert_eq!(lines.len(), 1 + 11);
     assert!(lines[1..].iter().all(|l| l.split(',').count() == head.len()));
     // The exported loop: its closed loop a - b c has the CSV's poles.

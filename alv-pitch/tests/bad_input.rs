@@ -207,44 +207,103 @@ fn apply(m: &Mutation) -> String {
     out.join("\n")
 }
 
+/// What a message about mutation `m` must name: the mutated key (or the
+/// key put in its place) or its table; for a cut or a dropped line, a
+/// line number or one of the scenario's keys.
+fn must_name(m: &Mutation) -> Vec<String> {
+    let lines: Vec<&str> = DEFAULT_TOML.lines().collect();
+    let kv: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains(" = ")).collect();
+    let table_of = |j: usize| {
+        lines[..j]
+            .iter()
+            .rev()
+            .find_map(|l| {
+                let l = l.split('#').next().unwrap().trim();
+                l.strip_prefix('[').and_then(|t| t.strip_suffix(']'))
+            })
+            .unwrap_or("")
+            .to_string()
+    };
+    let key_of = |j: usize| lines[j].split('=').next().unwrap().trim().to_string();
+    match m {
+        Mutation::Value(i, _) => {
+            let j = kv[i % kv.len()];
+            vec![key_of(j), table_of(j)]
+        }
+        Mutation::Key(i, k) => {
+            let j = kv[i % kv.len()];
+            vec![k.clone(), key_of(j), table_of(j)]
+        }
+        Mutation::Truncate(_) | Mutation::DropLine(_) => {
+            let mut v: Vec<String> = kv.iter().map(|&j| key_of(j)).collect();
+            v.push("line".into());
+            v
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
     #[test]
     fn mutated_scenarios_run_or_fail_cleanly(m in mutation()) {
         let text = apply(&m);
+        let names = must_name(&m);
+        let named = |e: &str| names.iter().any(|n| !n.is_empty() && e.contains(n.as_str()));
         match Scenario::from_toml(&text) {
-            Err(e) => prop_assert!(!e.to_string().is_empty()),
+            Err(e) => {
+                let e = alv_pitch::error::chain(&e);
+                prop_assert!(named(&e), "{:?}: the message names none of {:?}: {}", m, names, e);
+            }
             Ok(mut s) => {
                 // A valid mutation runs (over a short horizon to keep the test fast).
                 s.program.horizon = s.program.horizon.min(2.0);
                 s.program.table_dt = s.program.table_dt.min(0.2);
                 s.integrator.dt = s.integrator.dt.min(s.program.table_dt);
+                let loss = s.loss;
                 match Study::new(s) {
-                    Err(e) => prop_assert!(!e.to_string().is_empty()),
+                    Err(e) => {
+                        let e = alv_pitch::error::chain(&e);
+                        prop_assert!(named(&e), "{:?}: the message names none of {:?}: {}", m, names, e);
+                    }
                     Ok(st) => {
                         let span = st.span();
                         for law in [Law::Csm, Law::Dsm] {
-                            if let Ok(run) = st.simulate(law, 0) {
-                                let m = run.metrics;
-                                // Every step up to the horizon, or up to the loss, is counted once.
-                                match m.lost_at {
-                                    None => prop_assert_eq!(m.steps as usize, span.steps + 1),
-                                    Some(t) => {
-                                        prop_assert!(t <= span.t_end());
-                                        prop_assert_eq!(m.steps, (t / span.h).round() as u64);
-                                    }
+                            let run = match st.simulate(law, 0) {
+                                Ok(run) => run,
+                                // Only the DSM can fail to be built (no good design), and it says so.
+                                Err(e) => {
+                                    let e = alv_pitch::error::chain(&e);
+                                    prop_assert!(law == Law::Dsm && e.contains("dsm"), "{:?} {:?}: {}", m, law, e);
+                                    continue;
                                 }
-                                // Every metric is finite, or the run is lost for a stated reason.
-                                for v in m.floats() {
-                                    prop_assert!(v.is_finite() || m.lost_reason.is_some(), "{:?}", m);
+                            };
+                            let m = run.metrics;
+                            // Every step up to the horizon, or up to the loss, is counted once.
+                            match m.lost_at {
+                                None => prop_assert_eq!(m.steps as usize, span.steps + 1),
+                                Some(t) => {
+                                    prop_assert!(t <= span.t_end());
+                                    prop_assert_eq!(m.steps, (t / span.h).round() as u64);
                                 }
-                                prop_assert_eq!(m.completed, m.lost_reason.is_none());
-                                prop_assert_eq!(m.completed, m.lost_at.is_none());
-                                // RMS <= max.
-                                prop_assert!(m.rms_theta_e_deg <= m.max_abs_theta_e_deg * (1.0 + 1e-12));
-                                // (A lost run also tried a design at the step where it was lost.)
-                                prop_assert!(m.held_steps <= m.steps + 1 && m.rate_limited_steps <= m.steps);
                             }
+                            // Every metric is finite, or the run is lost for a stated reason.
+                            for v in m.floats() {
+                                prop_assert!(v.is_finite() || m.lost_reason.is_some(), "{:?}", m);
+                            }
+                            // The metrics cover the steps before a loss: what they saw is
+                            // within the loss thresholds (else the loss came earlier), and a
+                            // run lost for theta_e or alpha was lost by the step after them.
+                            if m.max_abs_theta_e_deg.is_finite() {
+                                prop_assert!(m.max_abs_theta_e_deg <= loss.theta_e_max_deg, "{:?}", m);
+                            }
+                            if m.max_abs_alpha_deg.is_finite() {
+                                prop_assert!(m.max_abs_alpha_deg <= loss.alpha_max_deg, "{:?}", m);
+                            }
+                            prop_assert_eq!(m.completed, m.lost_at.is_none());
+                            // RMS <= max.
+                            prop_assert!(m.rms_theta_e_deg <= m.max_abs_theta_e_deg * (1.0 + 1e-12));
+                            // (A lost run also tried a design at the step where it was lost.)
+                            prop_assert!(m.held_steps <= m.steps + 1 && m.rate_limited_steps <= m.steps);
                         }
                     }
                 }

@@ -688,9 +688,18 @@ fn every_run_is_finite_or_flagged_with_a_reason() {
     // In the outputs: the JSON field and the last CSV column.
     let j = serde_json::to_value(&nf).unwrap();
     assert_eq!(j["lost_reason"], "non-finite");
-    assert!(nf.csv_fields().ends_with(",non-finite"));
-    assert!(ok.csv_fields().ends_with(','));
-    assert_eq!(alv_pitch::Metrics::CSV_COLUMNS.last(), Some(&"lost_reason"));
+    // The fields line up with the header: each value sits under its column.
+    let header = alv_pitch::Metrics::CSV_COLUMNS;
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    for (m, reason, completed) in [(&nf, "non-finite", "false"), (&ok, "", "true")] {
+        let f = m.csv_fields();
+        let f: Vec<&str> = f.split(',').collect();
+        assert_eq!(f.len(), header.len(), "{f:?}");
+        assert_eq!(f[col("lost_reason")], reason);
+        assert_eq!(f[col("completed")], completed);
+        let theta: f64 = f[col("max_abs_theta_e_deg")].parse().unwrap();
+        assert_eq!(theta, m.max_abs_theta_e_deg);
+    }
 }
 
 #[test]
