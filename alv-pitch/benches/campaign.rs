@@ -26,7 +26,16 @@ fn bench(c: &mut Criterion) {
         ("both laws, 2 threads, best lanes", vec!["csm", "dsm"], 2, 0),
     ] {
         let c = Campaign {
-            laws: laws.into_iter().map(String::from).collect(),
+            laws: laws
+                .into_iter()
+                .map(|l| {
+                    if l == "csm" {
+                        alv_pitch::Law::Csm
+                    } else {
+                        alv_pitch::Law::Dsm
+                    }
+                })
+                .collect(),
             runs: 200,
             seed: 1,
             shard: [1, 1],

@@ -318,11 +318,11 @@ macro_rules! pitch_law {
         impl<'a, T: Real<Elem = f64>> PitchLaw<T> for $ty<'a, T> {
             #[inline(always)]
             fn sigma(&self) -> T {
-                self.last
+                self.last()
                     .map_or(T::zero(), |p| T::splat($sign) * p.sigma[0])
             }
             fn boundary_layer(&self) -> f64 {
-                self.laws[0].eps.lane(0)
+                self.laws()[0].eps.lane(0)
             }
             fn design(&self) -> Option<OnlineDesign<2>> {
                 let $c = self;
@@ -445,10 +445,10 @@ pub fn dsm_on_board<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result
 
 impl PitchLaw for CsmOnBoard<'_> {
     fn sigma(&self) -> f64 {
-        self.inner.last.map_or(0.0, |p| -p.sigma[0].to_f64())
+        self.inner.last().map_or(0.0, |p| -p.sigma[0].to_f64())
     }
     fn boundary_layer(&self) -> f64 {
-        self.inner.laws[0].eps.to_f64()
+        self.inner.laws()[0].eps.to_f64()
     }
     fn design(&self) -> Option<OnlineDesign<2>> {
         None
@@ -460,10 +460,10 @@ impl PitchLaw for CsmOnBoard<'_> {
 
 impl PitchLaw for DsmOnBoard<'_> {
     fn sigma(&self) -> f64 {
-        self.inner.last.map_or(0.0, |p| p.sigma[0].to_f64())
+        self.inner.last().map_or(0.0, |p| p.sigma[0].to_f64())
     }
     fn boundary_layer(&self) -> f64 {
-        self.inner.laws[0].eps.to_f64()
+        self.inner.laws()[0].eps.to_f64()
     }
     fn design(&self) -> Option<OnlineDesign<2>> {
         Some(self.inner.manifold.design.cast())

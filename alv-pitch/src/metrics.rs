@@ -53,7 +53,7 @@ impl LostReason {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Metrics {
     /// `"csm"` or `"dsm"`.
-    pub law: &'static str,
+    pub law: Law,
     /// Whether the run reached the horizon.
     pub completed: bool,
     /// When control was lost, s.
@@ -280,7 +280,7 @@ impl Accumulator<f64> {
     ) -> Metrics {
         let n = self.steps.max(1.0);
         let mut m = Metrics {
-            law: law.name(),
+            law,
             completed: lost.is_none(),
             lost_at: lost.map(|l| l.0),
             lost_reason: lost.map(|l| l.1),

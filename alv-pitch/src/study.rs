@@ -12,7 +12,7 @@
 
 use std::time::{Duration, Instant};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vsc_core::feedback::{FeedbackLoop, LoopSample};
 use vsc_core::nalgebra::SVector;
 use vsc_core::scalar::Lanes;
@@ -31,8 +31,8 @@ pub use crate::flight::{fly, fly_lanes, LanesLoop};
 pub use crate::metrics::{LostReason, Metrics};
 pub use crate::trace::trace_columns;
 
-/// Which autopilot.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// Which autopilot (`"csm"` or `"dsm"` in every output and manifest).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Law {
     /// Conventional sliding manifold.
@@ -48,6 +48,12 @@ impl Law {
             Law::Csm => "csm",
             Law::Dsm => "dsm",
         }
+    }
+}
+
+impl std::fmt::Display for Law {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 

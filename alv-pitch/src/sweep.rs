@@ -36,7 +36,7 @@ pub struct Manifest {
     /// The values, in order.
     pub values: Vec<f64>,
     /// The law flown.
-    pub law: String,
+    pub law: Law,
     /// SHA-256 of the scenario's canonical TOML (before the parameter is set).
     pub scenario: String,
 }
@@ -118,18 +118,9 @@ pub fn fly(
     let mut metrics = Vec::with_capacity(scenarios.len());
     for (i, (sc, &v)) in scenarios.into_iter().zip(&manifest.values).enumerate() {
         progress(i, v);
-        metrics.push(Study::new(sc)?.simulate(law_of(&manifest)?, 0)?.metrics);
+        metrics.push(Study::new(sc)?.simulate(manifest.law, 0)?.metrics);
     }
     Ok(Sweep { manifest, metrics })
-}
-
-/// The law a manifest names.
-fn law_of(m: &Manifest) -> Result<Law, InputError> {
-    match m.law.as_str() {
-        "csm" => Ok(Law::Csm),
-        "dsm" => Ok(Law::Dsm),
-        other => Err(InputError::text_field("law", other, "csm or dsm")),
-    }
 }
 
 /// The manifest of a sweep.
@@ -138,7 +129,7 @@ pub fn manifest(base: &crate::Scenario, param: &str, values: &[f64], law: Law) -
         kind: "sweep".into(),
         param: param.into(),
         values: values.to_vec(),
-        law: law.name().into(),
+        law,
         scenario: fingerprint(base),
     }
 }
@@ -189,7 +180,10 @@ pub fn write(dir: &Path, sweep: &Sweep) -> Result<(), Error> {
 fn figure(dir: &Path, sweep: &Sweep) -> Result<(), Error> {
     let (param, values) = (&sweep.manifest.param, &sweep.manifest.values);
     plot::register_fonts()?;
-    let title = format!("{} metrics against {param}", sweep.manifest.law.to_uppercase());
+    let title = format!(
+        "{} metrics against {param}",
+        sweep.manifest.law.name().to_uppercase()
+    );
     let xlabel = match crate::scenario::unit_of(param) {
         Some(u) => format!("{param} ({u})"),
         None => param.to_string(),

@@ -46,7 +46,7 @@ fn same(a: &Path, b: &Path) {
 fn thread_count_and_sharding_do_not_change_a_byte() {
     let st = short_study();
     let c = Campaign {
-        laws: vec!["csm".into(), "dsm".into()],
+        laws: vec![Law::Csm, Law::Dsm],
         runs: 8,
         seed: 11,
         shard: [1, 1],
@@ -275,7 +275,7 @@ mod selection {
 fn the_summary_is_the_sorted_percentiles_of_the_written_rows() {
     let st = short_study();
     let c = Campaign {
-        laws: vec!["csm".into(), "dsm".into()],
+        laws: vec![Law::Csm, Law::Dsm],
         runs: 30,
         seed: 4,
         shard: [1, 1],
@@ -323,7 +323,7 @@ fn rows_stream_out_in_index_order_while_the_campaign_flies() {
     s.program.horizon = 5.0;
     let st = Study::new(s).unwrap();
     let c = Campaign {
-        laws: vec!["csm".into()],
+        laws: vec![Law::Csm],
         runs: 100,
         seed: 2,
         shard: [1, 1],

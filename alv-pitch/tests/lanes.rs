@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use alv_pitch::campaign::{self, Campaign, Rows};
-use alv_pitch::{Scenario, Study};
+use alv_pitch::{Law, Scenario, Study};
 
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("alv-lanes-{tag}-{}", std::process::id()));
@@ -38,7 +38,13 @@ fn rows(st: &Study, c: &Campaign, threads: usize, lanes: usize) -> Vec<Rows> {
 
 fn campaign(laws: &[&str], runs: usize, seed: u64) -> Campaign {
     Campaign {
-        laws: laws.iter().map(|l| l.to_string()).collect(),
+        laws: laws
+            .iter()
+            .map(|l| match *l {
+                "csm" => Law::Csm,
+                _ => Law::Dsm,
+            })
+            .collect(),
         runs,
         seed,
         shard: [1, 1],

@@ -199,13 +199,38 @@ pub struct SmcController<D, K, S, R, const N1: usize, const M: usize, T = f64> {
     pub coordinates: K,
     /// The sliding manifold.
     pub manifold: S,
-    /// The reaching law of each channel.
-    pub laws: [R; M],
-    /// Whether the equivalent control is used (`false` gives the pure
-    /// switching law, as in the paper's eq. 25).
-    pub equivalent: bool,
-    /// The parts of the last control computed.
-    pub last: Option<ControlParts<M, T>>,
+    laws: [R; M],
+    equivalent: Equivalent,
+    last: Option<ControlParts<M, T>>,
+}
+
+/// Whether a controller adds the equivalent control `u_eq = -G^{-1} drift`
+/// to its switching part.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Equivalent {
+    /// `u = u_eq + u_disc` (the paper's eq. 11 and 13).
+    #[default]
+    Used,
+    /// `u = u_disc`, the pure switching law (the paper's eq. 25).
+    Omitted,
+}
+
+impl<D, K, S, R, const N1: usize, const M: usize, T: Real> SmcController<D, K, S, R, N1, M, T> {
+    /// The reaching law of each channel (with its state).
+    pub fn laws(&self) -> &[R; M] {
+        &self.laws
+    }
+
+    /// Whether the equivalent control is used.
+    pub fn equivalent(&self) -> Equivalent {
+        self.equivalent
+    }
+
+    /// The parts of the last control computed (`None` before the first, or
+    /// after [`SmcController::with_laws`]).
+    pub fn last(&self) -> Option<ControlParts<M, T>> {
+        self.last
+    }
 }
 
 impl<D, S, R, T, const N1: usize, const M: usize> SmcController<D, Split, S, R, N1, M, T>
@@ -224,7 +249,7 @@ where
             coordinates: Split,
             manifold,
             laws: core::array::from_fn(|_| law.clone()),
-            equivalent: true,
+            equivalent: Equivalent::Used,
             last: None,
         }
     }
@@ -274,7 +299,7 @@ where
 
     /// The same controller without the equivalent control (`u = u_disc`).
     pub fn without_equivalent(mut self) -> Self {
-        self.equivalent = false;
+        self.equivalent = Equivalent::Omitted;
         self
     }
 
@@ -321,7 +346,7 @@ where
             .gain_inverse
             .ok_or(ControlError::SingularInputGain)?
             .map(T::splat);
-        let u_eq = if self.equivalent {
+        let u_eq = if self.equivalent == Equivalent::Used {
             -mat_vec(&ginv, &self.manifold.drift(s, x1, x2, z, &p.model))
         } else {
             SVector::zeros()

@@ -172,7 +172,7 @@ fn a_held_command_is_refused() {
     // formed none.
     let xb = SVector::<f64, 2>::new(1e-3, 0.0);
     let (_, at) = vsc_core::frozen::linearize_loop(&sys, 2.0, 1e-3, &xb).unwrap();
-    let sigma = at.controller.last.unwrap().sigma[0];
+    let sigma = at.controller.last().unwrap().sigma[0];
     assert_relative_eq!(sigma, LAMBDA * 1e-3, max_relative = 1e-12);
-    assert!(sys.controller.last.is_none());
+    assert!(sys.controller.last().is_none());
 }

@@ -300,7 +300,7 @@ fn super_twisting_keeps_a_state_per_channel() {
             },
         );
     }
-    let v = [sys.controller.laws[0].v, sys.controller.laws[1].v];
+    let v = [sys.controller.laws()[0].v, sys.controller.laws()[1].v];
     assert!(v[0] != v[1], "the channels' integral states are distinct: {v:?}");
 }
 
@@ -634,5 +634,5 @@ fn multi_input_loop_slides_on_every_channel() {
     );
     // Sliding on sigma = 2 x1 + x2 = 0 makes x1 decay as e^{-2t}.
     assert!(Vector2::new(x[0], x[1]).norm() < 1e-6, "{x}");
-    assert!(sys.controller.last.unwrap().sigma.norm() < 1e-6);
+    assert!(sys.controller.last().unwrap().sigma.norm() < 1e-6);
 }

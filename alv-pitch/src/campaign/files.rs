@@ -13,6 +13,7 @@ use super::{
 };
 use crate::error::{Error, InputError};
 use crate::output::DirectorySet;
+use crate::study::Law;
 
 /// The longest line a shard file may hold (a trace row of the longest
 /// horizon is about 5 MB).
@@ -174,12 +175,6 @@ pub(super) fn manifest(dir: &Path) -> Result<Manifest, Error> {
     if k == 0 || k > n || m.runs == 0 || m.runs > MAX_RUNS || n > m.runs || m.laws.is_empty() {
         return Err(bad("has an impossible shard, runs or laws".into()));
     }
-    if m.laws.iter().any(|l| l != "csm" && l != "dsm") {
-        return Err(bad(format!(
-            "has laws {:?}; a campaign flies csm and dsm",
-            m.laws
-        )));
-    }
     let range = shard_range(m.runs, m.shard);
     if m.range != [range.start, range.end] || m.rows != range.len() * m.laws.len() {
         return Err(bad("has a range or row count that does not fit its shard".into()));
@@ -258,7 +253,7 @@ fn copy_checked(
     name: &'static str,
     header: &str,
     range: std::ops::Range<usize>,
-    laws: &[String],
+    laws: &[Law],
     sum: &str,
     body: impl Fn(&[&str]) -> Result<(), String>,
     mut out: impl FnMut(&str) -> Result<(), Error>,
@@ -280,7 +275,7 @@ fn copy_checked(
             fields.first().copied().unwrap_or(""),
             fields.get(1).copied().unwrap_or(""),
         );
-        if idx.parse::<usize>().ok() != Some(i) || l != law {
+        if idx.parse::<usize>().ok() != Some(i) || l != law.name() {
             return Err(bad(format!(
                 "row {n} is run {idx} law {l}, expected run {i} law {law} (a row missing, repeated or out of order)"
             )));

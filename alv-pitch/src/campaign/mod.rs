@@ -99,8 +99,8 @@ pub const CHUNK_PER_THREAD: usize = 32;
 /// What a campaign runs.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Campaign {
-    /// The laws, `["csm"]`, `["dsm"]` or both.
-    pub laws: Vec<String>,
+    /// The laws flown, each run once by each, in this order.
+    pub laws: Vec<Law>,
     /// Number of runs of the whole campaign.
     pub runs: usize,
     /// The seed.
@@ -136,7 +136,7 @@ pub struct Manifest {
     /// `"monte-carlo"`.
     pub kind: String,
     /// The laws.
-    pub laws: Vec<String>,
+    pub laws: Vec<Law>,
     /// Runs of the whole campaign.
     pub runs: usize,
     /// The seed.
@@ -184,18 +184,14 @@ pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
 }
 
 fn laws(c: &Campaign) -> Result<Vec<Law>, InputError> {
-    c.laws
-        .iter()
-        .map(|l| match l.as_str() {
-            "csm" => Ok(Law::Csm),
-            "dsm" => Ok(Law::Dsm),
-            other => Err(InputError::Field {
-                field: "--law".into(),
-                value: other.into(),
-                allowed: "csm, dsm or both".into(),
-            }),
-        })
-        .collect()
+    if c.laws.is_empty() {
+        return Err(InputError::Field {
+            field: "--law".into(),
+            value: "none".into(),
+            allowed: "csm, dsm or both".into(),
+        });
+    }
+    Ok(c.laws.clone())
 }
 
 /// Checks the arguments of a campaign alone (before the scenario is read).

@@ -238,7 +238,7 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
             let law = c
                 .laws
                 .iter()
-                .position(|l| Some(&l.as_str()) == f.get(1))
+                .position(|l| Some(&l.name()) == f.get(1))
                 .ok_or_else(|| bad("runs.csv"))?;
             let done = f.get(ci) == Some(&"true");
             let num = |k: usize| {
@@ -320,7 +320,7 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
     };
     for (j, law) in c.laws.iter().enumerate() {
         summary.insert(
-            law.clone(),
+            law.name().to_string(),
             serde_json::json!({
                 "runs": rows[j],
                 "completed_fraction": completed[j] as f64 / rows[j].max(1) as f64,

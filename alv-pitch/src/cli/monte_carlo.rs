@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use alv_pitch::campaign::{self, parse_shard, Campaign};
 use alv_pitch::error::Error;
-use alv_pitch::{InputError, Study};
+use alv_pitch::{InputError, Law, Study};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -80,9 +80,9 @@ impl MonteCarloCmd {
             None => [1, 1],
         };
         let laws = match law {
-            LawSel::Csm => vec!["csm".to_string()],
-            LawSel::Dsm => vec!["dsm".to_string()],
-            LawSel::Both => vec!["csm".to_string(), "dsm".to_string()],
+            LawSel::Csm => vec![Law::Csm],
+            LawSel::Dsm => vec![Law::Dsm],
+            LawSel::Both => vec![Law::Csm, Law::Dsm],
         };
         let c = Campaign {
             laws,

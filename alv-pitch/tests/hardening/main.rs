@@ -91,7 +91,7 @@ fn short_study() -> Study {
 fn shards(root: &Path) -> (PathBuf, PathBuf, PathBuf) {
     let st = short_study();
     let c = Campaign {
-        laws: vec!["csm".into(), "dsm".into()],
+        laws: vec![Law::Csm, Law::Dsm],
         runs: 4,
         seed: 7,
         shard: [1, 2],
@@ -219,7 +219,7 @@ fn shards_that_do_not_fit_together_are_refused_naming_shard_and_file() {
     s.dsm.wn = 6.0;
     let other = root.join("other");
     let c = Campaign {
-        laws: vec!["csm".into(), "dsm".into()],
+        laws: vec![Law::Csm, Law::Dsm],
         runs: 4,
         seed: 7,
         shard: [2, 2],
