@@ -51,15 +51,11 @@ fn compare(st: &Study, law: Law) -> (Metrics, Metrics) {
 /// variation of the command within its bound, and the bookkeeping.
 /// Returns the growth of the total variation.
 fn within(name: &str, st: &Study, a: &Metrics, b: &Metrics, g: f64) -> f64 {
-    let noise = g * HALF_ULP_THETA; // rad of command, a step
-    let names = [
-        "max_abs_theta_e_deg",
-        "rms_theta_e_deg",
-        "max_abs_q_e_deg_s",
-        "itae_theta_e",
-        "max_abs_delta_deg",
-        "max_abs_alpha_deg",
-    ];
+    // The command's noise, rad a step.
+    let noise = g * HALF_ULP_THETA;
+    // The tracking metrics: the float columns but the last (the total
+    // variation, checked below).
+    let names = &Metrics::CSV_COLUMNS[2..8];
     // What a command error of `noise` rad can move each metric by, at most:
     // the servo and the airframe pass a command error at unit gain or less
     // into delta, theta and alpha (deg), and q (deg/s) at the servo's

@@ -1,4 +1,5 @@
-//! Monte Carlo dispersion campaigns and parameter sweeps.
+//! Monte Carlo dispersion campaigns (the parameter sweeps are
+//! [`crate::sweep`]).
 //!
 //! A campaign flies `runs` dispersed truth models (see [`crate::dispersion`]) against
 //! each chosen autopilot, which keeps designing from the nominal coefficients. Run `i`
