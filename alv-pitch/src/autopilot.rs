@@ -86,28 +86,36 @@ use crate::scenario::{Csm, Dsm, DsmVariant};
 /// rate gyro (state index 1 of the pitch plane).
 pub type Gyro = ChannelSensor<SecondOrderSensor, 3, 1>;
 
-/// The CSM autopilot (eq. 18-20), its signals in the scalar `T` (`f64`;
-/// [`Lanes`](vsc_core::scalar::Lanes) in a campaign).
-pub type CsmController<'a, T = f64> = SmcController<
+/// The CSM autopilot (eq. 18-20) designing in the element scalar `E`, its
+/// signals in `T` (lanes of `E`, or `E` itself).
+pub type CsmControllerOf<'a, E, T> = SmcController<
     AttitudeRateModel<'a>,
     AttitudeRate,
-    RegularManifold<PitchReference<'a, AttitudeRate>, 2, 1>,
+    RegularManifold<PitchReference<'a, AttitudeRate>, 2, 1, E>,
     Saturation<T>,
     2,
     1,
     T,
 >;
 
-/// The DSM autopilot (eq. 21-25), attitude reading.
-pub type DsmController<'a, T = f64> = SmcController<
-    ServoAugmented<PitchModel<'a>, 1>,
+/// The CSM autopilot (eq. 18-20), its signals in the scalar `T` (`f64`;
+/// [`Lanes`](vsc_core::scalar::Lanes) in a campaign).
+pub type CsmController<'a, T = f64> = CsmControllerOf<'a, f64, T>;
+
+/// The DSM autopilot (eq. 21-25, attitude reading) designing in the
+/// element scalar `E`, its signals in `T`.
+pub type DsmControllerOf<'a, E, T> = SmcController<
+    ServoAugmented<PitchModel<'a>, 1, E>,
     ServoAttitude,
-    DynamicManifold<PitchReference<'a, ServoAttitude>, ClosedFormDesigner<TabulatedCondition>, 3, 2>,
+    DynamicManifold<PitchReference<'a, ServoAttitude>, ClosedFormDesigner<TabulatedCondition, E>, 3, 2, E>,
     Saturation<T>,
     3,
     1,
     T,
 >;
+
+/// The DSM autopilot (eq. 21-25), attitude reading.
+pub type DsmController<'a, T = f64> = DsmControllerOf<'a, f64, T>;
 
 /// The DSM of the rejected rate reading (rate error, all four poles at
 /// ITAE-4, the general solver).
@@ -126,13 +134,19 @@ pub const COND_TABLE_DT: f64 = 1.0;
 
 /// The CSM autopilot of `p`, designing on `nominal`.
 pub fn csm<'a>(p: &Csm, nominal: &'a Nominal) -> CsmController<'a> {
+    csm_in(p, nominal)
+}
+
+/// [`csm`] in the element scalar `E` (its gains rounded once).
+fn csm_in<'a, E: Element>(p: &Csm, nominal: &'a Nominal) -> CsmControllerOf<'a, E, E> {
+    let e = <E as Real>::from_f64;
     let manifold = RegularManifold::new(
-        Matrix1x2::new(0.0, p.k),
+        Matrix1x2::new(E::zero(), e(p.k)),
         PitchReference::new(nominal, AttitudeRate),
     );
     let law = Saturation {
-        rho: p.rho,
-        eps: p.eps,
+        rho: e(p.rho),
+        eps: e(p.eps),
     };
     SmcController::new(AttitudeRateModel { flight: nominal }, manifold, law).with_coordinates(AttitudeRate)
 }
@@ -231,21 +245,39 @@ fn dsm_law(p: &Dsm, servo_tau: f64) -> Saturation {
 /// # Errors
 /// [`InputError`] for a bad `wn` or when no instant gives a good design.
 pub fn dsm<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result<DsmController<'a>, InputError> {
-    let model = attitude_model(nominal, servo_tau)?;
+    dsm_in(p, servo_tau, nominal)
+}
+
+/// [`dsm`] in the element scalar `E`: the condition table is computed in
+/// `f64` (on the ground), the design model, the designer's constants and
+/// the law rounded once into `E`, and the first design is the first good
+/// one in `E` (for `f64` every rounding is the identity).
+fn dsm_in<'a, E: Element>(
+    p: &Dsm,
+    servo_tau: f64,
+    nominal: &'a Nominal,
+) -> Result<DsmControllerOf<'a, E, E>, InputError> {
+    let ground = attitude_model(nominal, servo_tau)?;
     let exact = attitude_designer(p)?;
     let table = exact
-        .tabulate(&model, 0.0, nominal.horizon(), COND_TABLE_DT)
+        .tabulate(&ground, 0.0, nominal.horizon(), COND_TABLE_DT)
         .map_err(bad_wn(p))?;
-    let designer = exact.with_conditioning(table);
+    let designer = exact.with_conditioning(table).cast::<E>();
+    let model = ground.cast::<E>();
     let manifold = DynamicManifold::first_good(
-        Vector3::new(0.0, 0.0, 1.0),
+        Vector3::new(0.0, 0.0, 1.0).map(<E as Real>::from_f64),
         PitchReference::new(nominal, ServoAttitude),
         designer,
         &model,
         nominal.points().iter().map(|pt| pt.t),
     )
     .map_err(no_design(p))?;
-    let c = SmcController::new(model, manifold, dsm_law(p, servo_tau)).with_coordinates(ServoAttitude);
+    let law = dsm_law(p, servo_tau);
+    let law = Saturation {
+        rho: <E as Real>::from_f64(law.rho),
+        eps: <E as Real>::from_f64(law.eps),
+    };
+    let c = SmcController::new(model, manifold, law).with_coordinates(ServoAttitude);
     Ok(match p.variant {
         DsmVariant::A => c.without_equivalent(),
         DsmVariant::B => c,
@@ -348,68 +380,18 @@ pitch_law!(DsmController, 1.0, |c| Some(c.manifold.design));
 pitch_law!(RateDsmController, 1.0, |c| Some(c.manifold.design));
 
 /// The CSM autopilot computing in `f32` on an on-board computer (see
-/// [`OnBoard`]): the same law as [`CsmController`], its design model's
-/// coefficients, gains and signals rounded to `f32`.
-pub type CsmOnBoard<'a> = OnBoard<
-    SmcController<
-        AttitudeRateModel<'a>,
-        AttitudeRate,
-        RegularManifold<PitchReference<'a, AttitudeRate>, 2, 1, f32>,
-        Saturation<f32>,
-        2,
-        1,
-        f32,
-    >,
->;
+/// [`OnBoard`]): the same law as [`CsmController`], its gains and signals
+/// rounded to `f32`.
+pub type CsmOnBoard<'a> = OnBoard<CsmControllerOf<'a, f32, f32>>;
 
 /// The DSM autopilot (attitude reading) computing in `f32` on an on-board
 /// computer: its design model, on-line redesign, compensator and law in
 /// `f32`.
-pub type DsmOnBoard<'a> = OnBoard<
-    SmcController<
-        ServoAugmented<PitchModel<'a>, 1, f32>,
-        ServoAttitude,
-        DynamicManifold<
-            PitchReference<'a, ServoAttitude>,
-            ClosedFormDesigner<TabulatedCondition, f32>,
-            3,
-            2,
-            f32,
-        >,
-        Saturation<f32>,
-        3,
-        1,
-        f32,
-    >,
->;
-
-/// `v` rounded to `f32`.
-fn f32_of(v: f64) -> f32 {
-    <f32 as Real>::from_f64(v)
-}
-
-/// The law of `l` in `f32`.
-fn law_f32(l: &Saturation) -> Saturation<f32> {
-    Saturation {
-        rho: f32_of(l.rho),
-        eps: f32_of(l.eps),
-    }
-}
+pub type DsmOnBoard<'a> = OnBoard<DsmControllerOf<'a, f32, f32>>;
 
 /// [`csm`] on an `f32` on-board computer.
 pub fn csm_on_board<'a>(p: &Csm, nominal: &'a Nominal) -> CsmOnBoard<'a> {
-    let manifold = RegularManifold::new(
-        Matrix1x2::new(0.0, f32_of(p.k)),
-        PitchReference::new(nominal, AttitudeRate),
-    );
-    let law = law_f32(&Saturation {
-        rho: p.rho,
-        eps: p.eps,
-    });
-    OnBoard::new(
-        SmcController::new(AttitudeRateModel { flight: nominal }, manifold, law)
-            .with_coordinates(AttitudeRate),
-    )
+    OnBoard::new(csm_in(p, nominal))
 }
 
 /// [`dsm`] on an `f32` on-board computer: the condition table is computed
@@ -419,28 +401,7 @@ pub fn csm_on_board<'a>(p: &Csm, nominal: &'a Nominal) -> CsmOnBoard<'a> {
 /// # Errors
 /// As [`dsm`].
 pub fn dsm_on_board<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result<DsmOnBoard<'a>, InputError> {
-    let ground = attitude_model(nominal, servo_tau)?;
-    let exact = attitude_designer(p)?;
-    let table = exact
-        .tabulate(&ground, 0.0, nominal.horizon(), COND_TABLE_DT)
-        .map_err(bad_wn(p))?;
-    let designer = exact.with_conditioning(table).cast::<f32>();
-    let model = ground.cast::<f32>();
-    let h = Vector3::new(0.0, 0.0, 1.0f32);
-    let manifold = DynamicManifold::first_good(
-        h,
-        PitchReference::new(nominal, ServoAttitude),
-        designer,
-        &model,
-        nominal.points().iter().map(|pt| pt.t),
-    )
-    .map_err(no_design(p))?;
-    let law = law_f32(&dsm_law(p, servo_tau));
-    let c = SmcController::new(model, manifold, law).with_coordinates(ServoAttitude);
-    Ok(OnBoard::new(match p.variant {
-        DsmVariant::A => c.without_equivalent(),
-        DsmVariant::B => c,
-    }))
+    dsm_in(p, servo_tau, nominal).map(OnBoard::new)
 }
 
 impl PitchLaw for CsmOnBoard<'_> {
