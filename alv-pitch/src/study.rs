@@ -137,8 +137,7 @@ impl<'a> Autopilots<'a> {
     ) -> Result<[Metrics; L], InputError> {
         let s = &study.scenario;
         let span = study.span();
-        let theta0 = s.program.theta0_deg.to_radians();
-        let x0 = [SVector::<f64, 3>::new(0.0, 0.0, theta0); L];
+        let x0 = [study.on_the_pad(); L];
         let record = |i: usize, row: &[f64]| traces[i].push(row[THETA_E]);
         Ok(match (law, &self.dsm) {
             (Law::Csm, _) => {
@@ -337,6 +336,12 @@ impl Study {
         Ok(self.prepare(law, Some(truth))?.fly(self, every))
     }
 
+    /// The pitch-plane state `(v_z, q, theta)` at rest on the pad: every
+    /// flight starts there (servo, gyro and compensator at rest too).
+    pub fn on_the_pad(&self) -> SVector<f64, 3> {
+        SVector::<f64, 3>::new(0.0, 0.0, self.scenario.program.theta0_deg.to_radians())
+    }
+
     /// The time grid of a flight: `0` to the horizon at the integrator step.
     pub fn span(&self) -> Span {
         let h = self.scenario.integrator.dt;
@@ -360,8 +365,7 @@ impl Flight<'_> {
     /// Flies the flight over the study's span from rest on the pad,
     /// recording every `every`-th step (`0` records nothing).
     pub fn fly(&mut self, study: &Study, every: usize) -> Run {
-        let theta0 = study.scenario.program.theta0_deg.to_radians();
-        self.fly_from(study, every, SVector::<f64, 3>::new(0.0, 0.0, theta0))
+        self.fly_from(study, every, study.on_the_pad())
     }
 
     /// [`Flight::fly`] from the pitch-plane state `(v_z, q, theta)` (servo,
@@ -428,7 +432,7 @@ impl Study {
         truth: Option<&Truth>,
     ) -> Result<Run, InputError> {
         let s = &self.scenario;
-        let plant0 = SVector::<f64, 3>::new(0.0, 0.0, s.program.theta0_deg.to_radians());
+        let plant0 = self.on_the_pad();
         match law {
             Law::Csm => {
                 let mut l = self.closed_loop(autopilot::csm_on_board(&s.csm, &self.nominal), truth)?;
