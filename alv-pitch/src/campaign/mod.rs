@@ -28,22 +28,22 @@
 //! runs a thread; the summary's percentiles are exact order statistics found by a radix
 //! selection in a few passes over the written files ([`summary`]), with a fixed memory.
 
+mod engine;
 mod files;
+mod lanes;
 pub mod summary;
 
-use std::fmt::Write as _;
 use std::path::Path;
-use std::time::{Duration, Instant};
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::dispersion::Draw;
 use crate::error::{Error, InputError};
-use crate::output::{push_row, DirectorySet};
+use crate::output::DirectorySet;
 use crate::study::{Law, Study};
 
+pub use engine::{fly, fly_in_lanes, Report, Rows};
 pub use files::merge;
+pub use lanes::{best_lanes, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS};
 
 /// The prefix of the sample columns of `traces.csv`.
 const TRACE_COLUMN: &str = "theta_e_deg_at_";
@@ -297,318 +297,6 @@ pub fn is_campaign_of(dir: &Path, c: &Campaign, scenario: &str) -> bool {
     })
 }
 
-/// What a campaign did.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Report {
-    /// Runs flown (each against every law).
-    pub runs: usize,
-    /// Flights flown (`runs x laws`).
-    pub flights: usize,
-    /// Threads that flew them.
-    pub threads: usize,
-    /// Runs flown at once in the lanes of one register (1: scalar).
-    pub lanes: usize,
-    /// Wall time of the flights and of writing their rows (the summary and
-    /// figures excluded).
-    pub flying: Duration,
-}
-
-impl Report {
-    /// Flights a second over [`Report::flying`].
-    pub fn flights_per_second(&self) -> f64 {
-        self.flights as f64 / self.flying.as_secs_f64().max(1e-12)
-    }
-}
-
-/// The rows of one run: its `runs.csv` lines and its `traces.csv` lines
-/// (one of each per law).
-pub type Rows = (String, String);
-
-/// Flies this campaign's shard with `threads` worker threads (0: one per
-/// core), calling `progress` after each run and handing the rows of every
-/// run to `sink` in index order. The autopilots are designed once; each run
-/// builds only what its draw changes (its truth flight, on the grid
-/// `dispersions.truth_table_dt`). This is the engine of [`run`] and of the
-/// campaign benchmark.
-///
-/// # Errors
-/// [`InputError`] for bad arguments (checked first) or a run whose
-/// dispersed truth cannot be flown (naming the run and its draw); what
-/// `sink` returns.
-pub fn fly(
-    study: &Study,
-    c: &Campaign,
-    threads: usize,
-    progress: &(dyn Fn() + Sync),
-    sink: impl FnMut(&Rows) -> Result<(), Error>,
-) -> Result<Report, Error> {
-    fly_in_lanes(study, c, threads, 0, progress, sink)
-}
-
-/// The lane counts a campaign can fly in: 1 (the scalar flight), 4 or 8.
-pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
-
-/// The best lane count for this CPU: 4. Measured on this project's machine
-/// (AVX2 and AVX-512), 4 lanes on AVX2 fly a DSM campaign 1.6-1.8x faster
-/// than the scalar flight, and 8 lanes on AVX-512 are no faster than 4
-/// (the per-lane parts, signals and bookkeeping, grow with the lanes, and
-/// the core clocks down under AVX-512); docs/campaigns.md has the figures.
-/// Without AVX2, 4 lanes of SSE2 still beat the scalar flight.
-pub fn best_lanes() -> usize {
-    4
-}
-
-/// The environment variable that, set to `baseline`, keeps the lanes on the
-/// baseline x86-64 code (for profiling under valgrind 3.19, which does not
-/// decode every AVX2 instruction LLVM emits, or to compare), and set to
-/// `avx2`, at most on AVX2.
-pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
-
-/// The vector extension [`fly_in_lanes`] dispatches to on this CPU for
-/// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`; see
-/// [`DISPATCH_ENV`]).
-pub fn dispatch(lanes: usize) -> &'static str {
-    let cap = std::env::var_os(DISPATCH_ENV);
-    if cap.as_ref().is_some_and(|v| v == "baseline") {
-        return "baseline";
-    }
-    let no_avx512 = cap.is_some_and(|v| v == "avx2");
-    #[cfg(target_arch = "x86_64")]
-    {
-        if lanes >= 8 && !no_avx512 && std::arch::is_x86_feature_detected!("avx512f") {
-            return "avx512f";
-        }
-        if lanes >= 4 && std::arch::is_x86_feature_detected!("avx2") {
-            return "avx2";
-        }
-    }
-    "baseline"
-}
-
-/// Checks `--lanes`.
-///
-/// # Errors
-/// [`InputError::Field`] naming `--lanes`.
-pub fn check_lanes(lanes: usize) -> Result<(), InputError> {
-    if lanes == 0 || LANE_COUNTS.contains(&lanes) {
-        Ok(())
-    } else {
-        Err(InputError::Field {
-            field: "--lanes".into(),
-            value: lanes.to_string(),
-            allowed: "1, 4 or 8 (0 or absent: the best for this CPU)".into(),
-        })
-    }
-}
-
-/// What every group of runs shares.
-struct Shared<'a> {
-    study: &'a Study,
-    autopilots: crate::study::Autopilots<'a>,
-    laws: Vec<Law>,
-    c: &'a Campaign,
-    every: usize,
-    samples: usize,
-}
-
-impl Shared<'_> {
-    /// The draw of run `i`.
-    fn draw(&self, i: usize) -> Draw {
-        self.study.scenario.dispersions.draw(self.c.seed, i as u64)
-    }
-
-    /// Appends the rows of run `i` (of draw `draw`) flown with `law`
-    /// (metrics `m`, theta_e samples `te` in rad) to `rows`.
-    fn push_rows(
-        &self,
-        rows: &mut Rows,
-        (i, draw): (usize, &Draw),
-        law: Law,
-        m: &crate::study::Metrics,
-        te: &[f64],
-    ) {
-        let mut row = format!("{i},{},{},", law.name(), m.csv_fields());
-        push_row(&mut row, &draw.values());
-        rows.0.push_str(&row);
-        // One field a sample time; a lost run's later samples are empty.
-        let _ = write!(rows.1, "{i},{}", law.name());
-        for k in 0..self.samples {
-            rows.1.push(',');
-            if let Some(v) = te.get(k) {
-                let _ = write!(rows.1, "{:?}", v.to_degrees());
-            }
-        }
-        rows.1.push('\n');
-    }
-
-    /// The truth of run `i` of draw `draw`, or its error naming the run
-    /// and its draw.
-    fn truth(&self, (i, draw): (usize, &Draw)) -> Result<crate::study::Truth, InputError> {
-        self.study
-            .truth(&draw.apply(&self.study.scenario))
-            .map_err(|e| in_run((i, draw), e))
-    }
-}
-
-/// `e` as the error of run `i` of draw `draw`.
-fn in_run((i, draw): (usize, &Draw), e: InputError) -> InputError {
-    InputError::Run {
-        run: i,
-        draw: draw.describe(),
-        source: Box::new(e),
-    }
-}
-
-impl Shared<'_> {
-    /// Run `i`, each law flown by the scalar flight.
-    fn scalar(&self, i: usize) -> Result<Rows, InputError> {
-        let draw = self.draw(i);
-        let truth = self.truth((i, &draw))?;
-        let mut rows = Rows::default();
-        for &law in &self.laws {
-            let r = self
-                .autopilots
-                .flight(self.study, law, Some(&truth))
-                .map_err(|e| in_run((i, &draw), e))?
-                .fly(self.study, self.every);
-            let te = r
-                .trace
-                .as_ref()
-                .and_then(|t| t.channel("theta_e"))
-                .unwrap_or_default();
-            self.push_rows(&mut rows, (i, &draw), law, &r.metrics, &te);
-        }
-        Ok(rows)
-    }
-
-    /// The runs `first..end` (at most `L`), each law flown in the lanes
-    /// of one register; a short group fills its spare lanes with copies
-    /// of its last run, whose results are dropped.
-    #[inline(always)]
-    fn group<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        let n = end - first;
-        let draws: Vec<Draw> = (first..end).map(|i| self.draw(i)).collect();
-        let mut truths = Vec::with_capacity(n);
-        for (k, d) in draws.iter().enumerate() {
-            truths.push(self.truth((first + k, d))?);
-        }
-        let refs: [&crate::study::Truth; L] = core::array::from_fn(|k| &truths[k.min(n - 1)]);
-        let mut rows = vec![Rows::default(); n];
-        for &law in &self.laws {
-            let mut traces: [Vec<f64>; L] = core::array::from_fn(|_| Vec::with_capacity(self.samples));
-            let metrics = self
-                .autopilots
-                .fly_lanes(self.study, law, refs, self.every, &mut traces)
-                .map_err(|e| in_run((first, &draws[0]), e))?;
-            for k in 0..n {
-                self.push_rows(&mut rows[k], (first + k, &draws[k]), law, &metrics[k], &traces[k]);
-            }
-        }
-        Ok(rows)
-    }
-
-    /// [`Shared::group`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn group_avx2<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        self.group::<L>(first, end)
-    }
-
-    /// [`Shared::group`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn group_avx512<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        self.group::<L>(first, end)
-    }
-
-    /// [`Shared::group`] of `L` lanes on the widest vector unit of this CPU.
-    fn dispatched<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        #[cfg(target_arch = "x86_64")]
-        match dispatch(L) {
-            // SAFETY: the CPU has the extension (detected at run time).
-            "avx512f" => return unsafe { self.group_avx512::<L>(first, end) },
-            // SAFETY: as above.
-            "avx2" => return unsafe { self.group_avx2::<L>(first, end) },
-            _ => {}
-        }
-        self.group::<L>(first, end)
-    }
-}
-
-/// [`fly`] with the runs flown `lanes` at a time in the lanes of one
-/// register (`1`: the scalar flight; `0`: [`best_lanes`]). The rows are the
-/// same, byte for byte, for every lane count.
-///
-/// # Errors
-/// As [`fly`]; [`InputError`] naming `--lanes` for a count not in
-/// [`LANE_COUNTS`].
-pub fn fly_in_lanes(
-    study: &Study,
-    c: &Campaign,
-    threads: usize,
-    lanes: usize,
-    progress: &(dyn Fn() + Sync),
-    mut sink: impl FnMut(&Rows) -> Result<(), Error>,
-) -> Result<Report, Error> {
-    check(study, c, threads)?;
-    check_lanes(lanes)?;
-    let lanes = if lanes == 0 { best_lanes() } else { lanes };
-    let laws = laws(c)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Internal(format!("cannot start the thread pool: {e}")))?;
-    let shared = Shared {
-        study,
-        autopilots: study.autopilots(&laws)?,
-        laws: laws.clone(),
-        c,
-        every: (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize,
-        samples: trace_samples(study),
-    };
-    let range = c.range();
-    let chunk = CHUNK_PER_THREAD * pool.current_num_threads();
-    // A chunk holds whole groups of `lanes` runs (but the last).
-    let chunk = chunk.div_ceil(lanes) * lanes;
-    let start = Instant::now();
-    let mut i0 = range.start;
-    while i0 < range.end {
-        let i1 = (i0 + chunk).min(range.end);
-        let groups: Vec<Result<Vec<Rows>, InputError>> = pool.install(|| {
-            (i0..i1)
-                .step_by(lanes)
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .map(|g| {
-                    let end = (g + lanes).min(i1);
-                    let rows = match lanes {
-                        8 => shared.dispatched::<8>(g, end),
-                        4 => shared.dispatched::<4>(g, end),
-                        _ => (g..end).map(|i| shared.scalar(i)).collect(),
-                    };
-                    for _ in g..end {
-                        progress();
-                    }
-                    rows
-                })
-                .collect()
-        });
-        for g in groups {
-            for r in g? {
-                sink(&r)?;
-            }
-        }
-        i0 = i1;
-    }
-    Ok(Report {
-        runs: range.len(),
-        flights: range.len() * laws.len(),
-        threads: pool.current_num_threads(),
-        lanes,
-        flying: start.elapsed(),
-    })
-}
-
 /// Runs this campaign's shard into `out` with `threads` worker threads (0: one per
 /// core) and a callback after each run (for a progress bar). Writes the directory as a
 /// set, streaming the rows; an existing non-empty `out` must be a finished campaign,
@@ -679,7 +367,12 @@ fn metrics_csv_header() -> String {
 /// [`InputError`] naming the parameter when it does not exist, is not a number, or the
 /// value makes the scenario invalid.
 pub fn set_param(s: &crate::Scenario, param: &str, value: f64) -> Result<crate::Scenario, InputError> {
-    let out = s.assign("--param", param, toml::Value::Float(value), true)?;
+    let out = s.assign(
+        "--param",
+        param,
+        toml::Value::Float(value),
+        crate::scenario::Accept::NumberOnly,
+    )?;
     out.validate()
         .map_err(|e| e.renamed(param, &format!("{param} (--values)")))?;
     Ok(out)

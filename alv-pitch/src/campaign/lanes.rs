@@ -1,0 +1,60 @@
+//! The lane counts a campaign flies in, and the vector extension each is
+//! dispatched to on this CPU.
+
+use crate::error::InputError;
+
+/// The lane counts a campaign can fly in: 1 (the scalar flight), 4 or 8.
+pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
+
+/// The best lane count for this CPU: 4. Measured on this project's machine
+/// (AVX2 and AVX-512), 4 lanes on AVX2 fly a DSM campaign 1.6-1.8x faster
+/// than the scalar flight, and 8 lanes on AVX-512 are no faster than 4
+/// (the per-lane parts, signals and bookkeeping, grow with the lanes, and
+/// the core clocks down under AVX-512); docs/campaigns.md has the figures.
+/// Without AVX2, 4 lanes of SSE2 still beat the scalar flight.
+pub fn best_lanes() -> usize {
+    4
+}
+
+/// The environment variable that, set to `baseline`, keeps the lanes on the
+/// baseline x86-64 code (for profiling under valgrind 3.19, which does not
+/// decode every AVX2 instruction LLVM emits, or to compare), and set to
+/// `avx2`, at most on AVX2.
+pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
+
+/// The vector extension [`fly_in_lanes`] dispatches to on this CPU for
+/// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`; see
+/// [`DISPATCH_ENV`]).
+pub fn dispatch(lanes: usize) -> &'static str {
+    let cap = std::env::var_os(DISPATCH_ENV);
+    if cap.as_ref().is_some_and(|v| v == "baseline") {
+        return "baseline";
+    }
+    let no_avx512 = cap.is_some_and(|v| v == "avx2");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if lanes >= 8 && !no_avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+            return "avx512f";
+        }
+        if lanes >= 4 && std::arch::is_x86_feature_detected!("avx2") {
+            return "avx2";
+        }
+    }
+    "baseline"
+}
+
+/// Checks `--lanes`.
+///
+/// # Errors
+/// [`InputError::Field`] naming `--lanes`.
+pub fn check_lanes(lanes: usize) -> Result<(), InputError> {
+    if lanes == 0 || LANE_COUNTS.contains(&lanes) {
+        Ok(())
+    } else {
+        Err(InputError::Field {
+            field: "--lanes".into(),
+            value: lanes.to_string(),
+            allowed: "1, 4 or 8 (0 or absent: the best for this CPU)".into(),
+        })
+    }
+}

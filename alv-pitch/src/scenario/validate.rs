@@ -1,0 +1,203 @@
+//! The domain of every scenario field, checked once, naming the field.
+
+use super::{Scenario, MAX_GAIN, MAX_STEPS, MAX_TABLE_POINTS};
+use crate::error::InputError;
+
+fn check(field: &str, v: f64, ok: bool, allowed: &str) -> Result<(), InputError> {
+    if v.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(InputError::field(field, v, allowed))
+    }
+}
+
+/// `v` in `[lo, hi]`, the message stating the range in `unit`.
+fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), InputError> {
+    check(
+        field,
+        v,
+        v >= lo && v <= hi,
+        &format!(
+            "in [{lo:?}, {hi:?}]{}{unit}",
+            if unit.is_empty() { "" } else { " " }
+        ),
+    )
+}
+
+/// `v` in `(0, hi]`, the message stating the range in `unit`.
+fn positive_to(field: &str, v: f64, hi: f64, unit: &str) -> Result<(), InputError> {
+    check(
+        field,
+        v,
+        v > 0.0 && v <= hi,
+        &format!("in (0, {hi:?}]{}{unit}", if unit.is_empty() { "" } else { " " }),
+    )
+}
+
+/// The number of steps `step` makes of `span`, when it is a whole number
+/// (to 1e-9 relative) of at least one: the one test of "a whole fraction"
+/// behind every step, spacing and grid the tool accepts.
+pub fn whole_steps(span: f64, step: f64) -> Option<usize> {
+    let n = (span / step).round();
+    (n >= 1.0 && (n * step - span).abs() <= 1e-9 * span).then_some(n as usize)
+}
+
+/// `step` divides `span` into a whole number of steps (to 1e-9 relative):
+/// a step that does not is refused, never rounded behind the user's back.
+fn divides(field: &str, step: f64, span_field: &str, span: f64) -> Result<(), InputError> {
+    let n = (span / step).round();
+    check(
+        field,
+        step,
+        whole_steps(span, step).is_some(),
+        &format!(
+            "a whole fraction of {span_field} = {span:?} s (the nearest are {:?} and {:?} s)",
+            span / n.max(1.0),
+            span / (n + 1.0)
+        ),
+    )
+}
+
+impl Scenario {
+    /// Checks every field against its domain.
+    ///
+    /// # Errors
+    /// [`InputError::Field`] for the first bad field.
+    pub fn validate(&self) -> Result<(), InputError> {
+        self.vehicle
+            .validate()
+            .map_err(|e| InputError::plant("vehicle.", "vehicle", e))?;
+        let p = &self.program;
+        check(
+            "program.horizon",
+            p.horizon,
+            p.horizon > 0.0 && p.horizon <= self.vehicle.burn_time,
+            &format!("in (0, vehicle.burn_time = {:?}] s", self.vehicle.burn_time),
+        )?;
+        positive_to("program.t_kick", p.t_kick, 1000.0, "s")?;
+        positive_to("program.tau_kick", p.tau_kick, 1000.0, "s")?;
+        within("program.q_kick_deg_s", p.q_kick_deg_s, -10.0, 10.0, "deg/s")?;
+        within("program.theta0_deg", p.theta0_deg, 0.0, 90.0, "deg")?;
+        positive_to("program.table_dt", p.table_dt, 0.1, "s")?;
+        check(
+            "program.table_dt",
+            p.table_dt,
+            p.table_dt <= p.horizon / 10.0,
+            &format!("at most program.horizon / 10 = {:?} s", p.horizon / 10.0),
+        )?;
+        check(
+            "program.table_dt",
+            p.table_dt,
+            p.horizon / p.table_dt <= MAX_TABLE_POINTS,
+            &format!(
+                "at least program.horizon / 1e6 = {:?} s (at most 1e6 table points)",
+                p.horizon / MAX_TABLE_POINTS
+            ),
+        )?;
+        divides("program.table_dt", p.table_dt, "program.horizon", p.horizon)?;
+        let d = &self.disturbances;
+        for (f, v) in [
+            ("disturbances.f11_step", d.f11_step),
+            ("disturbances.f11_gust", d.f11_gust),
+        ] {
+            within(f, v, -100.0, 100.0, "m/s^2 (10 g)")?;
+        }
+        for (f, v) in [
+            ("disturbances.f12_step", d.f12_step),
+            ("disturbances.f12_sine", d.f12_sine),
+        ] {
+            within(f, v, -10.0, 10.0, "rad/s^2")?;
+        }
+        for (f, v) in [
+            ("disturbances.f11_step_start", d.f11_step_start),
+            ("disturbances.f11_step_end", d.f11_step_end),
+            ("disturbances.f11_gust_start", d.f11_gust_start),
+            ("disturbances.f12_step_start", d.f12_step_start),
+            ("disturbances.f12_step_end", d.f12_step_end),
+            ("disturbances.f12_sine_start", d.f12_sine_start),
+            ("disturbances.f12_sine_end", d.f12_sine_end),
+        ] {
+            within(f, v, -1e4, 1e4, "s")?;
+        }
+        for (f, end, start, sf) in [
+            (
+                "disturbances.f11_step_end",
+                d.f11_step_end,
+                d.f11_step_start,
+                "f11_step_start",
+            ),
+            (
+                "disturbances.f12_step_end",
+                d.f12_step_end,
+                d.f12_step_start,
+                "f12_step_start",
+            ),
+            (
+                "disturbances.f12_sine_end",
+                d.f12_sine_end,
+                d.f12_sine_start,
+                "f12_sine_start",
+            ),
+        ] {
+            check(
+                f,
+                end,
+                end >= start,
+                &format!("at least {sf} = {start:?} s (a window ends after it starts)"),
+            )?;
+        }
+        positive_to("disturbances.f11_gust_duration", d.f11_gust_duration, 1e4, "s")?;
+        positive_to("disturbances.f12_sine_period", d.f12_sine_period, 1e4, "s")?;
+        within("servo.tau", self.servo.tau, 1e-3, 1.0, "s")?;
+        positive_to(
+            "servo.rate_limit_deg_s",
+            self.servo.rate_limit_deg_s,
+            1000.0,
+            "deg/s",
+        )?;
+        positive_to("gyro.wn", self.gyro.wn, 1e4, "rad/s")?;
+        positive_to("gyro.zeta", self.gyro.zeta, 5.0, "")?;
+        // Explicit RK4 is stable for |h lambda| < 2.78 on the real axis; the
+        // fastest modes are the gyro's (|lambda| = wn) and the servo's
+        // (1/tau). Ask for a margin of two, and a step that resolves the
+        // table grid.
+        let fastest = self.gyro.wn.max(1.0 / self.servo.tau);
+        let h = self.integrator.dt;
+        check(
+            "integrator.dt",
+            h,
+            h > 0.0 && h * fastest <= 1.4,
+            &format!(
+                "in (0, 1.4 / max(gyro.wn, 1/servo.tau) = {:?}] s (RK4's stability with a margin of two)",
+                1.4 / fastest
+            ),
+        )?;
+        check(
+            "integrator.dt",
+            h,
+            h <= p.table_dt,
+            &format!("at most program.table_dt = {:?} s", p.table_dt),
+        )?;
+        check(
+            "integrator.dt",
+            h,
+            p.horizon / h <= MAX_STEPS,
+            &format!(
+                "at least program.horizon / 1e8 = {:?} s (at most 1e8 steps a flight)",
+                p.horizon / MAX_STEPS
+            ),
+        )?;
+        divides("integrator.dt", h, "program.horizon", p.horizon)?;
+        positive_to("csm.k", self.csm.k, 100.0, "1/s")?;
+        within("csm.rho", self.csm.rho, 0.0, MAX_GAIN, "rad/s^2")?;
+        positive_to("csm.eps", self.csm.eps, 10.0, "rad/s")?;
+        positive_to("dsm.wn", self.dsm.wn, 200.0, "rad/s")?;
+        within("dsm.rho", self.dsm.rho, 0.0, MAX_GAIN, "rad")?;
+        positive_to("dsm.eps", self.dsm.eps, 1.0, "rad")?;
+        within("dsm.max_cond", self.dsm.max_cond, 1.0, 1e16, "")?;
+        positive_to("loss.theta_e_max_deg", self.loss.theta_e_max_deg, 180.0, "deg")?;
+        positive_to("loss.alpha_max_deg", self.loss.alpha_max_deg, 90.0, "deg")?;
+        within("loss.alpha_min_speed", self.loss.alpha_min_speed, 0.0, 1e4, "m/s")?;
+        self.dispersions.validate()
+    }
+}
