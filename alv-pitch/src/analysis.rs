@@ -43,16 +43,18 @@
 
 use nalgebra::SVector;
 use vsc_core::analysis::{eigenvector_condition, poles, Pole};
-use vsc_core::feedback::LoopSample;
+use vsc_core::feedback::{LoopSample, LoopState};
 use vsc_core::frozen::{linearize_loop, rows, FrozenLoop};
 use vsc_core::margins::{margins, Margins};
 use vsc_core::sim::ClosedLoop;
+use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::PitchSample;
 
 use crate::autopilot::PitchLaw;
 use crate::error::InputError;
 use crate::study::{Flight, Law, PitchLoop, Study};
+use crate::trace::Channel;
 
 /// Half the interval over which the coefficients' rate of change is
 /// measured, s.
@@ -104,27 +106,34 @@ impl Frozen {
     }
 }
 
-/// The names of the loop states of a law, with units.
+/// The names of the loop states of a law, with units, in the loop's order
+/// (plant, servo, gyro, compensator). Those that are trace channels are
+/// named by the trace's columns ([`Channel::column`]).
 pub fn state_names(law: Law) -> &'static [&'static str] {
+    const fn col(c: Channel) -> &'static str {
+        c.column(Law::Csm)
+    }
+    const CSM: [&str; 6] = [
+        col(Channel::Vz),
+        col(Channel::Q),
+        col(Channel::Theta),
+        col(Channel::Delta),
+        col(Channel::QM),
+        "q_m_dot_rad_s2",
+    ];
+    const DSM: [&str; 8] = [
+        CSM[0],
+        CSM[1],
+        CSM[2],
+        CSM[3],
+        CSM[4],
+        CSM[5],
+        "z1_rad_s2",
+        "z2_rad_s",
+    ];
     match law {
-        Law::Csm => &[
-            "v_z_m_s",
-            "q_rad_s",
-            "theta_rad",
-            "delta_rad",
-            "q_m_rad_s",
-            "q_m_dot_rad_s2",
-        ],
-        Law::Dsm => &[
-            "v_z_m_s",
-            "q_rad_s",
-            "theta_rad",
-            "delta_rad",
-            "q_m_rad_s",
-            "q_m_dot_rad_s2",
-            "z1_rad_s2",
-            "z2_rad_s",
-        ],
+        Law::Csm => &CSM,
+        Law::Dsm => &DSM,
     }
 }
 
@@ -180,10 +189,16 @@ where
     let context = || format!("{} at t = {t:?} s", law.name());
     let s = sys.sample(t);
     let cmd = C::command(&s.controller);
+    // On the reference: v_z = 0, q = q_c, theta = theta_c, the servo at
+    // rest and the gyro reading q_c, the compensator at rest.
+    let on_reference = LoopState {
+        plant: SVector::<f64, 3>::new(0.0, cmd.q, cmd.theta),
+        actuator: StateVector::zeros(),
+        sensor: SVector::<f64, 2>::new(cmd.q, 0.0),
+        controller: StateVector::zeros(),
+    };
     let mut x0 = SVector::<f64, N>::zeros();
-    x0[1] = cmd.q;
-    x0[2] = cmd.theta;
-    x0[PitchLoop::<'a, C>::SENSOR] = cmd.q;
+    sys.write_parts(&on_reference, x0.as_mut_slice());
     let held_before = sys.controller.design().map_or(0, |d| d.held_steps);
     let (f, at) = linearize_loop(sys, t, h, &x0).map_err(|source| InputError::Linearize {
         context: format!("no linear loop for {}", context()),

@@ -4,6 +4,7 @@
 //! `cargo xtask reproduce-figures`, the tests and the benchmarks.
 
 use crate::scenario::{DsmReading, DsmVariant};
+use crate::trace::Channel;
 use crate::{InputError, Law, Metrics, Run, Scenario, Study};
 
 /// One row of the comparison table.
@@ -150,11 +151,10 @@ pub fn metrics_json(rows: &[(Case, Metrics)]) -> serde_json::Value {
     )
 }
 
-/// A recorded channel of a run, scaled (empty when the run has no trace).
-pub fn channel(run: &Run, name: &str, scale: f64) -> Vec<f64> {
-    run.trace
-        .as_ref()
-        .and_then(|t| t.channel(name))
+/// A recorded channel of a run, scaled (empty when the run has no trace
+/// or the channel is not the run's law's).
+pub fn channel(run: &Run, channel: Channel, scale: f64) -> Vec<f64> {
+    run.channel(channel)
         .unwrap_or_default()
         .into_iter()
         .map(|v| v * scale)
@@ -162,19 +162,41 @@ pub fn channel(run: &Run, name: &str, scale: f64) -> Vec<f64> {
 }
 
 /// The data of the CSM-vs-DSM comparison figure (Figure 9) from the two
-/// runs' traces: `t` (s), `|theta_e|` of the CSM and of the DSM, `theta_e`
-/// of each, and `delta_c` of each (deg).
-pub fn comparison(csm: &Run, dsm: &Run) -> [Vec<f64>; 7] {
-    let deg = 180.0 / std::f64::consts::PI;
-    let (tc, td) = (channel(csm, "theta_e", deg), channel(dsm, "theta_e", deg));
-    let abs = |v: &[f64]| v.iter().map(|x| x.abs()).collect::<Vec<f64>>();
-    [
-        channel(dsm, "t", 1.0),
-        abs(&tc),
-        abs(&td),
-        tc,
-        td,
-        channel(csm, "delta_c", deg),
-        channel(dsm, "delta_c", deg),
-    ]
+/// runs' traces, sampled at common instants.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comparison {
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// `theta_e` of the CSM, deg.
+    pub theta_e_csm_deg: Vec<f64>,
+    /// `theta_e` of the DSM, deg.
+    pub theta_e_dsm_deg: Vec<f64>,
+    /// `delta_c` of the CSM, deg.
+    pub delta_c_csm_deg: Vec<f64>,
+    /// `delta_c` of the DSM, deg.
+    pub delta_c_dsm_deg: Vec<f64>,
+}
+
+impl Comparison {
+    /// The comparison of a CSM and a DSM run recorded at the same instants.
+    pub fn of(csm: &Run, dsm: &Run) -> Self {
+        let deg = 180.0 / std::f64::consts::PI;
+        Self {
+            t: channel(dsm, Channel::T, 1.0),
+            theta_e_csm_deg: channel(csm, Channel::ThetaE, deg),
+            theta_e_dsm_deg: channel(dsm, Channel::ThetaE, deg),
+            delta_c_csm_deg: channel(csm, Channel::DeltaC, deg),
+            delta_c_dsm_deg: channel(dsm, Channel::DeltaC, deg),
+        }
+    }
+
+    /// `|theta_e|` of the CSM, deg (the log panel).
+    pub fn abs_theta_e_csm_deg(&self) -> Vec<f64> {
+        self.theta_e_csm_deg.iter().map(|v| v.abs()).collect()
+    }
+
+    /// `|theta_e|` of the DSM, deg.
+    pub fn abs_theta_e_dsm_deg(&self) -> Vec<f64> {
+        self.theta_e_dsm_deg.iter().map(|v| v.abs()).collect()
+    }
 }

@@ -2,7 +2,7 @@
 //! with an observer that takes the metrics, stops a lost run and records a
 //! trace, in one `f64` flight or in the lanes of a campaign.
 
-use vsc_core::feedback::{FeedbackLoop, LoopSample};
+use vsc_core::feedback::{FeedbackLoop, LoopSample, LoopState};
 use vsc_core::nalgebra::SVector;
 use vsc_core::scalar::{Mask, Real};
 use vsc_core::sim::{simulate, simulate_inlined, ClosedLoop, Flow, Recorder, Rk4, Span, Step};
@@ -15,6 +15,7 @@ use crate::autopilot::PitchLaw;
 use crate::metrics::{Accumulator, LostReason, Metrics, Observation};
 use crate::scenario::Loss;
 use crate::study::{Law, PitchLoop};
+use crate::trace::{Channel, TraceRow};
 
 /// Flies `sys` over `span` from the pitch-plane state `plant0 = (v_z, q,
 /// theta)` (servo, gyro and compensator at rest), taking the metrics and,
@@ -59,7 +60,7 @@ pub type LanesLoop<P, T, C> =
 /// metrics of the steps before (its state flies on, unobserved); the
 /// flight ends when every lane is lost or at the end of the span. Every
 /// `every`-th step of each live lane (`0`: none) goes to `record` as the
-/// trace row of [`trace_columns`].
+/// trace row of [`trace_columns`](crate::trace::trace_columns).
 #[inline(always)]
 pub fn fly_lanes<const L: usize, T, P, C, F>(
     sys: &mut LanesLoop<P, T, C>,
@@ -84,15 +85,20 @@ where
     assert_eq!(T::LANES, L, "fly_lanes: L must be the lanes of the scalar");
     // The plant's states come first in the loop state.
     let mut x0 = <LanesLoop<P, T, C> as ClosedLoop>::State::zeros();
-    for (k, x) in x0.as_mut_slice()[..3].iter_mut().enumerate() {
-        *x = T::from_lanes(|i| plant0[i][k]);
-    }
+    let start = LoopState {
+        plant: SVector::<T, 3>::from_fn(|k, _| T::from_lanes(|i| plant0[i][k])),
+        actuator: StateVector::zeros(),
+        sensor: StateVector::zeros(),
+        controller: StateVector::zeros(),
+    };
+    sys.write_parts(&start, x0.as_mut_slice());
     let layer = sys.controller.boundary_layer();
     let mut o = Observer {
         acc: Accumulator::<T>::new(loss, layer),
         lost: [None; L],
         live: T::Mask::splat(true),
-        row: [0.0; 20],
+        row: TraceRow::default(),
+        law,
         every,
         h: span.h,
         record,
@@ -130,7 +136,8 @@ struct Observer<T: Real, F, const L: usize> {
     /// Per lane: when and why it was lost, and the hold counts then.
     lost: [Option<(f64, LostReason, u64, u64)>; L],
     live: T::Mask,
-    row: [f64; 20],
+    row: TraceRow,
+    law: Law,
     every: usize,
     h: f64,
     record: F,
@@ -157,7 +164,7 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
         let delta_c = st.u[0];
         let (vz, q, theta) = (p.plant[0], p.plant[1], p.plant[2]);
         let (delta, q_m) = (p.actuator[0], p.sensor[0]);
-        let v = pl.coeffs.zq;
+        let v = pl.coeffs.airspeed();
         let obs = Observation {
             t: st.t,
             theta_e: T::splat(cmd.theta) - theta,
@@ -201,31 +208,31 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
         self.acc.add(&obs, self.h, self.live);
         if self.every > 0 && st.k.is_multiple_of(self.every) {
             for i in (0..L).filter(|&i| self.live.lane(i)) {
-                let vals = [
-                    st.t,
-                    cmd.theta,
-                    theta.lane(i),
-                    cmd.q,
-                    q.lane(i),
-                    q_m.lane(i),
-                    vz.lane(i),
-                    obs.alpha.lane(i),
-                    delta.lane(i),
-                    delta_c.lane(i),
-                    obs.theta_e.lane(i),
-                    obs.q_e.lane(i),
-                    obs.sigma.lane(i),
-                    pl.f11.lane(i),
-                    pl.f12.lane(i),
-                ];
-                self.row[..15].copy_from_slice(&vals);
-                let mut w = 15;
+                let r = &mut self.row;
+                r.set(Channel::T, st.t);
+                r.set(Channel::ThetaC, cmd.theta);
+                r.set(Channel::Theta, theta.lane(i));
+                r.set(Channel::QC, cmd.q);
+                r.set(Channel::Q, q.lane(i));
+                r.set(Channel::QM, q_m.lane(i));
+                r.set(Channel::Vz, vz.lane(i));
+                r.set(Channel::Alpha, obs.alpha.lane(i));
+                r.set(Channel::Delta, delta.lane(i));
+                r.set(Channel::DeltaC, delta_c.lane(i));
+                r.set(Channel::ThetaE, obs.theta_e.lane(i));
+                r.set(Channel::QE, obs.q_e.lane(i));
+                r.set(Channel::Sigma, obs.sigma.lane(i));
+                r.set(Channel::F11, pl.f11.lane(i));
+                r.set(Channel::F12, pl.f12.lane(i));
                 if let Some(d) = st.system.controller.design() {
                     let [a1, a2, a3, b2] = d.current.w.indices();
-                    self.row[15..20].copy_from_slice(&[a1, a2, a3, b2, d.current.free[0]]);
-                    w = 20;
+                    r.set(Channel::A1, a1);
+                    r.set(Channel::A2, a2);
+                    r.set(Channel::A3, a3);
+                    r.set(Channel::B2, b2);
+                    r.set(Channel::P, d.current.free[0]);
                 }
-                (self.record)(i, &self.row[..w]);
+                (self.record)(i, self.row.of(self.law));
             }
         }
         Flow::Continue

@@ -25,11 +25,10 @@ use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 use crate::autopilot::{self, CsmController, DsmController, InLanes, PitchLaw, RateDsmController};
 use crate::error::InputError;
 use crate::scenario::{Disturbances, DsmReading, Scenario, Servo};
-use crate::trace::THETA_E;
 
 pub use crate::flight::{fly, fly_lanes, LanesLoop};
 pub use crate::metrics::{LostReason, Metrics};
-pub use crate::trace::trace_columns;
+pub use crate::trace::{trace_columns, Channel};
 
 /// Which autopilot (`"csm"` or `"dsm"` in every output and manifest).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -138,7 +137,7 @@ impl<'a> Autopilots<'a> {
         let s = &study.scenario;
         let span = study.span();
         let x0 = [study.on_the_pad(); L];
-        let record = |i: usize, row: &[f64]| traces[i].push(row[THETA_E]);
+        let record = |i: usize, row: &[f64]| traces[i].push(row[Channel::ThetaE.index()]);
         Ok(match (law, &self.dsm) {
             (Law::Csm, _) => {
                 let mut l = study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths)?;
@@ -459,8 +458,17 @@ impl Study {
 pub struct Run {
     /// Its metrics.
     pub metrics: Metrics,
-    /// Its trace, if recorded.
+    /// Its trace, if recorded: the columns of [`trace_columns`] for
+    /// `metrics.law`, in the order of [`Channel`].
     pub trace: Option<Recorder>,
     /// Wall time of the flight itself (not of its preparation).
     pub flight_time: Duration,
+}
+
+impl Run {
+    /// The values of `channel` in its trace (`None` without a trace, or
+    /// for a channel its law does not record).
+    pub fn channel(&self, channel: Channel) -> Option<Vec<f64>> {
+        channel.read(self.trace.as_ref()?, self.metrics.law)
+    }
 }

@@ -143,13 +143,14 @@ fn the_autopilot_designs_from_the_nominal_only() {
     let every = 1000;
     let disp = st.simulate_against(Law::Dsm, every, &truth).unwrap();
     let nom = st.simulate(Law::Dsm, every).unwrap();
-    let (td, tn) = (disp.trace.unwrap(), nom.trace.unwrap());
-    for name in ["a1", "a2", "a3", "b2", "p"] {
-        assert_eq!(td.channel(name), tn.channel(name), "{name} saw the dispersion");
+    use alv_pitch::trace::Channel;
+    for c in [Channel::A1, Channel::A2, Channel::A3, Channel::B2, Channel::P] {
+        assert!(disp.channel(c).is_some());
+        assert_eq!(disp.channel(c), nom.channel(c), "{c:?} saw the dispersion");
     }
     assert_ne!(
-        td.channel("theta"),
-        tn.channel("theta"),
+        disp.channel(Channel::Theta),
+        nom.channel(Channel::Theta),
         "the flight itself must differ"
     );
 }

@@ -21,9 +21,9 @@ use vsc_core::testing::allocations;
 /// `(t, theta_e, sigma)` of a recorded run, `theta_e` in deg.
 fn series(tr: &Recorder) -> Vec<(f64, f64, f64)> {
     let (it, ie, is) = (
-        tr.index("t").unwrap(),
-        tr.index("theta_e").unwrap(),
-        tr.index("sigma").unwrap(),
+        tr.index("t_s").unwrap(),
+        tr.index("theta_e_rad").unwrap(),
+        tr.index("sigma_rad").unwrap(),
     );
     tr.rows().map(|r| (r[it], r[ie].to_degrees(), r[is])).collect()
 }

@@ -80,7 +80,19 @@ fn trajectory(law: Law) -> (String, alv_pitch::Run) {
         digits: 5,
         floor: 1e-9,
         every: 1,
-        columns: &["t", "theta_e", "q_e", "delta", "delta_c", "alpha", "sigma"],
+        columns: &[
+            "t_s",
+            "theta_e_rad",
+            "q_e_rad_s",
+            "delta_rad",
+            "delta_c_rad",
+            "alpha_rad",
+            if law == Law::Csm {
+                "sigma_rad_s"
+            } else {
+                "sigma_rad"
+            },
+        ],
     };
     (text.render(tr).unwrap(), run)
 }
@@ -100,7 +112,7 @@ fn trajectory_dsm_and_w_indices() {
         digits: 5,
         floor: 1e-9,
         every: 5,
-        columns: &["t", "a1", "a2", "a3", "b2", "p"],
+        columns: &["t_s", "a1", "a2_1_s", "a3_1_s2", "b2_1_s", "p_1_s"],
     };
     insta::assert_snapshot!("w_indices", text.render(tr).unwrap());
 }
@@ -195,7 +207,9 @@ fn figure_data() {
         st.simulate(Law::Csm, every).unwrap(),
         st.simulate(Law::Dsm, every).unwrap(),
     );
-    let [t, ac, ad, _, _, dc, dd] = alv_pitch::cases::comparison(&csm, &dsm);
+    let c = alv_pitch::cases::Comparison::of(&csm, &dsm);
+    let (t, dc, dd) = (&c.t, &c.delta_c_csm_deg, &c.delta_c_dsm_deg);
+    let (ac, ad) = (c.abs_theta_e_csm_deg(), c.abs_theta_e_dsm_deg());
     let rows = (0..t.len()).step_by(50).map(|k| {
         [t[k], ac[k], ad[k], dc[k], dd[k]]
             .iter()

@@ -177,7 +177,8 @@ fn cli_outputs_have_the_specified_columns_and_keys() {
     let t = std::fs::read_to_string(&trace).unwrap();
     assert_eq!(
         t.lines().next().unwrap(),
-        "t,theta_c,theta,q_c,q,q_m,vz,alpha,delta,delta_c,theta_e,q_e,sigma,f11,f12,a1,a2,a3,b2,p"
+        "t_s,theta_c_rad,theta_rad,q_c_rad_s,q_rad_s,q_m_rad_s,v_z_m_s,alpha_rad,delta_rad,delta_c_rad,\
+         theta_e_rad,q_e_rad_s,sigma_rad,f11_m_s2,f12_rad_s2,a1,a2_1_s,a3_1_s2,b2_1_s,p_1_s"
     );
     assert_eq!(t.lines().count(), 102);
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
@@ -290,10 +291,10 @@ fn badly_conditioned_designs_are_held_and_counted_without_nan() {
         m.held_steps,
         m.steps
     );
+    let a1 = run.channel(alv_pitch::trace::Channel::A1).unwrap();
     let tr = run.trace.unwrap();
     assert!(tr.rows().all(|r| r.iter().all(|v| v.is_finite())));
     // The held design is constant while held: a1 does not move over the first seconds.
-    let a1 = tr.channel("a1").unwrap();
     assert_eq!(a1[0], a1[5]);
     assert_ne!(a1[5], a1[90]);
     // A threshold no design meets is bad input, not a panic.

@@ -22,6 +22,7 @@ fn root() -> PathBuf {
 }
 
 use alv_pitch::cases::channel as column;
+use alv_pitch::trace::Channel;
 
 /// A panel with one curve.
 fn one<'a>(ylabel: &'a str, label: &'a str, y: &'a [f64]) -> Panel<'a> {
@@ -58,13 +59,21 @@ fn comparison(
     dsm: &alv_pitch::Run,
     windows: &[(f64, f64)],
 ) -> Result<(), Error> {
-    let [t, ac, ad, tc, td, dc, dd] = alv_pitch::cases::comparison(csm, dsm);
+    let c = alv_pitch::cases::Comparison::of(csm, dsm);
+    let (t, tc, td, dc, dd) = (
+        &c.t,
+        &c.theta_e_csm_deg,
+        &c.theta_e_dsm_deg,
+        &c.delta_c_csm_deg,
+        &c.delta_c_dsm_deg,
+    );
+    let (ac, ad) = (c.abs_theta_e_csm_deg(), c.abs_theta_e_dsm_deg());
     let panels = vec![
         Panel {
             ylabel: "θ_e (deg)",
             lines: vec![
-                Line::new("CSM, paper constants (ρ = 0.01 < f12)", &tc),
-                Line::new("DSM, defaults", &td),
+                Line::new("CSM, paper constants (ρ = 0.01 < f12)", tc),
+                Line::new("DSM, defaults", td),
             ],
             log: false,
         },
@@ -75,7 +84,7 @@ fn comparison(
         },
         Panel {
             ylabel: "δ_c (deg)",
-            lines: vec![Line::new("CSM", &dc), Line::new("DSM", &dd)],
+            lines: vec![Line::new("CSM", dc), Line::new("DSM", dd)],
             log: false,
         },
     ];
@@ -83,7 +92,7 @@ fn comparison(
         &out.join("fig9_csm_vs_dsm"),
         &timed(
             "Figure 9: CSM (paper constants) and DSM (defaults) on shared axes, under the same disturbances",
-            &t,
+            t,
             panels,
             (3, 1),
             windows,
@@ -291,11 +300,11 @@ fn reproduce(out: &Path) -> Result<(), Error> {
             "Figure 5: DSM autopilot, variant b (with the equivalent control), ωn = 5 rad/s, ρ = 0.1 rad, ε = 1e-3 rad",
         ),
     ] {
-        let tt = column(run, "t", 1.0);
+        let tt = column(run, Channel::T, 1.0);
         let (te, qe, dc) = (
-            column(run, "theta_e", deg),
-            column(run, "q_e", deg),
-            column(run, "delta_c", deg),
+            column(run, Channel::ThetaE, deg),
+            column(run, Channel::QE, deg),
+            column(run, Channel::DeltaC, deg),
         );
         write(
             &out.join(name),
@@ -313,10 +322,10 @@ fn reproduce(out: &Path) -> Result<(), Error> {
             (1200, 1200),
         )?;
     }
-    let tt = column(&dsm, "t", 1.0);
-    let w: Vec<Vec<f64>> = ["a1", "a2", "a3", "b2", "p"]
+    let tt = column(&dsm, Channel::T, 1.0);
+    let w: Vec<Vec<f64>> = [Channel::A1, Channel::A2, Channel::A3, Channel::B2, Channel::P]
         .iter()
-        .map(|n| column(&dsm, n, 1.0))
+        .map(|&c| column(&dsm, c, 1.0))
         .collect();
     write(
         &out.join("fig6_w_indices"),

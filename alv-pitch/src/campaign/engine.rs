@@ -131,11 +131,7 @@ impl Shared<'_> {
                 .flight(self.study, law, Some(&truth))
                 .map_err(|e| in_run((i, &draw), e))?
                 .fly(self.study, self.every);
-            let te = r
-                .trace
-                .as_ref()
-                .and_then(|t| t.channel("theta_e"))
-                .unwrap_or_default();
+            let te = r.channel(crate::trace::Channel::ThetaE).unwrap_or_default();
             self.push_rows(&mut rows, (i, &draw), law, &r.metrics, &te);
         }
         Ok(rows)

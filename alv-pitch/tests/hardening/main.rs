@@ -555,7 +555,7 @@ fn outputs_go_through_links_and_never_replace_special_files() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    assert!(String::from_utf8_lossy(&o.stdout).starts_with("t,theta_c"));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("t_s,theta_c_rad,"));
     assert!(std::fs::read_to_string(root.join("m.json"))
         .unwrap()
         .contains("\"law\":\"csm\""));

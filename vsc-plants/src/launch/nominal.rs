@@ -38,6 +38,16 @@ pub struct PitchCoefficients<T = f64> {
     pub c: T,
 }
 
+impl<T: Copy> PitchCoefficients<T> {
+    /// The airspeed `V`, m/s. This model's `Z_q` is `V` (the kinematic term
+    /// `V q` of the `v_z` equation, see the spec), so the set holds it once;
+    /// read it by this name, not as `zq`.
+    #[inline(always)]
+    pub fn airspeed(&self) -> T {
+        self.zq
+    }
+}
+
 /// The blend in any scalar (in lanes, lane by lane the `f64` blend, the
 /// same fraction in every lane).
 impl<T: Real> Lerp for PitchCoefficients<T> {
