@@ -11,20 +11,12 @@ use serde_json::json;
 use vsc_core::design::DesignError;
 use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::poly::Polynomial;
-use vsc_laws::dsm::{CompensatorDesigner, Design};
+use vsc_laws::dsm::CompensatorDesigner;
 
 use crate::autopilot::{attitude_designer, attitude_model, rate_designer, rate_model};
 use crate::error::{Error, InputError};
 use crate::scenario::DsmReading;
 use crate::Study;
-
-/// The closed-loop polynomial `D Q - N P` of design `d` on plant `(N, D)`.
-pub fn closed_loop(num: &Polynomial, den: &Polynomial, d: &Design<2>) -> Polynomial {
-    let w = d.w;
-    let q = Polynomial::new(vec![w.den[0], w.den[1], 1.0]);
-    let p = Polynomial::new(w.numerator()[..3].to_vec());
-    &(den * &q) - &(num * &p)
-}
 
 fn report<const N1: usize>(
     study: &Study,
@@ -35,32 +27,26 @@ fn report<const N1: usize>(
 ) -> Result<serde_json::Value, Error> {
     let nominal = &study.nominal;
     let p = &study.scenario.dsm;
-    let (design, held, used) = match designer.design(at, &model.model(at)) {
-        Ok(d) => (d, false, at),
-        Err(first) => nominal
-            .points()
-            .iter()
-            .rev()
-            .filter(|p| p.t <= at)
-            .find_map(|p| {
-                designer
-                    .design(p.t, &model.model(p.t))
-                    .ok()
-                    .map(|d| (d, true, p.t))
-            })
-            .ok_or_else(|| InputError::Design {
-                context: format!(
-                    "dsm: no good design at or before t = {at:?} s with dsm.wn = {:?} and dsm.max_cond = {:?}",
-                    p.wn, p.max_cond
-                ),
-                source: first,
-            })?,
-    };
+    // At `at`, else the last good design on the nominal grid before it:
+    // what the flight's on-line design holds there.
+    let grid_before = nominal.points().iter().rev().map(|p| p.t).filter(|&t| t <= at);
+    let (used, design) = designer
+        .first_good(model, std::iter::once(at).chain(grid_before))
+        .map_err(|source| InputError::Design {
+            context: format!(
+                "dsm: no good design at or before t = {at:?} s with dsm.wn = {:?} and dsm.max_cond = {:?}",
+                p.wn, p.max_cond
+            ),
+            source,
+        })?;
+    let held = used != at;
     let (num, den) = plant(&model.model(used)).map_err(|source| InputError::Design {
         context: format!("dsm: the design model at t = {used:?} s has no transfer function"),
         source,
     })?;
-    let poles = closed_loop(&num, &den, &design)
+    let poles = design
+        .w
+        .closed_loop(&num, &den)
         .roots()
         .map_err(|e| Error::Internal(format!("the closed-loop poles at t = {used:?} s: {e}")))?;
     let c = nominal.coefficients(at);

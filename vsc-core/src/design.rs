@@ -100,6 +100,41 @@ pub enum DesignError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// The design system of a designer of fixed sizes is not square: the
+    /// compensator's unknowns (`deg Q'` lower coefficients of `Q / F`,
+    /// `NQ + 1` of `P`, the free roots) do not match the `N1 + NQ`
+    /// coefficients of the closed loop.
+    #[error(
+        "the design system is not square: {unknowns} unknowns for {equations} equations; \
+         with this plant order, fixed factor and free roots, NQ must be {nq_needed}"
+    )]
+    NotSquare {
+        /// Unknowns of the design.
+        unknowns: usize,
+        /// Equations (coefficients of the closed loop).
+        equations: usize,
+        /// The compensator order that makes the system square (may be
+        /// negative: no compensator fits).
+        nq_needed: isize,
+    },
+    /// A search for a good design was given no instant to design at.
+    #[error("no instant to design at")]
+    NoInstant,
+    /// A fixed design was asked for a new design: it has no designer.
+    #[error("a fixed design has no designer")]
+    NoDesigner,
+    /// A time grid is not `t0 < t1` with a finite step `dt > 0`.
+    #[error(
+        "a time grid needs t0 < t1 and a finite step dt > 0 (got t0 = {t0:?}, t1 = {t1:?}, dt = {dt:?})"
+    )]
+    BadGrid {
+        /// Its start, s.
+        t0: f64,
+        /// Its end, s.
+        t1: f64,
+        /// Its step, s.
+        dt: f64,
+    },
     /// Fewer equations than unknowns.
     #[error("under-determined design: {equations} equations for {unknowns} unknowns")]
     Underdetermined {

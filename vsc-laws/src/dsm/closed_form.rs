@@ -74,7 +74,8 @@ pub struct FrozenDesign<'a, E = f64> {
     pub target: &'a [E; 4],
     /// The normalising frequency, rad/s.
     pub scale: E,
-    /// The closed-form solution `[b2, a1, a2, a3, p]`.
+    /// The closed-form solution `[b2, a3, a2, a1, p]` (the order of the
+    /// unknowns of [`Problem`], see [`ClosedFormDesigner::solve`]).
     pub solution: &'a [E; 5],
 }
 
@@ -161,7 +162,7 @@ impl<E: Element> Conditioning<E> for EstimatedCondition {
             one + abs(tn0) + abs(tn1) + abs(tn2) + abs(tn3),
         );
         let norm_b = abs(tn0) + abs(tn1 - dn0) + abs(tn2 - dn1) + abs(tn3 - dn2);
-        let [b2, a1, a2, a3, p] = *d.solution;
+        let [b2, a3, a2, a1, p] = *d.solution;
         let norm_x = abs(b2 / w) + abs(a3 / w2) + abs(a2 / w) + abs(a1) + abs(p / w);
         let k = norm_a * norm_x / norm_b;
         if Real::is_finite(k) {
@@ -257,8 +258,11 @@ impl<C, E: Element> ClosedFormDesigner<C, E> {
         Ok(ThirdOrderPlant { num: [n0, n1], den })
     }
 
-    /// `[b2, a1, a2, a3, p]` for `plant`; `None` when a divisor vanishes or
-    /// the result is not finite.
+    /// The unknowns `[b2, a3, a2, a1, p]` for `plant`, in the one order of
+    /// the design's unknowns: that of the general [`Problem`] (the lower
+    /// coefficients of `Q / s`, then `P` ascending, then the free root), so
+    /// that this solution and the Sylvester system's compare element by
+    /// element; `None` when a divisor vanishes or the result is not finite.
     #[inline(always)]
     pub fn solve(&self, plant: &ThirdOrderPlant<E>) -> Option<[E; 5]> {
         let [t0, t1, t2, t3] = self.target;
@@ -277,7 +281,7 @@ impl<C, E: Element> ClosedFormDesigner<C, E> {
             return None;
         }
         let p = -n0 * a3c / piv;
-        let out = [p + c4, a1p * p + a1c, a2p * p + a2c, a3p * p + a3c, p];
+        let out = [p + c4, a3p * p + a3c, a2p * p + a2c, a1p * p + a1c, p];
         out.iter().all(|v| Real::is_finite(*v)).then_some(out)
     }
 }
@@ -297,9 +301,7 @@ impl<C> ClosedFormDesigner<C> {
         t1: f64,
         dt: f64,
     ) -> Result<TabulatedCondition, DesignError> {
-        let bad = DesignError::Degrees {
-            reason: "a condition table needs t1 > t0 and a finite step dt > 0",
-        };
+        let bad = DesignError::BadGrid { t0, t1, dt };
         if !(dt.is_finite() && dt > 0.0 && t1 > t0 && t0.is_finite() && t1.is_finite()) {
             return Err(bad);
         }
@@ -345,7 +347,7 @@ impl<C: Conditioning<E>, E: Element> CompensatorDesigner<3, 2, E> for ClosedForm
         if !(cond <= self.max_cond) {
             return Err(DesignError::Singular { cond: cond.to_f64() });
         }
-        let [b2, a1, a2, a3, p] = sol;
+        let [b2, a3, a2, a1, p] = sol;
         let zero = E::zero();
         Ok(Design {
             w: Compensator::from_indices([a1, a2, a3, b2]),

@@ -11,6 +11,7 @@
 
 use nalgebra::{Complex, SVector};
 use vsc_core::design::MAX_LEN;
+use vsc_core::poly::Polynomial;
 use vsc_core::scalar::{Element, Real};
 
 /// A proper SISO compensator `W = P/Q` of order `NQ` in controllable
@@ -61,6 +62,17 @@ impl<const NQ: usize> Compensator<NQ> {
         }
         p[NQ] = self.d;
         p
+    }
+
+    /// The characteristic polynomial `D Q - N P` of the loop this
+    /// compensator closes around the plant `G = N / D` (ascending; the
+    /// positive feedback of the dynamic manifold, paper eq. 23-24): its
+    /// roots are the closed-loop poles the design placed.
+    pub fn closed_loop(&self, num: &Polynomial, den: &Polynomial) -> Polynomial {
+        let mut q = self.den.to_vec();
+        q.push(1.0);
+        let p = Polynomial::new(self.numerator()[..=NQ].to_vec());
+        &(den * &Polynomial::new(q)) - &(num * &p)
     }
 
     /// `W(s) = P(s)/Q(s)` at a complex `s` (from the coefficients, not the

@@ -4,7 +4,7 @@
 use nalgebra::{Const, DimNameAdd, SVector};
 use vsc_core::design::{DesignError, Feedback, Problem, MAX_LEN};
 use vsc_core::linalg::siso_transfer;
-use vsc_core::plant::RegularModel;
+use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::scalar::Element;
 
 use super::Compensator;
@@ -51,6 +51,32 @@ pub trait CompensatorDesigner<const N1: usize, const NQ: usize, E: Element = f64
     fn redesigns(&self) -> bool {
         true
     }
+
+    /// The first of `times` at which this designer gives a design on the
+    /// frozen models of `model`, with that design: the first good design of
+    /// a flight (`times` ascending), or the last good one before an instant
+    /// (`times` descending from it), which is what an [`OnlineDesign`] holds
+    /// there.
+    ///
+    /// # Errors
+    /// The [`DesignError`] at the first of `times` when none gives a
+    /// design; [`DesignError::NoInstant`] when `times` is empty.
+    fn first_good(
+        &self,
+        model: &impl RegularForm<N1, 1, E>,
+        times: impl IntoIterator<Item = f64>,
+    ) -> Result<(f64, Design<NQ, E>), DesignError> {
+        let mut first = None;
+        for t in times {
+            match self.design(t, &model.model(t)) {
+                Ok(d) => return Ok((t, d)),
+                Err(e) => {
+                    first.get_or_insert(e);
+                }
+            }
+        }
+        Err(first.unwrap_or(DesignError::NoInstant))
+    }
 }
 
 /// No redesign: the compensator given at construction is kept.
@@ -59,9 +85,7 @@ pub struct FixedDesign;
 
 impl<E: Element, const N1: usize, const NQ: usize> CompensatorDesigner<N1, NQ, E> for FixedDesign {
     fn design(&self, _t: f64, _m: &RegularModel<N1, 1, E>) -> Result<Design<NQ, E>, DesignError> {
-        Err(DesignError::Degrees {
-            reason: "a fixed design has no designer",
-        })
+        Err(DesignError::NoDesigner)
     }
     fn redesigns(&self) -> bool {
         false
@@ -173,6 +197,16 @@ impl<const N1: usize, const NQ: usize> PolePlacementDesigner<N1, NQ> {
         if target.len() - 1 + free_roots != N1 + NQ || free_roots > 4 {
             return Err(DesignError::Degrees {
                 reason: "deg T + free roots must equal N1 + NQ (free roots <= 4)",
+            });
+        }
+        // Square: (NQ - deg F) + (NQ + 1) + free roots unknowns for the
+        // N1 + NQ lower coefficients of the closed loop.
+        let unknowns = (NQ + 1 - fixed.len()) + (NQ + 1) + free_roots;
+        if unknowns != N1 + NQ {
+            return Err(DesignError::NotSquare {
+                unknowns,
+                equations: N1 + NQ,
+                nq_needed: N1 as isize + fixed.len() as isize - 2 - free_roots as isize,
             });
         }
         if !(scale.is_finite() && scale > 0.0) {

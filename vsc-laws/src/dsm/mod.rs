@@ -107,8 +107,9 @@ where
     /// of `times` where the designer succeeds on `model`'s frozen model.
     ///
     /// # Errors
-    /// The last [`DesignError`] when no instant gives a design (or
-    /// `times` is empty).
+    /// The [`DesignError`] at the first of `times` when no instant gives a
+    /// design ([`CompensatorDesigner::first_good`]); [`DesignError::NoInstant`]
+    /// when `times` is empty.
     pub fn first_good(
         output: SVector<E, N1>,
         reference: R,
@@ -116,16 +117,8 @@ where
         model: &impl RegularForm<N1, 1, E>,
         times: impl IntoIterator<Item = f64>,
     ) -> Result<Self, DesignError> {
-        let mut last = DesignError::Degrees {
-            reason: "no instant to design at",
-        };
-        for t in times {
-            match designer.design(t, &model.model(t)) {
-                Ok(d) => return Ok(Self::with_design(output, reference, designer, d)),
-                Err(e) => last = e,
-            }
-        }
-        Err(last)
+        let (_, d) = designer.first_good(model, times)?;
+        Ok(Self::with_design(output, reference, designer, d))
     }
 
     /// A manifold that starts from the given design.
