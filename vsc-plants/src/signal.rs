@@ -78,6 +78,27 @@ impl Pulse {
         Window::of(self).at(t)
     }
 
+    /// The window `[start, end)` (s) in which the pulse acts: `None` for
+    /// [`Pulse::Zero`], a zero amplitude or an empty window.
+    pub fn window(&self) -> Option<(f64, f64)> {
+        let (amplitude, start, end) = match *self {
+            Pulse::Zero => return None,
+            Pulse::Step { value, start, end } => (value, start, end),
+            Pulse::Gust {
+                peak,
+                start,
+                duration,
+            } => (peak, start, start + duration),
+            Pulse::Sine {
+                amplitude,
+                start,
+                end,
+                ..
+            } => (amplitude, start, end),
+        };
+        (amplitude != 0.0 && end > start).then_some((start, end))
+    }
+
     /// The instants where the pulse starts or ends (finite ones only;
     /// `None` where there is none).
     pub fn switch_times(&self) -> [Option<f64>; 2] {

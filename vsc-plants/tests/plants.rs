@@ -349,3 +349,61 @@ fn the_truth_and_every_design_model_are_the_same_pitch_equations() {
         assert_relative_eq!(x2_dot[0], truth[1], max_relative = 1e-14);
     }
 }
+
+#[test]
+fn a_pulse_names_the_window_in_which_it_acts() {
+    use vsc_plants::signal::Pulse;
+    let cases = [
+        (Pulse::Zero, None),
+        (
+            Pulse::Step {
+                value: 2.0,
+                start: 1.0,
+                end: 3.0,
+            },
+            Some((1.0, 3.0)),
+        ),
+        (
+            Pulse::Step {
+                value: 0.0,
+                start: 1.0,
+                end: 3.0,
+            },
+            None,
+        ),
+        (
+            Pulse::Step {
+                value: 1.0,
+                start: 3.0,
+                end: 3.0,
+            },
+            None,
+        ),
+        (
+            Pulse::Gust {
+                peak: -1.0,
+                start: 5.0,
+                duration: 2.0,
+            },
+            Some((5.0, 7.0)),
+        ),
+        (
+            Pulse::Sine {
+                amplitude: 0.1,
+                start: 2.0,
+                period: 4.0,
+                end: 10.0,
+            },
+            Some((2.0, 10.0)),
+        ),
+    ];
+    for (p, want) in cases {
+        assert_eq!(p.window(), want, "{p:?}");
+        // Outside its window a pulse is zero; inside, somewhere not.
+        if let Some((s, e)) = want {
+            assert_eq!(p.at(s - 1e-9), 0.0);
+            assert_eq!(p.at(e), 0.0);
+            assert!((0..100).any(|k| p.at(s + (e - s) * k as f64 / 100.0) != 0.0));
+        }
+    }
+}

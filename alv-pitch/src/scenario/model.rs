@@ -60,36 +60,38 @@ impl Default for Disturbances {
 }
 
 impl Disturbances {
-    /// `(f11, f12)` as the framework's signals: `f11` a step and a `1 - cos`
-    /// gust, `f12` a step and a windowed sine.
-    pub fn signals(&self) -> (Signal, Signal) {
-        let pair = |a: Pulse, b: Pulse| {
-            let mut s = Signal::pulse(a);
-            // Two pulses always fit in a signal.
-            if let Some(both) = Signal::sum(&[a, b]) {
-                s = both;
-            }
-            s
-        };
-        (
-            pair(
+    /// The four disturbances as the framework's pulses, each named as the
+    /// figures name it, in the order step f11, gust f11, step f12, sine
+    /// f12. The flat fields are the TOML file's form; everything the tool
+    /// computes from them goes through these pulses.
+    pub fn pulses(&self) -> [(&'static str, Pulse); 4] {
+        [
+            (
+                "f11 step",
                 Pulse::Step {
                     value: self.f11_step,
                     start: self.f11_step_start,
                     end: self.f11_step_end,
                 },
+            ),
+            (
+                "f11 gust",
                 Pulse::Gust {
                     peak: self.f11_gust,
                     start: self.f11_gust_start,
                     duration: self.f11_gust_duration,
                 },
             ),
-            pair(
+            (
+                "f12 step",
                 Pulse::Step {
                     value: self.f12_step,
                     start: self.f12_step_start,
                     end: self.f12_step_end,
                 },
+            ),
+            (
+                "f12 sine",
                 Pulse::Sine {
                     amplitude: self.f12_sine,
                     start: self.f12_sine_start,
@@ -97,7 +99,16 @@ impl Disturbances {
                     end: self.f12_sine_end,
                 },
             ),
-        )
+        ]
+    }
+
+    /// `(f11, f12)` as the framework's signals: `f11` a step and a `1 - cos`
+    /// gust, `f12` a step and a windowed sine.
+    pub fn signals(&self) -> (Signal, Signal) {
+        let [(_, a), (_, b), (_, c), (_, d)] = self.pulses();
+        // Two pulses always fit in a signal.
+        let sum = |p: [Pulse; 2]| Signal::sum(&p).unwrap_or_else(|| Signal::pulse(p[0]));
+        (sum([a, b]), sum([c, d]))
     }
 
     /// `(f11, f12)` at `t`.
@@ -107,32 +118,26 @@ impl Disturbances {
     }
 
     /// The windows `(start, end)` (s) in which a disturbance of non-zero
-    /// amplitude acts, in the order step f11, gust f11, step f12, sine f12.
+    /// amplitude acts ([`Pulse::window`]), in the order of
+    /// [`Disturbances::pulses`].
     pub fn windows(&self) -> Vec<(f64, f64)> {
-        [
-            (self.f11_step, self.f11_step_start, self.f11_step_end),
-            (
-                self.f11_gust,
-                self.f11_gust_start,
-                self.f11_gust_start + self.f11_gust_duration,
-            ),
-            (self.f12_step, self.f12_step_start, self.f12_step_end),
-            (self.f12_sine, self.f12_sine_start, self.f12_sine_end),
-        ]
-        .into_iter()
-        .filter(|(a, s, e)| *a != 0.0 && e > s)
-        .map(|(_, s, e)| (s, e))
-        .collect()
+        self.pulses().iter().filter_map(|(_, p)| p.window()).collect()
+    }
+
+    /// The named windows of [`Disturbances::windows`]: `(name, start, end)`.
+    pub fn named_windows(&self) -> Vec<(&'static str, f64, f64)> {
+        self.pulses()
+            .iter()
+            .filter_map(|(n, p)| p.window().map(|(s, e)| (*n, s, e)))
+            .collect()
     }
 
     /// Times at which a disturbance starts or ends, in increasing order.
     pub fn switch_times(&self) -> Vec<f64> {
-        let (a, b) = self.signals();
-        let mut v: Vec<f64> = a
+        let mut v: Vec<f64> = self
             .pulses()
             .iter()
-            .chain(b.pulses())
-            .flat_map(|p| p.switch_times())
+            .flat_map(|(_, p)| p.switch_times())
             .flatten()
             .collect();
         v.sort_by(f64::total_cmp);
