@@ -1,5 +1,5 @@
 //! A 200-run Monte Carlo campaign through the engine of `alv-pitch
-//! monte-carlo` (`campaign::fly_in_lanes`: draws, truth flights, autopilot
+//! monte-carlo` (`campaign::fly_runs_in_lanes`: draws, truth flights, autopilot
 //! flights, rows formatted), its files and summary left out, in 1 (scalar),
 //! 4 and 8 lanes back to back. `docs/campaigns.md`
 //! reports the figures; the CLI's flights/s line measures the same phase.
@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut bytes = 0;
-                campaign::fly_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, t)| {
+                campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, t)| {
                     bytes += r.len() + t.len();
                     Ok(())
                 })

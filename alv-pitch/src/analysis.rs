@@ -73,8 +73,10 @@ pub struct Frozen {
     pub margins: Margins,
     /// The frozen closed-loop poles, by increasing natural frequency.
     pub poles: Vec<Pole>,
-    /// The larger relative rate of change of the plant's equations (rows of
-    /// the plant and servo block of `A`), 1/s.
+    /// The larger relative rate of change of the plant's equations, 1/s:
+    /// the rows of `v_z'` and `q'` in `A`, the only rows whose coefficients
+    /// vary with time (`theta' = q`, the servo's and the gyro's rows are
+    /// constant, so the servo is not covered by this rate).
     pub plant_rate: f64,
     /// The relative rate of change of the control gains `K`, 1/s.
     pub gain_rate: f64,
@@ -249,7 +251,9 @@ where
     let plant_rate = row_rate(|f| &f.a, &frozen, &before, &after, 0..2);
     let gain_rate = row_rate(|f| &f.k, &frozen, &before, &after, 0..1);
     let context = || format!("{} at t = {t:?} s", law.name());
-    let l = frozen.broken(0).expect("the pitch loop has one command channel");
+    let l = frozen
+        .loop_at_input(0)
+        .expect("the pitch loop has one command channel");
     let margins = margins(&l).map_err(|source| InputError::Margins {
         context: format!("no margins for {}", context()),
         source,
@@ -443,7 +447,7 @@ pub fn csv(rows: &[Frozen]) -> String {
 pub fn loop_json(f: &Frozen) -> serde_json::Value {
     let l = f
         .frozen
-        .broken(0)
+        .loop_at_input(0)
         .expect("the pitch loop has one command channel");
     let a = rows(&l.a);
     let b: Vec<Vec<f64>> = l.b.iter().map(|v| vec![*v]).collect();

@@ -119,7 +119,7 @@ where
         );
     }
     let held = sys.controller.design().map_or(0, |d| d.held_steps);
-    let commands = sys.held_steps();
+    let commands = sys.held_commands();
     core::array::from_fn(|i| {
         let a = o.acc.lane(i);
         match o.lost[i] {
@@ -197,7 +197,7 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
                     } else {
                         LostReason::Alpha
                     };
-                    *l = Some((st.t, reason, held, st.system.held_steps()));
+                    *l = Some((st.t, reason, held, st.system.held_commands()));
                 }
             }
             self.live = self.live.and(newly.not());

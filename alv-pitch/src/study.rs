@@ -68,8 +68,10 @@ pub struct Study {
 /// A truth model: its own flight and coefficients, servo and disturbances.
 #[derive(Clone, Debug)]
 pub struct Truth {
-    /// The truth vehicle's flight and coefficients.
-    pub nominal: Nominal,
+    /// The truth vehicle's flight and coefficient schedule (computed by
+    /// [`Nominal::compute`] from the dispersed vehicle: the truth's own
+    /// "nominal" flight, not the study's).
+    pub flight: Nominal,
     /// The truth servo.
     pub servo: Servo,
     /// The truth disturbances.
@@ -211,7 +213,7 @@ impl Study {
     /// [`InputError`] when the truth scenario is not valid.
     pub fn truth(&self, truth: &Scenario) -> Result<Truth, InputError> {
         truth.validate()?;
-        let nominal = Nominal::compute(&truth.vehicle, &truth.program).map_err(|e| {
+        let flight = Nominal::compute(&truth.vehicle, &truth.program).map_err(|e| {
             InputError::plant(
                 "vehicle.",
                 "the nominal flight of the truth cannot be computed",
@@ -219,7 +221,7 @@ impl Study {
             )
         })?;
         Ok(Truth {
-            nominal,
+            flight,
             servo: truth.servo,
             disturbances: truth.disturbances,
         })
@@ -252,7 +254,7 @@ impl Study {
     ) -> Result<(PitchPlane<'a>, FirstOrderActuator, SecondOrderSensor), InputError> {
         let s = &self.scenario;
         let (flight, servo, disturbances) = match truth {
-            Some(t) => (&t.nominal, t.servo, t.disturbances),
+            Some(t) => (&t.flight, t.servo, t.disturbances),
             None => (&self.nominal, s.servo, s.disturbances),
         };
         let (f11, f12) = disturbances.signals();

@@ -110,7 +110,7 @@ pub fn scenarios(
 ///
 /// # Errors
 /// A scenario that cannot be flown.
-pub fn fly(
+pub fn fly_values(
     manifest: Manifest,
     scenarios: Vec<crate::Scenario>,
     mut progress: impl FnMut(usize, f64),

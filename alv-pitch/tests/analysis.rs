@@ -188,7 +188,7 @@ fn margins_agree_with_the_polynomial_method_and_nyquist_with_the_eigenvalues() {
         let a = analyse(&st, law, &instants(&st, 5.0, 15.0)).unwrap();
         assert!(a.skipped.is_empty(), "{:?}", a.skipped);
         for row in &a.rows {
-            let l = row.frozen.broken(0).unwrap();
+            let l = row.frozen.loop_at_input(0).unwrap();
             let m = &row.margins;
             // python-control's polynomial crossings, on the transfer function
             // from eigenvalues (another path to L), scaled to the crossover.

@@ -131,7 +131,7 @@ fn the_autopilot_designs_from_the_nominal_only() {
     let truth_sc = d.apply(&st.scenario);
     let truth = st.truth(&truth_sc).unwrap();
     // The truth is dispersed ...
-    let (a, b) = (truth.nominal.coefficients(30.0), st.nominal.coefficients(30.0));
+    let (a, b) = (truth.flight.coefficients(30.0), st.nominal.coefficients(30.0));
     assert!(
         (a.mvz - b.mvz).abs() > 1e-3 * b.mvz.abs(),
         "truth not dispersed: {} vs {}",
@@ -332,7 +332,7 @@ fn rows_stream_out_in_index_order_while_the_campaign_flies() {
     let flown = AtomicUsize::new(0);
     let mut seen = Vec::new();
     let mut flown_at_first = None;
-    let report = campaign::fly(
+    let report = campaign::fly_runs(
         &st,
         &c,
         1,
@@ -367,7 +367,7 @@ fn the_truth_grid_has_a_default_and_a_domain() {
     let truth = st
         .truth(&st.scenario.dispersions.draw(1, 0).apply(&st.scenario))
         .unwrap();
-    assert!((truth.nominal.dt() - 0.1).abs() < 1e-12 && (st.nominal.dt() - 0.01).abs() < 1e-12);
+    assert!((truth.flight.dt() - 0.1).abs() < 1e-12 && (st.nominal.dt() - 0.01).abs() < 1e-12);
     for bad in ["0.0", "-0.1", "0.2", "nan"] {
         let text = alv_pitch::scenario::DEFAULT_TOML
             .replace("truth_table_dt = 0.1", &format!("truth_table_dt = {bad}"));

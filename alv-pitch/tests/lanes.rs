@@ -24,7 +24,7 @@ fn study(horizon: f64) -> Study {
 /// The rows of a campaign flown with `lanes` lanes on `threads` threads.
 fn rows(st: &Study, c: &Campaign, threads: usize, lanes: usize) -> Vec<Rows> {
     let mut out = Vec::new();
-    let report = campaign::fly_in_lanes(st, c, threads, lanes, &|| {}, |r| {
+    let report = campaign::fly_runs_in_lanes(st, c, threads, lanes, &|| {}, |r| {
         out.push(r.clone());
         Ok(())
     })

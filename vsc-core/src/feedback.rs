@@ -23,7 +23,7 @@
 //! When the controller cannot form a command
 //! ([`ControlError`](crate::controller::ControlError)), the loop holds its
 //! last command (zero before the first one) and counts the step
-//! ([`FeedbackLoop::held_steps`]).
+//! ([`FeedbackLoop::held_commands`]).
 
 use nalgebra::{Const, DimNameAdd, SVector};
 
@@ -45,7 +45,7 @@ pub struct FeedbackLoop<P, A: Actuator, S, C> {
     /// The controller.
     pub controller: C,
     command: A::Command,
-    held_steps: u64,
+    held_commands: u64,
 }
 
 impl<P: Plant, C> FeedbackLoop<P, PassThrough<P::Input>, PassThrough<P::State>, C> {
@@ -58,7 +58,7 @@ impl<P: Plant, C> FeedbackLoop<P, PassThrough<P::Input>, PassThrough<P::State>, 
             sensor: PassThrough::new(),
             controller,
             command: StateVector::zeros(),
-            held_steps: 0,
+            held_commands: 0,
         }
     }
 }
@@ -72,7 +72,7 @@ impl<P, A: Actuator, S, C> FeedbackLoop<P, A, S, C> {
             sensor: self.sensor,
             controller: self.controller,
             command: StateVector::zeros(),
-            held_steps: self.held_steps,
+            held_commands: self.held_commands,
         }
     }
 
@@ -84,7 +84,7 @@ impl<P, A: Actuator, S, C> FeedbackLoop<P, A, S, C> {
             sensor,
             controller: self.controller,
             command: self.command,
-            held_steps: self.held_steps,
+            held_commands: self.held_commands,
         }
     }
 
@@ -95,8 +95,8 @@ impl<P, A: Actuator, S, C> FeedbackLoop<P, A, S, C> {
 
     /// Control steps at which the controller gave no command and the loop
     /// held its last one.
-    pub fn held_steps(&self) -> u64 {
-        self.held_steps
+    pub fn held_commands(&self) -> u64 {
+        self.held_commands
     }
 }
 
@@ -283,7 +283,7 @@ where
         };
         match self.controller.control(&input) {
             Ok(u) => self.command = u,
-            Err(_) => self.held_steps += 1,
+            Err(_) => self.held_commands += 1,
         }
         self.command
     }
@@ -307,7 +307,7 @@ where
         })
     }
 
-    fn held_steps(&self) -> u64 {
-        self.held_steps
+    fn held_commands(&self) -> u64 {
+        self.held_commands
     }
 }

@@ -22,7 +22,7 @@
 //! period `h` adds a delay of about `h / 2`, to be read against the delay
 //! margin.
 //!
-//! # The broken loop
+//! # The loop transfer at an input (the loop broken at a command)
 //! Broken at command channel `i` (the other channels closed),
 //!
 //! ```text
@@ -32,7 +32,7 @@
 //! is the return ratio with the negative-feedback sign: closing the loop
 //! gives `1 / (1 + L)`, so the margins of python-control's
 //! `stability_margins` (and `vsc_core::margins`, feature `faer`) apply to it as they stand
-//! ([`FrozenLoop::broken`]).
+//! ([`FrozenLoop::loop_at_input`]).
 //!
 //! # How the derivatives are taken
 //! In its linear regime the loop is affine in `x` and `u`, so a central
@@ -148,10 +148,13 @@ impl FrozenLoop {
         &self.a + &self.b * &self.k
     }
 
-    /// The loop broken at command channel `channel`, the others closed:
-    /// `L(s) = -K_i (sI - A_i)^{-1} B_i` with the negative-feedback sign
-    /// (see the module docs); `None` for a channel out of range.
-    pub fn broken(&self, channel: usize) -> Option<StateSpace> {
+    /// The loop transfer function at input `channel`, the loop opened at
+    /// that command channel and the others closed (python-control's and
+    /// MATLAB's "loop transfer at the plant input", `L_i` with
+    /// `S_i = 1 / (1 + L_i)`): `L(s) = -K_i (sI - A_i)^{-1} B_i` with the
+    /// negative-feedback sign (see the module docs); `None` for a channel out
+    /// of range.
+    pub fn loop_at_input(&self, channel: usize) -> Option<StateSpace> {
         if channel >= self.inputs() {
             return None;
         }
@@ -257,15 +260,15 @@ where
     // The loop after forming its command at t: its memory (an on-line
     // design, say) is the one of t, for the derivative as for the control.
     let mut base = sys.clone();
-    let held0 = base.held_steps();
+    let held0 = base.held_commands();
     let u0 = base.control(t, &s, &p, x0, h);
     let base = base;
-    let held1 = base.held_steps();
+    let held1 = base.held_commands();
     let mut held = held1 != held0;
     let mut control = |x: &L::State| -> L::Control {
         let mut c = base.clone();
         let u = c.control(t, &s, &p, x, h);
-        held |= c.held_steps() != held1;
+        held |= c.held_commands() != held1;
         u
     };
     let f0 = base.derivative(&s, x0, &u0);
@@ -349,8 +352,8 @@ impl<L: ClosedLoop> ClosedLoop for FrozenTime<L> {
         self.inner.derivative(s, x, u)
     }
 
-    fn held_steps(&self) -> u64 {
-        self.inner.held_steps()
+    fn held_commands(&self) -> u64 {
+        self.inner.held_commands()
     }
 }
 

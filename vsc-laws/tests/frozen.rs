@@ -62,9 +62,9 @@ fn a_csm_on_a_double_integrator_has_the_hand_derived_frozen_loop() {
     assert_relative_eq!(cl.trace(), -(LAMBDA + k), max_relative = 1e-9);
     assert_relative_eq!(cl.determinant(), LAMBDA * k, max_relative = 1e-9);
     // The broken loop has the negative-feedback sign: A - B C = A + B K.
-    let l = f.broken(0).unwrap();
+    let l = f.loop_at_input(0).unwrap();
     assert_matrix(&(&l.a - &l.b * l.c.transpose()), &cl, 1e-12);
-    assert!(f.broken(1).is_none());
+    assert!(f.loop_at_input(1).is_none());
 }
 
 #[test]

@@ -354,7 +354,7 @@ fn a_singular_input_gain_holds_the_last_command_and_is_counted() {
         held.iter().all(|&u| u == before),
         "the command is held, not zeroed"
     );
-    assert_eq!(sys.held_steps(), 1000);
+    assert_eq!(sys.held_commands(), 1000);
 }
 
 #[test]

@@ -51,14 +51,14 @@ pub type Rows = (String, String);
 /// [`InputError`] for bad arguments (checked first) or a run whose
 /// dispersed truth cannot be flown (naming the run and its draw); what
 /// `sink` returns.
-pub fn fly(
+pub fn fly_runs(
     study: &Study,
     c: &Campaign,
     threads: usize,
     progress: &(dyn Fn() + Sync),
     sink: impl FnMut(&Rows) -> Result<(), Error>,
 ) -> Result<Report, Error> {
-    fly_in_lanes(study, c, threads, 0, progress, sink)
+    fly_runs_in_lanes(study, c, threads, 0, progress, sink)
 }
 
 /// What every group of runs shares.
@@ -191,14 +191,14 @@ impl Shared<'_> {
     }
 }
 
-/// [`fly`] with the runs flown `lanes` at a time in the lanes of one
+/// [`fly_runs`] with the runs flown `lanes` at a time in the lanes of one
 /// register (`1`: the scalar flight; `0`: [`best_lanes`]). The rows are the
 /// same, byte for byte, for every lane count.
 ///
 /// # Errors
-/// As [`fly`]; [`InputError`] naming `--lanes` for a count not in
+/// As [`fly_runs`]; [`InputError`] naming `--lanes` for a count not in
 /// [`LANE_COUNTS`].
-pub fn fly_in_lanes(
+pub fn fly_runs_in_lanes(
     study: &Study,
     c: &Campaign,
     threads: usize,

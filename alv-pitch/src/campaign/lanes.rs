@@ -22,7 +22,7 @@ pub fn best_lanes() -> usize {
 /// `avx2`, at most on AVX2.
 pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 
-/// The vector extension [`fly_in_lanes`] dispatches to on this CPU for
+/// The vector extension [`fly_runs_in_lanes`] dispatches to on this CPU for
 /// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`; see
 /// [`DISPATCH_ENV`]).
 pub fn dispatch(lanes: usize) -> &'static str {

@@ -41,7 +41,7 @@ use crate::error::{Error, InputError};
 use crate::output::DirectorySet;
 use crate::study::{Law, Study};
 
-pub use engine::{fly, fly_in_lanes, Report, Rows};
+pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
 pub use files::merge;
 pub use lanes::{best_lanes, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS};
 
@@ -316,7 +316,7 @@ pub fn run(
     run_in_lanes(study, c, threads, 0, out, force, progress)
 }
 
-/// [`run`] with the runs flown `lanes` at a time (see [`fly_in_lanes`]);
+/// [`run`] with the runs flown `lanes` at a time (see [`fly_runs_in_lanes`]);
 /// the directory is the same, byte for byte, for every lane count.
 ///
 /// # Errors
@@ -337,7 +337,7 @@ pub fn run_in_lanes(
     let set = DirectorySet::open(out, |d| is_campaign_of(d, c, &scenario), force)?;
     let written = (|| {
         let mut w = files::Writers::create(set.path(), &traces_header(trace_samples(study)))?;
-        let report = fly_in_lanes(study, c, threads, lanes, progress, |(runs, traces)| {
+        let report = fly_runs_in_lanes(study, c, threads, lanes, progress, |(runs, traces)| {
             w.push(runs, traces)
         })?;
         w.finish(set.path(), c, &scenario)?;

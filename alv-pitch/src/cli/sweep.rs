@@ -69,7 +69,7 @@ impl SweepCmd {
             None => None,
         };
         let n = values.len();
-        let result = sweep::fly(m, scenarios, |i, v| {
+        let result = sweep::fly_values(m, scenarios, |i, v| {
             note!("alv-pitch: sweep {param} = {v:?} ({}/{n})", i + 1)
         })?;
         let Some(set) = set else {

@@ -38,7 +38,7 @@ pub struct Scenario {
     /// The rate gyro.
     pub gyro: Gyro,
     /// The integrator.
-    pub integrator: IntegratorStep,
+    pub integrator: Integrator,
     /// The CSM autopilot.
     pub csm: Csm,
     /// The DSM autopilot.

@@ -187,12 +187,12 @@ impl Default for Gyro {
 /// method is RK4, [`vsc_core::sim::Rk4`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct IntegratorStep {
+pub struct Integrator {
     /// Step `h` of RK4 and of the zero-order-hold control, s.
     pub dt: f64,
 }
 
-impl Default for IntegratorStep {
+impl Default for Integrator {
     fn default() -> Self {
         Self { dt: 1e-3 }
     }

@@ -37,7 +37,7 @@ pub trait ClosedLoop {
     /// Control steps at which no command could be formed and the last one
     /// was held (0 for a loop that always forms one). The frozen-time
     /// analysis ([`crate::frozen`]) reads it to refuse a held command.
-    fn held_steps(&self) -> u64 {
+    fn held_commands(&self) -> u64 {
         0
     }
 }
@@ -70,8 +70,8 @@ impl<T: ClosedLoop + ?Sized> ClosedLoop for &mut T {
     fn derivative(&self, s: &Self::Sample, x: &Self::State, u: &Self::Control) -> Self::State {
         (**self).derivative(s, x, u)
     }
-    fn held_steps(&self) -> u64 {
-        (**self).held_steps()
+    fn held_commands(&self) -> u64 {
+        (**self).held_commands()
     }
 }
 

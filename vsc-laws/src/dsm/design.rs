@@ -46,10 +46,11 @@ pub trait CompensatorDesigner<const N1: usize, const NQ: usize, E: Element = f64
     /// conditioned, or the model does not fit the designer.
     fn design(&self, t: f64, model: &RegularModel<N1, 1, E>) -> Result<Design<NQ, E>, DesignError>;
 
-    /// Whether this designer redesigns at all (`false` for [`FixedDesign`]:
-    /// its steps are then not counted as held).
-    fn redesigns(&self) -> bool {
-        true
+    /// When this designer redesigns: [`Redesign::EveryStep`], or
+    /// [`Redesign::Never`] for [`FixedDesign`] (its steps are then not
+    /// counted as held).
+    fn redesign(&self) -> Redesign {
+        Redesign::EveryStep
     }
 
     /// The first of `times` at which this designer gives a design on the
@@ -79,6 +80,15 @@ pub trait CompensatorDesigner<const N1: usize, const NQ: usize, E: Element = f64
     }
 }
 
+/// When a designer redesigns ([`CompensatorDesigner::redesign`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Redesign {
+    /// At every control step, on that step's frozen model.
+    EveryStep,
+    /// Never: the compensator given at construction is kept.
+    Never,
+}
+
 /// No redesign: the compensator given at construction is kept.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FixedDesign;
@@ -87,8 +97,8 @@ impl<E: Element, const N1: usize, const NQ: usize> CompensatorDesigner<N1, NQ, E
     fn design(&self, _t: f64, _m: &RegularModel<N1, 1, E>) -> Result<Design<NQ, E>, DesignError> {
         Err(DesignError::NoDesigner)
     }
-    fn redesigns(&self) -> bool {
-        false
+    fn redesign(&self) -> Redesign {
+        Redesign::Never
     }
 }
 

@@ -58,7 +58,7 @@ pub use closed_form::{
     ThirdOrderPlant,
 };
 pub use compensator::Compensator;
-pub use design::{CompensatorDesigner, Design, FixedDesign, OnlineDesign, PolePlacementDesigner};
+pub use design::{CompensatorDesigner, Design, FixedDesign, OnlineDesign, PolePlacementDesigner, Redesign};
 
 use nalgebra::SVector;
 use vsc_core::design::DesignError;
@@ -158,7 +158,7 @@ where
 
     #[inline(always)]
     fn preview(&self, t: f64, model: &RegularModel<N1, 1, T::Elem>) -> Self::Preview {
-        self.designer.redesigns().then(|| self.designer.design(t, model))
+        (self.designer.redesign() == Redesign::EveryStep).then(|| self.designer.design(t, model))
     }
 
     #[inline(always)]

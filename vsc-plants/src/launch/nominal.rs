@@ -166,7 +166,7 @@ pub struct Command {
 }
 
 /// The nominal point-mass flight as a vector field in `[V, h, x, theta]`.
-struct Flight<'a> {
+struct PointMass<'a> {
     vehicle: &'a Vehicle,
     program: &'a PitchProgram,
     atm: Us76,
@@ -191,7 +191,7 @@ struct Evaluation {
     qdot_c: f64,
 }
 
-impl Flight<'_> {
+impl PointMass<'_> {
     #[inline]
     fn evaluate(&self, s: &FlightSample, x: &SVector<f64, 4>) -> Evaluation {
         let (v, h, theta) = (x[0], x[1], x[3]);
@@ -255,7 +255,7 @@ impl Flight<'_> {
     }
 }
 
-impl Dynamics for Flight<'_> {
+impl Dynamics for PointMass<'_> {
     type State = SVector<f64, 4>;
     type Sample = FlightSample;
     #[inline]
@@ -303,7 +303,7 @@ impl Nominal {
                 allowed: "at most 0.1 s and horizon/10",
             });
         }
-        let flight = Flight {
+        let flight = PointMass {
             vehicle,
             program,
             atm: Us76::new(),
