@@ -230,10 +230,19 @@ fn figure(dir: &Path, sweep: &Sweep) -> Result<(), Error> {
                     plot::Line::new("lost control (metrics up to the loss)", m).styled(plot::Style::Crosses),
                 );
             }
+            // A log axis where the positive values span decades (a lost run
+            // would flatten every other on a linear one).
+            let (lo, hi) = v
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
             plot::Panel {
                 ylabel: yl,
                 lines,
-                log: false,
+                log: lo > 0.0 && hi / lo >= 30.0,
+                min_span: 0.0,
             }
         })
         .collect();

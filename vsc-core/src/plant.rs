@@ -167,6 +167,15 @@ pub trait RegularForm<const N1: usize, const M: usize, T: Real = f64> {
     }
 }
 
+/// A frozen model is its own regular form, the same at every instant (an
+/// LTI plant with no disturbance).
+impl<T: Real, const N1: usize, const M: usize> RegularForm<N1, M, T> for RegularModel<N1, M, T> {
+    #[inline(always)]
+    fn model(&self, _t: f64) -> RegularModel<N1, M, T> {
+        *self
+    }
+}
+
 impl<P: RegularForm<N1, M, T> + ?Sized, T: Real, const N1: usize, const M: usize> RegularForm<N1, M, T>
     for &P
 {

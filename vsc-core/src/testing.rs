@@ -1,6 +1,7 @@
 //! Test support (feature `std`): a global allocator that counts the
 //! allocations of each thread, to check that a per-step path allocates
-//! nothing.
+//! nothing, and the check of a manifold's contract ([`check_manifold`]:
+//! its `drift` and `input_gain` against finite differences of its `sigma`).
 //!
 //! ```ignore
 //! #[global_allocator]
@@ -14,6 +15,10 @@
 //! Only the current thread's allocations are counted, so tests running in
 //! parallel do not see each other's. One test binary has one global
 //! allocator: declare it once per binary.
+
+mod contract;
+
+pub use contract::{check_manifold, Clause, ContractViolation, ManifoldCheck};
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -9,18 +9,20 @@
 //!
 //! Run: `cargo run -p vsc-laws --example custom_manifold`
 
-use nalgebra::SVector;
 use vsc_core::controller::SmcController;
 use vsc_core::feedback::FeedbackLoop;
 use vsc_core::manifold::SlidingManifold;
+use vsc_core::nalgebra::SVector;
 use vsc_core::plant::{RegularModel, RegularPlant};
 use vsc_core::sim::{record, Rk4, Span};
+use vsc_core::testing::{check_manifold, ManifoldCheck};
 use vsc_laws::reaching::Saturation;
 use vsc_plants::catalog::DoubleIntegrator;
 use vsc_plants::signal::{Pulse, Signal};
 
 /// `sigma = x2 + lambda x1 + k z`, `z' = x1` (one compensator state; no
 /// reference, no on-line update).
+#[derive(Clone, Copy)]
 struct IntegralManifold {
     lambda: f64,
     k: f64,
@@ -51,12 +53,16 @@ impl SlidingManifold<1, 1> for IntegralManifold {
 }
 
 pub fn main() {
+    // First, the contract: the hand-derived drift and input gain agree with
+    // finite differences of sigma along the design model.
+    let manifold = IntegralManifold { lambda: 2.0, k: 1.0 };
+    check_manifold(&manifold, &DoubleIntegrator::default(), &ManifoldCheck::default())
+        .expect("the drift of sigma = x2 + lambda x1 + k z is lambda x1' + x2' + k x1");
     let plant = DoubleIntegrator {
         f1: Signal::pulse(Pulse::step_from(0.5, 0.0)),
         f2: Signal::zero(),
     };
     // On sigma = 0: x1'' + lambda x1' + k x1 = F1' = 0, so x1 -> 0.
-    let manifold = IntegralManifold { lambda: 2.0, k: 1.0 };
     let law = Saturation { rho: 2.0, eps: 0.01 };
     // The controller designs on the undisturbed model; the truth has F1.
     let controller = SmcController::new(DoubleIntegrator::default(), manifold, law);

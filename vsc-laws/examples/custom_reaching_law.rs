@@ -9,10 +9,10 @@
 //!
 //! Run: `cargo run -p vsc-laws --example custom_reaching_law`
 
-use nalgebra::{Matrix1, SVector};
 use vsc_core::controller::SmcController;
 use vsc_core::feedback::FeedbackLoop;
 use vsc_core::manifold::Regulation;
+use vsc_core::nalgebra::{Matrix1, SVector};
 use vsc_core::plant::RegularPlant;
 use vsc_core::reaching::ReachingLaw;
 use vsc_core::sim::{simulate, Flow, Rk4, Span};

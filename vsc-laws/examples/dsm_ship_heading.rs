@@ -22,11 +22,11 @@
 //!
 //! Run: `cargo run -p vsc-laws --example dsm_ship_heading`
 
-use nalgebra::{Matrix2, SVector, Vector1, Vector2};
 use vsc_core::controller::{Augmented, SmcController};
 use vsc_core::design::Prototype;
 use vsc_core::feedback::FeedbackLoop;
 use vsc_core::manifold::Setpoint;
+use vsc_core::nalgebra::{Matrix2, SVector, Vector1, Vector2};
 use vsc_core::plant::{LinearModel, LinearPlant, Plant, ServoAugmented};
 use vsc_core::sim::{record, Rk4, Span};
 use vsc_laws::dsm::{DynamicManifold, PolePlacementDesigner};

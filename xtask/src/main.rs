@@ -30,22 +30,20 @@ fn one<'a>(ylabel: &'a str, label: &'a str, y: &'a [f64]) -> Panel<'a> {
         ylabel,
         lines: vec![Line::new(label, y)],
         log: false,
+        min_span: 0.0,
     }
 }
 
-/// The legend text of the shaded disturbance windows.
-const WINDOWS: &str = "disturbance windows";
-
-/// A time plot with the disturbance windows shaded.
+/// A time plot with the disturbance windows shaded, each named.
 fn timed<'a>(
     title: &'a str,
     t: &'a [f64],
     panels: Vec<Panel<'a>>,
     grid: (usize, usize),
-    windows: &'a [(f64, f64)],
+    windows: &'a [(&'a str, f64, f64)],
 ) -> Figure<'a> {
     Figure {
-        shade: (windows, WINDOWS),
+        shade: windows,
         ..Figure::new(title, "t (s)", t, panels, grid)
     }
 }
@@ -57,7 +55,7 @@ fn comparison(
     out: &Path,
     csm: &alv_pitch::Run,
     dsm: &alv_pitch::Run,
-    windows: &[(f64, f64)],
+    windows: &[(&str, f64, f64)],
 ) -> Result<(), Error> {
     let c = alv_pitch::cases::Comparison::of(csm, dsm);
     let (t, tc, td, dc, dd) = (
@@ -76,16 +74,19 @@ fn comparison(
                 Line::new("DSM, defaults", td),
             ],
             log: false,
+            min_span: 0.0,
         },
         Panel {
             ylabel: "|θ_e| (deg), log scale",
             lines: vec![Line::new("CSM", &ac), Line::new("DSM", &ad)],
             log: true,
+            min_span: 0.0,
         },
         Panel {
             ylabel: "δ_c (deg)",
             lines: vec![Line::new("CSM", dc), Line::new("DSM", dd)],
             log: false,
+            min_span: 0.0,
         },
     ];
     write(
@@ -145,22 +146,25 @@ fn margins(out: &Path, study: &Study) -> Result<(), Error> {
             ylabel,
             lines: vec![Line::new("CSM", &v[0]), Line::new("DSM", &v[1])],
             log,
+            min_span: 0.0,
         }
     }
     let mut dm_panel = two("delay margin (ms)", &dm, true);
     dm_panel
         .lines
         .push(Line::new("half the control step (the hold's delay)", &hold));
-    let windows = study.scenario.disturbances.windows();
+    let windows = study.scenario.disturbances.named_windows();
     write(
         &out.join("fig7_margins"),
         &timed(
             "Figure 7: frozen-time margins along the flight (loop broken at the servo command)",
             &t,
             vec![
-                two("gain-reduction margin (dB)", &gm_low, false),
-                two("gain-increase margin (dB; DSM: infinite)", &gm_high, false),
-                two("phase margin (deg)", &pm, false),
+                // Spans of at least 6 dB and 20 deg: a margin that barely
+                // moves is drawn flat, not magnified.
+                two("gain-reduction margin (dB)", &gm_low, false).with_min_span(6.0),
+                two("gain-increase margin (dB; DSM: infinite)", &gm_high, false).with_min_span(6.0),
+                two("phase margin (deg)", &pm, false).with_min_span(20.0),
                 dm_panel,
                 two("crossover ωc (rad/s)", &wc, true),
             ],
@@ -198,14 +202,15 @@ fn margins(out: &Path, study: &Study) -> Result<(), Error> {
     write(
         &out.join("fig8_poles"),
         &Scatter {
-            title: "Figure 8: frozen closed-loop poles, coloured by time (0 s dark blue, 100 s yellow)",
+            title: "Figure 8: frozen closed-loop poles along the flight, coloured by time",
             panels: vec![
                 panel("CSM (6 states)", &pole_data[0]),
                 panel("DSM (8 states)", &pole_data[1]),
             ],
             grid: (1, 2),
+            colour_bar: ("t (s)", 0.0, horizon),
         },
-        (1600, 700),
+        (1700, 700),
     )
 }
 
@@ -235,7 +240,7 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         get(&|p| p.coeffs.mdelta),
         get(&|p| p.coeffs.c),
     );
-    let windows = base.disturbances.windows();
+    let windows = base.disturbances.named_windows();
     write(
         &out.join("fig1_coefficients"),
         &Figure::new(

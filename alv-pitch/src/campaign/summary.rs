@@ -369,6 +369,7 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
                 Line::new(&lab[1], b),
             ],
             log: false,
+            min_span: 0.0,
         })
         .collect();
     let title = format!(
@@ -392,6 +393,7 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
             ylabel: "runs",
             lines: vec![Line::new(l, cnt).against(x).styled(Style::Bars)],
             log: false,
+            min_span: 0.0,
         })
         .collect();
     let title = format!(

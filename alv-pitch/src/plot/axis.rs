@@ -52,22 +52,100 @@ pub(super) fn decimals(ticks: &[f64]) -> usize {
         .unwrap_or(12)
 }
 
-/// A tick label: fixed decimals (linear axes) or the shortest form (log
-/// axes), never `-0`.
-pub(super) fn tick(v: f64, decimals: Option<usize>) -> String {
-    let text = match decimals {
-        Some(d) => format!("{v:.d$}"),
-        None if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) => format!("{v:.0e}"),
-        None => {
-            let t = format!("{v:.6}");
-            let t = t.trim_end_matches('0');
-            t.trim_end_matches('.').to_string()
-        }
-    };
-    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
-        "0".to_string()
+/// The labels of one axis, in one format for all its ticks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Ticks {
+    /// A linear axis: every tick with these decimals.
+    Linear(usize),
+    /// A logarithmic axis: which ticks are labelled, and whether in
+    /// scientific notation (`1e-4`) or plain (`0.001`), the same for all.
+    Log {
+        /// Label only the ticks whose mantissa is one of these (1; or 1, 2
+        /// and 5 on an axis of at most three decades); the others keep their
+        /// grid line and no label, so that labels cannot run together.
+        mantissas: &'static [f64],
+        /// Every label in scientific notation.
+        scientific: bool,
+    },
+}
+
+/// The mantissa of a positive `v` (`v / 10^floor(log10 v)`, in `[1, 10)`).
+fn mantissa(v: f64) -> f64 {
+    let m = v / 10f64.powf(v.log10().floor());
+    // 9.9999999 is 10, that is 1 of the next decade.
+    if m > 9.999_999 {
+        1.0
     } else {
-        text
+        m
+    }
+}
+
+impl Ticks {
+    /// The labels of a linear axis with these ticks.
+    pub(super) fn linear(ticks: &[f64]) -> Self {
+        Ticks::Linear(decimals(ticks))
+    }
+
+    /// The labels of a logarithmic axis with these ticks (plotters' key
+    /// points of the axis, which span it).
+    pub(super) fn log(ticks: &[f64]) -> Self {
+        let pos: Vec<f64> = ticks
+            .iter()
+            .copied()
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .collect();
+        let (lo, hi) = pos.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+        let decades = if lo < hi { (hi / lo).log10() } else { 0.0 };
+        let is = |ms: &[f64], v: f64| ms.iter().any(|m| (mantissa(v) - m).abs() < 1e-6);
+        let mut mantissas: &'static [f64] = if decades <= 3.0 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+        // Fewer than two labels that way: label every tick.
+        if pos.iter().filter(|&&v| is(mantissas, v)).count() < 2 {
+            mantissas = &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+        }
+        let scientific = pos
+            .iter()
+            .filter(|&&v| is(mantissas, v) || mantissas.len() == 9)
+            .any(|v| *v >= 1e5 || *v < 1e-3);
+        Ticks::Log {
+            mantissas,
+            scientific,
+        }
+    }
+
+    /// The label of tick `v`: never a negative zero (`-0.0` is `0.0`), and
+    /// empty for a tick a log axis leaves unlabelled.
+    pub(super) fn label(&self, v: f64) -> String {
+        let text = match *self {
+            Ticks::Linear(d) => format!("{v:.d$}"),
+            Ticks::Log {
+                mantissas,
+                scientific,
+            } => {
+                let m = mantissa(v);
+                let labelled = mantissas.len() == 9 || mantissas.iter().any(|k| (m - k).abs() < 1e-6);
+                if !(v > 0.0) || !labelled {
+                    return String::new();
+                }
+                if scientific {
+                    if (m - 1.0).abs() < 1e-6 {
+                        format!("1e{}", v.log10().round() as i32)
+                    } else {
+                        format!("{}e{}", (m * 10.0).round() / 10.0, v.log10().floor() as i32)
+                    }
+                } else {
+                    let t = format!("{v:.6}");
+                    let t = t.trim_end_matches('0');
+                    t.trim_end_matches('.').to_string()
+                }
+            }
+        };
+        // A negative zero loses its sign, and keeps the axis's decimals.
+        match text.strip_prefix('-') {
+            Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+            _ => text,
+        }
     }
 }
 
@@ -84,4 +162,43 @@ pub(super) fn runs(x: &[f64], y: &[f64], log_x: bool, log: bool) -> Vec<Vec<(f64
     }
     out.retain(|r| !r.is_empty());
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labels(t: Ticks, v: &[f64]) -> Vec<String> {
+        v.iter().map(|&x| t.label(x)).collect()
+    }
+
+    #[test]
+    fn a_log_axis_has_one_format_and_labels_that_cannot_run_together() {
+        // Nine decades (Fig 9's |theta_e|): decades only, all scientific.
+        let ticks: Vec<f64> = (-7..=2)
+            .flat_map(|e| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(e)))
+            .collect();
+        let t = Ticks::log(&ticks);
+        let l = labels(t, &[1e-7, 2e-7, 1e-4, 1e-3, 0.01, 100.0]);
+        assert_eq!(l, ["1e-7", "", "1e-4", "1e-3", "1e-2", "1e2"]);
+        // Within [1e-3, 1e5): plain, 1-2-5 on a short axis.
+        let ticks: Vec<f64> = (1..=9).map(f64::from).chain([10.0, 20.0, 30.0]).collect();
+        let t = Ticks::log(&ticks);
+        assert_eq!(
+            labels(t, &[1.0, 2.0, 5.0, 9.0, 10.0, 20.0, 30.0]),
+            ["1", "2", "5", "", "10", "20", ""]
+        );
+        // Fig 8's frequencies: 1, 10, 100, 1000, never "1.0".
+        let t = Ticks::log(&[1.0, 10.0, 100.0, 1000.0]);
+        assert_eq!(labels(t, &[1.0, 10.0, 100.0, 1000.0]), ["1", "10", "100", "1000"]);
+    }
+
+    #[test]
+    fn a_linear_axis_writes_every_tick_with_the_same_decimals_and_no_minus_zero() {
+        let t = Ticks::linear(&[-0.5, 0.0, 0.5, 1.0]);
+        assert_eq!(labels(t, &[-0.5, -0.0, 0.5, 1.0]), ["-0.5", "0.0", "0.5", "1.0"]);
+        assert_eq!(labels(t, &[-1e-9]), ["0.0"]);
+        let t = Ticks::linear(&[0.0, 10.0, 20.0]);
+        assert_eq!(labels(t, &[0.0, 10.0, -1e-17]), ["0", "10", "0"]);
+    }
 }

@@ -8,8 +8,10 @@
 mod axis;
 mod lines;
 mod scatter;
+mod text;
 
 pub use scatter::{colour, Scatter, ScatterPanel};
+pub use text::Glyphs;
 
 use lines::draw;
 use scatter::draw_scatter;
@@ -82,6 +84,34 @@ pub struct Panel<'a> {
     pub lines: Vec<Line<'a>>,
     /// A logarithmic y axis (values that are not positive are left out).
     pub log: bool,
+    /// The least span of a linear y axis, in its unit (0: only the default
+    /// floor of 2 % of the largest magnitude), so that a nearly constant
+    /// curve is not magnified into noise.
+    pub min_span: f64,
+}
+
+impl<'a> Panel<'a> {
+    /// A panel on a linear y axis.
+    pub fn new(ylabel: &'a str, lines: Vec<Line<'a>>) -> Self {
+        Self {
+            ylabel,
+            lines,
+            log: false,
+            min_span: 0.0,
+        }
+    }
+
+    /// The same panel on a logarithmic y axis.
+    pub fn log(mut self) -> Self {
+        self.log = true;
+        self
+    }
+
+    /// The same panel with a least span of its linear y axis.
+    pub fn with_min_span(mut self, span: f64) -> Self {
+        self.min_span = span;
+        self
+    }
 }
 
 /// A figure: a title, the abscissa and its label, and panels on a grid.
@@ -96,9 +126,10 @@ pub struct Figure<'a> {
     pub panels: Vec<Panel<'a>>,
     /// Grid `(rows, cols)`.
     pub grid: (usize, usize),
-    /// Abscissa intervals shaded on every panel (the disturbance windows of
-    /// a time plot), with the legend text of the shading.
-    pub shade: (&'a [(f64, f64)], &'a str),
+    /// Named abscissa intervals `(name, start, end)`, each shaded in its
+    /// colour on every panel and named at its top on the first (the
+    /// disturbance windows of a time plot).
+    pub shade: &'a [(&'a str, f64, f64)],
     /// A logarithmic x axis.
     pub log_x: bool,
 }
@@ -118,7 +149,7 @@ impl<'a> Figure<'a> {
             x,
             panels,
             grid,
-            shade: (&[], ""),
+            shade: &[],
             log_x: false,
         }
     }
@@ -163,18 +194,18 @@ pub trait Drawable {
     /// # Errors
     /// [`DrawError`] if plotters cannot draw it.
     fn draw_svg(&self, root: DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), DrawError>;
-    /// Draws it on a bitmap.
+    /// Draws it on a bitmap (its text placed by [`Glyphs`]).
     ///
     /// # Errors
     /// [`DrawError`] if plotters cannot draw it.
-    fn draw_bitmap(&self, root: DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), DrawError>;
+    fn draw_bitmap(&self, root: DrawingArea<Glyphs<BitMapBackend<'_>>, Shift>) -> Result<(), DrawError>;
 }
 
 impl Drawable for Figure<'_> {
     fn draw_svg(&self, root: DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), DrawError> {
         draw(root, self)
     }
-    fn draw_bitmap(&self, root: DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), DrawError> {
+    fn draw_bitmap(&self, root: DrawingArea<Glyphs<BitMapBackend<'_>>, Shift>) -> Result<(), DrawError> {
         draw(root, self)
     }
 }
@@ -183,7 +214,7 @@ impl Drawable for Scatter<'_> {
     fn draw_svg(&self, root: DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), DrawError> {
         draw_scatter(root, self)
     }
-    fn draw_bitmap(&self, root: DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), DrawError> {
+    fn draw_bitmap(&self, root: DrawingArea<Glyphs<BitMapBackend<'_>>, Shift>) -> Result<(), DrawError> {
         draw_scatter(root, self)
     }
 }
@@ -205,7 +236,7 @@ pub fn svg(f: &impl Drawable, size: (u32, u32)) -> Result<String, DrawError> {
 pub fn png(f: &impl Drawable, (w, h): (u32, u32)) -> Result<Vec<u8>, DrawError> {
     use image::ImageEncoder;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
-    f.draw_bitmap(BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area())?;
+    f.draw_bitmap(Glyphs::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area())?;
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new(&mut out)
         .write_image(&rgb, w, h, image::ColorType::Rgb8)

@@ -5,7 +5,9 @@ use plotters::prelude::*;
 
 use crate::error::DrawError;
 
+use super::axis::Ticks;
 use super::sentence;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Points of one scatter panel, each with a colour value in `[0, 1]`.
 pub struct ScatterPanel<'a> {
@@ -34,7 +36,13 @@ pub struct Scatter<'a> {
     pub panels: Vec<ScatterPanel<'a>>,
     /// Grid `(rows, cols)`.
     pub grid: (usize, usize),
+    /// The colour bar: what the colour encodes, with its unit, and the
+    /// values at the two ends of the map (colour value 0 and 1).
+    pub colour_bar: (&'a str, f64, f64),
 }
+
+/// The width of the colour bar's strip at the right of the figure, px.
+const BAR_STRIP: u32 = 120;
 
 /// A perceptually ordered colour map (viridis, by its anchors) at `v` in `[0, 1]`.
 pub fn colour(v: f64) -> RGBColor {
@@ -54,6 +62,42 @@ pub fn colour(v: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// The colour bar in `area`: the map from bottom (0) to top (1), labelled
+/// with `label` and the values of [`Scatter::colour_bar`] at six ticks.
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (label, lo, hi): (&str, f64, f64),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (_, h) = area.dim_in_pixel();
+    let (top, bottom) = (70i32, h as i32 - 70);
+    let (x0, x1) = (20i32, 44i32);
+    let span = (bottom - top).max(1);
+    for y in top..bottom {
+        let v = f64::from(bottom - y) / f64::from(span);
+        area.draw(&Rectangle::new([(x0, y), (x1, y + 1)], colour(v).filled()))?;
+    }
+    area.draw(&Rectangle::new([(x0, top), (x1, bottom)], BLACK.stroke_width(1)))?;
+    let ticks: Vec<f64> = (0..=5).map(|k| lo + (hi - lo) * f64::from(k) / 5.0).collect();
+    let fmt = Ticks::linear(&ticks);
+    let style = ("sans-serif", 14)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for (k, v) in ticks.iter().enumerate() {
+        let y = bottom - (f64::from(span) * k as f64 / 5.0).round() as i32;
+        area.draw(&PathElement::new(
+            vec![(x1, y), (x1 + 5, y)],
+            BLACK.stroke_width(1),
+        ))?;
+        area.draw(&Text::new(fmt.label(*v), (x1 + 8, y), style.clone()))?;
+    }
+    let title = ("sans-serif", 15)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Bottom));
+    area.draw(&Text::new(label.to_string(), (x0 - 8, top - 10), title))
+}
+
 pub(super) fn draw_scatter<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     f: &Scatter<'_>,
@@ -66,7 +110,10 @@ where
     let root = root
         .titled(f.title, ("sans-serif", 24).into_font().style(FontStyle::Bold))
         .map_err(err)?;
-    for (area, p) in root.split_evenly(f.grid).iter().zip(&f.panels) {
+    let width = root.dim_in_pixel().0;
+    let (plots, strip) = root.split_horizontally(width.saturating_sub(BAR_STRIP));
+    colour_bar(&strip, f.colour_bar).map_err(err)?;
+    for (area, p) in plots.split_evenly(f.grid).iter().zip(&f.panels) {
         let xs = p.x.iter().copied().filter(|v| v.is_finite() && *v > 0.0);
         let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
@@ -83,10 +130,18 @@ where
             .y_label_area_size(70)
             .build_cartesian_2d((lo..hi).log_scale(), p.y_range.0..p.y_range.1)
             .map_err(err)?;
+        let spec = chart.as_coord_spec();
+        let (lx, ly) = (
+            Ticks::log(&spec.x_spec().key_points(10usize)),
+            Ticks::linear(&spec.y_spec().key_points(10usize)),
+        );
+        let (fx, fy) = (move |v: &f64| lx.label(*v), move |v: &f64| ly.label(*v));
         chart
             .configure_mesh()
             .x_desc(p.xlabel)
             .y_desc(p.ylabel)
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(235, 235, 235))

@@ -1,0 +1,250 @@
+//! Text on bitmaps, placed glyph by glyph at their own bearings.
+//!
+//! plotters 0.3.7 draws a bitmap's text through ab_glyph, but places each
+//! glyph's coverage at the pen position without the glyph's left bearing
+//! (`px_bounds().min.x`), and truncates the pen to whole pixels at every
+//! glyph. Narrow glyphs with a wide bearing (`i`, `l`, `.`, `(`) then sit
+//! to the left of where they belong, and words read "disturb ance",
+//! "dampin g". [`Glyphs`] wraps a backend and draws its text itself: the same
+//! layout box as plotters (advances and kerning, so alignment and the space
+//! plotters reserves for labels do not move), each glyph at its fractional
+//! pen position plus its bearing. SVG is not affected: its text is written
+//! as text and shaped by the viewer.
+
+use ab_glyph::{point, Font, FontRef, ScaleFont};
+use plotters::prelude::*;
+use plotters_backend::text_anchor::{HPos, VPos};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
+    FontStyle as BackendFontStyle,
+};
+
+/// A backend whose text is drawn glyph by glyph at the glyphs' bearings
+/// (see the module docs); everything else is the wrapped backend's.
+pub struct Glyphs<B> {
+    inner: B,
+    regular: FontRef<'static>,
+    bold: FontRef<'static>,
+}
+
+impl<B> Glyphs<B> {
+    /// Wraps `inner`, drawing text in the shipped DejaVu Sans (the fonts
+    /// [`super::register_fonts`] registers for plotters' layout).
+    ///
+    /// # Panics
+    /// Never: the shipped fonts parse (a test draws with them).
+    pub fn new(inner: B) -> Self {
+        let parse = |b: &'static [u8]| FontRef::try_from_slice(b).expect("the shipped DejaVu font parses");
+        Self {
+            inner,
+            regular: parse(dejavu::sans::regular()),
+            bold: parse(dejavu::sans::bold()),
+        }
+    }
+}
+
+impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
+    type ErrorType = B::ErrorType;
+
+    fn get_size(&self) -> (u32, u32) {
+        self.inner.get_size()
+    }
+
+    fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.ensure_prepared()
+    }
+
+    fn present(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.present()
+    }
+
+    fn draw_pixel(
+        &mut self,
+        point: BackendCoord,
+        color: BackendColor,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_pixel(point, color)
+    }
+
+    fn draw_line<S: BackendStyle>(
+        &mut self,
+        from: BackendCoord,
+        to: BackendCoord,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_line(from, to, style)
+    }
+
+    fn draw_rect<S: BackendStyle>(
+        &mut self,
+        upper_left: BackendCoord,
+        bottom_right: BackendCoord,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_rect(upper_left, bottom_right, style, fill)
+    }
+
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        path: I,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_path(path, style)
+    }
+
+    fn draw_circle<S: BackendStyle>(
+        &mut self,
+        center: BackendCoord,
+        radius: u32,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_circle(center, radius, style, fill)
+    }
+
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        vert: I,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.fill_polygon(vert, style)
+    }
+
+    fn blit_bitmap(
+        &mut self,
+        pos: BackendCoord,
+        size: (u32, u32),
+        src: &[u8],
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.blit_bitmap(pos, size, src)
+    }
+
+    fn draw_text<TStyle: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        style: &TStyle,
+        pos: BackendCoord,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        let color = style.color();
+        if color.alpha == 0.0 {
+            return Ok(());
+        }
+        // plotters' layout box, so that anchors and the room reserved for
+        // labels are the same as before.
+        let ((min_x, min_y), (max_x, max_y)) = style
+            .layout_box(text)
+            .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
+        let (width, height) = (max_x - min_x, max_y - min_y);
+        let dx = match style.anchor().h_pos {
+            HPos::Left => 0,
+            HPos::Right => -width,
+            HPos::Center => -width / 2,
+        };
+        let dy = match style.anchor().v_pos {
+            VPos::Top => 0,
+            VPos::Center => -height / 2,
+            VPos::Bottom => -height,
+        };
+        let font = match style.style() {
+            BackendFontStyle::Bold => &self.bold,
+            _ => &self.regular,
+        };
+        let size = style.size() as f32;
+        let scaled = font.as_scaled(size);
+        let trans = style.transform();
+        let (w, h) = self.inner.get_size();
+        // The baseline where plotters puts it (half the size below the top
+        // of the box), the pen fractional.
+        let baseline = size / 2.0;
+        let mut pen = 0f32;
+        let mut prev = None;
+        for c in text.chars() {
+            let id = scaled.glyph_id(c);
+            if let Some(p) = prev {
+                pen += scaled.kern(p, id);
+            }
+            prev = Some(id);
+            let glyph = id.with_scale_and_position(size, point(pen, baseline));
+            pen += scaled.h_advance(id);
+            let Some(outline) = font.outline_glyph(glyph) else {
+                continue;
+            };
+            let bounds = outline.px_bounds();
+            let (gx, gy) = (bounds.min.x as i32, bounds.min.y as i32);
+            let mut result = Ok(());
+            outline.draw(|x, y, coverage| {
+                if result.is_err() || coverage <= 0.0 {
+                    return;
+                }
+                let (x, y) = trans.transform(gx + x as i32 + dx - min_x, gy + y as i32 + dy - min_y);
+                let (x, y) = (pos.0 + x, pos.1 + y);
+                if x >= 0 && x < w as i32 && y >= 0 && y < h as i32 {
+                    let c = BackendColor {
+                        alpha: color.alpha * f64::from(coverage.min(1.0)),
+                        rgb: color.rgb,
+                    };
+                    result = self.inner.draw_pixel((x, y), c);
+                }
+            });
+            result?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The columns of `rgb` (width `w`) that hold ink, as runs `[start, end)`.
+    fn ink_runs(rgb: &[u8], w: usize) -> Vec<(usize, usize)> {
+        let h = rgb.len() / (3 * w);
+        let inked = |x: usize| (0..h).any(|y| rgb[3 * (y * w + x)] < 128);
+        let mut runs = Vec::new();
+        let mut start = None;
+        for x in 0..w {
+            match (inked(x), start) {
+                (true, None) => start = Some(x),
+                (false, Some(s)) => {
+                    runs.push((s, x));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        runs
+    }
+
+    #[test]
+    fn each_glyph_sits_at_its_pen_position_plus_its_bearing() {
+        super::super::register_fonts().unwrap();
+        let (w, h) = (200u32, 60u32);
+        let size = 40.0;
+        let mut rgb = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = Glyphs::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area();
+            let style = ("sans-serif", size).into_font().color(&BLACK);
+            root.draw_text("lll", &style, (10, 5)).unwrap();
+            root.present().unwrap();
+        }
+        // Where DejaVu Sans puts the stems of "lll" at 40 px.
+        let font = FontRef::try_from_slice(dejavu::sans::regular()).unwrap();
+        let scaled = font.as_scaled(size as f32);
+        let id = scaled.glyph_id('l');
+        let advance = f64::from(scaled.h_advance(id));
+        let bearing = f64::from(scaled.h_side_bearing(id));
+        let runs = ink_runs(&rgb, w as usize);
+        assert_eq!(runs.len(), 3, "three stems: {runs:?}");
+        for (k, &(start, _)) in runs.iter().enumerate() {
+            let want = 10.0 + bearing + k as f64 * advance;
+            // Antialiased edges: within a pixel of the exact position (the
+            // bug it replaces put the first stem at 10, without the bearing,
+            // and drifted by the truncated advances).
+            assert!(
+                (start as f64 - want).abs() <= 1.0,
+                "stem {k} at {start}, want {want:.2} ({runs:?})"
+            );
+        }
+    }
+}
