@@ -374,7 +374,7 @@ pub const CSV_COLUMNS: [&str; 25] = [
 /// A number for the CSV: shortest round-trip form, `inf` and `NaN` as
 /// Python's `float` reads them.
 fn num(v: f64) -> String {
-    format!("{v:?}")
+    crate::output::number(v)
 }
 
 /// The margins and poles of `rows` (one law) as CSV with a header.

@@ -124,7 +124,7 @@ impl Metrics {
     /// The metrics as CSV fields (no newline), floats in shortest round-trip form, and
     /// empty `lost_at` and `lost_reason` for a completed run.
     pub fn csv_fields(&self) -> String {
-        let lost = self.lost_at.map(|t| format!("{t:?}")).unwrap_or_default();
+        let lost = self.lost_at.map(crate::output::number).unwrap_or_default();
         let mut s = format!("{},{lost},", self.completed);
         crate::output::push_row(&mut s, &self.floats());
         s.pop();

@@ -56,7 +56,7 @@ impl Sweep {
     pub fn csv(&self) -> String {
         let mut csv = format!("{},{}\n", self.manifest.param, Metrics::CSV_COLUMNS.join(","));
         for (v, m) in self.manifest.values.iter().zip(&self.metrics) {
-            csv.push_str(&format!("{v:?},{}\n", m.csv_fields()));
+            csv.push_str(&format!("{},{}\n", crate::output::number(*v), m.csv_fields()));
         }
         csv
     }

@@ -181,6 +181,14 @@ fn cli_outputs_have_the_specified_columns_and_keys() {
          theta_e_rad,q_e_rad_s,sigma_rad,f11_m_s2,f12_rad_s2,a1,a2_1_s,a3_1_s2,b2_1_s,p_1_s"
     );
     assert_eq!(t.lines().count(), 102);
+    // No output shows a sign its value does not have: delta_c is -0.0 at
+    // lift-off, written 0.0.
+    let fields: Vec<&str> = t.lines().skip(1).flat_map(|l| l.split(',')).collect();
+    assert!(fields.iter().all(|f| *f != "-0.0" && f.parse::<f64>().is_ok()));
+    assert!(
+        t.lines().nth(1).unwrap().split(',').nth(9) == Some("0.0"),
+        "delta_c at t = 0"
+    );
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
     let keys: Vec<&str> = m.as_object().unwrap().keys().map(|k| k.as_str()).collect();
     assert_eq!(

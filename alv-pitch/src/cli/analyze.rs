@@ -156,8 +156,7 @@ fn analyze(
             Some(f) => f,
             None => return Err(a.skipped.remove(0).1.into()),
         };
-        let text = serde_json::to_string_pretty(&analysis::loop_json(&f))
-            .map_err(|e| Error::Internal(format!("loop JSON: {e}")))?;
+        let text = alv_pitch::output::json_text(&analysis::loop_json(&f), true, "the loop JSON")?;
         to.write(format!("{text}\n").as_bytes())?;
         if let Destination::File(p) = to {
             note!(

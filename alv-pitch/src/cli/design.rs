@@ -47,7 +47,7 @@ impl DesignCmd {
         })?;
         let h = study.scenario.program.horizon;
         finite_arg("--at", at, (0.0..=h).contains(&at), "a time in [0, horizon] s")?;
-        let j = design_at(&study, at)?;
+        let j = alv_pitch::output::json_text(&design_at(&study, at)?, false, "the design")?;
         Destination::Stdout.write(format!("{j}\n").as_bytes())
     }
 }

@@ -185,7 +185,7 @@ fn simulate(
             );
         }
     }
-    let m = serde_json::to_string(&run.metrics).map_err(|e| Error::Internal(format!("metrics: {e}")))?;
+    let m = alv_pitch::output::json_text(&run.metrics, false, "the metrics")?;
     metrics_to.write(format!("{m}\n").as_bytes())?;
     if let Destination::File(p) = &metrics_to {
         note!("alv-pitch: wrote the metrics to {}", p.display());

@@ -2,7 +2,8 @@
 //! system under them is [`fs`]: bounded reads of inputs, atomic writes,
 //! directories written as sets under a lock.
 //!
-//! Floats are printed in Rust's shortest round-trip form (`{:?}`). A file is
+//! Floats are printed in Rust's shortest round-trip form (`{:?}`), a
+//! negative zero as `0.0` ([`number`]). A file is
 //! written to a temporary sibling and renamed into place, so a failed or
 //! interrupted write never leaves a truncated file where a good one was; a
 //! symbolic link is followed to its target, special files are refused, and
@@ -28,15 +29,50 @@ pub const COEFFICIENT_COLUMNS: [&str; 16] = [
     "Mdelta", "c",
 ];
 
-/// Appends one CSV row of floats.
+/// A float as every output writes it: Rust's shortest round-trip form, a
+/// negative zero as `0.0` (an output never shows a sign its value does not
+/// have), `inf` and `NaN` as Python's `float` reads them.
+pub fn number(v: f64) -> String {
+    // -0.0 + 0.0 is +0.0; every other value is unchanged.
+    format!("{:?}", v + 0.0)
+}
+
+/// Appends one CSV row of floats (each as [`number`] writes it).
 pub fn push_row(out: &mut String, row: &[f64]) {
     for (i, v) in row.iter().enumerate() {
         if i > 0 {
             out.push(',');
         }
-        let _ = write!(out, "{v:?}");
+        let _ = write!(out, "{:?}", v + 0.0);
     }
     out.push('\n');
+}
+
+/// `value` as JSON text (pretty or compact) with every negative zero made
+/// positive, as [`number`] writes floats.
+///
+/// # Errors
+/// [`Error::Internal`] naming `what` if it cannot be serialised (a map
+/// with keys that are not strings; never for this tool's types).
+pub fn json_text(value: &impl serde::Serialize, pretty: bool, what: &str) -> Result<String, Error> {
+    fn unsign(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(n) if n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()) => {
+                *v = serde_json::json!(0.0);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(unsign),
+            serde_json::Value::Object(o) => o.values_mut().for_each(unsign),
+            _ => {}
+        }
+    }
+    let mut v = serde_json::to_value(value).map_err(|e| Error::Internal(format!("{what}: {e}")))?;
+    unsign(&mut v);
+    if pretty {
+        serde_json::to_string_pretty(&v)
+    } else {
+        serde_json::to_string(&v)
+    }
+    .map_err(|e| Error::Internal(format!("{what}: {e}")))
 }
 
 /// A recorder as CSV text.
@@ -114,5 +150,25 @@ impl Destination {
             }
             Destination::File(p) => write_atomic(p, contents),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_output_writes_a_negative_zero() {
+        assert_eq!(number(-0.0), "0.0");
+        assert_eq!(number(-0.05), "-0.05");
+        assert_eq!(number(f64::NEG_INFINITY), "-inf");
+        let mut row = String::new();
+        push_row(&mut row, &[-0.0, 1.5, -2.0]);
+        assert_eq!(row, "0.0,1.5,-2.0\n");
+        let v = serde_json::json!({"a": [-0.0, -1.0, {"b": -0.0}], "n": 3});
+        assert_eq!(
+            json_text(&v, false, "test").unwrap(),
+            r#"{"a":[0.0,-1.0,{"b":0.0}],"n":3}"#
+        );
     }
 }
