@@ -86,6 +86,7 @@
 //! allocates nothing and does no I/O; numerical failure is a value that the
 //! loop turns into "hold".
 #![cfg_attr(not(feature = "std"), no_std)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -93,6 +94,7 @@
 extern crate alloc;
 
 #[cfg(feature = "faer")]
+#[cfg_attr(docsrs, doc(cfg(feature = "faer")))]
 pub mod analysis;
 pub mod blocks;
 pub mod controller;
@@ -102,6 +104,7 @@ pub mod frozen;
 pub mod linalg;
 pub mod manifold;
 #[cfg(feature = "faer")]
+#[cfg_attr(docsrs, doc(cfg(feature = "faer")))]
 pub mod margins;
 pub mod onboard;
 pub mod plant;
@@ -112,6 +115,7 @@ pub mod sim;
 pub mod state;
 pub mod table;
 #[cfg(feature = "std")]
+#[cfg_attr(docsrs, doc(cfg(feature = "std")))]
 pub mod testing;
 
 pub use nalgebra;

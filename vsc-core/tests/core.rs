@@ -528,3 +528,32 @@ fn servo_augmented_form_has_the_actuator_in_its_matched_part() {
     assert_eq!((e.channel, e.tau), (0, 0.0));
     assert!(e.to_string().contains("tau[0] = 0"));
 }
+
+#[test]
+fn a_recording_takes_your_channel_names_and_writes_csv_that_reads_back_exactly() {
+    use vsc_core::sim::{ChannelCount, Recorder};
+    let mut r = Recorder::new(["t", "x0", "u0"], 2);
+    r.push(&[0.0, 0.1, -0.0]);
+    r.push(&[0.5, 1.0 / 3.0, f64::INFINITY]);
+    assert_eq!(
+        r.clone().renamed(["t_s", "x1_m"]).unwrap_err(),
+        ChannelCount {
+            given: 2,
+            channels: 3
+        }
+    );
+    let r = r.renamed(["t_s", "x1_m", "u_N"]).unwrap();
+    assert_eq!(r.channel("x1_m").unwrap(), vec![0.1, 1.0 / 3.0]);
+    let csv = r.to_csv();
+    assert_eq!(csv.lines().next(), Some("t_s,x1_m,u_N"));
+    assert_eq!(csv.lines().nth(1), Some("0.0,0.1,0.0"), "no negative zero");
+    // Every value reads back to the same bits.
+    let back: Vec<f64> = csv
+        .lines()
+        .nth(2)
+        .unwrap()
+        .split(',')
+        .map(|f| f.parse().unwrap())
+        .collect();
+    assert_eq!(back, [0.5, 1.0 / 3.0, f64::INFINITY]);
+}

@@ -77,12 +77,7 @@ pub fn json_text(value: &impl serde::Serialize, pretty: bool, what: &str) -> Res
 
 /// A recorder as CSV text.
 pub fn recorder_csv(r: &Recorder) -> String {
-    let mut s = r.names().join(",");
-    s.push('\n');
-    for row in r.rows() {
-        push_row(&mut s, row);
-    }
-    s
+    r.to_csv()
 }
 
 /// The coefficient schedule sampled every `dt` seconds (on the nominal grid

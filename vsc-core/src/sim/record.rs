@@ -130,6 +130,58 @@ impl Recorder {
     pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
         self.data.chunks_exact(self.names.len().max(1))
     }
+
+    /// The same recording with its channels renamed, in order: your own
+    /// names (`["t_s", "x1_m", "x2_m_s", "u_N"]`) for [`record`]'s `t, x0,
+    /// .., u0`, with their units as you like them.
+    ///
+    /// # Errors
+    /// [`ChannelCount`] when `names` does not give one name a channel.
+    pub fn renamed<S: Into<String>>(
+        mut self,
+        names: impl IntoIterator<Item = S>,
+    ) -> Result<Self, ChannelCount> {
+        let names: Vec<String> = names.into_iter().map(Into::into).collect();
+        if names.len() != self.names.len() {
+            return Err(ChannelCount {
+                given: names.len(),
+                channels: self.names.len(),
+            });
+        }
+        self.names = names;
+        Ok(self)
+    }
+
+    /// The recording as CSV: a header of the channel names, then one line a
+    /// row, each value in Rust's shortest round-trip form (`{:?}`; a negative
+    /// zero as `0.0`, `inf` and `NaN` as Python's `float` reads them), so that
+    /// `numpy.loadtxt(.., delimiter=",", skiprows=1)` or `pandas.read_csv`
+    /// reads it back exactly.
+    pub fn to_csv(&self) -> String {
+        let mut out = self.names.join(",");
+        out.push('\n');
+        for row in self.rows() {
+            for (i, v) in row.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(&format!("{:?}", v + 0.0));
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// [`Recorder::renamed`] was given a number of names other than its
+/// channels'.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{given} names for {channels} channels")]
+pub struct ChannelCount {
+    /// Names given.
+    pub given: usize,
+    /// Channels of the recording.
+    pub channels: usize,
 }
 
 /// A stable text form of a [`Recorder`] for snapshot regression tests
