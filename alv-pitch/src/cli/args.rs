@@ -79,9 +79,12 @@ pub(super) enum Cmd {
     /// its default, and unknown keys are refused.
     ///
     /// Examples:
-    ///   alv-pitch scenario --print-default > my.toml
-    ///   alv-pitch scenario --check my.toml --set dsm.wn=8
-    ///   alv-pitch --set csm.rho=0.1 scenario
+    ///
+    /// alv-pitch scenario --print-default > my.toml
+    ///
+    /// alv-pitch scenario --check my.toml --set dsm.wn=8
+    ///
+    /// alv-pitch --set csm.rho=0.1 scenario
     #[command(after_long_help = EXIT_CODES)]
     Scenario(scenario::ScenarioCmd),
     /// The nominal flight and the pitch coefficients as CSV.
