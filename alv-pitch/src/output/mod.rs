@@ -147,23 +147,3 @@ impl Destination {
         }
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn no_output_writes_a_negative_zero() {
-        assert_eq!(number(-0.0), "0.0");
-        assert_eq!(number(-0.05), "-0.05");
-        assert_eq!(number(f64::NEG_INFINITY), "-inf");
-        let mut row = String::new();
-        push_row(&mut row, &[-0.0, 1.5, -2.0]);
-        assert_eq!(row, "0.0,1.5,-2.0\n");
-        let v = serde_json::json!({"a": [-0.0, -1.0, {"b": -0.0}], "n": 3});
-        assert_eq!(
-            json_text(&v, false, "test").unwrap(),
-            r#"{"a":[0.0,-1.0,{"b":0.0}],"n":3}"#
-        );
-    }
-}

@@ -54,7 +54,7 @@ pub(super) fn decimals(ticks: &[f64]) -> usize {
 
 /// The labels of one axis, in one format for all its ticks.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) enum Ticks {
+pub enum Ticks {
     /// A linear axis: every tick with these decimals.
     Linear(usize),
     /// A logarithmic axis: which ticks are labelled, and whether in
@@ -82,13 +82,13 @@ fn mantissa(v: f64) -> f64 {
 
 impl Ticks {
     /// The labels of a linear axis with these ticks.
-    pub(super) fn linear(ticks: &[f64]) -> Self {
+    pub fn linear(ticks: &[f64]) -> Self {
         Ticks::Linear(decimals(ticks))
     }
 
     /// The labels of a logarithmic axis with these ticks (plotters' key
     /// points of the axis, which span it).
-    pub(super) fn log(ticks: &[f64]) -> Self {
+    pub fn log(ticks: &[f64]) -> Self {
         let pos: Vec<f64> = ticks
             .iter()
             .copied()
@@ -116,7 +116,7 @@ impl Ticks {
 
     /// The label of tick `v`: never a negative zero (`-0.0` is `0.0`), and
     /// empty for a tick a log axis leaves unlabelled.
-    pub(super) fn label(&self, v: f64) -> String {
+    pub fn label(&self, v: f64) -> String {
         let text = match *self {
             Ticks::Linear(d) => format!("{v:.d$}"),
             Ticks::Log {
@@ -162,43 +162,4 @@ pub(super) fn runs(x: &[f64], y: &[f64], log_x: bool, log: bool) -> Vec<Vec<(f64
     }
     out.retain(|r| !r.is_empty());
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn labels(t: Ticks, v: &[f64]) -> Vec<String> {
-        v.iter().map(|&x| t.label(x)).collect()
-    }
-
-    #[test]
-    fn a_log_axis_has_one_format_and_labels_that_cannot_run_together() {
-        // Nine decades (Fig 9's |theta_e|): decades only, all scientific.
-        let ticks: Vec<f64> = (-7..=2)
-            .flat_map(|e| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(e)))
-            .collect();
-        let t = Ticks::log(&ticks);
-        let l = labels(t, &[1e-7, 2e-7, 1e-4, 1e-3, 0.01, 100.0]);
-        assert_eq!(l, ["1e-7", "", "1e-4", "1e-3", "1e-2", "1e2"]);
-        // Within [1e-3, 1e5): plain, 1-2-5 on a short axis.
-        let ticks: Vec<f64> = (1..=9).map(f64::from).chain([10.0, 20.0, 30.0]).collect();
-        let t = Ticks::log(&ticks);
-        assert_eq!(
-            labels(t, &[1.0, 2.0, 5.0, 9.0, 10.0, 20.0, 30.0]),
-            ["1", "2", "5", "", "10", "20", ""]
-        );
-        // Fig 8's frequencies: 1, 10, 100, 1000, never "1.0".
-        let t = Ticks::log(&[1.0, 10.0, 100.0, 1000.0]);
-        assert_eq!(labels(t, &[1.0, 10.0, 100.0, 1000.0]), ["1", "10", "100", "1000"]);
-    }
-
-    #[test]
-    fn a_linear_axis_writes_every_tick_with_the_same_decimals_and_no_minus_zero() {
-        let t = Ticks::linear(&[-0.5, 0.0, 0.5, 1.0]);
-        assert_eq!(labels(t, &[-0.5, -0.0, 0.5, 1.0]), ["-0.5", "0.0", "0.5", "1.0"]);
-        assert_eq!(labels(t, &[-1e-9]), ["0.0"]);
-        let t = Ticks::linear(&[0.0, 10.0, 20.0]);
-        assert_eq!(labels(t, &[0.0, 10.0, -1e-17]), ["0", "10", "0"]);
-    }
 }

@@ -10,6 +10,7 @@ mod lines;
 mod scatter;
 mod text;
 
+pub use axis::Ticks;
 pub use scatter::{colour, Scatter, ScatterPanel};
 pub use text::Glyphs;
 
