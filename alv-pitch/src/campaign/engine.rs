@@ -95,7 +95,7 @@ impl Shared<'_> {
         for k in 0..self.samples {
             rows.1.push(',');
             if let Some(v) = te.get(k) {
-                rows.1.push_str(&crate::output::number(v.to_degrees()));
+                crate::output::write_number(&mut rows.1, v.to_degrees());
             }
         }
         rows.1.push('\n');

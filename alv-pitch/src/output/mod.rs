@@ -33,8 +33,15 @@ pub const COEFFICIENT_COLUMNS: [&str; 16] = [
 /// negative zero as `0.0` (an output never shows a sign its value does not
 /// have), `inf` and `NaN` as Python's `float` reads them.
 pub fn number(v: f64) -> String {
+    let mut s = String::new();
+    write_number(&mut s, v);
+    s
+}
+
+/// Appends `v` as [`number`] writes it, without a new string.
+pub fn write_number(out: &mut String, v: f64) {
     // -0.0 + 0.0 is +0.0; every other value is unchanged.
-    format!("{:?}", v + 0.0)
+    let _ = write!(out, "{:?}", v + 0.0);
 }
 
 /// Appends one CSV row of floats (each as [`number`] writes it).
@@ -43,7 +50,7 @@ pub fn push_row(out: &mut String, row: &[f64]) {
         if i > 0 {
             out.push(',');
         }
-        let _ = write!(out, "{:?}", v + 0.0);
+        write_number(out, *v);
     }
     out.push('\n');
 }

@@ -80,6 +80,14 @@ fn mantissa(v: f64) -> f64 {
     }
 }
 
+/// The mantissas of a log axis that labels every tick.
+const EVERY: &[f64] = &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+
+/// Whether a log axis labelling `mantissas` labels the tick `v > 0`.
+fn shown(mantissas: &[f64], v: f64) -> bool {
+    std::ptr::eq(mantissas, EVERY) || mantissas.iter().any(|m| (mantissa(v) - m).abs() < 1e-6)
+}
+
 impl Ticks {
     /// The labels of a linear axis with these ticks.
     pub fn linear(ticks: &[f64]) -> Self {
@@ -98,15 +106,14 @@ impl Ticks {
             (a.min(v), b.max(v))
         });
         let decades = if lo < hi { (hi / lo).log10() } else { 0.0 };
-        let is = |ms: &[f64], v: f64| ms.iter().any(|m| (mantissa(v) - m).abs() < 1e-6);
         let mut mantissas: &'static [f64] = if decades <= 3.0 { &[1.0, 2.0, 5.0] } else { &[1.0] };
         // Fewer than two labels that way: label every tick.
-        if pos.iter().filter(|&&v| is(mantissas, v)).count() < 2 {
-            mantissas = &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+        if pos.iter().filter(|&&v| shown(mantissas, v)).count() < 2 {
+            mantissas = EVERY;
         }
         let scientific = pos
             .iter()
-            .filter(|&&v| is(mantissas, v) || mantissas.len() == 9)
+            .filter(|&&v| shown(mantissas, v))
             .any(|v| *v >= 1e5 || *v < 1e-3);
         Ticks::Log {
             mantissas,
@@ -124,8 +131,7 @@ impl Ticks {
                 scientific,
             } => {
                 let m = mantissa(v);
-                let labelled = mantissas.len() == 9 || mantissas.iter().any(|k| (m - k).abs() < 1e-6);
-                if !(v > 0.0) || !labelled {
+                if !(v > 0.0) || !shown(mantissas, v) {
                     return String::new();
                 }
                 if scientific {

@@ -134,7 +134,7 @@ where
         .draw()
         .map_err(err)?;
     // The shaded windows, each in its colour, named at its top on the first
-    // panel (a name steps down a row where it would run into the last).
+    // panel (each name in the first row where it runs into no other).
     let top = |k: f64| {
         if p.log {
             y1 * (y0 / y1).powf(0.015 + 0.07 * k)

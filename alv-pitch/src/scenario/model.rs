@@ -107,7 +107,7 @@ impl Disturbances {
     pub fn signals(&self) -> (Signal, Signal) {
         let [(_, a), (_, b), (_, c), (_, d)] = self.pulses();
         // Two pulses always fit in a signal.
-        let sum = |p: [Pulse; 2]| Signal::sum(&p).unwrap_or_else(|| Signal::pulse(p[0]));
+        let sum = |p: [Pulse; 2]| Signal::sum(&p).expect("a signal holds at least two pulses");
         (sum([a, b]), sum([c, d]))
     }
 
