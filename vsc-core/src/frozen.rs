@@ -40,7 +40,13 @@
 //! central difference of step `1e-6 max(|x0_i|, 1)` whose forward and
 //! backward halves must agree: a saturation, a rate limit or any other kink
 //! met within the step is [`LinearizeError::NotAffine`], never a wrong
-//! matrix. (A base state outside a boundary layer is linear too, with the
+//! matrix. A jump at the base state itself (a relay exactly on its
+//! switching surface, whose value there is the mean of its two sides) has
+//! equal halves; the central difference at half the step, which must agree
+//! with the one at the step, tells it: [`LinearizeError::Jump`]. So does a
+//! linear regime narrower than the step (a boundary layer `eps` crossed on
+//! both sides at once, the quotient clipped to `rho / step`): there the step
+//! is halved until the two differences agree, up to 16 times. (A base state outside a boundary layer is linear too, with the
 //! layer's gain zero: keep `|sigma| < eps` at the base.) A held command
 //! (a singular input gain at `t`) is [`LinearizeError::Held`]: a loop that
 //! holds has no linear control law there.
@@ -51,8 +57,8 @@
 //! within 3e-11 relative, as `u |f| / step` predicts (`u = 1.1e-16`, step
 //! `1e-6`), two orders inside the 1e-9 to which the margins are compared
 //! with python-control. Duals would not be cheaper either: a loop of `n`
-//! states and `m` commands costs `4n + 2m` evaluations here (34 for the
-//! study's DSM), and one evaluation in duals of `n + m` partials about as
+//! states and `m` commands costs at least `8n + 4m` evaluations here (68 for
+//! the study's DSM), and one evaluation in duals of `n + m` partials about as
 //! many scalar operations. And they would lose the kink test: a dual takes
 //! the derivative of the branch it is on, so a saturation met at the base
 //! state would give a one-sided matrix instead of
@@ -96,6 +102,31 @@ pub enum LinearizeError {
         forward: f64,
         /// Its backward difference.
         backward: f64,
+    },
+    /// The derivative or the control jumps at the base state itself: its
+    /// central differences at the step and at half the step disagree (a
+    /// relay exactly on its switching surface, where the forward and
+    /// backward halves of a jump are equal and only the step tells it).
+    #[error(
+        "the loop is not linear about the base state at t = {t:?} s: d{what}/d{wrt}[{index}] is \
+         {at_step:?} at a step of {step:?} and {at_half_step:?} at half of it (a switch or jump sits \
+         at the base state)"
+    )]
+    Jump {
+        /// The instant, s.
+        t: f64,
+        /// `"f"` (the derivative) or `"k"` (the control).
+        what: &'static str,
+        /// `"x"` (the state) or `"u"` (the command).
+        wrt: &'static str,
+        /// The index of the perturbed variable.
+        index: usize,
+        /// The difference step.
+        step: f64,
+        /// The central difference at the step, of the first entry that disagrees.
+        at_step: f64,
+        /// The central difference at half the step.
+        at_half_step: f64,
     },
     /// The controller formed no command at the instant (the loop held it).
     #[error(
@@ -172,8 +203,11 @@ impl FrozenLoop {
 }
 
 /// Central differences of `g` about `x0` along each coordinate, at steps
-/// `1e-6 max(|x0_i|, 1)`, whose forward and backward halves must agree to
-/// rounding. `scale` bounds the magnitude of the terms that make up each
+/// `1e-6 max(|x0_i|, 1)` (halved while the difference at half the step
+/// disagrees, up to 16 times), whose forward and backward halves must agree
+/// to rounding, and which must agree with the central difference at half
+/// the step (a jump at `x0` itself has equal halves, but its difference
+/// quotient doubles when the step halves). `scale` bounds the magnitude of the terms that make up each
 /// entry of `g` besides `J x0` (the offsets the result may cancel), so that
 /// rounding is judged by the terms and not by a cancelled result.
 fn jacobian(
@@ -185,25 +219,50 @@ fn jacobian(
     mut g: impl FnMut(&[f64]) -> DVector<f64>,
 ) -> Result<DMatrix<f64>, LinearizeError> {
     const REL: f64 = 1e-6;
+    const HALVINGS: usize = 16;
     let n = x0.len();
     let rows = scale.len();
     let mut out = DMatrix::zeros(rows, n);
     let mut gap = DMatrix::zeros(rows, n);
+    let mut half = DMatrix::zeros(rows, n);
     let mut steps = alloc::vec![0.0; n];
     let mut x = x0.to_vec();
     let g0 = g(&x);
     for i in 0..n {
-        let step = REL * x0[i].abs().max(1.0);
-        x[i] = x0[i] + step;
-        let plus = g(&x);
-        x[i] = x0[i] - step;
-        let minus = g(&x);
-        x[i] = x0[i];
-        // Forward minus backward difference: zero for an affine map, up to
-        // rounding; a kink within the step makes it the kink's gain jump.
-        gap.set_column(i, &((&plus - &g0 * 2.0 + &minus) / step));
-        out.set_column(i, &((plus - minus) / (2.0 * step)));
-        steps[i] = step;
+        // A step larger than the linear regime (a boundary layer thinner
+        // than the step times the gain) saturates both sides alike: the
+        // halves agree, the quotient is too small, and only the half step
+        // tells it. Such a step is halved until the two agree (at most
+        // `HALVINGS` times); a jump at `x0` itself never agrees.
+        let mut step = REL * x0[i].abs().max(1.0);
+        for k in 0..=HALVINGS {
+            x[i] = x0[i] + step;
+            let plus = g(&x);
+            x[i] = x0[i] - step;
+            let minus = g(&x);
+            x[i] = x0[i] + 0.5 * step;
+            let half_plus = g(&x);
+            x[i] = x0[i] - 0.5 * step;
+            let half_minus = g(&x);
+            x[i] = x0[i];
+            let central = (&plus - &minus) / (2.0 * step);
+            let at_half = (half_plus - half_minus) / step;
+            let agree = (0..rows).all(|r| {
+                let tol = 1e3 * f64::EPSILON * (scale[r] + g0[r].abs() + (central[r] * x0[i]).abs()) / step
+                    + 1e-6 * central[r].abs();
+                (at_half[r] - central[r]).abs() <= 2.0 * tol
+            });
+            half.set_column(i, &at_half);
+            // Forward minus backward difference: zero for an affine map, up to
+            // rounding; a kink within the step makes it the kink's gain jump.
+            gap.set_column(i, &((&plus - &g0 * 2.0 + &minus) / step));
+            out.set_column(i, &central);
+            steps[i] = step;
+            if agree || k == HALVINGS {
+                break;
+            }
+            step *= 0.5;
+        }
     }
     for r in 0..rows {
         let terms = scale[r] + g0[r].abs() + (0..n).map(|k| (out[(r, k)] * x0[k]).abs()).sum::<f64>();
@@ -211,15 +270,28 @@ fn jacobian(
             let v = out[(r, i)];
             let tol = 1e3 * f64::EPSILON * terms / steps[i] + 1e-6 * v.abs();
             if !(v.is_finite() && gap[(r, i)].abs() <= tol) {
-                let half = 0.5 * gap[(r, i)];
+                let d = 0.5 * gap[(r, i)];
                 return Err(LinearizeError::NotAffine {
                     t,
                     what,
                     wrt,
                     index: i,
                     step: steps[i],
-                    forward: v + half,
-                    backward: v - half,
+                    forward: v + d,
+                    backward: v - d,
+                });
+            }
+            // At half the step rounding weighs twice as much.
+            let h = half[(r, i)];
+            if !(h.is_finite() && (h - v).abs() <= 2.0 * tol) {
+                return Err(LinearizeError::Jump {
+                    t,
+                    what,
+                    wrt,
+                    index: i,
+                    step: steps[i],
+                    at_step: v,
+                    at_half_step: h,
                 });
             }
         }

@@ -134,6 +134,59 @@ fn a_kink_within_the_step_is_refused_not_linearised() {
 }
 
 /// `x1' = x2`, `x2' = g(t) u` with `g(0) = 0`: no control law at t = 0.
+#[test]
+fn a_relay_on_its_switching_surface_is_refused_not_given_a_huge_gain() {
+    // sign(0) = 0 is the mean of the two sides: the forward and backward
+    // halves of the jump are equal, and only the half step tells it.
+    let relay = SmcController::new(
+        DoubleIntegrator::default(),
+        RegularManifold::new(Matrix1::new(LAMBDA), Regulation),
+        vsc_laws::reaching::Sign { rho: 1.0 },
+    );
+    let sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), relay);
+    let on = SVector::<f64, 2>::new(0.0, 0.0);
+    match linearize(&sys, 0.0, 1e-3, &on) {
+        Err(LinearizeError::Jump {
+            what: "k",
+            wrt: "x",
+            at_step,
+            at_half_step,
+            ..
+        }) => assert!(
+            (at_half_step / at_step - 2.0).abs() < 1e-6,
+            "{at_step} {at_half_step}"
+        ),
+        other => panic!("{other:?}"),
+    }
+    let msg = linearize(&sys, 0.0, 1e-3, &on).unwrap_err().to_string();
+    assert!(msg.contains("jump sits at the base state"), "{msg}");
+    // Off the surface the relay is a constant: the control is affine, only
+    // the equivalent control's -lambda x2 has a gain.
+    let off = SVector::<f64, 2>::new(0.1, 0.0);
+    let f = linearize(&sys, 0.0, 1e-3, &off).unwrap();
+    assert_matrix(&f.k, &DMatrix::from_row_slice(1, 2, &[0.0, -LAMBDA]), 1e-9);
+}
+
+#[test]
+fn a_layer_thinner_than_the_step_is_resolved_by_halving_it() {
+    // eps = 1e-8: a step of 1e-6 in x1 moves sigma by 2e-6, out of the layer
+    // on both sides alike, and the quotient would be clipped to rho / step.
+    let thin = Saturation { rho: 0.5, eps: 1e-8 };
+    let c = SmcController::new(
+        DoubleIntegrator::default(),
+        RegularManifold::new(Matrix1::new(LAMBDA), Regulation),
+        thin,
+    );
+    let sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), c);
+    let f = linearize(&sys, 0.0, 1e-3, &SVector::<f64, 2>::new(0.0, 0.0)).unwrap();
+    let k = thin.rho / thin.eps;
+    assert_matrix(
+        &f.k,
+        &DMatrix::from_row_slice(1, 2, &[-k * LAMBDA, -(LAMBDA + k)]),
+        1e-6,
+    );
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Vanishing;
 

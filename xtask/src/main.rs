@@ -1,6 +1,11 @@
-//! `cargo xtask reproduce-figures [--out DIR]`: the eight figures of the
+//! `cargo xtask reproduce-figures [--out DIR]`: the nine figures of the
 //! study (SVG and PNG), `metrics.md`, `metrics.json`, and the frozen-time
 //! margins of both laws (`margins_csm.csv`, `margins_dsm.csv`).
+//!
+//! `cargo xtask test`: every test of the workspace, Rust and Python
+//! ([`test`]).
+
+mod test;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -12,7 +17,7 @@ use alv_pitch::output::write_atomic;
 use alv_pitch::plot::{register_fonts, write, Figure, Line, Panel, Scatter, ScatterPanel};
 use alv_pitch::{Law, Scenario, Study};
 
-const USAGE: &str = "usage: cargo xtask reproduce-figures [--out DIR]";
+const USAGE: &str = "usage: cargo xtask reproduce-figures [--out DIR]\n       cargo xtask test [--rust | --python] [-- PYTEST-ARGS...]";
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -400,6 +405,13 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Some("test") => match test::main(&root(), &args[1..]) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {}", e.message);
+                ExitCode::from(e.code)
+            }
+        },
         _ => {
             eprintln!("{USAGE}");
             ExitCode::from(2)

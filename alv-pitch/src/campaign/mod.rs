@@ -351,8 +351,9 @@ pub fn run_in_lanes(
     Ok(report)
 }
 
-/// The header of `runs.csv`.
-fn metrics_csv_header() -> String {
+/// The header of `runs.csv`, with its line end (the rows of the engine,
+/// [`fly_runs`], are in its columns).
+pub fn metrics_csv_header() -> String {
     let mut h = vec!["index", "law"];
     h.extend(crate::study::Metrics::CSV_COLUMNS);
     h.extend(crate::dispersion::DRAW_COLUMNS);

@@ -1,0 +1,73 @@
+//! Reading the user's arguments: matrices of a given shape, positive numbers, block errors.
+
+use nalgebra::DMatrix;
+use numpy::{PyArrayDyn, PyArrayMethods};
+use pyo3::prelude::*;
+
+use crate::errors;
+
+/// `x` as a float64 matrix of `rows x cols`: a scalar for 1 x 1, a 1-D
+/// array for a row or a column, or a 2-D array of that shape.
+pub(crate) fn matrix_arg(
+    x: &Bound<'_, PyAny>,
+    name: &str,
+    rows: Option<usize>,
+    cols: Option<usize>,
+) -> PyResult<DMatrix<f64>> {
+    let py = x.py();
+    let np = py.import("numpy")?;
+    let shape_err = |got: String| {
+        let want = format!(
+            "a {} x {} array of finite floats",
+            rows.map_or("n".to_string(), |r| r.to_string()),
+            cols.map_or("n".to_string(), |c| c.to_string())
+        );
+        errors::text_field(name, &got, &want)
+    };
+    let a = np
+        .call_method1("asarray", (x, "float64"))
+        .map_err(|e| shape_err(format!("not numeric ({})", e.value(py))))?;
+    let a = a
+        .cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| shape_err("not an array".into()))?;
+    let ro = a.readonly();
+    let v = ro.as_array();
+    let (r, c) = match v.shape() {
+        [] => (1, 1),
+        [k] => match (rows, cols) {
+            (Some(1), _) => (1, *k),
+            _ => (*k, 1),
+        },
+        [r, c] => (*r, *c),
+        s => return Err(shape_err(format!("an array of shape {s:?}"))),
+    };
+    if rows.is_some_and(|n| n != r) || cols.is_some_and(|n| n != c) {
+        return Err(shape_err(format!("shape ({r}, {c})")));
+    }
+    let flat: Vec<f64> = v.iter().copied().collect();
+    if let Some(bad) = flat.iter().find(|x| !x.is_finite()) {
+        return Err(errors::field(name, *bad, "finite entries"));
+    }
+    Ok(DMatrix::from_row_slice(r, c, &flat))
+}
+
+/// A positive finite number named `name`.
+pub(crate) fn positive(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(errors::field(name, v, "a finite number > 0"))
+    }
+}
+
+/// A framework plant error as a field error named `owner.field`.
+pub(crate) fn plant_error(owner: &str, e: vsc_plants::PlantError) -> PyErr {
+    match e {
+        vsc_plants::PlantError::Field {
+            field,
+            value,
+            allowed,
+        } => errors::field(&format!("{owner}.{field}"), value, allowed),
+        other => errors::text_field(owner, &other.to_string(), "a block that can be built"),
+    }
+}

@@ -1,0 +1,449 @@
+//! The framework for a plant of the user's own: a single-input plant in
+//! regular form from numpy matrices, the conventional and dynamic
+//! manifolds, the reaching laws, the servo and gyro blocks and the
+//! disturbances, flown by the framework's loop and integrator with no
+//! Python callback per step.
+//!
+//! The framework's blocks have their sizes in their types; this module
+//! builds each loop for `N1 = 1 ..= MAX_N1` (the plant order `n = N1 + 1`)
+//! and dispatches on the size of the matrices given. Everything here is
+//! written against the public API of `vsc-core`, `vsc-laws` and
+//! `vsc-plants`, as a user crate would be: the gyro on a run-time channel
+//! ([`Gyro`]) and the sampled disturbance are blocks of this crate.
+
+mod control;
+mod inputs;
+mod plant;
+mod signals;
+
+pub use control::*;
+pub(crate) use inputs::*;
+pub use plant::*;
+pub use signals::*;
+
+use nalgebra::{DMatrix, SMatrix, SVector};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use vsc_core::controller::SmcController;
+use vsc_core::feedback::FeedbackLoop;
+use vsc_core::frozen::{linearize, FrozenLoop};
+use vsc_core::manifold::Regulation;
+use vsc_core::plant::{RegularForm, RegularPlant};
+use vsc_core::poly::StateSpace;
+use vsc_core::sim::{record, ClosedLoop, Recorder, Rk4, Span};
+use vsc_core::state::StateVector;
+use vsc_laws::csm::RegularManifold;
+use vsc_laws::dsm::{DynamicManifold, PolePlacementDesigner};
+
+use crate::convert;
+use crate::errors;
+
+/// The largest `N1` (so plant order `N1 + 1`) the module builds loops for.
+pub const MAX_N1: usize = 4;
+
+/// What to do with a loop.
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    Fly { span: Span, every: usize },
+    Linearize { t: f64, h: f64 },
+}
+
+/// What it gave.
+enum Done {
+    Flown(Recorder, Vec<String>),
+    Frozen(FrozenLoop),
+}
+
+/// The names of the loop's states: plant, servo, gyro, compensator.
+fn state_names(n1: usize, servo: bool, gyro: bool, nq: usize) -> Vec<String> {
+    let mut v: Vec<String> = (0..n1).map(|i| format!("x1[{i}]")).collect();
+    v.push("x2".into());
+    if servo {
+        v.push("servo".into());
+    }
+    if gyro {
+        v.push("gyro".into());
+        v.push("gyro_rate".into());
+    }
+    v.extend((0..nq).map(|i| format!("z[{i}]")));
+    v
+}
+
+fn go<L>(mut sys: L, x0: L::State, op: Op, names: Vec<String>) -> Result<Done, String>
+where
+    L: ClosedLoop + Clone,
+    L::State: StateVector<Scalar = f64>,
+    L::Control: StateVector<Scalar = f64>,
+{
+    match op {
+        Op::Fly { span, every } => {
+            let (_, r) = record(&mut sys, &Rk4, x0, &span, every);
+            Ok(Done::Flown(r, names))
+        }
+        Op::Linearize { t, h } => linearize(&sys, t, h, &x0)
+            .map(Done::Frozen)
+            .map_err(|e| e.to_string()),
+    }
+}
+
+/// Builds and runs the loop of one size.
+macro_rules! sized {
+    ($name:ident, $n1:literal) => {
+        mod $name {
+            use super::*;
+            const N1: usize = $n1;
+            const N: usize = $n1 + 1;
+
+            pub(super) fn run(
+                plant: &PyPlant,
+                c: &PyController,
+                servo: Option<PyServo>,
+                gyro: Option<PyGyro>,
+                x: &[f64],
+                op: Op,
+            ) -> PyResult<Result<Done, String>> {
+                let model = UserPlant::<N1>::of(c.model.as_ref().unwrap_or(plant), false);
+                let truth = RegularPlant::new(UserPlant::<N1>::of(plant, true));
+                let x = SVector::<f64, N>::from_column_slice(x);
+                let gyro = gyro.map(|g| Gyro::<N> {
+                    sensor: g.sensor,
+                    k: g.channel,
+                });
+                let servo = servo.map(|s| s.inner);
+                macro_rules! blocks {
+                    ($ctl:expr, $nq:expr) => {{
+                        let l = FeedbackLoop::new(truth, $ctl);
+                        let names = state_names(N1, servo.is_some(), gyro.is_some(), $nq);
+                        Ok(match (servo, gyro) {
+                            (None, None) => {
+                                let x0 = l.state(x);
+                                go(l, x0, op, names)
+                            }
+                            (Some(a), None) => {
+                                let l = l.with_actuator(a);
+                                let x0 = l.state(x);
+                                go(l, x0, op, names)
+                            }
+                            (None, Some(g)) => {
+                                let l = l.with_sensor(g);
+                                let x0 = l.state(x);
+                                go(l, x0, op, names)
+                            }
+                            (Some(a), Some(g)) => {
+                                let l = l.with_actuator(a).with_sensor(g);
+                                let x0 = l.state(x);
+                                go(l, x0, op, names)
+                            }
+                        })
+                    }};
+                }
+                match &c.manifold {
+                    Manifold::Conventional(m) => {
+                        if m.s1.len() != N1 {
+                            return Err(errors::field(
+                                "s1",
+                                m.s1.len() as f64,
+                                &format!("{N1} entries, one per state of x1"),
+                            ));
+                        }
+                        let s1 = SMatrix::<f64, 1, N1>::from_row_slice(&m.s1);
+                        let ctl = SmcController::new(model, RegularManifold::new(s1, Regulation), c.law);
+                        blocks!(ctl, 0)
+                    }
+                    Manifold::Dynamic(d) => {
+                        if d.output.len() != N1 {
+                            return Err(errors::field(
+                                "output",
+                                d.output.len() as f64,
+                                &format!("{N1} entries, one per state of x1"),
+                            ));
+                        }
+                        let h = SVector::<f64, N1>::from_column_slice(&d.output);
+                        let target = d.target(2 * N1)?;
+                        let designer: PolePlacementDesigner<N1, N1> =
+                            PolePlacementDesigner::new(h, &[0.0, 1.0], &target, 0, d.wn, d.max_cond)
+                                .map_err(|e| errors::design("DynamicManifold", e))?;
+                        let manifold = DynamicManifold::new(h, Regulation, designer, &model.model(0.0))
+                            .map_err(|e| errors::design("DynamicManifold: the design on the model", e))?;
+                        let ctl = SmcController::new(model, manifold, c.law);
+                        blocks!(ctl, N1)
+                    }
+                }
+            }
+        }
+    };
+}
+
+sized!(n1_1, 1);
+sized!(n1_2, 2);
+sized!(n1_3, 3);
+sized!(n1_4, 4);
+
+/// Checks the common arguments and runs `op` on the loop of the right size.
+fn dispatch(
+    plant: &PyPlant,
+    c: &PyController,
+    servo: Option<PyServo>,
+    gyro: Option<PyGyro>,
+    x: &[f64],
+    op: Op,
+) -> PyResult<Result<Done, String>> {
+    let n = plant.n1 + 1;
+    if let Some(m) = &c.model {
+        if m.n1 != plant.n1 {
+            return Err(errors::field(
+                "Controller.model",
+                m.n1 as f64,
+                &format!("a model of the plant's n1 = {}", plant.n1),
+            ));
+        }
+    }
+    if let Some(g) = &gyro {
+        if g.channel >= n {
+            return Err(errors::field(
+                "Gyro.channel",
+                g.channel as f64,
+                &format!("a state of the plant, 0 to {}", n - 1),
+            ));
+        }
+    }
+    match plant.n1 {
+        1 => n1_1::run(plant, c, servo, gyro, x, op),
+        2 => n1_2::run(plant, c, servo, gyro, x, op),
+        3 => n1_3::run(plant, c, servo, gyro, x, op),
+        _ => n1_4::run(plant, c, servo, gyro, x, op),
+    }
+}
+
+/// Flies ``plant`` under ``controller`` from ``x0`` over ``[0, t_end]``,
+/// RK4 with the command held over each step ``dt`` (no Python callback per
+/// step).
+///
+/// Parameters
+/// ----------
+/// plant : RegularPlant
+/// controller : Controller
+/// x0 : array_like, (n1 + 1,)
+///     The plant's initial state (servo, gyro and compensator at rest).
+/// t_end : float
+///     The end, s.
+/// dt : float
+///     The integration and control step, s.
+/// servo : Servo, optional
+/// gyro : Gyro, optional
+/// every : int, default 1
+///     Record every ``every``-th step (and the last).
+///
+/// Returns
+/// -------
+/// dict of str to numpy.ndarray
+///     ``t``, the plant's ``x1[0] ... x1[n1-1]``, ``x2``, then ``servo``,
+///     ``gyro``, ``gyro_rate`` and the compensator's ``z[i]`` where present,
+///     and the command ``u``.
+#[pyfunction]
+#[pyo3(signature = (plant, controller, x0, t_end, dt, servo = None, gyro = None, every = 1))]
+#[allow(clippy::too_many_arguments)] // the loop's blocks and the span
+fn simulate<'py>(
+    py: Python<'py>,
+    plant: &PyPlant,
+    controller: &PyController,
+    x0: &Bound<'py, PyAny>,
+    t_end: f64,
+    dt: f64,
+    servo: Option<PyServo>,
+    gyro: Option<PyGyro>,
+    every: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    if every < 1 {
+        return Err(errors::field("every", every as f64, "at least 1"));
+    }
+    let span = Span::new(0.0, t_end, dt).map_err(|e| span_error(e, t_end, dt))?;
+    if span.steps / every as usize > 10_000_000 {
+        return Err(errors::field(
+            "every",
+            every as f64,
+            "large enough for at most 1e7 recorded rows",
+        ));
+    }
+    let op = Op::Fly {
+        span,
+        every: every as usize,
+    };
+    let n = plant.n1 + 1;
+    let x = matrix_arg(x0, "x0", Some(n), Some(1))?;
+    let x: Vec<f64> = x.iter().copied().collect();
+    // The flight holds no Python object: it runs without the GIL.
+    let done = py.detach(|| dispatch(plant, controller, servo, gyro, &x, op))?;
+    match done {
+        Ok(Done::Flown(r, names)) => {
+            let n = names.len();
+            let mut all = vec!["t".to_string()];
+            all.extend(names);
+            all.push("u".into());
+            let r = r
+                .renamed(all)
+                .map_err(|e| errors::text_field("trace", &e.to_string(), &format!("{} channels", n + 2)))?;
+            convert::recorder(py, &r)
+        }
+        Ok(Done::Frozen(_)) => unreachable!("a flight records"),
+        Err(e) => Err(errors::text_field("simulate", &e, "a loop that can be flown")),
+    }
+}
+
+fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
+    let msg = e.to_string();
+    if msg.contains("step") || !(dt.is_finite() && dt > 0.0) {
+        errors::field("dt", dt, &format!("a step > 0 s that fits the span ({msg})"))
+    } else {
+        errors::field("t_end", t_end, &format!("an end after 0 s ({msg})"))
+    }
+}
+
+/// The state-space matrices of a SISO loop as 2-D arrays.
+pub fn abcd<'py>(py: Python<'py>, l: &StateSpace) -> convert::Abcd<'py> {
+    let n = l.a.nrows();
+    (
+        convert::matrix(py, &l.a),
+        convert::matrix(py, &DMatrix::from_column_slice(n, 1, l.b.as_slice())),
+        convert::matrix(py, &DMatrix::from_row_slice(1, n, l.c.as_slice())),
+        convert::matrix(py, &DMatrix::from_element(1, 1, l.d)),
+    )
+}
+
+/// The loop frozen at ``t`` about the plant state ``x0`` and broken at the
+/// command (``u``): ``L(s) = C (sI - A)^-1 B + D`` with the
+/// negative-feedback sign, so that ``control.ss(A, B, C, D)`` and
+/// ``control.stability_margins`` take it as it is.
+///
+/// Parameters
+/// ----------
+/// plant, controller, servo, gyro
+///     As :func:`simulate`.
+/// t : float
+///     The instant, s.
+/// x0 : array_like, (n1 + 1,)
+///     The plant state linearised about (servo, gyro, compensator at rest);
+///     it must lie inside the reaching law's boundary layer, where the law
+///     is linear.
+/// dt : float, default 1e-3
+///     The control period handed to the controller, s.
+///
+/// Returns
+/// -------
+/// A, B, C, D : numpy.ndarray
+///
+/// Raises
+/// ------
+/// LinearizeError
+///     A loop that is not affine about ``x0`` (a relay, the edge of the
+///     layer) or holds its command there.
+#[pyfunction]
+#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3))]
+#[allow(clippy::too_many_arguments)] // the loop's blocks and the instant
+fn linearize_loop<'py>(
+    py: Python<'py>,
+    plant: &PyPlant,
+    controller: &PyController,
+    t: f64,
+    x0: &Bound<'py, PyAny>,
+    servo: Option<PyServo>,
+    gyro: Option<PyGyro>,
+    dt: f64,
+) -> PyResult<convert::Abcd<'py>> {
+    let l = frozen(plant, controller, t, x0, servo, gyro, dt)?;
+    Ok(abcd(py, &l))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn frozen(
+    plant: &PyPlant,
+    controller: &PyController,
+    t: f64,
+    x0: &Bound<'_, PyAny>,
+    servo: Option<PyServo>,
+    gyro: Option<PyGyro>,
+    dt: f64,
+) -> PyResult<StateSpace> {
+    if !t.is_finite() {
+        return Err(errors::field("t", t, "a finite instant, s"));
+    }
+    positive("dt", dt)?;
+    let x = matrix_arg(x0, "x0", Some(plant.n1 + 1), Some(1))?;
+    let x: Vec<f64> = x.iter().copied().collect();
+    match dispatch(plant, controller, servo, gyro, &x, Op::Linearize { t, h: dt })? {
+        Ok(Done::Frozen(f)) => Ok(f.loop_at_input(0).expect("one command channel")),
+        Ok(Done::Flown(..)) => unreachable!("a linearisation freezes"),
+        Err(e) => Err(PyErr::new::<errors::LinearizeError, _>(e)),
+    }
+}
+
+/// The margins of the loop frozen at ``t`` about ``x0`` and broken at the
+/// command (see :func:`linearize`), by this framework's own algorithm
+/// (``vsc_core::margins``: gain crossings and phase crossings of
+/// ``L(jw)``, the Nyquist count of the closed loop).
+///
+/// Returns
+/// -------
+/// dict
+///     ``gm_low_db`` and ``gm_high_db`` (the gain-reduction and
+///     gain-increase margins, dB, ``-inf``/``inf`` for none), their
+///     frequencies ``w_gm_low``, ``w_gm_high`` (rad/s), ``pm_deg`` and
+///     ``w_pm`` (the smallest phase margin and its crossover), the delay
+///     margin ``delay_margin_s``, and ``stable`` (the closed loop).
+#[pyfunction]
+#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3))]
+#[allow(clippy::too_many_arguments)] // the loop's blocks and the instant
+fn margins<'py>(
+    py: Python<'py>,
+    plant: &PyPlant,
+    controller: &PyController,
+    t: f64,
+    x0: &Bound<'py, PyAny>,
+    servo: Option<PyServo>,
+    gyro: Option<PyGyro>,
+    dt: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let l = frozen(plant, controller, t, x0, servo, gyro, dt)?;
+    let m =
+        vsc_core::margins::margins(&l).map_err(|e| PyErr::new::<errors::LinearizeError, _>(e.to_string()))?;
+    let d = PyDict::new(py);
+    let (gl, wl) = m
+        .gain_margin_low()
+        .map_or((f64::NEG_INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
+    let (gh, wh) = m
+        .gain_margin_high()
+        .map_or((f64::INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
+    let (pm, wp) = m
+        .phase_margin()
+        .map_or((f64::NAN, f64::NAN), |g| (g.phase_margin_deg, g.w));
+    let dm = m.delay_margin().map_or(f64::NAN, |(_, d)| d);
+    d.set_item("gm_low_db", gl)?;
+    d.set_item("w_gm_low", wl)?;
+    d.set_item("gm_high_db", gh)?;
+    d.set_item("w_gm_high", wh)?;
+    d.set_item("pm_deg", pm)?;
+    d.set_item("w_pm", wp)?;
+    d.set_item("delay_margin_s", dm)?;
+    d.set_item("stable", m.is_stable())?;
+    Ok(d)
+}
+
+/// Registers the framework's classes and functions.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyPulse>()?;
+    m.add_class::<PySampled>()?;
+    m.add_class::<PyPlant>()?;
+    m.add_class::<PyConventional>()?;
+    m.add_class::<PyDynamic>()?;
+    m.add_class::<PyLaw>()?;
+    m.add_class::<PyController>()?;
+    m.add_class::<PyServo>()?;
+    m.add_class::<PyGyro>()?;
+    m.add_function(wrap_pyfunction!(step, m)?)?;
+    m.add_function(wrap_pyfunction!(gust, m)?)?;
+    m.add_function(wrap_pyfunction!(sine, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(margins, m)?)?;
+    Ok(())
+}

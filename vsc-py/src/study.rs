@@ -1,0 +1,651 @@
+//! `vsc.alv`: the launch-vehicle pitch study (the crate `alv-pitch`) from
+//! Python, with the command-line tool's checks, messages and outputs.
+
+use std::path::PathBuf;
+
+use alv_pitch::campaign::{self, Campaign};
+use alv_pitch::scenario::{Accept, DEFAULT_TOML};
+use alv_pitch::{analysis, Law, Study};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+use crate::convert;
+use crate::errors;
+
+/// The largest scenario file read, bytes (as the command-line tool).
+const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// The largest trace `simulate` returns, rows (as the command-line tool).
+const MAX_TRACE_ROWS: f64 = 1e6;
+
+/// A scenario of the ALV pitch study: the vehicle, the pitch program, the
+/// disturbances, the servo and gyro, both laws, the integrator, the loss
+/// thresholds and the dispersions (``alv-pitch scenario --print-default``
+/// lists every field with its unit).
+///
+/// Parameters
+/// ----------
+/// (none): ``Scenario()`` is the default scenario; see
+/// :meth:`from_toml` and :meth:`from_file`.
+///
+/// Examples
+/// --------
+/// >>> sc = vsc.alv.Scenario()
+/// >>> sc.set("dsm.wn", 8.0)
+/// >>> sc.get("dsm.wn")
+/// 8.0
+#[pyclass(module = "vsc._vsc", name = "Scenario")]
+#[derive(Clone)]
+pub struct PyScenario {
+    pub(crate) inner: alv_pitch::Scenario,
+}
+
+#[pymethods]
+impl PyScenario {
+    /// The default scenario.
+    #[new]
+    fn new() -> Self {
+        Self {
+            inner: alv_pitch::Scenario::default(),
+        }
+    }
+
+    /// A scenario from TOML text: the defaults with the text's fields over
+    /// them, validated.
+    ///
+    /// Parameters
+    /// ----------
+    /// text : str
+    ///     TOML of the scenario's shape (any subset of its tables).
+    /// origin : str, optional
+    ///     Where the text came from, for messages.
+    ///
+    /// Raises
+    /// ------
+    /// ParseError
+    ///     Text that is not TOML of the scenario's shape (names the line).
+    /// FieldError
+    ///     A value out of its domain (names the TOML path).
+    #[staticmethod]
+    #[pyo3(signature = (text, origin = "text"))]
+    fn from_toml(text: &str, origin: &str) -> PyResult<Self> {
+        let inner = alv_pitch::Scenario::parse_toml_named(text, origin).map_err(errors::input)?;
+        inner.validate().map_err(errors::input)?;
+        Ok(Self { inner })
+    }
+
+    /// A scenario from a TOML file (at most 1 MiB, a regular file), as the
+    /// command-line tool's ``--scenario``.
+    ///
+    /// Raises
+    /// ------
+    /// InputError
+    ///     A missing, unreadable, non-regular or oversized file.
+    /// ParseError, FieldError
+    ///     As :meth:`from_toml`.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        let text =
+            alv_pitch::output::read_input("scenario", &path, MAX_SCENARIO_BYTES).map_err(errors::tool)?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The commented default scenario as TOML text (every field, its unit).
+    #[staticmethod]
+    fn default_toml() -> &'static str {
+        DEFAULT_TOML
+    }
+
+    /// Sets the field at the TOML path ``path`` (``"dsm.wn"``) to ``value``
+    /// and validates; on an error the scenario is unchanged.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str
+    ///     A dotted TOML path of the scenario.
+    /// value : float, int, bool, str or list
+    ///     The new value, of the field's type.
+    ///
+    /// Raises
+    /// ------
+    /// OptionError
+    ///     An unknown path (the message lists the keys there).
+    /// ParseError
+    ///     A value of the wrong type.
+    /// FieldError
+    ///     A value out of its domain (names the path).
+    fn set(&mut self, path: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let v = toml_value(path, value)?;
+        let next = self
+            .inner
+            .assign("Scenario.set", path, v, Accept::AnyValue)
+            .map_err(errors::input)?;
+        next.validate().map_err(errors::input)?;
+        self.inner = next;
+        Ok(())
+    }
+
+    /// The value at the TOML path ``path`` (a float, int, bool, str, list
+    /// or, for a table, a dict).
+    ///
+    /// Raises
+    /// ------
+    /// OptionError
+    ///     An unknown path (the message lists the keys there).
+    fn get<'py>(&self, py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
+        let root = toml::Value::try_from(&self.inner)
+            .map_err(|e| errors::text_field("Scenario", &e.to_string(), "a scenario that serialises"))?;
+        let mut cur = &root;
+        let mut walked = String::from("the scenario");
+        for key in path.split('.') {
+            let table = cur.as_table().ok_or_else(|| {
+                errors::input(alv_pitch::InputError::option(
+                    "Scenario.get",
+                    &format!("{path}: {walked} is a value, not a table"),
+                ))
+            })?;
+            cur = table.get(key).ok_or_else(|| {
+                let keys: Vec<&str> = table.keys().map(String::as_str).collect();
+                errors::input(alv_pitch::InputError::option(
+                    "Scenario.get",
+                    &format!("{path}: {walked} has no {key:?}; it has {}", keys.join(", ")),
+                ))
+            })?;
+            walked = key.to_string();
+        }
+        let text =
+            serde_json::to_string(cur).map_err(|e| errors::text_field(path, &e.to_string(), "a value"))?;
+        convert::json(py, &text)
+    }
+
+    /// The scenario as TOML text (every field; ``from_toml`` reads it back
+    /// to the same scenario).
+    fn to_toml(&self) -> PyResult<String> {
+        toml::to_string(&self.inner)
+            .map_err(|e| errors::text_field("Scenario", &e.to_string(), "a scenario that serialises"))
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner;
+        format!(
+            "Scenario(horizon={:?} s, dt={:?} s, csm.rho={:?}, dsm.wn={:?}, dsm.rho={:?})",
+            s.program.horizon, s.integrator.dt, s.csm.rho, s.dsm.wn, s.dsm.rho
+        )
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
+    }
+}
+
+/// A Python value as the TOML value of a scenario field.
+fn toml_value(path: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return match v.extract::<i64>() {
+            Ok(i) => Ok(toml::Value::Integer(i)),
+            Err(_) => Err(errors::text_field(path, &v.to_string(), "an integer of 64 bits")),
+        };
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.try_iter()?.collect::<PyResult<_>>()?;
+        return items
+            .iter()
+            .map(|x| toml_value(path, x))
+            .collect::<PyResult<Vec<_>>>()
+            .map(toml::Value::Array);
+    }
+    // numpy scalars and anything with __float__.
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(x));
+    }
+    Err(errors::text_field(
+        path,
+        &v.get_type().name().map_or_else(|_| "?".into(), |n| n.to_string()),
+        "a float, int, bool, str or list",
+    ))
+}
+
+/// The law named `law` (`"csm"` or `"dsm"`).
+pub fn law(law: &str) -> PyResult<Law> {
+    match law {
+        "csm" => Ok(Law::Csm),
+        "dsm" => Ok(Law::Dsm),
+        other => Err(errors::text_field("law", other, "\"csm\" or \"dsm\"")),
+    }
+}
+
+/// The study of a scenario, built without the GIL.
+fn study(py: Python<'_>, sc: &PyScenario) -> PyResult<Study> {
+    let s = sc.inner.clone();
+    py.detach(move || Study::new(s)).map_err(errors::input)
+}
+
+/// One flight of ``law`` over the scenario's horizon against its nominal
+/// truth, as ``alv-pitch simulate``.
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+/// law : {"csm", "dsm"}
+/// every : int, default 10
+///     Record every ``every``-th integration step in the trace (``0``: no
+///     trace).
+///
+/// Returns
+/// -------
+/// metrics : dict
+///     The metrics, equal to the command's JSON (``--metrics``) to the
+///     last bit.
+/// trace : dict of str to numpy.ndarray
+///     The trace by column, in the columns and units of the command's
+///     ``trace.csv`` (``t_s``, ``theta_c_rad``, ...): ``pandas.DataFrame(trace)``
+///     is the table. Empty when ``every == 0``.
+///
+/// Raises
+/// ------
+/// FieldError
+///     A bad ``law`` or ``every``.
+/// DesignError
+///     A DSM with no good design.
+///
+/// Notes
+/// -----
+/// The flight runs without the GIL.
+#[pyfunction(name = "simulate_study")]
+#[pyo3(signature = (scenario, law, every = 10))]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    law: &str,
+    every: i64,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+    let law = self::law(law)?;
+    if every < 0 {
+        return Err(errors::field("every", every as f64, "0 (no trace) or more steps"));
+    }
+    let every = every as usize;
+    let study = study(py, scenario)?;
+    let steps = study.span().steps as f64;
+    if every > 0 && steps / every as f64 > MAX_TRACE_ROWS {
+        return Err(errors::field(
+            "every",
+            every as f64,
+            &format!(
+                "at least {:?} for a trace of at most 1e6 rows",
+                (steps / MAX_TRACE_ROWS).ceil()
+            ),
+        ));
+    }
+    let run = py.detach(|| study.simulate(law, every)).map_err(errors::input)?;
+    let text = alv_pitch::output::json_text(&run.metrics, false, "the metrics").map_err(errors::tool)?;
+    let metrics = convert::json(py, &text)?;
+    let trace = match &run.trace {
+        Some(r) => convert::recorder(py, r)?,
+        None => PyDict::new(py),
+    };
+    Ok((metrics, trace))
+}
+
+/// The DSM's on-line design at one instant, as ``alv-pitch design``:
+/// the frozen design model, ``W(s)``, the closed loop and its conditioning.
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+/// t : float
+///     The instant, s, in [0, horizon].
+/// wn : float, optional
+///     The closed loop's natural frequency, rad/s (``dsm.wn`` when absent).
+///
+/// Returns
+/// -------
+/// dict
+///     The command's JSON, with numeric lists as numpy arrays.
+///
+/// Raises
+/// ------
+/// FieldError
+///     ``t`` outside the flight, a bad ``wn``.
+/// DesignError
+///     No design at ``t``.
+#[pyfunction]
+#[pyo3(signature = (scenario, t, wn = None))]
+pub fn design<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    t: f64,
+    wn: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut sc = scenario.clone();
+    if let Some(wn) = wn {
+        sc.inner.dsm.wn = wn;
+    }
+    let study = study(py, &sc).map_err(|e| {
+        if wn.is_some() {
+            rename(py, e, "dsm.wn", "wn")
+        } else {
+            e
+        }
+    })?;
+    let h = study.scenario.program.horizon;
+    if !(t.is_finite() && (0.0..=h).contains(&t)) {
+        return Err(errors::field("t", t, "a time in [0, horizon] s"));
+    }
+    let d = py
+        .detach(|| alv_pitch::design::design_at(&study, t))
+        .map_err(errors::tool)?;
+    let text = alv_pitch::output::json_text(&d, false, "the design").map_err(errors::tool)?;
+    convert::json_arrays(py, &text)
+}
+
+/// A field error's `field` renamed (for a value given as an argument).
+fn rename(py: Python<'_>, e: PyErr, from: &str, to: &str) -> PyErr {
+    if e.is_instance_of::<errors::FieldError>(py) {
+        let v = e.value(py);
+        if v.getattr("field")
+            .and_then(|f| f.extract::<String>())
+            .is_ok_and(|f| f == from)
+        {
+            let value = v
+                .getattr("value")
+                .and_then(|x| x.extract::<String>())
+                .unwrap_or_default();
+            let allowed = v
+                .getattr("allowed")
+                .and_then(|x| x.extract::<String>())
+                .unwrap_or_default();
+            return errors::input(alv_pitch::InputError::Field {
+                field: to.into(),
+                value,
+                allowed,
+            });
+        }
+    }
+    e
+}
+
+/// The instants of an analysis: `at`, or `0, every, 2 every, ...`, or every
+/// second (as `alv-pitch analyze`).
+fn instants(study: &Study, at: Option<&Bound<'_, PyAny>>, every: Option<f64>) -> PyResult<Vec<f64>> {
+    match (at, every) {
+        (Some(_), Some(_)) => Err(errors::input(alv_pitch::InputError::option(
+            "every",
+            "give `at` or `every`, not both",
+        ))),
+        (Some(at), None) => {
+            let times: Vec<f64> = match at.extract::<f64>() {
+                Ok(t) => vec![t],
+                Err(_) => at
+                    .try_iter()
+                    .map_err(|_| {
+                        errors::text_field("at", &at.to_string(), "a time or a sequence of times, s")
+                    })?
+                    .map(|x| x.and_then(|x| x.extract::<f64>()))
+                    .collect::<PyResult<_>>()
+                    .map_err(|_| {
+                        errors::text_field("at", &at.to_string(), "a time or a sequence of times, s")
+                    })?,
+            };
+            if times.len() > analysis::MAX_INSTANTS {
+                return Err(errors::field("at", times.len() as f64, "at most 100000 instants"));
+            }
+            Ok(times)
+        }
+        (None, every) => {
+            let dt = every.unwrap_or(1.0);
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(errors::field("every", dt, "a spacing > 0 s"));
+            }
+            let h = study.nominal.horizon();
+            if h / dt + 1.0 > analysis::MAX_INSTANTS as f64 {
+                return Err(errors::field(
+                    "every",
+                    dt,
+                    &format!(
+                        "at least {:?} s for at most 100000 instants",
+                        h / (analysis::MAX_INSTANTS as f64 - 1.0)
+                    ),
+                ));
+            }
+            Ok(analysis::instants(study, 0.0, dt))
+        }
+    }
+}
+
+/// The frozen-time margins and poles of ``law`` along the flight, as
+/// ``alv-pitch analyze`` (the loop broken at the servo command).
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+/// law : {"csm", "dsm"}
+/// at : float or sequence of float, optional
+///     The instants, s.
+/// every : float, optional
+///     The spacing of the instants ``0, every, ...`` up to the horizon, s
+///     (1 s when neither is given).
+///
+/// Returns
+/// -------
+/// dict of str to numpy.ndarray
+///     The margins table by column, the columns of the command's CSV
+///     (``t_s``, ``law``, ``gm_low_db``, ...; docs/analysis.md); ``law`` is
+///     a list of str. Instants with no linear loop are left out, as in the
+///     CSV.
+///
+/// Raises
+/// ------
+/// FieldError
+///     An instant outside the flight, a bad spacing.
+#[pyfunction]
+#[pyo3(signature = (scenario, law, at = None, every = None))]
+pub fn analyze<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    law: &str,
+    at: Option<&Bound<'py, PyAny>>,
+    every: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let law = self::law(law)?;
+    let study = study(py, scenario)?;
+    let times = instants(&study, at, every)?;
+    let a = py
+        .detach(|| analysis::analyse(&study, law, &times))
+        .map_err(|e| errors::input(e.renamed("--at", "at")))?;
+    let text = analysis::csv(&a.rows);
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
+    let rows: Vec<&str> = lines.collect();
+    convert::csv_table(py, header, &rows)
+}
+
+/// The loop of ``law`` frozen at instant ``t`` and broken at the servo
+/// command, as ``alv-pitch analyze --loop-at``: ``L(s) = C (sI - A)^-1 B + D``
+/// with the negative-feedback sign, so that ``control.ss(A, B, C, D)`` and
+/// ``control.stability_margins`` take it as it is.
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+/// law : {"csm", "dsm"}
+/// t : float
+///     The instant, s.
+///
+/// Returns
+/// -------
+/// A, B, C, D : numpy.ndarray
+///     2-D arrays, ``n x n``, ``n x 1``, ``1 x n`` and ``1 x 1``.
+///
+/// Raises
+/// ------
+/// FieldError
+///     ``t`` outside the flight.
+/// LinearizeError
+///     No linear loop at ``t`` (lift-off, a kink of the law).
+#[pyfunction]
+pub fn frozen_loop<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    law: &str,
+    t: f64,
+) -> PyResult<convert::Abcd<'py>> {
+    let law = self::law(law)?;
+    let study = study(py, scenario)?;
+    let mut a = py
+        .detach(|| analysis::analyse(&study, law, &[t]))
+        .map_err(|e| errors::input(e.renamed("--at", "t")))?;
+    if let Some((_, e)) = a.skipped.pop() {
+        return Err(errors::input(e));
+    }
+    let f = a
+        .rows
+        .pop()
+        .ok_or_else(|| errors::field("t", t, "an instant of the flight"))?;
+    let l = f
+        .frozen
+        .loop_at_input(0)
+        .expect("the pitch loop has one command channel");
+    Ok(crate::framework::abcd(py, &l))
+}
+
+/// A Monte Carlo campaign of dispersed flights, as ``alv-pitch
+/// monte-carlo`` and on its engine (the same draws, the same lanes, the
+/// same rows), without writing files.
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+/// law : {"csm", "dsm", "both"}
+/// runs : int
+///     The number of runs (each flown by every law asked).
+/// seed : int
+/// threads : int, optional
+///     Worker threads (one per core when absent).
+/// lanes : {1, 4, 8}, optional
+///     Runs flown at once in the vector unit (the best for this CPU when
+///     absent); the table is the same, bit for bit, for every count.
+/// progress : callable, optional
+///     Called with ``1`` after each run, from a worker thread:
+///     ``tqdm(total=runs).update`` is a progress bar.
+///
+/// Returns
+/// -------
+/// dict of str to numpy.ndarray
+///     The command's ``runs.csv`` by column: ``index``, ``law`` (a list of
+///     str), the metrics and the draw.
+///
+/// Raises
+/// ------
+/// FieldError, OptionError
+///     Bad arguments (checked before any flight).
+/// InputError
+///     A run whose dispersed truth cannot be flown (names the run and its
+///     draw).
+#[pyfunction]
+#[pyo3(signature = (scenario, law, runs, seed = 0, threads = None, lanes = None, progress = None))]
+#[allow(clippy::too_many_arguments)] // one per option of the command
+pub fn monte_carlo<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    law: &str,
+    runs: i64,
+    seed: u64,
+    threads: Option<i64>,
+    lanes: Option<i64>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let laws =
+        match law {
+            "both" => vec![Law::Csm, Law::Dsm],
+            other => vec![self::law(other)
+                .map_err(|_| errors::text_field("law", other, "\"csm\", \"dsm\" or \"both\""))?],
+        };
+    if runs < 1 {
+        return Err(errors::field("runs", runs as f64, "at least 1"));
+    }
+    let threads = match threads {
+        None => 0,
+        Some(n) if n >= 1 => n as usize,
+        Some(n) => {
+            return Err(errors::field(
+                "threads",
+                n as f64,
+                "at least 1 (absent: one per core)",
+            ))
+        }
+    };
+    let lanes = match lanes {
+        None => 0,
+        Some(n @ (1 | 4 | 8)) => n as usize,
+        Some(n) => {
+            return Err(errors::field(
+                "lanes",
+                n as f64,
+                "1, 4 or 8 (absent: the best for this CPU)",
+            ))
+        }
+    };
+    let c = Campaign {
+        laws,
+        runs: runs as usize,
+        seed,
+        shard: [1, 1],
+    };
+    campaign::check_arguments(&c, threads).map_err(|e| errors::input(e.renamed("--runs", "runs")))?;
+    let study = study(py, scenario)?;
+    campaign::check(&study, &c, threads).map_err(errors::input)?;
+    let failed: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let tick = || {
+        if let Some(cb) = &progress {
+            Python::attach(|py| {
+                if let Err(e) = cb.call1(py, (1,)) {
+                    let mut f = failed.lock().unwrap_or_else(|p| p.into_inner());
+                    f.get_or_insert(e);
+                }
+            });
+        }
+    };
+    let mut rows: Vec<String> = Vec::with_capacity(c.runs * c.laws.len());
+    py.detach(|| {
+        campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &tick, |(r, _)| {
+            rows.extend(r.lines().map(str::to_string));
+            Ok(())
+        })
+    })
+    .map_err(errors::tool)?;
+    if let Some(e) = failed.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    let header = campaign::metrics_csv_header();
+    let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+    convert::csv_table(py, &header, &rows)
+}
+
+/// Registers the study's class and functions (`vsc._vsc.alv_*`; the package
+/// `vsc.alv` names them).
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyScenario>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(frozen_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(monte_carlo, m)?)?;
+    Ok(())
+}

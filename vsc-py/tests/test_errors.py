@@ -1,0 +1,166 @@
+"""Bad input raises a named ValueError subclass, never a panic."""
+
+import numpy as np
+import pytest
+
+import vsc
+from vsc import alv
+
+
+def assert_field(exc, field):
+    assert isinstance(exc.value, ValueError)
+    assert exc.value.field == field, str(exc.value)
+    assert field in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    "path,value",
+    [
+        ("dsm.wn", -1.0),
+        ("dsm.wn", float("nan")),
+        ("csm.rho", -1.0),
+        ("integrator.dt", 0.0),
+        ("servo.tau", float("inf")),
+        ("program.horizon", -5.0),
+        ("loss.theta_e_max_deg", -1.0),
+    ],
+)
+def test_a_value_out_of_its_domain_names_the_field(path, value):
+    sc = alv.Scenario()
+    before = sc.to_toml()
+    with pytest.raises(vsc.FieldError) as e:
+        sc.set(path, value)
+    assert_field(e, path)
+    assert sc.to_toml() == before, "a refused set leaves the scenario as it was"
+
+
+def test_an_unknown_path_lists_the_keys():
+    with pytest.raises(vsc.OptionError, match='has no "nope"; it has') as e:
+        alv.Scenario().set("dsm.nope", 1.0)
+    assert isinstance(e.value, vsc.InputError)
+    with pytest.raises(vsc.OptionError, match="has no"):
+        alv.Scenario().get("nope")
+
+
+def test_a_value_of_the_wrong_type_is_a_parse_error():
+    with pytest.raises(vsc.InputError):
+        alv.Scenario().set("dsm.wn", "fast")
+    with pytest.raises(vsc.FieldError):
+        alv.Scenario().set("dsm.wn", object())
+
+
+def test_bad_toml_names_the_line():
+    with pytest.raises(vsc.ParseError) as e:
+        alv.Scenario.from_toml("[dsm]\nwn = = 3\n", origin="mine.toml")
+    assert e.value.origin == "mine.toml" and e.value.line == 2
+    with pytest.raises(vsc.FieldError) as e:
+        alv.Scenario.from_toml("[dsm]\nwn = -3.0\n")
+    assert_field(e, "dsm.wn")
+
+
+def test_bad_arguments_of_the_study_functions():
+    sc = alv.Scenario()
+    with pytest.raises(vsc.FieldError) as e:
+        alv.simulate(sc, "pid")
+    assert_field(e, "law")
+    with pytest.raises(vsc.FieldError) as e:
+        alv.simulate(sc, "csm", every=-1)
+    assert_field(e, "every")
+    with pytest.raises(vsc.FieldError) as e:
+        alv.design(sc, 1e9)
+    assert_field(e, "t")
+    with pytest.raises(vsc.FieldError) as e:
+        alv.design(sc, 10.0, wn=-2.0)
+    assert_field(e, "wn")
+    with pytest.raises(vsc.FieldError) as e:
+        alv.analyze(sc, "csm", at=-1.0)
+    assert_field(e, "at")
+    with pytest.raises(vsc.FieldError) as e:
+        alv.analyze(sc, "csm", every=0.0)
+    assert_field(e, "every")
+    with pytest.raises(vsc.OptionError):
+        alv.analyze(sc, "csm", at=1.0, every=1.0)
+    with pytest.raises(vsc.FieldError) as e:
+        alv.frozen_loop(sc, "dsm", 500.0)
+    assert_field(e, "t")
+    for kw, field in [({"runs": 0}, "runs"), ({"runs": 2, "lanes": 3}, "lanes"), ({"runs": 2, "threads": 0}, "threads")]:
+        with pytest.raises(vsc.FieldError) as e:
+            alv.monte_carlo(sc, "dsm", **kw)
+        assert_field(e, field)
+    with pytest.raises(vsc.FieldError) as e:
+        alv.monte_carlo(sc, "all", 2)
+    assert_field(e, "law")
+
+
+def test_a_dsm_without_a_design_is_a_design_error():
+    sc = alv.Scenario()
+    sc.set("dsm.max_cond", 1.5)
+    with pytest.raises(vsc.DesignError):
+        alv.simulate(sc, "dsm", every=0)
+
+
+def test_bad_matrices_name_the_argument():
+    ok = dict(a11=[[0.0]], a12=[[1.0]], a21=[[0.0]], a22=0.0, b2=1.0)
+    for key, bad, field in [
+        ("a11", [[0.0, 1.0]], "a11"),
+        ("a11", np.zeros((5, 5)), "a11"),
+        ("a12", [[1.0], [2.0]], "a12"),
+        ("a21", "x", "a21"),
+        ("b2", 0.0, "b2"),
+        ("a22", float("nan"), "a22"),
+    ]:
+        with pytest.raises(vsc.FieldError) as e:
+            vsc.RegularPlant(**{**ok, key: bad})
+        assert_field(e, field)
+    with pytest.raises(vsc.FieldError) as e:
+        vsc.RegularPlant(**ok, f1=[1.0, 2.0])
+    assert_field(e, "f1")
+
+
+def test_bad_blocks_and_laws_name_the_parameter():
+    for build, field in [
+        (lambda: vsc.Servo(0.0), "Servo.tau"),
+        (lambda: vsc.Servo(0.1, rate_limit=-1.0), "Servo.rate_limit"),
+        (lambda: vsc.Gyro(-5.0, 0.7, 0), "Gyro.wn"),
+        (lambda: vsc.ReachingLaw.saturation(1.0, 0.0), "eps"),
+        (lambda: vsc.ReachingLaw.power_rate(1.0, 1.5), "alpha"),
+        (lambda: vsc.DynamicManifold([1.0], wn=0.0), "wn"),
+        (lambda: vsc.DynamicManifold([1.0], wn=1.0, prototype="lqr"), "prototype"),
+        (lambda: vsc.Sampled(0.0, 0.0, [1.0, 2.0]), "Sampled.dt"),
+        (lambda: vsc.step(1.0, 5.0, 2.0), "step.end"),
+    ]:
+        with pytest.raises(vsc.FieldError) as e:
+            build()
+        assert_field(e, field)
+
+
+def test_bad_loops_are_refused_before_flying():
+    p = vsc.RegularPlant([[0.0]], [[1.0]], [[0.0]], 0.0, 1.0)
+    c = vsc.Controller(vsc.ConventionalManifold([1.0, 2.0]), vsc.ReachingLaw.sign(1.0))
+    with pytest.raises(vsc.FieldError) as e:
+        vsc.simulate(p, c, [0.0, 0.0], 1.0, 1e-3)
+    assert_field(e, "s1")
+    c = vsc.Controller(vsc.ConventionalManifold([1.0]), vsc.ReachingLaw.sign(1.0))
+    for kw, field in [
+        (dict(x0=[0.0], t_end=1.0, dt=1e-3), "x0"),
+        (dict(x0=[0.0, 0.0], t_end=1.0, dt=0.0), "dt"),
+        (dict(x0=[0.0, 0.0], t_end=1.0, dt=1e-3, every=0), "every"),
+        (dict(x0=[0.0, 0.0], t_end=1.0, dt=1e-3, gyro=vsc.Gyro(50.0, 0.7, 2)), "Gyro.channel"),
+    ]:
+        with pytest.raises(vsc.FieldError) as e:
+            vsc.simulate(p, c, **kw)
+        assert_field(e, field)
+    with pytest.raises(vsc.FieldError):
+        vsc.Controller("a manifold", vsc.ReachingLaw.sign(1.0))
+    with pytest.raises(vsc.FieldError) as e:
+        vsc.simulate(p, vsc.Controller(vsc.DynamicManifold([1.0], 2.0, poles=[-1.0]), vsc.ReachingLaw.sign(1.0)), [0.0, 0.0], 1.0, 1e-3)
+    assert_field(e, "poles")
+    # An output the input cannot move (h = 0): the pole placement is singular.
+    with pytest.raises(vsc.DesignError, match="DynamicManifold"):
+        vsc.simulate(p, vsc.Controller(vsc.DynamicManifold([0.0], 2.0), vsc.ReachingLaw.sign(1.0)), [0.0, 0.0], 1.0, 1e-3)
+    # A relay on its switching surface has no linear loop (off it, it is
+    # affine: a constant).
+    with pytest.raises(vsc.LinearizeError, match="jump sits at the base state"):
+        vsc.linearize(p, c, 0.0, [0.0, 0.0])
+    # Off it only the equivalent control -s1 x2 has a gain (C = -K).
+    np.testing.assert_allclose(vsc.linearize(p, c, 0.0, [0.1, 0.0])[2], [[0.0, 1.0]], atol=1e-9)

@@ -1,0 +1,181 @@
+"""A plant of the user's own, from numpy matrices, under the framework's laws."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import vsc
+
+F1 = 0.5
+RHO, EPS, S1 = 2.0, 0.01, 2.0
+
+
+def lag(f1=F1):
+    """x1' = -x1 + x2 + f1 (unmatched), x2' = u."""
+    return vsc.RegularPlant(np.array([[-1.0]]), np.array([[1.0]]), np.array([[0.0]]), 0.0, 1.0, f1=f1)
+
+
+def test_the_csm_keeps_the_offset_the_boundary_layer_predicts():
+    c = vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(RHO, EPS))
+    tr = vsc.simulate(lag(), c, [0.3, 0.0], 20.0, 1e-3, every=100)
+    assert list(tr) == ["t", "x1[0]", "x2", "u"]
+    # At rest: u = 0, x1' = 0 gives x2 = x1 - f1, and the law's rate
+    # -(rho/eps) sigma balances the unknown -s1 f1: sigma = s1 f1 eps / rho.
+    sigma = S1 * F1 * EPS / RHO
+    x1 = (sigma + F1) / (1.0 + S1)
+    assert tr["x1[0]"][-1] == pytest.approx(x1, abs=1e-9)
+    assert tr["x2"][-1] == pytest.approx(x1 - F1, abs=1e-9)
+    assert tr["t"][-1] == pytest.approx(20.0)
+
+
+def test_the_dsm_removes_the_unmatched_offset():
+    c = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(RHO, EPS))
+    tr = vsc.simulate(lag(), c, [0.3, 0.0], 20.0, 1e-3, every=100)
+    assert list(tr) == ["t", "x1[0]", "x2", "z[0]", "u"]
+    assert abs(tr["x1[0]"][-1]) < 1e-6
+    assert tr["x2"][-1] == pytest.approx(-F1, abs=1e-6)
+
+
+def test_a_third_order_plant_flies_csm_and_dsm_with_servo_and_gyro():
+    # x1 = (position, velocity), x2 = acceleration, u its rate: a triple
+    # integrator with an unmatched velocity disturbance from t = 2 s.
+    a11 = np.array([[0.0, 1.0], [0.0, 0.0]])
+    a12 = np.array([[0.0], [1.0]])
+    p = vsc.RegularPlant(a11, a12, np.zeros((1, 2)), 0.0, 1.0, f1=[0.0, vsc.step(0.2, 2.0)])
+    assert p.n1 == 2 and p.A.shape == (3, 3)
+    np.testing.assert_array_equal(p.disturbance(3.0)[0], [0.0, 0.2])
+    servo, gyro = vsc.Servo(0.01, rate_limit=50.0), vsc.Gyro(200.0, 0.7, 1)
+    law = vsc.ReachingLaw.saturation(5.0, 0.05)
+    csm = vsc.simulate(p, vsc.Controller(vsc.ConventionalManifold([4.0, 4.0]), law), [1.0, 0.0, 0.0], 30.0, 1e-3, servo=servo, gyro=gyro, every=1000)
+    dsm = vsc.simulate(p, vsc.Controller(vsc.DynamicManifold([1.0, 0.0], wn=1.0), law), [1.0, 0.0, 0.0], 30.0, 1e-3, servo=servo, gyro=gyro, every=1000)
+    assert list(dsm) == ["t", "x1[0]", "x1[1]", "x2", "servo", "gyro", "gyro_rate", "z[0]", "z[1]", "u"]
+    # The CSM at rest: v = 0, a = -f1_v, u = 0, so the law's rate
+    # -(rho/eps) sigma balances 4 a: sigma = 4 f1_v eps / rho, and
+    # sigma = 4 p + 4 v + a gives the offset p = (sigma + f1_v) / 4.
+    sigma = 4.0 * 0.2 * 0.05 / 5.0
+    assert csm["x1[0]"][-1] == pytest.approx((sigma + 0.2) / 4.0, abs=1e-6)
+    assert csm["x2"][-1] == pytest.approx(-0.2, abs=1e-6)
+    assert abs(dsm["x1[0]"][-1]) < 1e-3
+
+
+def test_from_statespace_takes_python_control_or_any_object_with_a_and_b():
+    control = pytest.importorskip("control")
+    sys = control.ss([[0, 1], [0, -2.0]], [[0], [3.0]], [[1, 0]], 0)
+    p = vsc.RegularPlant.from_statespace(sys)
+    np.testing.assert_array_equal(p.A, [[0, 1], [0, -2.0]])
+    np.testing.assert_array_equal(p.B, [[0], [3.0]])
+
+    class Duck:
+        A = np.array([[0.0, 1.0], [0.0, -2.0]])
+        B = np.array([[0.0], [3.0]])
+
+    np.testing.assert_array_equal(vsc.RegularPlant.from_statespace(Duck()).A, p.A)
+    Duck.B = np.array([[1.0], [3.0]])
+    with pytest.raises(vsc.FieldError, match="regular form"):
+        vsc.RegularPlant.from_statespace(Duck())
+
+
+def test_disturbances_as_constants_pulses_and_sampled_arrays_agree():
+    t = np.linspace(0.0, 10.0, 101)
+    ramp = vsc.Sampled(0.0, 0.1, 0.05 * t)
+    p = vsc.RegularPlant([[-1.0]], [[1.0]], [[0.0]], 0.0, 1.0, f1=ramp, f2=[vsc.step(1.0, 1.0, 2.0), vsc.gust(0.5, 3.0, 1.0)])
+    assert p.disturbance(2.55)[0][0] == pytest.approx(0.05 * 2.55, rel=1e-12)
+    assert p.disturbance(50.0)[0][0] == pytest.approx(0.5)  # held after the last sample
+    assert p.disturbance(-1.0)[0][0] == 0.0
+    assert p.disturbance(1.5)[1] == 1.0 and p.disturbance(2.5)[1] == 0.0
+    assert p.disturbance(3.5)[1] == pytest.approx(0.5)  # the gust's peak at mid-window
+    # A constant and a constant sampled array fly the same loop to the bit.
+    c = vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(RHO, EPS))
+    a = vsc.simulate(lag(0.5), c, [0.3, 0.0], 2.0, 1e-3, every=10)
+    b = vsc.simulate(lag(vsc.Sampled(0.0, 1.0, [0.5, 0.5])), c, [0.3, 0.0], 2.0, 1e-3, every=10)
+    for k in a:
+        assert a[k].tobytes() == b[k].tobytes(), k
+
+
+def test_the_frozen_loop_is_the_hand_derived_one_and_its_margins_agree_with_python_control():
+    control = pytest.importorskip("control")
+    di = vsc.RegularPlant([[0.0]], [[1.0]], [[0.0]], 0.0, 1.0)
+    rho, eps, lam, tau = 0.5, 0.01, 2.0, 0.05
+    c = vsc.Controller(vsc.ConventionalManifold([lam]), vsc.ReachingLaw.saturation(rho, eps))
+    servo = vsc.Servo(tau)
+    x0 = [0.001, -0.002]
+    A, B, C, D = vsc.linearize(di, c, 0.0, x0, servo=servo)
+    np.testing.assert_allclose(A, [[0, 1, 0], [0, 0, 1], [0, 0, -1 / tau]], atol=1e-9)
+    np.testing.assert_allclose(B, [[0], [0], [1 / tau]], atol=1e-9)
+    k = rho / eps
+    # L(s) = C (sI - A)^-1 B with C = -K: the controller's gains, sign flipped.
+    np.testing.assert_allclose(C, [[k * lam, lam + k, 0.0]], rtol=1e-9)
+    assert D.shape == (1, 1) and D[0, 0] == 0.0
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(control.ss(A, B, C, D))
+    ours = vsc.margins(di, c, 0.0, x0, servo=servo)
+    assert ours["pm_deg"] == pytest.approx(pm, rel=1e-6)
+    assert ours["w_pm"] == pytest.approx(wgc, rel=1e-6)
+    assert ours["stable"] is True
+    assert ours["delay_margin_s"] == pytest.approx(np.radians(pm) / wgc, rel=1e-6)
+    # No phase crossing: both gain margins infinite (python-control: huge or inf).
+    assert ours["gm_high_db"] == float("inf") and (gm > 1e12 or np.isinf(gm))
+
+
+def test_the_dsm_frozen_loop_margins_agree_with_python_control():
+    control = pytest.importorskip("control")
+    p = lag(0.0)
+    c = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(RHO, EPS))
+    servo = vsc.Servo(0.02)
+    A, B, C, D = vsc.linearize(p, c, 1.0, [0.0, 0.0], servo=servo)
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(control.ss(A, B, C, D))
+    ours = vsc.margins(p, c, 1.0, [0.0, 0.0], servo=servo)
+    assert ours["pm_deg"] == pytest.approx(pm, rel=1e-6)
+    assert ours["w_pm"] == pytest.approx(wgc, rel=1e-6)
+    # python-control's gm is the margin at the phase crossing: below 1, a
+    # gain-reduction margin.
+    assert np.isfinite(gm)
+    key, w = ("gm_low_db", "w_gm_low") if gm < 1 else ("gm_high_db", "w_gm_high")
+    assert ours[key] == pytest.approx(20 * np.log10(gm), rel=1e-6)
+    assert ours[w] == pytest.approx(wpc, rel=1e-6)
+
+
+def test_the_study_frozen_loop_margins_agree_with_python_control():
+    control = pytest.importorskip("control")
+    from vsc import alv
+
+    sc = alv.Scenario()
+    for law in ["csm", "dsm"]:
+        row = alv.analyze(sc, law, at=40.0)
+        A, B, C, D = alv.frozen_loop(sc, law, 40.0)
+        gm, pm, sm, wpc, wgc, wms = control.stability_margins(control.ss(A, B, C, D), returnall=True)
+        # The smallest phase margin among python-control's crossings.
+        i = int(np.argmin(np.abs(pm)))
+        assert row["pm_deg"][0] == pytest.approx(pm[i], rel=1e-6), law
+        assert row["w_pm_rad_s"][0] == pytest.approx(wgc[i], rel=1e-6), law
+
+
+def test_flights_release_the_gil():
+    p = lag()
+    c = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(RHO, EPS))
+
+    def fly():
+        vsc.simulate(p, c, [0.3, 0.0], 60.0, 1e-4, every=100000)
+
+    fly()  # warm
+    best = None
+    for _ in range(3):
+        t0 = time.perf_counter()
+        fly()
+        fly()
+        serial = time.perf_counter() - t0
+        threads = [threading.Thread(target=fly) for _ in range(2)]
+        t0 = time.perf_counter()
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        parallel = time.perf_counter() - t0
+        ratio = parallel / serial
+        best = ratio if best is None else min(best, ratio)
+        if best < 0.75:
+            break
+    # Two flights on two threads take about the time of one (0.5 of the two
+    # in series); a held GIL would make it 1.0.
+    assert best < 0.75, f"two threads took {best:.2f} of the serial time"

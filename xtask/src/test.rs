@@ -1,0 +1,180 @@
+//! `cargo xtask test`: every test of the workspace, then the Python module's.
+//!
+//! 1. `cargo test --workspace` (the Rust tests, snapshots and examples).
+//! 2. A virtual environment under `target/py-venv` with maturin, numpy,
+//!    pytest and python-control, made once from the machine's `python3`
+//!    (>= 3.9) and kept (a stamp file records what was installed).
+//! 3. `maturin develop` of `vsc-py` into it, in the dev profile that the
+//!    Rust tests built (the module reuses their artifacts).
+//! 4. `pytest vsc-py/tests`, with the command-line tool the tests compare
+//!    against (`ALV_PITCH_BIN`, the dev build of step 1).
+//!
+//! `--rust` runs step 1 only, `--python` steps 2 to 4 only. Arguments after
+//! `--` go to pytest.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// What the environment holds: changing this list remakes it.
+const REQUIREMENTS: &[&str] = &["maturin>=1.7,<2", "numpy>=1.21", "pytest>=7", "control>=0.10"];
+
+/// The usage line of the command.
+pub const USAGE: &str = "usage: cargo xtask test [--rust | --python] [-- PYTEST-ARGS...]";
+
+/// Which steps to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Part {
+    All,
+    Rust,
+    Python,
+}
+
+/// A failed step: its message and exit code.
+pub struct Failed {
+    /// What went wrong.
+    pub message: String,
+    /// The exit code (a failed child's own, 2 for bad arguments).
+    pub code: u8,
+}
+
+fn failed(message: impl Into<String>, code: u8) -> Failed {
+    Failed {
+        message: message.into(),
+        code,
+    }
+}
+
+/// Runs `cmd`, failing with `what` and the child's exit code.
+fn run(what: &str, cmd: &mut Command) -> Result<(), Failed> {
+    eprintln!("xtask test: {what}");
+    let status = cmd
+        .status()
+        .map_err(|e| failed(format!("{what}: cannot start {:?}: {e}", cmd.get_program()), 1))?;
+    if status.success() {
+        Ok(())
+    } else {
+        let code = status.code().map_or(1, |c| c.clamp(1, 255) as u8);
+        Err(failed(format!("{what} failed ({status})"), code))
+    }
+}
+
+/// The `python3` to make the environment with: `PYTHON`, or `python3` on
+/// the path.
+fn python() -> String {
+    std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Makes (once) the environment at `venv` and returns its interpreter.
+fn environment(venv: &Path) -> Result<PathBuf, Failed> {
+    let py = venv.join("bin").join("python");
+    let stamp = venv.join("vsc-requirements.txt");
+    let want = REQUIREMENTS.join("\n");
+    if py.is_file() && std::fs::read_to_string(&stamp).is_ok_and(|s| s == want) {
+        return Ok(py);
+    }
+    let base = python();
+    let version = Command::new(&base)
+        .args(["-c", "import sys, venv; print(sys.version_info >= (3, 9))"])
+        .output()
+        .map_err(|e| {
+            failed(
+                format!("the Python module's tests need CPython >= 3.9 with venv: cannot start {base}: {e} (set PYTHON to an interpreter)"),
+                1,
+            )
+        })?;
+    if String::from_utf8_lossy(&version.stdout).trim() != "True" {
+        return Err(failed(
+            format!(
+                "the Python module's tests need CPython >= 3.9 with venv; {base} says: {}{}",
+                String::from_utf8_lossy(&version.stdout).trim(),
+                String::from_utf8_lossy(&version.stderr).trim()
+            ),
+            1,
+        ));
+    }
+    run(
+        &format!("a virtual environment at {}", venv.display()),
+        Command::new(&base).args(["-m", "venv", "--clear"]).arg(venv),
+    )?;
+    run(
+        &format!("pip install {}", REQUIREMENTS.join(" ")),
+        Command::new(&py)
+            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
+            .args(REQUIREMENTS),
+    )?;
+    std::fs::write(&stamp, want).map_err(|e| failed(format!("cannot write {}: {e}", stamp.display()), 1))?;
+    Ok(py)
+}
+
+/// Runs the command with its arguments (after `test`).
+pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
+    let (ours, pytest_args) = match args.iter().position(|a| a == "--") {
+        Some(i) => (&args[..i], &args[i + 1..]),
+        None => (args, &[][..]),
+    };
+    let mut part = Part::All;
+    for a in ours {
+        part = match (a.as_str(), part) {
+            ("--rust", Part::All) => Part::Rust,
+            ("--python", Part::All) => Part::Python,
+            ("--rust" | "--python", _) => {
+                return Err(failed(format!("give --rust or --python, not both\n{USAGE}"), 2))
+            }
+            (other, _) => return Err(failed(format!("unknown argument {other}\n{USAGE}"), 2)),
+        };
+    }
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    if part != Part::Python {
+        run(
+            "cargo test --workspace",
+            Command::new(&cargo)
+                .current_dir(root)
+                .args(["test", "--workspace"]),
+        )?;
+    }
+    if part == Part::Rust {
+        return Ok(());
+    }
+    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
+    let venv = target.join("py-venv");
+    let py = environment(&venv)?;
+    let bin = venv.join("bin");
+    let path = std::env::join_paths(
+        std::iter::once(bin.clone())
+            .chain(std::env::var_os("PATH").map_or_else(Vec::new, |p| std::env::split_paths(&p).collect())),
+    )
+    .map_err(|e| failed(format!("PATH: {e}"), 1))?;
+    // The binary the tests compare against: step 1 builds it (alv-pitch's
+    // integration tests run it); `--python` alone builds it if need be.
+    let alv_pitch = target.join("debug").join("alv-pitch");
+    if part == Part::Python || !alv_pitch.is_file() {
+        run(
+            "cargo build --bin alv-pitch",
+            Command::new(&cargo).current_dir(root).args([
+                "build",
+                "--quiet",
+                "-p",
+                "alv-pitch",
+                "--bin",
+                "alv-pitch",
+            ]),
+        )?;
+    }
+    run(
+        "maturin develop (vsc-py)",
+        Command::new(bin.join("maturin"))
+            .current_dir(root.join("vsc-py"))
+            .env("VIRTUAL_ENV", &venv)
+            .env("PATH", &path)
+            .args(["develop", "--quiet"]),
+    )?;
+    run(
+        "pytest vsc-py/tests",
+        Command::new(&py)
+            .current_dir(root.join("vsc-py"))
+            .env("ALV_PITCH_BIN", &alv_pitch)
+            .env("PATH", &path)
+            .args(["-m", "pytest", "-q", "tests"])
+            .args(pytest_args),
+    )
+}
