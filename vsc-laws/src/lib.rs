@@ -8,7 +8,11 @@
 //!   controllable canonical form and on-line redesign by pole placement,
 //!   eq. 12-15 and 21-25;
 //! - [`reaching`]: sign, saturation, smooth, constant plus proportional,
-//!   exponential, power rate and super-twisting reaching laws.
+//!   exponential, power rate and super-twisting reaching laws;
+//! - [`terminal`]: terminal and fast terminal sliding manifolds (Man,
+//!   Paplinski and Wu 1994; Yu and Man 2002), finite-time on the manifold;
+//! - [`differentiator`]: Levant's robust exact differentiator (2003) of
+//!   order 1 and 2, as a block and as a sensor of the loop.
 //!
 //! `no_std` (with `alloc`) without the default `std` feature; nothing here
 //! allocates per step.
@@ -57,5 +61,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod csm;
+pub mod differentiator;
 pub mod dsm;
 pub mod reaching;
+pub mod terminal;

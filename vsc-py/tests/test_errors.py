@@ -164,3 +164,37 @@ def test_bad_loops_are_refused_before_flying():
         vsc.linearize(p, c, 0.0, [0.0, 0.0])
     # Off it only the equivalent control -s1 x2 has a gain (C = -K).
     np.testing.assert_allclose(vsc.linearize(p, c, 0.0, [0.1, 0.0])[2], [[0.0, 1.0]], atol=1e-9)
+
+
+def leaf_paths(table, prefix=""):
+    for k, v in table.items():
+        p = f"{prefix}{k}"
+        if isinstance(v, dict):
+            yield from leaf_paths(v, p + ".")
+        else:
+            yield p
+
+
+def test_hostile_values_at_every_field_raise_input_errors_or_round_trip():
+    import random
+    import tomllib
+
+    rng = random.Random(20261217)
+    paths = list(leaf_paths(tomllib.loads(alv.Scenario().to_toml())))
+    assert len(paths) > 40
+    hostile = [-1e308, -1.0, 0.0, 1e-300, float("nan"), float("inf"), 1e308, 2**63 - 1, -(2**63), "x", "", True, [1.0, 2.0], [], "a\nb = 1"]
+    refused = 0
+    for _ in range(400):
+        sc = alv.Scenario()
+        path, value = rng.choice(paths), rng.choice(hostile)
+        try:
+            sc.set(path, value)
+        except vsc.InputError as e:
+            refused += 1
+            assert str(e), "an error says what is wrong"
+            continue
+        # Accepted (validated): the scenario reads back to itself.
+        assert alv.Scenario.from_toml(sc.to_toml()) == sc, (path, value)
+    assert refused > 200
+    with pytest.raises(vsc.InputError):
+        alv.Scenario().set("a\nb", 1.0)
