@@ -9,6 +9,8 @@
 //!   eq. 12-15 and 21-25;
 //! - [`reaching`]: sign, saturation, smooth, constant plus proportional,
 //!   exponential, power rate and super-twisting reaching laws;
+//! - [`integral`]: the integral sliding manifold (Utkin and Shi 1996),
+//!   `sigma(0) = 0` by construction;
 //! - [`terminal`]: terminal and fast terminal sliding manifolds (Man,
 //!   Paplinski and Wu 1994; Yu and Man 2002), finite-time on the manifold;
 //! - [`differentiator`]: Levant's robust exact differentiator (2003) of
@@ -63,5 +65,6 @@
 pub mod csm;
 pub mod differentiator;
 pub mod dsm;
+pub mod integral;
 pub mod reaching;
 pub mod terminal;
