@@ -389,18 +389,16 @@ pub fn csv(rows: &[Frozen]) -> String {
     out.push('\n');
     for f in rows {
         let m = &f.margins;
-        let (gl, wl) = m
-            .gain_margin_low()
-            .map_or((f64::NEG_INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
-        let (gh, wh) = m
-            .gain_margin_high()
-            .map_or((f64::INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
-        let (pm, wp) = m
-            .phase_margin()
-            .map_or((f64::NAN, f64::NAN), |g| (g.phase_margin_deg, g.w));
-        let (dm, wd) = m
-            .delay_margin()
-            .map_or((f64::NAN, f64::NAN), |(g, d)| (d * 1e3, g.w));
+        let sum = m.summary();
+        let (gl, wl, gh, wh, pm, wp) = (
+            sum.gm_low_db,
+            sum.w_gm_low,
+            sum.gm_high_db,
+            sum.w_gm_high,
+            sum.pm_deg,
+            sum.w_pm,
+        );
+        let (dm, wd) = (sum.delay_margin * 1e3, sum.w_delay_margin);
         let (zeta, wz) = f.least_damped().map_or((f64::NAN, f64::NAN), |p| (p.zeta, p.wn));
         let slowest = f.poles.first().map_or(f64::NAN, |p| p.wn);
         let fastest = f.poles.last().map_or(f64::NAN, |p| p.wn);

@@ -127,6 +127,35 @@ impl Margins {
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
+    /// The worst margins as numbers, with the conventions of a table: a
+    /// margin that does not exist is infinite (`-inf` dB for no gain
+    /// reduction, `+inf` dB for no gain increase) or NaN (no phase or delay
+    /// margin without a gain crossover), and its frequency NaN.
+    pub fn summary(&self) -> MarginSummary {
+        let (gm_low_db, w_gm_low) = self
+            .gain_margin_low()
+            .map_or((f64::NEG_INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
+        let (gm_high_db, w_gm_high) = self
+            .gain_margin_high()
+            .map_or((f64::INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
+        let (pm_deg, w_pm) = self
+            .phase_margin()
+            .map_or((f64::NAN, f64::NAN), |g| (g.phase_margin_deg, g.w));
+        let (delay_margin, w_delay_margin) = self
+            .delay_margin()
+            .map_or((f64::NAN, f64::NAN), |(g, d)| (d, g.w));
+        MarginSummary {
+            gm_low_db,
+            w_gm_low,
+            gm_high_db,
+            w_gm_high,
+            pm_deg,
+            w_pm,
+            delay_margin,
+            w_delay_margin,
+        }
+    }
+
     /// The frequencies of the gain crossovers and of the phase crossovers
     /// above `w = 0` (rad/s), by increasing frequency: what
     /// [`polynomial_crossings`] finds, to compare.
@@ -152,6 +181,27 @@ impl Margins {
     pub fn is_stable(&self) -> bool {
         self.closed_loop_unstable == 0 && self.nyquist_closed_loop_unstable() == 0
     }
+}
+
+/// The worst margins of a loop as numbers ([`Margins::summary`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarginSummary {
+    /// The gain-reduction margin, dB (`-inf` for none).
+    pub gm_low_db: f64,
+    /// Its phase crossover, rad/s (NaN for none).
+    pub w_gm_low: f64,
+    /// The gain-increase margin, dB (`+inf` for none).
+    pub gm_high_db: f64,
+    /// Its phase crossover, rad/s (NaN for none).
+    pub w_gm_high: f64,
+    /// The smallest phase margin, deg (NaN without a gain crossover).
+    pub pm_deg: f64,
+    /// Its gain crossover, rad/s.
+    pub w_pm: f64,
+    /// The smallest delay margin, s (NaN without a gain crossover).
+    pub delay_margin: f64,
+    /// Its gain crossover, rad/s.
+    pub w_delay_margin: f64,
 }
 
 /// Why margins could not be computed.

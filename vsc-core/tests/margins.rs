@@ -71,6 +71,14 @@ fn k_over_s_s1_s2_has_gain_margin_6_over_k_at_sqrt_2() {
         assert_relative_eq!(g.phase_margin_deg, pm, max_relative = 1e-9);
         let (_, dm) = m.delay_margin().unwrap();
         assert_relative_eq!(dm, pm.to_radians() / w, max_relative = 1e-9);
+        // The table's numbers: the analytic values, no gain reduction.
+        let sum = m.summary();
+        assert_relative_eq!(sum.gm_high_db, 20.0 * (6.0 / k).log10(), max_relative = 1e-10);
+        assert_relative_eq!(sum.w_gm_high, 2f64.sqrt(), max_relative = 1e-10);
+        assert!(sum.gm_low_db == f64::NEG_INFINITY && sum.w_gm_low.is_nan());
+        assert_relative_eq!(sum.pm_deg, pm, max_relative = 1e-9);
+        assert_relative_eq!(sum.delay_margin, pm.to_radians() / w, max_relative = 1e-9);
+        assert_relative_eq!(sum.w_delay_margin, w, max_relative = 1e-10);
         // The pole at the origin lies left of the contour: P = 0, stable.
         assert_eq!(m.open_loop_unstable, 0);
         assert_eq!((m.closed_loop_unstable, m.nyquist_ccw), (0, 0));
@@ -90,6 +98,13 @@ fn a_first_order_lag_has_infinite_gain_margin() {
         let m = margins(&ss(&[k], &[1.0, 1.0])).unwrap();
         assert!(m.phase_crossovers.is_empty(), "{:?}", m.phase_crossovers);
         assert!(m.gain_margin_high().is_none() && m.gain_margin_low().is_none());
+        let sum = m.summary();
+        assert!(sum.gm_high_db == f64::INFINITY && sum.gm_low_db == f64::NEG_INFINITY);
+        assert!(sum.w_gm_high.is_nan() && sum.w_gm_low.is_nan());
+        if k <= 1.0 {
+            // |L| < 1 everywhere: no gain crossover, no phase or delay margin.
+            assert!(sum.pm_deg.is_nan() && sum.delay_margin.is_nan());
+        }
         if k > 1.0 {
             let w = (k * k - 1.0).sqrt();
             let g = m.phase_margin().unwrap();

@@ -407,16 +407,16 @@ fn margins<'py>(
     let m =
         vsc_core::margins::margins(&l).map_err(|e| PyErr::new::<errors::LinearizeError, _>(e.to_string()))?;
     let d = PyDict::new(py);
-    let (gl, wl) = m
-        .gain_margin_low()
-        .map_or((f64::NEG_INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
-    let (gh, wh) = m
-        .gain_margin_high()
-        .map_or((f64::INFINITY, f64::NAN), |p| (p.gain_margin_db(), p.w));
-    let (pm, wp) = m
-        .phase_margin()
-        .map_or((f64::NAN, f64::NAN), |g| (g.phase_margin_deg, g.w));
-    let dm = m.delay_margin().map_or(f64::NAN, |(_, d)| d);
+    let sum = m.summary();
+    let (gl, wl, gh, wh, pm, wp) = (
+        sum.gm_low_db,
+        sum.w_gm_low,
+        sum.gm_high_db,
+        sum.w_gm_high,
+        sum.pm_deg,
+        sum.w_pm,
+    );
+    let dm = sum.delay_margin;
     d.set_item("gm_low_db", gl)?;
     d.set_item("w_gm_low", wl)?;
     d.set_item("gm_high_db", gh)?;
