@@ -566,7 +566,7 @@ pub fn monte_carlo<'py>(
     scenario: &PyScenario,
     law: &str,
     runs: i64,
-    seed: u64,
+    seed: i64,
     threads: Option<i64>,
     lanes: Option<i64>,
     progress: Option<Py<PyAny>>,
@@ -580,6 +580,10 @@ pub fn monte_carlo<'py>(
     if runs < 1 {
         return Err(errors::field("runs", runs as f64, "at least 1"));
     }
+    if seed < 0 {
+        return Err(errors::field("seed", seed as f64, "0 or more (a 64-bit seed)"));
+    }
+    let seed = seed as u64;
     let threads = match threads {
         None => 0,
         Some(n) if n >= 1 => n as usize,

@@ -83,7 +83,12 @@ def test_bad_arguments_of_the_study_functions():
     with pytest.raises(vsc.FieldError) as e:
         alv.frozen_loop(sc, "dsm", 500.0)
     assert_field(e, "t")
-    for kw, field in [({"runs": 0}, "runs"), ({"runs": 2, "lanes": 3}, "lanes"), ({"runs": 2, "threads": 0}, "threads")]:
+    for kw, field in [
+        ({"runs": 0}, "runs"),
+        ({"runs": 2, "lanes": 3}, "lanes"),
+        ({"runs": 2, "threads": 0}, "threads"),
+        ({"runs": 2, "seed": -1}, "seed"),
+    ]:
         with pytest.raises(vsc.FieldError) as e:
             alv.monte_carlo(sc, "dsm", **kw)
         assert_field(e, field)
@@ -122,6 +127,7 @@ def test_bad_blocks_and_laws_name_the_parameter():
         (lambda: vsc.Servo(0.0), "Servo.tau"),
         (lambda: vsc.Servo(0.1, rate_limit=-1.0), "Servo.rate_limit"),
         (lambda: vsc.Gyro(-5.0, 0.7, 0), "Gyro.wn"),
+        (lambda: vsc.Gyro(50.0, 0.7, -1), "Gyro.channel"),
         (lambda: vsc.ReachingLaw.saturation(1.0, 0.0), "eps"),
         (lambda: vsc.ReachingLaw.power_rate(1.0, 1.5), "alpha"),
         (lambda: vsc.DynamicManifold([1.0], wn=0.0), "wn"),

@@ -425,10 +425,17 @@ pub struct PyGyro {
 #[pymethods]
 impl PyGyro {
     #[new]
-    fn new(wn: f64, zeta: f64, channel: usize) -> PyResult<Self> {
+    fn new(wn: f64, zeta: f64, channel: i64) -> PyResult<Self> {
+        if channel < 0 {
+            return Err(errors::field(
+                "Gyro.channel",
+                channel as f64,
+                "a state of the plant, 0 or more",
+            ));
+        }
         Ok(Self {
             sensor: SecondOrderSensor::new(wn, zeta).map_err(|e| plant_error("Gyro", e))?,
-            channel,
+            channel: channel as usize,
         })
     }
 }
