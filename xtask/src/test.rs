@@ -106,6 +106,72 @@ fn environment(venv: &Path) -> Result<PathBuf, Failed> {
     Ok(py)
 }
 
+/// The features `cargo tree` resolves for each package (`name version`),
+/// with the edges `edges`, for the package `package` or the whole workspace.
+fn features(
+    cargo: &str,
+    root: &Path,
+    package: Option<&str>,
+    edges: &str,
+) -> Option<std::collections::BTreeMap<String, Vec<String>>> {
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(root).args([
+        "tree", "--quiet", "--prefix", "none", "-f", "{p} {f}", "-e", edges,
+    ]);
+    match package {
+        Some(p) => cmd.args(["-p", p]),
+        None => cmd.arg("--workspace"),
+    };
+    let out = cmd.output().ok().filter(|o| o.status.success())?;
+    let mut map = std::collections::BTreeMap::<String, Vec<String>>::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let parts: Vec<&str> = line.split_whitespace().collect();
+        if parts.len() < 2 {
+            continue;
+        }
+        let entry = map.entry(format!("{} {}", parts[0], parts[1])).or_default();
+        if let Some(f) = parts.last().filter(|f| parts.len() > 2 && !f.starts_with('(')) {
+            for x in f.split(',') {
+                if !entry.iter().any(|e| e == x) {
+                    entry.push(x.to_string());
+                }
+            }
+        }
+        entry.sort();
+    }
+    Some(map)
+}
+
+/// Warns when building `vsc-py` alone would resolve other features than
+/// the test build (then `maturin develop` builds its dependencies again,
+/// `alv-pitch` among them: minutes, not seconds).
+fn check_features(cargo: &str, root: &Path) {
+    let (Some(alone), Some(all)) = (
+        features(cargo, root, Some("vsc-py"), "normal,build"),
+        features(cargo, root, None, "normal,build,dev"),
+    ) else {
+        return;
+    };
+    let differ: Vec<String> = alone
+        .iter()
+        .filter(|(k, v)| all.get(*k).is_some_and(|w| w != *v))
+        .map(|(k, v)| {
+            format!(
+                "{k} ({} alone, {} in the test build)",
+                v.join(","),
+                all[k].join(",")
+            )
+        })
+        .collect();
+    if !differ.is_empty() {
+        eprintln!(
+            "xtask test: warning: vsc-py alone resolves other features than the test build, so maturin \
+             rebuilds its dependencies; add them to vsc-py/Cargo.toml: {}",
+            differ.join("; ")
+        );
+    }
+}
+
 /// Runs the command with its arguments (after `test`).
 pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
     let (ours, pytest_args) = match args.iter().position(|a| a == "--") {
@@ -160,6 +226,7 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
             ]),
         )?;
     }
+    check_features(&cargo, root);
     run(
         "maturin develop (vsc-py)",
         Command::new(bin.join("maturin"))
