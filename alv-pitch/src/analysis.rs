@@ -390,29 +390,20 @@ pub fn csv(rows: &[Frozen]) -> String {
     for f in rows {
         let m = &f.margins;
         let sum = m.summary();
-        let (gl, wl, gh, wh, pm, wp) = (
-            sum.gm_low_db,
-            sum.w_gm_low,
-            sum.gm_high_db,
-            sum.w_gm_high,
-            sum.pm_deg,
-            sum.w_pm,
-        );
-        let (dm, wd) = (sum.delay_margin * 1e3, sum.w_delay_margin);
         let (zeta, wz) = f.least_damped().map_or((f64::NAN, f64::NAN), |p| (p.zeta, p.wn));
         let slowest = f.poles.first().map_or(f64::NAN, |p| p.wn);
         let fastest = f.poles.last().map_or(f64::NAN, |p| p.wn);
         let mut fields = vec![
             num(f.t),
             f.law.name().to_string(),
-            num(gl),
-            num(wl),
-            num(gh),
-            num(wh),
-            num(pm),
-            num(wp),
-            num(dm),
-            num(wd),
+            num(sum.gm_low_db),
+            num(sum.w_gm_low),
+            num(sum.gm_high_db),
+            num(sum.w_gm_high),
+            num(sum.pm_deg),
+            num(sum.w_pm),
+            num(sum.delay_margin * 1e3),
+            num(sum.w_delay_margin),
             m.gain_crossovers.len().to_string(),
             m.phase_crossovers.len().to_string(),
             m.open_loop_unstable.to_string(),

@@ -408,22 +408,13 @@ fn margins<'py>(
         vsc_core::margins::margins(&l).map_err(|e| PyErr::new::<errors::LinearizeError, _>(e.to_string()))?;
     let d = PyDict::new(py);
     let sum = m.summary();
-    let (gl, wl, gh, wh, pm, wp) = (
-        sum.gm_low_db,
-        sum.w_gm_low,
-        sum.gm_high_db,
-        sum.w_gm_high,
-        sum.pm_deg,
-        sum.w_pm,
-    );
-    let dm = sum.delay_margin;
-    d.set_item("gm_low_db", gl)?;
-    d.set_item("w_gm_low", wl)?;
-    d.set_item("gm_high_db", gh)?;
-    d.set_item("w_gm_high", wh)?;
-    d.set_item("pm_deg", pm)?;
-    d.set_item("w_pm", wp)?;
-    d.set_item("delay_margin_s", dm)?;
+    d.set_item("gm_low_db", sum.gm_low_db)?;
+    d.set_item("w_gm_low", sum.w_gm_low)?;
+    d.set_item("gm_high_db", sum.gm_high_db)?;
+    d.set_item("w_gm_high", sum.w_gm_high)?;
+    d.set_item("pm_deg", sum.pm_deg)?;
+    d.set_item("w_pm", sum.w_pm)?;
+    d.set_item("delay_margin_s", sum.delay_margin)?;
     d.set_item("stable", m.is_stable())?;
     Ok(d)
 }
