@@ -337,12 +337,13 @@ pub fn design<'py>(
     if let Some(wn) = wn {
         sc.inner.dsm.wn = wn;
     }
-    let study = study(py, &sc).map_err(|e| {
-        if wn.is_some() {
-            rename(py, e, "dsm.wn", "wn")
+    let s = sc.inner.clone();
+    let study = py.detach(move || Study::new(s)).map_err(|e| {
+        errors::input(if wn.is_some() {
+            e.renamed("dsm.wn", "wn")
         } else {
             e
-        }
+        })
     })?;
     let h = study.scenario.program.horizon;
     if !(t.is_finite() && (0.0..=h).contains(&t)) {
@@ -353,32 +354,6 @@ pub fn design<'py>(
         .map_err(errors::tool)?;
     let text = alv_pitch::output::json_text(&d, false, "the design").map_err(errors::tool)?;
     convert::json_arrays(py, &text)
-}
-
-/// A field error's `field` renamed (for a value given as an argument).
-fn rename(py: Python<'_>, e: PyErr, from: &str, to: &str) -> PyErr {
-    if e.is_instance_of::<errors::FieldError>(py) {
-        let v = e.value(py);
-        if v.getattr("field")
-            .and_then(|f| f.extract::<String>())
-            .is_ok_and(|f| f == from)
-        {
-            let value = v
-                .getattr("value")
-                .and_then(|x| x.extract::<String>())
-                .unwrap_or_default();
-            let allowed = v
-                .getattr("allowed")
-                .and_then(|x| x.extract::<String>())
-                .unwrap_or_default();
-            return errors::input(alv_pitch::InputError::Field {
-                field: to.into(),
-                value,
-                allowed,
-            });
-        }
-    }
-    e
 }
 
 /// The instants of an analysis: `at`, or `0, every, 2 every, ...`, or every

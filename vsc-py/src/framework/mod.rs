@@ -291,11 +291,11 @@ fn simulate<'py>(
 }
 
 fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
-    let msg = e.to_string();
-    if msg.contains("step") || !(dt.is_finite() && dt > 0.0) {
-        errors::field("dt", dt, &format!("a step > 0 s that fits the span ({msg})"))
-    } else {
-        errors::field("t_end", t_end, &format!("an end after 0 s ({msg})"))
+    use vsc_core::sim::SpanError as E;
+    match e {
+        E::Step { .. } => errors::field("dt", dt, "a finite step > 0 s"),
+        E::TooLong { .. } => errors::field("dt", dt, &format!("a step that fits the span ({e})")),
+        E::Interval { .. } => errors::field("t_end", t_end, "a finite end >= 0 s"),
     }
 }
 

@@ -123,12 +123,10 @@ impl PyPlant {
             ));
         }
         let py = sys.py();
-        let m = convert::matrix(py, &a);
         let n1 = n - 1;
         let blk = |r0: usize, c0: usize, r: usize, c: usize| -> PyResult<Bound<'_, PyAny>> {
             Ok(convert::matrix(py, &a.view((r0, c0), (r, c)).into_owned()).into_any())
         };
-        drop(m);
         let b2 = b[n - 1].into_pyobject(py)?.into_any();
         Self::new(
             &blk(0, 0, n1, n1)?,
