@@ -52,7 +52,7 @@ use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::PitchSample;
 
 use crate::autopilot::PitchLaw;
-use crate::error::InputError;
+use crate::error::{Allowed, InputError, Param, Refusal};
 use crate::study::{Flight, Law, PitchLoop, Study};
 use crate::trace::Channel;
 
@@ -213,11 +213,8 @@ where
     let eps = at.controller.boundary_layer();
     if !(sigma.abs() < 0.5 * eps) {
         return Err(InputError::option(
-            "--at",
-            &format!(
-                "{}: sigma = {sigma:?} is not inside the boundary layer (eps = {eps:?}) at the reference state",
-                context()
-            ),
+            Param::At,
+            Refusal::OutsideLayer { law, t, sigma, eps },
         ));
     }
     Ok((f, design_held))
@@ -298,9 +295,9 @@ pub fn analyse(study: &Study, law: Law, times: &[f64]) -> Result<Analysis, Input
     for &t in times {
         if !(t >= 0.0 && t <= horizon) {
             return Err(InputError::field(
-                "--at",
+                Param::At,
                 t,
-                &format!("an instant of the flight, in [0, {horizon:?}] s"),
+                Allowed::bound("an instant of the flight, in [0, ", horizon, "] s"),
             ));
         }
     }

@@ -16,7 +16,7 @@ use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::InputError;
+use crate::error::{Allowed, InputError};
 use crate::scenario::Scenario;
 
 /// The declared dispersions (half-widths of uniform distributions).
@@ -186,7 +186,15 @@ impl Dispersions {
             ("dispersions.truth_table_dt", self.truth_table_dt, 0.1),
         ] {
             if !(v.is_finite() && (0.0..=max).contains(&v)) {
-                return Err(InputError::field(f, v, &format!("in [0, {max}]")));
+                return Err(InputError::field(
+                    f,
+                    v,
+                    Allowed::Within {
+                        lo: 0.0,
+                        hi: max,
+                        unit: "",
+                    },
+                ));
             }
         }
         if !(self.truth_table_dt > 0.0) {

@@ -23,7 +23,7 @@ use vsc_plants::launch::{Nominal, PitchPlane, PitchPlanes, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
 use crate::autopilot::{self, CsmController, DsmController, InLanes, PitchLaw, RateDsmController};
-use crate::error::InputError;
+use crate::error::{InputError, Param};
 use crate::scenario::{Disturbances, DsmReading, Scenario, Servo};
 
 pub use crate::flight::{fly, fly_lanes, LanesLoop};
@@ -111,7 +111,7 @@ impl<'a> Autopilots<'a> {
             (Law::Dsm, Some(DsmAutopilot::Rate(c))) => Flight::RateDsm(study.closed_loop(c.clone(), truth)?),
             (Law::Dsm, None) => {
                 return Err(InputError::option(
-                    "--law",
+                    Param::Law,
                     "these autopilots were built without the DSM",
                 ))
             }
@@ -155,7 +155,7 @@ impl<'a> Autopilots<'a> {
             }
             (Law::Dsm, None) => {
                 return Err(InputError::option(
-                    "--law",
+                    Param::Law,
                     "these autopilots were built without the DSM",
                 ))
             }

@@ -14,7 +14,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::{fingerprint, set_param};
-use crate::error::{Error, Fault, InputError};
+use crate::error::{Error, Fault, InputError, Param, Refusal};
 use crate::output::{read_input, write_atomic, DirectorySet};
 use crate::plot;
 use crate::study::{Law, Metrics, Study};
@@ -66,7 +66,7 @@ impl Sweep {
 /// the scenario of each value, before any flight.
 ///
 /// # Errors
-/// [`InputError`] naming `--param` or `--values`: too many values, a
+/// [`InputError`] naming [`Param::SweepParam`] or [`Param::Values`]: too many values, a
 /// parameter of the other law or of the dispersions (every row would be the
 /// same), an unknown or non-numeric parameter, or a value out of range.
 pub fn scenarios(
@@ -80,25 +80,27 @@ pub fn scenarios(
         Law::Dsm => "csm.",
     };
     if values.len() > MAX_VALUES {
-        return Err(InputError::field(
-            "--values",
-            values.len() as f64,
+        return Err(InputError::count(
+            Param::Values,
+            values.len() as u64,
             "at most 10000 values",
         ));
     }
     if param.starts_with("dispersions.") {
         return Err(InputError::option(
-            "--param",
-            &format!("{param} is used by monte-carlo only: a sweep flies the nominal truth, every row would be the same"),
+            Param::SweepParam,
+            Refusal::DispersionsOnly {
+                param: param.to_string(),
+            },
         ));
     }
     if param.starts_with(other) {
         return Err(InputError::option(
-            "--param",
-            &format!(
-                "{param} is a parameter of the other autopilot: with --law {} every row would be the same",
-                law.name()
-            ),
+            Param::SweepParam,
+            Refusal::OtherAutopilot {
+                param: param.to_string(),
+                law,
+            },
         ));
     }
     values.iter().map(|&v| set_param(base, param, v)).collect()

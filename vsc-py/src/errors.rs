@@ -8,6 +8,7 @@
 //! panic is expected to cross the boundary; should one, PyO3 raises it as
 //! `pyo3_runtime.PanicException` rather than abort the interpreter.
 
+use alv_pitch::error::{Allowed, Name, Param};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -77,9 +78,38 @@ fn text(s: &str) -> Py<PyAny> {
     Python::attach(|py| s.into_pyobject(py).expect("a str converts").into_any().unbind())
 }
 
-/// The study's input error as the matching exception.
+/// How the module names a parameter of the library: its Python argument.
+pub fn argument(p: Param) -> &'static str {
+    match p {
+        Param::At => "at",
+        Param::Every | Param::EverySteps => "every",
+        Param::SampleDt => "dt",
+        Param::Law => "law",
+        Param::Runs => "runs",
+        Param::Shard => "shard",
+        Param::Threads => "threads",
+        Param::Lanes => "lanes",
+        Param::SweepParam => "param",
+        Param::Values => "values",
+        Param::Out => "out",
+        Param::Shards => "shards",
+        Param::Set => "Scenario.set",
+        Param::Scenario => "scenario",
+        Param::Force => "force",
+    }
+}
+
+/// The study's input error as the matching exception, its parameters
+/// named as the module's arguments.
 pub fn input(e: alv_pitch::InputError) -> PyErr {
+    input_named(e, &argument)
+}
+
+/// [`input`] with the parameters named by `name` (an argument that is
+/// called otherwise in one function: `t` for the instant, say).
+pub fn input_named(e: alv_pitch::InputError, name: &impl Fn(Param) -> &'static str) -> PyErr {
     use alv_pitch::InputError as E;
+    let e = e.named_by(name);
     let msg = message(&e);
     match &e {
         E::Field {
@@ -89,12 +119,12 @@ pub fn input(e: alv_pitch::InputError) -> PyErr {
         } => raise::<FieldError>(
             msg,
             &[
-                ("field", text(field)),
-                ("value", text(value)),
-                ("allowed", text(allowed)),
+                ("field", text(&field.to_string())),
+                ("value", text(&value.to_string())),
+                ("allowed", text(&allowed.to_string())),
             ],
         ),
-        E::Option { option, .. } => raise::<OptionError>(msg, &[("option", text(option))]),
+        E::Option { option, .. } => raise::<OptionError>(msg, &[("option", text(&option.to_string()))]),
         E::Parse { origin, at, .. } => {
             let (line, column) = at.as_ref().map_or((None, None), |(l, c, _)| (Some(*l), Some(*c)));
             Python::attach(|py| {
@@ -121,13 +151,31 @@ pub fn tool(e: alv_pitch::error::Error) -> PyErr {
 }
 
 /// A field error named `field` with `value` (shortest form) and what is allowed.
-pub fn field(field: &str, value: f64, allowed: &str) -> PyErr {
-    input(alv_pitch::InputError::field(field, value, allowed))
+pub fn field(field: impl AsRef<str>, value: f64, allowed: impl Into<Allowed>) -> PyErr {
+    input(alv_pitch::InputError::field(
+        Name::key(field.as_ref().to_string()),
+        value,
+        allowed,
+    ))
 }
 
 /// A field error named `field` with a value given as text.
-pub fn text_field(field: &str, value: &str, allowed: &str) -> PyErr {
-    input(alv_pitch::InputError::text_field(field, value, allowed))
+pub fn text_field(field: impl AsRef<str>, value: &str, allowed: impl Into<Allowed>) -> PyErr {
+    input(alv_pitch::InputError::text_field(
+        Name::key(field.as_ref().to_string()),
+        value,
+        allowed,
+    ))
+}
+
+/// `before`, the count `n`, `after`: what a field allows when it depends on
+/// a size (`3 entries, one per state of x1`).
+pub fn counted(before: &'static str, n: usize, after: &'static str) -> Allowed {
+    Allowed::Bound {
+        before,
+        bound: alv_pitch::error::Value::Count(n as u64),
+        after,
+    }
 }
 
 /// A framework design error, naming what was designed.

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use alv_pitch::campaign::{self, Campaign};
+use alv_pitch::error::{Name, Param, Refusal};
 use alv_pitch::scenario::{Accept, DEFAULT_TOML};
 use alv_pitch::{analysis, Law, Study};
 use pyo3::prelude::*;
@@ -118,7 +119,7 @@ impl PyScenario {
         let v = toml_value(path, value)?;
         let next = self
             .inner
-            .assign("Scenario.set", path, v, Accept::AnyValue)
+            .assign(Param::Set, path, v, Accept::AnyValue)
             .map_err(errors::input)?;
         next.validate().map_err(errors::input)?;
         self.inner = next;
@@ -140,15 +141,22 @@ impl PyScenario {
         for key in path.split('.') {
             let table = cur.as_table().ok_or_else(|| {
                 errors::input(alv_pitch::InputError::option(
-                    "Scenario.get",
-                    &format!("{path}: {walked} is a value, not a table"),
+                    Name::Flag("Scenario.get"),
+                    Refusal::NotATable {
+                        path: path.to_string(),
+                        here: walked.clone(),
+                    },
                 ))
             })?;
             cur = table.get(key).ok_or_else(|| {
-                let keys: Vec<&str> = table.keys().map(String::as_str).collect();
                 errors::input(alv_pitch::InputError::option(
-                    "Scenario.get",
-                    &format!("{path}: {walked} has no {key:?}; it has {}", keys.join(", ")),
+                    Name::Flag("Scenario.get"),
+                    Refusal::NoKey {
+                        path: path.to_string(),
+                        here: walked.clone(),
+                        key: key.to_string(),
+                        keys: table.keys().cloned().collect(),
+                    },
                 ))
             })?;
             walked = key.to_string();
@@ -287,9 +295,10 @@ pub fn simulate<'py>(
         return Err(errors::field(
             "every",
             every as f64,
-            &format!(
-                "at least {:?} for a trace of at most 1e6 rows",
-                (steps / MAX_TRACE_ROWS).ceil()
+            alv_pitch::error::Allowed::bound(
+                "at least ",
+                (steps / MAX_TRACE_ROWS).ceil(),
+                " for a trace of at most 1e6 rows",
             ),
         ));
     }
@@ -340,7 +349,7 @@ pub fn design<'py>(
     let s = sc.inner.clone();
     let study = py.detach(move || Study::new(s)).map_err(|e| {
         errors::input(if wn.is_some() {
-            e.renamed("dsm.wn", "wn")
+            e.renamed("dsm.wn", Name::Flag("wn"))
         } else {
             e
         })
@@ -393,9 +402,10 @@ fn instants(study: &Study, at: Option<&Bound<'_, PyAny>>, every: Option<f64>) ->
                 return Err(errors::field(
                     "every",
                     dt,
-                    &format!(
-                        "at least {:?} s for at most 100000 instants",
-                        h / (analysis::MAX_INSTANTS as f64 - 1.0)
+                    alv_pitch::error::Allowed::bound(
+                        "at least ",
+                        h / (analysis::MAX_INSTANTS as f64 - 1.0),
+                        " s for at most 100000 instants",
                     ),
                 ));
             }
@@ -440,10 +450,20 @@ pub fn analyze<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let law = self::law(law)?;
     let study = study(py, scenario)?;
+    let at_given = at.is_some();
     let times = instants(&study, at, every)?;
     let a = py
         .detach(|| analysis::analyse(&study, law, &times))
-        .map_err(|e| errors::input(e.renamed("--at", "at")))?;
+        .map_err(|e| {
+            let source = if at_given { "at" } else { "every" };
+            errors::input_named(e, &|p| {
+                if p == Param::At {
+                    source
+                } else {
+                    errors::argument(p)
+                }
+            })
+        })?;
     let text = analysis::csv(&a.rows);
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
@@ -485,7 +505,7 @@ pub fn frozen_loop<'py>(
     let study = study(py, scenario)?;
     let mut a = py
         .detach(|| analysis::analyse(&study, law, &[t]))
-        .map_err(|e| errors::input(e.renamed("--at", "t")))?;
+        .map_err(|e| errors::input_named(e, &|p| if p == Param::At { "t" } else { errors::argument(p) }))?;
     if let Some((_, e)) = a.skipped.pop() {
         return Err(errors::input(e));
     }
@@ -587,7 +607,7 @@ pub fn monte_carlo<'py>(
         seed,
         shard: [1, 1],
     };
-    campaign::check_arguments(&c, threads).map_err(|e| errors::input(e.renamed("--runs", "runs")))?;
+    campaign::check_arguments(&c, threads).map_err(errors::input)?;
     let study = study(py, scenario)?;
     campaign::check(&study, &c, threads).map_err(errors::input)?;
     let failed: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);

@@ -196,7 +196,7 @@ impl Shared<'_> {
 /// same, byte for byte, for every lane count.
 ///
 /// # Errors
-/// As [`fly_runs`]; [`InputError`] naming `--lanes` for a count not in
+/// As [`fly_runs`]; [`InputError`] naming [`Param::Lanes`](crate::error::Param::Lanes) for a count not in
 /// [`LANE_COUNTS`].
 pub fn fly_runs_in_lanes(
     study: &Study,

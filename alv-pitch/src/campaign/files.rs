@@ -11,7 +11,7 @@ use sha2::{Digest, Sha256};
 use super::{
     is_campaign_of, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
 };
-use crate::error::{Error, Fault, InputError};
+use crate::error::{clip, CampaignFault, Error, Fault, InputError, Param, Refusal, RowFault, MAX_SHOWN};
 use crate::output::DirectorySet;
 use crate::study::Law;
 
@@ -136,53 +136,48 @@ impl Writers {
 
 /// Opens file `name` of campaign directory `dir` for reading: bad input if
 /// the directory or the file is missing.
-pub(super) fn open(dir: &Path, name: &str) -> Result<File, Error> {
+pub(super) fn open(dir: &Path, name: &'static str) -> Result<File, Error> {
     match std::fs::metadata(dir) {
         Ok(m) if m.is_dir() => {}
-        Ok(_) => {
-            return Err(
-                InputError::campaign(dir, name, "cannot be read: the shard is not a directory").into(),
-            )
-        }
+        Ok(_) => return Err(InputError::campaign(dir, name, CampaignFault::NotADirectory).into()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(
-                InputError::campaign(dir, name, "cannot be read: the shard directory does not exist").into(),
-            )
+            return Err(InputError::campaign(dir, name, CampaignFault::NoDirectory).into())
         }
         Err(e) => return Err(Error::read("shard directory", dir, e)),
     }
     let p = dir.join(name);
     match std::fs::symlink_metadata(&p) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            Err(Error::Input(InputError::campaign(dir, name, "is missing")))
-        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::Input(InputError::campaign(
+            dir,
+            name,
+            CampaignFault::Missing,
+        ))),
         _ => crate::output::open_input("shard file", &p),
     }
 }
 
 /// The manifest of `dir`, checked for what can be checked alone.
 pub(super) fn manifest(dir: &Path) -> Result<Manifest, Error> {
-    let bad = |what: String| -> Error { InputError::campaign(dir, "campaign.json", what).into() };
+    let bad = |fault: CampaignFault| -> Error { InputError::campaign(dir, "campaign.json", fault).into() };
     let mut text = String::new();
     open(dir, "campaign.json")?
         .take(MAX_MANIFEST)
         .read_to_string(&mut text)
-        .map_err(|_| bad("is not UTF-8 text".into()))?;
-    let m: Manifest =
-        serde_json::from_str(&text).map_err(|e| bad(format!("is not a campaign manifest ({e})")))?;
+        .map_err(|_| bad(CampaignFault::NotUtf8))?;
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| bad(CampaignFault::NotManifest(e)))?;
     if m.format != FORMAT || m.kind != KIND {
-        return Err(bad(format!(
-            "is format {} of kind {:?}; this version reads format {FORMAT} of {KIND:?}",
-            m.format, m.kind
-        )));
+        return Err(bad(CampaignFault::Format {
+            format: m.format,
+            kind: m.kind,
+        }));
     }
     let [k, n] = m.shard;
     if k == 0 || k > n || m.runs == 0 || m.runs > MAX_RUNS || n > m.runs || m.laws.is_empty() {
-        return Err(bad("has an impossible shard, runs or laws".into()));
+        return Err(bad(CampaignFault::Impossible));
     }
     let range = shard_range(m.runs, m.shard);
     if m.range != [range.start, range.end] || m.rows != range.len() * m.laws.len() {
-        return Err(bad("has a range or row count that does not fit its shard".into()));
+        return Err(bad(CampaignFault::Misfit));
     }
     Ok(m)
 }
@@ -208,8 +203,8 @@ impl Lines {
         })
     }
 
-    fn bad(&self, what: String) -> Error {
-        InputError::campaign(&self.dir, self.name, what).into()
+    fn bad(&self, fault: CampaignFault) -> Error {
+        InputError::campaign(&self.dir, self.name, fault).into()
     }
 
     /// The next line without its end, `None` at the end of the file.
@@ -224,7 +219,7 @@ impl Lines {
             .read_line(&mut self.buf)
             .map_err(|e| {
                 if e.kind() == std::io::ErrorKind::InvalidData {
-                    self.bad("is not UTF-8 text".into())
+                    self.bad(CampaignFault::NotUtf8)
                 } else {
                     Error::io("read", self.dir.join(self.name), e)
                 }
@@ -235,9 +230,9 @@ impl Lines {
         self.hash.update(self.buf.as_bytes());
         if !self.buf.ends_with('\n') {
             return Err(self.bad(if n > MAX_LINE {
-                format!("has a line longer than {MAX_LINE} bytes")
+                CampaignFault::LongLine { max: MAX_LINE }
             } else {
-                "is cut: its last line has no end".into()
+                CampaignFault::Cut
             }));
         }
         Ok(Some(self.buf.trim_end_matches('\n')))
@@ -260,13 +255,13 @@ fn copy_checked(
     range: std::ops::Range<usize>,
     laws: &[Law],
     sum: &str,
-    body: impl Fn(&[&str]) -> Result<(), String>,
+    body: impl Fn(&[&str]) -> Result<(), RowFault>,
     mut out: impl FnMut(&str) -> Result<(), Error>,
 ) -> Result<(), Error> {
-    let bad = |what: String| -> Error { InputError::campaign(dir, name, what).into() };
+    let bad = |fault: CampaignFault| -> Error { InputError::campaign(dir, name, fault).into() };
     let mut lines = Lines::open(dir, name)?;
     if lines.next_line()? != Some(header.trim_end_matches('\n')) {
-        return Err(bad("does not start with the expected header".into()));
+        return Err(bad(CampaignFault::Header));
     }
     let mut expected = range.flat_map(|i| laws.iter().map(move |l| (i, l)));
     let mut n = 0;
@@ -274,65 +269,55 @@ fn copy_checked(
         n += 1;
         let fields: Vec<&str> = line.split(',').collect();
         let Some((i, law)) = expected.next() else {
-            return Err(bad(format!("has more rows than its shard holds (row {n})")));
+            return Err(bad(CampaignFault::ExtraRow { row: n }));
         };
         let (idx, l) = (
             fields.first().copied().unwrap_or(""),
             fields.get(1).copied().unwrap_or(""),
         );
         if idx.parse::<usize>().ok() != Some(i) || l != law.name() {
-            return Err(bad(format!(
-                "row {n} is run {idx} law {l}, expected run {i} law {law} (a row missing, repeated or out of order)"
-            )));
+            return Err(bad(CampaignFault::OutOfOrder {
+                row: n,
+                run: clip(idx, MAX_SHOWN),
+                law: clip(l, MAX_SHOWN),
+                expected_run: i,
+                expected_law: *law,
+            }));
         }
-        body(&fields).map_err(|e| bad(format!("row {n} (run {i}, {law}): {e}")))?;
+        body(&fields).map_err(|fault| {
+            bad(CampaignFault::BadRow {
+                row: n,
+                run: i,
+                law: *law,
+                fault,
+            })
+        })?;
         let mut row = String::with_capacity(line.len() + 1);
         row.push_str(line);
         row.push('\n');
         out(&row)?;
     }
     if let Some((i, law)) = expected.next() {
-        return Err(bad(format!("ends before run {i} law {law}")));
+        return Err(bad(CampaignFault::EndsBefore { run: i, law: *law }));
     }
     if lines.digest() != sum {
-        return Err(bad(
-            "does not match its checksum in campaign.json (changed or cut)".into(),
-        ));
+        return Err(bad(CampaignFault::Checksum));
     }
     Ok(())
 }
 
 /// Which of the shards `1..=n` are not in `have` (sorted, distinct), as runs
-/// of consecutive shards and at most eight of them: `shard(s) 2/16 to 5/16,
-/// 9/16 missing (5 of 16)`. The message does not grow with the shards.
-fn missing_shards(have: &[usize], n: usize) -> String {
-    let mut runs: Vec<(usize, usize)> = Vec::new();
-    let mut count = 0;
+/// of consecutive shards (the message shows at most eight of them).
+fn missing_shards(have: &[usize], n: usize) -> Refusal {
+    let mut missing: Vec<(usize, usize)> = Vec::new();
     let mut next = 1;
     for k in have.iter().copied().chain([n + 1]) {
         if k > next {
-            runs.push((next, k - 1));
-            count += k - next;
+            missing.push((next, k - 1));
         }
         next = k + 1;
     }
-    let shown: Vec<String> = runs
-        .iter()
-        .take(8)
-        .map(|&(a, b)| {
-            if a == b {
-                format!("{a}/{n}")
-            } else {
-                format!("{a}/{n} to {b}/{n}")
-            }
-        })
-        .collect();
-    let more = if runs.len() > 8 {
-        format!(" and {} more ranges", runs.len() - 8)
-    } else {
-        String::new()
-    };
-    format!("shard(s) {}{more} missing ({count} of {n})", shown.join(", "))
+    Refusal::MissingShards { missing, n }
 }
 
 /// Merges shard directories into `out`: checks that their manifests belong to one
@@ -345,19 +330,18 @@ fn missing_shards(have: &[usize], n: usize) -> String {
 /// one is corrupt, or when `out` is one of them; `out` keeps its previous contents then.
 pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
     if shards.is_empty() {
-        return Err(InputError::option("merge", "needs at least one shard directory").into());
+        return Err(InputError::option(Param::Shards, "needs at least one shard directory").into());
     }
     let o = crate::output::absolute(out);
     for s in shards {
         let c = crate::output::absolute(s);
         if c == o || o.starts_with(&c) || c.starts_with(&o) {
             return Err(InputError::option(
-                "--out",
-                &format!(
-                    "{} is (or holds, or is inside) the shard {}; give another directory",
-                    out.display(),
-                    s.display()
-                ),
+                Param::Out,
+                Refusal::HoldsShard {
+                    out: out.to_path_buf(),
+                    shard: s.to_path_buf(),
+                },
             )
             .into());
         }
@@ -373,10 +357,16 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
             return Err(InputError::campaign(
                 dir,
                 "campaign.json",
-                format!(
-                    "belongs to another campaign ({:?}, {} runs, seed {}, {} shards; the first has {:?}, {} runs, seed {}, {n} shards)",
-                    m.laws, m.runs, m.seed, m.shard[1], first.laws, first.runs, first.seed
-                ),
+                CampaignFault::OtherCampaign {
+                    laws: m.laws.clone(),
+                    runs: m.runs,
+                    seed: m.seed,
+                    shards: m.shard[1],
+                    first_laws: first.laws.clone(),
+                    first_runs: first.runs,
+                    first_seed: first.seed,
+                    first_shards: n,
+                },
             )
             .into());
         }
@@ -384,10 +374,9 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
             return Err(InputError::campaign(
                 dir,
                 "campaign.json",
-                format!(
-                    "was run with another scenario than {} (fingerprints differ)",
-                    first_dir.display()
-                ),
+                CampaignFault::OtherScenario {
+                    first: first_dir.to_path_buf(),
+                },
             )
             .into());
         }
@@ -396,20 +385,19 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
     for w in parts.windows(2) {
         if w[0].1.shard[0] == w[1].1.shard[0] {
             return Err(InputError::option(
-                "merge",
-                &format!(
-                    "shard {}/{n} is given twice ({} and {})",
-                    w[0].1.shard[0],
-                    w[0].0.display(),
-                    w[1].0.display()
-                ),
+                Param::Shards,
+                Refusal::ShardTwice {
+                    k: w[0].1.shard[0],
+                    n,
+                    dirs: [w[0].0.to_path_buf(), w[1].0.to_path_buf()],
+                },
             )
             .into());
         }
     }
     let have: Vec<usize> = parts.iter().map(|(_, m)| m.shard[0]).collect();
     if have.len() < n {
-        return Err(InputError::option("merge", &missing_shards(&have, n)).into());
+        return Err(InputError::option(Param::Shards, missing_shards(&have, n)).into());
     }
     let whole = Campaign {
         laws: first.laws.clone(),
@@ -423,12 +411,9 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
         match lines.next_line()? {
             Some(h) if super::is_traces_header(h) => format!("{h}\n"),
             _ => {
-                return Err(InputError::campaign(
-                    &first_dir,
-                    "traces.csv",
-                    "does not start with a traces header (index,law,theta_e_deg_at_0s,...)",
+                return Err(
+                    InputError::campaign(&first_dir, "traces.csv", CampaignFault::TracesHeader).into(),
                 )
-                .into())
             }
         }
     };
@@ -451,7 +436,10 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
                     if f.len() == width {
                         Ok(())
                     } else {
-                        Err(format!("{} fields, expected {width}", f.len()))
+                        Err(RowFault::Fields {
+                            got: f.len(),
+                            expected: width,
+                        })
                     }
                 },
                 |row| w.runs.write(row),
@@ -466,7 +454,10 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
                 |f| {
                     let values = f.get(2..).unwrap_or(&[]);
                     if values.len() != samples {
-                        return Err(format!("{} samples, expected {samples}", values.len()));
+                        return Err(RowFault::Samples {
+                            got: values.len(),
+                            expected: samples,
+                        });
                     }
                     // Numbers, then (a lost run) empty fields only.
                     let filled = values.iter().take_while(|v| !v.is_empty()).count();
@@ -475,7 +466,7 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
                     {
                         Ok(())
                     } else {
-                        Err("a sample that is not a number".into())
+                        Err(RowFault::NotANumber)
                     }
                 },
                 |row| w.traces.write(row),

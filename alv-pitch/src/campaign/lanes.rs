@@ -1,7 +1,7 @@
 //! The lane counts a campaign flies in, and the vector extension each is
 //! dispatched to on this CPU.
 
-use crate::error::InputError;
+use crate::error::{InputError, Param};
 
 /// The lane counts a campaign can fly in: 1 (the scalar flight), 4 or 8.
 pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
@@ -43,18 +43,18 @@ pub fn dispatch(lanes: usize) -> &'static str {
     "baseline"
 }
 
-/// Checks `--lanes`.
+/// Checks the lanes asked for.
 ///
 /// # Errors
-/// [`InputError::Field`] naming `--lanes`.
+/// [`InputError::Field`] naming [`Param::Lanes`].
 pub fn check_lanes(lanes: usize) -> Result<(), InputError> {
     if lanes == 0 || LANE_COUNTS.contains(&lanes) {
         Ok(())
     } else {
-        Err(InputError::Field {
-            field: "--lanes".into(),
-            value: lanes.to_string(),
-            allowed: "1, 4 or 8 (0 or absent: the best for this CPU)".into(),
-        })
+        Err(InputError::count(
+            Param::Lanes,
+            lanes as u64,
+            "1, 4 or 8 (0 or absent: the best for this CPU)",
+        ))
     }
 }

@@ -37,7 +37,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, InputError};
+use crate::error::{Allowed, Error, InputError, Name, Param, Value};
 use crate::output::DirectorySet;
 use crate::study::{Law, Study};
 
@@ -156,7 +156,7 @@ pub struct Manifest {
     pub traces_sha256: String,
 }
 
-const KIND: &str = "monte-carlo";
+pub(crate) const KIND: &str = "monte-carlo";
 
 /// The fingerprint of a scenario: the SHA-256 of its canonical TOML.
 pub fn fingerprint(s: &crate::Scenario) -> String {
@@ -166,12 +166,14 @@ pub fn fingerprint(s: &crate::Scenario) -> String {
 /// Parses `k/N` with `1 <= k <= N`.
 ///
 /// # Errors
-/// [`InputError::Field`] naming `--shard`.
+/// [`InputError::Field`] naming [`Param::Shard`].
 pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
-    let bad = || InputError::Field {
-        field: "--shard".into(),
-        value: s.into(),
-        allowed: "k/N with 1 <= k <= N (shards are numbered from 1)".into(),
+    let bad = || {
+        InputError::text_field(
+            Param::Shard,
+            s,
+            "k/N with 1 <= k <= N (shards are numbered from 1)",
+        )
     };
     let (k, n) = s.split_once('/').ok_or_else(bad)?;
     let (k, n): (usize, usize) = (
@@ -186,11 +188,7 @@ pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
 
 fn laws(c: &Campaign) -> Result<Vec<Law>, InputError> {
     if c.laws.is_empty() {
-        return Err(InputError::Field {
-            field: "--law".into(),
-            value: "none".into(),
-            allowed: "csm, dsm or both".into(),
-        });
+        return Err(InputError::text_field(Param::Law, "none", "csm, dsm or both"));
     }
     Ok(c.laws.clone())
 }
@@ -198,29 +196,42 @@ fn laws(c: &Campaign) -> Result<Vec<Law>, InputError> {
 /// Checks the arguments of a campaign alone (before the scenario is read).
 ///
 /// # Errors
-/// [`InputError`] naming `--runs`, `--shard`, `--threads` or `--law`.
+/// [`InputError`] naming [`Param::Runs`], [`Param::Shard`],
+/// [`Param::Threads`] or [`Param::Law`].
 pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
     if c.runs == 0 || c.runs > MAX_RUNS {
-        return Err(InputError::Field {
-            field: "--runs".into(),
-            value: c.runs.to_string(),
-            allowed: format!("1 to {MAX_RUNS}"),
-        });
+        return Err(InputError::count(
+            Param::Runs,
+            c.runs as u64,
+            Allowed::Bound {
+                before: "1 to ",
+                bound: Value::Count(MAX_RUNS as u64),
+                after: "",
+            },
+        ));
     }
     let [k, n] = c.shard;
     if k == 0 || k > n || n > c.runs {
-        return Err(InputError::Field {
-            field: "--shard".into(),
-            value: format!("{k}/{n}"),
-            allowed: format!("k/N with 1 <= k <= N <= --runs ({})", c.runs),
-        });
+        return Err(InputError::text_field(
+            Param::Shard,
+            &format!("{k}/{n}"),
+            Allowed::Bound {
+                before: "k/N with 1 <= k <= N <= the runs (",
+                bound: Value::Count(c.runs as u64),
+                after: ")",
+            },
+        ));
     }
     if threads > MAX_THREADS {
-        return Err(InputError::Field {
-            field: "--threads".into(),
-            value: threads.to_string(),
-            allowed: format!("0 (one per core) to {MAX_THREADS}"),
-        });
+        return Err(InputError::count(
+            Param::Threads,
+            threads as u64,
+            Allowed::Bound {
+                before: "0 (one per core) to ",
+                bound: Value::Count(MAX_THREADS as u64),
+                after: "",
+            },
+        ));
     }
     laws(c)?;
     Ok(())
@@ -239,7 +250,11 @@ pub fn check(study: &Study, c: &Campaign, threads: usize) -> Result<(), InputErr
         return Err(InputError::field(
             "integrator.dt",
             h,
-            &format!("a whole fraction of the campaign's trace spacing {TRACE_DT:?} s (traces.csv names its columns by the time)"),
+            Allowed::bound(
+                "a whole fraction of the campaign's trace spacing ",
+                TRACE_DT,
+                " s (traces.csv names its columns by the time)",
+            ),
         ));
     }
     let d = &study.scenario.dispersions;
@@ -320,7 +335,7 @@ pub fn run(
 /// the directory is the same, byte for byte, for every lane count.
 ///
 /// # Errors
-/// As [`run`], and [`InputError`] naming `--lanes`.
+/// As [`run`], and [`InputError`] naming [`Param::Lanes`].
 pub fn run_in_lanes(
     study: &Study,
     c: &Campaign,
@@ -369,12 +384,12 @@ pub fn metrics_csv_header() -> String {
 /// value makes the scenario invalid.
 pub fn set_param(s: &crate::Scenario, param: &str, value: f64) -> Result<crate::Scenario, InputError> {
     let out = s.assign(
-        "--param",
+        Param::SweepParam,
         param,
         toml::Value::Float(value),
         crate::scenario::Accept::NumberOnly,
     )?;
     out.validate()
-        .map_err(|e| e.renamed(param, &format!("{param} (--values)")))?;
+        .map_err(|e| e.renamed(param, Name::Through(param.to_string().into(), Param::Values)))?;
     Ok(out)
 }

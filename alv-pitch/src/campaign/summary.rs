@@ -13,7 +13,7 @@ use std::path::Path;
 
 use super::files::{manifest, Lines};
 use super::TRACE_DT;
-use crate::error::{Error, Fault, InputError};
+use crate::error::{CampaignFault, Error, Fault, InputError};
 use crate::plot::{register_fonts, write, Figure, Line, Panel, Style};
 
 /// Candidates of a query below which they are collected and sorted.
@@ -213,8 +213,9 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
         col("max_abs_alpha_deg")?,
         col("max_abs_delta_deg")?,
     );
-    let bad =
-        |file: &str| -> Error { InputError::campaign(dir, file, "has a field that is not a number").into() };
+    let bad = |file: &'static str| -> Error {
+        InputError::campaign(dir, file, CampaignFault::NotANumberField).into()
+    };
     // Samples of a whole trace: the horizon's, from the first completed run.
     let mut samples: Option<usize> = None;
     let mut stride = 1;
@@ -290,12 +291,9 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
                 }
             }
             if got != n {
-                return Err(InputError::campaign(
-                    dir,
-                    "traces.csv",
-                    format!("has a completed run of {got} samples, another of {n}"),
-                )
-                .into());
+                return Err(
+                    InputError::campaign(dir, "traces.csv", CampaignFault::SampleCounts { got, n }).into(),
+                );
             }
         }
         stats.end_pass();

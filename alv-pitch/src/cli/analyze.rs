@@ -3,13 +3,13 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use alv_pitch::error::{chain, Error};
+use alv_pitch::error::{chain, Allowed, Error, Name, Param};
 use alv_pitch::output::Destination;
 use alv_pitch::{InputError, Law, Study};
 use clap::Args;
 
 use super::args::{LawArg, ScenarioArgs};
-use super::common::{check_outputs, finite_arg, load, ms, other_law, sets_apply};
+use super::common::{check_outputs, finite_arg, flag, load, ms, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -79,7 +79,7 @@ fn analyze(
     let csv_to = table.then(|| out.as_deref().map_or(Destination::Stdout, Destination::of));
     let json_to = loop_out.as_deref().map(Destination::of);
     if let Some(dt) = every {
-        finite_arg("--every", dt, dt > 0.0, "a spacing > 0 s")?;
+        finite_arg(Name::Flag("--every"), dt, dt > 0.0, "a spacing > 0 s")?;
     }
     let outputs: Vec<(&Destination, &str)> = csv_to
         .iter()
@@ -92,7 +92,7 @@ fn analyze(
     let times = match (at, every) {
         (Some(t), _) => {
             finite_arg(
-                "--at",
+                Name::Flag("--at"),
                 t,
                 (0.0..=horizon).contains(&t),
                 "a time in [0, horizon] s",
@@ -103,11 +103,12 @@ fn analyze(
             let dt = dt.unwrap_or(1.0);
             if horizon / dt + 1.0 > analysis::MAX_INSTANTS as f64 {
                 return Err(InputError::field(
-                    "--every",
+                    Name::Flag("--every"),
                     dt,
-                    &format!(
-                        "at least {:?} s for at most 100000 instants",
-                        horizon / (analysis::MAX_INSTANTS - 1) as f64
+                    Allowed::bound(
+                        "at least ",
+                        horizon / (analysis::MAX_INSTANTS - 1) as f64,
+                        " s for at most 100000 instants",
                     ),
                 )
                 .into());
@@ -117,15 +118,22 @@ fn analyze(
     };
     if let Some(t) = loop_at {
         finite_arg(
-            "--loop-at",
+            Name::Flag("--loop-at"),
             t,
             (0.0..=horizon).contains(&t),
             "a time in [0, horizon] s",
         )?;
     }
+    // The analysis names the instant it was given; the user gave it as
+    // --at, --every (or its default) or --loop-at.
+    let instants = if at.is_some() { "--at" } else { "--every" };
+    let by = |option: &'static str| {
+        move |e: InputError| e.named_by(&|p| if p == Param::At { option } else { flag(p) })
+    };
     let start = Instant::now();
     if let Some(to) = &csv_to {
-        let a = analysis::analyse(&study, law, &times)?;
+        let mut a = analysis::analyse(&study, law, &times).map_err(by(instants))?;
+        a.skipped = a.skipped.into_iter().map(|(t, e)| (t, by(instants)(e))).collect();
         for (t, e) in &a.skipped {
             note!("alv-pitch: t = {t:?} s skipped: {}", chain(e));
         }
@@ -151,10 +159,10 @@ fn analyze(
         }
     }
     if let (Some(t), Some(to)) = (loop_at, &json_to) {
-        let mut a = analysis::analyse(&study, law, &[t])?;
+        let mut a = analysis::analyse(&study, law, &[t]).map_err(by("--loop-at"))?;
         let f = match a.rows.pop() {
             Some(f) => f,
-            None => return Err(a.skipped.remove(0).1.into()),
+            None => return Err(by("--loop-at")(a.skipped.remove(0).1).into()),
         };
         let text = alv_pitch::output::json_text(&analysis::loop_json(&f), true, "the loop JSON")?;
         to.write(format!("{text}\n").as_bytes())?;

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use alv_pitch::error::{Name, Refusal};
 use alv_pitch::{InputError, Law};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -53,12 +54,11 @@ impl ScenarioArgs {
         let scenario = match (&self.scenario, &after.scenario) {
             (Some(a), Some(b)) => {
                 return Err(InputError::option(
-                    "--scenario",
-                    &format!(
-                        "given twice ({} before the command, {} after it); give one scenario file",
-                        a.display(),
-                        b.display()
-                    ),
+                    Name::Flag("--scenario"),
+                    Refusal::ScenarioTwice {
+                        before: a.clone(),
+                        after: b.clone(),
+                    },
                 ))
             }
             (a, b) => a.clone().or_else(|| b.clone()),

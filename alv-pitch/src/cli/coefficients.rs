@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use alv_pitch::error::Error;
+use alv_pitch::error::{Allowed, Error, Name};
 use alv_pitch::output::{coefficients_csv, Destination};
 use alv_pitch::scenario::MAX_TABLE_POINTS;
 use alv_pitch::{InputError, Study};
@@ -38,7 +38,7 @@ impl CoefficientsCmd {
         let Self { sc, dt, out, old_dt } = self;
         if old_dt.is_some() {
             return Err(InputError::option(
-                "--dt",
+                Name::Flag("--dt"),
                 "is --sample-dt here (the table's spacing, s); --dt is simulate's integration step",
             )
             .into());
@@ -64,7 +64,7 @@ impl CoefficientsCmd {
         let study = Study::new(load(&sc)?)?;
         let h = study.scenario.program.horizon;
         finite_arg(
-            "--sample-dt",
+            Name::Flag("--sample-dt"),
             dt,
             dt > 0.0 && dt <= h && h / dt <= MAX_TABLE_POINTS,
             "in [horizon/1e6, horizon] s (at most 1e6 rows)",
@@ -74,13 +74,15 @@ impl CoefficientsCmd {
         let grid = study.nominal.dt();
         if alv_pitch::scenario::whole_steps(dt, grid).is_none() {
             return Err(InputError::field(
-                    "--sample-dt",
-                    dt,
-                    &format!(
-                        "a whole multiple of the nominal's grid program.table_dt = {grid:?} s (rows are its points)"
-                    ),
-                )
-                .into());
+                Name::Flag("--sample-dt"),
+                dt,
+                Allowed::bound(
+                    "a whole multiple of the nominal's grid program.table_dt = ",
+                    grid,
+                    " s (rows are its points)",
+                ),
+            )
+            .into());
         }
         let csv = coefficients_csv(&study.nominal, dt);
         write_or_print(&out, &csv)?;

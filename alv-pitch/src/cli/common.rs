@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use alv_pitch::error::Error;
+use alv_pitch::error::{Error, Name, Param, Refusal};
 use alv_pitch::output::{absolute, read_input, Destination};
 use alv_pitch::{InputError, Law, Scenario};
 
@@ -37,11 +37,35 @@ pub(super) fn write_or_print(out: &Option<PathBuf>, text: &str) -> Result<(), Er
         .write(text.as_bytes())
 }
 
-pub(super) fn finite_arg(name: &str, v: f64, ok: bool, allowed: &str) -> Result<(), Error> {
+/// Refuses the option `name` unless `v` is finite and `ok`.
+pub(super) fn finite_arg(name: Name, v: f64, ok: bool, allowed: &'static str) -> Result<(), Error> {
     if v.is_finite() && ok {
         Ok(())
     } else {
         Err(InputError::field(name, v, allowed).into())
+    }
+}
+
+/// How the command line spells a parameter of the library: its option
+/// (the shards of a merge are the command's arguments).
+pub(super) fn flag(p: Param) -> &'static str {
+    match p {
+        Param::At => "--at",
+        Param::Every => "--every",
+        Param::EverySteps => "--every-steps",
+        Param::SampleDt => "--sample-dt",
+        Param::Law => "--law",
+        Param::Runs => "--runs",
+        Param::Shard => "--shard",
+        Param::Threads => "--threads",
+        Param::Lanes => "--lanes",
+        Param::SweepParam => "--param",
+        Param::Values => "--values",
+        Param::Out => "--out",
+        Param::Shards => "merge",
+        Param::Set => "--set",
+        Param::Scenario => "--scenario",
+        Param::Force => "--force",
     }
 }
 
@@ -61,19 +85,18 @@ pub(super) fn ms(d: std::time::Duration) -> String {
 /// the scenario file the command reads.
 pub(super) fn not_the_scenario(
     cli_scenario: &Option<PathBuf>,
-    option: &str,
+    option: &'static str,
     out: &Path,
 ) -> Result<(), Error> {
     if let Some(sc) = cli_scenario {
         let (o, s) = (absolute(out), absolute(sc));
         if s == o || s.starts_with(&o) {
             return Err(InputError::option(
-                option,
-                &format!(
-                    "{} is (or holds) the scenario file {}; give another path",
-                    out.display(),
-                    sc.display()
-                ),
+                Name::Flag(option),
+                Refusal::IsScenario {
+                    out: out.to_path_buf(),
+                    scenario: sc.clone(),
+                },
             )
             .into());
         }
@@ -87,7 +110,7 @@ pub(super) fn not_the_scenario(
 /// file.
 pub(super) fn check_outputs(
     scenario: &Option<PathBuf>,
-    outputs: &[(&Destination, &str)],
+    outputs: &[(&Destination, &'static str)],
 ) -> Result<(), Error> {
     for (i, &(a, first)) in outputs.iter().enumerate() {
         for &(b, second) in &outputs[i + 1..] {
@@ -98,8 +121,10 @@ pub(super) fn check_outputs(
             };
             if same {
                 return Err(InputError::option(
-                    second,
-                    &format!("names the same destination as {first}; give two different files"),
+                    Name::Flag(second),
+                    Refusal::SameDestination {
+                        first: Name::Flag(first),
+                    },
                 )
                 .into());
             }
@@ -122,12 +147,19 @@ pub(super) fn set_path(assignment: &str) -> &str {
 /// Refuses a `--set` whose table the command does not read (its value
 /// would change nothing the command reports): `ignored` lists the tables
 /// (`dispersions`, the other law's `csm`/`dsm`) and `why` says why.
-pub(super) fn sets_apply(sc: &ScenarioArgs, ignored: &[&str], why: &str) -> Result<(), Error> {
+pub(super) fn sets_apply(sc: &ScenarioArgs, ignored: &[&str], why: &'static str) -> Result<(), Error> {
     for s in &sc.set {
         let path = set_path(s);
         let table = path.split('.').next().unwrap_or("");
         if ignored.contains(&table) {
-            return Err(InputError::option("--set", &format!("{path} changes nothing here: {why}")).into());
+            return Err(InputError::option(
+                Name::Flag("--set"),
+                Refusal::ChangesNothing {
+                    path: path.to_string(),
+                    why,
+                },
+            )
+            .into());
         }
     }
     Ok(())
@@ -144,12 +176,20 @@ pub(super) fn other_law(law: Law) -> &'static str {
 /// Refuses an option that sets the scenario field `path` (`--wn` sets
 /// `dsm.wn`) given together with a `--set` of that field: one of the two
 /// would be dropped without a word.
-pub(super) fn one_source(sc: &ScenarioArgs, path: &str, option: &str, given: bool) -> Result<(), Error> {
+pub(super) fn one_source(
+    sc: &ScenarioArgs,
+    path: &str,
+    option: &'static str,
+    given: bool,
+) -> Result<(), Error> {
     let set_too = sc.set.iter().any(|s| set_path(s) == path);
     if given && set_too {
         return Err(InputError::option(
-            option,
-            &format!("and --set {path}=... both set {path}; give one of them"),
+            Name::Flag(option),
+            Refusal::SetTwice {
+                path: path.to_string(),
+                set: Name::Flag("--set"),
+            },
         )
         .into());
     }

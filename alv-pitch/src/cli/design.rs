@@ -1,7 +1,7 @@
 //! `alv-pitch design`: the DSM design at one instant, as JSON.
 
 use alv_pitch::design::design_at;
-use alv_pitch::error::Error;
+use alv_pitch::error::{Error, Name};
 use alv_pitch::output::Destination;
 use alv_pitch::Study;
 use clap::Args;
@@ -46,7 +46,12 @@ impl DesignCmd {
             }
         })?;
         let h = study.scenario.program.horizon;
-        finite_arg("--at", at, (0.0..=h).contains(&at), "a time in [0, horizon] s")?;
+        finite_arg(
+            Name::Flag("--at"),
+            at,
+            (0.0..=h).contains(&at),
+            "a time in [0, horizon] s",
+        )?;
         let j = alv_pitch::output::json_text(&design_at(&study, at)?, false, "the design")?;
         Destination::Stdout.write(format!("{j}\n").as_bytes())
     }

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use alv_pitch::campaign;
-use alv_pitch::error::Error;
+use alv_pitch::error::{Error, Name};
 use alv_pitch::InputError;
 use clap::Args;
 
@@ -29,10 +29,10 @@ impl MergeCmd {
         let Self { dirs, out, force } = self;
         let why = "merge uses the scenario the shards were run with";
         if top.scenario.is_some() {
-            return Err(InputError::option("--scenario", why).into());
+            return Err(InputError::option(Name::Flag("--scenario"), why).into());
         }
         if !top.set.is_empty() {
-            return Err(InputError::option("--set", why).into());
+            return Err(InputError::option(Name::Flag("--set"), why).into());
         }
         let d: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
         campaign::merge(&d, &out, force)?;

@@ -113,6 +113,9 @@ pub fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // The library names its parameters; the messages name the
+            // options the user typed.
+            let e = e.named_by(&common::flag);
             note!("error: {}", chain(&e));
             ExitCode::from(e.exit_code())
         }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use alv_pitch::error::{Error, Fault};
+use alv_pitch::error::{Error, Fault, Name};
 use alv_pitch::output::Destination;
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::InputError;
@@ -37,14 +37,14 @@ impl ScenarioCmd {
         if print_default {
             if sc.scenario.is_some() {
                 return Err(InputError::option(
-                    "--scenario",
+                    Name::Flag("--scenario"),
                     "--print-default prints the defaults and reads no file",
                 )
                 .into());
             }
             if !sc.set.is_empty() {
                 return Err(InputError::option(
-                    "--set",
+                    Name::Flag("--set"),
                     "does not apply to --print-default (the defaults are printed as they are)",
                 )
                 .into());
@@ -52,7 +52,11 @@ impl ScenarioCmd {
             return Destination::Stdout.write(DEFAULT_TOML.as_bytes());
         }
         if check.is_some() && sc.scenario.is_some() {
-            return Err(InputError::option("--scenario", "give the file to check once, with --check").into());
+            return Err(InputError::option(
+                Name::Flag("--scenario"),
+                "give the file to check once, with --check",
+            )
+            .into());
         }
         let sc = ScenarioArgs {
             scenario: check.or(sc.scenario),

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use alv_pitch::error::Error;
+use alv_pitch::error::{Allowed, Error, Name};
 use alv_pitch::output::{recorder_csv, Destination};
 use alv_pitch::{InputError, Law, Study};
 use clap::Args;
@@ -60,7 +60,7 @@ impl SimulateCmd {
         } = self;
         if old_every.is_some() {
             return Err(InputError::option(
-                "--every",
+                Name::Flag("--every"),
                 "is --every-steps here (integration steps between trace rows); analyze's --every is in seconds",
             )
             .into());
@@ -91,21 +91,21 @@ fn simulate(
     )?;
     if wn.is_some() && law == Law::Csm {
         return Err(InputError::option(
-            "--wn",
+            Name::Flag("--wn"),
             "applies to --law dsm only (the CSM has no natural frequency)",
         )
         .into());
     }
     if every.is_some() && out.is_none() {
         return Err(InputError::option(
-            "--every-steps",
+            Name::Flag("--every-steps"),
             "applies with --out only (no trace is written without it)",
         )
         .into());
     }
     let every = every.unwrap_or(10);
     if every == 0 {
-        return Err(InputError::field("--every-steps", 0.0, "at least 1").into());
+        return Err(InputError::field(Name::Flag("--every-steps"), 0.0, "at least 1").into());
     }
     let trace_to = out.as_deref().map(Destination::of);
     let metrics_to = metrics.as_deref().map_or(Destination::Stdout, Destination::of);
@@ -157,11 +157,12 @@ fn simulate(
     let steps = study.span().steps as f64;
     if trace_to.is_some() && steps / every as f64 > MAX_TRACE_ROWS {
         return Err(InputError::field(
-            "--every-steps",
+            Name::Flag("--every-steps"),
             every as f64,
-            &format!(
-                "at least {:?} for a trace of at most 1e6 rows",
-                (steps / MAX_TRACE_ROWS).ceil()
+            Allowed::bound(
+                "at least ",
+                (steps / MAX_TRACE_ROWS).ceil(),
+                " for a trace of at most 1e6 rows",
             ),
         )
         .into());

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use alv_pitch::error::Error;
+use alv_pitch::error::{Error, Name};
 use alv_pitch::output::Destination;
 use alv_pitch::sweep;
 use alv_pitch::{InputError, Law};
@@ -46,7 +46,7 @@ impl SweepCmd {
         } = self;
         let sc = top.then(&sc)?;
         if force && out.is_none() {
-            return Err(InputError::option("--force", "applies with --out only").into());
+            return Err(InputError::option(Name::Flag("--force"), "applies with --out only").into());
         }
         let flown = Law::from(law);
         sets_apply(

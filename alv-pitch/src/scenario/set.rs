@@ -2,7 +2,7 @@
 //! `--param`, and the unit of a path as the commented default states it.
 
 use super::{Scenario, DEFAULT_TOML};
-use crate::error::InputError;
+use crate::error::{InputError, Param, Refusal};
 
 /// What [`Scenario::assign`] accepts at a path.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,8 +52,10 @@ impl Scenario {
     pub fn with_set(&self, assignment: &str) -> Result<Self, InputError> {
         let (path, value) = assignment.split_once('=').ok_or_else(|| {
             InputError::option(
-                "--set",
-                &format!("{assignment:?}: give PATH=VALUE, for instance --set dsm.wn=8"),
+                Param::Set,
+                Refusal::NotAssignment {
+                    given: assignment.to_string(),
+                },
             )
         })?;
         let (path, value) = (path.trim(), value.trim());
@@ -61,24 +63,26 @@ impl Scenario {
         // read a second assignment, which would then be dropped.
         if assignment.chars().any(char::is_control) {
             return Err(InputError::option(
-                "--set",
-                &format!(
-                    "{assignment:?} holds a line break or another control character; give one PATH=VALUE per --set"
-                ),
+                Param::Set,
+                Refusal::ControlCharacter {
+                    given: assignment.to_string(),
+                },
             ));
         }
         let parsed = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
             Ok(mut t) if t.len() == 1 => t.remove("v"),
             Ok(_) => {
                 return Err(InputError::option(
-                    "--set",
-                    &format!("{assignment:?}: VALUE must be one TOML value"),
+                    Param::Set,
+                    Refusal::NotOneValue {
+                        given: assignment.to_string(),
+                    },
                 ))
             }
             Err(_) => None,
         }
         .unwrap_or_else(|| toml::Value::String(value.to_string()));
-        self.assign("--set", path, parsed, Accept::AnyValue)
+        self.assign(Param::Set, path, parsed, Accept::AnyValue)
     }
 
     /// The scenario with the field at the TOML path `path` replaced by
@@ -92,15 +96,15 @@ impl Scenario {
     /// [`Accept::NumberOnly`]; [`InputError::Parse`] for a value of the wrong type.
     pub fn assign(
         &self,
-        option: &str,
+        option: Param,
         path: &str,
         value: toml::Value,
         accept: Accept,
     ) -> Result<Self, InputError> {
-        let bad = |why: String| InputError::option(option, &why);
+        let bad = |why: Refusal| InputError::option(option, why);
         let mut root = toml::Value::try_from(self).map_err(|e| {
             InputError::parse(
-                &format!("serialised for {option}"),
+                &format!("serialised for {}", option.name()),
                 None,
                 serde::de::Error::custom(e),
             )
@@ -113,15 +117,20 @@ impl Scenario {
             } else {
                 walked.clone()
             };
-            let table = cur
-                .as_table_mut()
-                .ok_or_else(|| bad(format!("{path}: {here} is a value, not a table")))?;
+            let table = cur.as_table_mut().ok_or_else(|| {
+                bad(Refusal::NotATable {
+                    path: path.to_string(),
+                    here: here.clone(),
+                })
+            })?;
             let keys: Vec<String> = table.keys().cloned().collect();
             cur = table.get_mut(key).ok_or_else(|| {
-                bad(format!(
-                    "{path}: {here} has no {key:?}; it has {}",
-                    keys.join(", ")
-                ))
+                bad(Refusal::NoKey {
+                    path: path.to_string(),
+                    here: here.clone(),
+                    key: key.to_string(),
+                    keys: keys.clone(),
+                })
             })?;
             if !walked.is_empty() {
                 walked.push('.');
@@ -129,24 +138,25 @@ impl Scenario {
             walked.push_str(key);
         }
         if let Some(t) = cur.as_table() {
-            let keys: Vec<&str> = t.keys().map(String::as_str).collect();
-            return Err(bad(format!(
-                "{path} is a table; set one of its keys: {}",
-                keys.join(", ")
-            )));
+            return Err(bad(Refusal::IsATable {
+                path: path.to_string(),
+                keys: t.keys().cloned().collect(),
+            }));
         }
         let is_number = matches!(cur, toml::Value::Float(_) | toml::Value::Integer(_));
         if accept == Accept::NumberOnly && !is_number {
-            return Err(bad(format!(
-                "{path} is not a number ({cur}); give a numeric parameter"
-            )));
+            return Err(bad(Refusal::NotANumber {
+                path: path.to_string(),
+                holds: cur.to_string(),
+            }));
         }
         let shown = value.to_string();
         *cur = match (&*cur, value) {
             (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
             (_, v) => v,
         };
-        root.try_into()
-            .map_err(|e: toml::de::Error| InputError::parse(&format!("{option} {path}={shown}"), None, e))
+        root.try_into().map_err(|e: toml::de::Error| {
+            InputError::parse(&format!("{path}={shown} (the {} given)", option.name()), None, e)
+        })
     }
 }

@@ -1,9 +1,9 @@
 //! The domain of every scenario field, checked once, naming the field.
 
 use super::{Scenario, MAX_GAIN, MAX_STEPS, MAX_TABLE_POINTS};
-use crate::error::InputError;
+use crate::error::{Allowed, InputError, Value};
 
-fn check(field: &str, v: f64, ok: bool, allowed: &str) -> Result<(), InputError> {
+fn check(field: &'static str, v: f64, ok: bool, allowed: impl Into<Allowed>) -> Result<(), InputError> {
     if v.is_finite() && ok {
         Ok(())
     } else {
@@ -11,27 +11,14 @@ fn check(field: &str, v: f64, ok: bool, allowed: &str) -> Result<(), InputError>
     }
 }
 
-/// `v` in `[lo, hi]`, the message stating the range in `unit`.
-fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), InputError> {
-    check(
-        field,
-        v,
-        v >= lo && v <= hi,
-        &format!(
-            "in [{lo:?}, {hi:?}]{}{unit}",
-            if unit.is_empty() { "" } else { " " }
-        ),
-    )
+/// `v` in `[lo, hi]` (in `unit`).
+fn within(field: &'static str, v: f64, lo: f64, hi: f64, unit: &'static str) -> Result<(), InputError> {
+    check(field, v, v >= lo && v <= hi, Allowed::Within { lo, hi, unit })
 }
 
-/// `v` in `(0, hi]`, the message stating the range in `unit`.
-fn positive_to(field: &str, v: f64, hi: f64, unit: &str) -> Result<(), InputError> {
-    check(
-        field,
-        v,
-        v > 0.0 && v <= hi,
-        &format!("in (0, {hi:?}]{}{unit}", if unit.is_empty() { "" } else { " " }),
-    )
+/// `v` in `(0, hi]` (in `unit`).
+fn positive_to(field: &'static str, v: f64, hi: f64, unit: &'static str) -> Result<(), InputError> {
+    check(field, v, v > 0.0 && v <= hi, Allowed::PositiveTo { hi, unit })
 }
 
 /// The number of steps `step` makes of `span`, when it is a whole number
@@ -44,17 +31,17 @@ pub fn whole_steps(span: f64, step: f64) -> Option<usize> {
 
 /// `step` divides `span` into a whole number of steps (to 1e-9 relative):
 /// a step that does not is refused, never rounded behind the user's back.
-fn divides(field: &str, step: f64, span_field: &str, span: f64) -> Result<(), InputError> {
+fn divides(field: &'static str, step: f64, span_field: &'static str, span: f64) -> Result<(), InputError> {
     let n = (span / step).round();
     check(
         field,
         step,
         whole_steps(span, step).is_some(),
-        &format!(
-            "a whole fraction of {span_field} = {span:?} s (the nearest are {:?} and {:?} s)",
-            span / n.max(1.0),
-            span / (n + 1.0)
-        ),
+        Allowed::WholeFraction {
+            of: span_field,
+            span,
+            nearest: [span / n.max(1.0), span / (n + 1.0)],
+        },
     )
 }
 
@@ -72,7 +59,7 @@ impl Scenario {
             "program.horizon",
             p.horizon,
             p.horizon > 0.0 && p.horizon <= self.vehicle.burn_time,
-            &format!("in (0, vehicle.burn_time = {:?}] s", self.vehicle.burn_time),
+            Allowed::bound("in (0, vehicle.burn_time = ", self.vehicle.burn_time, "] s"),
         )?;
         positive_to("program.t_kick", p.t_kick, 1000.0, "s")?;
         positive_to("program.tau_kick", p.tau_kick, 1000.0, "s")?;
@@ -83,15 +70,16 @@ impl Scenario {
             "program.table_dt",
             p.table_dt,
             p.table_dt <= p.horizon / 10.0,
-            &format!("at most program.horizon / 10 = {:?} s", p.horizon / 10.0),
+            Allowed::bound("at most program.horizon / 10 = ", p.horizon / 10.0, " s"),
         )?;
         check(
             "program.table_dt",
             p.table_dt,
             p.horizon / p.table_dt <= MAX_TABLE_POINTS,
-            &format!(
-                "at least program.horizon / 1e6 = {:?} s (at most 1e6 table points)",
-                p.horizon / MAX_TABLE_POINTS
+            Allowed::bound(
+                "at least program.horizon / 1e6 = ",
+                p.horizon / MAX_TABLE_POINTS,
+                " s (at most 1e6 table points)",
             ),
         )?;
         divides("program.table_dt", p.table_dt, "program.horizon", p.horizon)?;
@@ -124,26 +112,30 @@ impl Scenario {
                 "disturbances.f11_step_end",
                 d.f11_step_end,
                 d.f11_step_start,
-                "f11_step_start",
+                "at least f11_step_start = ",
             ),
             (
                 "disturbances.f12_step_end",
                 d.f12_step_end,
                 d.f12_step_start,
-                "f12_step_start",
+                "at least f12_step_start = ",
             ),
             (
                 "disturbances.f12_sine_end",
                 d.f12_sine_end,
                 d.f12_sine_start,
-                "f12_sine_start",
+                "at least f12_sine_start = ",
             ),
         ] {
             check(
                 f,
                 end,
                 end >= start,
-                &format!("at least {sf} = {start:?} s (a window ends after it starts)"),
+                Allowed::Bound {
+                    before: sf,
+                    bound: Value::Number(start),
+                    after: " s (a window ends after it starts)",
+                },
             )?;
         }
         positive_to("disturbances.f11_gust_duration", d.f11_gust_duration, 1e4, "s")?;
@@ -167,24 +159,26 @@ impl Scenario {
             "integrator.dt",
             h,
             h > 0.0 && h * fastest <= 1.4,
-            &format!(
-                "in (0, 1.4 / max(gyro.wn, 1/servo.tau) = {:?}] s (RK4's stability with a margin of two)",
-                1.4 / fastest
+            Allowed::bound(
+                "in (0, 1.4 / max(gyro.wn, 1/servo.tau) = ",
+                1.4 / fastest,
+                "] s (RK4's stability with a margin of two)",
             ),
         )?;
         check(
             "integrator.dt",
             h,
             h <= p.table_dt,
-            &format!("at most program.table_dt = {:?} s", p.table_dt),
+            Allowed::bound("at most program.table_dt = ", p.table_dt, " s"),
         )?;
         check(
             "integrator.dt",
             h,
             p.horizon / h <= MAX_STEPS,
-            &format!(
-                "at least program.horizon / 1e8 = {:?} s (at most 1e8 steps a flight)",
-                p.horizon / MAX_STEPS
+            Allowed::bound(
+                "at least program.horizon / 1e8 = ",
+                p.horizon / MAX_STEPS,
+                " s (at most 1e8 steps a flight)",
             ),
         )?;
         divides("integrator.dt", h, "program.horizon", p.horizon)?;

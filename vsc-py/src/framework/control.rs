@@ -128,7 +128,7 @@ impl PyDynamic {
                     return Err(errors::field(
                         "poles",
                         p.len() as f64,
-                        &format!("{order} poles (2 n1)"),
+                        errors::counted("", order, " poles (2 n1)"),
                     ));
                 }
                 let poly = vsc_core::poly::Polynomial::from_roots(p);

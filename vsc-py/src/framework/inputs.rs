@@ -16,14 +16,8 @@ pub(crate) fn matrix_arg(
 ) -> PyResult<DMatrix<f64>> {
     let py = x.py();
     let np = py.import("numpy")?;
-    let shape_err = |got: String| {
-        let want = format!(
-            "a {} x {} array of finite floats",
-            rows.map_or("n".to_string(), |r| r.to_string()),
-            cols.map_or("n".to_string(), |c| c.to_string())
-        );
-        errors::text_field(name, &got, &want)
-    };
+    let shape_err =
+        |got: String| errors::text_field(name, &got, alv_pitch::error::Allowed::Matrix { rows, cols });
     let a = np
         .call_method1("asarray", (x, "float64"))
         .map_err(|e| shape_err(format!("not numeric ({})", e.value(py))))?;
@@ -67,7 +61,7 @@ pub(crate) fn plant_error(owner: &str, e: vsc_plants::PlantError) -> PyErr {
             field,
             value,
             allowed,
-        } => errors::field(&format!("{owner}.{field}"), value, allowed),
+        } => errors::field(format!("{owner}.{field}"), value, allowed),
         other => errors::text_field(owner, &other.to_string(), "a block that can be built"),
     }
 }

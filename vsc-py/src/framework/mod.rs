@@ -151,7 +151,7 @@ macro_rules! sized {
                             return Err(errors::field(
                                 "s1",
                                 m.s1.len() as f64,
-                                &format!("{N1} entries, one per state of x1"),
+                                errors::counted("", N1, " entries, one per state of x1"),
                             ));
                         }
                         let s1 = SMatrix::<f64, 1, N1>::from_row_slice(&m.s1);
@@ -163,7 +163,7 @@ macro_rules! sized {
                             return Err(errors::field(
                                 "output",
                                 d.output.len() as f64,
-                                &format!("{N1} entries, one per state of x1"),
+                                errors::counted("", N1, " entries, one per state of x1"),
                             ));
                         }
                         let h = SVector::<f64, N1>::from_column_slice(&d.output);
@@ -205,7 +205,7 @@ fn dispatch(
             return Err(errors::field(
                 "Controller.model",
                 m.n1 as f64,
-                &format!("a model of the plant's n1 = {}", plant.n1),
+                errors::counted("a model of the plant's n1 = ", plant.n1, ""),
             ));
         }
     }
@@ -214,7 +214,7 @@ fn dispatch(
             return Err(errors::field(
                 "Gyro.channel",
                 g.channel as f64,
-                &format!("a state of the plant, 0 to {}", n - 1),
+                errors::counted("a state of the plant, 0 to ", n - 1, ""),
             ));
         }
     }
@@ -293,9 +293,9 @@ fn simulate<'py>(
             let mut all = vec!["t".to_string()];
             all.extend(names);
             all.extend(["u", "sigma", "u_eq", "u_disc"].map(String::from));
-            let r = r
-                .renamed(all)
-                .map_err(|e| errors::text_field("trace", &e.to_string(), &format!("{} channels", n + 5)))?;
+            let r = r.renamed(all).map_err(|e| {
+                errors::text_field("trace", &e.to_string(), errors::counted("", n + 5, " channels"))
+            })?;
             convert::recorder(py, &r)
         }
         Ok(Done::Frozen(_)) => unreachable!("a flight records"),
@@ -307,7 +307,15 @@ fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
     use vsc_core::sim::SpanError as E;
     match e {
         E::Step { .. } => errors::field("dt", dt, "a finite step > 0 s"),
-        E::TooLong { .. } => errors::field("dt", dt, &format!("a step that fits the span ({e})")),
+        E::TooLong { .. } => errors::field(
+            "dt",
+            dt,
+            errors::counted(
+                "a step that fits the span (at most ",
+                vsc_core::sim::Span::MAX_STEPS,
+                " steps)",
+            ),
+        ),
         E::Interval { .. } => errors::field("t_end", t_end, "a finite end >= 0 s"),
     }
 }

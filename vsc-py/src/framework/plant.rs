@@ -188,7 +188,7 @@ impl PyPlant {
                 return Err(errors::field(
                     &name,
                     p.n1 as f64,
-                    &format!("n1 = {} (that of plants[0])", first.n1),
+                    errors::counted("n1 = ", first.n1, " (that of plants[0])"),
                 ));
             }
             let disturbed = p.f1.iter().chain([&p.f2]).any(|c| !c.is_zero());
@@ -201,11 +201,12 @@ impl PyPlant {
             }
             if p.b2.signum() != first.b2.signum() {
                 return Err(errors::field(
-                    &format!("{name}.b2"),
+                    format!("{name}.b2"),
                     p.b2,
-                    &format!(
-                        "of the sign of plants[0].b2 = {:?} (b2 must not cross zero)",
-                        first.b2
+                    alv_pitch::error::Allowed::bound(
+                        "of the sign of plants[0].b2 = ",
+                        first.b2,
+                        " (b2 must not cross zero)",
                     ),
                 ));
             }

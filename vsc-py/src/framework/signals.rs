@@ -73,14 +73,14 @@ pub(crate) fn sine(amplitude: f64, start: f64, period: f64, end: f64) -> PyResul
 
 pub(crate) fn window(kind: &str, value: f64, start: f64, end: f64) -> PyResult<()> {
     if !value.is_finite() {
-        return Err(errors::field(&format!("{kind}.value"), value, "a finite number"));
+        return Err(errors::field(format!("{kind}.value"), value, "a finite number"));
     }
     if !start.is_finite() {
-        return Err(errors::field(&format!("{kind}.start"), start, "a finite time, s"));
+        return Err(errors::field(format!("{kind}.start"), start, "a finite time, s"));
     }
     if !(end > start) {
         return Err(errors::field(
-            &format!("{kind}.end"),
+            format!("{kind}.end"),
             end,
             "a time after the start, s",
         ));
@@ -224,9 +224,10 @@ pub(crate) fn pulses(ps: &[FwPulse], name: &str) -> PyResult<Channel> {
             errors::field(
                 name,
                 ps.len() as f64,
-                &format!(
-                    "at most {} pulses on one channel",
-                    vsc_plants::signal::Signal::CAPACITY
+                errors::counted(
+                    "at most ",
+                    vsc_plants::signal::Signal::CAPACITY,
+                    " pulses on one channel",
                 ),
             )
         })
@@ -246,7 +247,7 @@ pub(crate) fn channels(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> Py
             return Err(errors::field(
                 name,
                 s.columns.len() as f64,
-                &format!("a Sampled of {n} channels (columns), one per state of x1"),
+                errors::counted("a Sampled of ", n, " channels (columns), one per state of x1"),
             ));
         }
         return Ok(s
@@ -263,14 +264,14 @@ pub(crate) fn channels(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> Py
         errors::text_field(
             name,
             &x.to_string(),
-            &format!("{n} channels, one per state of x1"),
+            errors::counted("", n, " channels, one per state of x1"),
         )
     })?;
     if items.len() != n {
         return Err(errors::field(
             name,
             items.len() as f64,
-            &format!("{n} channels, one per state of x1"),
+            errors::counted("", n, " channels, one per state of x1"),
         ));
     }
     items

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, InputError};
+use crate::error::{Error, InputError, Name, Param, Refusal};
 
 use super::{is_temporary, name_of, parent_of, stem, unique, Held, NotHeld};
 
@@ -70,16 +70,16 @@ impl DirectorySet {
                 target = std::fs::canonicalize(out).map_err(|e| Error::io("follow the link", out, e))?;
             }
         }
-        let shown = out.display().to_string();
+        let shown = || Name::Path(out.to_path_buf());
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
-            .ok_or_else(|| InputError::option(&shown, "names no directory"))?;
+            .ok_or_else(|| InputError::option(shown(), "names no directory"))?;
         let parent = parent_of(&target).to_path_buf();
         match std::fs::metadata(&parent) {
             Ok(m) if m.is_dir() => {}
             Ok(_) => {
-                return Err(InputError::option(&shown, "is inside something that is not a directory").into())
+                return Err(InputError::option(shown(), "is inside something that is not a directory").into())
             }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 std::fs::create_dir_all(&parent).map_err(|e| Error::io("create", &parent, e))?
@@ -89,16 +89,11 @@ impl DirectorySet {
         let lock_path = parent.join(format!(".{}.lock", stem(&name)));
         let mut lock = Held::take(&lock_path, false).map_err(|e| match e {
             NotHeld::Busy(note) => InputError::option(
-                &shown,
-                &format!(
-                    "another run is writing it (lock {}{})",
-                    lock_path.display(),
-                    if note.is_empty() {
-                        String::new()
-                    } else {
-                        format!(", {}", crate::error::clip(&note, 100))
-                    }
-                ),
+                shown(),
+                Refusal::Busy {
+                    lock: lock_path.clone(),
+                    holder: note,
+                },
             )
             .into(),
             NotHeld::Io(e) => Error::io("create the lock", &lock_path, e),
@@ -110,7 +105,7 @@ impl DirectorySet {
         recover(&parent, &name, &target);
         match std::fs::metadata(&target) {
             Ok(m) if !m.is_dir() => {
-                return Err(InputError::option(&shown, "is not a directory").into());
+                return Err(InputError::option(shown(), "is not a directory").into());
             }
             Ok(_) => {
                 let empty = std::fs::read_dir(&target)
@@ -120,9 +115,10 @@ impl DirectorySet {
                 if !empty && !replaceable(&target) {
                     if !force {
                         return Err(InputError::option(
-                            &shown,
-                            "holds files that are not this output (another run, another kind, or files of yours); \
-                             give another directory, or --force to replace it",
+                            shown(),
+                            Refusal::NotThisOutput {
+                                force: Param::Force.into(),
+                            },
                         )
                         .into());
                     }
@@ -132,8 +128,10 @@ impl DirectorySet {
                         .all(|e| e.is_ok_and(|e| e.file_type().is_ok_and(|t| !t.is_dir())));
                     if !flat {
                         return Err(InputError::option(
-                            &shown,
-                            "holds directories; --force replaces a directory of files only (remove it yourself if you mean it)",
+                            shown(),
+                            Refusal::HoldsDirectories {
+                                force: Param::Force.into(),
+                            },
                         )
                         .into());
                     }
@@ -174,10 +172,11 @@ impl DirectorySet {
                 path: map(path),
                 source,
             },
-            Error::Input(InputError::Campaign { dir, file, reason }) => {
-                let dir = map(PathBuf::from(dir)).display().to_string();
-                Error::Input(InputError::Campaign { dir, file, reason })
-            }
+            Error::Input(InputError::Campaign { dir, file, fault }) => Error::Input(InputError::Campaign {
+                dir: map(dir),
+                file,
+                fault,
+            }),
             other => other,
         }
     }

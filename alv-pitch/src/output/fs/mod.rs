@@ -45,7 +45,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use crate::error::{Error, InputError};
+use crate::error::{Error, InputError, Name, Refusal};
 
 /// The most bytes of a name that a temporary sibling keeps, so that
 /// `.{name}.tmp-{pid}-{n}-{nanos}` stays within 255 bytes.
@@ -140,11 +140,8 @@ pub(crate) fn resolve(path: &Path) -> Result<PathBuf, Error> {
             Ok(m) if m.is_file() => return Ok(p),
             Ok(m) => {
                 return Err(InputError::option(
-                    &path.display().to_string(),
-                    &format!(
-                        "is {}; outputs are written to regular files (or - for standard output)",
-                        kind_of(&m)
-                    ),
+                    Name::Path(path.to_path_buf()),
+                    Refusal::NotRegular { kind: kind_of(&m) },
                 )
                 .into());
             }
@@ -152,7 +149,7 @@ pub(crate) fn resolve(path: &Path) -> Result<PathBuf, Error> {
             Err(e) => return Err(Error::io("inspect", &p, e)),
         }
     }
-    Err(InputError::option(&path.display().to_string(), "is a loop of symbolic links").into())
+    Err(InputError::option(Name::Path(path.to_path_buf()), "is a loop of symbolic links").into())
 }
 
 /// `path` made absolute with its links resolved, also when it does not

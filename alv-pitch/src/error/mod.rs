@@ -9,26 +9,33 @@
 
 use std::path::PathBuf;
 
+mod names;
+mod refusal;
+
+pub use names::{Allowed, Name, Param, Value};
+pub use refusal::{CampaignFault, Refusal, RowFault};
+
 /// Bad input (exit code 2).
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
     /// A value is out of its domain.
     #[error("{field} = {value}: must be {allowed}")]
     Field {
-        /// The TOML path or argument name.
-        field: String,
-        /// The value given (numbers in shortest form).
-        value: String,
+        /// The scenario field or the parameter.
+        field: Name,
+        /// The value given.
+        value: Value,
         /// What is allowed.
-        allowed: String,
+        allowed: Allowed,
     },
     /// An option that does not apply, or options that contradict each other.
     #[error("{option}: {reason}")]
     Option {
-        /// The option.
-        option: String,
-        /// Why it is refused.
-        reason: String,
+        /// The option (a parameter, a scenario field or a path given).
+        option: Name,
+        /// Why it is refused (boxed: some reasons carry paths and key
+        /// lists, and every `Result` of the crate carries this error).
+        reason: Box<Refusal>,
     },
     /// The scenario file could not be parsed (the message names the key).
     #[error("scenario {origin}{}", at.as_ref().map_or(String::new(), |(l, c, text)| format!(", line {l}, column {c} ({text})")))]
@@ -125,14 +132,14 @@ pub enum InputError {
         source: std::io::Error,
     },
     /// A campaign or shard directory that is not what it should be.
-    #[error("{dir}/{file}: {reason}")]
+    #[error("{}/{file}: {fault}", dir.display())]
     Campaign {
         /// The directory.
-        dir: String,
+        dir: PathBuf,
         /// The file in it.
-        file: String,
-        /// What is wrong.
-        reason: String,
+        file: &'static str,
+        /// What is wrong (boxed, as [`InputError::Option`]'s reason).
+        fault: Box<CampaignFault>,
     },
     /// One run of a campaign whose dispersed truth cannot be flown.
     #[error("run {run} of the campaign (its draw: {draw})")]
@@ -157,15 +164,15 @@ pub enum InputError {
 }
 
 impl InputError {
-    /// The same error, with the field `from` reported as `to` (for example a
-    /// scenario field set from a command-line argument).
-    pub fn renamed(self, from: &str, to: &str) -> Self {
+    /// The same error, with the scenario field `from` reported as `to`
+    /// (for example a scenario field set from a command-line option).
+    pub fn renamed(self, from: &str, to: impl Into<Name>) -> Self {
         match self {
             Self::Field {
                 field,
                 value,
                 allowed,
-            } if field == from => Self::Field {
+            } if field.is_key(from) => Self::Field {
                 field: to.into(),
                 value,
                 allowed,
@@ -174,39 +181,87 @@ impl InputError {
         }
     }
 
+    /// The same error with every [`Param`] it names spelt as the front end
+    /// `flag` spells it (the command line's options, Python's arguments),
+    /// in its causes too.
+    pub fn named_by(self, flag: &impl Fn(Param) -> &'static str) -> Self {
+        match self {
+            Self::Field {
+                field,
+                value,
+                allowed,
+            } => Self::Field {
+                field: field.named_by(flag),
+                value,
+                allowed,
+            },
+            Self::Option { option, reason } => Self::Option {
+                option: option.named_by(flag),
+                reason: Box::new(reason.named_by(flag)),
+            },
+            Self::Run { run, draw, source } => Self::Run {
+                run,
+                draw,
+                source: Box::new(source.named_by(flag)),
+            },
+            Self::Dispersion { draw, source } => Self::Dispersion {
+                draw,
+                source: Box::new(source.named_by(flag)),
+            },
+            e => e,
+        }
+    }
+
+    /// The name of the field or option at fault, when the error has one.
+    pub fn name(&self) -> Option<&Name> {
+        match self {
+            Self::Field { field, .. } => Some(field),
+            Self::Option { option, .. } => Some(option),
+            _ => None,
+        }
+    }
+
     /// A field error with a numeric value (printed in shortest form).
-    pub fn field(field: &str, value: f64, allowed: &str) -> Self {
+    pub fn field(field: impl Into<Name>, value: f64, allowed: impl Into<Allowed>) -> Self {
         Self::Field {
-            field: clip(field, MAX_SHOWN),
-            value: format!("{value:?}"),
-            allowed: allowed.to_string(),
+            field: field.into(),
+            value: Value::Number(value),
+            allowed: allowed.into(),
+        }
+    }
+
+    /// A field error with a count.
+    pub fn count(field: impl Into<Name>, value: u64, allowed: impl Into<Allowed>) -> Self {
+        Self::Field {
+            field: field.into(),
+            value: Value::Count(value),
+            allowed: allowed.into(),
         }
     }
 
     /// A field error with a value given as text (shown clipped).
-    pub fn text_field(field: &str, value: &str, allowed: &str) -> Self {
+    pub fn text_field(field: impl Into<Name>, value: &str, allowed: impl Into<Allowed>) -> Self {
         Self::Field {
-            field: clip(field, MAX_SHOWN),
-            value: clip(value, MAX_SHOWN),
-            allowed: allowed.to_string(),
+            field: field.into(),
+            value: Value::text(value),
+            allowed: allowed.into(),
         }
     }
 
-    /// An option that does not apply (both texts shown clipped: they may
-    /// quote what the user typed).
-    pub fn option(option: &str, reason: &str) -> Self {
+    /// An option that does not apply.
+    pub fn option(option: impl Into<Name>, reason: impl Into<Refusal>) -> Self {
         Self::Option {
-            option: clip(option, MAX_SHOWN),
-            reason: clip(reason, 4 * MAX_SHOWN),
+            option: option.into(),
+            reason: Box::new(reason.into()),
         }
     }
 
     /// A fault of one file of a campaign directory.
-    pub fn campaign(dir: &std::path::Path, file: &str, reason: impl Into<String>) -> Self {
+    pub fn campaign(dir: &std::path::Path, file: &'static str, fault: CampaignFault) -> Self {
         Self::Campaign {
-            dir: dir.display().to_string(),
-            file: file.to_string(),
-            reason: reason.into(),
+            dir: dir.to_path_buf(),
+            file,
+            fault: Box::new(fault),
         }
     }
 
@@ -219,7 +274,7 @@ impl InputError {
                 field,
                 value,
                 allowed,
-            } => Self::field(&format!("{prefix}{field}"), value, allowed),
+            } => Self::field(Name::key(format!("{prefix}{field}")), value, allowed),
             other => Self::Plant {
                 context: context.to_string(),
                 source: other,
@@ -393,6 +448,15 @@ pub enum DrawError {
 }
 
 impl Error {
+    /// The same error with every [`Param`] it names spelt by the front end
+    /// `flag` (see [`InputError::named_by`]).
+    pub fn named_by(self, flag: &impl Fn(Param) -> &'static str) -> Self {
+        match self {
+            Error::Input(e) => Error::Input(e.named_by(flag)),
+            other => other,
+        }
+    }
+
     /// The exit code of this kind of error: 2 for bad input, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
