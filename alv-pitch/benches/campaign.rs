@@ -30,9 +30,9 @@ fn bench(c: &mut Criterion) {
                 .into_iter()
                 .map(|l| {
                     if l == "csm" {
-                        alv_pitch::Law::Csm
+                        alv_pitch::Autopilot::Csm
                     } else {
-                        alv_pitch::Law::Dsm
+                        alv_pitch::Autopilot::Dsm
                     }
                 })
                 .collect(),

@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 
-use alv_pitch::study::{Flight, Law};
+use alv_pitch::study::{Autopilot, Flight};
 use alv_pitch::{Scenario, Study};
 use criterion::{criterion_group, criterion_main, Criterion};
 use vsc_core::controller::{ControlInput, Controller};
@@ -92,7 +92,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| estimated.design(t, black_box(&m)).unwrap())
     });
 
-    let Ok(Flight::Dsm(mut sys)) = study.prepare(Law::Dsm, None) else {
+    let Ok(Flight::Dsm(mut sys)) = study.prepare(Autopilot::Dsm, None) else {
         unreachable!("the default DSM flight")
     };
     let x = sys.state(Vector3::new(0.5, cmd.q, cmd.theta));
@@ -115,17 +115,17 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("flight");
     g.sample_size(20);
     g.bench_function("dsm 100 s flight", |b| {
-        b.iter(|| study.simulate(Law::Dsm, 0).unwrap().metrics)
+        b.iter(|| study.simulate(Autopilot::Dsm, 0).unwrap().metrics)
     });
     g.bench_function("csm 100 s flight", |b| {
-        b.iter(|| study.simulate(Law::Csm, 0).unwrap().metrics)
+        b.iter(|| study.simulate(Autopilot::Csm, 0).unwrap().metrics)
     });
     // The flight alone, its preparation (condition table) excluded.
-    let prepared = study.prepare(Law::Dsm, None).unwrap();
+    let prepared = study.prepare(Autopilot::Dsm, None).unwrap();
     g.bench_function("dsm 100 s flight, prepared", |b| {
         b.iter(|| prepared.clone().fly(&study, 0).metrics)
     });
-    let prepared = study.prepare(Law::Csm, None).unwrap();
+    let prepared = study.prepare(Autopilot::Csm, None).unwrap();
     g.bench_function("csm 100 s flight, prepared", |b| {
         b.iter(|| prepared.clone().fly(&study, 0).metrics)
     });
@@ -143,13 +143,13 @@ fn bench(c: &mut Criterion) {
     half_h.integrator.dt /= 2.0;
     let st_h = Study::new(half_h).unwrap();
     g.bench_function("dsm 100 s flight, h = 0.5 ms", |b| {
-        b.iter(|| st_h.simulate(Law::Dsm, 0).unwrap().metrics)
+        b.iter(|| st_h.simulate(Autopilot::Dsm, 0).unwrap().metrics)
     });
     let mut half_t = Scenario::default();
     half_t.program.horizon = 50.0;
     let st_t = Study::new(half_t).unwrap();
     g.bench_function("dsm 50 s flight", |b| {
-        b.iter(|| st_t.simulate(Law::Dsm, 0).unwrap().metrics)
+        b.iter(|| st_t.simulate(Autopilot::Dsm, 0).unwrap().metrics)
     });
     g.finish();
 }

@@ -3,15 +3,15 @@
 //! law, `valgrind --tool=callgrind`).
 //!
 //! Run: `cargo run --release -p alv-pitch --example flight_loop -- 20 [dsm|csm]`
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(3);
     let laws = match args.next().as_deref() {
-        Some("dsm") => vec![Law::Dsm],
-        Some("csm") => vec![Law::Csm],
-        _ => vec![Law::Dsm, Law::Csm],
+        Some("dsm") => vec![Autopilot::Dsm],
+        Some("csm") => vec![Autopilot::Csm],
+        _ => vec![Autopilot::Dsm, Autopilot::Csm],
     };
     let study = Study::new(Scenario::default()).expect("default scenario is valid");
     for law in laws {

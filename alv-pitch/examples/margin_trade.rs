@@ -9,10 +9,10 @@
 //! ```
 
 use alv_pitch::analysis::{analyse, instants};
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 
 /// One row of the table, as markdown.
-fn row(sc: Scenario, law: Law, label: &str) -> Result<String, alv_pitch::InputError> {
+fn row(sc: Scenario, law: Autopilot, label: &str) -> Result<String, alv_pitch::InputError> {
     let study = Study::new(sc)?;
     let a = analyse(&study, law, &instants(&study, 1.0, 1.0))?;
     let worst = |f: &dyn Fn(&alv_pitch::analysis::Frozen) -> Option<f64>, max: bool| {
@@ -68,13 +68,19 @@ fn main() -> Result<(), alv_pitch::InputError> {
         let mut s = base.clone();
         s.csm.rho = rho;
         s.csm.eps = eps;
-        println!("{}", row(s, Law::Csm, &format!("CSM rho = {rho}, eps = {eps}"))?);
+        println!(
+            "{}",
+            row(s, Autopilot::Csm, &format!("CSM rho = {rho}, eps = {eps}"))?
+        );
     }
     for (rho, wn) in [(0.01, 5.0), (0.1, 5.0), (1.0, 5.0), (0.1, 2.0), (0.1, 10.0)] {
         let mut s = base.clone();
         s.dsm.rho = rho;
         s.dsm.wn = wn;
-        println!("{}", row(s, Law::Dsm, &format!("DSM rho = {rho}, wn = {wn}"))?);
+        println!(
+            "{}",
+            row(s, Autopilot::Dsm, &format!("DSM rho = {rho}, wn = {wn}"))?
+        );
     }
     Ok(())
 }

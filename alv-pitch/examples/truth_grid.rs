@@ -6,7 +6,7 @@
 //! Run: `cargo run --release -p alv-pitch --example truth_grid -- 40`
 use std::time::Instant;
 
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 
 fn main() {
     let n: u64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20);
@@ -16,7 +16,7 @@ fn main() {
         "grid s | build ms | law | max d(max theta_e) deg | its rel. | max d(RMS theta_e) deg | max d(max alpha) deg | max rel. d(TV delta_c) | verdicts differ"
     );
     for grid in [0.01, 0.02, 0.05, 0.1] {
-        for law in [Law::Csm, Law::Dsm] {
+        for law in [Autopilot::Csm, Autopilot::Dsm] {
             let (mut dte, mut rte, mut drms, mut dal, mut dtv, mut verdicts, mut build) =
                 (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0, 0.0);
             for i in 0..n {

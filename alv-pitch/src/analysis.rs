@@ -51,9 +51,9 @@ use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::PitchSample;
 
-use crate::autopilot::PitchLaw;
+use crate::autopilot::PitchAutopilot;
 use crate::error::{Allowed, InputError, Param, Refusal};
-use crate::study::{Flight, Law, PitchLoop, Study};
+use crate::study::{Autopilot, Flight, PitchLoop, Study};
 use crate::trace::Channel;
 
 /// Half the interval over which the coefficients' rate of change is
@@ -66,7 +66,7 @@ pub struct Frozen {
     /// The instant, s.
     pub t: f64,
     /// The law.
-    pub law: Law,
+    pub law: Autopilot,
     /// The linear loop.
     pub frozen: FrozenLoop,
     /// The margins of the loop broken at the servo command.
@@ -111,9 +111,9 @@ impl Frozen {
 /// The names of the loop states of a law, with units, in the loop's order
 /// (plant, servo, gyro, compensator). Those that are trace channels are
 /// named by the trace's columns ([`Channel::column`]).
-pub fn state_names(law: Law) -> &'static [&'static str] {
+pub fn state_names(law: Autopilot) -> &'static [&'static str] {
     const fn col(c: Channel) -> &'static str {
-        c.column(Law::Csm)
+        c.column(Autopilot::Csm)
     }
     const CSM: [&str; 6] = [
         col(Channel::Vz),
@@ -134,8 +134,8 @@ pub fn state_names(law: Law) -> &'static [&'static str] {
         "z2_rad_s",
     ];
     match law {
-        Law::Csm => &CSM,
-        Law::Dsm => &DSM,
+        Autopilot::Csm => &CSM,
+        Autopilot::Dsm => &DSM,
     }
 }
 
@@ -159,7 +159,7 @@ fn row_rate(
 
 /// The pitch loops of a law `C` with `N` states, as this module analyses
 /// them.
-trait Analysed<C: PitchLaw, const N: usize>:
+trait Analysed<C: PitchAutopilot, const N: usize>:
     ClosedLoop<
         State = SVector<f64, N>,
         Control = SVector<f64, 1>,
@@ -168,7 +168,7 @@ trait Analysed<C: PitchLaw, const N: usize>:
 {
 }
 
-impl<T, C: PitchLaw, const N: usize> Analysed<C, N> for T where
+impl<T, C: PitchAutopilot, const N: usize> Analysed<C, N> for T where
     T: ClosedLoop<
             State = SVector<f64, N>,
             Control = SVector<f64, 1>,
@@ -182,10 +182,10 @@ fn frozen_loop<'a, C, const N: usize>(
     sys: &PitchLoop<'a, C>,
     t: f64,
     h: f64,
-    law: Law,
+    law: Autopilot,
 ) -> Result<(FrozenLoop, bool), InputError>
 where
-    C: PitchLaw + Clone,
+    C: PitchAutopilot + Clone,
     PitchLoop<'a, C>: Analysed<C, N>,
 {
     let context = || format!("{} at t = {t:?} s", law.name());
@@ -225,10 +225,10 @@ fn analyse_loop<'a, C, const N: usize>(
     study: &Study,
     sys: &PitchLoop<'a, C>,
     t: f64,
-    law: Law,
+    law: Autopilot,
 ) -> Result<Frozen, InputError>
 where
-    C: PitchLaw + Clone,
+    C: PitchAutopilot + Clone,
     PitchLoop<'a, C>: Analysed<C, N>,
 {
     let h = study.scenario.integrator.dt;
@@ -290,7 +290,7 @@ pub struct Analysis {
 /// # Errors
 /// [`InputError`] for an instant outside the flight or a law without a good
 /// design; an instant with no linear loop is [`Analysis::skipped`].
-pub fn analyse(study: &Study, law: Law, times: &[f64]) -> Result<Analysis, InputError> {
+pub fn analyse(study: &Study, law: Autopilot, times: &[f64]) -> Result<Analysis, InputError> {
     let horizon = study.nominal.horizon();
     for &t in times {
         if !(t >= 0.0 && t <= horizon) {

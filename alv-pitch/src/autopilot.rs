@@ -230,7 +230,7 @@ pub fn rate_designer(p: &Dsm) -> Result<PolePlacementDesigner<2, 2>, InputError>
     .map_err(bad_wn(p))
 }
 
-/// The law of both DSM variants: `rho` (rad) acts through `G^{-1} = tau_s`.
+/// The reaching law of both DSM variants: `rho` (rad) acts through `G^{-1} = tau_s`.
 fn dsm_law(p: &Dsm, servo_tau: f64) -> Saturation {
     Saturation {
         rho: p.rho / servo_tau,
@@ -250,7 +250,7 @@ pub fn dsm<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result<DsmContr
 
 /// [`dsm`] in the element scalar `E`: the condition table is computed in
 /// `f64` (on the ground), the design model, the designer's constants and
-/// the law rounded once into `E`, and the first design is the first good
+/// the reaching law rounded once into `E`, and the first design is the first good
 /// one in `E` (for `f64` every rounding is the identity).
 fn dsm_in<'a, E: Element>(
     p: &Dsm,
@@ -313,30 +313,30 @@ pub fn rate_dsm<'a>(
 /// What the study reads from an autopilot for its outputs, beside the
 /// framework's [`Controller`](vsc_core::controller::Controller) contract;
 /// its signals in the scalar `T` (`f64`, or the lanes of a campaign).
-pub trait PitchLaw<T: Real<Elem = f64> = f64>:
+pub trait PitchAutopilot<T: Real<Elem = f64> = f64>:
     vsc_core::controller::Controller<State: vsc_core::state::StateVector<Scalar = T>>
 {
     /// The sliding variable of the last command, with the paper's sign
     /// (`S` of eq. 18 for the CSM, `Im` of eq. 21 for the DSM).
     fn sigma(&self) -> T;
-    /// The half-width of the law's boundary layer, in the units of sigma.
+    /// The half-width of the autopilot's boundary layer, in the units of sigma.
     fn boundary_layer(&self) -> f64;
-    /// The design in force (in `f64`), if the law has one.
+    /// The design in force (in `f64`), if the autopilot has one.
     fn design(&self) -> Option<OnlineDesign<2>>;
     /// The pitch program in the controller's sample.
     fn command(sample: &Self::Sample) -> &Command;
 }
 
 /// An autopilot that can fly in the lanes of a campaign.
-pub trait InLanes: PitchLaw {
+pub trait InLanes: PitchAutopilot {
     /// The same autopilot with its signals in the scalar `U`: its design
     /// model, manifold and the design in force are kept.
-    type In<U: Real<Elem = f64>>: PitchLaw<U, Sample = Self::Sample>;
+    type In<U: Real<Elem = f64>>: PitchAutopilot<U, Sample = Self::Sample>;
     /// This autopilot with its signals in `U` (every lane the same gains).
     fn in_scalar<U: Real<Elem = f64>>(self) -> Self::In<U>;
 }
 
-/// The one law of the study's autopilots, in `U`.
+/// The one reaching law of the study's autopilots, in `U`.
 fn law_in<T: Real<Elem = f64>, U: Real<Elem = f64>>(l: Saturation<T>) -> Saturation<U> {
     Saturation {
         rho: l.rho.lane(0),
@@ -347,7 +347,7 @@ fn law_in<T: Real<Elem = f64>, U: Real<Elem = f64>>(l: Saturation<T>) -> Saturat
 
 macro_rules! pitch_law {
     ($ty:ident, $sign:expr, |$c:ident| $design:expr) => {
-        impl<'a, T: Real<Elem = f64>> PitchLaw<T> for $ty<'a, T> {
+        impl<'a, T: Real<Elem = f64>> PitchAutopilot<T> for $ty<'a, T> {
             #[inline(always)]
             fn sigma(&self) -> T {
                 self.last()
@@ -380,12 +380,12 @@ pitch_law!(DsmController, 1.0, |c| Some(c.manifold.design));
 pitch_law!(RateDsmController, 1.0, |c| Some(c.manifold.design));
 
 /// The CSM autopilot computing in `f32` on an on-board computer (see
-/// [`OnBoard`]): the same law as [`CsmController`], its gains and signals
+/// [`OnBoard`]): the same autopilot as [`CsmController`], its gains and signals
 /// rounded to `f32`.
 pub type CsmOnBoard<'a> = OnBoard<CsmControllerOf<'a, f32, f32>>;
 
 /// The DSM autopilot (attitude reading) computing in `f32` on an on-board
-/// computer: its design model, on-line redesign, compensator and law in
+/// computer: its design model, on-line redesign, compensator and reaching law in
 /// `f32`.
 pub type DsmOnBoard<'a> = OnBoard<DsmControllerOf<'a, f32, f32>>;
 
@@ -404,7 +404,7 @@ pub fn dsm_on_board<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result
     dsm_in(p, servo_tau, nominal).map(OnBoard::new)
 }
 
-impl PitchLaw for CsmOnBoard<'_> {
+impl PitchAutopilot for CsmOnBoard<'_> {
     fn sigma(&self) -> f64 {
         self.inner.last().map_or(0.0, |p| -p.sigma[0].to_f64())
     }
@@ -419,7 +419,7 @@ impl PitchLaw for CsmOnBoard<'_> {
     }
 }
 
-impl PitchLaw for DsmOnBoard<'_> {
+impl PitchAutopilot for DsmOnBoard<'_> {
     fn sigma(&self) -> f64 {
         self.inner.last().map_or(0.0, |p| p.sigma[0].to_f64())
     }

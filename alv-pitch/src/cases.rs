@@ -5,7 +5,7 @@
 
 use crate::scenario::{DsmReading, DsmVariant};
 use crate::trace::Channel;
-use crate::{InputError, Law, Metrics, Run, Scenario, Study};
+use crate::{Autopilot, InputError, Metrics, Run, Scenario, Study};
 
 /// One row of the comparison table.
 #[derive(Clone, Debug)]
@@ -15,7 +15,7 @@ pub struct Case {
     /// What the row is.
     pub label: &'static str,
     /// The autopilot.
-    pub law: Law,
+    pub law: Autopilot,
     /// The scenario.
     pub scenario: Scenario,
 }
@@ -32,31 +32,31 @@ pub fn cases(base: &Scenario) -> Vec<Case> {
         Case {
             id: "csm_paper",
             label: "CSM, paper constants (K = 1, rho = 0.01)",
-            law: Law::Csm,
+            law: Autopilot::Csm,
             scenario: base.clone(),
         },
         Case {
             id: "csm_rho_0.1",
             label: "CSM, rho = 0.1 > max abs f12",
-            law: Law::Csm,
+            law: Autopilot::Csm,
             scenario: with(&|s| s.csm.rho = 0.1),
         },
         Case {
             id: "dsm_default",
             label: "DSM, default (variant b, rho = 0.1, wn = 5)",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: base.clone(),
         },
         Case {
             id: "dsm_variant_a",
             label: "DSM, variant a (eq. 25), rho = 0.1",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: with(&|s| s.dsm.variant = DsmVariant::A),
         },
         Case {
             id: "dsm_paper_rho",
             label: "DSM, variant a, paper rho = 1",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: with(&|s| {
                 s.dsm.variant = DsmVariant::A;
                 s.dsm.rho = 1.0;
@@ -65,31 +65,31 @@ pub fn cases(base: &Scenario) -> Vec<Case> {
         Case {
             id: "dsm_paper_wn",
             label: "DSM, paper wn = 10 Hz (62.83 rad/s)",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: with(&|s| s.dsm.wn = 20.0 * std::f64::consts::PI),
         },
         Case {
             id: "dsm_rate_all_poles",
             label: "DSM, rejected reading (rate error, 4 poles at ITAE-4)",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: with(&|s| s.dsm.reading = DsmReading::RateAllPoles),
         },
         Case {
             id: "dsm_wn_2",
             label: "DSM, wn = 2",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: with(&|s| s.dsm.wn = 2.0),
         },
         Case {
             id: "dsm_wn_20",
             label: "DSM, wn = 20",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: with(&|s| s.dsm.wn = 20.0),
         },
         Case {
             id: "dsm_wn_30",
             label: "DSM, wn = 30",
-            law: Law::Dsm,
+            law: Autopilot::Dsm,
             scenario: with(&|s| s.dsm.wn = 30.0),
         },
     ]

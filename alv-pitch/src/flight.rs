@@ -11,10 +11,10 @@ use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::PitchSample;
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
-use crate::autopilot::PitchLaw;
+use crate::autopilot::PitchAutopilot;
 use crate::metrics::{Accumulator, LostReason, Metrics, Observation};
 use crate::scenario::Loss;
-use crate::study::{Law, PitchLoop};
+use crate::study::{Autopilot, PitchLoop};
 use crate::trace::{Channel, TraceRow};
 
 /// Flies `sys` over `span` from the pitch-plane state `plant0 = (v_z, q,
@@ -26,13 +26,13 @@ pub fn fly<'a, C>(
     sys: &mut PitchLoop<'a, C>,
     span: &Span,
     plant0: SVector<f64, 3>,
-    law: Law,
+    law: Autopilot,
     loss: &Loss,
     every: usize,
     mut trace: Option<&mut Recorder>,
 ) -> Metrics
 where
-    C: PitchLaw,
+    C: PitchAutopilot,
     PitchLoop<'a, C>: ClosedLoop<
         State: StateVector<Scalar = f64>,
         Control = SVector<f64, 1>,
@@ -66,7 +66,7 @@ pub fn fly_lanes<const L: usize, T, P, C, F>(
     sys: &mut LanesLoop<P, T, C>,
     span: &Span,
     plant0: [SVector<f64, 3>; L],
-    law: Law,
+    law: Autopilot,
     loss: &Loss,
     every: usize,
     record: F,
@@ -74,7 +74,7 @@ pub fn fly_lanes<const L: usize, T, P, C, F>(
 where
     T: Real<Elem = f64>,
     P: vsc_core::plant::Plant<State = SVector<T, 3>, Input = SVector<T, 1>, Sample = PitchSample<T>>,
-    C: PitchLaw<T>,
+    C: PitchAutopilot<T>,
     LanesLoop<P, T, C>: ClosedLoop<
         State: StateVector<Scalar = T>,
         Control = SVector<T, 1>,
@@ -137,7 +137,7 @@ struct Observer<T: Real, F, const L: usize> {
     lost: [Option<(f64, LostReason, u64, u64)>; L],
     live: T::Mask,
     row: TraceRow,
-    law: Law,
+    law: Autopilot,
     every: usize,
     h: f64,
     record: F,
@@ -150,7 +150,7 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
     fn step<P, C>(&mut self, st: &Step<'_, LanesLoop<P, T, C>>) -> Flow
     where
         P: vsc_core::plant::Plant<State = SVector<T, 3>, Input = SVector<T, 1>, Sample = PitchSample<T>>,
-        C: PitchLaw<T>,
+        C: PitchAutopilot<T>,
         LanesLoop<P, T, C>: ClosedLoop<
             State: StateVector<Scalar = T>,
             Control = SVector<T, 1>,

@@ -34,7 +34,7 @@ pub mod trace;
 
 pub use error::InputError;
 pub use scenario::Scenario;
-pub use study::{Flight, Law, Metrics, Run, Study};
+pub use study::{Autopilot, Flight, Metrics, Run, Study};
 
 /// The README's Rust examples (they use every crate of the workspace),
 /// compiled and run as doctests.

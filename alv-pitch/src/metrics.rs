@@ -5,7 +5,7 @@ use serde::Serialize;
 use vsc_core::scalar::{Mask, Real};
 
 use crate::scenario::Loss;
-use crate::study::Law;
+use crate::study::Autopilot;
 
 /// What the metrics see of one step, in the scalar of the flight.
 #[derive(Clone, Copy, Debug)]
@@ -53,7 +53,7 @@ impl LostReason {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Metrics {
     /// `"csm"` or `"dsm"`.
-    pub law: Law,
+    pub law: Autopilot,
     /// Whether the run reached the horizon.
     pub completed: bool,
     /// When control was lost, s.
@@ -273,7 +273,7 @@ impl<T: Real> Accumulator<T> {
 impl Accumulator<f64> {
     pub(crate) fn finish(
         &self,
-        law: Law,
+        law: Autopilot,
         lost: Option<(f64, LostReason)>,
         held: u64,
         held_commands: u64,

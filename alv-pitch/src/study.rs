@@ -22,7 +22,7 @@ use vsc_plants::actuator::FirstOrderActuator;
 use vsc_plants::launch::{Nominal, PitchPlane, PitchPlanes, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
-use crate::autopilot::{self, CsmController, DsmController, InLanes, PitchLaw, RateDsmController};
+use crate::autopilot::{self, CsmController, DsmController, InLanes, PitchAutopilot, RateDsmController};
 use crate::error::{InputError, Param};
 use crate::scenario::{Disturbances, DsmReading, Scenario, Servo};
 
@@ -30,27 +30,36 @@ pub use crate::flight::{fly, fly_lanes, LanesLoop};
 pub use crate::metrics::{LostReason, Metrics};
 pub use crate::trace::{trace_columns, Channel};
 
-/// Which autopilot (`"csm"` or `"dsm"` in every output and manifest).
+/// Which autopilot flies: the CSM or the DSM (`"csm"` or `"dsm"` in every
+/// output and manifest, `--law` on the command line and `law` in Python,
+/// the names the tool has always used). A *reaching law* is something else:
+/// the framework's [`vsc_core::reaching::ReachingLaw`], one part of either
+/// autopilot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Law {
+pub enum Autopilot {
     /// Conventional sliding manifold.
     Csm,
     /// Dynamic sliding manifold.
     Dsm,
 }
 
-impl Law {
+impl Autopilot {
     /// `"csm"` or `"dsm"`.
     pub fn name(&self) -> &'static str {
         match self {
-            Law::Csm => "csm",
-            Law::Dsm => "dsm",
+            Autopilot::Csm => "csm",
+            Autopilot::Dsm => "dsm",
         }
     }
 }
 
-impl std::fmt::Display for Law {
+/// The autopilot's former name: "law" named both the autopilot and its
+/// reaching law.
+#[deprecated(note = "renamed `Autopilot`: \"law\" named both the autopilot and its reaching law")]
+pub type Law = Autopilot;
+
+impl std::fmt::Display for Autopilot {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
     }
@@ -102,16 +111,20 @@ impl<'a> Autopilots<'a> {
     pub fn flight(
         &self,
         study: &'a Study,
-        law: Law,
+        law: Autopilot,
         truth: Option<&'a Truth>,
     ) -> Result<Flight<'a>, InputError> {
         Ok(match (law, &self.dsm) {
-            (Law::Csm, _) => Flight::Csm(study.closed_loop(self.csm.clone(), truth)?),
-            (Law::Dsm, Some(DsmAutopilot::Attitude(c))) => Flight::Dsm(study.closed_loop(c.clone(), truth)?),
-            (Law::Dsm, Some(DsmAutopilot::Rate(c))) => Flight::RateDsm(study.closed_loop(c.clone(), truth)?),
-            (Law::Dsm, None) => {
+            (Autopilot::Csm, _) => Flight::Csm(study.closed_loop(self.csm.clone(), truth)?),
+            (Autopilot::Dsm, Some(DsmAutopilot::Attitude(c))) => {
+                Flight::Dsm(study.closed_loop(c.clone(), truth)?)
+            }
+            (Autopilot::Dsm, Some(DsmAutopilot::Rate(c))) => {
+                Flight::RateDsm(study.closed_loop(c.clone(), truth)?)
+            }
+            (Autopilot::Dsm, None) => {
                 return Err(InputError::option(
-                    Param::Law,
+                    Param::Autopilot,
                     "these autopilots were built without the DSM",
                 ))
             }
@@ -131,7 +144,7 @@ impl<'a> Autopilots<'a> {
     pub fn fly_lanes<const L: usize>(
         &self,
         study: &'a Study,
-        law: Law,
+        law: Autopilot,
         truths: [&'a Truth; L],
         every: usize,
         traces: &mut LaneTraces<L>,
@@ -141,21 +154,21 @@ impl<'a> Autopilots<'a> {
         let x0 = [study.on_the_pad(); L];
         let record = |i: usize, row: &[f64]| traces[i].push(row[Channel::ThetaE.index()]);
         Ok(match (law, &self.dsm) {
-            (Law::Csm, _) => {
+            (Autopilot::Csm, _) => {
                 let mut l = study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths)?;
                 fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
             }
-            (Law::Dsm, Some(DsmAutopilot::Attitude(c))) => {
+            (Autopilot::Dsm, Some(DsmAutopilot::Attitude(c))) => {
                 let mut l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths)?;
                 fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
             }
-            (Law::Dsm, Some(DsmAutopilot::Rate(c))) => {
+            (Autopilot::Dsm, Some(DsmAutopilot::Rate(c))) => {
                 let mut l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths)?;
                 fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
             }
-            (Law::Dsm, None) => {
+            (Autopilot::Dsm, None) => {
                 return Err(InputError::option(
-                    Param::Law,
+                    Param::Autopilot,
                     "these autopilots were built without the DSM",
                 ))
             }
@@ -296,7 +309,7 @@ impl Study {
     ///
     /// # Errors
     /// [`InputError`] when the DSM has no good design.
-    pub fn prepare<'a>(&'a self, law: Law, truth: Option<&'a Truth>) -> Result<Flight<'a>, InputError> {
+    pub fn prepare<'a>(&'a self, law: Autopilot, truth: Option<&'a Truth>) -> Result<Flight<'a>, InputError> {
         self.autopilots(&[law])?.flight(self, law, truth)
     }
 
@@ -305,9 +318,9 @@ impl Study {
     ///
     /// # Errors
     /// [`InputError`] when the DSM has no good design.
-    pub fn autopilots(&self, laws: &[Law]) -> Result<Autopilots<'_>, InputError> {
+    pub fn autopilots(&self, laws: &[Autopilot]) -> Result<Autopilots<'_>, InputError> {
         let s = &self.scenario;
-        let dsm = if laws.contains(&Law::Dsm) {
+        let dsm = if laws.contains(&Autopilot::Dsm) {
             Some(match s.dsm.reading {
                 DsmReading::Attitude => DsmAutopilot::Attitude(self.dsm()?),
                 DsmReading::RateAllPoles => {
@@ -325,7 +338,7 @@ impl Study {
     ///
     /// # Errors
     /// [`InputError`] when the DSM has no good design.
-    pub fn simulate(&self, law: Law, every: usize) -> Result<Run, InputError> {
+    pub fn simulate(&self, law: Autopilot, every: usize) -> Result<Run, InputError> {
         Ok(self.prepare(law, None)?.fly(self, every))
     }
 
@@ -333,7 +346,7 @@ impl Study {
     ///
     /// # Errors
     /// [`InputError`] when the DSM has no good design.
-    pub fn simulate_against(&self, law: Law, every: usize, truth: &Truth) -> Result<Run, InputError> {
+    pub fn simulate_against(&self, law: Autopilot, every: usize, truth: &Truth) -> Result<Run, InputError> {
         Ok(self.prepare(law, Some(truth))?.fly(self, every))
     }
 
@@ -356,10 +369,10 @@ impl Study {
 
 impl Flight<'_> {
     /// The law flown.
-    pub fn law(&self) -> Law {
+    pub fn law(&self) -> Autopilot {
         match self {
-            Flight::Csm(_) => Law::Csm,
-            Flight::Dsm(_) | Flight::RateDsm(_) => Law::Dsm,
+            Flight::Csm(_) => Autopilot::Csm,
+            Flight::Dsm(_) | Flight::RateDsm(_) => Autopilot::Dsm,
         }
     }
 
@@ -384,10 +397,10 @@ impl Flight<'_> {
 impl Study {
     /// Flies the loop `sys` of `law` over the study's span from `plant0`,
     /// recording every `every`-th step (`0` records nothing).
-    fn run<'a, C: PitchLaw>(
+    fn run<'a, C: PitchAutopilot>(
         &self,
         sys: &mut PitchLoop<'a, C>,
-        law: Law,
+        law: Autopilot,
         every: usize,
         plant0: SVector<f64, 3>,
     ) -> Run
@@ -428,18 +441,18 @@ impl Study {
     /// rate reading (its general designer is `f64` only).
     pub fn simulate_on_board(
         &self,
-        law: Law,
+        law: Autopilot,
         every: usize,
         truth: Option<&Truth>,
     ) -> Result<Run, InputError> {
         let s = &self.scenario;
         let plant0 = self.on_the_pad();
         match law {
-            Law::Csm => {
+            Autopilot::Csm => {
                 let mut l = self.closed_loop(autopilot::csm_on_board(&s.csm, &self.nominal), truth)?;
                 Ok(self.run(&mut l, law, every, plant0))
             }
-            Law::Dsm => {
+            Autopilot::Dsm => {
                 if s.dsm.reading != DsmReading::Attitude {
                     return Err(InputError::text_field(
                         "dsm.reading",

@@ -17,7 +17,7 @@ use crate::campaign::{fingerprint, set_param};
 use crate::error::{Error, Fault, InputError, Param, Refusal};
 use crate::output::{read_input, write_atomic, DirectorySet};
 use crate::plot;
-use crate::study::{Law, Metrics, Study};
+use crate::study::{Autopilot, Metrics, Study};
 
 /// The most values of one sweep (each is a whole flight).
 pub const MAX_VALUES: usize = 10_000;
@@ -36,7 +36,7 @@ pub struct Manifest {
     /// The values, in order.
     pub values: Vec<f64>,
     /// The law flown.
-    pub law: Law,
+    pub law: Autopilot,
     /// SHA-256 of the scenario's canonical TOML (before the parameter is set).
     pub scenario: String,
 }
@@ -73,11 +73,11 @@ pub fn scenarios(
     base: &crate::Scenario,
     param: &str,
     values: &[f64],
-    law: Law,
+    law: Autopilot,
 ) -> Result<Vec<crate::Scenario>, InputError> {
     let other = match law {
-        Law::Csm => "dsm.",
-        Law::Dsm => "csm.",
+        Autopilot::Csm => "dsm.",
+        Autopilot::Dsm => "csm.",
     };
     if values.len() > MAX_VALUES {
         return Err(InputError::count(
@@ -126,7 +126,7 @@ pub fn fly_values(
 }
 
 /// The manifest of a sweep.
-pub fn manifest(base: &crate::Scenario, param: &str, values: &[f64], law: Law) -> Manifest {
+pub fn manifest(base: &crate::Scenario, param: &str, values: &[f64], law: Autopilot) -> Manifest {
     Manifest {
         kind: "sweep".into(),
         param: param.into(),

@@ -10,7 +10,7 @@
 
 use vsc_core::sim::Recorder;
 
-use crate::study::Law;
+use crate::study::Autopilot;
 
 /// One channel of the trace. The first [`Channel::COMMON`] are recorded for
 /// both laws, the last five for the DSM only.
@@ -88,10 +88,10 @@ impl Channel {
     pub const COMMON: usize = 15;
 
     /// The channels recorded for `law`, in column order.
-    pub fn of(law: Law) -> &'static [Channel] {
+    pub fn of(law: Autopilot) -> &'static [Channel] {
         match law {
-            Law::Csm => &Self::ALL[..Self::COMMON],
-            Law::Dsm => &Self::ALL,
+            Autopilot::Csm => &Self::ALL[..Self::COMMON],
+            Autopilot::Dsm => &Self::ALL,
         }
     }
 
@@ -128,7 +128,7 @@ impl Channel {
 
     /// The unit of this channel under `law` (only `sigma`'s differs), as
     /// docs/outputs.md writes it; `rad/rad` for the dimensionless `a1`.
-    pub const fn unit(self, law: Law) -> &'static str {
+    pub const fn unit(self, law: Autopilot) -> &'static str {
         match self {
             Channel::T => "s",
             Channel::ThetaC
@@ -140,8 +140,8 @@ impl Channel {
             Channel::QC | Channel::Q | Channel::QM | Channel::QE => "rad/s",
             Channel::Vz => "m/s",
             Channel::Sigma => match law {
-                Law::Csm => "rad/s",
-                Law::Dsm => "rad",
+                Autopilot::Csm => "rad/s",
+                Autopilot::Dsm => "rad",
             },
             Channel::F11 => "m/s^2",
             Channel::F12 => "rad/s^2",
@@ -155,7 +155,7 @@ impl Channel {
     /// every CSV of the tool writes units (`/` and `^` dropped, `1/s` as
     /// `1_s`): `theta_e_rad`, `q_rad_s`, `f12_rad_s2`, `a3_1_s2`, `a1` (a
     /// ratio has no suffix).
-    pub const fn column(self, law: Law) -> &'static str {
+    pub const fn column(self, law: Autopilot) -> &'static str {
         match (self, law) {
             (Channel::T, _) => "t_s",
             (Channel::ThetaC, _) => "theta_c_rad",
@@ -169,8 +169,8 @@ impl Channel {
             (Channel::DeltaC, _) => "delta_c_rad",
             (Channel::ThetaE, _) => "theta_e_rad",
             (Channel::QE, _) => "q_e_rad_s",
-            (Channel::Sigma, Law::Csm) => "sigma_rad_s",
-            (Channel::Sigma, Law::Dsm) => "sigma_rad",
+            (Channel::Sigma, Autopilot::Csm) => "sigma_rad_s",
+            (Channel::Sigma, Autopilot::Dsm) => "sigma_rad",
             (Channel::F11, _) => "f11_m_s2",
             (Channel::F12, _) => "f12_rad_s2",
             (Channel::A1, _) => "a1",
@@ -183,14 +183,14 @@ impl Channel {
 
     /// This channel's values in the trace `trace` of a flight of `law`
     /// (`None` when the trace does not hold it: a CSM trace has no `a1`).
-    pub fn read(self, trace: &Recorder, law: Law) -> Option<Vec<f64>> {
+    pub fn read(self, trace: &Recorder, law: Autopilot) -> Option<Vec<f64>> {
         trace.channel(self.column(law))
     }
 }
 
 /// The names of the trace columns of a law, with units (the header of
 /// `trace.csv`).
-pub fn trace_columns(law: Law) -> Vec<&'static str> {
+pub fn trace_columns(law: Autopilot) -> Vec<&'static str> {
     Channel::of(law).iter().map(|c| c.column(law)).collect()
 }
 
@@ -208,7 +208,7 @@ impl TraceRow {
     }
 
     /// The row as recorded for `law`: the values of [`Channel::of`]`(law)`.
-    pub fn of(&self, law: Law) -> &[f64] {
+    pub fn of(&self, law: Autopilot) -> &[f64] {
         &self.values[..Channel::of(law).len()]
     }
 }

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use alv_pitch::analysis::{analyse, instants, state_names, CSV_COLUMNS};
-use alv_pitch::autopilot::PitchLaw;
-use alv_pitch::{Flight, Law, Scenario, Study};
+use alv_pitch::autopilot::PitchAutopilot;
+use alv_pitch::{Autopilot, Flight, Scenario, Study};
 use nalgebra::{Complex, DMatrix, DVector, SVector};
 use vsc_core::analysis::{eigenvalues, roots};
 use vsc_core::blocks::PassThrough;
@@ -63,7 +63,7 @@ fn the_dsm_design_is_recovered_from_the_frozen_loop() {
     let itae = Prototype::Itae(4).polynomial(sc.dsm.wn).unwrap();
     for t in [10.0, 40.0, 75.0] {
         let s = sys.sample(t);
-        let cmd = <alv_pitch::autopilot::DsmController as PitchLaw>::command(&s.controller);
+        let cmd = <alv_pitch::autopilot::DsmController as PitchAutopilot>::command(&s.controller);
         let mut x0 = SVector::<f64, 6>::zeros();
         x0[1] = cmd.q;
         x0[2] = cmd.theta;
@@ -94,7 +94,7 @@ fn the_dsm_design_is_recovered_from_the_frozen_loop() {
 /// perturbation: two flights of the loop with its time frozen, from the
 /// reference state and from a perturbed one, differ by the linear response
 /// (the loop is affine inside its boundary layer).
-fn frozen_response_matches(law: Law, t: f64) {
+fn frozen_response_matches(law: Autopilot, t: f64) {
     let st = study();
     let a = analyse(&st, law, &[t]).unwrap();
     let f = &a.rows[0].frozen;
@@ -176,15 +176,15 @@ fn frozen_response_matches(law: Law, t: f64) {
 #[test]
 fn the_frozen_matrix_predicts_the_frozen_loop_inside_the_boundary_layer() {
     for t in [20.0, 50.0] {
-        frozen_response_matches(Law::Csm, t);
-        frozen_response_matches(Law::Dsm, t);
+        frozen_response_matches(Autopilot::Csm, t);
+        frozen_response_matches(Autopilot::Dsm, t);
     }
 }
 
 #[test]
 fn margins_agree_with_the_polynomial_method_and_nyquist_with_the_eigenvalues() {
     let st = study();
-    for law in [Law::Csm, Law::Dsm] {
+    for law in [Autopilot::Csm, Autopilot::Dsm] {
         let a = analyse(&st, law, &instants(&st, 5.0, 15.0)).unwrap();
         assert!(a.skipped.is_empty(), "{:?}", a.skipped);
         for row in &a.rows {
@@ -265,7 +265,7 @@ fn analyze_writes_the_margins_and_the_loop_that_python_control_reads() {
                     fastest_pole_rad_s,plant_rate_1_s,gain_rate_1_s,slowness,design_held,eig_cond";
     let expected: Vec<&str> = expected.split(',').collect();
     assert_eq!(&head[..expected.len()], &expected[..]);
-    let states = state_names(Law::Dsm);
+    let states = state_names(Autopilot::Dsm);
     assert_eq!(
         states.len(),
         8,

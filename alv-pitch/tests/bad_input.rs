@@ -7,7 +7,7 @@ use std::process::Command;
 
 use alv_pitch::output::write_atomic;
 use alv_pitch::scenario::DEFAULT_TOML;
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 use proptest::prelude::*;
 
 fn bin() -> Command {
@@ -267,13 +267,13 @@ proptest! {
                     }
                     Ok(st) => {
                         let span = st.span();
-                        for law in [Law::Csm, Law::Dsm] {
+                        for law in [Autopilot::Csm, Autopilot::Dsm] {
                             let run = match st.simulate(law, 0) {
                                 Ok(run) => run,
                                 // Only the DSM can fail to be built (no good design), and it says so.
                                 Err(e) => {
                                     let e = alv_pitch::error::chain(&e);
-                                    prop_assert!(law == Law::Dsm && e.contains("dsm"), "{:?} {:?}: {}", m, law, e);
+                                    prop_assert!(law == Autopilot::Dsm && e.contains("dsm"), "{:?} {:?}: {}", m, law, e);
                                     continue;
                                 }
                             };

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use alv_pitch::campaign::{self, Campaign};
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 
 const FILES: [&str; 8] = [
     "campaign.json",
@@ -46,7 +46,7 @@ fn same(a: &Path, b: &Path) {
 fn thread_count_and_sharding_do_not_change_a_byte() {
     let st = short_study();
     let c = Campaign {
-        laws: vec![Law::Csm, Law::Dsm],
+        laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 8,
         seed: 11,
         shard: [1, 1],
@@ -141,8 +141,8 @@ fn the_autopilot_designs_from_the_nominal_only() {
     assert_ne!(truth.servo.tau, st.scenario.servo.tau);
     // ... while the DSM's on-line design is the nominal one at every instant.
     let every = 1000;
-    let disp = st.simulate_against(Law::Dsm, every, &truth).unwrap();
-    let nom = st.simulate(Law::Dsm, every).unwrap();
+    let disp = st.simulate_against(Autopilot::Dsm, every, &truth).unwrap();
+    let nom = st.simulate(Autopilot::Dsm, every).unwrap();
     use alv_pitch::trace::Channel;
     for c in [Channel::A1, Channel::A2, Channel::A3, Channel::B2, Channel::P] {
         assert!(disp.channel(c).is_some());
@@ -276,7 +276,7 @@ mod selection {
 fn the_summary_is_the_sorted_percentiles_of_the_written_rows() {
     let st = short_study();
     let c = Campaign {
-        laws: vec![Law::Csm, Law::Dsm],
+        laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 30,
         seed: 4,
         shard: [1, 1],
@@ -324,7 +324,7 @@ fn rows_stream_out_in_index_order_while_the_campaign_flies() {
     s.program.horizon = 5.0;
     let st = Study::new(s).unwrap();
     let c = Campaign {
-        laws: vec![Law::Csm],
+        laws: vec![Autopilot::Csm],
         runs: 100,
         seed: 2,
         shard: [1, 1],

@@ -6,7 +6,7 @@
 //! (One test binary, one counting allocator.)
 
 use alv_pitch::scenario::Disturbances;
-use alv_pitch::study::{fly, Flight, Law};
+use alv_pitch::study::{fly, Autopilot, Flight};
 use alv_pitch::{Scenario, Study};
 use vsc_core::nalgebra::SVector;
 use vsc_core::sim::Recorder;
@@ -47,7 +47,7 @@ fn after_the_f12_step_the_integral_action_takes_the_error_back() {
         },
         ..Scenario::default()
     };
-    let run = Study::new(s).unwrap().simulate(Law::Dsm, 10).unwrap();
+    let run = Study::new(s).unwrap().simulate(Autopilot::Dsm, 10).unwrap();
     assert!(run.metrics.completed);
     let e = series(run.trace.as_ref().unwrap());
     let te = |r: &(f64, f64, f64)| r.1;
@@ -75,7 +75,7 @@ fn after_the_f12_step_the_integral_action_takes_the_error_back() {
 #[test]
 fn after_reaching_sigma_stays_in_its_boundary_layer() {
     let st = Study::new(Scenario::default()).unwrap();
-    let run = st.simulate(Law::Dsm, 1).unwrap();
+    let run = st.simulate(Autopilot::Dsm, 1).unwrap();
     let e = series(run.trace.as_ref().unwrap());
     let eps = st.scenario.dsm.eps;
     let sigma = |r: &(f64, f64, f64)| r.2;
@@ -107,7 +107,7 @@ fn an_off_nominal_start_reaches_the_layer_within_the_laws_bound() {
     let st = Study::new(s).unwrap();
     let tau = st.scenario.servo.tau;
     assert!(st.scenario.dsm.rho / tau < st.scenario.servo.rate_limit_deg_s.to_radians());
-    let mut flight = st.prepare(Law::Dsm, None).unwrap();
+    let mut flight = st.prepare(Autopilot::Dsm, None).unwrap();
     let Flight::Dsm(l) = &flight else { unreachable!() };
     // sigma(0) = a1 e(0) with z = 0, delta = 0: the feed-through of W.
     let a1 = l.controller.manifold.design.current.w.d;
@@ -138,7 +138,7 @@ fn the_case_study_flight_allocates_nothing_per_step() {
     // The real path: the same loop, observer and metrics as `alv-pitch
     // simulate`, prepared first (the condition table allocates), then flown.
     let st = Study::new(Scenario::default()).unwrap();
-    for law in [Law::Dsm, Law::Csm] {
+    for law in [Autopilot::Dsm, Autopilot::Csm] {
         let mut flight = st.prepare(law, None).unwrap();
         let span = st.span();
         let plant0 = SVector::<f64, 3>::new(0.0, 0.0, st.scenario.program.theta0_deg.to_radians());

@@ -4,11 +4,11 @@
 
 use alv_pitch::campaign::{check_arguments, check_lanes, parse_shard, set_param, Campaign};
 use alv_pitch::error::{chain, Allowed, Name, Param, Refusal, Value};
-use alv_pitch::{analysis, InputError, Law, Scenario, Study};
+use alv_pitch::{analysis, Autopilot, InputError, Scenario, Study};
 
 fn campaign(runs: usize, shard: [usize; 2]) -> Campaign {
     Campaign {
-        laws: vec![Law::Dsm],
+        laws: vec![Autopilot::Dsm],
         runs,
         seed: 1,
         shard,
@@ -37,21 +37,26 @@ fn library_errors() -> Vec<(InputError, Param)> {
         ),
         (parse_shard("3/x").unwrap_err(), Param::Shard),
         (
-            analysis::analyse(&study, Law::Dsm, &[horizon + 1.0]).unwrap_err(),
+            analysis::analyse(&study, Autopilot::Dsm, &[horizon + 1.0]).unwrap_err(),
             Param::At,
         ),
         (
-            alv_pitch::sweep::scenarios(&Scenario::default(), "dsm.wn", &vec![1.0; 10_001], Law::Dsm)
+            alv_pitch::sweep::scenarios(&Scenario::default(), "dsm.wn", &vec![1.0; 10_001], Autopilot::Dsm)
                 .unwrap_err(),
             Param::Values,
         ),
         (
-            alv_pitch::sweep::scenarios(&Scenario::default(), "csm.k", &[1.0], Law::Dsm).unwrap_err(),
+            alv_pitch::sweep::scenarios(&Scenario::default(), "csm.k", &[1.0], Autopilot::Dsm).unwrap_err(),
             Param::SweepParam,
         ),
         (
-            alv_pitch::sweep::scenarios(&Scenario::default(), "dispersions.mass_rel", &[0.1], Law::Dsm)
-                .unwrap_err(),
+            alv_pitch::sweep::scenarios(
+                &Scenario::default(),
+                "dispersions.mass_rel",
+                &[0.1],
+                Autopilot::Dsm,
+            )
+            .unwrap_err(),
             Param::SweepParam,
         ),
         (
@@ -100,7 +105,7 @@ fn a_front_end_spells_each_parameter_its_own_way_and_only_those() {
     // by a spacing (analyze --every), not as --at.
     let study = Study::new(Scenario::default()).unwrap();
     let h = study.nominal.horizon();
-    let e = analysis::analyse(&study, Law::Csm, &[h + 1.0])
+    let e = analysis::analyse(&study, Autopilot::Csm, &[h + 1.0])
         .unwrap_err()
         .named_by(&flag);
     assert!(chain(&e).starts_with(&format!(
@@ -165,8 +170,12 @@ fn the_values_at_fault_are_data() {
         }
         e => panic!("not an unknown key: {e:?}"),
     }
-    match reason(alv_pitch::sweep::scenarios(&Scenario::default(), "csm.k", &[1.0], Law::Dsm).unwrap_err()) {
-        Refusal::OtherAutopilot { param, law } => assert_eq!((param.as_str(), law), ("csm.k", Law::Dsm)),
+    match reason(
+        alv_pitch::sweep::scenarios(&Scenario::default(), "csm.k", &[1.0], Autopilot::Dsm).unwrap_err(),
+    ) {
+        Refusal::OtherAutopilot { param, law } => {
+            assert_eq!((param.as_str(), law), ("csm.k", Autopilot::Dsm))
+        }
         e => panic!("not the other autopilot: {e:?}"),
     }
 }

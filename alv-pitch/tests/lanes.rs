@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use alv_pitch::campaign::{self, Campaign, Rows};
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("alv-lanes-{tag}-{}", std::process::id()));
@@ -41,8 +41,8 @@ fn campaign(laws: &[&str], runs: usize, seed: u64) -> Campaign {
         laws: laws
             .iter()
             .map(|l| match *l {
-                "csm" => Law::Csm,
-                _ => Law::Dsm,
+                "csm" => Autopilot::Csm,
+                _ => Autopilot::Dsm,
             })
             .collect(),
         runs,
@@ -198,9 +198,9 @@ fn truths_on_different_grids_fly_in_lanes_each_on_its_own_table() {
     let same = st.lanes_loop(st.csm(), [&truths[0], &truths[0]]).unwrap();
     assert!(same.plant.is_packed(), "one grid is packed");
     let ap = st
-        .autopilots(&[alv_pitch::Law::Csm, alv_pitch::Law::Dsm])
+        .autopilots(&[alv_pitch::Autopilot::Csm, alv_pitch::Autopilot::Dsm])
         .unwrap();
-    for law in [alv_pitch::Law::Csm, alv_pitch::Law::Dsm] {
+    for law in [alv_pitch::Autopilot::Csm, alv_pitch::Autopilot::Dsm] {
         let mut traces = [Vec::new(), Vec::new()];
         let lanes = ap
             .fly_lanes(&st, law, [&truths[0], &truths[1]], 0, &mut traces)

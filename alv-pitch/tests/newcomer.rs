@@ -252,7 +252,7 @@ fn simulate_help_names_every_column_the_trace_writes() {
     assert_eq!(code, Some(0));
     // clap wraps the text: compare it with its line breaks as spaces.
     let help = help.split_whitespace().collect::<Vec<_>>().join(" ");
-    for law in [alv_pitch::Law::Csm, alv_pitch::Law::Dsm] {
+    for law in [alv_pitch::Autopilot::Csm, alv_pitch::Autopilot::Dsm] {
         for column in alv_pitch::trace::trace_columns(law) {
             let named = help
                 .split(|c: char| !(c.is_alphanumeric() || c == '_'))

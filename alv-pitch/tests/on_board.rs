@@ -27,7 +27,7 @@
 //! this block does not model.
 
 use alv_pitch::scenario::Scenario;
-use alv_pitch::study::{Law, Metrics, Study};
+use alv_pitch::study::{Autopilot, Metrics, Study};
 
 /// Half an ulp of `f32` in `[1, 2)`: the rounding of the attitude, rad.
 const HALF_ULP_THETA: f64 = f32::EPSILON as f64 / 2.0;
@@ -40,7 +40,7 @@ fn study(edit: impl FnOnce(&mut Scenario)) -> Study {
 
 /// The metrics of `law` with the autopilot in `f64` and on the `f32`
 /// computer.
-fn compare(st: &Study, law: Law) -> (Metrics, Metrics) {
+fn compare(st: &Study, law: Autopilot) -> (Metrics, Metrics) {
     let f64_run = st.simulate(law, 0).unwrap().metrics;
     let f32_run = st.simulate_on_board(law, 0, None).unwrap().metrics;
     (f64_run, f32_run)
@@ -97,7 +97,7 @@ fn within(name: &str, st: &Study, a: &Metrics, b: &Metrics, g: f64) -> f64 {
 #[test]
 fn the_dsm_on_an_f32_computer_tracks_as_its_f64_twin_and_its_command_chatters_within_bound() {
     let st = study(|_| {});
-    let (a, b) = compare(&st, Law::Dsm);
+    let (a, b) = compare(&st, Autopilot::Dsm);
     let dsm = st.dsm().unwrap();
     // W is largest at lift-off, the first design (it shrinks as the
     // dynamic pressure grows); 10 % for the designs of the first steps.
@@ -115,7 +115,7 @@ fn the_csm_on_an_f32_computer_tracks_as_its_f64_twin_and_its_command_chatters_wi
     // The CSM whose rho exceeds |f12| (with the paper's rho = 0.01 it loses
     // the attitude by 69 deg, and its metrics measure that drift).
     let st = study(|s| s.csm.rho = 0.1);
-    let (a, b) = compare(&st, Law::Csm);
+    let (a, b) = compare(&st, Autopilot::Csm);
     let c = &st.scenario.csm;
     let span = st.span();
     let m_delta = (0..=span.steps)
@@ -130,6 +130,9 @@ fn the_csm_on_an_f32_computer_tracks_as_its_f64_twin_and_its_command_chatters_wi
 #[test]
 fn the_rate_reading_is_refused_on_the_f32_computer_by_name() {
     let st = study(|s| s.dsm.reading = alv_pitch::scenario::DsmReading::RateAllPoles);
-    let e = st.simulate_on_board(Law::Dsm, 0, None).unwrap_err().to_string();
+    let e = st
+        .simulate_on_board(Autopilot::Dsm, 0, None)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("dsm.reading") && e.contains("rate_all_poles"), "{e}");
 }

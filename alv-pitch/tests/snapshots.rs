@@ -18,7 +18,7 @@
 
 use std::fmt::Write as _;
 
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 use vsc_core::sim::SnapshotText;
 
 /// `v` with `sig` significant digits, 0 below `floor`: the framework's
@@ -71,7 +71,7 @@ fn coefficients() {
     insta::assert_snapshot!("coefficients", t);
 }
 
-fn trajectory(law: Law) -> (String, alv_pitch::Run) {
+fn trajectory(law: Autopilot) -> (String, alv_pitch::Run) {
     let st = study();
     let every = (1.0 / st.scenario.integrator.dt).round() as usize;
     let run = st.simulate(law, every).unwrap();
@@ -87,7 +87,7 @@ fn trajectory(law: Law) -> (String, alv_pitch::Run) {
             "delta_rad",
             "delta_c_rad",
             "alpha_rad",
-            if law == Law::Csm {
+            if law == Autopilot::Csm {
                 "sigma_rad_s"
             } else {
                 "sigma_rad"
@@ -99,13 +99,13 @@ fn trajectory(law: Law) -> (String, alv_pitch::Run) {
 
 #[test]
 fn trajectory_csm() {
-    let (t, _) = trajectory(Law::Csm);
+    let (t, _) = trajectory(Autopilot::Csm);
     insta::assert_snapshot!("trajectory_csm", t);
 }
 
 #[test]
 fn trajectory_dsm_and_w_indices() {
-    let (t, run) = trajectory(Law::Dsm);
+    let (t, run) = trajectory(Autopilot::Dsm);
     insta::assert_snapshot!("trajectory_dsm", t);
     let tr = run.trace.as_ref().unwrap();
     let text = SnapshotText {
@@ -121,7 +121,7 @@ fn trajectory_dsm_and_w_indices() {
 fn metrics() {
     let st = study();
     let mut s = String::new();
-    for law in [Law::Csm, Law::Dsm] {
+    for law in [Autopilot::Csm, Autopilot::Dsm] {
         let m = st.simulate(law, 0).unwrap().metrics;
         let lost = m.lost_at.map_or("none".to_string(), |t| r(t, 6, 0.0));
         writeln!(s, "law: {}", m.law).unwrap();
@@ -154,7 +154,7 @@ fn margins() {
     let st = study();
     let times = alv_pitch::analysis::instants(&st, 0.0, 10.0);
     let mut out = String::new();
-    for law in [Law::Csm, Law::Dsm] {
+    for law in [Autopilot::Csm, Autopilot::Dsm] {
         let a = alv_pitch::analysis::analyse(&st, law, &times).unwrap();
         assert!(a.skipped.is_empty());
         let opt = |v: Option<f64>| v.map_or("none".to_string(), |x| r(x, 5, 1e-9));
@@ -204,8 +204,8 @@ fn figure_data() {
     let st = study();
     let every = (0.1 / st.scenario.integrator.dt).round() as usize;
     let (csm, dsm) = (
-        st.simulate(Law::Csm, every).unwrap(),
-        st.simulate(Law::Dsm, every).unwrap(),
+        st.simulate(Autopilot::Csm, every).unwrap(),
+        st.simulate(Autopilot::Dsm, every).unwrap(),
     );
     let c = alv_pitch::cases::Comparison::of(&csm, &dsm);
     let (t, dc, dd) = (&c.t, &c.delta_c_csm_deg, &c.delta_c_dsm_deg);

@@ -5,7 +5,7 @@
 use std::process::Command;
 
 use alv_pitch::scenario::{DsmReading, DEFAULT_TOML};
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 use vsc_core::design::Prototype;
 
 fn study(s: Scenario) -> Study {
@@ -24,8 +24,8 @@ fn default_toml_is_the_default_scenario() {
 #[test]
 fn dsm_withstands_what_the_paper_csm_does_not() {
     let st = study(Scenario::default());
-    let dsm = st.simulate(Law::Dsm, 0).unwrap().metrics;
-    let csm = st.simulate(Law::Csm, 0).unwrap().metrics;
+    let dsm = st.simulate(Autopilot::Dsm, 0).unwrap().metrics;
+    let csm = st.simulate(Autopilot::Csm, 0).unwrap().metrics;
     assert!(dsm.completed, "{dsm:?}");
     assert!(dsm.max_abs_alpha_deg < 10.0, "{dsm:?}");
     assert!(
@@ -47,7 +47,7 @@ fn csm_with_rho_above_f12_copes() {
     // Honest comparison: f12 is matched to delta in the q equation.
     let mut s = Scenario::default();
     s.csm.rho = 0.1;
-    let m = study(s).simulate(Law::Csm, 0).unwrap().metrics;
+    let m = study(s).simulate(Autopilot::Csm, 0).unwrap().metrics;
     assert!(m.completed && m.max_abs_theta_e_deg < 0.1, "{m:?}");
 }
 
@@ -57,7 +57,7 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn halving_the_step_changes_the_metrics_by_less_than_two_percent() {
-    for law in [Law::Csm, Law::Dsm] {
+    for law in [Autopilot::Csm, Autopilot::Dsm] {
         let a = study(Scenario::default()).simulate(law, 0).unwrap().metrics;
         let mut s = Scenario::default();
         s.integrator.dt /= 2.0;
@@ -131,7 +131,7 @@ fn design_places_four_poles_on_the_itae_roots() {
 fn rejected_reading_is_lost_within_seconds() {
     let mut s = Scenario::default();
     s.dsm.reading = DsmReading::RateAllPoles;
-    let m = study(s).simulate(Law::Dsm, 0).unwrap().metrics;
+    let m = study(s).simulate(Autopilot::Dsm, 0).unwrap().metrics;
     assert!(!m.completed, "{m:?}");
     assert!(m.lost_at.unwrap() < 15.0, "{m:?}");
     assert!(
@@ -144,7 +144,7 @@ fn rejected_reading_is_lost_within_seconds() {
 fn paper_wn_is_lost_at_the_f12_step() {
     let mut s = Scenario::default();
     s.dsm.wn = 20.0 * std::f64::consts::PI;
-    let m = study(s).simulate(Law::Dsm, 0).unwrap().metrics;
+    let m = study(s).simulate(Autopilot::Dsm, 0).unwrap().metrics;
     assert!(!m.completed);
     let t = m.lost_at.unwrap();
     assert!((30.0..40.0).contains(&t), "lost at {t}");
@@ -290,7 +290,7 @@ fn badly_conditioned_designs_are_held_and_counted_without_nan() {
     let mut s = Scenario::default();
     s.dsm.max_cond = 600.0;
     let st = study(s);
-    let run = st.simulate(Law::Dsm, 1000).unwrap();
+    let run = st.simulate(Autopilot::Dsm, 1000).unwrap();
     let m = &run.metrics;
     assert!(m.completed, "{m:?}");
     assert!(
@@ -324,7 +324,7 @@ fn the_relay_regime_begins_where_the_sampled_layer_has_q_t_two() {
         s.dsm.rho = rho;
         s.integrator.dt = dt;
         let q_t = rho / (s.servo.tau * s.dsm.eps) * dt;
-        let m = study(s).simulate(Law::Dsm, 0).unwrap().metrics;
+        let m = study(s).simulate(Autopilot::Dsm, 0).unwrap().metrics;
         assert!(m.completed, "{m:?}");
         (q_t, m.tv_delta_c_deg)
     };

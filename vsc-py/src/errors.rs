@@ -84,7 +84,7 @@ pub fn argument(p: Param) -> &'static str {
         Param::At => "at",
         Param::Every | Param::EverySteps => "every",
         Param::SampleDt => "dt",
-        Param::Law => "law",
+        Param::Autopilot => "law",
         Param::Runs => "runs",
         Param::Shard => "shard",
         Param::Threads => "threads",

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use alv_pitch::campaign::{self, Campaign};
 use alv_pitch::error::{Name, Param, Refusal};
 use alv_pitch::scenario::{Accept, DEFAULT_TOML};
-use alv_pitch::{analysis, Law, Study};
+use alv_pitch::{analysis, Autopilot, Study};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -231,10 +231,10 @@ fn toml_value(path: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
 }
 
 /// The law named `law` (`"csm"` or `"dsm"`).
-pub fn law(law: &str) -> PyResult<Law> {
+pub fn law(law: &str) -> PyResult<Autopilot> {
     match law {
-        "csm" => Ok(Law::Csm),
-        "dsm" => Ok(Law::Dsm),
+        "csm" => Ok(Autopilot::Csm),
+        "dsm" => Ok(Autopilot::Dsm),
         other => Err(errors::text_field("law", other, "\"csm\" or \"dsm\"")),
     }
 }
@@ -568,7 +568,7 @@ pub fn monte_carlo<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let laws =
         match law {
-            "both" => vec![Law::Csm, Law::Dsm],
+            "both" => vec![Autopilot::Csm, Autopilot::Dsm],
             other => vec![self::law(other)
                 .map_err(|_| errors::text_field("law", other, "\"csm\", \"dsm\" or \"both\""))?],
         };

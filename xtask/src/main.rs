@@ -16,7 +16,7 @@ use alv_pitch::cases::{cases, metrics_json, metrics_markdown, run_case};
 use alv_pitch::error::{chain, Error, Fault};
 use alv_pitch::output::write_atomic;
 use alv_pitch::plot::{register_fonts, write, Figure, Line, Panel, Scatter, ScatterPanel};
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 
 const USAGE: &str = "usage: cargo xtask reproduce-figures [--out DIR]\n       cargo xtask test [--rust | --python] [-- PYTEST-ARGS...]";
 
@@ -113,7 +113,7 @@ fn comparison(
 fn margins(out: &Path, study: &Study) -> Result<(), Error> {
     let times = instants(study, 0.0, 1.0);
     let mut rows: Vec<Vec<Frozen>> = Vec::new();
-    for law in [Law::Csm, Law::Dsm] {
+    for law in [Autopilot::Csm, Autopilot::Dsm] {
         let a = analyse(study, law, &times)?;
         for (t, e) in &a.skipped {
             eprintln!("      {} at t = {t:?} s skipped: {}", law.name(), chain(e));
@@ -295,8 +295,8 @@ fn reproduce(out: &Path) -> Result<(), Error> {
     )?;
 
     eprintln!("[2/6] figures 4-6 and 9: CSM and DSM runs at the defaults");
-    let csm = study.simulate(Law::Csm, 10)?;
-    let dsm = study.simulate(Law::Dsm, 10)?;
+    let csm = study.simulate(Autopilot::Csm, 10)?;
+    let dsm = study.simulate(Autopilot::Dsm, 10)?;
     for (run, name, title) in [
         (
             &csm,

@@ -11,7 +11,7 @@ use super::{check, laws, trace_samples, Campaign, CHUNK_PER_THREAD, TRACE_DT};
 use crate::dispersion::Draw;
 use crate::error::{Error, Fault, InputError};
 use crate::output::push_row;
-use crate::study::{Law, Study};
+use crate::study::{Autopilot, Study};
 
 /// What a campaign did.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,7 +65,7 @@ pub fn fly_runs(
 struct Shared<'a> {
     study: &'a Study,
     autopilots: crate::study::Autopilots<'a>,
-    laws: Vec<Law>,
+    laws: Vec<Autopilot>,
     c: &'a Campaign,
     every: usize,
     samples: usize,
@@ -83,7 +83,7 @@ impl Shared<'_> {
         &self,
         rows: &mut Rows,
         (i, draw): (usize, &Draw),
-        law: Law,
+        law: Autopilot,
         m: &crate::study::Metrics,
         te: &[f64],
     ) {

@@ -13,7 +13,7 @@ use super::{
 };
 use crate::error::{clip, CampaignFault, Error, Fault, InputError, Param, Refusal, RowFault, MAX_SHOWN};
 use crate::output::DirectorySet;
-use crate::study::Law;
+use crate::study::Autopilot;
 
 /// The longest line a shard file may hold (a trace row of the longest
 /// horizon is about 5 MB).
@@ -253,7 +253,7 @@ fn copy_checked(
     name: &'static str,
     header: &str,
     range: std::ops::Range<usize>,
-    laws: &[Law],
+    laws: &[Autopilot],
     sum: &str,
     body: impl Fn(&[&str]) -> Result<(), RowFault>,
     mut out: impl FnMut(&str) -> Result<(), Error>,

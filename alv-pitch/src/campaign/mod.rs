@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Allowed, Error, InputError, Name, Param, Value};
 use crate::output::DirectorySet;
-use crate::study::{Law, Study};
+use crate::study::{Autopilot, Study};
 
 pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
 pub use files::merge;
@@ -101,7 +101,7 @@ pub const CHUNK_PER_THREAD: usize = 32;
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Campaign {
     /// The laws flown, each run once by each, in this order.
-    pub laws: Vec<Law>,
+    pub laws: Vec<Autopilot>,
     /// Number of runs of the whole campaign.
     pub runs: usize,
     /// The seed.
@@ -137,7 +137,7 @@ pub struct Manifest {
     /// `"monte-carlo"`.
     pub kind: String,
     /// The laws.
-    pub laws: Vec<Law>,
+    pub laws: Vec<Autopilot>,
     /// Runs of the whole campaign.
     pub runs: usize,
     /// The seed.
@@ -186,9 +186,13 @@ pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
     Ok([k, n])
 }
 
-fn laws(c: &Campaign) -> Result<Vec<Law>, InputError> {
+fn laws(c: &Campaign) -> Result<Vec<Autopilot>, InputError> {
     if c.laws.is_empty() {
-        return Err(InputError::text_field(Param::Law, "none", "csm, dsm or both"));
+        return Err(InputError::text_field(
+            Param::Autopilot,
+            "none",
+            "csm, dsm or both",
+        ));
     }
     Ok(c.laws.clone())
 }
@@ -197,7 +201,7 @@ fn laws(c: &Campaign) -> Result<Vec<Law>, InputError> {
 ///
 /// # Errors
 /// [`InputError`] naming [`Param::Runs`], [`Param::Shard`],
-/// [`Param::Threads`] or [`Param::Law`].
+/// [`Param::Threads`] or [`Param::Autopilot`].
 pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
     if c.runs == 0 || c.runs > MAX_RUNS {
         return Err(InputError::count(

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use alv_pitch::error::{chain, Allowed, Error, Name, Param};
 use alv_pitch::output::Destination;
-use alv_pitch::{InputError, Law, Study};
+use alv_pitch::{Autopilot, InputError, Study};
 use clap::Args;
 
 use super::args::{LawArg, ScenarioArgs};
@@ -52,7 +52,7 @@ impl AnalyzeCmd {
             loop_out,
         } = self;
         let sc = top.then(&sc)?;
-        let law = Law::from(law);
+        let law = Autopilot::from(law);
         sets_apply(
             &sc,
             &["dispersions", other_law(law)],
@@ -67,7 +67,7 @@ impl AnalyzeCmd {
 #[allow(clippy::too_many_arguments)] // one per option of the command
 fn analyze(
     sc: &ScenarioArgs,
-    law: Law,
+    law: Autopilot,
     at: Option<f64>,
     every: Option<f64>,
     out: Option<PathBuf>,

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use alv_pitch::error::{Name, Refusal};
-use alv_pitch::{InputError, Law};
+use alv_pitch::{Autopilot, InputError};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use super::{analyze, coefficients, design, merge, monte_carlo, scenario, simulate, sweep};
@@ -188,11 +188,11 @@ pub(super) enum LawArg {
     Dsm,
 }
 
-impl From<LawArg> for Law {
+impl From<LawArg> for Autopilot {
     fn from(l: LawArg) -> Self {
         match l {
-            LawArg::Csm => Law::Csm,
-            LawArg::Dsm => Law::Dsm,
+            LawArg::Csm => Autopilot::Csm,
+            LawArg::Dsm => Autopilot::Dsm,
         }
     }
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use alv_pitch::error::{Error, Name, Param, Refusal};
 use alv_pitch::output::{absolute, read_input, Destination};
-use alv_pitch::{InputError, Law, Scenario};
+use alv_pitch::{Autopilot, InputError, Scenario};
 
 use super::args::ScenarioArgs;
 
@@ -54,7 +54,7 @@ pub(super) fn flag(p: Param) -> &'static str {
         Param::Every => "--every",
         Param::EverySteps => "--every-steps",
         Param::SampleDt => "--sample-dt",
-        Param::Law => "--law",
+        Param::Autopilot => "--law",
         Param::Runs => "--runs",
         Param::Shard => "--shard",
         Param::Threads => "--threads",
@@ -166,10 +166,10 @@ pub(super) fn sets_apply(sc: &ScenarioArgs, ignored: &[&str], why: &'static str)
 }
 
 /// The table of the other law than `law`.
-pub(super) fn other_law(law: Law) -> &'static str {
+pub(super) fn other_law(law: Autopilot) -> &'static str {
     match law {
-        Law::Csm => "dsm",
-        Law::Dsm => "csm",
+        Autopilot::Csm => "dsm",
+        Autopilot::Dsm => "csm",
     }
 }
 

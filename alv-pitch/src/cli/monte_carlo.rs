@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use alv_pitch::campaign::{self, parse_shard, Campaign};
 use alv_pitch::error::{Error, Fault};
-use alv_pitch::{InputError, Law, Study};
+use alv_pitch::{Autopilot, InputError, Study};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -80,9 +80,9 @@ impl MonteCarloCmd {
             None => [1, 1],
         };
         let laws = match law {
-            LawSel::Csm => vec![Law::Csm],
-            LawSel::Dsm => vec![Law::Dsm],
-            LawSel::Both => vec![Law::Csm, Law::Dsm],
+            LawSel::Csm => vec![Autopilot::Csm],
+            LawSel::Dsm => vec![Autopilot::Dsm],
+            LawSel::Both => vec![Autopilot::Csm, Autopilot::Dsm],
         };
         let c = Campaign {
             laws,

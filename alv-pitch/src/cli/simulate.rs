@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use alv_pitch::error::{Allowed, Error, Name};
 use alv_pitch::output::{recorder_csv, Destination};
-use alv_pitch::{InputError, Law, Study};
+use alv_pitch::{Autopilot, InputError, Study};
 use clap::Args;
 
 use super::args::{whole, LawArg, ScenarioArgs};
@@ -76,7 +76,7 @@ const MAX_TRACE_ROWS: f64 = 1e6;
 #[allow(clippy::too_many_arguments)] // one per option of the command
 fn simulate(
     sc: &ScenarioArgs,
-    law: Law,
+    law: Autopilot,
     wn: Option<f64>,
     rho: Option<f64>,
     dt: Option<f64>,
@@ -89,7 +89,7 @@ fn simulate(
         &["dispersions", other_law(law)],
         "simulate flies the nominal truth with one law",
     )?;
-    if wn.is_some() && law == Law::Csm {
+    if wn.is_some() && law == Autopilot::Csm {
         return Err(InputError::option(
             Name::Flag("--wn"),
             "applies to --law dsm only (the CSM has no natural frequency)",
@@ -117,8 +117,8 @@ fn simulate(
     check_outputs(&sc.scenario, &outputs)?;
     one_source(sc, "dsm.wn", "--wn", wn.is_some())?;
     let rho_path = match law {
-        Law::Csm => "csm.rho",
-        Law::Dsm => "dsm.rho",
+        Autopilot::Csm => "csm.rho",
+        Autopilot::Dsm => "dsm.rho",
     };
     one_source(sc, rho_path, "--rho", rho.is_some())?;
     one_source(sc, "integrator.dt", "--dt", dt.is_some())?;
@@ -128,8 +128,8 @@ fn simulate(
     }
     if let Some(rho) = rho {
         match law {
-            Law::Csm => scenario.csm.rho = rho,
-            Law::Dsm => scenario.dsm.rho = rho,
+            Autopilot::Csm => scenario.csm.rho = rho,
+            Autopilot::Dsm => scenario.dsm.rho = rho,
         }
     }
     if let Some(dt) = dt {
@@ -149,8 +149,8 @@ fn simulate(
             e
         };
         match (rho, law) {
-            (Some(_), Law::Csm) => e.renamed("csm.rho", "--rho"),
-            (Some(_), Law::Dsm) => e.renamed("dsm.rho", "--rho"),
+            (Some(_), Autopilot::Csm) => e.renamed("csm.rho", "--rho"),
+            (Some(_), Autopilot::Dsm) => e.renamed("dsm.rho", "--rho"),
             _ => e,
         }
     })?;

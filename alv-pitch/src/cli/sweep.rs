@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use alv_pitch::error::{Error, Name};
 use alv_pitch::output::Destination;
 use alv_pitch::sweep;
-use alv_pitch::{InputError, Law};
+use alv_pitch::{Autopilot, InputError};
 use clap::Args;
 
 use super::args::{LawArg, ScenarioArgs};
@@ -48,7 +48,7 @@ impl SweepCmd {
         if force && out.is_none() {
             return Err(InputError::option(Name::Flag("--force"), "applies with --out only").into());
         }
-        let flown = Law::from(law);
+        let flown = Autopilot::from(law);
         sets_apply(
             &sc,
             &["dispersions", other_law(flown)],
@@ -59,7 +59,7 @@ impl SweepCmd {
             not_the_scenario(&sc.scenario, "--out", o)?;
         }
         let base = load(&sc)?;
-        let law = Law::from(law);
+        let law = Autopilot::from(law);
         // Every value is checked before the first flight, and the
         // directory before the work.
         let scenarios = sweep::scenarios(&base, &param, &values, law)?;

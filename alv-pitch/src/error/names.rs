@@ -83,7 +83,7 @@ pub enum Param {
     /// The spacing of a coefficient table, s.
     SampleDt,
     /// The autopilot(s) flown.
-    Law,
+    Autopilot,
     /// The runs of a campaign.
     Runs,
     /// The shard `k/N` of a campaign.
@@ -116,7 +116,7 @@ impl Param {
             Param::Every => "every",
             Param::EverySteps => "every_steps",
             Param::SampleDt => "sample_dt",
-            Param::Law => "law",
+            Param::Autopilot => "law",
             Param::Runs => "runs",
             Param::Shard => "shard",
             Param::Threads => "threads",

@@ -6,7 +6,7 @@ use std::fmt;
 use std::path::PathBuf;
 
 use super::names::Name;
-use crate::study::Law;
+use crate::study::Autopilot;
 
 /// Why an option does not apply, or contradicts another.
 #[derive(Debug, PartialEq)]
@@ -24,7 +24,7 @@ pub enum Refusal {
         /// The parameter.
         param: String,
         /// The autopilot flown.
-        law: Law,
+        law: Autopilot,
     },
     /// An output directory that is, holds or lies inside a shard read.
     HoldsShard {
@@ -53,7 +53,7 @@ pub enum Refusal {
     /// law's boundary layer.
     OutsideLayer {
         /// The autopilot.
-        law: Law,
+        law: Autopilot,
         /// The instant, s.
         t: f64,
         /// The sliding variable there.
@@ -410,7 +410,7 @@ pub enum CampaignFault {
         /// The run expected.
         expected_run: usize,
         /// The law expected.
-        expected_law: Law,
+        expected_law: Autopilot,
     },
     /// A row whose fields are wrong.
     #[error("row {row} (run {run}, {law}): {fault}")]
@@ -420,7 +420,7 @@ pub enum CampaignFault {
         /// Its run.
         run: usize,
         /// Its law.
-        law: Law,
+        law: Autopilot,
         /// What is wrong.
         fault: RowFault,
     },
@@ -430,7 +430,7 @@ pub enum CampaignFault {
         /// The run.
         run: usize,
         /// The law.
-        law: Law,
+        law: Autopilot,
     },
     /// The file does not match its checksum.
     #[error("does not match its checksum in campaign.json (changed or cut)")]
@@ -439,7 +439,7 @@ pub enum CampaignFault {
     #[error("belongs to another campaign ({laws:?}, {runs} runs, seed {seed}, {shards} shards; the first has {first_laws:?}, {first_runs} runs, seed {first_seed}, {first_shards} shards)")]
     OtherCampaign {
         /// Its laws.
-        laws: Vec<Law>,
+        laws: Vec<Autopilot>,
         /// Its runs.
         runs: usize,
         /// Its seed.
@@ -447,7 +447,7 @@ pub enum CampaignFault {
         /// Its shards.
         shards: usize,
         /// The first shard's laws.
-        first_laws: Vec<Law>,
+        first_laws: Vec<Autopilot>,
         /// The first shard's runs.
         first_runs: usize,
         /// The first shard's seed.

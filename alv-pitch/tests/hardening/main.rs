@@ -11,7 +11,7 @@ use std::process::{Command, Output};
 use alv_pitch::campaign::{self, Campaign};
 use alv_pitch::error::Error;
 use alv_pitch::scenario::DEFAULT_TOML;
-use alv_pitch::{Law, Scenario, Study};
+use alv_pitch::{Autopilot, Scenario, Study};
 use proptest::prelude::*;
 
 mod round3;
@@ -91,7 +91,7 @@ fn short_study() -> Study {
 fn shards(root: &Path) -> (PathBuf, PathBuf, PathBuf) {
     let st = short_study();
     let c = Campaign {
-        laws: vec![Law::Csm, Law::Dsm],
+        laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 4,
         seed: 7,
         shard: [1, 2],
@@ -219,7 +219,7 @@ fn shards_that_do_not_fit_together_are_refused_naming_shard_and_file() {
     s.dsm.wn = 6.0;
     let other = root.join("other");
     let c = Campaign {
-        laws: vec![Law::Csm, Law::Dsm],
+        laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 4,
         seed: 7,
         shard: [2, 2],
@@ -666,17 +666,17 @@ fn every_run_is_finite_or_flagged_with_a_reason() {
         Study::new(s).unwrap()
     };
     let te = short(&|s| s.loss.theta_e_max_deg = 1e-4)
-        .simulate(Law::Csm, 0)
+        .simulate(Autopilot::Csm, 0)
         .unwrap()
         .metrics;
     assert_eq!(te.lost_reason.map(|r| r.name()), Some("theta_e"));
     let al = short(&|s| s.loss.alpha_max_deg = 1e-3)
-        .simulate(Law::Dsm, 0)
+        .simulate(Autopilot::Dsm, 0)
         .unwrap()
         .metrics;
     assert_eq!(al.lost_reason.map(|r| r.name()), Some("alpha"));
     let nf = short(&|s| s.dsm.reading = alv_pitch::scenario::DsmReading::RateAllPoles)
-        .simulate(Law::Dsm, 0)
+        .simulate(Autopilot::Dsm, 0)
         .unwrap()
         .metrics;
     assert_eq!(nf.lost_reason.map(|r| r.name()), Some("non-finite"));
@@ -691,7 +691,7 @@ fn every_run_is_finite_or_flagged_with_a_reason() {
             assert!(v.is_finite(), "{m:?}");
         }
     }
-    let ok = short(&|_| {}).simulate(Law::Dsm, 0).unwrap().metrics;
+    let ok = short(&|_| {}).simulate(Autopilot::Dsm, 0).unwrap().metrics;
     assert!(ok.completed && ok.lost_reason.is_none());
     // In the outputs: the JSON field and the last CSV column.
     let j = serde_json::to_value(&nf).unwrap();
