@@ -375,42 +375,30 @@ fn reproduce(out: &Path) -> Result<(), Error> {
         })
     })?;
     write_atomic(&out.join("metrics.json"), format!("{j}\n").as_bytes())?;
-    eprintln!("[6/6] the catalogue's gallery (cargo run -p vsc-laws --example gallery)");
+    eprintln!("[6/6] the catalogue's gallery (the example vsc-laws/examples/gallery)");
     gallery(out)?;
     eprintln!("wrote figures and metrics to {}", out.display());
     Ok(())
 }
 
-/// Runs the vsc-laws gallery example into `out` (its table and figure), in
-/// this build's profile, so that it reuses the artifacts already built.
+/// The vsc-laws gallery example, compiled into this binary: a `cargo run -p
+/// vsc-laws --example gallery` would resolve the features of vsc-laws alone
+/// and build two dozen crates a second time (about 200 CPU-seconds of a
+/// cold `reproduce-figures`). Its `main` is the example's own entry point.
+#[allow(dead_code)]
+#[path = "../../vsc-laws/examples/gallery/main.rs"]
+mod gallery_example;
+
+/// Writes the vsc-laws gallery (its table and figure) into `out`.
 fn gallery(out: &Path) -> Result<(), Error> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = std::path::absolute(out).map_err(|e| Error::io("resolve", out, e))?;
-    let mut cmd = std::process::Command::new(&cargo);
-    cmd.current_dir(root())
-        .args(["run", "--quiet", "-p", "vsc-laws", "--example", "gallery"]);
-    if !cfg!(debug_assertions) {
-        cmd.arg("--release");
-    }
-    let status = cmd
-        .arg("--")
-        .arg("--out")
-        .arg(&out)
-        .stdout(std::process::Stdio::null())
-        .status()
-        .map_err(|source| Error::Io {
-            action: "run",
-            path: cargo.clone().into(),
-            source,
-        })?;
-    if status.success() {
-        Ok(())
-    } else {
-        Err(Error::Internal(Fault::Child {
-            what: "the gallery example",
-            status,
-        }))
-    }
+    // Its faults are files that cannot be written or drawn, told as a
+    // sentence naming the file.
+    gallery_example::run(out).map_err(|e| Error::Io {
+        action: "write the gallery into",
+        path: out.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    Ok(())
 }
 
 fn main() -> ExitCode {

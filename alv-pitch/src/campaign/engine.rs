@@ -177,17 +177,27 @@ impl Shared<'_> {
         self.group::<L>(first, end)
     }
 
-    /// [`Shared::group`] of `L` lanes on the widest vector unit of this CPU.
+    /// [`Shared::group`] of `L` lanes on AVX2 where this CPU has it (the
+    /// widest unit [`dispatch`] picks for fewer than 8 lanes).
     fn dispatched<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
         #[cfg(target_arch = "x86_64")]
-        match dispatch(L) {
+        if dispatch(L) == "avx2" {
             // SAFETY: the CPU has the extension (detected at run time).
-            "avx512f" => return unsafe { self.group_avx512::<L>(first, end) },
-            // SAFETY: as above.
-            "avx2" => return unsafe { self.group_avx2::<L>(first, end) },
-            _ => {}
+            return unsafe { self.group_avx2::<L>(first, end) };
         }
         self.group::<L>(first, end)
+    }
+
+    /// [`Shared::group`] of 8 lanes on the widest vector unit of this CPU:
+    /// only 8 lanes fill an AVX-512 register, so only this group is
+    /// compiled for it (a clone for 4 lanes would never be called).
+    fn dispatched_8(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
+        #[cfg(target_arch = "x86_64")]
+        if dispatch(8) == "avx512f" {
+            // SAFETY: the CPU has the extension (detected at run time).
+            return unsafe { self.group_avx512::<8>(first, end) };
+        }
+        self.dispatched::<8>(first, end)
     }
 }
 
@@ -238,7 +248,7 @@ pub fn fly_runs_in_lanes(
                 .map(|g| {
                     let end = (g + lanes).min(i1);
                     let rows = match lanes {
-                        8 => shared.dispatched::<8>(g, end),
+                        8 => shared.dispatched_8(g, end),
                         4 => shared.dispatched::<4>(g, end),
                         _ => (g..end).map(|i| shared.scalar(i)).collect(),
                     };

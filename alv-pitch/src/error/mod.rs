@@ -371,14 +371,6 @@ pub enum Fault {
     /// The two laws' frozen-time analyses are on different instants.
     #[error("the two laws were analysed at different instants")]
     Grid,
-    /// A program the tool ran exited with a failure.
-    #[error("{what} failed ({status})")]
-    Child {
-        /// The program.
-        what: &'static str,
-        /// How it exited.
-        status: std::process::ExitStatus,
-    },
 }
 
 /// A TOML error in one line: the parser's message without its snippet of

@@ -53,11 +53,9 @@ fn main() -> ExitCode {
             }
         }
     }
-    let rows = fly_all();
-    let text = render(&rows);
-    print!("{text}");
-    match write(&out, &rows, &text) {
-        Ok(()) => {
+    match run(&out) {
+        Ok(text) => {
+            print!("{text}");
             eprintln!("gallery: wrote {0}/gallery.md and {0}/gallery.svg", out.display());
             ExitCode::SUCCESS
         }
@@ -66,6 +64,19 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Flies the gallery, writes `dir/gallery.md` and `dir/gallery.svg`, and
+/// returns the table (`cargo xtask reproduce-figures` calls this, compiled
+/// into its own build, so that the figures build nothing twice).
+///
+/// # Errors
+/// A sentence naming the file that could not be written or drawn.
+pub fn run(dir: &std::path::Path) -> Result<String, String> {
+    let rows = fly_all();
+    let text = render(&rows);
+    write(dir, &rows, &text)?;
+    Ok(text)
 }
 
 /// Writes the table and the figure into `dir`, each through a temporary
