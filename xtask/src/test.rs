@@ -142,34 +142,58 @@ fn features(
     Some(map)
 }
 
-/// Warns when building `vsc-py` alone would resolve other features than
-/// the test build (then `maturin develop` builds its dependencies again,
-/// `alv-pitch` among them: minutes, not seconds).
-fn check_features(cargo: &str, root: &Path) {
-    let (Some(alone), Some(all)) = (
-        features(cargo, root, Some("vsc-py"), "normal,build"),
-        features(cargo, root, None, "normal,build,dev"),
-    ) else {
-        return;
-    };
-    let differ: Vec<String> = alone
-        .iter()
-        .filter(|(k, v)| all.get(*k).is_some_and(|w| w != *v))
-        .map(|(k, v)| {
-            format!(
-                "{k} ({} alone, {} in the test build)",
-                v.join(","),
-                all[k].join(",")
-            )
-        })
-        .collect();
-    if !differ.is_empty() {
+/// The crates that package `package` alone (with the edges `edges`)
+/// resolves with other features than the test build, each with both sets
+/// (`None` when cargo tree cannot run).
+fn differing_features(cargo: &str, root: &Path, package: &str, edges: &str) -> Option<Vec<String>> {
+    let alone = features(cargo, root, Some(package), edges)?;
+    let all = features(cargo, root, None, "normal,build,dev")?;
+    Some(
+        alone
+            .iter()
+            .filter(|(k, v)| all.get(*k).is_some_and(|w| w != *v))
+            .map(|(k, v)| {
+                format!(
+                    "{k} ({} alone, {} in the test build)",
+                    v.join(","),
+                    all[k].join(",")
+                )
+            })
+            .collect(),
+    )
+}
+
+/// Checks that the packages the README's commands select alone (`cargo
+/// xtask reproduce-figures`: xtask; `cargo run -p alv-pitch`; `cargo run -p
+/// vsc-laws --example ..`, with its dev-dependencies) resolve every
+/// dependency with the test build's features, so that no crate is built
+/// twice (xtask/workspace-hack/Cargo.toml); warns for vsc-py (then
+/// `maturin develop` rebuilds its dependencies).
+fn check_features(cargo: &str, root: &Path) -> Result<(), Failed> {
+    for (package, edges) in [
+        ("xtask", "normal,build"),
+        ("alv-pitch", "normal,build"),
+        ("vsc-laws", "normal,build,dev"),
+    ] {
+        if let Some(d) = differing_features(cargo, root, package, edges).filter(|d| !d.is_empty()) {
+            return Err(failed(
+                format!(
+                    "cargo build -p {package} resolves other features than the test build, so the README's \
+                     commands build these crates twice; add them to xtask/workspace-hack/Cargo.toml: {}",
+                    d.join("; ")
+                ),
+                1,
+            ));
+        }
+    }
+    if let Some(d) = differing_features(cargo, root, "vsc-py", "normal,build").filter(|d| !d.is_empty()) {
         eprintln!(
             "xtask test: warning: vsc-py alone resolves other features than the test build, so maturin \
              rebuilds its dependencies; add them to vsc-py/Cargo.toml: {}",
-            differ.join("; ")
+            d.join("; ")
         );
     }
+    Ok(())
 }
 
 /// Runs the command with its arguments (after `test`).
@@ -191,6 +215,7 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
     }
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     if part != Part::Python {
+        check_features(&cargo, root)?;
         run(
             "cargo test --workspace",
             Command::new(&cargo)
@@ -226,7 +251,6 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
             ]),
         )?;
     }
-    check_features(&cargo, root);
     run(
         "maturin develop (vsc-py)",
         Command::new(bin.join("maturin"))
