@@ -82,8 +82,6 @@ fn text(s: &str) -> Py<PyAny> {
 pub fn argument(p: Param) -> &'static str {
     match p {
         Param::At => "at",
-        Param::Every | Param::EverySteps => "every",
-        Param::SampleDt => "dt",
         Param::Autopilot => "law",
         Param::Runs => "runs",
         Param::Shard => "shard",
@@ -94,7 +92,6 @@ pub fn argument(p: Param) -> &'static str {
         Param::Out => "out",
         Param::Shards => "shards",
         Param::Set => "Scenario.set",
-        Param::Scenario => "scenario",
         Param::Force => "force",
     }
 }

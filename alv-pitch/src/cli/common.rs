@@ -51,9 +51,6 @@ pub(super) fn finite_arg(name: Name, v: f64, ok: bool, allowed: &'static str) ->
 pub(super) fn flag(p: Param) -> &'static str {
     match p {
         Param::At => "--at",
-        Param::Every => "--every",
-        Param::EverySteps => "--every-steps",
-        Param::SampleDt => "--sample-dt",
         Param::Autopilot => "--law",
         Param::Runs => "--runs",
         Param::Shard => "--shard",
@@ -64,7 +61,6 @@ pub(super) fn flag(p: Param) -> &'static str {
         Param::Out => "--out",
         Param::Shards => "merge",
         Param::Set => "--set",
-        Param::Scenario => "--scenario",
         Param::Force => "--force",
     }
 }

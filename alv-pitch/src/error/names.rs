@@ -76,12 +76,6 @@ impl From<Param> for Name {
 pub enum Param {
     /// The instant of a frozen-time analysis or design, s.
     At,
-    /// The spacing of the instants of an analysis, s.
-    Every,
-    /// Integration steps between two rows of a trace.
-    EverySteps,
-    /// The spacing of a coefficient table, s.
-    SampleDt,
     /// The autopilot(s) flown.
     Autopilot,
     /// The runs of a campaign.
@@ -102,8 +96,6 @@ pub enum Param {
     Shards,
     /// A scenario assignment `PATH=VALUE`.
     Set,
-    /// The scenario file.
-    Scenario,
     /// Replacing an existing output.
     Force,
 }
@@ -113,9 +105,6 @@ impl Param {
     pub fn name(self) -> &'static str {
         match self {
             Param::At => "at",
-            Param::Every => "every",
-            Param::EverySteps => "every_steps",
-            Param::SampleDt => "sample_dt",
             Param::Autopilot => "law",
             Param::Runs => "runs",
             Param::Shard => "shard",
@@ -126,7 +115,6 @@ impl Param {
             Param::Out => "out",
             Param::Shards => "shards",
             Param::Set => "set",
-            Param::Scenario => "scenario",
             Param::Force => "force",
         }
     }
