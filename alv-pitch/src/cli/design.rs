@@ -40,7 +40,7 @@ impl DesignCmd {
         // A bad value given as --wn is reported under that name.
         let study = Study::new(scenario).map_err(|e| {
             if wn.is_some() {
-                e.renamed("dsm.wn", "--wn")
+                e.renamed("dsm.wn", Name::Flag("--wn"))
             } else {
                 e
             }

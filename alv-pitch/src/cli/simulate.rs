@@ -139,18 +139,18 @@ fn simulate(
     let start = Instant::now();
     let study = Study::new(scenario).map_err(|e| {
         let e = if dt.is_some() {
-            e.renamed("integrator.dt", "--dt")
+            e.renamed("integrator.dt", Name::Flag("--dt"))
         } else {
             e
         };
         let e = if wn.is_some() {
-            e.renamed("dsm.wn", "--wn")
+            e.renamed("dsm.wn", Name::Flag("--wn"))
         } else {
             e
         };
         match (rho, law) {
-            (Some(_), Autopilot::Csm) => e.renamed("csm.rho", "--rho"),
-            (Some(_), Autopilot::Dsm) => e.renamed("dsm.rho", "--rho"),
+            (Some(_), Autopilot::Csm) => e.renamed("csm.rho", Name::Flag("--rho")),
+            (Some(_), Autopilot::Dsm) => e.renamed("dsm.rho", Name::Flag("--rho")),
             _ => e,
         }
     })?;
