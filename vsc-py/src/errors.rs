@@ -78,21 +78,12 @@ fn text(s: &str) -> Py<PyAny> {
     Python::attach(|py| s.into_pyobject(py).expect("a str converts").into_any().unbind())
 }
 
-/// How the module names a parameter of the library: its Python argument.
+/// How the module names a parameter of the library: its Python argument,
+/// which is the library's name but for the scenario assignment (a method).
 pub fn argument(p: Param) -> &'static str {
     match p {
-        Param::At => "at",
-        Param::Autopilot => "law",
-        Param::Runs => "runs",
-        Param::Shard => "shard",
-        Param::Threads => "threads",
-        Param::Lanes => "lanes",
-        Param::SweepParam => "param",
-        Param::Values => "values",
-        Param::Out => "out",
-        Param::Shards => "shards",
         Param::Set => "Scenario.set",
-        Param::Force => "force",
+        other => other.name(),
     }
 }
 
@@ -163,16 +154,6 @@ pub fn text_field(field: impl AsRef<str>, value: &str, allowed: impl Into<Allowe
         value,
         allowed,
     ))
-}
-
-/// `before`, the count `n`, `after`: what a field allows when it depends on
-/// a size (`3 entries, one per state of x1`).
-pub fn counted(before: &'static str, n: usize, after: &'static str) -> Allowed {
-    Allowed::Bound {
-        before,
-        bound: alv_pitch::error::Value::Count(n as u64),
-        after,
-    }
 }
 
 /// A framework design error, naming what was designed.

@@ -37,7 +37,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Allowed, Error, InputError, Name, Param, Value};
+use crate::error::{Allowed, Error, InputError, Name, Param};
 use crate::output::DirectorySet;
 use crate::study::{Autopilot, Study};
 
@@ -207,11 +207,7 @@ pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
         return Err(InputError::count(
             Param::Runs,
             c.runs as u64,
-            Allowed::Bound {
-                before: "1 to ",
-                bound: Value::Count(MAX_RUNS as u64),
-                after: "",
-            },
+            Allowed::count("1 to ", MAX_RUNS as u64, ""),
         ));
     }
     let [k, n] = c.shard;
@@ -219,22 +215,14 @@ pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
         return Err(InputError::text_field(
             Param::Shard,
             &format!("{k}/{n}"),
-            Allowed::Bound {
-                before: "k/N with 1 <= k <= N <= the runs (",
-                bound: Value::Count(c.runs as u64),
-                after: ")",
-            },
+            Allowed::count("k/N with 1 <= k <= N <= the runs (", c.runs as u64, ")"),
         ));
     }
     if threads > MAX_THREADS {
         return Err(InputError::count(
             Param::Threads,
             threads as u64,
-            Allowed::Bound {
-                before: "0 (one per core) to ",
-                bound: Value::Count(MAX_THREADS as u64),
-                after: "",
-            },
+            Allowed::count("0 (one per core) to ", MAX_THREADS as u64, ""),
         ));
     }
     laws(c)?;

@@ -208,6 +208,15 @@ impl Allowed {
             after,
         }
     }
+
+    /// `before`, the count `n`, `after` (`3 entries, one per state of x1`).
+    pub fn count(before: &'static str, n: u64, after: &'static str) -> Self {
+        Allowed::Bound {
+            before,
+            bound: Value::Count(n),
+            after,
+        }
+    }
 }
 
 impl fmt::Display for Allowed {

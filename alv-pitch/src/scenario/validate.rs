@@ -1,7 +1,7 @@
 //! The domain of every scenario field, checked once, naming the field.
 
 use super::{Scenario, MAX_GAIN, MAX_STEPS, MAX_TABLE_POINTS};
-use crate::error::{Allowed, InputError, Value};
+use crate::error::{Allowed, InputError};
 
 fn check(field: &'static str, v: f64, ok: bool, allowed: impl Into<Allowed>) -> Result<(), InputError> {
     if v.is_finite() && ok {
@@ -131,11 +131,7 @@ impl Scenario {
                 f,
                 end,
                 end >= start,
-                Allowed::Bound {
-                    before: sf,
-                    bound: Value::Number(start),
-                    after: " s (a window ends after it starts)",
-                },
+                Allowed::bound(sf, start, " s (a window ends after it starts)"),
             )?;
         }
         positive_to("disturbances.f11_gust_duration", d.f11_gust_duration, 1e4, "s")?;

@@ -128,7 +128,7 @@ impl PyDynamic {
                     return Err(errors::field(
                         "poles",
                         p.len() as f64,
-                        errors::counted("", order, " poles (2 n1)"),
+                        alv_pitch::error::Allowed::count("", order as u64, " poles (2 n1)"),
                     ));
                 }
                 let poly = vsc_core::poly::Polynomial::from_roots(p);

@@ -151,7 +151,11 @@ macro_rules! sized {
                             return Err(errors::field(
                                 "s1",
                                 m.s1.len() as f64,
-                                errors::counted("", N1, " entries, one per state of x1"),
+                                alv_pitch::error::Allowed::count(
+                                    "",
+                                    N1 as u64,
+                                    " entries, one per state of x1",
+                                ),
                             ));
                         }
                         let s1 = SMatrix::<f64, 1, N1>::from_row_slice(&m.s1);
@@ -163,7 +167,11 @@ macro_rules! sized {
                             return Err(errors::field(
                                 "output",
                                 d.output.len() as f64,
-                                errors::counted("", N1, " entries, one per state of x1"),
+                                alv_pitch::error::Allowed::count(
+                                    "",
+                                    N1 as u64,
+                                    " entries, one per state of x1",
+                                ),
                             ));
                         }
                         let h = SVector::<f64, N1>::from_column_slice(&d.output);
@@ -205,7 +213,7 @@ fn dispatch(
             return Err(errors::field(
                 "Controller.model",
                 m.n1 as f64,
-                errors::counted("a model of the plant's n1 = ", plant.n1, ""),
+                alv_pitch::error::Allowed::count("a model of the plant's n1 = ", plant.n1 as u64, ""),
             ));
         }
     }
@@ -214,7 +222,7 @@ fn dispatch(
             return Err(errors::field(
                 "Gyro.channel",
                 g.channel as f64,
-                errors::counted("a state of the plant, 0 to ", n - 1, ""),
+                alv_pitch::error::Allowed::count("a state of the plant, 0 to ", (n - 1) as u64, ""),
             ));
         }
     }
@@ -294,7 +302,11 @@ fn simulate<'py>(
             all.extend(names);
             all.extend(["u", "sigma", "u_eq", "u_disc"].map(String::from));
             let r = r.renamed(all).map_err(|e| {
-                errors::text_field("trace", &e.to_string(), errors::counted("", n + 5, " channels"))
+                errors::text_field(
+                    "trace",
+                    &e.to_string(),
+                    alv_pitch::error::Allowed::count("", (n + 5) as u64, " channels"),
+                )
             })?;
             convert::recorder(py, &r)
         }
@@ -310,9 +322,9 @@ fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
         E::TooLong { .. } => errors::field(
             "dt",
             dt,
-            errors::counted(
+            alv_pitch::error::Allowed::count(
                 "a step that fits the span (at most ",
-                vsc_core::sim::Span::MAX_STEPS,
+                vsc_core::sim::Span::MAX_STEPS as u64,
                 " steps)",
             ),
         ),

@@ -188,7 +188,7 @@ impl PyPlant {
                 return Err(errors::field(
                     &name,
                     p.n1 as f64,
-                    errors::counted("n1 = ", first.n1, " (that of plants[0])"),
+                    alv_pitch::error::Allowed::count("n1 = ", first.n1 as u64, " (that of plants[0])"),
                 ));
             }
             let disturbed = p.f1.iter().chain([&p.f2]).any(|c| !c.is_zero());
