@@ -219,15 +219,8 @@ pub fn attitude_designer(p: &Dsm) -> Result<ClosedFormDesigner<ExactCondition>, 
 /// [`InputError`] for a bad `wn`.
 pub fn rate_designer(p: &Dsm) -> Result<PolePlacementDesigner<2, 2>, InputError> {
     let t4 = Prototype::Itae(4).polynomial(p.wn).map_err(bad_wn(p))?;
-    PolePlacementDesigner::new(
-        Vector2::new(0.0, 1.0),
-        &[0.0, 1.0],
-        t4.coeffs(),
-        0,
-        p.wn,
-        p.max_cond,
-    )
-    .map_err(bad_wn(p))
+    PolePlacementDesigner::new(Vector2::new(0.0, 1.0), [0.0], t4.coeffs(), p.wn, p.max_cond)
+        .map_err(bad_wn(p))
 }
 
 /// The reaching law of both DSM variants: `rho` (rad) acts through `G^{-1} = tau_s`.

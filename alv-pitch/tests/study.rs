@@ -249,7 +249,7 @@ fn closed_form_design_equals_the_general_sylvester_solver_along_the_flight() {
     for wn in [1.0, 5.0, 20.0] {
         let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
         let general: PolePlacementDesigner<3, 2> =
-            PolePlacementDesigner::new(h, &[0.0, 1.0], t4.coeffs(), 1, wn, f64::INFINITY).unwrap();
+            PolePlacementDesigner::new(h, [0.0], t4.coeffs(), wn, f64::INFINITY).unwrap();
         let closed = ClosedFormDesigner::itae(h, wn, f64::INFINITY).unwrap();
         for pt in st.nominal.points().iter().step_by(250) {
             let m = model.model(pt.t);

@@ -5,7 +5,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, Vector3};
-use vsc_core::design::{Feedback, Problem, Prototype};
+use vsc_core::design::{Feedback, Prototype, SquareProblem};
 use vsc_core::linalg::{siso_transfer, siso_transfer3, siso_transfer3_row, OutputRow};
 
 fn bench(c: &mut Criterion) {
@@ -15,9 +15,8 @@ fn bench(c: &mut Criterion) {
     let b = Vector3::new(zd, md, 0.0);
     let h = Vector3::new(0.0, 0.0, 1.0);
     let (n, d) = siso_transfer(&a, &b, &h);
-    let den = [d[0], d[1], d[2], 1.0];
     let target = Prototype::Itae(4).polynomial(5.0).unwrap();
-    let t = target.coeffs().to_vec();
+    let t: [f64; 4] = target.coeffs()[..4].try_into().unwrap();
     c.bench_function("siso_transfer 3x3 (Faddeev-LeVerrier)", |bch| {
         bch.iter(|| siso_transfer(black_box(&a), black_box(&b), black_box(&h)))
     });
@@ -30,18 +29,15 @@ fn bench(c: &mut Criterion) {
     });
     c.bench_function("pole placement 5x5 solve (with condition number)", |bch| {
         bch.iter(|| {
-            let prob = Problem {
-                num: black_box(n.as_slice()),
-                den: black_box(&den),
-                fixed: &[0.0, 1.0],
-                free_den_degree: 1,
-                num_degree: 2,
+            let prob = SquareProblem::<3, 2, 1> {
+                num: black_box(&n),
+                den: black_box(&d),
+                fixed: &[0.0],
                 target: &t,
-                free_roots: 1,
                 feedback: Feedback::Positive,
                 scale: 5.0,
             };
-            prob.solve_fixed::<5>(1e8).unwrap()
+            prob.solve::<5>(1e8).unwrap()
         })
     });
 }

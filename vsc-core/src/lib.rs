@@ -82,7 +82,7 @@
 //!
 //! The crate is `no_std` (with `alloc`) when built without its default
 //! `std` feature; the per-step path (derivatives, manifolds, reaching laws,
-//! integrator steps, [`linalg::solve_fixed`], [`design::Problem::solve_fixed`])
+//! integrator steps, [`linalg::solve_fixed`], [`design::SquareProblem::solve`])
 //! allocates nothing and does no I/O; numerical failure is a value that the
 //! loop turns into "hold".
 #![cfg_attr(not(feature = "std"), no_std)]

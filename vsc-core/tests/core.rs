@@ -2,9 +2,9 @@
 //! placement and integrator convergence.
 
 use approx::assert_relative_eq;
-use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2};
+use nalgebra::{Complex, Matrix2, SMatrix, SVector, Vector2, Vector3};
 use proptest::prelude::*;
-use vsc_core::design::{DesignError, Feedback, PolePlacement, Problem, Prototype};
+use vsc_core::design::{DesignError, Feedback, PolePlacement, Prototype, SquareProblem};
 use vsc_core::poly::{Polynomial, TransferFunction};
 use vsc_core::sim::{Dynamics, Euler, FnDynamics, Integrator, Rk4};
 
@@ -277,18 +277,21 @@ fn fixed_and_general_solvers_agree() {
     let num = [0.3, 2.5];
     let den = [0.4, -1.2, 0.8, 1.0];
     let target = Prototype::Itae(4).polynomial(3.0).unwrap();
-    let prob = Problem {
-        num: &num,
-        den: &den,
-        fixed: &[0.0, 1.0],
-        free_den_degree: 1,
-        num_degree: 2,
-        target: target.coeffs(),
-        free_roots: 1,
+    // The typed square problem of the same sizes: N1 = 3, NQ = 2, F = s.
+    let (n3, d3) = (
+        Vector3::new(num[0], num[1], 0.0),
+        Vector3::new(den[0], den[1], den[2]),
+    );
+    let t4: [f64; 4] = target.coeffs()[..4].try_into().unwrap();
+    let prob = SquareProblem::<3, 2, 1> {
+        num: &n3,
+        den: &d3,
+        fixed: &[0.0],
+        target: &t4,
         feedback: Feedback::Positive,
         scale: 3.0,
     };
-    let (x, cond) = prob.solve_fixed::<5>(1e12).unwrap();
+    let (x, cond) = prob.solve::<5>(1e12).unwrap();
     let general = PolePlacement {
         num: Polynomial::new(num.to_vec()),
         den: Polynomial::new(den.to_vec()),

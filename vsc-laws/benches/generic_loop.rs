@@ -44,7 +44,7 @@ fn bench(c: &mut Criterion) {
 
     let t2 = Prototype::Itae(2).polynomial(2.0).unwrap();
     let designer: PolePlacementDesigner<1, 1> =
-        PolePlacementDesigner::new(Vector1::new(1.0), &[0.0, 1.0], t2.coeffs(), 0, 2.0, 1e8).unwrap();
+        PolePlacementDesigner::new(Vector1::new(1.0), [0.0], t2.coeffs(), 2.0, 1e8).unwrap();
     let manifold = DynamicManifold::new(
         Vector1::new(1.0),
         Regulation,

@@ -76,7 +76,7 @@ fn the_dynamic_manifolds_keep_their_contract() {
     let di = DoubleIntegrator::default();
     let target = Prototype::Itae(2).polynomial(2.0).unwrap();
     let designer: PolePlacementDesigner<1, 1> =
-        PolePlacementDesigner::new(Vector1::new(1.0), &[0.0, 1.0], target.coeffs(), 0, 2.0, 1e8).unwrap();
+        PolePlacementDesigner::new(Vector1::new(1.0), [0.0], target.coeffs(), 2.0, 1e8).unwrap();
     let dsm = DynamicManifold::new(Vector1::new(1.0), sine, designer, &di.model(0.0)).unwrap();
     check_manifold(&dsm, &di, &check()).unwrap();
     // The launch vehicle's form: a three-state design plant, W of order two

@@ -2,8 +2,8 @@
 //! of the unknowns, the square system checked at construction, and the
 //! search for a good design (`CompensatorDesigner::first_good`).
 
-use nalgebra::{Matrix3, Vector3};
-use vsc_core::design::{DesignError, Feedback, Problem, Prototype};
+use nalgebra::{Matrix3, Vector2, Vector3};
+use vsc_core::design::{DesignError, Feedback, Prototype, SquareProblem};
 use vsc_core::linalg::siso_transfer;
 use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::poly::Polynomial;
@@ -37,7 +37,7 @@ fn the_closed_loop_of_a_design_is_the_target_times_the_free_factor() {
         let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
         let closed = ClosedFormDesigner::itae(h(), wn, f64::INFINITY).unwrap();
         let general: PolePlacementDesigner<3, 2> =
-            PolePlacementDesigner::new(h(), &[0.0, 1.0], t4.coeffs(), 1, wn, f64::INFINITY).unwrap();
+            PolePlacementDesigner::new(h(), [0.0], t4.coeffs(), wn, f64::INFINITY).unwrap();
         let (num, den) = plant(&m);
         for d in [closed.design(0.0, &m).unwrap(), general.design(0.0, &m).unwrap()] {
             // D Q - N P = T4 (s + p), coefficient by coefficient.
@@ -64,18 +64,21 @@ fn the_closed_form_unknowns_come_in_the_order_of_the_sylvester_system() {
     // coefficients of Q / s, then P ascending, then the free root.
     let (num, den) = plant(&m);
     let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
-    let problem = Problem {
-        num: num.coeffs(),
-        den: den.coeffs(),
-        fixed: &[0.0, 1.0],
-        free_den_degree: 1,
-        num_degree: 2,
-        target: t4.coeffs(),
-        free_roots: 1,
+    let c = |p: &Polynomial, k: usize| p.coeffs().get(k).copied().unwrap_or(0.0);
+    let (n3, d3) = (
+        Vector3::new(c(&num, 0), c(&num, 1), c(&num, 2)),
+        Vector3::new(c(&den, 0), c(&den, 1), c(&den, 2)),
+    );
+    let t: [f64; 4] = t4.coeffs()[..4].try_into().unwrap();
+    let problem = SquareProblem::<3, 2, 1> {
+        num: &n3,
+        den: &d3,
+        fixed: &[0.0],
+        target: &t,
         feedback: Feedback::Positive,
         scale: wn,
     };
-    let (x, _) = problem.solve_fixed::<5>(f64::INFINITY).unwrap();
+    let (x, _) = problem.solve::<5>(f64::INFINITY).unwrap();
     for k in 0..5 {
         assert!(
             (sol[k] - x[k]).abs() <= 1e-8 * x[k].abs().max(1.0),
@@ -94,42 +97,55 @@ fn the_closed_form_unknowns_come_in_the_order_of_the_sylvester_system() {
 }
 
 #[test]
-fn a_designer_whose_system_is_not_square_is_refused_at_construction() {
-    // N1 = 3 with an integrator and one free root fits NQ = 2 only.
+fn the_sizes_are_the_types_and_a_target_of_another_order_is_refused() {
+    // The free roots and the target's order follow from N1, NQ and deg F
+    // (R = N1 + DF - NQ - 1, deg T = 2 NQ + 1 - DF); sizes that do not
+    // square the system do not compile (the compile_fail doctests of
+    // PolePlacementDesigner and vsc_core::design::square).
+    assert_eq!(PolePlacementDesigner::<3, 2>::FREE_ROOTS, 1);
+    assert_eq!(PolePlacementDesigner::<3, 2>::TARGET_ORDER, 4);
+    assert_eq!(PolePlacementDesigner::<3, 3>::FREE_ROOTS, 0);
+    assert_eq!(PolePlacementDesigner::<3, 3>::TARGET_ORDER, 6);
+    assert_eq!(PolePlacementDesigner::<3, 2, 0>::FREE_ROOTS, 0);
+    assert_eq!(PolePlacementDesigner::<3, 2, 0>::TARGET_ORDER, 5);
+    assert_eq!(PolePlacementDesigner::<2, 2, 2>::FREE_ROOTS, 1);
+    // N1 = 3, NQ = 3 with an integrator needs a sixth-order target: a fifth
+    // is refused, naming both orders.
     let t5 = Prototype::Itae(5).polynomial(3.0).unwrap();
-    let e = PolePlacementDesigner::<3, 3>::new(h(), &[0.0, 1.0], t5.coeffs(), 1, 3.0, 1e8).unwrap_err();
-    assert_eq!(
-        e,
-        DesignError::NotSquare {
-            unknowns: 7,
-            equations: 6,
-            nq_needed: 2
-        }
+    let e = PolePlacementDesigner::<3, 3>::new(h(), [0.0], t5.coeffs(), 3.0, 1e8).unwrap_err();
+    assert_eq!(e, DesignError::TargetOrder { order: 5, needed: 6 });
+    assert!(
+        e.to_string().contains("order 5") && e.to_string().contains("order 6"),
+        "{e}"
     );
-    assert!(e.to_string().contains("NQ must be 2"), "{e}");
-    // Without the integrator and no free root: NQ = N1 - 1.
+    // Without the integrator (DF = 0) a second-order plant takes NQ = 1 and
+    // a third-order target (NQ = 2 with DF = 0 leaves R < 0: no compile); a
+    // fourth-order target is refused, an empty one too.
     let t4 = Prototype::Itae(4).polynomial(3.0).unwrap();
-    let e = PolePlacementDesigner::<2, 2>::new(
-        nalgebra::Vector2::new(1.0, 0.0),
-        &[1.0],
-        t4.coeffs(),
-        0,
-        3.0,
-        1e8,
-    )
-    .unwrap_err();
-    assert!(matches!(e, DesignError::NotSquare { nq_needed: 1, .. }), "{e:?}");
-    // The square ones build.
+    let e =
+        PolePlacementDesigner::<2, 1, 0>::new(Vector2::new(1.0, 0.0), [], t4.coeffs(), 3.0, 1e8).unwrap_err();
+    assert_eq!(e, DesignError::TargetOrder { order: 4, needed: 3 });
+    let e = PolePlacementDesigner::<2, 1, 0>::new(Vector2::new(1.0, 0.0), [], &[], 3.0, 1e8).unwrap_err();
+    assert_eq!(e, DesignError::TargetOrder { order: 0, needed: 3 });
+    // The square ones build, and place their poles: the closed loop of the
+    // plain NQ = 1 design on the double integrator is the target.
     let t3 = Prototype::Itae(3).polynomial(3.0).unwrap();
-    assert!(PolePlacementDesigner::<2, 1>::new(
-        nalgebra::Vector2::new(1.0, 0.0),
-        &[1.0],
-        t3.coeffs(),
-        0,
-        3.0,
-        1e8
-    )
-    .is_ok());
+    let plain =
+        PolePlacementDesigner::<2, 1, 0>::new(Vector2::new(1.0, 0.0), [], t3.coeffs(), 3.0, 1e8).unwrap();
+    // A chain of integrators, x1 = (y, y'), x2 = y'': G = y/x2 = 1/s^2.
+    let mut di = RegularModel::<2, 1>::zeros();
+    di.a11 = nalgebra::Matrix2::new(0.0, 1.0, 0.0, 0.0);
+    di.a12 = nalgebra::Matrix2x1::new(0.0, 1.0);
+    let d = plain.design(0.0, &di).unwrap();
+    let cl =
+        d.w.closed_loop(&Polynomial::new(vec![1.0]), &Polynomial::new(vec![0.0, 0.0, 1.0]));
+    let cl: Vec<f64> = (0..4).map(|k| cl.coeff(k)).collect();
+    for k in 0..4 {
+        assert!(
+            (cl[k] - t3.coeff(k)).abs() <= 1e-9 * t3.coeff(k).abs().max(1.0),
+            "{k}: {cl:?} vs {t3:?}"
+        );
+    }
 }
 
 #[test]
@@ -182,32 +198,30 @@ fn the_builder_names_the_parameters_and_makes_the_positional_designer() {
     let wn = 3.0;
     let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
     let positional: PolePlacementDesigner<3, 2> =
-        PolePlacementDesigner::new(h(), &[0.0, 1.0], t4.coeffs(), 1, wn, 1e6).unwrap();
+        PolePlacementDesigner::new(h(), [0.0], t4.coeffs(), wn, 1e6).unwrap();
     let named = PolePlacementDesigner::<3, 2>::builder(h())
         .integral_action()
         .prototype(Prototype::Itae(4), wn)
-        .free_roots(1)
         .max_cond(1e6)
         .build()
         .unwrap();
     assert_eq!(named, positional);
     let given = PolePlacementDesigner::<3, 2>::builder(h())
-        .fixed_factor(&[0.0, 1.0])
+        .fixed_factor([0.0])
         .target(t4.coeffs(), wn)
-        .free_roots(1)
         .max_cond(1e6)
         .build()
         .unwrap();
     assert_eq!(given, positional);
-    // The defaults: F = 1, no free roots, max_cond 1e8.
+    // The defaults: F = s^DF (here DF = 0: F = 1, no free roots), max_cond 1e8.
     let t5 = Prototype::Butterworth(5).polynomial(wn).unwrap();
-    let plain = PolePlacementDesigner::<3, 2>::builder(h())
+    let plain = PolePlacementDesigner::<3, 2, 0>::builder(h())
         .prototype(Prototype::Butterworth(5), wn)
         .build()
         .unwrap();
     assert_eq!(
         plain,
-        PolePlacementDesigner::new(h(), &[1.0], t5.coeffs(), 0, wn, 1e8).unwrap()
+        PolePlacementDesigner::new(h(), [], t5.coeffs(), wn, 1e8).unwrap()
     );
     // And the design is the same design.
     let m = model(0.002);
@@ -221,25 +235,23 @@ fn the_builder_names_the_parameters_and_makes_the_positional_designer() {
 fn the_builder_refuses_what_new_refuses_and_a_missing_target() {
     let b = || PolePlacementDesigner::<3, 2>::builder(h()).integral_action();
     assert!(matches!(b().build(), Err(DesignError::Degrees { reason }) if reason.contains("no target")));
-    // An ITAE-5 target with one free root: deg T + 1 = 6 != N1 + NQ = 5.
+    // N1 = 3, NQ = 2, F = s: one free root and an ITAE-4 target; ITAE-5 is
+    // refused, naming the order it needs.
+    assert_eq!(
+        b().prototype(Prototype::Itae(5), 2.0).build().unwrap_err(),
+        DesignError::TargetOrder { order: 5, needed: 4 }
+    );
     assert!(matches!(
-        b().prototype(Prototype::Itae(5), 2.0).free_roots(1).build(),
-        Err(DesignError::Degrees { .. })
-    ));
-    assert!(matches!(
-        b().prototype(Prototype::Itae(4), f64::NAN).free_roots(1).build(),
+        b().prototype(Prototype::Itae(4), f64::NAN).build(),
         Err(DesignError::BadFrequency { .. })
     ));
     assert!(matches!(
         b().target(&[1.0; 30], 2.0).build(),
-        Err(DesignError::Degrees { .. })
+        Err(DesignError::TargetOrder { order: 29, needed: 4 })
     ));
     assert!(matches!(
-        b().fixed_factor(&[1.0, 2.0, 3.0, 4.0, 1.0]).prototype(Prototype::Itae(4), 2.0).build(),
-        Err(DesignError::Degrees { reason }) if reason.contains("at most 4")
+        b().target(&[1.0, 2.0, 3.0, 4.0, 1.0], 0.0).build(),
+        Err(DesignError::BadFrequency { .. })
     ));
-    // A size that does not square the system names the NQ that would.
-    // (N1 = 3, NQ = 2, F = s, no free root: 4 unknowns for 5 coefficients.)
-    let e = b().prototype(Prototype::Itae(5), 2.0).build().unwrap_err();
-    assert!(matches!(e, DesignError::NotSquare { nq_needed: 3, .. }), "{e:?}");
+    assert!(b().target(&[1.0, 2.0, 3.0, 4.0, 1.0], 2.0).build().is_ok());
 }

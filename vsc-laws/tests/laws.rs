@@ -68,7 +68,7 @@ fn run<L: ClosedLoop>(
 
 fn dsm_designer(wn: f64) -> PolePlacementDesigner<1, 1> {
     let target = Prototype::Itae(2).polynomial(wn).unwrap();
-    PolePlacementDesigner::new(Vector1::new(1.0), &[0.0, 1.0], target.coeffs(), 0, wn, 1e8).unwrap()
+    PolePlacementDesigner::new(Vector1::new(1.0), [0.0], target.coeffs(), wn, 1e8).unwrap()
 }
 
 fn step(value: f64) -> Signal {
@@ -457,7 +457,7 @@ fn model3(a: Matrix3<f64>, b: Vector3<f64>) -> RegularModel<3, 1> {
 
 fn general_designer(h: Vector3<f64>, wn: f64) -> PolePlacementDesigner<3, 2> {
     let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
-    PolePlacementDesigner::new(h, &[0.0, 1.0], t4.coeffs(), 1, wn, f64::INFINITY).unwrap()
+    PolePlacementDesigner::new(h, [0.0], t4.coeffs(), wn, f64::INFINITY).unwrap()
 }
 
 fn check_closed_form_equals_general(a: Matrix3<f64>, b: Vector3<f64>, h: Vector3<f64>, wn: f64) {

@@ -198,9 +198,8 @@ pub fn fly_all() -> Vec<Row> {
     let model = DoubleIntegrator::default().model(0.0);
     let none = SVector::<f64, 0>::zeros();
     let itae2 = Prototype::Itae(2).polynomial(2.0).expect("ITAE of order 2");
-    let designer =
-        PolePlacementDesigner::<1, 1>::new(Vector1::new(1.0), &[0.0, 1.0], itae2.coeffs(), 0, 2.0, 1e8)
-            .expect("a placeable design");
+    let designer = PolePlacementDesigner::<1, 1>::new(Vector1::new(1.0), [0.0], itae2.coeffs(), 2.0, 1e8)
+        .expect("a placeable design");
     let dsm =
         DynamicManifold::new(Vector1::new(1.0), Regulation, designer, &model).expect("the first design");
     let integral = IntegralManifold::new(Vector1::new(4.0), 4.0, DoubleIntegrator::default());

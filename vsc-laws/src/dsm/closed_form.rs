@@ -44,8 +44,8 @@
 //!   the solution itself (about 30 flops), which can miss ill-conditioning
 //!   in directions the right-hand side does not excite.
 
-use nalgebra::SVector;
-use vsc_core::design::{DesignError, Feedback, Problem, Prototype};
+use nalgebra::{SVector, Vector3};
+use vsc_core::design::{DesignError, Feedback, Prototype, SquareProblem};
 use vsc_core::linalg::{siso_transfer3_row, OutputRow};
 use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::scalar::{Element, Real};
@@ -75,24 +75,22 @@ pub struct FrozenDesign<'a, E = f64> {
     /// The normalising frequency, rad/s.
     pub scale: E,
     /// The closed-form solution `[b2, a3, a2, a1, p]` (the order of the
-    /// unknowns of [`Problem`], see [`ClosedFormDesigner::solve`]).
+    /// unknowns of [`SquareProblem`], see [`ClosedFormDesigner::solve`]).
     pub solution: &'a [E; 5],
 }
 
 impl FrozenDesign<'_> {
-    /// The design as the general [`Problem`] (to assemble or solve it).
-    pub fn with_problem<T>(&self, f: impl FnOnce(&Problem<'_>) -> T) -> T {
-        let den = [self.plant.den[0], self.plant.den[1], self.plant.den[2], 1.0];
-        let [t0, t1, t2, t3] = *self.target;
-        let target = [t0, t1, t2, t3, 1.0];
-        f(&Problem {
-            num: &self.plant.num,
+    /// The design as the typed [`SquareProblem`] (sizes 3, 2, 1: a
+    /// third-order plant, `W` of order 2 with `F = s`, one free root), to
+    /// assemble or solve it.
+    pub fn with_problem<T>(&self, f: impl FnOnce(&SquareProblem<'_, 3, 2, 1>) -> T) -> T {
+        let num = Vector3::new(self.plant.num[0], self.plant.num[1], 0.0);
+        let den = Vector3::from(self.plant.den);
+        f(&SquareProblem {
+            num: &num,
             den: &den,
-            fixed: &[0.0, 1.0],
-            free_den_degree: 1,
-            num_degree: 2,
-            target: &target,
-            free_roots: 1,
+            fixed: &[0.0],
+            target: self.target,
             feedback: Feedback::Positive,
             scale: self.scale,
         })
@@ -113,10 +111,7 @@ pub struct ExactCondition;
 
 impl Conditioning for ExactCondition {
     fn condition(&self, d: &FrozenDesign<'_>) -> f64 {
-        d.with_problem(|p| {
-            p.solve_fixed::<5>(f64::INFINITY)
-                .map_or(f64::INFINITY, |(_, c)| c)
-        })
+        d.with_problem(|p| p.solve::<5>(f64::INFINITY).map_or(f64::INFINITY, |(_, c)| c))
     }
 }
 
@@ -259,7 +254,7 @@ impl<C, E: Element> ClosedFormDesigner<C, E> {
     }
 
     /// The unknowns `[b2, a3, a2, a1, p]` for `plant`, in the one order of
-    /// the design's unknowns: that of the general [`Problem`] (the lower
+    /// the design's unknowns: that of the general [`Problem`](vsc_core::design::Problem) (the lower
     /// coefficients of `Q / s`, then `P` ascending, then the free root), so
     /// that this solution and the Sylvester system's compare element by
     /// element; `None` when a divisor vanishes or the result is not finite.

@@ -2,7 +2,7 @@
 //! designer, and the bookkeeping of held designs.
 
 use nalgebra::{Const, DimNameAdd, SVector};
-use vsc_core::design::{DesignError, Feedback, Problem, Prototype, MAX_LEN};
+use vsc_core::design::{DesignError, Feedback, Prototype, Sizes, SquareProblem, SquareSizes, MAX_LEN};
 use vsc_core::linalg::siso_transfer;
 use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::scalar::Element;
@@ -149,99 +149,93 @@ impl<E: Element, const NQ: usize> OnlineDesign<NQ, E> {
         }
     }
 }
-
-/// Pole placement at every step by the general Sylvester solver of
-/// [`vsc_core::design`]: `Q = F Q'`, `deg P = NQ`, closed loop
-/// `D Q - N P = T(s) R(s)` with `T` a prototype of order
-/// `N1 + NQ - free_roots` and `R` monic with free roots; `G = y/x2 = N/D`
-/// with `y = h^T x1`. The Sylvester system has size `N1 + NQ`, computed at
-/// the type level. Allocates nothing; reports the exact 1-norm condition
-/// number of the frequency-normalised system.
+/// Pole placement at every step by the Sylvester solver of
+/// [`vsc_core::design`], with every size a type: `G = y/x2 = N/D` of order
+/// `N1` (`y = h^T x1`), `W = P/Q` of order `NQ` with `Q = F Q'` and the fixed
+/// monic factor `F` of degree `DF` (default 1: `F = s`, integral action), and
+/// the closed loop `D Q - N P = T(s) R(s)` with `T` the monic target of degree
+/// `2 NQ + 1 - DF` and `R` monic with `N1 + DF - NQ - 1` free roots
+/// ([`SquareSizes`]). Sizes that do not make the system square do not
+/// compile:
+///
+/// ```compile_fail
+/// use vsc_core::nalgebra::Vector3;
+/// use vsc_laws::dsm::PolePlacementDesigner;
+/// // A third-order plant with an integrator in W of order 4: R < 0.
+/// let _ = PolePlacementDesigner::<3, 4>::builder(Vector3::new(0.0, 0.0, 1.0));
+/// ```
+///
+/// Allocates nothing at a step; reports the exact 1-norm condition number
+/// of the frequency-normalised system.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PolePlacementDesigner<const N1: usize, const NQ: usize> {
+pub struct PolePlacementDesigner<const N1: usize, const NQ: usize, const DF: usize = 1>
+where
+    Sizes<N1, NQ, DF>: SquareSizes,
+{
     /// Output row `h` (`y = h^T x1`).
     pub output: SVector<f64, N1>,
-    /// Fixed monic factor `F` of `Q`, ascending (for example `[0, 1]` = `s`).
-    pub fixed: [f64; 4],
-    /// Number of coefficients of `F` in use (degree + 1).
-    pub fixed_len: usize,
-    /// Target polynomial `T`, ascending, monic.
-    pub target: [f64; MAX_LEN],
-    /// Number of coefficients of `T` in use.
-    pub target_len: usize,
-    /// Degree of `R`.
-    pub free_roots: usize,
+    /// Lower coefficients of the monic fixed factor `F` of `Q`, ascending
+    /// (`[0.0]` is `F = s`).
+    pub fixed: [f64; DF],
+    /// Lower coefficients of the monic target `T`, ascending.
+    pub target: <Sizes<N1, NQ, DF> as SquareSizes>::Target,
     /// Frequency used to normalise the system (its natural frequency).
     pub scale: f64,
     /// Designs with a larger condition number are rejected (held).
     pub max_cond: f64,
 }
 
-/// Why sizes of `F` or `T` are refused.
-const SIZES: &str = "need deg F <= NQ, deg F < 4 and a target of 1 to 24 coefficients";
+impl<const N1: usize, const NQ: usize, const DF: usize> PolePlacementDesigner<N1, NQ, DF>
+where
+    Sizes<N1, NQ, DF>: SquareSizes,
+{
+    /// The number of free roots of the closed loop, `N1 + DF - NQ - 1`.
+    pub const FREE_ROOTS: usize = <Sizes<N1, NQ, DF> as SquareSizes>::FREE_ROOTS;
 
-impl<const N1: usize, const NQ: usize> PolePlacementDesigner<N1, NQ> {
-    /// A designer for output `h`, fixed factor `fixed` (ascending, monic),
-    /// target `target` (ascending, monic), `free_roots` free roots,
-    /// normalising frequency `scale` (rad/s) and hold threshold `max_cond`.
+    /// The order of the target `T`, `2 NQ + 1 - DF`.
+    pub const TARGET_ORDER: usize = N1 + NQ - Self::FREE_ROOTS;
+
+    /// A designer for output `h`, the lower coefficients of the fixed factor
+    /// `F` (ascending; `[0.0]` for `s`), the monic target `T` (ascending, all
+    /// its coefficients, as [`Prototype::polynomial`] gives them), the
+    /// normalising frequency `scale` (rad/s) and the hold threshold
+    /// `max_cond`.
     ///
     /// # Errors
-    /// [`DesignError::Degrees`] when the sizes do not add up
-    /// (`deg F <= NQ`, `deg T + free_roots = N1 + NQ`, `free_roots <= 4`),
-    /// [`DesignError::BadFrequency`] for a bad `scale`.
+    /// [`DesignError::TargetOrder`] when `T` is not of order
+    /// [`Self::TARGET_ORDER`], [`DesignError::BadFrequency`] for a bad
+    /// `scale`.
     pub fn new(
         output: SVector<f64, N1>,
-        fixed: &[f64],
+        fixed: [f64; DF],
         target: &[f64],
-        free_roots: usize,
         scale: f64,
         max_cond: f64,
     ) -> Result<Self, DesignError> {
-        if fixed.is_empty()
-            || fixed.len() > 4
-            || fixed.len() - 1 > NQ
-            || target.is_empty()
-            || target.len() > MAX_LEN
-        {
-            return Err(DesignError::Degrees { reason: SIZES });
-        }
-        if target.len() - 1 + free_roots != N1 + NQ || free_roots > 4 {
-            return Err(DesignError::Degrees {
-                reason: "deg T + free roots must equal N1 + NQ (free roots <= 4)",
-            });
-        }
-        // Square: (NQ - deg F) + (NQ + 1) + free roots unknowns for the
-        // N1 + NQ lower coefficients of the closed loop.
-        let unknowns = (NQ + 1 - fixed.len()) + (NQ + 1) + free_roots;
-        if unknowns != N1 + NQ {
-            return Err(DesignError::NotSquare {
-                unknowns,
-                equations: N1 + NQ,
-                nq_needed: N1 as isize + fixed.len() as isize - 2 - free_roots as isize,
+        let order = target.len().wrapping_sub(1);
+        if order != Self::TARGET_ORDER {
+            return Err(DesignError::TargetOrder {
+                order: target.len().saturating_sub(1),
+                needed: Self::TARGET_ORDER,
             });
         }
         if !(scale.is_finite() && scale > 0.0) {
             return Err(DesignError::BadFrequency { wn: scale });
         }
-        let mut f = [0.0; 4];
-        f[..fixed.len()].copy_from_slice(fixed);
-        let mut t = [0.0; MAX_LEN];
-        t[..target.len()].copy_from_slice(target);
+        let mut t = <Sizes<N1, NQ, DF> as SquareSizes>::zero_target();
+        t.as_mut().copy_from_slice(&target[..order]);
         Ok(Self {
             output,
-            fixed: f,
-            fixed_len: fixed.len(),
+            fixed,
             target: t,
-            target_len: target.len(),
-            free_roots,
             scale,
             max_cond,
         })
     }
 
     /// The designer's parameters by name, from the output row `h` (`y = h^T
-    /// x1`); the compensator order `NQ` is the one size to choose, named in
-    /// the type:
+    /// x1`); the sizes are the type's (`PolePlacementDesigner<N1, NQ, DF>`,
+    /// `DF = 1` unless named):
     ///
     /// ```
     /// use vsc_core::design::Prototype;
@@ -255,17 +249,17 @@ impl<const N1: usize, const NQ: usize> PolePlacementDesigner<N1, NQ> {
     ///     .max_cond(1e8)
     ///     .build()
     ///     .unwrap();
-    /// assert_eq!(designer.free_roots, 0);
+    /// assert_eq!(PolePlacementDesigner::<2, 2>::FREE_ROOTS, 0);
+    /// assert_eq!(designer.fixed, [0.0]);
     /// ```
     ///
-    /// Unset: no fixed factor (`F = 1`), no free roots, `max_cond` 1e8; the
+    /// Unset: `F = s^DF` (its lower coefficients zero), `max_cond` 1e8; the
     /// target (`prototype` or `target` with `scale`) must be given.
-    pub fn builder(output: SVector<f64, N1>) -> DesignerBuilder<N1, NQ> {
+    pub fn builder(output: SVector<f64, N1>) -> DesignerBuilder<N1, NQ, DF> {
         DesignerBuilder {
             output,
-            fixed: ([1.0, 0.0, 0.0, 0.0], 1),
+            fixed: [0.0; DF],
             target: Target::Unset,
-            free_roots: 0,
             max_cond: 1e8,
         }
     }
@@ -279,66 +273,70 @@ impl<const N1: usize, const NQ: usize> PolePlacementDesigner<N1, NQ> {
 
 /// The target polynomial of a [`DesignerBuilder`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Target {
+enum Target<T> {
     Unset,
     Prototype(Prototype, f64),
-    Given([f64; MAX_LEN], usize, f64),
+    Given(T, f64),
+    Refused(DesignError),
 }
 
 /// [`PolePlacementDesigner`]'s parameters by name (see
 /// [`PolePlacementDesigner::builder`]); [`DesignerBuilder::build`] checks
 /// them as [`PolePlacementDesigner::new`] does.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DesignerBuilder<const N1: usize, const NQ: usize> {
+pub struct DesignerBuilder<const N1: usize, const NQ: usize, const DF: usize = 1>
+where
+    Sizes<N1, NQ, DF>: SquareSizes,
+{
     output: SVector<f64, N1>,
-    fixed: ([f64; 4], usize),
-    target: Target,
-    free_roots: usize,
+    fixed: [f64; DF],
+    target: Target<<Sizes<N1, NQ, DF> as SquareSizes>::Target>,
     max_cond: f64,
 }
 
-impl<const N1: usize, const NQ: usize> DesignerBuilder<N1, NQ> {
+impl<const N1: usize, const NQ: usize> DesignerBuilder<N1, NQ, 1>
+where
+    Sizes<N1, NQ, 1>: SquareSizes,
+{
     /// The fixed factor `F = s` of `Q`: an integrator in `W`, which removes
-    /// a constant error (the paper's choice).
+    /// a constant error (the paper's choice; the default of `DF = 1`).
     pub fn integral_action(self) -> Self {
-        self.fixed_factor(&[0.0, 1.0])
+        self.fixed_factor([0.0])
     }
+}
 
-    /// The fixed monic factor `F` of `Q`, ascending (`[0, 1]` is `s`; at
-    /// most 4 coefficients, more are refused by [`Self::build`]).
-    pub fn fixed_factor(mut self, f: &[f64]) -> Self {
-        let mut c = [f64::NAN; 4];
-        let n = f.len().min(4);
-        c[..n].copy_from_slice(&f[..n]);
-        // The length given: more than 4 is refused by `build`.
-        self.fixed = (c, f.len());
+impl<const N1: usize, const NQ: usize, const DF: usize> DesignerBuilder<N1, NQ, DF>
+where
+    Sizes<N1, NQ, DF>: SquareSizes,
+{
+    /// The fixed monic factor `F` of `Q` by its `DF` lower coefficients,
+    /// ascending (`[0.0]` is `s`, `[a, 0.0]` is `s^2 + a`).
+    pub fn fixed_factor(mut self, lower: [f64; DF]) -> Self {
+        self.fixed = lower;
         self
     }
 
     /// The closed-loop target: `prototype` at the natural frequency `wn`
     /// (rad/s), which also normalises the design. Its order must be
-    /// `N1 + NQ - free_roots`.
+    /// [`PolePlacementDesigner::TARGET_ORDER`] (`2 NQ + 1 - DF`).
     pub fn prototype(mut self, prototype: Prototype, wn: f64) -> Self {
         self.target = Target::Prototype(prototype, wn);
         self
     }
 
-    /// The closed-loop target as a monic polynomial, ascending, and the
-    /// frequency `scale` (rad/s) that normalises the design (its natural
-    /// frequency, say).
+    /// The closed-loop target as a monic polynomial, ascending (all its
+    /// coefficients), and the frequency `scale` (rad/s) that normalises the
+    /// design (its natural frequency, say).
     pub fn target(mut self, target: &[f64], scale: f64) -> Self {
-        let mut t = [f64::NAN; MAX_LEN];
-        let n = target.len().min(MAX_LEN);
-        t[..n].copy_from_slice(&target[..n]);
-        // The length given: more than MAX_LEN is refused by `build`.
-        self.target = Target::Given(t, target.len(), scale);
-        self
-    }
-
-    /// The number of free roots of `R` (0 to 4): closed-loop roots the
-    /// design does not place.
-    pub fn free_roots(mut self, k: usize) -> Self {
-        self.free_roots = k;
+        let order = target.len().saturating_sub(1);
+        let needed = PolePlacementDesigner::<N1, NQ, DF>::TARGET_ORDER;
+        self.target = if target.len() == needed + 1 {
+            let mut t = <Sizes<N1, NQ, DF> as SquareSizes>::zero_target();
+            t.as_mut().copy_from_slice(&target[..needed]);
+            Target::Given(t, scale)
+        } else {
+            Target::Refused(DesignError::TargetOrder { order, needed })
+        };
         self
     }
 
@@ -352,74 +350,71 @@ impl<const N1: usize, const NQ: usize> DesignerBuilder<N1, NQ> {
     /// The designer.
     ///
     /// # Errors
-    /// [`DesignError::Degrees`] without a target or when the sizes do not
-    /// add up, [`DesignError::NotSquare`] (naming the `NQ` that would fit),
-    /// [`DesignError::BadFrequency`], and a prototype's own errors.
-    pub fn build(self) -> Result<PolePlacementDesigner<N1, NQ>, DesignError> {
-        let (fixed, nf) = self.fixed;
-        if nf > 4 {
-            return Err(DesignError::Degrees {
-                reason: "the fixed factor F has at most 4 coefficients",
-            });
-        }
-        let fixed = &fixed[..nf];
-        match self.target {
-            Target::Unset => Err(DesignError::Degrees {
-                reason: "no target: give .prototype(p, wn) or .target(t, scale)",
-            }),
+    /// [`DesignError::Degrees`] without a target, [`DesignError::TargetOrder`]
+    /// for a target of another order, [`DesignError::BadFrequency`], and a
+    /// prototype's own errors.
+    pub fn build(self) -> Result<PolePlacementDesigner<N1, NQ, DF>, DesignError> {
+        let t = match self.target {
+            Target::Unset => {
+                return Err(DesignError::Degrees {
+                    reason: "no target: give .prototype(p, wn) or .target(t, scale)",
+                })
+            }
+            Target::Refused(e) => return Err(e),
+            Target::Given(t, scale) => (t, scale),
             Target::Prototype(p, wn) => {
-                let t = p.polynomial(wn)?;
-                PolePlacementDesigner::new(self.output, fixed, t.coeffs(), self.free_roots, wn, self.max_cond)
+                let poly = p.polynomial(wn)?;
+                return PolePlacementDesigner::new(self.output, self.fixed, poly.coeffs(), wn, self.max_cond);
             }
-            Target::Given(t, n, scale) => {
-                if n > MAX_LEN {
-                    return Err(DesignError::Degrees { reason: SIZES });
-                }
-                PolePlacementDesigner::new(self.output, fixed, &t[..n], self.free_roots, scale, self.max_cond)
-            }
+        };
+        let (target, scale) = t;
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(DesignError::BadFrequency { wn: scale });
         }
+        Ok(PolePlacementDesigner {
+            output: self.output,
+            fixed: self.fixed,
+            target,
+            scale,
+            max_cond: self.max_cond,
+        })
     }
 }
 
-impl<const N1: usize, const NQ: usize, const NS: usize> CompensatorDesigner<N1, NQ>
-    for PolePlacementDesigner<N1, NQ>
+impl<const N1: usize, const NQ: usize, const DF: usize, const NS: usize> CompensatorDesigner<N1, NQ>
+    for PolePlacementDesigner<N1, NQ, DF>
 where
+    Sizes<N1, NQ, DF>: SquareSizes,
     Const<N1>: DimNameAdd<Const<NQ>, Output = Const<NS>>,
 {
     fn design(&self, _t: f64, model: &RegularModel<N1, 1>) -> Result<Design<NQ>, DesignError> {
         let (n, d) = self.plant(model);
-        let mut den = [0.0; MAX_LEN];
-        den[..N1].copy_from_slice(d.as_slice());
-        den[N1] = 1.0;
-        let nf = self.fixed_len;
-        let prob = Problem {
-            num: n.as_slice(),
-            den: &den[..N1 + 1],
-            fixed: &self.fixed[..nf],
-            free_den_degree: NQ + 1 - nf,
-            num_degree: NQ,
-            target: &self.target[..self.target_len],
-            free_roots: self.free_roots,
+        let problem = SquareProblem::<N1, NQ, DF> {
+            num: &n,
+            den: &d,
+            fixed: &self.fixed,
+            target: &self.target,
             feedback: Feedback::Positive,
             scale: self.scale,
         };
-        let (x, cond) = prob.solve_fixed::<NS>(self.max_cond)?;
+        let (x, cond) = problem.solve::<NS>(self.max_cond)?;
+        let x = x.as_slice();
         // Q = F Q', Q' monic with the first unknowns as its lower coefficients.
-        let nqf = NQ + 1 - nf;
-        let mut qf = [0.0; MAX_LEN];
-        qf[..nqf].copy_from_slice(&x.as_slice()[..nqf]);
-        qf[nqf] = 1.0;
+        let nqf = <Sizes<N1, NQ, DF> as SquareSizes>::FREE_DEN;
         let mut q = [0.0; MAX_LEN];
-        for i in 0..nf {
+        for i in 0..=DF {
+            let fi = if i < DF { self.fixed[i] } else { 1.0 };
             for j in 0..=nqf {
-                q[i + j] += self.fixed[i] * qf[j];
+                let qj = if j < nqf { x[j] } else { 1.0 };
+                q[i + j] += fi * qj;
             }
         }
-        let p = &x.as_slice()[nqf..nqf + NQ + 1];
+        let p = &x[nqf..nqf + NQ + 1];
         let w = Compensator::<NQ>::from_polynomials(p, &q[..NQ + 1])
             .ok_or(DesignError::Singular { cond: f64::INFINITY })?;
         let mut free = [0.0; 4];
-        free[..self.free_roots].copy_from_slice(&x.as_slice()[nqf + NQ + 1..]);
+        let r = Self::FREE_ROOTS;
+        free[..r].copy_from_slice(&x[nqf + NQ + 1..]);
         Ok(Design { w, free, cond })
     }
 }

@@ -46,11 +46,13 @@
 
 use alloc::vec;
 use alloc::vec::Vec;
-use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
+use nalgebra::{Complex, DMatrix, DVector};
 use num_traits::Float;
 
-use crate::linalg::solve_fixed;
 use crate::poly::Polynomial;
+
+mod square;
+pub use square::{Sizes, SquareProblem, SquareSizes};
 
 /// Largest polynomial length (degree + 1) that the allocation-free assembly
 /// supports.
@@ -100,22 +102,14 @@ pub enum DesignError {
         /// What is wrong.
         reason: &'static str,
     },
-    /// The design system of a designer of fixed sizes is not square: the
-    /// compensator's unknowns (`deg Q'` lower coefficients of `Q / F`,
-    /// `NQ + 1` of `P`, the free roots) do not match the `N1 + NQ`
-    /// coefficients of the closed loop.
-    #[error(
-        "the design system is not square: {unknowns} unknowns for {equations} equations; \
-         with this plant order, fixed factor and free roots, NQ must be {nq_needed}"
-    )]
-    NotSquare {
-        /// Unknowns of the design.
-        unknowns: usize,
-        /// Equations (coefficients of the closed loop).
-        equations: usize,
-        /// The compensator order that makes the system square (may be
-        /// negative: no compensator fits).
-        nq_needed: isize,
+    /// The target `T` of a designer of fixed sizes has another order than
+    /// its sizes ask for (`deg T = N1 + NQ - R`, see [`SquareSizes`]).
+    #[error("the target polynomial T has order {order}; this designer's sizes need order {needed}")]
+    TargetOrder {
+        /// The order given.
+        order: usize,
+        /// The order the designer's sizes need.
+        needed: usize,
     },
     /// A search for a good design was given no instant to design at.
     #[error("no instant to design at")]
@@ -328,6 +322,19 @@ impl<'a> Problem<'a> {
         mut set_b: impl FnMut(usize, f64),
     ) -> Result<Shape, DesignError> {
         let shape = self.shape()?;
+        self.fill(shape, &mut set_a, &mut set_b);
+        Ok(shape)
+    }
+
+    /// The assembly of [`Problem::assemble`] for a `shape` already known to
+    /// be this problem's (checked by [`Problem::shape`], or fixed by the
+    /// types of a [`SquareProblem`]).
+    pub(crate) fn fill(
+        &self,
+        shape: Shape,
+        set_a: &mut impl FnMut(usize, usize, f64),
+        set_b: &mut impl FnMut(usize, f64),
+    ) {
         let s = self.scale;
         // D F, normalised (monic stays monic).
         let mut df = [0.0; MAX_LEN];
@@ -381,7 +388,6 @@ impl<'a> Problem<'a> {
             };
             set_b(row, t - d);
         }
-        Ok(shape)
     }
 
     /// Undoes the normalisation of one unknown (index as in [`Shape::cols`]).
@@ -398,44 +404,6 @@ impl<'a> Problem<'a> {
             let k = col - nq - np;
             v * Float::powi(s, self.free_roots as i32 - k as i32)
         }
-    }
-
-    /// Allocation-free solve of a square system of size `N`: the unknowns
-    /// in original units and the condition number of the normalised system.
-    ///
-    /// # Errors
-    /// [`DesignError::Degrees`] when the shape is not `N x N`,
-    /// [`DesignError::Singular`] when the system is singular or its
-    /// condition number exceeds `max_cond`.
-    pub fn solve_fixed<const N: usize>(&self, max_cond: f64) -> Result<(SVector<f64, N>, f64), DesignError> {
-        let mut a = SMatrix::<f64, N, N>::zeros();
-        let mut b = SVector::<f64, N>::zeros();
-        let shape = self.assemble(
-            |i, j, v| {
-                if i < N && j < N {
-                    a[(i, j)] = v
-                }
-            },
-            |i, v| {
-                if i < N {
-                    b[i] = v
-                }
-            },
-        )?;
-        if shape.rows != N || shape.cols != N {
-            return Err(DesignError::Degrees {
-                reason: "system is not of the fixed size asked for",
-            });
-        }
-        let sol = solve_fixed(&a, &b).ok_or(DesignError::Singular { cond: f64::INFINITY })?;
-        if !(sol.cond <= max_cond) {
-            return Err(DesignError::Singular { cond: sol.cond });
-        }
-        let mut x = sol.x;
-        for (j, v) in x.iter_mut().enumerate() {
-            *v = self.unscale(j, *v);
-        }
-        Ok((x, sol.cond))
     }
 }
 
