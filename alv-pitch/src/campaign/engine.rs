@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::lanes::{best_lanes, check_lanes, dispatch};
+use super::lanes::{best_lanes, check_lanes};
 use super::{check, laws, trace_samples, Campaign, CHUNK_PER_THREAD, TRACE_DT};
 use crate::dispersion::Draw;
 use crate::error::{Error, Fault, InputError};
@@ -163,25 +163,26 @@ impl Shared<'_> {
         Ok(rows)
     }
 
-    /// [`Shared::group`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
+    /// [`Shared::group`] compiled for AVX2 (release builds: see
+    /// [`VECTOR_CLONES`](super::lanes::VECTOR_CLONES)).
+    #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
     #[target_feature(enable = "avx2")]
     fn group_avx2<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
         self.group::<L>(first, end)
     }
 
-    /// [`Shared::group`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
+    /// [`Shared::group`] compiled for AVX-512 (release builds).
+    #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
     #[target_feature(enable = "avx512f")]
     fn group_avx512<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
         self.group::<L>(first, end)
     }
 
     /// [`Shared::group`] of `L` lanes on AVX2 where this CPU has it (the
-    /// widest unit [`dispatch`] picks for fewer than 8 lanes).
+    /// widest unit [`dispatch`](super::lanes::dispatch) picks for fewer than 8 lanes).
     fn dispatched<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        #[cfg(target_arch = "x86_64")]
-        if dispatch(L) == "avx2" {
+        #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
+        if super::lanes::dispatch(L) == "avx2" {
             // SAFETY: the CPU has the extension (detected at run time).
             return unsafe { self.group_avx2::<L>(first, end) };
         }
@@ -192,8 +193,8 @@ impl Shared<'_> {
     /// only 8 lanes fill an AVX-512 register, so only this group is
     /// compiled for it (a clone for 4 lanes would never be called).
     fn dispatched_8(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        #[cfg(target_arch = "x86_64")]
-        if dispatch(8) == "avx512f" {
+        #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
+        if super::lanes::dispatch(8) == "avx512f" {
             // SAFETY: the CPU has the extension (detected at run time).
             return unsafe { self.group_avx512::<8>(first, end) };
         }

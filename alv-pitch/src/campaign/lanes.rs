@@ -22,10 +22,23 @@ pub fn best_lanes() -> usize {
 /// `avx2`, at most on AVX2.
 pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 
+/// Whether this build holds the vector clones of the campaign's lane groups
+/// (AVX2 for 4 and 8 lanes, AVX-512 for 8): release builds do; a build with
+/// debug assertions (the dev profile of the tests and the figures) flies
+/// its lanes in the baseline code only. The clones are the same source
+/// compiled for wider units, which without fast-math gives the same bytes
+/// (IEEE add, multiply, divide and square root are exact per lane, and Rust
+/// fuses no multiply-add); compiling them again at opt-level 1 for the tests
+/// cost a third of the library's build (docs/performance.md).
+pub const VECTOR_CLONES: bool = cfg!(all(target_arch = "x86_64", not(debug_assertions)));
+
 /// The vector extension [`fly_runs_in_lanes`] dispatches to on this CPU for
 /// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`; see
-/// [`DISPATCH_ENV`]).
+/// [`DISPATCH_ENV`] and [`VECTOR_CLONES`]).
 pub fn dispatch(lanes: usize) -> &'static str {
+    if !VECTOR_CLONES {
+        return "baseline";
+    }
     let cap = std::env::var_os(DISPATCH_ENV);
     if cap.as_ref().is_some_and(|v| v == "baseline") {
         return "baseline";

@@ -43,7 +43,7 @@ use crate::study::{Autopilot, Study};
 
 pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
 pub use files::merge;
-pub use lanes::{best_lanes, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS};
+pub use lanes::{best_lanes, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS, VECTOR_CLONES};
 
 /// The prefix of the sample columns of `traces.csv`.
 const TRACE_COLUMN: &str = "theta_e_deg_at_";
