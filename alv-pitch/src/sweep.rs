@@ -8,16 +8,25 @@
 //! was swept (parameter, values, law, the scenario's fingerprint) so that a
 //! rerun of the same sweep may replace the directory and nothing else may
 //! without `--force`.
+//!
+//! A sweep of a disturbance (`disturbances.f12_step`, ...) changes the truth
+//! alone: the nominal flight, the autopilot and its designs are the base
+//! scenario's. [`fly_values_in_lanes`] then flies 4 or 8 values at a time in
+//! the lanes of one register, one autopilot against their truths, as a
+//! campaign's runs fly ([`crate::campaign`]); the metrics are those of the
+//! values flown one by one, bit for bit. Any other parameter changes what
+//! the autopilot is designed on, so its values fly one by one.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::{best_lanes, check_lanes};
 use crate::campaign::{fingerprint, set_param};
 use crate::error::{Error, Fault, InputError, Param, Refusal};
 use crate::output::{read_input, write_atomic, DirectorySet};
 use crate::plot;
-use crate::study::{Autopilot, Metrics, Study};
+use crate::study::{Autopilot, Autopilots, LaneTraces, Metrics, Study, Truth};
 
 /// The most values of one sweep (each is a whole flight).
 pub const MAX_VALUES: usize = 10_000;
@@ -123,6 +132,82 @@ pub fn fly_values(
         metrics.push(Study::new(sc)?.simulate(manifest.law, 0)?.metrics);
     }
     Ok(Sweep { manifest, metrics })
+}
+
+/// Whether the values of a sweep of `param` fly in lanes: a parameter of
+/// the disturbances changes the truth alone (see the [module](self)).
+pub fn flies_in_lanes(param: &str) -> bool {
+    param.starts_with("disturbances.")
+}
+
+/// [`fly_values`] with the values flown `lanes` at a time in the lanes of
+/// one register where the parameter [`flies_in_lanes`] (`0`: the
+/// [`best_lanes`]; `1`: one by one), and one by one otherwise. The metrics
+/// are the same, bit for bit, for every lane count. Returns the sweep and
+/// the lanes it flew in (1 when one by one).
+///
+/// # Errors
+/// As [`fly_values`]; [`InputError`] naming
+/// [`Param::Lanes`](crate::error::Param::Lanes) for a count not in
+/// [`LANE_COUNTS`](crate::campaign::LANE_COUNTS).
+pub fn fly_values_in_lanes(
+    manifest: Manifest,
+    scenarios: Vec<crate::Scenario>,
+    lanes: usize,
+    mut progress: impl FnMut(usize, f64),
+) -> Result<(Sweep, usize), Error> {
+    check_lanes(lanes)?;
+    let lanes = if lanes == 0 { best_lanes() } else { lanes };
+    let Some(first) = scenarios.first() else {
+        return Ok((fly_values(manifest, scenarios, progress)?, 1));
+    };
+    if lanes == 1 || !flies_in_lanes(&manifest.param) {
+        return Ok((fly_values(manifest, scenarios, progress)?, 1));
+    }
+    let law = manifest.law;
+    // Every value's nominal flight and autopilot are the first's (only the
+    // disturbances differ): designed once.
+    let study = Study::new(first.clone())?;
+    let autopilots = study.autopilots(&[law])?;
+    let truths: Vec<Truth> = scenarios
+        .iter()
+        .map(|sc| Truth {
+            flight: study.nominal.clone(),
+            servo: sc.servo,
+            disturbances: sc.disturbances,
+        })
+        .collect();
+    let mut metrics = Vec::with_capacity(truths.len());
+    for (g, group) in truths.chunks(lanes).enumerate() {
+        for k in 0..group.len() {
+            let i = g * lanes + k;
+            progress(i, manifest.values[i]);
+        }
+        metrics.extend(match lanes {
+            8 => in_lanes::<8>(&study, &autopilots, law, group)?,
+            _ => in_lanes::<4>(&study, &autopilots, law, group)?,
+        });
+    }
+    Ok((Sweep { manifest, metrics }, lanes))
+}
+
+/// The metrics of `truths` (at most `L`) flown in the lanes of one
+/// register; a short group fills its spare lanes with its last truth, whose
+/// metrics are dropped.
+fn in_lanes<const L: usize>(
+    study: &Study,
+    autopilots: &Autopilots<'_>,
+    law: Autopilot,
+    truths: &[Truth],
+) -> Result<Vec<Metrics>, InputError> {
+    let n = truths.len();
+    let refs: [&Truth; L] = core::array::from_fn(|k| &truths[k.min(n - 1)]);
+    let mut traces: LaneTraces<L> = core::array::from_fn(|_| Vec::new());
+    let m = crate::campaign::on_vector_unit::<L, _>(
+        #[inline(always)]
+        || autopilots.fly_lanes(study, law, refs, 0, &mut traces),
+    )?;
+    Ok(m[..n].to_vec())
 }
 
 /// The manifest of a sweep.

@@ -211,3 +211,71 @@ fn truths_on_different_grids_fly_in_lanes_each_on_its_own_table() {
         }
     }
 }
+
+mod sweeps {
+    use alv_pitch::sweep;
+    use alv_pitch::{Autopilot, Scenario};
+
+    /// The sweep of `param` over `values` flown with `lanes` lanes: its CSV
+    /// and the lanes it flew in.
+    fn flown(param: &str, values: &[f64], law: Autopilot, lanes: usize) -> (String, usize) {
+        let mut base = Scenario::default();
+        base.program.horizon = 40.0;
+        let scenarios = sweep::scenarios(&base, param, values, law).unwrap();
+        let m = sweep::manifest(&base, param, values, law);
+        let mut seen = Vec::new();
+        let (s, used) = sweep::fly_values_in_lanes(m, scenarios, lanes, |i, _| seen.push(i)).unwrap();
+        assert_eq!(
+            seen,
+            (0..values.len()).collect::<Vec<_>>(),
+            "progress once per value, in order"
+        );
+        assert_eq!(s.metrics.len(), values.len());
+        (s.csv(), used)
+    }
+
+    #[test]
+    fn a_sweep_of_a_disturbance_flies_in_lanes_with_the_bytes_of_one_by_one() {
+        // Seven values: a group of 4 and a short one of 3, or one short
+        // group of 8; the strongest f12 steps lose the CSM at their own
+        // times while the weaker values of the same register fly on.
+        let values = [0.0, 0.02, 0.05, 0.1, 0.4, 1.0, 3.0];
+        for law in [Autopilot::Csm, Autopilot::Dsm] {
+            let (one, used1) = flown("disturbances.f12_step", &values, law, 1);
+            assert_eq!(used1, 1);
+            for lanes in [4, 8] {
+                let (csv, used) = flown("disturbances.f12_step", &values, law, lanes);
+                assert_eq!(used, lanes);
+                assert_eq!(csv, one, "{law:?} in {lanes} lanes");
+            }
+            if law == Autopilot::Csm {
+                let kept: Vec<&str> = one
+                    .lines()
+                    .skip(1)
+                    .map(|r| r.split(',').nth(1).unwrap())
+                    .collect();
+                assert!(kept.contains(&"true") && kept.contains(&"false"), "{one}");
+            }
+        }
+        // The default (0) is the best lane count.
+        assert_eq!(
+            flown("disturbances.f11_gust", &[0.0, 1.0], Autopilot::Dsm, 0).1,
+            alv_pitch::campaign::best_lanes()
+        );
+    }
+
+    #[test]
+    fn a_sweep_of_the_autopilot_flies_one_by_one() {
+        assert!(!sweep::flies_in_lanes("dsm.wn") && sweep::flies_in_lanes("disturbances.f12_sine"));
+        let (csv, used) = flown("csm.rho", &[0.05, 0.1], Autopilot::Csm, 4);
+        assert_eq!(used, 1);
+        assert_eq!(csv, flown("csm.rho", &[0.05, 0.1], Autopilot::Csm, 1).0);
+        assert!(sweep::fly_values_in_lanes(
+            sweep::manifest(&Scenario::default(), "csm.rho", &[], Autopilot::Csm),
+            Vec::new(),
+            3,
+            |_, _| {}
+        )
+        .is_err());
+    }
+}

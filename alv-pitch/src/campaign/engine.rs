@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::lanes::{best_lanes, check_lanes};
+use super::lanes::{best_lanes, check_lanes, on_vector_unit};
 use super::{check, laws, trace_samples, Campaign, CHUNK_PER_THREAD, TRACE_DT};
 use crate::dispersion::Draw;
 use crate::error::{Error, Fault, InputError};
@@ -163,42 +163,13 @@ impl Shared<'_> {
         Ok(rows)
     }
 
-    /// [`Shared::group`] compiled for AVX2 (release builds: see
-    /// [`VECTOR_CLONES`](super::lanes::VECTOR_CLONES)).
-    #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
-    #[target_feature(enable = "avx2")]
-    fn group_avx2<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        self.group::<L>(first, end)
-    }
-
-    /// [`Shared::group`] compiled for AVX-512 (release builds).
-    #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
-    #[target_feature(enable = "avx512f")]
-    fn group_avx512<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        self.group::<L>(first, end)
-    }
-
-    /// [`Shared::group`] of `L` lanes on AVX2 where this CPU has it (the
-    /// widest unit [`dispatch`](super::lanes::dispatch) picks for fewer than 8 lanes).
+    /// [`Shared::group`] of `L` lanes on the widest vector unit of this CPU
+    /// ([`on_vector_unit`]).
     fn dispatched<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
-        if super::lanes::dispatch(L) == "avx2" {
-            // SAFETY: the CPU has the extension (detected at run time).
-            return unsafe { self.group_avx2::<L>(first, end) };
-        }
-        self.group::<L>(first, end)
-    }
-
-    /// [`Shared::group`] of 8 lanes on the widest vector unit of this CPU:
-    /// only 8 lanes fill an AVX-512 register, so only this group is
-    /// compiled for it (a clone for 4 lanes would never be called).
-    fn dispatched_8(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
-        if super::lanes::dispatch(8) == "avx512f" {
-            // SAFETY: the CPU has the extension (detected at run time).
-            return unsafe { self.group_avx512::<8>(first, end) };
-        }
-        self.dispatched::<8>(first, end)
+        on_vector_unit::<L, _>(
+            #[inline(always)]
+            || self.group::<L>(first, end),
+        )
     }
 }
 
@@ -249,7 +220,7 @@ pub fn fly_runs_in_lanes(
                 .map(|g| {
                     let end = (g + lanes).min(i1);
                     let rows = match lanes {
-                        8 => shared.dispatched_8(g, end),
+                        8 => shared.dispatched::<8>(g, end),
                         4 => shared.dispatched::<4>(g, end),
                         _ => (g..end).map(|i| shared.scalar(i)).collect(),
                     };

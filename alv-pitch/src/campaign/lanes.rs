@@ -56,6 +56,43 @@ pub fn dispatch(lanes: usize) -> &'static str {
     "baseline"
 }
 
+/// Calls `f`, a flight in `L` lanes inlined into it, from a copy of this
+/// function compiled for the widest vector unit [`dispatch`] names for `L`
+/// lanes (AVX-512 for 8 lanes only: 4 lanes do not fill its registers), so
+/// that the flight's lane arithmetic is compiled for that unit; in a build
+/// without [`VECTOR_CLONES`], `f` itself. The campaign's groups and the
+/// sweeps in lanes call their flights through it.
+#[inline(always)]
+pub(crate) fn on_vector_unit<const L: usize, R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
+    {
+        let unit = dispatch(L);
+        if L >= 8 && unit == "avx512f" {
+            // SAFETY: the CPU has the extension (detected at run time).
+            return unsafe { avx512(f) };
+        }
+        if unit == "avx2" {
+            // SAFETY: as above.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
+}
+
+/// `f()` compiled for AVX2 (see [`on_vector_unit`]).
+#[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
+#[target_feature(enable = "avx2")]
+fn avx2<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+/// `f()` compiled for AVX-512 (see [`on_vector_unit`]).
+#[cfg(all(target_arch = "x86_64", not(debug_assertions)))]
+#[target_feature(enable = "avx512f")]
+fn avx512<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
 /// Checks the lanes asked for.
 ///
 /// # Errors

@@ -43,6 +43,7 @@ use crate::study::{Autopilot, Study};
 
 pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
 pub use files::merge;
+pub(crate) use lanes::on_vector_unit;
 pub use lanes::{best_lanes, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS, VECTOR_CLONES};
 
 /// The prefix of the sample columns of `traces.csv`.

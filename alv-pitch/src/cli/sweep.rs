@@ -8,7 +8,7 @@ use alv_pitch::sweep;
 use alv_pitch::{Autopilot, InputError};
 use clap::Args;
 
-use super::args::{LawArg, ScenarioArgs};
+use super::args::{whole, LawArg, ScenarioArgs};
 use super::common::{load, not_the_scenario, one_source, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
@@ -25,6 +25,11 @@ pub(crate) struct SweepCmd {
     /// The autopilot.
     #[arg(long, value_enum)]
     pub(super) law: LawArg,
+    /// Values flown at once in the vector lanes of one core, for a parameter
+    /// of the disturbances (the others change the autopilot and fly one by
+    /// one): 1, 4 or 8; the outputs are the same byte for byte. Default: 4.
+    #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    pub(super) lanes: Option<usize>,
     /// Output directory for sweep.csv and the figure (CSV on stdout when absent).
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
@@ -41,10 +46,21 @@ impl SweepCmd {
             param,
             values,
             law,
+            lanes,
             out,
             force,
         } = self;
         let sc = top.then(&sc)?;
+        // 0 is the default's internal name, not a count to give.
+        if let Some(n @ 0) = lanes {
+            return Err(InputError::text_field(
+                "--lanes",
+                &n.to_string(),
+                "1, 4 or 8 (absent: the best for this CPU)",
+            )
+            .into());
+        }
+        alv_pitch::campaign::check_lanes(lanes.unwrap_or(0))?;
         if force && out.is_none() {
             return Err(InputError::option(Name::Flag("--force"), "applies with --out only").into());
         }
@@ -69,9 +85,19 @@ impl SweepCmd {
             None => None,
         };
         let n = values.len();
-        let result = sweep::fly_values(m, scenarios, |i, v| {
+        let (result, flown_in) = sweep::fly_values_in_lanes(m, scenarios, lanes.unwrap_or(0), |i, v| {
             note!("alv-pitch: sweep {param} = {v:?} ({}/{n})", i + 1)
         })?;
+        if flown_in > 1 {
+            note!(
+                "alv-pitch: {n} values flown {flown_in} at a time in lanes ({})",
+                alv_pitch::campaign::dispatch(flown_in)
+            );
+        } else if lanes.is_some_and(|l| l > 1) {
+            note!(
+                "alv-pitch: {param} changes the autopilot or the nominal flight: its values flew one by one"
+            );
+        }
         let Some(set) = set else {
             return Destination::Stdout.write(result.csv().as_bytes());
         };
