@@ -191,3 +191,19 @@ pub(super) fn one_source(
     }
     Ok(())
 }
+
+/// The `--lanes` given (absent: 0, the best for this CPU), checked: 0 is the
+/// default's internal name, not a count to give.
+pub(super) fn lanes_arg(lanes: Option<usize>) -> Result<usize, Error> {
+    if let Some(n @ 0) = lanes {
+        return Err(InputError::text_field(
+            "--lanes",
+            &n.to_string(),
+            "1, 4 or 8 (absent: the best for this CPU)",
+        )
+        .into());
+    }
+    let lanes = lanes.unwrap_or(0);
+    alv_pitch::campaign::check_lanes(lanes)?;
+    Ok(lanes)
+}

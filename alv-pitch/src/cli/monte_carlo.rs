@@ -5,12 +5,12 @@ use std::time::Instant;
 
 use alv_pitch::campaign::{self, parse_shard, Campaign};
 use alv_pitch::error::{Error, Fault};
-use alv_pitch::{Autopilot, InputError, Study};
+use alv_pitch::{Autopilot, Study};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{whole, LawSel, ScenarioArgs};
-use super::common::{load, not_the_scenario, sets_apply};
+use super::common::{lanes_arg, load, not_the_scenario, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -60,16 +60,7 @@ impl MonteCarloCmd {
             force,
         } = self;
         let sc = top.then(&sc)?;
-        // 0 is the default's internal name, not a count to give.
-        if let Some(n @ 0) = lanes {
-            return Err(InputError::text_field(
-                "--lanes",
-                &n.to_string(),
-                "1, 4 or 8 (absent: the best for this CPU)",
-            )
-            .into());
-        }
-        let lanes = lanes.unwrap_or(0);
+        let lanes = lanes_arg(lanes)?;
         match law {
             LawSel::Csm => sets_apply(&sc, &["dsm"], "the campaign flies the CSM only")?,
             LawSel::Dsm => sets_apply(&sc, &["csm"], "the campaign flies the DSM only")?,
@@ -92,7 +83,6 @@ impl MonteCarloCmd {
         };
         // The arguments first (cheap), then the scenario, then the work.
         campaign::check_arguments(&c, threads)?;
-        campaign::check_lanes(lanes)?;
         not_the_scenario(&sc.scenario, "--out", &out)?;
         let study = Study::new(load(&sc)?)?;
         campaign::check(&study, &c, threads)?;

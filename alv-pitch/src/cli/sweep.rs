@@ -9,7 +9,7 @@ use alv_pitch::{Autopilot, InputError};
 use clap::Args;
 
 use super::args::{whole, LawArg, ScenarioArgs};
-use super::common::{load, not_the_scenario, one_source, other_law, sets_apply};
+use super::common::{lanes_arg, load, not_the_scenario, one_source, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -51,16 +51,7 @@ impl SweepCmd {
             force,
         } = self;
         let sc = top.then(&sc)?;
-        // 0 is the default's internal name, not a count to give.
-        if let Some(n @ 0) = lanes {
-            return Err(InputError::text_field(
-                "--lanes",
-                &n.to_string(),
-                "1, 4 or 8 (absent: the best for this CPU)",
-            )
-            .into());
-        }
-        alv_pitch::campaign::check_lanes(lanes.unwrap_or(0))?;
+        let lanes = lanes_arg(lanes)?;
         if force && out.is_none() {
             return Err(InputError::option(Name::Flag("--force"), "applies with --out only").into());
         }
@@ -85,7 +76,7 @@ impl SweepCmd {
             None => None,
         };
         let n = values.len();
-        let (result, flown_in) = sweep::fly_values_in_lanes(m, scenarios, lanes.unwrap_or(0), |i, v| {
+        let (result, flown_in) = sweep::fly_values_in_lanes(m, scenarios, lanes, |i, v| {
             note!("alv-pitch: sweep {param} = {v:?} ({}/{n})", i + 1)
         })?;
         if flown_in > 1 {
@@ -93,7 +84,7 @@ impl SweepCmd {
                 "alv-pitch: {n} values flown {flown_in} at a time in lanes ({})",
                 alv_pitch::campaign::dispatch(flown_in)
             );
-        } else if lanes.is_some_and(|l| l > 1) {
+        } else if lanes > 1 {
             note!(
                 "alv-pitch: {param} changes the autopilot or the nominal flight: its values flew one by one"
             );
