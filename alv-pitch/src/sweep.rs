@@ -158,16 +158,14 @@ pub fn fly_values_in_lanes(
 ) -> Result<(Sweep, usize), Error> {
     check_lanes(lanes)?;
     let lanes = if lanes == 0 { best_lanes() } else { lanes };
-    let Some(first) = scenarios.first() else {
-        return Ok((fly_values(manifest, scenarios, progress)?, 1));
+    let first = match scenarios.first() {
+        Some(first) if lanes > 1 && flies_in_lanes(&manifest.param) => first.clone(),
+        _ => return Ok((fly_values(manifest, scenarios, progress)?, 1)),
     };
-    if lanes == 1 || !flies_in_lanes(&manifest.param) {
-        return Ok((fly_values(manifest, scenarios, progress)?, 1));
-    }
     let law = manifest.law;
     // Every value's nominal flight and autopilot are the first's (only the
     // disturbances differ): designed once.
-    let study = Study::new(first.clone())?;
+    let study = Study::new(first)?;
     let autopilots = study.autopilots(&[law])?;
     let truths: Vec<Truth> = scenarios
         .iter()

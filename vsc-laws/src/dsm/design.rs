@@ -212,22 +212,39 @@ where
         scale: f64,
         max_cond: f64,
     ) -> Result<Self, DesignError> {
-        let order = target.len().wrapping_sub(1);
-        if order != Self::TARGET_ORDER {
+        Self::with_target(output, fixed, Self::lower_target(target)?, scale, max_cond)
+    }
+
+    /// The lower coefficients of `target` (monic, ascending, all its
+    /// coefficients), which must be of order [`Self::TARGET_ORDER`].
+    fn lower_target(target: &[f64]) -> Result<<Sizes<N1, NQ, DF> as SquareSizes>::Target, DesignError> {
+        let needed = Self::TARGET_ORDER;
+        if target.len() != needed + 1 {
             return Err(DesignError::TargetOrder {
                 order: target.len().saturating_sub(1),
-                needed: Self::TARGET_ORDER,
+                needed,
             });
         }
+        let mut t = <Sizes<N1, NQ, DF> as SquareSizes>::zero_target();
+        t.as_mut().copy_from_slice(&target[..needed]);
+        Ok(t)
+    }
+
+    /// The designer of a checked target, once `scale` is checked.
+    fn with_target(
+        output: SVector<f64, N1>,
+        fixed: [f64; DF],
+        target: <Sizes<N1, NQ, DF> as SquareSizes>::Target,
+        scale: f64,
+        max_cond: f64,
+    ) -> Result<Self, DesignError> {
         if !(scale.is_finite() && scale > 0.0) {
             return Err(DesignError::BadFrequency { wn: scale });
         }
-        let mut t = <Sizes<N1, NQ, DF> as SquareSizes>::zero_target();
-        t.as_mut().copy_from_slice(&target[..order]);
         Ok(Self {
             output,
             fixed,
-            target: t,
+            target,
             scale,
             max_cond,
         })
@@ -328,14 +345,9 @@ where
     /// coefficients), and the frequency `scale` (rad/s) that normalises the
     /// design (its natural frequency, say).
     pub fn target(mut self, target: &[f64], scale: f64) -> Self {
-        let order = target.len().saturating_sub(1);
-        let needed = PolePlacementDesigner::<N1, NQ, DF>::TARGET_ORDER;
-        self.target = if target.len() == needed + 1 {
-            let mut t = <Sizes<N1, NQ, DF> as SquareSizes>::zero_target();
-            t.as_mut().copy_from_slice(&target[..needed]);
-            Target::Given(t, scale)
-        } else {
-            Target::Refused(DesignError::TargetOrder { order, needed })
+        self.target = match PolePlacementDesigner::<N1, NQ, DF>::lower_target(target) {
+            Ok(t) => Target::Given(t, scale),
+            Err(e) => Target::Refused(e),
         };
         self
     }
@@ -354,30 +366,22 @@ where
     /// for a target of another order, [`DesignError::BadFrequency`], and a
     /// prototype's own errors.
     pub fn build(self) -> Result<PolePlacementDesigner<N1, NQ, DF>, DesignError> {
-        let t = match self.target {
-            Target::Unset => {
-                return Err(DesignError::Degrees {
-                    reason: "no target: give .prototype(p, wn) or .target(t, scale)",
-                })
+        match self.target {
+            Target::Unset => Err(DesignError::Degrees {
+                reason: "no target: give .prototype(p, wn) or .target(t, scale)",
+            }),
+            Target::Refused(e) => Err(e),
+            Target::Given(t, scale) => {
+                PolePlacementDesigner::with_target(self.output, self.fixed, t, scale, self.max_cond)
             }
-            Target::Refused(e) => return Err(e),
-            Target::Given(t, scale) => (t, scale),
-            Target::Prototype(p, wn) => {
-                let poly = p.polynomial(wn)?;
-                return PolePlacementDesigner::new(self.output, self.fixed, poly.coeffs(), wn, self.max_cond);
-            }
-        };
-        let (target, scale) = t;
-        if !(scale.is_finite() && scale > 0.0) {
-            return Err(DesignError::BadFrequency { wn: scale });
+            Target::Prototype(p, wn) => PolePlacementDesigner::new(
+                self.output,
+                self.fixed,
+                p.polynomial(wn)?.coeffs(),
+                wn,
+                self.max_cond,
+            ),
         }
-        Ok(PolePlacementDesigner {
-            output: self.output,
-            fixed: self.fixed,
-            target,
-            scale,
-            max_cond: self.max_cond,
-        })
     }
 }
 
