@@ -190,6 +190,26 @@ impl Window {
             0.0
         }
     }
+
+    /// The window's shape at `t`, without its amplitude: `None` outside it
+    /// and for a constant (whose value is its amplitude, not a product).
+    #[inline(always)]
+    fn shape_at(&self, t: f64) -> Option<f64> {
+        let phase = (t - self.start) * self.omega;
+        match self.shape {
+            Shape::Constant => None,
+            Shape::OneMinusCos => Some(1.0 - phase.cos()),
+            Shape::Sine => Some(phase.sin()),
+        }
+    }
+
+    /// Whether `o` is this window but for its amplitude (bit for bit).
+    fn same_but_amplitude(&self, o: &Window) -> bool {
+        self.start.to_bits() == o.start.to_bits()
+            && self.end.to_bits() == o.end.to_bits()
+            && self.omega.to_bits() == o.omega.to_bits()
+            && self.shape == o.shape
+    }
 }
 
 /// A sum of up to [`Signal::CAPACITY`] pulses.
@@ -260,6 +280,50 @@ impl Signal {
     /// The pulses.
     pub fn pulses(&self) -> &[Pulse] {
         &self.pulses[..self.len.min(Self::CAPACITY)]
+    }
+
+    /// Whether `other` has the windows of `self` but for their amplitudes
+    /// (the same pulses in the same order, each with the same start, end and
+    /// frequency): then [`Signal::at_shared`] evaluates both at once.
+    pub fn same_windows(&self, other: &Signal) -> bool {
+        self.len == other.len
+            && self.hull.0.to_bits() == other.hull.0.to_bits()
+            && self.hull.1.to_bits() == other.hull.1.to_bits()
+            && self
+                .windows
+                .iter()
+                .zip(&other.windows)
+                .all(|(a, b)| a.same_but_amplitude(b))
+    }
+
+    /// The values at `t` of `L` signals whose windows are the first's but
+    /// for their amplitudes ([`Signal::same_windows`]), each window's `sin`
+    /// or `cos` taken once for all: bit for bit `signals[i].at(t)` (the same
+    /// phase, the same product, the same sum in the same order). For
+    /// signals of other windows, the values are not theirs: check first.
+    #[inline(always)]
+    pub fn at_shared<const L: usize>(signals: &[Signal; L], t: f64) -> [f64; L] {
+        let first = &signals[0];
+        let mut out = [0.0; L];
+        if !(t >= first.hull.0 && t < first.hull.1) {
+            return out;
+        }
+        for k in 0..first.len.min(Self::CAPACITY) {
+            let w = &first.windows[k];
+            let open = t >= w.start && t < w.end;
+            // The sin or cos only inside the window, as `at` takes it.
+            let shape = if open { w.shape_at(t) } else { None };
+            for i in 0..L {
+                let a = signals[i].windows[k].amplitude;
+                let v = match (open, shape) {
+                    (false, _) => 0.0,
+                    (true, None) => a,
+                    (true, Some(f)) => a * f,
+                };
+                out[i] = if k == 0 { v } else { out[i] + v };
+            }
+        }
+        out
     }
 
     /// Value at `t`: the pulses added in order.

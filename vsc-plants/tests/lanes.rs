@@ -115,3 +115,86 @@ fn a_servo_and_gyro_chain_integrates_in_lanes_as_it_does_alone() {
     let bound = 20.0 * 3000.0 * <f32 as Real>::UNIT_ROUNDOFF * 0.2;
     assert!(worst32 > 0.0 && worst32 < bound, "{worst32:e} vs {bound:e}");
 }
+
+#[test]
+fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
+    use vsc_plants::signal::{Pulse, Signal};
+    // f12 of the study: a step and a sine, amplitudes scaled per lane (a
+    // campaign's draw), plus a gust and a constant to cover every shape.
+    let signal = |a: f64| {
+        Signal::sum(&[
+            Pulse::Step {
+                value: 0.05 * a,
+                start: 30.0,
+                end: 60.0,
+            },
+            Pulse::Sine {
+                amplitude: 0.02 * a,
+                start: 10.0,
+                period: 7.3,
+                end: 90.0,
+            },
+            Pulse::Gust {
+                peak: -1.3 * a,
+                start: 40.0,
+                duration: 6.0,
+            },
+            Pulse::Step {
+                value: -0.0,
+                start: 0.0,
+                end: f64::INFINITY,
+            },
+        ])
+        .unwrap()
+    };
+    let lanes = [signal(1.0), signal(0.5), signal(1.4999), signal(0.0)];
+    assert!(lanes.iter().all(|s| lanes[0].same_windows(s)));
+    let mut inside = 0;
+    for k in 0..=20_000 {
+        let t = -1.0 + k as f64 * 0.00537;
+        let shared = Signal::at_shared(&lanes, t);
+        for i in 0..4 {
+            assert!(
+                same(shared[i], lanes[i].at(t)),
+                "lane {i} at t = {t}: {} vs {}",
+                shared[i],
+                lanes[i].at(t)
+            );
+        }
+        inside += usize::from(shared[0] != 0.0);
+    }
+    assert!(inside > 10_000, "the windows were sampled: {inside}");
+    // Another start, period, shape or pulse count is another geometry.
+    let shifted = Signal::sum(&[
+        Pulse::Step {
+            value: 0.05,
+            start: 30.0,
+            end: 60.0,
+        },
+        Pulse::Sine {
+            amplitude: 0.02,
+            start: 10.5,
+            period: 7.3,
+            end: 90.0,
+        },
+        Pulse::Gust {
+            peak: -1.3,
+            start: 40.0,
+            duration: 6.0,
+        },
+        Pulse::Step {
+            value: -0.0,
+            start: 0.0,
+            end: f64::INFINITY,
+        },
+    ])
+    .unwrap();
+    assert!(!lanes[0].same_windows(&shifted));
+    assert!(!lanes[0].same_windows(&Signal::pulse(Pulse::Step {
+        value: 0.05,
+        start: 30.0,
+        end: 60.0
+    })));
+    assert!(Signal::zero().same_windows(&Signal::zero()));
+    assert_eq!(Signal::at_shared(&[Signal::zero(); 4], 3.0), [0.0; 4]);
+}

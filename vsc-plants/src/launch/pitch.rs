@@ -132,6 +132,10 @@ pub struct PitchPlanes<'a, const L: usize> {
     pub f12: [Signal; L],
     /// The flights' coefficient tables in lanes, when they share a grid.
     table: Option<UniformSeries<PitchCoefficients<Lanes<L>>>>,
+    /// Whether the lanes' `f11`, `f12` have the same windows but for their
+    /// amplitudes ([`Signal::same_windows`]: a campaign's `f12`, a sweep of an
+    /// amplitude), so that each window's `sin`/`cos` is taken once for all.
+    shared: [bool; 2],
 }
 
 impl<'a, const L: usize> PitchPlanes<'a, L> {
@@ -155,10 +159,13 @@ impl<'a, const L: usize> PitchPlanes<'a, L> {
                 UniformSeries::new(first.t0(), first.dt(), samples).ok()
             })
             .flatten();
+        let (f11, f12) = (each.map(|p| p.f11), each.map(|p| p.f12));
+        let same = |s: &[Signal; L]| s.iter().all(|x| s[0].same_windows(x));
         Self {
             flights,
-            f11: each.map(|p| p.f11),
-            f12: each.map(|p| p.f12),
+            shared: [same(&f11), same(&f12)],
+            f11,
+            f12,
             table,
         }
     }
@@ -182,8 +189,14 @@ impl<const L: usize> Plant for PitchPlanes<'_, L> {
         };
         PitchSample {
             coeffs,
-            f11: Lanes(each(|i| self.f11[i].at(t))),
-            f12: Lanes(each(|i| self.f12[i].at(t))),
+            f11: Lanes(match self.shared[0] {
+                true => Signal::at_shared(&self.f11, t),
+                false => each(|i| self.f11[i].at(t)),
+            }),
+            f12: Lanes(match self.shared[1] {
+                true => Signal::at_shared(&self.f12, t),
+                false => each(|i| self.f12[i].at(t)),
+            }),
         }
     }
 
