@@ -180,19 +180,17 @@ impl Window {
     #[inline(always)]
     fn at(&self, t: f64) -> f64 {
         if t >= self.start && t < self.end {
-            let phase = (t - self.start) * self.omega;
-            match self.shape {
-                Shape::Constant => self.amplitude,
-                Shape::OneMinusCos => self.amplitude * (1.0 - phase.cos()),
-                Shape::Sine => self.amplitude * phase.sin(),
+            match self.shape_at(t) {
+                None => self.amplitude,
+                Some(f) => self.amplitude * f,
             }
         } else {
             0.0
         }
     }
 
-    /// The window's shape at `t`, without its amplitude: `None` outside it
-    /// and for a constant (whose value is its amplitude, not a product).
+    /// The window's shape at `t` (inside it), without its amplitude: `None`
+    /// for a constant, whose value is its amplitude, not a product.
     #[inline(always)]
     fn shape_at(&self, t: f64) -> Option<f64> {
         let phase = (t - self.start) * self.omega;
@@ -314,6 +312,7 @@ impl Signal {
             // The sin or cos only inside the window, as `at` takes it.
             let shape = if open { w.shape_at(t) } else { None };
             for i in 0..L {
+                // `Window::at`, with the shape taken once for all lanes.
                 let a = signals[i].windows[k].amplitude;
                 let v = match (open, shape) {
                     (false, _) => 0.0,
