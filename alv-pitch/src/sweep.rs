@@ -134,14 +134,22 @@ pub fn fly_values(
     Ok(Sweep { manifest, metrics })
 }
 
-/// Whether the values of a sweep of `param` fly in lanes: a parameter of
-/// the disturbances changes the truth alone (see the [module](self)).
-pub fn flies_in_lanes(param: &str) -> bool {
-    param.starts_with("disturbances.")
+/// Whether `scenarios` differ in their disturbances alone, so that they
+/// share the nominal flight and the autopilot and fly in lanes (see the
+/// [module](self)): a sweep of a `disturbances.` parameter.
+fn only_disturbances_differ(scenarios: &[crate::Scenario]) -> bool {
+    scenarios.first().is_some_and(|first| {
+        scenarios.iter().all(|sc| {
+            crate::Scenario {
+                disturbances: first.disturbances,
+                ..sc.clone()
+            } == *first
+        })
+    })
 }
 
 /// [`fly_values`] with the values flown `lanes` at a time in the lanes of
-/// one register where the parameter [`flies_in_lanes`] (`0`: the
+/// one register when they differ in their disturbances alone (`0`: the
 /// [`best_lanes`]; `1`: one by one), and one by one otherwise. The metrics
 /// are the same, bit for bit, for every lane count. Returns the sweep and
 /// the lanes it flew in (1 when one by one).
@@ -158,32 +166,34 @@ pub fn fly_values_in_lanes(
 ) -> Result<(Sweep, usize), Error> {
     check_lanes(lanes)?;
     let lanes = if lanes == 0 { best_lanes() } else { lanes };
-    let first = match scenarios.first() {
-        Some(first) if lanes > 1 && flies_in_lanes(&manifest.param) => first.clone(),
-        _ => return Ok((fly_values(manifest, scenarios, progress)?, 1)),
-    };
+    if lanes == 1 || !only_disturbances_differ(&scenarios) {
+        return Ok((fly_values(manifest, scenarios, progress)?, 1));
+    }
     let law = manifest.law;
-    // Every value's nominal flight and autopilot are the first's (only the
-    // disturbances differ): designed once.
-    let study = Study::new(first)?;
+    // Every value's nominal flight and autopilot are the first's: designed
+    // once.
+    let study = Study::new(scenarios[0].clone())?;
     let autopilots = study.autopilots(&[law])?;
-    let truths: Vec<Truth> = scenarios
-        .iter()
-        .map(|sc| Truth {
-            flight: study.nominal.clone(),
-            servo: sc.servo,
-            disturbances: sc.disturbances,
-        })
-        .collect();
-    let mut metrics = Vec::with_capacity(truths.len());
-    for (g, group) in truths.chunks(lanes).enumerate() {
-        for k in 0..group.len() {
-            let i = g * lanes + k;
-            progress(i, manifest.values[i]);
-        }
+    let mut metrics = Vec::with_capacity(scenarios.len());
+    for (g, group) in scenarios.chunks(lanes).enumerate() {
+        // The truths of one group at a time: memory stays that of `lanes`
+        // flights whatever the number of values.
+        let truths: Vec<Truth> = group
+            .iter()
+            .enumerate()
+            .map(|(k, sc)| {
+                let i = g * lanes + k;
+                progress(i, manifest.values[i]);
+                Truth {
+                    flight: study.nominal.clone(),
+                    servo: sc.servo,
+                    disturbances: sc.disturbances,
+                }
+            })
+            .collect();
         metrics.extend(match lanes {
-            8 => in_lanes::<8>(&study, &autopilots, law, group)?,
-            _ => in_lanes::<4>(&study, &autopilots, law, group)?,
+            8 => in_lanes::<8>(&study, &autopilots, law, &truths)?,
+            _ => in_lanes::<4>(&study, &autopilots, law, &truths)?,
         });
     }
     Ok((Sweep { manifest, metrics }, lanes))

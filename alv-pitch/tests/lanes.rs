@@ -266,7 +266,11 @@ mod sweeps {
 
     #[test]
     fn a_sweep_of_the_autopilot_flies_one_by_one() {
-        assert!(!sweep::flies_in_lanes("dsm.wn") && sweep::flies_in_lanes("disturbances.f12_sine"));
+        assert_eq!(flown("dsm.wn", &[2.0, 5.0], Autopilot::Dsm, 4).1, 1);
+        assert_eq!(
+            flown("disturbances.f12_sine", &[0.01, 0.03], Autopilot::Dsm, 4).1,
+            4
+        );
         let (csv, used) = flown("csm.rho", &[0.05, 0.1], Autopilot::Csm, 4);
         assert_eq!(used, 1);
         assert_eq!(csv, flown("csm.rho", &[0.05, 0.1], Autopilot::Csm, 1).0);

@@ -121,7 +121,7 @@ fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
     use vsc_plants::signal::{Pulse, Signal};
     // f12 of the study: a step and a sine, amplitudes scaled per lane (a
     // campaign's draw), plus a gust and a constant to cover every shape.
-    let signal = |a: f64| {
+    let signal = |a: f64, sine_start: f64, period: f64| {
         Signal::sum(&[
             Pulse::Step {
                 value: 0.05 * a,
@@ -130,8 +130,8 @@ fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
             },
             Pulse::Sine {
                 amplitude: 0.02 * a,
-                start: 10.0,
-                period: 7.3,
+                start: sine_start,
+                period,
                 end: 90.0,
             },
             Pulse::Gust {
@@ -147,7 +147,8 @@ fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
         ])
         .unwrap()
     };
-    let lanes = [signal(1.0), signal(0.5), signal(1.4999), signal(0.0)];
+    let of = |a: f64| signal(a, 10.0, 7.3);
+    let lanes = [of(1.0), of(0.5), of(1.4999), of(0.0)];
     assert!(lanes.iter().all(|s| lanes[0].same_windows(s)));
     let mut inside = 0;
     for k in 0..=20_000 {
@@ -164,31 +165,9 @@ fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
         inside += usize::from(shared[0] != 0.0);
     }
     assert!(inside > 10_000, "the windows were sampled: {inside}");
-    // Another start, period, shape or pulse count is another geometry.
-    let shifted = Signal::sum(&[
-        Pulse::Step {
-            value: 0.05,
-            start: 30.0,
-            end: 60.0,
-        },
-        Pulse::Sine {
-            amplitude: 0.02,
-            start: 10.5,
-            period: 7.3,
-            end: 90.0,
-        },
-        Pulse::Gust {
-            peak: -1.3,
-            start: 40.0,
-            duration: 6.0,
-        },
-        Pulse::Step {
-            value: -0.0,
-            start: 0.0,
-            end: f64::INFINITY,
-        },
-    ])
-    .unwrap();
+    // Another start, period or pulse count is another geometry.
+    let shifted = signal(1.0, 10.5, 7.3);
+    assert!(!lanes[0].same_windows(&signal(1.0, 10.0, 7.4)));
     assert!(!lanes[0].same_windows(&shifted));
     assert!(!lanes[0].same_windows(&Signal::pulse(Pulse::Step {
         value: 0.05,
