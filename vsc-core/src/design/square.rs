@@ -129,16 +129,7 @@ where
     where
         Const<N1>: DimNameAdd<Const<NQ>, Output = Const<NS>>,
     {
-        let mut a = SMatrix::<f64, NS, NS>::zeros();
-        let mut b = SVector::<f64, NS>::zeros();
-        self.with_problem(|p| {
-            p.fill(
-                Shape { rows: NS, cols: NS },
-                &mut |i, j, v| a[(i, j)] = v,
-                &mut |i, v| b[i] = v,
-            )
-        });
-        (a, b)
+        self.with_problem(assemble::<NS>)
     }
 
     /// The unknowns in original units and the 1-norm condition number of
@@ -151,18 +142,20 @@ where
     where
         Const<N1>: DimNameAdd<Const<NQ>, Output = Const<NS>>,
     {
-        let (a, b) = self.system::<NS>();
-        let sol = solve_fixed(&a, &b).ok_or(DesignError::Singular { cond: f64::INFINITY })?;
-        if !(sol.cond <= max_cond) {
-            return Err(DesignError::Singular { cond: sol.cond });
-        }
-        let mut x = sol.x;
+        // One completion of the polynomials for the assembly and the
+        // unscaling (this runs at every step of an on-line redesign).
         self.with_problem(|p| {
+            let (a, b) = assemble::<NS>(p);
+            let sol = solve_fixed(&a, &b).ok_or(DesignError::Singular { cond: f64::INFINITY })?;
+            if !(sol.cond <= max_cond) {
+                return Err(DesignError::Singular { cond: sol.cond });
+            }
+            let mut x = sol.x;
             for (j, v) in x.iter_mut().enumerate() {
                 *v = p.unscale(j, *v);
             }
-        });
-        Ok((x, sol.cond))
+            Ok((x, sol.cond))
+        })
     }
 
     /// The same problem as the general [`Problem`] (monic polynomials
@@ -190,4 +183,17 @@ where
             scale: self.scale,
         })
     }
+}
+
+/// The normalised system of `p`, whose shape is `NS x NS` by the types of
+/// the [`SquareProblem`] that made it.
+fn assemble<const NS: usize>(p: &Problem<'_>) -> (SMatrix<f64, NS, NS>, SVector<f64, NS>) {
+    let mut a = SMatrix::<f64, NS, NS>::zeros();
+    let mut b = SVector::<f64, NS>::zeros();
+    p.fill(
+        Shape { rows: NS, cols: NS },
+        &mut |i, j, v| a[(i, j)] = v,
+        &mut |i, v| b[i] = v,
+    );
+    (a, b)
 }
