@@ -3,8 +3,9 @@
 
 use ab_glyph::{Font, FontRef, ScaleFont};
 use alv_pitch::output::{json_text, number, push_row};
-use alv_pitch::plot::{register_fonts, Glyphs, Ticks};
+use alv_pitch::plot::{register_fonts, Drawable, Figure, Glyphs, Line, Panel, Ticks};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 fn labels(t: Ticks, v: &[f64]) -> Vec<String> {
     v.iter().map(|&x| t.label(x)).collect()
@@ -56,6 +57,9 @@ fn ink_runs(rgb: &[u8], w: usize) -> Vec<(usize, usize)> {
             _ => {}
         }
     }
+    if let Some(s) = start {
+        runs.push((s, w));
+    }
     runs
 }
 
@@ -89,6 +93,80 @@ fn each_glyph_sits_at_its_pen_position_plus_its_bearing() {
             "stem {k} at {start}, want {want:.2} ({runs:?})"
         );
     }
+}
+
+/// The ink's first and last columns, or `None` for a blank image.
+fn ink_extent(rgb: &[u8], w: usize) -> Option<(usize, usize)> {
+    let runs = ink_runs(rgb, w);
+    Some((runs.first()?.0, runs.last()?.1))
+}
+
+#[test]
+fn bold_text_is_placed_by_the_width_of_the_bold_face() {
+    // plotters keeps the regular face's metrics for a font made bold with
+    // `.style(Bold)`; the bold face is about 13 % wider, so a centred bold
+    // title sat right of the centre, a right-anchored one past its anchor.
+    register_fonts().unwrap();
+    let (w, h) = (900u32, 60u32);
+    let text = "Figure 9: a long bold title, centred (and kerned) at 26 px";
+    for (name, anchor, x) in [
+        ("centre", HPos::Center, 450),
+        ("right", HPos::Right, 880),
+        ("left", HPos::Left, 20),
+    ] {
+        let mut rgb = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = Glyphs::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area();
+            let style = ("sans-serif", 26.0)
+                .into_font()
+                .style(FontStyle::Bold)
+                .color(&BLACK)
+                .pos(Pos::new(anchor, VPos::Top));
+            root.draw_text(text, &style, (x, 10)).unwrap();
+            root.present().unwrap();
+        }
+        let (lo, hi) = ink_extent(&rgb, w as usize).expect("the text is drawn");
+        let (lo, hi) = (lo as f64, hi as f64);
+        // Within two pixels: a glyph's bearing and antialiasing at each end.
+        let off = match anchor {
+            HPos::Center => 0.5 * (lo + hi) - f64::from(x),
+            HPos::Right => hi - f64::from(x),
+            HPos::Left => lo - f64::from(x),
+        };
+        assert!(
+            off.abs() <= 2.0,
+            "{name}: ink {lo}..{hi}, anchor {x}, off by {off}"
+        );
+    }
+}
+
+#[test]
+fn a_figure_keeps_its_title_centred_and_its_last_tick_label_inside_the_image() {
+    register_fonts().unwrap();
+    // A sweep's values: its axis is ticked every 0.05, labels "0.40" at the end.
+    let x = [0.0, 0.05, 0.1, 0.2, 0.4];
+    let y: Vec<f64> = x.iter().map(|v| 1.0 + v * v).collect();
+    let panel = || Panel::new("y (deg)", vec![Line::new("y", &y)]);
+    let title = "Metrics against disturbances.f12_step, a title as wide as a sweep's";
+    let fig = Figure::new(
+        title,
+        "disturbances.f12_step (rad/s^2)",
+        &x,
+        vec![panel(), panel()],
+        (1, 2),
+    );
+    let (w, h) = (1400u32, 500u32);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    fig.draw_bitmap(Glyphs::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area())
+        .unwrap();
+    let band = |y0: u32, y1: u32| rgb[(3 * w * y0) as usize..(3 * w * y1) as usize].to_vec();
+    let (lo, hi) = ink_extent(&band(0, 30), w as usize).expect("a title");
+    let centre = 0.5 * (lo + hi) as f64;
+    assert!((centre - 700.0).abs() <= 2.0, "title ink {lo}..{hi}");
+    // The right panel's last tick label ("0.40") is centred on the end of
+    // its axis: the image's last columns hold no ink.
+    let (_, hi) = ink_extent(&rgb, w as usize).expect("ink");
+    assert!(hi <= w as usize - 4, "ink reaches column {hi} of {w}");
 }
 
 #[test]

@@ -278,13 +278,6 @@ where
         .map_err(err)
 }
 
-/// The title's font size: 26 px, less for a title that would not fit
-/// `width` (DejaVu Sans is about 0.55 em a character).
-fn title_size(title: &str, width: u32) -> u32 {
-    let chars = title.chars().count().max(1) as f64;
-    ((0.95 * width as f64 / (0.55 * chars)).floor() as u32).clamp(12, 26)
-}
-
 pub(super) fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure<'_>) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
@@ -293,18 +286,18 @@ where
     root.fill(&WHITE).map_err(err)?;
     let width = root.dim_in_pixel().0;
     let root = root
-        .titled(
-            f.title,
-            ("sans-serif", title_size(f.title, width))
-                .into_font()
-                .style(FontStyle::Bold),
-        )
+        .titled(f.title, super::title_font(f.title, width, 26))
         .map_err(err)?;
     let areas = root.split_evenly(f.grid);
     for (k, (area, p)) in areas.iter().zip(&f.panels).enumerate() {
         let builder = || {
             let mut b = ChartBuilder::on(area);
-            b.margin(12).x_label_area_size(42).y_label_area_size(78);
+            // The last x tick label is centred on the right end of the axis:
+            // half of "0.40" or "1000" must fit inside the image.
+            b.margin(12)
+                .margin_right(26)
+                .x_label_area_size(42)
+                .y_label_area_size(78);
             b
         };
         let xs = p.lines.iter().flat_map(|l| l.x.unwrap_or(f.x).iter().copied());

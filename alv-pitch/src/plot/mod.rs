@@ -164,6 +164,20 @@ const COLORS: [RGBColor; 5] = [
     RGBColor(255, 127, 14),
 ];
 
+/// A figure's bold title font: `max` px, or less for a title whose bold
+/// width would pass 95 % of `width`, measured in the bold face itself
+/// (`FontDesc::new` with the style; `into_font().style(Bold)` would keep
+/// the regular face's metrics, see [`Glyphs`]). Never below 12 px.
+fn title_font(title: &str, width: u32, max: u32) -> FontDesc<'static> {
+    let fits = |size: u32| {
+        FontDesc::new(FontFamily::SansSerif, f64::from(size), FontStyle::Bold)
+            .box_size(title)
+            .is_ok_and(|(w, _)| f64::from(w) <= 0.95 * f64::from(width))
+    };
+    let size = (12..=max.max(12)).rev().find(|&s| fits(s)).unwrap_or(12);
+    FontDesc::new(FontFamily::SansSerif, f64::from(size), FontStyle::Bold)
+}
+
 /// Registers the fonts once; plotters needs every family it draws with.
 ///
 /// # Errors

@@ -107,10 +107,10 @@ where
 {
     let err = sentence::<DB::ErrorType>;
     root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(f.title, ("sans-serif", 24).into_font().style(FontStyle::Bold))
-        .map_err(err)?;
     let width = root.dim_in_pixel().0;
+    let root = root
+        .titled(f.title, super::title_font(f.title, width, 24))
+        .map_err(err)?;
     let (plots, strip) = root.split_horizontally(width.saturating_sub(BAR_STRIP));
     colour_bar(&strip, f.colour_bar).map_err(err)?;
     for (area, p) in plots.split_evenly(f.grid).iter().zip(&f.panels) {

@@ -132,10 +132,22 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
         }
         // plotters' layout box, so that anchors and the room reserved for
         // labels are the same as before.
-        let ((min_x, min_y), (max_x, max_y)) = style
+        let ((min_x, min_y), (_, max_y)) = style
             .layout_box(text)
             .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
-        let (width, height) = (max_x - min_x, max_y - min_y);
+        let font = match style.style() {
+            BackendFontStyle::Bold => &self.bold,
+            _ => &self.regular,
+        };
+        let size = style.size() as f32;
+        let scaled = font.as_scaled(size);
+        // The width of the font drawn, not of plotters' box: plotters keeps
+        // the regular face's metrics for a `FontDesc` made bold with
+        // `.style(FontStyle::Bold)`, and DejaVu Sans Bold is about 13 %
+        // wider, so a centred bold title sat right of the centre and ran
+        // off the image. The advances and kerning are plotters' sum.
+        let width = advance_width(&scaled, text) as i32;
+        let height = max_y - min_y;
         let dx = match style.anchor().h_pos {
             HPos::Left => 0,
             HPos::Right => -width,
@@ -146,12 +158,6 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
             VPos::Center => -height / 2,
             VPos::Bottom => -height,
         };
-        let font = match style.style() {
-            BackendFontStyle::Bold => &self.bold,
-            _ => &self.regular,
-        };
-        let size = style.size() as f32;
-        let scaled = font.as_scaled(size);
         let trans = style.transform();
         let (w, h) = self.inner.get_size();
         // The baseline where plotters puts it (half the size below the top
@@ -191,4 +197,16 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
         }
         Ok(())
     }
+}
+
+/// The width of `text` in `font`: the glyphs' advances and the kerning
+/// between them, as plotters lays a line out.
+fn advance_width<F: Font>(font: &ab_glyph::PxScaleFont<&F>, text: &str) -> f32 {
+    let mut prev = None;
+    text.chars().fold(0.0, |w, c| {
+        let id = font.glyph_id(c);
+        let kern = prev.map_or(0.0, |p| font.kern(p, id));
+        prev = Some(id);
+        w + kern + font.h_advance(id)
+    })
 }
