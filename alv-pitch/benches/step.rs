@@ -5,6 +5,7 @@
 
 use std::hint::black_box;
 
+use alv_pitch::analysis::{analyse_with, Jacobians};
 use alv_pitch::study::{Autopilot, Flight};
 use alv_pitch::{Scenario, Study};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -151,6 +152,22 @@ fn bench(c: &mut Criterion) {
     g.bench_function("dsm 50 s flight", |b| {
         b.iter(|| st_t.simulate(Autopilot::Dsm, 0).unwrap().metrics)
     });
+    g.finish();
+
+    // The frozen-time analysis of one instant (three linearisations: at t
+    // and t +- 0.5 s for the rates; the margins, poles and eigenvector
+    // condition), its matrices by central differences and by dual numbers.
+    let mut g = c.benchmark_group("analysis");
+    for (name, j) in [
+        ("differences", Jacobians::Differences),
+        ("exact", Jacobians::Exact),
+    ] {
+        for law in [Autopilot::Csm, Autopilot::Dsm] {
+            g.bench_function(format!("{} at t = 40 s, {name}", law.name()), |b| {
+                b.iter(|| analyse_with(&study, law, black_box(&[40.0]), j).unwrap())
+            });
+        }
+    }
     g.finish();
 }
 

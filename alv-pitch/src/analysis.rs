@@ -43,15 +43,18 @@
 
 use nalgebra::SVector;
 use vsc_core::analysis::{eigenvector_condition, poles, Pole};
+use vsc_core::dual::Dual;
+use vsc_core::feedback::FeedbackLoop;
 use vsc_core::feedback::{LoopSample, LoopState};
-use vsc_core::frozen::{linearize_loop, rows, FrozenLoop};
+use vsc_core::frozen::{linearize_exact, linearize_loop, rows, FrozenLoop};
 use vsc_core::margins::{margins, Margins};
 use vsc_core::sim::ClosedLoop;
 use vsc_core::state::StateVector;
 use vsc_plants::actuator::FirstOrderActuator;
-use vsc_plants::launch::PitchSample;
+use vsc_plants::launch::{PitchPlaneIn, PitchSample};
+use vsc_plants::sensor::ChannelSensor;
 
-use crate::autopilot::PitchAutopilot;
+use crate::autopilot::{InLanes, PitchAutopilot};
 use crate::error::{Allowed, InputError, Param, Refusal};
 use crate::study::{Autopilot, Flight, PitchLoop, Study};
 use crate::trace::Channel;
@@ -59,6 +62,18 @@ use crate::trace::Channel;
 /// Half the interval over which the coefficients' rate of change is
 /// measured, s.
 const RATE_DT: f64 = 0.5;
+
+/// How the frozen matrices `A`, `B`, `K` are taken.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Jacobians {
+    /// Central differences with their kink and jump checks
+    /// ([`vsc_core::frozen::linearize`]): what the figures use.
+    #[default]
+    Differences,
+    /// Dual numbers ([`vsc_core::frozen::linearize_exact`]): the loop flown
+    /// once in `Dual<N + 1>`, exact to rounding.
+    Exact,
+}
 
 /// The analysis at one instant.
 #[derive(Clone, Debug)]
@@ -177,16 +192,44 @@ impl<T, C: PitchAutopilot, const N: usize> Analysed<C, N> for T where
 {
 }
 
+/// The pitch loop of a law `C` with `N` states in dual numbers of `K = N + 1`
+/// partials, as [`Jacobians::Exact`] linearises it.
+type DualLoop<'a, C, const K: usize> =
+    crate::flight::LanesLoop<PitchPlaneIn<'a, Dual<K>>, Dual<K>, <C as InLanes>::In<Dual<K>>>;
+
+/// The loops [`Jacobians::Exact`] linearises: `PitchLoop<C>` in `Dual<K>`.
+trait DualAnalysed<const N: usize, const K: usize>:
+    ClosedLoop<State = SVector<Dual<K>, N>, Control = SVector<Dual<K>, 1>> + Clone
+{
+}
+
+impl<T, const N: usize, const K: usize> DualAnalysed<N, K> for T where
+    T: ClosedLoop<State = SVector<Dual<K>, N>, Control = SVector<Dual<K>, 1>> + Clone
+{
+}
+
+/// `sys` with its signals in `Dual<K>` (the design in force kept).
+fn in_duals<'a, C, const K: usize>(sys: &PitchLoop<'a, C>) -> DualLoop<'a, C, K>
+where
+    C: InLanes + Clone,
+{
+    FeedbackLoop::new(sys.plant.to_scalar(), sys.controller.clone().in_scalar())
+        .with_actuator(sys.actuator.to_scalar())
+        .with_sensor(ChannelSensor::new(sys.sensor.sensor.to_scalar()))
+}
+
 /// The linear loop of `sys` at `t` about the state on the reference.
-fn frozen_loop<'a, C, const N: usize>(
+fn frozen_loop<'a, C, const N: usize, const K: usize>(
     sys: &PitchLoop<'a, C>,
     t: f64,
     h: f64,
     law: Autopilot,
+    jacobians: Jacobians,
 ) -> Result<(FrozenLoop, bool), InputError>
 where
-    C: PitchAutopilot + Clone,
+    C: PitchAutopilot + InLanes + Clone,
     PitchLoop<'a, C>: Analysed<C, N>,
+    DualLoop<'a, C, K>: DualAnalysed<N, K>,
 {
     let context = || format!("{} at t = {t:?} s", law.name());
     let s = sys.sample(t);
@@ -202,15 +245,28 @@ where
     let mut x0 = SVector::<f64, N>::zeros();
     sys.write_parts(&on_reference, x0.as_mut_slice());
     let held_before = sys.controller.design().map_or(0, |d| d.held_steps);
-    let (f, at) = linearize_loop(sys, t, h, &x0).map_err(|source| InputError::Linearize {
+    let failed = |source| InputError::Linearize {
         context: format!("no linear loop for {}", context()),
         source,
-    })?;
-    // The law at the base state: inside its boundary layer, and whether the
-    // design in force is this instant's.
-    let design_held = at.controller.design().map_or(0, |d| d.held_steps) > held_before;
-    let sigma = at.controller.sigma();
-    let eps = at.controller.boundary_layer();
+    };
+    // The law at the base state (the loop after forming its command there):
+    // the held steps of its design and its sliding variable.
+    let (f, held_at, sigma) = match jacobians {
+        Jacobians::Differences => {
+            let (f, at) = linearize_loop(sys, t, h, &x0).map_err(failed)?;
+            let held = at.controller.design().map_or(0, |d| d.held_steps);
+            (f, held, at.controller.sigma())
+        }
+        Jacobians::Exact => {
+            let (f, at) = linearize_exact(&in_duals::<C, K>(sys), t, h, &x0).map_err(failed)?;
+            let held = at.controller.design().map_or(0, |d| d.held_steps);
+            (f, held, at.controller.sigma().re)
+        }
+    };
+    // Inside its boundary layer, and whether the design in force is this
+    // instant's.
+    let design_held = held_at > held_before;
+    let eps = sys.controller.boundary_layer();
     if !(sigma.abs() < 0.5 * eps) {
         return Err(InputError::option(
             Param::At,
@@ -221,26 +277,32 @@ where
 }
 
 /// The analysis of `sys` at `t` (see the module docs).
-fn analyse_loop<'a, C, const N: usize>(
+fn analyse_loop<'a, C, const N: usize, const K: usize>(
     study: &Study,
     sys: &PitchLoop<'a, C>,
     t: f64,
     law: Autopilot,
+    jacobians: Jacobians,
 ) -> Result<Frozen, InputError>
 where
-    C: PitchAutopilot + Clone,
+    C: PitchAutopilot + InLanes + Clone,
     PitchLoop<'a, C>: Analysed<C, N>,
+    DualLoop<'a, C, K>: DualAnalysed<N, K>,
 {
     let h = study.scenario.integrator.dt;
     let horizon = study.nominal.horizon();
-    let (frozen, design_held) = frozen_loop(sys, t, h, law)?;
+    let (frozen, design_held) = frozen_loop::<C, N, K>(sys, t, h, law, jacobians)?;
     // The rates of change, from the loops a little before and after (one
     // side only at the ends of the flight, or where the other side has no
     // linear loop, as at lift-off).
     let side = |t: f64| {
         (0.0..=horizon)
             .contains(&t)
-            .then(|| frozen_loop(sys, t, h, law).ok().map(|f| f.0))
+            .then(|| {
+                frozen_loop::<C, N, K>(sys, t, h, law, jacobians)
+                    .ok()
+                    .map(|f| f.0)
+            })
             .flatten()
     };
     let before = side(t - RATE_DT).unwrap_or_else(|| frozen.clone());
@@ -291,6 +353,19 @@ pub struct Analysis {
 /// [`InputError`] for an instant outside the flight or a law without a good
 /// design; an instant with no linear loop is [`Analysis::skipped`].
 pub fn analyse(study: &Study, law: Autopilot, times: &[f64]) -> Result<Analysis, InputError> {
+    analyse_with(study, law, times, Jacobians::Differences)
+}
+
+/// [`analyse`] with the frozen matrices taken as `jacobians` says.
+///
+/// # Errors
+/// As [`analyse`].
+pub fn analyse_with(
+    study: &Study,
+    law: Autopilot,
+    times: &[f64],
+    jacobians: Jacobians,
+) -> Result<Analysis, InputError> {
     let horizon = study.nominal.horizon();
     for &t in times {
         if !(t >= 0.0 && t <= horizon) {
@@ -316,9 +391,9 @@ pub fn analyse(study: &Study, law: Autopilot, times: &[f64]) -> Result<Analysis,
     };
     for &t in times {
         let r = match &flight {
-            Flight::Csm(l) => analyse_loop(study, l, t, law),
-            Flight::Dsm(l) => analyse_loop(study, l, t, law),
-            Flight::RateDsm(l) => analyse_loop(study, l, t, law),
+            Flight::Csm(l) => analyse_loop::<_, 6, 7>(study, l, t, law, jacobians),
+            Flight::Dsm(l) => analyse_loop::<_, 8, 9>(study, l, t, law, jacobians),
+            Flight::RateDsm(l) => analyse_loop::<_, 8, 9>(study, l, t, law, jacobians),
         };
         match r {
             Ok(f) => out.rows.push(f),

@@ -362,3 +362,114 @@ fn analyze_refuses_bad_instants_with_exit_2_naming_the_option() {
         assert_eq!(out.status.code(), Some(2), "{args:?}");
     }
 }
+
+/// The largest entrywise `|a - b| / max(|b|, floor)` over the matrices.
+fn matrix_gap(a: &DMatrix<f64>, b: &DMatrix<f64>, floor: f64) -> f64 {
+    a.iter()
+        .zip(b.iter())
+        .map(|(x, y)| (x - y).abs() / y.abs().max(floor))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn exact_jacobians_agree_with_the_differences_to_the_differences_own_error() {
+    use alv_pitch::analysis::{analyse_with, csv, Jacobians};
+    let s = study();
+    let times = instants(&s, 0.0, 1.0);
+    for law in [Autopilot::Csm, Autopilot::Dsm] {
+        let diff = analyse_with(&s, law, &times, Jacobians::Differences).unwrap();
+        let exact = analyse_with(&s, law, &times, Jacobians::Exact).unwrap();
+        // The same instants analysed and skipped.
+        let at = |a: &alv_pitch::analysis::Analysis| a.rows.iter().map(|r| r.t).collect::<Vec<_>>();
+        assert_eq!(at(&diff), at(&exact), "{law:?}");
+        let skipped = |a: &alv_pitch::analysis::Analysis| a.skipped.iter().map(|s| s.0).collect::<Vec<_>>();
+        assert_eq!(skipped(&diff), skipped(&exact), "{law:?}");
+        let mut worst = [0.0f64; 3];
+        for (d, e) in diff.rows.iter().zip(&exact.rows) {
+            let (d, e) = (&d.frozen, &e.frozen);
+            assert_eq!(d.u0, e.u0, "{law:?} at {}: the same base command", d.t);
+            // Relative to each matrix's largest entry: entries that are zero
+            // exactly are rounding-sized in the differences.
+            for (w, (x, y)) in worst.iter_mut().zip([(&d.a, &e.a), (&d.b, &e.b), (&d.k, &e.k)]) {
+                let scale = y.amax().max(1e-300);
+                *w = w.max(matrix_gap(x, y, scale));
+            }
+        }
+        println!("{law:?}: differences within {worst:?} of the exact A, B, K (relative to each matrix's largest entry)");
+        for w in worst {
+            assert!(w <= 1e-8, "{law:?}: {worst:?}");
+        }
+        // The margins' columns, entry by entry.
+        let rows = |a: &alv_pitch::analysis::Analysis| -> Vec<Vec<f64>> {
+            csv(&a.rows)
+                .lines()
+                .skip(1)
+                .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
+                .collect()
+        };
+        let (rd, re) = (rows(&diff), rows(&exact));
+        // The worst relative gap of each column (the law's column is not a
+        // number, so numeric column c is CSV column c + 1 from the second on).
+        let mut worst_col = vec![(0.0f64, 0.0f64); rd[0].len()];
+        for (a, b) in rd.iter().zip(&re) {
+            assert_eq!(a.len(), b.len());
+            for (c, (x, y)) in a.iter().zip(b).enumerate() {
+                if x.is_finite() && y.is_finite() {
+                    let g = (x - y).abs() / y.abs().max(1e-6);
+                    if g > worst_col[c].0 {
+                        worst_col[c] = (g, b[0]);
+                    }
+                } else {
+                    assert_eq!(x.is_nan(), y.is_nan(), "{law:?} column {c}");
+                }
+            }
+        }
+        let name = |c: usize| {
+            if c == 0 {
+                "t_s".to_string()
+            } else {
+                CSV_COLUMNS.get(c + 1).map_or_else(
+                    || format!("pole column {}", c + 1 - CSV_COLUMNS.len()),
+                    |s| s.to_string(),
+                )
+            }
+        };
+        for (c, (g, t)) in worst_col.iter().enumerate() {
+            if *g > 1e-9 {
+                println!("{law:?}: {} within {g:e} (worst at t = {t} s)", name(c));
+            }
+        }
+        // The high-frequency margins (gain, phase, delay and their
+        // frequencies) to 1e-9. What the slowest pole governs is
+        // ill-conditioned: about 1e-3 rad/s in entries up to 1e5, it moves
+        // by up to 1e-5 of itself at t = 98 s, and with it the low-frequency
+        // gain margin (1e-8) and its frequency (1e-6).
+        let col = |name: &str| CSV_COLUMNS.iter().position(|&s| s == name).unwrap() - 1;
+        for name in [
+            "gm_high_db",
+            "w_gm_high_rad_s",
+            "pm_deg",
+            "w_pm_rad_s",
+            "delay_margin_ms",
+            "w_delay_margin_rad_s",
+        ] {
+            assert!(
+                worst_col[col(name)].0 <= 1e-9,
+                "{law:?} {name}: {:?}",
+                worst_col[col(name)]
+            );
+        }
+        for (name, tol) in [
+            ("gm_low_db", 1e-7),
+            ("w_gm_low_rad_s", 1e-5),
+            ("slowest_pole_rad_s", 1e-4),
+        ] {
+            assert!(
+                worst_col[col(name)].0 <= tol,
+                "{law:?} {name}: {:?}",
+                worst_col[col(name)]
+            );
+        }
+        assert!(worst_col.iter().all(|w| w.0 <= 1e-4), "{law:?}: {worst_col:?}");
+    }
+}

@@ -99,6 +99,7 @@ pub mod analysis;
 pub mod blocks;
 pub mod controller;
 pub mod design;
+pub mod dual;
 pub mod feedback;
 pub mod frozen;
 pub mod linalg;

@@ -37,6 +37,26 @@ pub(crate) struct AnalyzeCmd {
     /// margins, closed_loop_poles}, row-major (`-`: standard output).
     #[arg(long, requires = "loop_at")]
     pub(super) loop_out: Option<PathBuf>,
+    /// How the frozen matrices are taken: central differences, which refuse
+    /// a kink met within their step (the figures' way), or dual numbers,
+    /// exact to rounding (docs/analysis.md compares them).
+    #[arg(long, value_enum, default_value = "differences")]
+    pub(super) jacobians: JacobiansArg,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub(super) enum JacobiansArg {
+    Differences,
+    Exact,
+}
+
+impl From<JacobiansArg> for alv_pitch::analysis::Jacobians {
+    fn from(j: JacobiansArg) -> Self {
+        match j {
+            JacobiansArg::Differences => Self::Differences,
+            JacobiansArg::Exact => Self::Exact,
+        }
+    }
 }
 
 impl AnalyzeCmd {
@@ -50,6 +70,7 @@ impl AnalyzeCmd {
             out,
             loop_at,
             loop_out,
+            jacobians,
         } = self;
         let sc = top.then(&sc)?;
         let law = Autopilot::from(law);
@@ -58,7 +79,7 @@ impl AnalyzeCmd {
             &["dispersions", other_law(law)],
             "the analysis linearises the nominal loop of one law",
         )?;
-        analyze(&sc, law, at, every, out, loop_at, loop_out)
+        analyze(&sc, law, at, every, out, loop_at, loop_out, jacobians.into())
     }
 }
 
@@ -73,6 +94,7 @@ fn analyze(
     out: Option<PathBuf>,
     loop_at: Option<f64>,
     loop_out: Option<PathBuf>,
+    jacobians: alv_pitch::analysis::Jacobians,
 ) -> Result<(), Error> {
     use alv_pitch::analysis;
     let table = out.is_some() || at.is_some() || every.is_some() || loop_out.is_none();
@@ -132,7 +154,7 @@ fn analyze(
     };
     let start = Instant::now();
     if let Some(to) = &csv_to {
-        let mut a = analysis::analyse(&study, law, &times).map_err(by(instants))?;
+        let mut a = analysis::analyse_with(&study, law, &times, jacobians).map_err(by(instants))?;
         a.skipped = a.skipped.into_iter().map(|(t, e)| (t, by(instants)(e))).collect();
         for (t, e) in &a.skipped {
             note!("alv-pitch: t = {t:?} s skipped: {}", chain(e));
@@ -159,7 +181,7 @@ fn analyze(
         }
     }
     if let (Some(t), Some(to)) = (loop_at, &json_to) {
-        let mut a = analysis::analyse(&study, law, &[t]).map_err(by("--loop-at"))?;
+        let mut a = analysis::analyse_with(&study, law, &[t], jacobians).map_err(by("--loop-at"))?;
         let f = match a.rows.pop() {
             Some(f) => f,
             None => return Err(by("--loop-at")(a.skipped.remove(0).1).into()),

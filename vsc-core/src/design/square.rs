@@ -1,42 +1,5 @@
-//! Square pole placement whose sizes are types.
-//!
-//! A plant of order `N1` (`G = N/D`, `D` monic of degree `N1`, `deg N < N1`),
-//! a compensator of order `NQ` whose denominator `Q = F Q'` holds a fixed
-//! monic factor `F` of degree `DF`, and a closed loop `C = T R` of degree
-//! `N1 + NQ`: the unknowns are the `NQ - DF` lower coefficients of `Q'`, the
-//! `NQ + 1` of `P` and the `R` lower coefficients of the monic free factor, and
-//! the equations are the `N1 + NQ` lower coefficients of `C`. The system is
-//! square exactly when
-//!
-//! ```text
-//!     R = N1 + DF - NQ - 1 >= 0        (free roots)
-//!     deg T = N1 + NQ - R = 2 NQ + 1 - DF
-//! ```
-//!
-//! [`SquareSizes`] is implemented for [`Sizes<N1, NQ, DF>`](Sizes) only when
-//! these hold (`DF <= NQ` and `R >= 0`, by typenum arithmetic through
-//! nalgebra's `DimNameAdd`/`DimNameSub`), so a [`SquareProblem`] of sizes that
-//! do not fit does not compile, and its solve checks no shape at run time.
-//! The compiler's error names the subtraction that fails, for `Sizes<3, 4, 1>`
-//! "required for `Const<4>` to implement `DimNameSub<Const<5>>`" (`N1 + DF`
-//! less than `NQ + 1`), then "required for `Sizes<3, 4, 1>` to implement
-//! `SquareSizes`":
-//!
-//! ```compile_fail
-//! use vsc_core::design::{Sizes, SquareSizes};
-//! // A third-order plant with an integrator needs NQ <= 3: NQ = 4 leaves
-//! // R = 3 + 1 - 4 - 1 < 0.
-//! let _ = <Sizes<3, 4, 1> as SquareSizes>::FREE_ROOTS;
-//! ```
-//!
-//! ```
-//! use vsc_core::design::{Sizes, SquareSizes};
-//! assert_eq!(<Sizes<3, 2, 1> as SquareSizes>::FREE_ROOTS, 1); // the ALV's closed form
-//! assert_eq!(<Sizes<2, 2, 1> as SquareSizes>::FREE_ROOTS, 0);
-//! ```
-//!
-//! The assembly is [`Problem`]'s (one code for both): a [`SquareProblem`] is
-//! a [`Problem`] whose shape the types fix.
+//! Square pole placement whose sizes are types; [`SquareSizes`] documents
+//! the sizes' arithmetic.
 
 use nalgebra::{Const, DimNameAdd, DimNameSub, SMatrix, SVector, U1};
 
@@ -49,9 +12,45 @@ use crate::linalg::solve_fixed;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Sizes<const N1: usize, const NQ: usize, const DF: usize>;
 
-/// Sizes whose pole-placement system is square (see the [module](self)).
-/// Implemented for [`Sizes<N1, NQ, DF>`](Sizes) exactly when `DF <= NQ` and
-/// `N1 + DF >= NQ + 1`.
+/// Sizes whose pole-placement system is square.
+///
+/// A plant of order `N1` (`G = N/D`, `D` monic of degree `N1`, `deg N < N1`),
+/// a compensator of order `NQ` whose denominator `Q = F Q'` holds a fixed
+/// monic factor `F` of degree `DF`, and a closed loop `C = T R` of degree
+/// `N1 + NQ`: the unknowns are the `NQ - DF` lower coefficients of `Q'`, the
+/// `NQ + 1` of `P` and the `R` lower coefficients of the monic free factor, and
+/// the equations are the `N1 + NQ` lower coefficients of `C`. The system is
+/// square exactly when
+///
+/// ```text
+///     R = N1 + DF - NQ - 1 >= 0        (free roots)
+///     deg T = N1 + NQ - R = 2 NQ + 1 - DF
+/// ```
+///
+/// [`SquareSizes`] is implemented for [`Sizes<N1, NQ, DF>`](Sizes) only when
+/// these hold (`DF <= NQ` and `R >= 0`, by typenum arithmetic through
+/// nalgebra's `DimNameAdd`/`DimNameSub`), so a [`SquareProblem`] of sizes that
+/// do not fit does not compile, and its solve checks no shape at run time.
+/// The compiler's error names the subtraction that fails, for `Sizes<3, 4, 1>`
+/// "required for `Const<4>` to implement `DimNameSub<Const<5>>`" (`N1 + DF`
+/// less than `NQ + 1`), then "required for `Sizes<3, 4, 1>` to implement
+/// `SquareSizes`":
+///
+/// ```compile_fail
+/// use vsc_core::design::{Sizes, SquareSizes};
+/// // A third-order plant with an integrator needs NQ <= 3: NQ = 4 leaves
+/// // R = 3 + 1 - 4 - 1 < 0.
+/// let _ = <Sizes<3, 4, 1> as SquareSizes>::FREE_ROOTS;
+/// ```
+///
+/// ```
+/// use vsc_core::design::{Sizes, SquareSizes};
+/// assert_eq!(<Sizes<3, 2, 1> as SquareSizes>::FREE_ROOTS, 1); // the ALV's closed form
+/// assert_eq!(<Sizes<2, 2, 1> as SquareSizes>::FREE_ROOTS, 0);
+/// ```
+///
+/// The assembly is [`Problem`]'s (one code for both): a [`SquareProblem`] is
+/// a [`Problem`] whose shape the types fix.
 pub trait SquareSizes {
     /// The number of free roots, `R = N1 + DF - NQ - 1` (at most 4; more
     /// fails to compile where it is used).
@@ -96,8 +95,8 @@ where
     }
 }
 
-/// A square pole-placement problem of the sizes of the types (see the
-/// [module](self)): the unknowns in the order of [`Problem`] (`Q'`, `P`,
+/// A square pole-placement problem of the sizes of the types (see
+/// [`SquareSizes`]): the unknowns in the order of [`Problem`] (`Q'`, `P`,
 /// the free factor), `N1 + NQ` of them.
 #[derive(Clone, Copy, Debug)]
 pub struct SquareProblem<'a, const N1: usize, const NQ: usize, const DF: usize>

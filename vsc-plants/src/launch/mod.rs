@@ -51,8 +51,8 @@ pub mod vehicle;
 
 pub use nominal::{Command, Nominal, NominalPoint, PitchCoefficients};
 pub use pitch::{
-    pitch_blocks, pitch_rates, AttitudeRate, AttitudeRateModel, PitchModel, PitchPlane, PitchPlanes,
-    PitchRateModel, PitchReference, PitchSample, ServoAttitude, ServoRate,
+    pitch_blocks, pitch_rates, AttitudeRate, AttitudeRateModel, PitchModel, PitchPlane, PitchPlaneIn,
+    PitchPlanes, PitchRateModel, PitchReference, PitchSample, ServoAttitude, ServoRate,
 };
 pub use program::PitchProgram;
 pub use vehicle::{MassState, Vehicle};

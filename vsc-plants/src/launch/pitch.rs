@@ -116,6 +116,48 @@ impl Plant for PitchPlane<'_> {
     }
 }
 
+impl<'a> PitchPlane<'a> {
+    /// The same plane with its state and input in the scalar `T` (dual
+    /// numbers for exact frozen Jacobians, say): its sample is this plane's
+    /// in `f64`, each value taken into `T` once ([`Real::from_f64`]).
+    pub fn to_scalar<T: Real>(self) -> PitchPlaneIn<'a, T> {
+        PitchPlaneIn {
+            plane: self,
+            scalar: core::marker::PhantomData,
+        }
+    }
+}
+
+/// A [`PitchPlane`] whose state and input are in the scalar `T`
+/// ([`PitchPlane::to_scalar`]); its derivative is [`pitch_rates`] in `T`.
+#[derive(Clone, Copy, Debug)]
+pub struct PitchPlaneIn<'a, T> {
+    /// The plane in `f64`.
+    pub plane: PitchPlane<'a>,
+    scalar: core::marker::PhantomData<fn() -> T>,
+}
+
+impl<T: Real> Plant for PitchPlaneIn<'_, T> {
+    type State = SVector<T, 3>;
+    type Input = SVector<T, 1>;
+    type Sample = PitchSample<T>;
+
+    #[inline(always)]
+    fn sample(&self, t: f64) -> PitchSample<T> {
+        let s = self.plane.sample(t);
+        PitchSample {
+            coeffs: s.coeffs.cast(),
+            f11: T::from_f64(s.f11),
+            f12: T::from_f64(s.f12),
+        }
+    }
+
+    #[inline(always)]
+    fn derivative(&self, s: &PitchSample<T>, x: &SVector<T, 3>, u: &SVector<T, 1>) -> SVector<T, 3> {
+        pitch_rates(s, x, u[0])
+    }
+}
+
 /// The truth pitch planes of `L` runs in the lanes of one state: lane `i`
 /// flies `flights[i]` with the disturbances `f11[i]`, `f12[i]`, bit for bit
 /// as a [`PitchPlane`] of those would. When the flights share one
