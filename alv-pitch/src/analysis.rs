@@ -27,7 +27,7 @@
 //! `L(s)` is the loop broken at the servo command `delta_c`: from the
 //! command the servo receives back to the command the autopilot forms, with
 //! the sign that makes the closed loop `1 / (1 + L)`
-//! ([`FrozenLoop::broken`]). Its margins are those of python-control's
+//! ([`FrozenLoop::loop_at_input`]). Its margins are those of python-control's
 //! `stability_margins` and MATLAB's `margin`.
 //!
 //! # Honest limits

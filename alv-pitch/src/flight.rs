@@ -50,7 +50,7 @@ where
 }
 
 /// The loop of an autopilot `C` in the scalar `T` against the truth `P`
-/// ([`PitchPlane`] in `f64`, [`PitchPlanes`] in lanes).
+/// ([`PitchPlane`](vsc_plants::launch::PitchPlane) in `f64`, [`PitchPlanes`](vsc_plants::launch::PitchPlanes) in lanes).
 pub type LanesLoop<P, T, C> =
     FeedbackLoop<P, FirstOrderActuator<T>, ChannelSensor<SecondOrderSensor<T>, 3, 1>, C>;
 

@@ -3,7 +3,7 @@
 //! A flight is the framework's [`FeedbackLoop`]: the truth [`PitchPlane`]
 //! (spec section 5, the coefficients of a possibly dispersed flight and the
 //! unmatched disturbances), the servo ([`FirstOrderActuator`], eq. 16, with
-//! its rate limit), the rate gyro on `q` ([`Gyro`], eq. 17) and one of the
+//! its rate limit), the rate gyro on `q` ([`Gyro`](crate::autopilot::Gyro), eq. 17) and one of the
 //! autopilots of [`crate::autopilot`], which design on the nominal flight.
 //! [`vsc_core::sim::simulate`] flies it with RK4 at step `h`, the command held
 //! over each step; the state is `[v_z, q, theta, delta, q_m, q_m', z]`. An

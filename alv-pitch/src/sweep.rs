@@ -156,7 +156,7 @@ fn only_disturbances_differ(scenarios: &[crate::Scenario]) -> bool {
 ///
 /// # Errors
 /// As [`fly_values`]; [`InputError`] naming
-/// [`Param::Lanes`](crate::error::Param::Lanes) for a count not in
+/// [`Param::Lanes`] for a count not in
 /// [`LANE_COUNTS`](crate::campaign::LANE_COUNTS).
 pub fn fly_values_in_lanes(
     manifest: Manifest,

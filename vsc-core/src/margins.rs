@@ -4,7 +4,7 @@
 //! `L(s) = C (sI - A)^{-1} B + D` is the return ratio with the
 //! negative-feedback sign: the closed loop is `1 / (1 + L)`, the convention
 //! of python-control's `stability_margins` and of MATLAB's `margin` (and the
-//! one [`FrozenLoop::broken`](crate::frozen::FrozenLoop::broken) exports).
+//! one [`FrozenLoop::loop_at_input`](crate::frozen::FrozenLoop::loop_at_input) exports).
 //!
 //! # What is computed
 //! - **Gain crossovers** `|L(jw)| = 1`, each with its phase margin

@@ -70,7 +70,7 @@ impl<const N: usize> ErrorManifold<N> {
 }
 
 /// `sigma = S1 (x1 - x1d) + (x2 - x2d)`, tracking a [`Reference`] of the
-/// regular-form state (a closure `Fn(f64) -> Setpoint`, or [`Regulation`](vsc_core::manifold::Regulation)).
+/// regular-form state (a closure `Fn(f64) -> Setpoint`, or [`Regulation`]).
 ///
 /// `S1` is in the element scalar `E` (`f64` by default); the manifold
 /// evaluates in any scalar whose lanes take `E`.

@@ -4,7 +4,7 @@
 //! vsc-laws catalogue's gallery (`gallery.md`, `gallery.svg`).
 //!
 //! `cargo xtask test`: every test of the workspace, Rust and Python
-//! ([`test`]).
+//! ([`mod@test`]).
 
 mod test;
 

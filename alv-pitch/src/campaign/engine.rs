@@ -44,7 +44,7 @@ pub type Rows = (String, String);
 /// core), calling `progress` after each run and handing the rows of every
 /// run to `sink` in index order. The autopilots are designed once; each run
 /// builds only what its draw changes (its truth flight, on the grid
-/// `dispersions.truth_table_dt`). This is the engine of [`run`] and of the
+/// `dispersions.truth_table_dt`). This is the engine of [`run`](super::run) and of the
 /// campaign benchmark.
 ///
 /// # Errors
@@ -179,7 +179,7 @@ impl Shared<'_> {
 ///
 /// # Errors
 /// As [`fly_runs`]; [`InputError`] naming [`Param::Lanes`](crate::error::Param::Lanes) for a count not in
-/// [`LANE_COUNTS`].
+/// [`LANE_COUNTS`](super::LANE_COUNTS).
 pub fn fly_runs_in_lanes(
     study: &Study,
     c: &Campaign,

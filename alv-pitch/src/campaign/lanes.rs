@@ -32,7 +32,7 @@ pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 /// cost a third of the library's build (docs/performance.md).
 pub const VECTOR_CLONES: bool = cfg!(all(target_arch = "x86_64", not(debug_assertions)));
 
-/// The vector extension [`fly_runs_in_lanes`] dispatches to on this CPU for
+/// The vector extension [`fly_runs_in_lanes`](super::fly_runs_in_lanes) dispatches to on this CPU for
 /// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`; see
 /// [`DISPATCH_ENV`] and [`VECTOR_CLONES`]).
 pub fn dispatch(lanes: usize) -> &'static str {

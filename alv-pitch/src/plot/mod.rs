@@ -1,9 +1,9 @@
 //! Figures with plotters, in SVG and PNG, with fonts shipped by the
 //! `dejavu` crate (no system font library needed).
 //!
-//! The figure types and the files they are written to are here; [`axis`]
-//! holds the ranges and tick labels, [`lines`] draws a [`Figure`] of
-//! curves, [`scatter`] a [`Scatter`] coloured by a value.
+//! The figure types and the files they are written to are here; `axis`
+//! holds the ranges and tick labels, `lines` draws a [`Figure`] of
+//! curves, `scatter` a [`Scatter`] coloured by a value.
 
 mod axis;
 mod lines;

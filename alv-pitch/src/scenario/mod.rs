@@ -6,9 +6,9 @@
 //! [`Scenario::default`] (a test checks it). Unknown keys are rejected.
 
 //!
-//! The module is cut by reason to change: [`model`] holds the sections
-//! (one type per TOML table), [`set`] the changes by TOML path (`--set`,
-//! the sweep's `--param`), and [`validate`] the domain of every field.
+//! The module is cut by reason to change: `model` holds the sections
+//! (one type per TOML table), `set` the changes by TOML path (`--set`,
+//! the sweep's `--param`), and `validate` the domain of every field.
 
 mod model;
 mod set;

@@ -25,9 +25,9 @@
 //!   them), so every name the file system takes can be an output.
 
 //!
-//! The module is cut by what it does: [`input`] reads inputs, [`lock`]
+//! The module is cut by what it does: `input` reads inputs, `lock`
 //! holds the advisory locks and removes dead temporaries, [`write`] writes
-//! one file atomically, [`dir`] writes a directory as a set; the names of
+//! one file atomically, `dir` writes a directory as a set; the names of
 //! temporaries and the resolution of paths are here.
 
 mod dir;
