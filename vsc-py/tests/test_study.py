@@ -128,6 +128,24 @@ def test_analyze_matches_the_cli_table(alv_pitch, tmp_path):
     np.testing.assert_array_equal(one["pm_deg"], t["pm_deg"][1:3])
 
 
+def test_analyze_with_exact_jacobians_agrees_with_the_differences(alv_pitch, tmp_path):
+    out = tmp_path / "m.csv"
+    subprocess.run(
+        [alv_pitch, "analyze", "--law", "dsm", "--every", "25", "--jacobians", "exact", "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    header, *rows = out.read_text().splitlines()
+    exact = alv.analyze(alv.Scenario(), "dsm", every=25.0, jacobians="exact")
+    j = header.split(",").index("pm_deg")
+    np.testing.assert_array_equal(exact["pm_deg"], [float(r.split(",")[j]) for r in rows])
+    diff = alv.analyze(alv.Scenario(), "dsm", every=25.0)
+    np.testing.assert_allclose(exact["pm_deg"], diff["pm_deg"], rtol=1e-9)
+    np.testing.assert_allclose(exact["delay_margin_ms"], diff["delay_margin_ms"], rtol=1e-9)
+    with pytest.raises(vsc.FieldError, match="jacobians"):
+        alv.analyze(alv.Scenario(), "dsm", every=25.0, jacobians="finite")
+
+
 def test_monte_carlo_matches_the_cli_runs_table(alv_pitch, tmp_path):
     out = tmp_path / "mc"
     subprocess.run(

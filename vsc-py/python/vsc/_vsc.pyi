@@ -56,6 +56,7 @@ def analyze(
     law: str,
     at: Union[None, float, Sequence[float]] = None,
     every: Optional[float] = None,
+    jacobians: str = "differences",
 ) -> Columns: ...
 def frozen_loop(scenario: Scenario, law: str, t: float) -> Abcd: ...
 def monte_carlo(

@@ -213,6 +213,10 @@ fn instants(study: &Study, at: Option<&Bound<'_, PyAny>>, every: Option<f64>) ->
 /// every : float, optional
 ///     The spacing of the instants ``0, every, ...`` up to the horizon, s
 ///     (1 s when neither is given).
+/// jacobians : {"differences", "exact"}, optional
+///     How the frozen matrices are taken: central differences (the
+///     figures' way, refusing a kink within their step) or dual numbers
+///     (exact to rounding), as ``alv-pitch analyze --jacobians``.
 ///
 /// Returns
 /// -------
@@ -225,22 +229,35 @@ fn instants(study: &Study, at: Option<&Bound<'_, PyAny>>, every: Option<f64>) ->
 /// Raises
 /// ------
 /// FieldError
-///     An instant outside the flight, a bad spacing.
+///     An instant outside the flight, a bad spacing, an unknown
+///     ``jacobians``.
 #[pyfunction]
-#[pyo3(signature = (scenario, law, at = None, every = None))]
+#[pyo3(signature = (scenario, law, at = None, every = None, jacobians = "differences"))]
 pub fn analyze<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     law: &str,
     at: Option<&Bound<'py, PyAny>>,
     every: Option<f64>,
+    jacobians: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let law = self::law(law)?;
+    let jacobians = match jacobians {
+        "differences" => analysis::Jacobians::Differences,
+        "exact" => analysis::Jacobians::Exact,
+        other => {
+            return Err(errors::text_field(
+                "jacobians",
+                other,
+                "\"differences\" or \"exact\"",
+            ))
+        }
+    };
     let study = study(py, scenario)?;
     let at_given = at.is_some();
     let times = instants(&study, at, every)?;
     let a = py
-        .detach(|| analysis::analyse(&study, law, &times))
+        .detach(|| analysis::analyse_with(&study, law, &times, jacobians))
         .map_err(|e| {
             let source = if at_given { "at" } else { "every" };
             errors::input_named(e, &|p| {
