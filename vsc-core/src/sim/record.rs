@@ -201,14 +201,21 @@ impl Recorder {
     /// `numpy.loadtxt(.., delimiter=",", skiprows=1)` or `pandas.read_csv`
     /// reads it back exactly.
     pub fn to_csv(&self) -> String {
-        let mut out = self.names.join(",");
+        use core::fmt::Write;
+        let header = self.names.join(",");
+        // About 20 characters a value: one allocation for most recordings,
+        // none per value.
+        let rows = self.data.len() / self.names.len().max(1);
+        let mut out = String::with_capacity(header.len() + 1 + rows * (20 * self.names.len() + 1));
+        out.push_str(&header);
         out.push('\n');
         for row in self.rows() {
             for (i, v) in row.iter().enumerate() {
                 if i > 0 {
                     out.push(',');
                 }
-                out.push_str(&format!("{:?}", v + 0.0));
+                // Writing to a String cannot fail.
+                let _ = write!(out, "{:?}", v + 0.0);
             }
             out.push('\n');
         }
