@@ -99,7 +99,7 @@ fn a_front_end_spells_each_parameter_its_own_way_and_only_those() {
     let e = check_lanes(3).unwrap_err().named_by(&flag);
     assert_eq!(
         chain(&e),
-        "--lanes = 3: must be 1, 4 or 8 (0 or absent: the best for this CPU)"
+        "--lanes = 3: must be 1, 4 or 8 (0: the best for this CPU)"
     );
     // The instant of an analysis is named as the front end gave it: here
     // by a spacing (analyze --every), not as --at.

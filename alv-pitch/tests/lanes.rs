@@ -180,6 +180,16 @@ fn the_lane_count_is_checked_by_name() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("--lanes"), "--lanes {bad}: {err}");
         assert!(!err.contains("panicked"), "--lanes {bad}: {err}");
+        // Every count out of range gets one sentence, which does not offer
+        // the 0 it refuses.
+        if bad.parse::<usize>().is_ok() {
+            assert!(
+                err.contains(&format!(
+                    "--lanes = {bad}: must be 1, 4 or 8 (absent: the best for this CPU)"
+                )),
+                "--lanes {bad}: {err}"
+            );
+        }
     }
     assert!(campaign::check_lanes(4).is_ok() && campaign::check_lanes(5).is_err());
 }

@@ -104,7 +104,7 @@ pub fn check_lanes(lanes: usize) -> Result<(), InputError> {
         Err(InputError::count(
             Param::Lanes,
             lanes as u64,
-            "1, 4 or 8 (0 or absent: the best for this CPU)",
+            "1, 4 or 8 (0: the best for this CPU)",
         ))
     }
 }

@@ -195,15 +195,16 @@ pub(super) fn one_source(
 /// The `--lanes` given (absent: 0, the best for this CPU), checked: 0 is the
 /// default's internal name, not a count to give.
 pub(super) fn lanes_arg(lanes: Option<usize>) -> Result<usize, Error> {
-    if let Some(n @ 0) = lanes {
-        return Err(InputError::text_field(
+    // The library takes 0 for the best; on the command line that is the
+    // option left out, so every other count gets the same sentence.
+    match lanes {
+        None => Ok(0),
+        Some(n) if alv_pitch::campaign::LANE_COUNTS.contains(&n) => Ok(n),
+        Some(n) => Err(InputError::text_field(
             "--lanes",
             &n.to_string(),
             "1, 4 or 8 (absent: the best for this CPU)",
         )
-        .into());
+        .into()),
     }
-    let lanes = lanes.unwrap_or(0);
-    alv_pitch::campaign::check_lanes(lanes)?;
-    Ok(lanes)
 }
