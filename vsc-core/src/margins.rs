@@ -28,7 +28,8 @@
 //!   analysis.
 //!
 //! # How the crossings are found
-//! `L(jw)` is evaluated by a dense complex solve on a logarithmic grid of
+//! `L(jw)` is evaluated through the Hessenberg form of `A`
+//! ([`FrequencyResponse`]) on a logarithmic grid of
 //! 50 points a decade from `1e-8 R` to `1e4 R`, refined by bisection until
 //! consecutive points differ by less than 15 deg of phase and 30 % of gain
 //! (so no crossing is stepped over). Each sign change of `ln |L|` or of
@@ -243,6 +244,123 @@ pub fn response(l: &StateSpace, s: Complex<f64>) -> Complex<f64> {
         .unwrap_or(Complex::new(f64::INFINITY, f64::INFINITY))
 }
 
+/// `L(s) = c^T (sI - A)^-1 b + d` with `A` reduced once to upper Hessenberg
+/// form, `A = Q H Q^T` (orthogonal `Q`): `L(s) = (Q^T c)^T (sI - H)^-1
+/// (Q^T b) + d`, and `sI - H` is solved by Gaussian elimination with partial
+/// pivoting between adjacent rows, `O(n^2)` a frequency instead of the dense
+/// solve's `O(n^3)` (Laub, "Efficient multivariable frequency response
+/// computations", IEEE TAC 26(2), 1981). Both are backward stable; the
+/// margins evaluate `L` here, and [`response`] is the dense solve.
+///
+/// It keeps a scratch buffer behind a `RefCell`: clone it for each thread.
+///
+/// ```
+/// use vsc_core::margins::{response, FrequencyResponse};
+/// use vsc_core::nalgebra::{Complex, DMatrix, DVector};
+/// use vsc_core::poly::StateSpace;
+///
+/// // L(s) = 1 / ((s + 1)(s + 2)) in companion form.
+/// let l = StateSpace {
+///     a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -2.0, -3.0]),
+///     b: DVector::from_column_slice(&[0.0, 1.0]),
+///     c: DVector::from_column_slice(&[1.0, 0.0]),
+///     d: 0.0,
+/// };
+/// let s = Complex::new(0.0, 1.0);
+/// let fast = FrequencyResponse::new(&l).at(s);
+/// let want = Complex::new(1.0, 0.0) / ((s + 1.0) * (s + 2.0));
+/// assert!((fast - want).norm() < 1e-15);
+/// assert!((fast - response(&l, s)).norm() < 1e-15);
+/// ```
+#[derive(Clone, Debug)]
+pub struct FrequencyResponse {
+    /// `-H` as complex numbers, column-major (zero below the subdiagonal).
+    minus_h: Vec<Complex<f64>>,
+    /// `Q^T b`, complex.
+    b: Vec<Complex<f64>>,
+    /// `Q^T c`.
+    c: Vec<f64>,
+    d: f64,
+    /// The system `sI - H` (column-major) then its right-hand side,
+    /// overwritten at each `s`.
+    scratch: core::cell::RefCell<Vec<Complex<f64>>>,
+}
+
+impl FrequencyResponse {
+    /// Reduces `l.a` to Hessenberg form (once for every frequency).
+    pub fn new(l: &StateSpace) -> Self {
+        let n = l.a.nrows();
+        let (minus_h, b, c) = if n == 0 {
+            (Vec::new(), Vec::new(), Vec::new())
+        } else {
+            let (q, h) = nalgebra::linalg::Hessenberg::new(l.a.clone()).unpack();
+            let qt = q.transpose();
+            (
+                h.iter().map(|&v| Complex::new(-v, 0.0)).collect(),
+                (&qt * &l.b).iter().map(|&v| Complex::new(v, 0.0)).collect(),
+                (&qt * &l.c).iter().copied().collect(),
+            )
+        };
+        Self {
+            scratch: core::cell::RefCell::new([&minus_h[..], &b[..]].concat()),
+            minus_h,
+            b,
+            c,
+            d: l.d,
+        }
+    }
+
+    /// `L(s)`, or infinity where `sI - H` is singular (a pole).
+    pub fn at(&self, s: Complex<f64>) -> Complex<f64> {
+        let n = self.b.len();
+        let zero = Complex::new(0.0, 0.0);
+        let pole = Complex::new(f64::INFINITY, f64::INFINITY);
+        let mut scratch = self.scratch.borrow_mut();
+        let (m, x) = scratch.split_at_mut(n * n);
+        m.copy_from_slice(&self.minus_h);
+        x.copy_from_slice(&self.b);
+        for k in 0..n {
+            m[k + k * n] += s;
+        }
+        // Eliminate the subdiagonal: rows k and k + 1 are zero left of
+        // column k, and adjacent in each column.
+        for k in 0..n.saturating_sub(1) {
+            let (p, q) = (m[k + k * n], m[k + 1 + k * n]);
+            let swap = q.norm_sqr() > p.norm_sqr();
+            let (pivot, below) = if swap { (q, p) } else { (p, q) };
+            if pivot == zero {
+                return pole;
+            }
+            let f = below / pivot;
+            for col in m[k * n..].chunks_exact_mut(n) {
+                let pair = &mut col[k..k + 2];
+                if swap {
+                    pair.swap(0, 1);
+                }
+                let top = pair[0];
+                pair[1] -= f * top;
+            }
+            if swap {
+                x.swap(k, k + 1);
+            }
+            let top = x[k];
+            x[k + 1] -= f * top;
+        }
+        for i in (0..n).rev() {
+            let pivot = m[i + i * n];
+            if pivot == zero {
+                return pole;
+            }
+            let mut acc = x[i];
+            for j in i + 1..n {
+                acc -= m[i + j * n] * x[j];
+            }
+            x[i] = acc / pivot;
+        }
+        x.iter().zip(&self.c).fold(zero, |acc, (xi, &ci)| acc + xi * ci) + self.d
+    }
+}
+
 /// One point of a frequency sweep.
 #[derive(Clone, Copy, Debug)]
 struct Point {
@@ -362,7 +480,8 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
     let right = |v: &[Complex<f64>]| v.iter().filter(|z| z.re > sigma0).count();
 
     // Crossings on the imaginary axis.
-    let on_axis = |w: f64| response(l, Complex::new(0.0, w));
+    let hess = FrequencyResponse::new(l);
+    let on_axis = |w: f64| hess.at(Complex::new(0.0, w));
     let pts = sweep(&on_axis, 1e-8 * radius, 1e4 * radius, false);
     let log_gain = |w: f64| on_axis(w).norm().ln();
     let sin_phase = |w: f64| {
@@ -415,7 +534,7 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
 
     // Nyquist: the winding of 1 + L along Re s = sigma0, w from 0 to the top
     // of the sweep, doubled by symmetry, plus the tail to 1 + D.
-    let one_plus = |w: f64| Complex::new(1.0, 0.0) + response(l, Complex::new(sigma0, w));
+    let one_plus = |w: f64| Complex::new(1.0, 0.0) + hess.at(Complex::new(sigma0, w));
     let line = sweep(&one_plus, 1e-3 * sigma0, 1e4 * radius, true);
     let mut half: f64 = line.windows(2).map(|p| turn(p[0].v, p[1].v)).sum();
     if let Some(last) = line.last() {

@@ -5,7 +5,9 @@ use approx::assert_relative_eq;
 use nalgebra::{Complex, DMatrix, DVector};
 use proptest::prelude::*;
 use vsc_core::analysis::{eigenvalues, roots};
-use vsc_core::margins::{margins, polynomial_crossings, transfer_function, Margins};
+use vsc_core::margins::{
+    margins, polynomial_crossings, response, transfer_function, FrequencyResponse, Margins,
+};
 use vsc_core::poly::{Polynomial, StateSpace, TransferFunction};
 
 fn ss(num: &[f64], den: &[f64]) -> StateSpace {
@@ -303,4 +305,62 @@ fn the_eigenvector_condition_is_one_for_normal_matrices_and_grows_near_defective
         let got = eigenvector_condition(&m).unwrap();
         assert_relative_eq!(got, want, max_relative = 1e-8);
     }
+}
+
+proptest! {
+    /// The Hessenberg evaluation the margins use is the dense solve: random
+    /// loops of 0 to 9 states (entries spanning three decades), at
+    /// frequencies from 1e-3 to 1e3 on and off the axis.
+    #[test]
+    fn the_hessenberg_response_is_the_dense_solve(
+        n in 0usize..10,
+        seed in proptest::collection::vec(-1.0f64..1.0, 120),
+        scale in proptest::collection::vec(-1.5f64..1.5, 10),
+        w in -3.0f64..3.0,
+        sigma in prop_oneof![Just(0.0), -1.0f64..1.0],
+        d in -1.0f64..1.0,
+    ) {
+        let a = DMatrix::from_fn(n, n, |i, j| seed[i * 10 + j] * 10f64.powf(scale[i] - scale[j]));
+        let b = DVector::from_fn(n, |i, _| seed[100 + i] * 10f64.powf(scale[i]));
+        let c = DVector::from_fn(n, |i, _| seed[110 + i] * 10f64.powf(-scale[i]));
+        let l = StateSpace { a, b, c, d };
+        let s = Complex::new(sigma, 10f64.powf(w));
+        let fast = FrequencyResponse::new(&l).at(s);
+        let dense = response(&l, s);
+        // Both solves are backward stable, so each is within about
+        // n u cond(sI - A) |c| |x| of L (x = (sI - A)^-1 b), Frobenius norms.
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            (if i == j { s } else { Complex::new(0.0, 0.0) }) - Complex::new(l.a[(i, j)], 0.0)
+        });
+        let inv = m.clone().try_inverse();
+        prop_assume!(n == 0 || inv.is_some());
+        let bound = inv.map_or(0.0, |inv| {
+            let x = &inv * l.b.map(|v| Complex::new(v, 0.0));
+            10.0 * n as f64 * f64::EPSILON * m.norm() * inv.norm() * l.c.norm() * x.norm()
+        }) + 4.0 * f64::EPSILON * (d.abs() + dense.norm());
+        prop_assert!((fast - dense).norm() <= bound, "n = {n}: {fast} vs {dense}, bound {bound:e}");
+    }
+}
+
+#[test]
+fn the_hessenberg_response_is_infinite_at_a_pole_and_exact_for_one_state() {
+    // L(s) = 2 / (s + 3): one state.
+    let l = StateSpace {
+        a: DMatrix::from_element(1, 1, -3.0),
+        b: DVector::from_element(1, 2.0),
+        c: DVector::from_element(1, 1.0),
+        d: 0.5,
+    };
+    let f = FrequencyResponse::new(&l);
+    let s = Complex::new(0.0, 2.0);
+    assert_eq!(f.at(s), Complex::new(2.0, 0.0) / (s + 3.0) + 0.5);
+    assert!(f.at(Complex::new(-3.0, 0.0)).re.is_infinite());
+    // No states: the feed-through alone.
+    let d = StateSpace {
+        a: DMatrix::zeros(0, 0),
+        b: DVector::zeros(0),
+        c: DVector::zeros(0),
+        d: -0.25,
+    };
+    assert_eq!(FrequencyResponse::new(&d).at(s), Complex::new(-0.25, 0.0));
 }
