@@ -164,7 +164,9 @@ impl<E: Element, const N: usize> OutputRow<N, E> {
     #[inline(always)]
     pub fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T {
         match self.unit {
-            Some(k) => v[k],
+            // Entry k by constant indices (unrolled compares), so that `v`
+            // can stay in registers instead of being stored to be indexed.
+            Some(k) => (1..N).fold(v[0], |out, i| if i == k { v[i] } else { out }),
             None => self.h.map(T::splat).dot(v),
         }
     }

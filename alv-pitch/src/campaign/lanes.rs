@@ -6,14 +6,18 @@ use crate::error::{InputError, Param};
 /// The lane counts a campaign can fly in: 1 (the scalar flight), 4 or 8.
 pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
 
-/// The best lane count for this CPU: 4. Measured on this project's machine
-/// (AVX2 and AVX-512), 4 lanes on AVX2 fly a DSM campaign 1.6-1.8x faster
-/// than the scalar flight, and 8 lanes on AVX-512 are no faster than 4
-/// (the per-lane parts, signals and bookkeeping, grow with the lanes, and
-/// the core clocks down under AVX-512); docs/campaigns.md has the figures.
-/// Without AVX2, 4 lanes of SSE2 still beat the scalar flight.
+/// The best lane count for this CPU: 8 where the lanes run on a vector
+/// unit ([`dispatch`] names AVX2 or AVX-512), 4 on the baseline code.
+/// Measured on this project's machine (docs/campaigns.md), 1000 DSM runs on
+/// 2 threads: 8 lanes 1.48 s on AVX-512 and 1.55 s on AVX2, 4 lanes 2.0 s,
+/// the scalar flight 4.3 s; in the baseline (SSE2) code 4 lanes 2.35 s and
+/// 8 lanes 3.3 s.
 pub fn best_lanes() -> usize {
-    4
+    if dispatch(8) == "baseline" {
+        4
+    } else {
+        8
+    }
 }
 
 /// The environment variable that, set to `baseline`, keeps the lanes on the
