@@ -283,22 +283,55 @@ pub fn each<V: Copy + Default, const L: usize>(mut f: impl FnMut(usize) -> V) ->
 #[repr(C, align(32))]
 pub struct Lanes<const L: usize>(pub [f64; L]);
 
-/// The mask of [`Lanes`]: one `bool` a lane.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LaneMask<const L: usize>(pub [bool; L]);
+/// The mask of [`Lanes`]: one lane of all ones (true) or all zeros
+/// (false) for each lane of `f64`, the form a vector compare produces and a
+/// blend consumes, so that masks stay in vector registers (a `bool` a lane
+/// made every `and` and `select` convert bytes to lanes and back).
+#[derive(Clone, Copy, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct LaneMask<const L: usize>([u64; L]);
+
+/// A lane of a [`LaneMask`] that is true.
+const ON: u64 = !0;
+
+/// `ON` for true, 0 for false.
+#[inline(always)]
+fn lane_of(b: bool) -> u64 {
+    (b as u64).wrapping_neg()
+}
+
+impl<const L: usize> LaneMask<L> {
+    /// The mask whose lane `i` is `lanes[i]`.
+    #[inline(always)]
+    pub fn new(lanes: [bool; L]) -> Self {
+        Self(lanes.map(lane_of))
+    }
+
+    /// Each lane as a `bool`.
+    #[inline(always)]
+    pub fn lanes(self) -> [bool; L] {
+        self.0.map(|m| m != 0)
+    }
+}
+
+impl<const L: usize> core::fmt::Debug for LaneMask<L> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_tuple("LaneMask").field(&self.lanes()).finish()
+    }
+}
 
 impl<const L: usize> Mask for LaneMask<L> {
     #[inline(always)]
     fn splat(b: bool) -> Self {
-        Self([b; L])
+        Self([lane_of(b); L])
     }
     #[inline(always)]
     fn all(self) -> bool {
-        self.0.iter().all(|&b| b)
+        self.0.iter().all(|&m| m == ON)
     }
     #[inline(always)]
     fn any(self) -> bool {
-        self.0.iter().any(|&b| b)
+        self.0.iter().any(|&m| m != 0)
     }
     #[inline(always)]
     fn and(self, other: Self) -> Self {
@@ -314,7 +347,7 @@ impl<const L: usize> Mask for LaneMask<L> {
     }
     #[inline(always)]
     fn lane(self, i: usize) -> bool {
-        self.0[i]
+        self.0[i] != 0
     }
 }
 
@@ -392,19 +425,22 @@ impl<const L: usize> Real for Lanes<L> {
     }
     #[inline(always)]
     fn select(m: LaneMask<L>, a: Self, b: Self) -> Self {
-        Self(each(|i| if m.0[i] { a.0[i] } else { b.0[i] }))
+        // A blend of the bit patterns: lane i is a's or b's, whole.
+        Self(each(|i| {
+            f64::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]))
+        }))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> LaneMask<L> {
-        LaneMask(each(|i| self.0[i] < o.0[i]))
+        LaneMask(each(|i| lane_of(self.0[i] < o.0[i])))
     }
     #[inline(always)]
     fn le(self, o: Self) -> LaneMask<L> {
-        LaneMask(each(|i| self.0[i] <= o.0[i]))
+        LaneMask(each(|i| lane_of(self.0[i] <= o.0[i])))
     }
     #[inline(always)]
     fn is_finite(self) -> LaneMask<L> {
-        LaneMask(each(|i| self.0[i].is_finite()))
+        LaneMask(each(|i| lane_of(self.0[i].is_finite())))
     }
     #[inline(always)]
     fn abs(self) -> Self {

@@ -52,10 +52,10 @@ proptest! {
         same(x.clamp_to(lo, hi), &|p, _| <f64 as Real>::clamp_to(p, -1.0, 2.0), "clamp")?;
         same(Real::select(x.lt(y), x, y), &|p, q| if p < q { p } else { q }, "select lt")?;
         for i in 0..4 {
-            prop_assert_eq!(x.le(y).0[i], a[i] <= b[i]);
-            prop_assert_eq!(x.gt(y).0[i], a[i] > b[i]);
-            prop_assert_eq!(x.ge(y).0[i], a[i] >= b[i]);
-            prop_assert_eq!(x.is_finite().0[i], a[i].is_finite());
+            prop_assert_eq!(x.le(y).lanes()[i], a[i] <= b[i]);
+            prop_assert_eq!(x.gt(y).lanes()[i], a[i] > b[i]);
+            prop_assert_eq!(x.ge(y).lanes()[i], a[i] >= b[i]);
+            prop_assert_eq!(x.is_finite().lanes()[i], a[i].is_finite());
         }
         let mut z = x;
         z += y;
@@ -68,13 +68,31 @@ proptest! {
 
 #[test]
 fn masks_combine_lane_by_lane() {
-    let m = LaneMask([true, false, true, false]);
-    let n = LaneMask([true, true, false, false]);
-    assert_eq!(m.and(n), LaneMask([true, false, false, false]));
-    assert_eq!(m.or(n), LaneMask([true, true, true, false]));
-    assert_eq!(m.not(), LaneMask([false, true, false, true]));
+    let m = LaneMask::new([true, false, true, false]);
+    let n = LaneMask::new([true, true, false, false]);
+    assert_eq!(m.and(n), LaneMask::new([true, false, false, false]));
+    assert_eq!(m.or(n), LaneMask::new([true, true, true, false]));
+    assert_eq!(m.not(), LaneMask::new([false, true, false, true]));
     assert!(!m.all() && m.any() && LaneMask::<4>::splat(true).all() && !LaneMask::<4>::splat(false).any());
     assert!(Mask::all(true) && !Mask::any(false));
+    // The lanes read back, print as bools, and a compare's mask equals the
+    // one built from the same bools (a mask is all ones or all zeros a lane).
+    assert_eq!(m.lanes(), [true, false, true, false]);
+    assert_eq!(format!("{m:?}"), "LaneMask([true, false, true, false])");
+    let (x, y) = (Lanes([1.0, 2.0, f64::NAN, -0.0]), Lanes([2.0, 1.0, 0.0, 0.0]));
+    assert_eq!(x.lt(y), LaneMask::new([true, false, false, false]));
+    assert_eq!(x.le(y), LaneMask::new([true, false, false, true]));
+    assert_eq!(x.lt(y).not().not(), x.lt(y));
+    // A select takes each lane whole, bit for bit: a NaN's payload and the
+    // sign of a zero survive.
+    let nan = f64::from_bits(0x7ff8_0000_dead_beef);
+    let a = Lanes([nan, -0.0, 1.0, f64::NEG_INFINITY]);
+    let b = Lanes([0.5, 0.0, nan, 2.0]);
+    let got = Lanes::select(LaneMask::new([true, true, false, true]), a, b);
+    let want = [nan, -0.0, nan, f64::NEG_INFINITY];
+    for (g, w) in got.0.iter().zip(want) {
+        assert_eq!(g.to_bits(), w.to_bits());
+    }
     assert_eq!(<f32 as Real>::UNIT_ROUNDOFF, f32::EPSILON as f64 / 2.0);
     assert_eq!(Lanes::<8>::from_f64(3.0).0, [3.0; 8]);
     assert_eq!(Lanes::<4>::from_lanes(|i| i as f64).lane(3), 3.0);

@@ -9,9 +9,9 @@ pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
 /// The best lane count for this CPU: 8 where the lanes run on a vector
 /// unit ([`dispatch`] names AVX2 or AVX-512), 4 on the baseline code.
 /// Measured on this project's machine (docs/campaigns.md), 1000 DSM runs on
-/// 2 threads: 8 lanes 1.48 s on AVX-512 and 1.55 s on AVX2, 4 lanes 2.0 s,
-/// the scalar flight 4.3 s; in the baseline (SSE2) code 4 lanes 2.35 s and
-/// 8 lanes 3.3 s.
+/// 2 threads: 8 lanes 1.01 s on AVX-512 and 1.30 s on AVX2, 4 lanes 1.56 s,
+/// the scalar flight 4.3 s; in the baseline (SSE2) code 4 lanes 2.3 s and
+/// 8 lanes 3.4 s.
 pub fn best_lanes() -> usize {
     if dispatch(8) == "baseline" {
         4
