@@ -39,6 +39,14 @@ def cli_metrics(binary, law, sets):
     return json.loads(out.stdout)
 
 
+def cli_table(binary, csv, *args):
+    """Runs the command-line tool with `args` and reads the CSV it wrote to
+    `csv`: the column names and the rows, each a list of fields."""
+    subprocess.run([binary, *args], check=True, capture_output=True)
+    header, *rows = csv.read_text().splitlines()
+    return header.split(","), [r.split(",") for r in rows]
+
+
 def same_bits(a, b):
     """Equal, with floats compared by their bits (NaN equal to NaN)."""
     if isinstance(a, float) and isinstance(b, float):
@@ -61,18 +69,14 @@ def test_every_case_of_the_table_equals_the_cli_to_the_last_bit(alv_pitch, case,
 
 def test_the_trace_has_the_cli_columns_and_values(alv_pitch, tmp_path):
     out = tmp_path / "trace.csv"
-    subprocess.run(
-        [alv_pitch, "simulate", "--law", "dsm", "--out", str(out), "--every-steps", "500", "--metrics", str(tmp_path / "m.json")],
-        check=True,
-        capture_output=True,
+    names, rows = cli_table(
+        alv_pitch, out, "simulate", "--law", "dsm", "--out", str(out), "--every-steps", "500", "--metrics", str(tmp_path / "m.json")
     )
-    header, *rows = out.read_text().splitlines()
-    names = header.split(",")
     _, trace = alv.simulate(alv.Scenario(), "dsm", every=500)
     assert list(trace) == names
     assert names[:3] == ["t_s", "theta_c_rad", "theta_rad"]
     assert all(isinstance(v, np.ndarray) and v.dtype == np.float64 for v in trace.values())
-    table = np.array([[float(x) for x in r.split(",")] for r in rows])
+    table = np.array([[float(x) for x in r] for r in rows])
     for j, n in enumerate(names):
         np.testing.assert_array_equal(trace[n], table[:, j], err_msg=n)
     # pandas takes it in one line: a dict of equal-length columns.
@@ -113,16 +117,14 @@ def test_design_matches_the_cli(alv_pitch):
 
 def test_analyze_matches_the_cli_table(alv_pitch, tmp_path):
     out = tmp_path / "m.csv"
-    subprocess.run([alv_pitch, "analyze", "--law", "csm", "--every", "25", "--out", str(out)], check=True, capture_output=True)
-    header, *rows = out.read_text().splitlines()
-    names = header.split(",")
+    names, rows = cli_table(alv_pitch, out, "analyze", "--law", "csm", "--every", "25", "--out", str(out))
     t = alv.analyze(alv.Scenario(), "csm", every=25.0)
     assert list(t) == names
     assert t["law"] == ["csm"] * len(rows)
     for j, n in enumerate(names):
         if n == "law":
             continue
-        np.testing.assert_array_equal(t[n], np.array([float(r.split(",")[j]) for r in rows]), err_msg=n)
+        np.testing.assert_array_equal(t[n], np.array([float(r[j]) for r in rows]), err_msg=n)
     one = alv.analyze(alv.Scenario(), "csm", at=[25.0, 50.0])
     np.testing.assert_array_equal(one["t_s"], [25.0, 50.0])
     np.testing.assert_array_equal(one["pm_deg"], t["pm_deg"][1:3])
@@ -130,15 +132,10 @@ def test_analyze_matches_the_cli_table(alv_pitch, tmp_path):
 
 def test_analyze_with_exact_jacobians_agrees_with_the_differences(alv_pitch, tmp_path):
     out = tmp_path / "m.csv"
-    subprocess.run(
-        [alv_pitch, "analyze", "--law", "dsm", "--every", "25", "--jacobians", "exact", "--out", str(out)],
-        check=True,
-        capture_output=True,
-    )
-    header, *rows = out.read_text().splitlines()
+    names, rows = cli_table(alv_pitch, out, "analyze", "--law", "dsm", "--every", "25", "--jacobians", "exact", "--out", str(out))
     exact = alv.analyze(alv.Scenario(), "dsm", every=25.0, jacobians="exact")
-    j = header.split(",").index("pm_deg")
-    np.testing.assert_array_equal(exact["pm_deg"], [float(r.split(",")[j]) for r in rows])
+    j = names.index("pm_deg")
+    np.testing.assert_array_equal(exact["pm_deg"], [float(r[j]) for r in rows])
     diff = alv.analyze(alv.Scenario(), "dsm", every=25.0)
     np.testing.assert_allclose(exact["pm_deg"], diff["pm_deg"], rtol=1e-9)
     np.testing.assert_allclose(exact["delay_margin_ms"], diff["delay_margin_ms"], rtol=1e-9)
@@ -148,19 +145,13 @@ def test_analyze_with_exact_jacobians_agrees_with_the_differences(alv_pitch, tmp
 
 def test_monte_carlo_matches_the_cli_runs_table(alv_pitch, tmp_path):
     out = tmp_path / "mc"
-    subprocess.run(
-        [alv_pitch, "monte-carlo", "--law", "both", "--runs", "6", "--seed", "3", "--out", str(out)],
-        check=True,
-        capture_output=True,
-    )
-    header, *rows = (out / "runs.csv").read_text().splitlines()
-    names = header.split(",")
+    names, rows = cli_table(alv_pitch, out / "runs.csv", "monte-carlo", "--law", "both", "--runs", "6", "--seed", "3", "--out", str(out))
     ticks = []
     t = alv.monte_carlo(alv.Scenario(), "both", 6, seed=3, progress=ticks.append)
     assert ticks == [1] * 6
     assert list(t) == names
     for j, n in enumerate(names):
-        col = [r.split(",")[j] for r in rows]
+        col = [r[j] for r in rows]
         if n in ("law", "lost_reason") and isinstance(t[n], list):
             assert t[n] == col, n
         elif n == "completed":
