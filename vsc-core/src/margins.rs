@@ -267,7 +267,7 @@ pub fn response(l: &StateSpace, s: Complex<f64>) -> Complex<f64> {
 ///     d: 0.0,
 /// };
 /// let s = Complex::new(0.0, 1.0);
-/// let fast = FrequencyResponse::new(&l).at(s);
+/// let fast = FrequencyResponse::new(&l).unwrap().at(s);
 /// let want = Complex::new(1.0, 0.0) / ((s + 1.0) * (s + 2.0));
 /// assert!((fast - want).norm() < 1e-15);
 /// assert!((fast - response(&l, s)).norm() < 1e-15);
@@ -288,8 +288,28 @@ pub struct FrequencyResponse {
 
 impl FrequencyResponse {
     /// Reduces `l.a` to Hessenberg form (once for every frequency).
-    pub fn new(l: &StateSpace) -> Self {
+    ///
+    /// # Errors
+    /// [`MarginError::Shape`] for matrices that do not fit,
+    /// [`MarginError::NotFinite`] for an entry that is not finite.
+    pub fn new(l: &StateSpace) -> Result<Self, MarginError> {
         let n = l.a.nrows();
+        if l.a.ncols() != n || l.b.len() != n || l.c.len() != n {
+            return Err(MarginError::Shape {
+                rows: n,
+                cols: l.a.ncols(),
+                b: l.b.len(),
+                c: l.c.len(),
+            });
+        }
+        let finite =
+            l.a.iter()
+                .chain(l.b.iter())
+                .chain(l.c.iter())
+                .all(|v| v.is_finite());
+        if !finite || !l.d.is_finite() {
+            return Err(MarginError::NotFinite);
+        }
         let (minus_h, b, c) = if n == 0 {
             (Vec::new(), Vec::new(), Vec::new())
         } else {
@@ -301,13 +321,13 @@ impl FrequencyResponse {
                 (&qt * &l.c).iter().copied().collect(),
             )
         };
-        Self {
+        Ok(Self {
             scratch: core::cell::RefCell::new([&minus_h[..], &b[..]].concat()),
             minus_h,
             b,
             c,
             d: l.d,
-        }
+        })
     }
 
     /// `L(s)`, or infinity where `sI - H` is singular (a pole).
@@ -449,23 +469,7 @@ fn bisect(g: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 /// [`MarginError`] for matrices that do not fit or are not finite, an
 /// algebraic loop, an eigenvalue failure, or a closed-loop pole on the axis.
 pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
-    let n = l.a.nrows();
-    if l.a.ncols() != n || l.b.len() != n || l.c.len() != n {
-        return Err(MarginError::Shape {
-            rows: n,
-            cols: l.a.ncols(),
-            b: l.b.len(),
-            c: l.c.len(),
-        });
-    }
-    let finite =
-        l.a.iter()
-            .chain(l.b.iter())
-            .chain(l.c.iter())
-            .all(|v| v.is_finite());
-    if !finite || !l.d.is_finite() {
-        return Err(MarginError::NotFinite);
-    }
+    let hess = FrequencyResponse::new(l)?;
     if 1.0 + l.d == 0.0 {
         return Err(MarginError::AlgebraicLoop);
     }
@@ -480,7 +484,6 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
     let right = |v: &[Complex<f64>]| v.iter().filter(|z| z.re > sigma0).count();
 
     // Crossings on the imaginary axis.
-    let hess = FrequencyResponse::new(l);
     let on_axis = |w: f64| hess.at(Complex::new(0.0, w));
     let pts = sweep(&on_axis, 1e-8 * radius, 1e4 * radius, false);
     let log_gain = |w: f64| on_axis(w).norm().ln();

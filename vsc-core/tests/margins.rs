@@ -325,7 +325,7 @@ proptest! {
         let c = DVector::from_fn(n, |i, _| seed[110 + i] * 10f64.powf(-scale[i]));
         let l = StateSpace { a, b, c, d };
         let s = Complex::new(sigma, 10f64.powf(w));
-        let fast = FrequencyResponse::new(&l).at(s);
+        let fast = FrequencyResponse::new(&l).unwrap().at(s);
         let dense = response(&l, s);
         // Both solves are backward stable, so each is within about
         // n u cond(sI - A) |c| |x| of L (x = (sI - A)^-1 b), Frobenius norms.
@@ -351,7 +351,7 @@ fn the_hessenberg_response_is_infinite_at_a_pole_and_exact_for_one_state() {
         c: DVector::from_element(1, 1.0),
         d: 0.5,
     };
-    let f = FrequencyResponse::new(&l);
+    let f = FrequencyResponse::new(&l).unwrap();
     let s = Complex::new(0.0, 2.0);
     assert_eq!(f.at(s), Complex::new(2.0, 0.0) / (s + 3.0) + 0.5);
     assert!(f.at(Complex::new(-3.0, 0.0)).re.is_infinite());
@@ -362,5 +362,35 @@ fn the_hessenberg_response_is_infinite_at_a_pole_and_exact_for_one_state() {
         c: DVector::zeros(0),
         d: -0.25,
     };
-    assert_eq!(FrequencyResponse::new(&d).at(s), Complex::new(-0.25, 0.0));
+    assert_eq!(
+        FrequencyResponse::new(&d).unwrap().at(s),
+        Complex::new(-0.25, 0.0)
+    );
+    // Matrices that do not fit, or a NaN, are errors, not panics.
+    let bad = StateSpace {
+        a: DMatrix::zeros(2, 3),
+        b: DVector::zeros(2),
+        c: DVector::zeros(2),
+        d: 0.0,
+    };
+    assert!(matches!(
+        FrequencyResponse::new(&bad),
+        Err(vsc_core::margins::MarginError::Shape { rows: 2, cols: 3, .. })
+    ));
+    let long = StateSpace {
+        b: DVector::zeros(2),
+        ..l.clone()
+    };
+    assert!(matches!(
+        FrequencyResponse::new(&long),
+        Err(vsc_core::margins::MarginError::Shape { b: 2, .. })
+    ));
+    let nan = StateSpace {
+        d: f64::NAN,
+        ..l.clone()
+    };
+    assert!(matches!(
+        FrequencyResponse::new(&nan),
+        Err(vsc_core::margins::MarginError::NotFinite)
+    ));
 }
