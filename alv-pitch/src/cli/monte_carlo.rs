@@ -33,8 +33,8 @@ pub(crate) struct MonteCarloCmd {
     #[arg(long)]
     pub(super) shard: Option<String>,
     /// Runs flown at once in the vector lanes of one core: 1 (scalar), 4 or
-    /// 8; the outputs are the same byte for byte. Default: 4, the fastest
-    /// measured (on AVX2; 8 lanes on AVX-512 are no faster).
+    /// 8; the outputs are the same byte for byte. Default: 8 on AVX2 or
+    /// AVX-512, 4 without, the fastest measured (docs/campaigns.md).
     #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
     pub(super) lanes: Option<usize>,
     /// Output directory, written as a set when complete.
