@@ -251,18 +251,17 @@ where
     };
     // The law at the base state (the loop after forming its command there):
     // the held steps of its design and its sliding variable.
-    let (f, held_at, sigma) = match jacobians {
+    let (f, design, sigma) = match jacobians {
         Jacobians::Differences => {
             let (f, at) = linearize_loop(sys, t, h, &x0).map_err(failed)?;
-            let held = at.controller.design().map_or(0, |d| d.held_steps);
-            (f, held, at.controller.sigma())
+            (f, at.controller.design(), at.controller.sigma())
         }
         Jacobians::Exact => {
             let (f, at) = linearize_exact(&in_duals::<C, K>(sys), t, h, &x0).map_err(failed)?;
-            let held = at.controller.design().map_or(0, |d| d.held_steps);
-            (f, held, at.controller.sigma().re)
+            (f, at.controller.design(), at.controller.sigma().re)
         }
     };
+    let held_at = design.map_or(0, |d| d.held_steps);
     // Inside its boundary layer, and whether the design in force is this
     // instant's.
     let design_held = held_at > held_before;

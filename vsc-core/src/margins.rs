@@ -496,9 +496,10 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
     // L(0) is finite where no open-loop pole lies at the origin (within the
     // contour's offset, the eigenvalues' accuracy).
     let pole_at_origin = ol.iter().any(|z| z.norm() <= sigma0);
+    // The same evaluation as the sweep's (a pole gives infinity).
     if let Some(v0) = (!pole_at_origin)
-        .then(|| l.eval_complex(Complex::new(0.0, 0.0)))
-        .flatten()
+        .then(|| on_axis(0.0))
+        .filter(|v| v.re.is_finite())
     {
         if v0.re < 0.0 && v0.im.abs() <= 1e-12 * v0.norm() {
             phase_crossovers.push(PhaseCrossover {

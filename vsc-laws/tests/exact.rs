@@ -77,13 +77,13 @@ fn a_smooth_nonlinear_loop_gets_its_tangent_to_rounding() {
     let (alpha, beta, g) = (2.0, 1.0, 0.5);
     let m = FastTerminalManifold::new(alpha, beta, g, 1e-9).unwrap();
     let law = Smooth { rho: 0.5, eps: 0.01 };
-    let controller = |_: ()| SmcController::new(DoubleIntegrator::default(), m, law);
+    let controller = || SmcController::new(DoubleIntegrator::default(), m, law);
     let x1: f64 = 0.02;
     let x2 = -(alpha * x1 + beta * x1.powf(g)) + 1e-4;
     let x0 = SVector::<f64, 2>::new(x1, x2);
     let dual = FeedbackLoop::new(
         RegularPlant::<_, 1, 1, Dual<3>>::new(DoubleIntegrator::default()),
-        controller(()).with_laws(|l: Smooth| Smooth {
+        controller().with_laws(|l: Smooth| Smooth {
             rho: Dual::constant(l.rho),
             eps: Dual::constant(l.eps),
         }),
@@ -104,7 +104,7 @@ fn a_smooth_nonlinear_loop_gets_its_tangent_to_rounding() {
     );
     let exact = gap(&f.k, &want);
     assert!(exact <= 1e-13, "exact within {exact:e}: {} vs {want}", f.k);
-    let f64_loop = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), controller(()));
+    let f64_loop = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), controller());
     let d = linearize(&f64_loop, 1.0, 1e-3, &x0).unwrap();
     let diff = gap(&d.k, &want);
     assert!(diff <= 1e-6, "differences within {diff:e}");

@@ -130,8 +130,8 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
         if color.alpha == 0.0 {
             return Ok(());
         }
-        // plotters' layout box, so that anchors and the room reserved for
-        // labels are the same as before.
+        // plotters' layout box for the vertical placement (the room it
+        // reserves for labels); the width is the drawn face's (below).
         let ((min_x, min_y), (_, max_y)) = style
             .layout_box(text)
             .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
@@ -163,16 +163,8 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
         // The baseline where plotters puts it (half the size below the top
         // of the box), the pen fractional.
         let baseline = size / 2.0;
-        let mut pen = 0f32;
-        let mut prev = None;
-        for c in text.chars() {
-            let id = scaled.glyph_id(c);
-            if let Some(p) = prev {
-                pen += scaled.kern(p, id);
-            }
-            prev = Some(id);
+        for (id, pen) in pens(&scaled, text) {
             let glyph = id.with_scale_and_position(size, point(pen, baseline));
-            pen += scaled.h_advance(id);
             let Some(outline) = font.outline_glyph(glyph) else {
                 continue;
             };
@@ -199,14 +191,29 @@ impl<B: DrawingBackend> DrawingBackend for Glyphs<B> {
     }
 }
 
-/// The width of `text` in `font`: the glyphs' advances and the kerning
-/// between them, as plotters lays a line out.
-fn advance_width<F: Font>(font: &ab_glyph::PxScaleFont<&F>, text: &str) -> f32 {
+/// Each glyph of `text` in `font` with its pen position: the advances and
+/// the kerning between glyphs, as plotters lays a line out.
+fn pens<'a, F: Font>(
+    font: &'a ab_glyph::PxScaleFont<&F>,
+    text: &'a str,
+) -> impl Iterator<Item = (ab_glyph::GlyphId, f32)> + 'a {
     let mut prev = None;
-    text.chars().fold(0.0, |w, c| {
+    let mut pen = 0f32;
+    text.chars().map(move |c| {
         let id = font.glyph_id(c);
-        let kern = prev.map_or(0.0, |p| font.kern(p, id));
+        if let Some(p) = prev {
+            pen += font.kern(p, id);
+        }
         prev = Some(id);
-        w + kern + font.h_advance(id)
+        let at = pen;
+        pen += font.h_advance(id);
+        (id, at)
     })
+}
+
+/// The width of `text` in `font`: the last glyph's pen plus its advance.
+fn advance_width<F: Font>(font: &ab_glyph::PxScaleFont<&F>, text: &str) -> f32 {
+    pens(font, text)
+        .last()
+        .map_or(0.0, |(id, pen)| pen + font.h_advance(id))
 }
