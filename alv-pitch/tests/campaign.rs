@@ -353,6 +353,62 @@ fn rows_stream_out_in_index_order_while_the_campaign_flies() {
 }
 
 #[test]
+fn a_failing_write_stops_the_campaign_after_the_rows_before_it() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let mut s = Scenario::default();
+    s.program.horizon = 5.0;
+    let st = Study::new(s).unwrap();
+    let c = Campaign {
+        laws: vec![Autopilot::Csm],
+        runs: 150,
+        seed: 4,
+        shard: [1, 1],
+    };
+    for threads in [1, 2] {
+        for lanes in [1, 4, 8] {
+            let flown = AtomicUsize::new(0);
+            let mut seen = Vec::new();
+            let r = campaign::fly_runs_in_lanes(
+                &st,
+                &c,
+                threads,
+                lanes,
+                &|| {
+                    flown.fetch_add(1, Ordering::Relaxed);
+                },
+                |(runs, _)| {
+                    let i = runs.split(',').next().unwrap().parse::<usize>().unwrap();
+                    if i == 37 {
+                        return Err(alv_pitch::error::Error::Io {
+                            action: "write",
+                            path: "full-disk".into(),
+                            source: std::io::Error::other("no space left"),
+                        });
+                    }
+                    seen.push(i);
+                    Ok(())
+                },
+            );
+            let e = r.expect_err("the sink's error comes back");
+            assert!(e.to_string().contains("full-disk"), "{e}");
+            // Every row before the failing one was written, in order, and none after.
+            assert_eq!(
+                seen,
+                (0..37).collect::<Vec<_>>(),
+                "threads {threads}, lanes {lanes}"
+            );
+            // No run was started beyond one chunk past the failing one.
+            let limit = 37 + campaign::CHUNK_PER_THREAD * threads + lanes;
+            let n = flown.load(Ordering::Relaxed);
+            assert!(
+                (38..=limit).contains(&n),
+                "flown {n}, threads {threads}, lanes {lanes}"
+            );
+        }
+    }
+}
+
+#[test]
 fn the_truth_grid_has_a_default_and_a_domain() {
     // A scenario written before the field existed still reads, with the default.
     let old: String = alv_pitch::scenario::DEFAULT_TOML
