@@ -104,10 +104,18 @@ where
         record,
     };
     // One flight: `simulate` (a function of its own, which the profiles
-    // name); lanes: inlined into the caller, which run-time dispatch
-    // compiles for the vector unit.
+    // name, with its own AVX2 clone, into which the observer is inlined);
+    // lanes: inlined into the caller, which run-time dispatch compiles for
+    // the vector unit.
     if L == 1 {
-        simulate(sys, &Rk4, x0, span, |st| o.step::<P, C>(st));
+        simulate(
+            sys,
+            &Rk4,
+            x0,
+            span,
+            #[inline(always)]
+            |st| o.step::<P, C>(st),
+        );
     } else {
         simulate_inlined(
             sys,

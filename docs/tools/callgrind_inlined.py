@@ -15,6 +15,10 @@ profile of the inlined functions.
     python3 docs/tools/callgrind_inlined.py cg.out target-lt/release/alv-pitch \\
         vsc_core::sim::drive::simulate 100001
 
+On a CPU with AVX2 the flight runs in `simulate`'s AVX2 copy: name
+`vsc_core::sim::drive::simulate_avx2` as the function, or set
+`VSC_DISPATCH=baseline` to profile the baseline copy under `simulate`.
+
 Line tables do not change the code (the instruction count is the same as
 the plain release build's). The last argument divides every count (the
 steps of the flight, to read instructions a step).

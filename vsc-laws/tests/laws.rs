@@ -15,7 +15,7 @@ use vsc_core::feedback::FeedbackLoop;
 use vsc_core::manifold::{Regulation, SlidingManifold};
 use vsc_core::plant::{RegularForm, RegularModel, RegularPlant};
 use vsc_core::reaching::ReachingLaw;
-use vsc_core::sim::{simulate, ClosedLoop, Flow, Rk4, Span};
+use vsc_core::sim::{simulate, simulate_inlined, simulate_unit, ClosedLoop, Flow, Rk4, Span};
 use vsc_laws::csm::{polynomial_gains, ErrorManifold, RegularManifold};
 use vsc_laws::dsm::{
     ClosedFormDesigner, Compensator, CompensatorDesigner, Design, DynamicManifold, EstimatedCondition,
@@ -611,6 +611,94 @@ fn per_step_path_allocates_nothing() {
     assert_eq!(after - before, 0, "the DSM control step with redesign allocated");
     assert!(end.x.iter().all(|v| v.is_finite()));
     assert_eq!(end.observed, 5001);
+}
+
+/// A DSM with its on-line redesign and the super-twisting law, disturbed in
+/// both channels by windows of sines, from `x0 = (0.3, 0)`.
+fn disturbed_dsm() -> (
+    impl ClosedLoop<State = SVector<f64, 3>, Control = V1>,
+    SVector<f64, 3>,
+) {
+    let sine = |a: f64, start: f64| {
+        Signal::pulse(Pulse::Sine {
+            amplitude: a,
+            start,
+            end: start + 2.5,
+            period: 0.7,
+        })
+    };
+    let plant = DoubleIntegrator {
+        f1: sine(0.5, 0.5),
+        f2: sine(-0.3, 1.0),
+    };
+    let manifold = DynamicManifold::new(
+        Vector1::new(1.0),
+        Regulation,
+        dsm_designer(2.0),
+        &DoubleIntegrator::default().model(0.0),
+    )
+    .unwrap();
+    let dsm = FeedbackLoop::new(
+        RegularPlant::new(plant),
+        SmcController::new(
+            DoubleIntegrator::default(),
+            manifold,
+            SuperTwisting::new(1.5, 1.1),
+        ),
+    );
+    let x0 = dsm.state(SVector::<f64, 2>::new(0.3, 0.0));
+    (dsm, x0)
+}
+
+/// The bits of every state and command of every step of `sys` from `x0`,
+/// flown by [`simulate`] or by [`simulate_inlined`].
+fn bits_of_each_step<L: ClosedLoop<State = SVector<f64, 3>, Control = V1>>(
+    sys: &mut L,
+    x0: SVector<f64, 3>,
+    span: &Span,
+    inlined: bool,
+) -> Vec<u64> {
+    let mut seen = Vec::with_capacity(4 * (span.steps + 1));
+    let observe = |st: &vsc_core::sim::Step<'_, L>| {
+        seen.extend(st.x.iter().chain(st.u.iter()).map(|v| v.to_bits()));
+        Flow::Continue
+    };
+    let end = if inlined {
+        simulate_inlined(sys, &Rk4, x0, span, observe)
+    } else {
+        simulate(sys, &Rk4, x0, span, observe)
+    };
+    assert_eq!(end.observed, span.steps + 1);
+    seen
+}
+
+#[test]
+fn simulate_flies_the_bits_of_the_inlined_loop_on_every_copy() {
+    // In a release build on an AVX2 CPU `simulate` flies its AVX2 clone
+    // (`cargo test --release` checks that copy); the inlined loop here is
+    // compiled for the baseline. The same operations in the same order give
+    // the same bits: every state and command of every step is compared.
+    let span = Span::new(0.0, 5.0, H).unwrap();
+    let fly = |inlined: bool| {
+        let (mut sys, x0) = disturbed_dsm();
+        bits_of_each_step(&mut sys, x0, &span, inlined)
+    };
+    let (a, b) = (fly(false), fly(true));
+    assert_eq!(a.len(), 4 * (span.steps + 1));
+    assert!(
+        a == b,
+        "simulate ({}) and the inlined loop differ",
+        simulate_unit()
+    );
+    // The loop did something: the disturbances moved the state.
+    assert!(a.iter().any(|&v| f64::from_bits(v).abs() > 1e-3));
+    if cfg!(debug_assertions) {
+        assert_eq!(
+            simulate_unit(),
+            "baseline",
+            "debug builds hold the baseline copy only"
+        );
+    }
 }
 
 #[test]

@@ -36,28 +36,53 @@ pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 /// cost a third of the library's build (docs/performance.md).
 pub const VECTOR_CLONES: bool = cfg!(all(target_arch = "x86_64", not(debug_assertions)));
 
-/// The vector extension [`fly_runs_in_lanes`](super::fly_runs_in_lanes) dispatches to on this CPU for
-/// `lanes` lanes (`"avx512f"`, `"avx2"` or `"baseline"`; see
-/// [`DISPATCH_ENV`] and [`VECTOR_CLONES`]).
+/// The vector extension a flight in `lanes` lanes is dispatched to on this
+/// CPU (`"avx512f"`, `"avx2"` or `"baseline"`; see [`DISPATCH_ENV`] and
+/// [`VECTOR_CLONES`]): AVX-512 for 8 lanes, AVX2 for 4 and 8. The scalar
+/// flight (1 lane) is the framework's [`vsc_core::sim::simulate`], which
+/// dispatches by itself ([`vsc_core::sim::simulate_unit`], capped by
+/// [`vsc_core::sim::DISPATCH_ENV`], not by this crate's). Read once a
+/// process: the CPU's extensions and [`DISPATCH_ENV`].
 pub fn dispatch(lanes: usize) -> &'static str {
-    if !VECTOR_CLONES {
-        return "baseline";
+    match (unit(), lanes) {
+        (_, 0..4) => vsc_core::sim::simulate_unit(),
+        (Unit::Avx512, 8..) => "avx512f",
+        (Unit::Avx512 | Unit::Avx2, _) => "avx2",
+        _ => "baseline",
     }
-    let cap = std::env::var_os(DISPATCH_ENV);
-    if cap.as_ref().is_some_and(|v| v == "baseline") {
-        return "baseline";
-    }
-    let no_avx512 = cap.is_some_and(|v| v == "avx2");
-    #[cfg(target_arch = "x86_64")]
-    {
-        if lanes >= 8 && !no_avx512 && std::arch::is_x86_feature_detected!("avx512f") {
-            return "avx512f";
+}
+
+/// The widest unit this process may use.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Unit {
+    Baseline,
+    Avx2,
+    Avx512,
+}
+
+/// [`Unit`] of this CPU, capped by [`DISPATCH_ENV`], found at the first call.
+fn unit() -> Unit {
+    static UNIT: std::sync::OnceLock<Unit> = std::sync::OnceLock::new();
+    *UNIT.get_or_init(|| {
+        if !VECTOR_CLONES {
+            return Unit::Baseline;
         }
-        if lanes >= 4 && std::arch::is_x86_feature_detected!("avx2") {
-            return "avx2";
+        let cap = std::env::var_os(DISPATCH_ENV);
+        if cap.as_ref().is_some_and(|v| v == "baseline") {
+            return Unit::Baseline;
         }
-    }
-    "baseline"
+        #[cfg(target_arch = "x86_64")]
+        {
+            let no_avx512 = cap.is_some_and(|v| v == "avx2");
+            if !no_avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+                return Unit::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Unit::Avx2;
+            }
+        }
+        Unit::Baseline
+    })
 }
 
 /// Calls `f`, a flight in `L` lanes inlined into it, from a copy of this

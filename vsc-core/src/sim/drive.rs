@@ -243,8 +243,71 @@ pub struct Outcome<S> {
 /// It is never inlined: one flight is one function, which profiles name
 /// (`vsc_core::sim::simulate`); [`simulate_inlined`] is the same loop for
 /// callers that need it inlined.
+///
+/// # The AVX2 clone
+/// In a release build with `std` on x86-64, the loop (everything inlined
+/// into it) is also compiled for AVX2, and a CPU that has AVX2 flies that
+/// copy ([`simulate_unit`] says which). It is the same source: IEEE add,
+/// multiply, divide and square root are exact, and Rust fuses no
+/// multiply-add, so it gives the same bits. Its gain is not the width but
+/// the three-operand instruction forms, which save the register copies of
+/// SSE2's two-operand ones: on the launch-vehicle study's flight, 18 % fewer
+/// instructions a step (docs/performance.md). Calls the loop does not
+/// inline run their baseline code either way. Set the environment variable
+/// [`DISPATCH_ENV`] to `baseline` to keep the baseline copy (read once a
+/// process); builds with debug assertions hold only the baseline copy, so
+/// that the tests do not compile every loop twice.
 #[inline(never)]
 pub fn simulate<L, I, F>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    observe: F,
+) -> Outcome<L::State>
+where
+    L: ClosedLoop + ?Sized,
+    I: Integrator,
+    F: FnMut(&Step<'_, L>) -> Flow,
+{
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+    if simulate_unit() == "avx2" {
+        // SAFETY: the CPU has AVX2 (detected at run time).
+        return unsafe { simulate_avx2(sys, integrator, x0, span, observe) };
+    }
+    simulate_inlined(sys, integrator, x0, span, observe)
+}
+
+/// The environment variable that, set to `baseline`, keeps [`simulate`] on
+/// its baseline x86-64 copy (to compare, or to profile on a tool that does
+/// not decode AVX2). Read once a process.
+pub const DISPATCH_ENV: &str = "VSC_DISPATCH";
+
+/// Which copy of the loop [`simulate`] flies on this CPU: `"avx2"` or
+/// `"baseline"` (see [the AVX2 clone](simulate#the-avx2-clone)).
+pub fn simulate_unit() -> &'static str {
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+    {
+        static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        let avx2 = *AVX2.get_or_init(|| {
+            std::env::var_os(DISPATCH_ENV).is_none_or(|v| v != "baseline")
+                && std::arch::is_x86_feature_detected!("avx2")
+        });
+        if avx2 {
+            return "avx2";
+        }
+    }
+    "baseline"
+}
+
+/// [`simulate_inlined`] compiled for AVX2 (see [`simulate`]).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+unsafe fn simulate_avx2<L, I, F>(
     sys: &mut L,
     integrator: &I,
     x0: L::State,
