@@ -584,26 +584,10 @@ fn tabulated_conditioning_is_exact_on_its_grid() {
 
 #[test]
 fn per_step_path_allocates_nothing() {
-    let plant = DoubleIntegrator {
+    let (mut dsm, x0) = super_twisting_dsm(DoubleIntegrator {
         f1: step(0.5),
         f2: Signal::zero(),
-    };
-    let manifold = DynamicManifold::new(
-        Vector1::new(1.0),
-        Regulation,
-        dsm_designer(2.0),
-        &DoubleIntegrator::default().model(0.0),
-    )
-    .unwrap();
-    let mut dsm = FeedbackLoop::new(
-        RegularPlant::new(plant),
-        SmcController::new(
-            DoubleIntegrator::default(),
-            manifold,
-            SuperTwisting::new(1.5, 1.1),
-        ),
-    );
-    let x0 = dsm.state(SVector::<f64, 2>::new(0.3, 0.0));
+    });
     let span = Span::new(0.0, 5.0, H).unwrap();
     let before = allocations();
     let end = simulate(&mut dsm, &Rk4, x0, &span, |_| Flow::Continue);
@@ -613,24 +597,15 @@ fn per_step_path_allocates_nothing() {
     assert_eq!(end.observed, 5001);
 }
 
-/// A DSM with its on-line redesign and the super-twisting law, disturbed in
-/// both channels by windows of sines, from `x0 = (0.3, 0)`.
-fn disturbed_dsm() -> (
+/// A DSM with its on-line redesign and the super-twisting law on `plant`
+/// (designed on the undisturbed double integrator), and its state at
+/// `x = (0.3, 0)`.
+fn super_twisting_dsm(
+    plant: DoubleIntegrator,
+) -> (
     impl ClosedLoop<State = SVector<f64, 3>, Control = V1>,
     SVector<f64, 3>,
 ) {
-    let sine = |a: f64, start: f64| {
-        Signal::pulse(Pulse::Sine {
-            amplitude: a,
-            start,
-            end: start + 2.5,
-            period: 0.7,
-        })
-    };
-    let plant = DoubleIntegrator {
-        f1: sine(0.5, 0.5),
-        f2: sine(-0.3, 1.0),
-    };
     let manifold = DynamicManifold::new(
         Vector1::new(1.0),
         Regulation,
@@ -648,6 +623,25 @@ fn disturbed_dsm() -> (
     );
     let x0 = dsm.state(SVector::<f64, 2>::new(0.3, 0.0));
     (dsm, x0)
+}
+
+/// [`super_twisting_dsm`] disturbed in both channels by windows of sines.
+fn disturbed_dsm() -> (
+    impl ClosedLoop<State = SVector<f64, 3>, Control = V1>,
+    SVector<f64, 3>,
+) {
+    let sine = |a: f64, start: f64| {
+        Signal::pulse(Pulse::Sine {
+            amplitude: a,
+            start,
+            end: start + 2.5,
+            period: 0.7,
+        })
+    };
+    super_twisting_dsm(DoubleIntegrator {
+        f1: sine(0.5, 0.5),
+        f2: sine(-0.3, 1.0),
+    })
 }
 
 /// The bits of every state and command of every step of `sys` from `x0`,
