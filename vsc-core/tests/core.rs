@@ -472,6 +472,35 @@ fn uniform_series_clamps_and_interpolates() {
     assert!(UniformSeries::new(0.0, -0.1, vec![1.0, 2.0]).is_err());
 }
 
+proptest! {
+    /// For any length, start, step and time (NaN, infinities and far outside
+    /// the grid among them) the interval `locate` gives is in range with its
+    /// fraction in `[0, 1]`, and `eval` is bit for bit that interval's step.
+    #[test]
+    fn uniform_series_eval_is_the_checked_lookup_everywhere(
+        samples in proptest::collection::vec(-1e3f64..1e3, 2..40),
+        t0 in -1e3f64..1e3,
+        dt in 1e-3f64..10.0,
+        t in prop_oneof![
+            -1e6f64..1e6,
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(f64::MAX),
+            Just(-0.0),
+        ],
+    ) {
+        use vsc_core::table::{Lerp, UniformSeries};
+        let n = samples.len();
+        let s = UniformSeries::new(t0, dt, samples).unwrap();
+        let (i, f) = s.locate(t);
+        prop_assert!(i + 1 < n, "i = {i} of {n} samples at t = {t}");
+        prop_assert!((0.0..=1.0).contains(&f), "f = {f}");
+        let (a, d) = s.interval(i);
+        prop_assert_eq!(s.eval(t).to_bits(), a.step(d, f).to_bits());
+    }
+}
+
 #[test]
 fn a_snapshot_of_a_missing_column_names_it() {
     use vsc_core::sim::{MissingChannel, Recorder, SnapshotText};

@@ -95,6 +95,39 @@ fn coefficients_are_finite_and_signed_as_specified() {
 }
 
 #[test]
+fn the_command_is_clamped_and_finite_at_any_time() {
+    // Every time, far outside the horizon, infinite or NaN, lands on an
+    // interval of the grid (the coefficient table's `locate`), at its
+    // clamped end, and `sample` gives the same command.
+    let nom = nominal();
+    let (first, last) = (nom.points()[0], *nom.points().last().unwrap());
+    let t_end = nom.horizon();
+    for t in [f64::NEG_INFINITY, -1e300, -1.0, -0.0, f64::NAN] {
+        let c = nom.command(t);
+        assert_eq!(
+            (c.theta, c.q, c.qdot),
+            (first.theta_c, first.q_c, first.qdot_c),
+            "t = {t}"
+        );
+    }
+    for t in [t_end, t_end + 1.0, 1e300, f64::INFINITY, f64::MAX] {
+        let c = nom.command(t);
+        assert_relative_eq!(c.theta, last.theta_c, max_relative = 1e-12);
+        assert_relative_eq!(c.q, last.q_c, max_relative = 1e-12);
+        assert_relative_eq!(c.qdot, last.qdot_c, max_relative = 1e-12);
+        assert_eq!(nom.sample(t).1, c, "t = {t}");
+    }
+    // Between grid points, within the bracket of its two ends (theta_c is
+    // monotone between the points of a pitch-over).
+    for k in (0..nom.points().len() - 1).step_by(997) {
+        let (a, b) = (nom.points()[k], nom.points()[k + 1]);
+        let c = nom.command(0.5 * (a.t + b.t));
+        let (lo, hi) = (a.theta_c.min(b.theta_c), a.theta_c.max(b.theta_c));
+        assert!(c.theta >= lo - 1e-12 && c.theta <= hi + 1e-12, "k = {k}");
+    }
+}
+
+#[test]
 fn lift_off_coefficients_match_the_spec_data_by_hand() {
     // At t = 0 (V = 0): T = T_vac - p0 A_e = 0.85e6 - 101325 * 0.98 N,
     // m = 50 000 kg, x_cg = 17 m, I = 3.9e6 kg m^2, x_g = 29 m, x_e = 30 m,
