@@ -251,7 +251,7 @@ pub struct Outcome<S> {
 /// multiply, divide and square root are exact, and Rust fuses no
 /// multiply-add, so it gives the same bits. Its gain is not the width but
 /// the three-operand instruction forms, which save the register copies of
-/// SSE2's two-operand ones: on the launch-vehicle study's flight, 18 % fewer
+/// SSE2's two-operand ones: on the launch-vehicle study's flight, 16 % fewer
 /// instructions a step (docs/performance.md). Calls the loop does not
 /// inline run their baseline code either way. Set the environment variable
 /// [`DISPATCH_ENV`] to `baseline` to keep the baseline copy (read once a
