@@ -276,6 +276,23 @@ where
         }
     }
 
+    /// A controller without states (`N == N3`) reads its sample only at the
+    /// control instants, so between them the start's is copied instead of
+    /// computed (the CSM's command at each RK4 midpoint: 19 instructions a
+    /// step of the study's flight). Its derivative is empty either way.
+    #[inline(always)]
+    fn sample_between(&self, t: f64, start: &Self::Sample) -> Self::Sample {
+        LoopSample {
+            t,
+            plant: self.plant.sample(t),
+            controller: if N == N3 {
+                start.controller
+            } else {
+                self.controller.sample(t)
+            },
+        }
+    }
+
     #[inline(always)]
     fn preview(&self, t: f64) -> C::Preview {
         self.controller.preview(t)

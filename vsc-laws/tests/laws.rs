@@ -606,9 +606,20 @@ fn super_twisting_dsm(
     impl ClosedLoop<State = SVector<f64, 3>, Control = V1>,
     SVector<f64, 3>,
 ) {
+    tracking_dsm(plant, Regulation)
+}
+
+/// [`super_twisting_dsm`] tracking `reference`.
+fn tracking_dsm<R: vsc_core::manifold::Reference<1, 1>>(
+    plant: DoubleIntegrator,
+    reference: R,
+) -> (
+    impl ClosedLoop<State = SVector<f64, 3>, Control = V1>,
+    SVector<f64, 3>,
+) {
     let manifold = DynamicManifold::new(
         Vector1::new(1.0),
-        Regulation,
+        reference,
         dsm_designer(2.0),
         &DoubleIntegrator::default().model(0.0),
     )
@@ -646,13 +657,13 @@ fn disturbed_dsm() -> (
 
 /// The bits of every state and command of every step of `sys` from `x0`,
 /// flown by [`simulate`] or by [`simulate_inlined`].
-fn bits_of_each_step<L: ClosedLoop<State = SVector<f64, 3>, Control = V1>>(
+fn bits_of_each_step<const N: usize, L: ClosedLoop<State = SVector<f64, N>, Control = V1>>(
     sys: &mut L,
-    x0: SVector<f64, 3>,
+    x0: SVector<f64, N>,
     span: &Span,
     inlined: bool,
 ) -> Vec<u64> {
-    let mut seen = Vec::with_capacity(4 * (span.steps + 1));
+    let mut seen = Vec::with_capacity((N + 1) * (span.steps + 1));
     let observe = |st: &vsc_core::sim::Step<'_, L>| {
         seen.extend(st.x.iter().chain(st.u.iter()).map(|v| v.to_bits()));
         Flow::Continue
@@ -693,6 +704,70 @@ fn simulate_flies_the_bits_of_the_inlined_loop_on_every_copy() {
             "debug builds hold the baseline copy only"
         );
     }
+}
+
+/// A loop that samples every stage in full: `sample_between` left at its
+/// default, whatever the inner loop does.
+struct EveryStageSampled<L>(L);
+
+impl<L: ClosedLoop> ClosedLoop for EveryStageSampled<L> {
+    type State = L::State;
+    type Control = L::Control;
+    type Sample = L::Sample;
+    type Preview = L::Preview;
+    fn sample(&self, t: f64) -> L::Sample {
+        self.0.sample(t)
+    }
+    fn preview(&self, t: f64) -> L::Preview {
+        self.0.preview(t)
+    }
+    fn control(&mut self, t: f64, s: &L::Sample, p: &L::Preview, x: &L::State, h: f64) -> L::Control {
+        self.0.control(t, s, p, x, h)
+    }
+    fn derivative(&self, s: &L::Sample, x: &L::State, u: &L::Control) -> L::State {
+        self.0.derivative(s, x, u)
+    }
+}
+
+#[test]
+fn a_stateless_controller_is_not_sampled_between_control_instants_and_flies_the_same() {
+    // The CSM has no states: `FeedbackLoop::sample_between` copies its
+    // sample from the step's start instead of computing it at the RK4
+    // midpoint. Against the same loop sampled in full at every stage, every
+    // state and command of every step is the same, bit for bit; and the
+    // DSM, whose compensator reads its sample between control instants,
+    // too.
+    let span = Span::new(0.0, 5.0, H).unwrap();
+    let plant = DoubleIntegrator {
+        f1: step(0.5),
+        f2: Signal::pulse(Pulse::Sine {
+            amplitude: 0.4,
+            start: 0.5,
+            end: 3.0,
+            period: 0.7,
+        }),
+    };
+    let x0 = SVector::<f64, 2>::new(0.3, 0.0);
+    let csm = || csm_loop(plant, 2.0, Saturation { rho: 2.0, eps: 0.05 });
+    let a = bits_of_each_step(&mut csm(), x0, &span, false);
+    let b = bits_of_each_step(&mut EveryStageSampled(csm()), x0, &span, false);
+    assert_eq!(a.len(), 3 * (span.steps + 1));
+    assert!(a == b, "the CSM's copied midpoint samples changed its flight");
+    // The DSM tracks r = 0.2 sin 2t, which its compensator reads at every
+    // stage: copying its sample there would change the flight.
+    let reference = |t: f64| vsc_core::manifold::Setpoint {
+        x1: Vector1::new(0.2 * (2.0 * t).sin()),
+        x1_dot: Vector1::new(0.4 * (2.0 * t).cos()),
+        x2: Vector1::new(0.4 * (2.0 * t).cos()),
+        x2_dot: Vector1::new(-0.8 * (2.0 * t).sin()),
+    };
+    let (mut dsm, z0) = tracking_dsm(plant, reference);
+    let c = bits_of_each_step(&mut dsm, z0, &span, false);
+    let (dsm, z0) = tracking_dsm(plant, reference);
+    let d = bits_of_each_step(&mut EveryStageSampled(dsm), z0, &span, false);
+    assert!(c == d, "the DSM's midpoint samples changed its flight");
+    // Both loops moved.
+    assert!(a.iter().chain(&c).any(|&v| f64::from_bits(v).abs() > 1e-3));
 }
 
 #[test]

@@ -19,6 +19,16 @@ pub trait ClosedLoop {
     type Preview: Copy;
     /// The sample at `t`.
     fn sample(&self, t: f64) -> Self::Sample;
+    /// The sample at a stage time `t` between two control instants, in a
+    /// step that began with the sample `start` ([`Dynamics::sample_between`]):
+    /// what [`ClosedLoop::sample`] gives, except that a loop may copy from
+    /// `start` the parts its derivative does not read. The default is
+    /// `sample(t)`.
+    #[inline(always)]
+    fn sample_between(&self, t: f64, start: &Self::Sample) -> Self::Sample {
+        let _ = start;
+        self.sample(t)
+    }
     /// The preview of the control at `t` (must not depend on the state).
     fn preview(&self, t: f64) -> Self::Preview;
     /// The control at the start of a step of length `h`, with the sample
@@ -50,6 +60,10 @@ impl<T: ClosedLoop + ?Sized> ClosedLoop for &mut T {
     #[inline(always)]
     fn sample(&self, t: f64) -> Self::Sample {
         (**self).sample(t)
+    }
+    #[inline(always)]
+    fn sample_between(&self, t: f64, start: &Self::Sample) -> Self::Sample {
+        (**self).sample_between(t, start)
     }
     #[inline(always)]
     fn preview(&self, t: f64) -> Self::Preview {
@@ -90,6 +104,10 @@ impl<L: ClosedLoop + ?Sized> Dynamics for Held<'_, L> {
     #[inline(always)]
     fn sample(&self, t: f64) -> L::Sample {
         self.system.sample(t)
+    }
+    #[inline(always)]
+    fn sample_between(&self, t: f64, start: &L::Sample) -> L::Sample {
+        self.system.sample_between(t, start)
     }
     #[inline(always)]
     fn derivative(&self, s: &L::Sample, x: &L::State) -> L::State {

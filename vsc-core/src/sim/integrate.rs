@@ -17,6 +17,16 @@ pub trait Dynamics {
     type Sample: Copy;
     /// The sample at `t`.
     fn sample(&self, t: f64) -> Self::Sample;
+    /// The sample at a stage time `t` inside a step that began with the
+    /// sample `start` (a multi-stage integrator's midpoint): what
+    /// [`Dynamics::sample`] gives, except that a system may copy from
+    /// `start` the parts its derivative does not read. The default is
+    /// `sample(t)`.
+    #[inline(always)]
+    fn sample_between(&self, t: f64, start: &Self::Sample) -> Self::Sample {
+        let _ = start;
+        self.sample(t)
+    }
     /// The derivative at the instant of `s`.
     fn derivative(&self, s: &Self::Sample, x: &Self::State) -> Self::State;
 }
@@ -152,14 +162,14 @@ impl Integrator for Rk4 {
         &self,
         f: &D,
         t0: f64,
-        _s0: &D::Sample,
+        s0: &D::Sample,
         x: &D::State,
         dx0: &D::State,
         t1: f64,
     ) -> (D::State, D::Sample) {
         let h = t1 - t0;
         let h2 = 0.5 * h;
-        let sm = f.sample(t0 + h2);
+        let sm = f.sample_between(t0 + h2, s0);
         let s1 = f.sample(t1);
         // The step's constants in the state's scalar (exact for f64; in
         // every lane for lanes), the operations in the same order.
