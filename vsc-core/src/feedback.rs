@@ -278,8 +278,9 @@ where
 
     /// A controller without states (`N == N3`) reads its sample only at the
     /// control instants, so between them the start's is copied instead of
-    /// computed (the CSM's command at each RK4 midpoint: 19 instructions a
-    /// step of the study's flight). Its derivative is empty either way.
+    /// computed (the CSM's command at each RK4 midpoint: 7 instructions a
+    /// step of the study's flight on AVX2, 30 on the baseline). Its
+    /// derivative is empty either way.
     #[inline(always)]
     fn sample_between(&self, t: f64, start: &Self::Sample) -> Self::Sample {
         LoopSample {
