@@ -477,7 +477,7 @@ proptest! {
     /// the grid among them) the interval `locate` gives is in range with its
     /// fraction in `[0, 1]`, and `eval` is bit for bit that interval's step.
     #[test]
-    fn uniform_series_eval_is_the_checked_lookup_everywhere(
+    fn uniform_series_locates_in_range_at_any_time(
         samples in proptest::collection::vec(-1e3f64..1e3, 2..40),
         t0 in -1e3f64..1e3,
         dt in 1e-3f64..10.0,

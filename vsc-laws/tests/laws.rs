@@ -656,7 +656,9 @@ fn disturbed_dsm() -> (
 }
 
 /// The bits of every state and command of every step of `sys` from `x0`,
-/// flown by [`simulate`] or by [`simulate_inlined`].
+/// flown by [`simulate`] or by [`simulate_inlined`] (inlined into its
+/// caller, so that a caller compiled for AVX2 flies the loop on AVX2).
+#[inline(always)]
 fn bits_of_each_step<const N: usize, L: ClosedLoop<State = SVector<f64, N>, Control = V1>>(
     sys: &mut L,
     x0: SVector<f64, N>,
@@ -677,12 +679,23 @@ fn bits_of_each_step<const N: usize, L: ClosedLoop<State = SVector<f64, N>, Cont
     seen
 }
 
+/// [`bits_of_each_step`] of [`disturbed_dsm`] by `simulate_inlined`, the
+/// loop compiled here for AVX2, as `simulate`'s own AVX2 copy is in release
+/// builds.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn disturbed_dsm_bits_on_avx2(span: &Span) -> Vec<u64> {
+    let (mut sys, x0) = disturbed_dsm();
+    bits_of_each_step(&mut sys, x0, span, true)
+}
+
 #[test]
 fn simulate_flies_the_bits_of_the_inlined_loop_on_every_copy() {
-    // In a release build on an AVX2 CPU `simulate` flies its AVX2 clone
-    // (`cargo test --release` checks that copy); the inlined loop here is
-    // compiled for the baseline. The same operations in the same order give
-    // the same bits: every state and command of every step is compared.
+    // The same operations in the same order give the same bits on every
+    // copy of the loop: every state and command of every step is compared
+    // between the baseline loop, the loop compiled for AVX2 (here, in any
+    // profile, on a CPU that has it) and `simulate` (in a release build on
+    // an AVX2 CPU, its own AVX2 copy).
     let span = Span::new(0.0, 5.0, H).unwrap();
     let fly = |inlined: bool| {
         let (mut sys, x0) = disturbed_dsm();
@@ -695,6 +708,17 @@ fn simulate_flies_the_bits_of_the_inlined_loop_on_every_copy() {
         "simulate ({}) and the inlined loop differ",
         simulate_unit()
     );
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        let c = unsafe { disturbed_dsm_bits_on_avx2(&span) };
+        assert!(
+            b == c,
+            "the loop compiled for AVX2 differs from the baseline loop"
+        );
+    } else {
+        eprintln!("no AVX2 on this CPU: the AVX2 copy is not compared");
+    }
     // The loop did something: the disturbances moved the state.
     assert!(a.iter().any(|&v| f64::from_bits(v).abs() > 1e-3));
     if cfg!(debug_assertions) {

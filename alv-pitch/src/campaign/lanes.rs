@@ -1,6 +1,8 @@
 //! The lane counts a campaign flies in, and the vector extension each is
 //! dispatched to on this CPU.
 
+use vsc_core::sim::VectorUnit;
+
 use crate::error::{InputError, Param};
 
 /// The lane counts a campaign can fly in: 1 (the scalar flight), 4 or 8.
@@ -21,9 +23,10 @@ pub fn best_lanes() -> usize {
 }
 
 /// The environment variable that, set to `baseline`, keeps the lanes on the
-/// baseline x86-64 code (for profiling under valgrind 3.19, which does not
-/// decode every AVX2 instruction LLVM emits, or to compare), and set to
-/// `avx2`, at most on AVX2.
+/// baseline x86-64 code, and set to `avx2`, at most on AVX2 (to compare, or
+/// to profile under valgrind, which does not decode AVX-512). It caps the
+/// lanes only; the framework's [`vsc_core::sim::DISPATCH_ENV`] caps the
+/// lanes and the scalar flight.
 pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 
 /// Whether this build holds the vector clones of the campaign's lane groups
@@ -40,49 +43,24 @@ pub const VECTOR_CLONES: bool = cfg!(all(target_arch = "x86_64", not(debug_asser
 /// CPU (`"avx512f"`, `"avx2"` or `"baseline"`; see [`DISPATCH_ENV`] and
 /// [`VECTOR_CLONES`]): AVX-512 for 8 lanes, AVX2 for 4 and 8. The scalar
 /// flight (1 lane) is the framework's [`vsc_core::sim::simulate`], which
-/// dispatches by itself ([`vsc_core::sim::simulate_unit`], capped by
-/// [`vsc_core::sim::DISPATCH_ENV`], not by this crate's). Read once a
-/// process: the CPU's extensions and [`DISPATCH_ENV`].
+/// dispatches by itself ([`vsc_core::sim::simulate_unit`]). The CPU's
+/// extensions come from [`vsc_core::sim::vector_unit`]; both it and
+/// [`DISPATCH_ENV`] are read once a process.
 pub fn dispatch(lanes: usize) -> &'static str {
     match (unit(), lanes) {
         (_, 0..4) => vsc_core::sim::simulate_unit(),
-        (Unit::Avx512, 8..) => "avx512f",
-        (Unit::Avx512 | Unit::Avx2, _) => "avx2",
+        (VectorUnit::Avx512, 8..) => "avx512f",
+        (VectorUnit::Avx512 | VectorUnit::Avx2, _) => "avx2",
         _ => "baseline",
     }
 }
 
-/// The widest unit this process may use.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Unit {
-    Baseline,
-    Avx2,
-    Avx512,
-}
-
-/// [`Unit`] of this CPU, capped by [`DISPATCH_ENV`], found at the first call.
-fn unit() -> Unit {
-    static UNIT: std::sync::OnceLock<Unit> = std::sync::OnceLock::new();
-    *UNIT.get_or_init(|| {
-        if !VECTOR_CLONES {
-            return Unit::Baseline;
-        }
-        let cap = std::env::var_os(DISPATCH_ENV);
-        if cap.as_ref().is_some_and(|v| v == "baseline") {
-            return Unit::Baseline;
-        }
-        #[cfg(target_arch = "x86_64")]
-        {
-            let no_avx512 = cap.is_some_and(|v| v == "avx2");
-            if !no_avx512 && std::arch::is_x86_feature_detected!("avx512f") {
-                return Unit::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Unit::Avx2;
-            }
-        }
-        Unit::Baseline
-    })
+/// The framework's [`vsc_core::sim::vector_unit`], capped by this crate's
+/// [`DISPATCH_ENV`] (read at the first call).
+fn unit() -> VectorUnit {
+    static CAP: std::sync::OnceLock<VectorUnit> = std::sync::OnceLock::new();
+    let cap = *CAP.get_or_init(|| VectorUnit::allowed_by(DISPATCH_ENV));
+    vsc_core::sim::vector_unit().min(cap)
 }
 
 /// Calls `f`, a flight in `L` lanes inlined into it, from a copy of this

@@ -272,9 +272,9 @@ pub struct Outcome<S> {
 /// SSE2's two-operand ones: on the launch-vehicle study's flight, 16 % fewer
 /// instructions a step (docs/performance.md). Calls the loop does not
 /// inline run their baseline code either way. Set the environment variable
-/// [`DISPATCH_ENV`] to `baseline` to keep the baseline copy (read once a
-/// process); builds with debug assertions hold only the baseline copy, so
-/// that the tests do not compile every loop twice.
+/// [`DISPATCH_ENV`] to `baseline` to keep the baseline copy
+/// ([`vector_unit`]); builds with debug assertions hold only the baseline
+/// copy, so that the tests do not compile every loop twice.
 #[inline(never)]
 pub fn simulate<L, I, F>(
     sys: &mut L,
@@ -296,26 +296,70 @@ where
     simulate_inlined(sys, integrator, x0, span, observe)
 }
 
-/// The environment variable that, set to `baseline`, keeps [`simulate`] on
-/// its baseline x86-64 copy (to compare, or to profile on a tool that does
-/// not decode AVX2). Read once a process.
+/// The environment variable that caps [`vector_unit`]: `baseline` keeps
+/// every dispatched loop ([`simulate`]'s, and a caller's such as a campaign's
+/// lanes) on its baseline x86-64 copy, `avx2` at most on AVX2 (to compare,
+/// or to profile on a tool that does not decode an extension). Read once a
+/// process.
 pub const DISPATCH_ENV: &str = "VSC_DISPATCH";
+
+/// An x86-64 vector extension a loop can be dispatched to at run time,
+/// narrowest first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum VectorUnit {
+    /// The baseline (SSE2) code.
+    Baseline,
+    /// AVX2.
+    Avx2,
+    /// AVX-512 (foundation).
+    Avx512,
+}
+
+impl VectorUnit {
+    /// The widest unit the environment variable `var` allows: `baseline`,
+    /// `avx2`, or (unset or any other value) no cap, [`VectorUnit::Avx512`].
+    #[cfg(feature = "std")]
+    pub fn allowed_by(var: &str) -> VectorUnit {
+        match std::env::var_os(var) {
+            Some(v) if v == "baseline" => VectorUnit::Baseline,
+            Some(v) if v == "avx2" => VectorUnit::Avx2,
+            _ => VectorUnit::Avx512,
+        }
+    }
+}
+
+/// The widest [`VectorUnit`] of this CPU that a dispatched loop may use,
+/// capped by [`DISPATCH_ENV`], found at the first call. Always
+/// [`VectorUnit::Baseline`] in builds that hold no vector copies: with
+/// debug assertions, without `std`, or off x86-64.
+pub fn vector_unit() -> VectorUnit {
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+    {
+        static UNIT: std::sync::OnceLock<VectorUnit> = std::sync::OnceLock::new();
+        *UNIT.get_or_init(|| {
+            let cap = VectorUnit::allowed_by(DISPATCH_ENV);
+            let cpu = if std::arch::is_x86_feature_detected!("avx512f") {
+                VectorUnit::Avx512
+            } else if std::arch::is_x86_feature_detected!("avx2") {
+                VectorUnit::Avx2
+            } else {
+                VectorUnit::Baseline
+            };
+            cpu.min(cap)
+        })
+    }
+    #[cfg(not(all(feature = "std", target_arch = "x86_64", not(debug_assertions))))]
+    VectorUnit::Baseline
+}
 
 /// Which copy of the loop [`simulate`] flies on this CPU: `"avx2"` or
 /// `"baseline"` (see [the AVX2 clone](simulate#the-avx2-clone)).
 pub fn simulate_unit() -> &'static str {
-    #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
-    {
-        static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        let avx2 = *AVX2.get_or_init(|| {
-            std::env::var_os(DISPATCH_ENV).is_none_or(|v| v != "baseline")
-                && std::arch::is_x86_feature_detected!("avx2")
-        });
-        if avx2 {
-            return "avx2";
-        }
+    if vector_unit() >= VectorUnit::Avx2 {
+        "avx2"
+    } else {
+        "baseline"
     }
-    "baseline"
 }
 
 /// [`simulate_inlined`] compiled for AVX2 (see [`simulate`]).

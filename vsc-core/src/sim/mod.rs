@@ -33,8 +33,8 @@ mod integrate;
 mod record;
 
 pub use drive::{
-    simulate, simulate_inlined, simulate_unit, zoh_step, ClosedLoop, Flow, Held, Outcome, Span, SpanError,
-    Step, DISPATCH_ENV,
+    simulate, simulate_inlined, simulate_unit, vector_unit, zoh_step, ClosedLoop, Flow, Held, Outcome, Span,
+    SpanError, Step, VectorUnit, DISPATCH_ENV,
 };
 pub use integrate::{Dynamics, Euler, FnDynamics, FnDynamicsOf, Integrator, Rk4};
 pub(crate) use record::lane_channel;
