@@ -75,7 +75,7 @@ use vsc_laws::dsm::{
 use vsc_laws::reaching::Saturation;
 use vsc_plants::launch::{
     AttitudeRate, AttitudeRateModel, Command, Nominal, PitchModel, PitchRateModel, PitchReference,
-    ServoAttitude, ServoRate,
+    PitchZeros, ServoAttitude, ServoRate,
 };
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
@@ -107,7 +107,13 @@ pub type CsmController<'a, T = f64> = CsmControllerOf<'a, f64, T>;
 pub type DsmControllerOf<'a, E, T> = SmcController<
     ServoAugmented<PitchModel<'a>, 1, E>,
     ServoAttitude,
-    DynamicManifold<PitchReference<'a, ServoAttitude>, ClosedFormDesigner<TabulatedCondition, E>, 3, 2, E>,
+    DynamicManifold<
+        PitchReference<'a, ServoAttitude>,
+        ClosedFormDesigner<TabulatedCondition, E, PitchZeros>,
+        3,
+        2,
+        E,
+    >,
     Saturation<T>,
     3,
     1,
@@ -255,7 +261,10 @@ fn dsm_in<'a, E: Element>(
     let table = exact
         .tabulate(&ground, 0.0, nominal.horizon(), COND_TABLE_DT)
         .map_err(bad_wn(p))?;
-    let designer = exact.with_conditioning(table).cast::<E>();
+    let designer = exact
+        .with_conditioning(table)
+        .with_zeros::<PitchZeros>()
+        .cast::<E>();
     let model = ground.cast::<E>();
     let manifold = DynamicManifold::first_good(
         Vector3::new(0.0, 0.0, 1.0).map(<E as Real>::from_f64),

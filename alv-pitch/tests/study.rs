@@ -283,6 +283,51 @@ fn closed_form_design_equals_the_general_sylvester_solver_along_the_flight() {
 }
 
 #[test]
+fn the_pitch_planes_declared_zeros_give_the_same_designs_bit_for_bit() {
+    use vsc_core::linalg::{siso_transfer3_row, siso_transfer3_zeros, OutputRow};
+    use vsc_core::nalgebra::Vector3;
+    use vsc_core::plant::{RegularForm, ServoAugmented};
+    use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner};
+    use vsc_plants::launch::{PitchModel, PitchZeros};
+    let st = study(Scenario::default());
+    let model = ServoAugmented::new(PitchModel { flight: &st.nominal }, [st.scenario.servo.tau]).unwrap();
+    let h = Vector3::new(0.0, 0.0, 1.0);
+    let dense = ClosedFormDesigner::itae(h, st.scenario.dsm.wn, st.scenario.dsm.max_cond).unwrap();
+    let zeros = dense.clone().with_zeros::<PitchZeros>();
+    let row = OutputRow::new(h);
+    let (mut designs, mut held) = (0, 0);
+    // Every grid point and every midpoint between two.
+    let pts = st.nominal.points();
+    let times = pts.iter().map(|p| p.t).chain(pts.windows(2).map(|w| 0.5 * (w[0].t + w[1].t)));
+    for t in times {
+        let m = model.model(t);
+        let b = m.a12.column(0).into_owned();
+        let (n, d) = siso_transfer3_zeros::<PitchZeros, f64>(&m.a11, &b, &row);
+        let (nd, dd) = siso_transfer3_row(&m.a11, &b, &row);
+        // The same values; only a zero's sign may differ (d0 = -Z_theta M_vz
+        // is a signed zero at lift-off, where M_vz = 0).
+        assert_eq!((n, d), (nd, dd), "t = {t}: transfer function");
+        let bits = |v: [f64; 3]| v.map(|x| if x == 0.0 { 0 } else { x.to_bits() });
+        assert_eq!((bits(n), bits(d)), (bits(nd), bits(dd)), "t = {t}: transfer function's bits");
+        match (dense.design(t, &m), zeros.design(t, &m)) {
+            (Ok(a), Ok(b)) => {
+                let w = |d: &vsc_laws::dsm::Design<2>| d.w.indices().map(f64::to_bits);
+                assert_eq!(w(&a), w(&b), "t = {t}: W");
+                assert_eq!(a.free[0].to_bits(), b.free[0].to_bits(), "t = {t}: p");
+                assert_eq!(a.cond.to_bits(), b.cond.to_bits(), "t = {t}: cond");
+                designs += 1;
+            }
+            (Err(a), Err(b)) => {
+                assert_eq!(a, b, "t = {t}");
+                held += 1;
+            }
+            (a, b) => panic!("t = {t}: {a:?} vs {b:?}"),
+        }
+    }
+    assert!(designs > 1000, "{designs} designs, {held} refused");
+}
+
+#[test]
 fn badly_conditioned_designs_are_held_and_counted_without_nan() {
     // At wn = 5 the normalised condition number falls from about 925 at lift-off to 250 at
     // 100 s: with max_cond = 600 the early redesigns are refused and the first good design

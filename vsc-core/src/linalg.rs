@@ -196,7 +196,128 @@ pub fn siso_transfer3_row<E: Element>(
     b: &SVector<E, 3>,
     out: &OutputRow<3, E>,
 ) -> ([E; 3], [E; 3]) {
-    let m = |i: usize, j: usize| a[(i, j)];
+    cofactors::<Dense, E>(a, b, out)
+}
+
+/// The entries of a three-state SISO model `(A, b)` that are zero by
+/// construction (a model assembled with literal zeros, as
+/// `vsc_plants::launch::pitch_blocks` is): the pattern that
+/// [`siso_transfer3_zeros`] leaves out of its products.
+///
+/// The pattern is a promise about the model's form, not about one model's
+/// values, and it is checked: a model whose declared entries are not zero
+/// gets the dense expansion.
+pub trait Zeros3 {
+    /// `A[i][j]` is zero.
+    const A: [[bool; 3]; 3];
+    /// `b[i]` is zero.
+    const B: [bool; 3];
+}
+
+/// No entry declared zero: the dense cofactor expansion of
+/// [`siso_transfer3_row`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Dense;
+
+impl Zeros3 for Dense {
+    const A: [[bool; 3]; 3] = [[false; 3]; 3];
+    const B: [bool; 3] = [false; 3];
+}
+
+/// [`siso_transfer3_row`] for a model whose entries `Z` declares are zero:
+/// every product with such an entry, and every sum with such a product, is
+/// left out. When the declared entries of `a` and `b` are zero this is the
+/// dense expansion's value with fewer operations, in the same order for
+/// the rest, so the same bits but in two cases: where a dense sum is a
+/// signed zero (its sign can differ), and where a left-out entry's partner
+/// is infinite or NaN (the dense expansion would give NaN). When one of
+/// them is not zero it is [`siso_transfer3_row`], bit for bit.
+///
+/// The check costs nothing when the model is assembled inline with literal
+/// zeros (the compiler folds it, and the products it leaves out); for the
+/// launch vehicle's design plant it takes the cofactors from about 70
+/// instructions to about 20 (docs/performance.md).
+#[inline(always)]
+pub fn siso_transfer3_zeros<Z: Zeros3, E: Element>(
+    a: &SMatrix<E, 3, 3>,
+    b: &SVector<E, 3>,
+    out: &OutputRow<3, E>,
+) -> ([E; 3], [E; 3]) {
+    let zero = E::zero();
+    let holds = (0..3).all(|i| (0..3).all(|j| !Z::A[i][j] || a[(i, j)] == zero))
+        && (0..3).all(|i| !Z::B[i] || b[i] == zero);
+    if holds {
+        cofactors::<Z, E>(a, b, out)
+    } else {
+        cofactors::<Dense, E>(a, b, out)
+    }
+}
+
+/// A term of the cofactor expansion: `None` is a structural zero, which
+/// products and sums leave out (so it folds away at compile time).
+#[derive(Clone, Copy)]
+struct Term<E>(Option<E>);
+
+impl<E: Element> Term<E> {
+    #[inline(always)]
+    fn value(self) -> E {
+        self.0.unwrap_or(E::zero())
+    }
+}
+
+impl<E: Element> core::ops::Add for Term<E> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Term(match (self.0, o.0) {
+            (Some(x), Some(y)) => Some(x + y),
+            (x, None) => x,
+            (None, y) => y,
+        })
+    }
+}
+
+impl<E: Element> core::ops::Sub for Term<E> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Term(match (self.0, o.0) {
+            (Some(x), Some(y)) => Some(x - y),
+            (x, None) => x,
+            (None, Some(y)) => Some(-y),
+        })
+    }
+}
+
+impl<E: Element> core::ops::Mul for Term<E> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        Term(match (self.0, o.0) {
+            (Some(x), Some(y)) => Some(x * y),
+            _ => None,
+        })
+    }
+}
+
+impl<E: Element> core::ops::Neg for Term<E> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Term(self.0.map(|x| -x))
+    }
+}
+
+/// The cofactor expansion of [`siso_transfer3_row`] with the entries `Z`
+/// declares zero left out (none for [`Dense`]).
+#[inline(always)]
+fn cofactors<Z: Zeros3, E: Element>(
+    a: &SMatrix<E, 3, 3>,
+    b: &SVector<E, 3>,
+    out: &OutputRow<3, E>,
+) -> ([E; 3], [E; 3]) {
+    let m = |i: usize, j: usize| Term((!Z::A[i][j]).then(|| a[(i, j)]));
+    let bv = |i: usize| Term((!Z::B[i]).then(|| b[i]));
     // Principal 2x2 minors, and the characteristic polynomial.
     let p01 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
     let p02 = m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0);
@@ -207,7 +328,7 @@ pub fn siso_transfer3_row<E: Element>(
         + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
     let d0 = -det;
     // adj(A)_ij = (-1)^(i+j) minor_ji(A), row by row.
-    let adj_row = |i: usize| -> [E; 3] {
+    let adj_row = |i: usize| -> [Term<E>; 3] {
         match i {
             0 => [
                 p12,
@@ -227,23 +348,24 @@ pub fn siso_transfer3_row<E: Element>(
         }
     };
     // Row i of (A + d2 I) b and of adj(A) b.
-    let first = |i: usize| -> E { m(i, 0) * b[0] + m(i, 1) * b[1] + m(i, 2) * b[2] + d2 * b[i] };
-    let second = |i: usize| -> E {
+    let first = |i: usize| m(i, 0) * bv(0) + m(i, 1) * bv(1) + m(i, 2) * bv(2) + d2 * bv(i);
+    let second = |i: usize| {
         let r = adj_row(i);
-        r[0] * b[0] + r[1] * b[1] + r[2] * b[2]
+        r[0] * bv(0) + r[1] * bv(1) + r[2] * bv(2)
     };
     let (n2, n1, n0) = match out.unit() {
-        Some(k) => (b[k], first(k), second(k)),
+        Some(k) => (bv(k).value(), first(k).value(), second(k).value()),
         None => {
             let c = out.row();
-            let mut acc = [E::zero(); 3];
+            let mut acc = [Term(Some(E::zero())); 3];
             for i in 0..3 {
-                acc[0] += c[i] * b[i];
-                acc[1] += c[i] * first(i);
-                acc[2] += c[i] * second(i);
+                let ci = Term(Some(c[i]));
+                acc[0] = acc[0] + ci * bv(i);
+                acc[1] = acc[1] + ci * first(i);
+                acc[2] = acc[2] + ci * second(i);
             }
-            (acc[0], acc[1], acc[2])
+            (acc[0].value(), acc[1].value(), acc[2].value())
         }
     };
-    ([n0, n1, n2], [d0, d1, d2])
+    ([n0, n1, n2], [d0.value(), d1.value(), d2.value()])
 }

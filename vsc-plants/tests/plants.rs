@@ -408,6 +408,33 @@ fn the_truth_and_every_design_model_are_the_same_pitch_equations() {
     }
 }
 
+/// `PitchZeros` declares exactly the entries of `pitch_blocks` that are
+/// zero by construction: with every coefficient non-zero, an entry is zero
+/// if and only if it is declared (a declared entry that could be non-zero
+/// would make the designer fall back; an undeclared zero costs operations).
+#[test]
+fn the_pitch_zeros_are_the_zeros_of_the_pitch_blocks() {
+    use vsc_core::linalg::Zeros3;
+    use vsc_plants::launch::{pitch_blocks, PitchCoefficients, PitchZeros};
+    let c = PitchCoefficients {
+        zv: -0.01,
+        zq: 1.5,
+        ztheta: -9.7,
+        zdelta: 3.2,
+        mvz: 0.002,
+        mq: -0.05,
+        mdelta: 1.9,
+        c: 0.4,
+    };
+    let (a, b, _) = pitch_blocks(&c);
+    for i in 0..3 {
+        for j in 0..3 {
+            assert_eq!(a[(i, j)] == 0.0, PitchZeros::A[i][j], "A[{i}][{j}] = {}", a[(i, j)]);
+        }
+        assert_eq!(b[i] == 0.0, PitchZeros::B[i], "B[{i}] = {}", b[i]);
+    }
+}
+
 #[test]
 fn a_pulse_names_the_window_in_which_it_acts() {
     use vsc_plants::signal::Pulse;

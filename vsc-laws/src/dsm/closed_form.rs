@@ -27,7 +27,8 @@
 //! are `n1` (for the launch vehicle `M_delta`, thrust times lever arm) and
 //! `n0 a3p + t0`, which is `t0 > 0` where `n0 = 0`: no division by a small
 //! plant zero. About 40 flops after the plant's transfer function
-//! ([`vsc_core::linalg::siso_transfer3_row`], about 30 for a unit output row), no allocation; equal to
+//! ([`vsc_core::linalg::siso_transfer3_row`], about 30 for a unit output row, fewer
+//! for a model with declared zeros: [`ClosedFormDesigner::with_zeros`]), no allocation; equal to
 //! the general Sylvester solution ([`PolePlacementDesigner`](super::PolePlacementDesigner)),
 //! which the tests check.
 //!
@@ -44,9 +45,11 @@
 //!   the solution itself (about 30 flops), which can miss ill-conditioning
 //!   in directions the right-hand side does not excite.
 
+use core::marker::PhantomData;
+
 use nalgebra::{SVector, Vector3};
 use vsc_core::design::{DesignError, Feedback, Prototype, SquareProblem};
-use vsc_core::linalg::{siso_transfer3_row, OutputRow};
+use vsc_core::linalg::{siso_transfer3_zeros, Dense, OutputRow, Zeros3};
 use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::scalar::{Element, Real};
 use vsc_core::table::UniformSeries;
@@ -173,9 +176,15 @@ impl<E: Element> Conditioning<E> for EstimatedCondition {
 /// loop `T4(s) (s + p)` with `p` free (see the module docs).
 ///
 /// It designs in the element scalar `E` (`f64` by default; `f32` on a
-/// flight computer, from [`ClosedFormDesigner::cast`]).
+/// flight computer, from [`ClosedFormDesigner::cast`]). `Z` declares the
+/// entries of the design model's `A11` and `A12` that are zero by
+/// construction ([`Zeros3`]; none by default): the design plant's
+/// transfer function leaves their products out
+/// ([`siso_transfer3_zeros`], which checks them at every design and falls
+/// back to the dense expansion where they are not zero), from
+/// [`ClosedFormDesigner::with_zeros`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct ClosedFormDesigner<C = ExactCondition, E = f64> {
+pub struct ClosedFormDesigner<C = ExactCondition, E = f64, Z = Dense> {
     /// Output row `h` (`y = h^T x1`).
     pub output: OutputRow<3, E>,
     /// Lower coefficients `[t0, t1, t2, t3]` of the monic quartic target.
@@ -186,6 +195,7 @@ pub struct ClosedFormDesigner<C = ExactCondition, E = f64> {
     pub max_cond: E,
     /// How the condition number is measured.
     pub conditioning: C,
+    zeros: PhantomData<fn() -> Z>,
 }
 
 impl ClosedFormDesigner<ExactCondition> {
@@ -202,14 +212,15 @@ impl ClosedFormDesigner<ExactCondition> {
             scale: wn,
             max_cond,
             conditioning: ExactCondition,
+            zeros: PhantomData,
         })
     }
 }
 
-impl<C> ClosedFormDesigner<C> {
+impl<C, Z> ClosedFormDesigner<C, f64, Z> {
     /// The same designer in the element scalar `E2` (each constant rounded
     /// once, `f64` to `f32`, say).
-    pub fn cast<E2: Element>(self) -> ClosedFormDesigner<C, E2> {
+    pub fn cast<E2: Element>(self) -> ClosedFormDesigner<C, E2, Z> {
         let e = |v: f64| <E2 as Real>::from_f64(v);
         ClosedFormDesigner {
             output: OutputRow::new(self.output.row().map(e)),
@@ -217,19 +228,35 @@ impl<C> ClosedFormDesigner<C> {
             scale: e(self.scale),
             max_cond: e(self.max_cond),
             conditioning: self.conditioning,
+            zeros: PhantomData,
         }
     }
 }
 
-impl<C, E: Element> ClosedFormDesigner<C, E> {
+impl<C, E: Element, Z: Zeros3> ClosedFormDesigner<C, E, Z> {
     /// The same designer with another conditioning policy.
-    pub fn with_conditioning<C2: Conditioning<E>>(self, conditioning: C2) -> ClosedFormDesigner<C2, E> {
+    pub fn with_conditioning<C2: Conditioning<E>>(self, conditioning: C2) -> ClosedFormDesigner<C2, E, Z> {
         ClosedFormDesigner {
             output: self.output,
             target: self.target,
             scale: self.scale,
             max_cond: self.max_cond,
             conditioning,
+            zeros: PhantomData,
+        }
+    }
+
+    /// The same designer for design models whose `A11` and `A12` have the
+    /// zeros `Z2` declares (see [`siso_transfer3_zeros`]): the same designs,
+    /// fewer operations.
+    pub fn with_zeros<Z2: Zeros3>(self) -> ClosedFormDesigner<C, E, Z2> {
+        ClosedFormDesigner {
+            output: self.output,
+            target: self.target,
+            scale: self.scale,
+            max_cond: self.max_cond,
+            conditioning: self.conditioning,
+            zeros: PhantomData,
         }
     }
 
@@ -241,7 +268,7 @@ impl<C, E: Element> ClosedFormDesigner<C, E> {
     #[inline(always)]
     pub fn plant(&self, model: &RegularModel<3, 1, E>) -> Result<ThirdOrderPlant<E>, DesignError> {
         let b = model.a12.column(0).into_owned();
-        let ([n0, n1, n2], den) = siso_transfer3_row(&model.a11, &b, &self.output);
+        let ([n0, n1, n2], den) = siso_transfer3_zeros::<Z, E>(&model.a11, &b, &self.output);
         // Exactly zero for a structural zero (the common case, one test).
         if n2 != E::zero()
             && !(Real::abs(n2) <= <E as Real>::from_f64(1e-12) * self.output.row().norm() * b.norm())
@@ -281,7 +308,7 @@ impl<C, E: Element> ClosedFormDesigner<C, E> {
     }
 }
 
-impl<C> ClosedFormDesigner<C> {
+impl<C, Z: Zeros3> ClosedFormDesigner<C, f64, Z> {
     /// The exact condition number of the design on `model` at the times
     /// `t0 + k dt` up to `t1` (infinite where singular or the model does not
     /// fit), as a [`TabulatedCondition`] policy.
@@ -325,7 +352,7 @@ impl<C> ClosedFormDesigner<C> {
     }
 }
 
-impl<C: Conditioning<E>, E: Element> CompensatorDesigner<3, 2, E> for ClosedFormDesigner<C, E> {
+impl<C: Conditioning<E>, E: Element, Z: Zeros3> CompensatorDesigner<3, 2, E> for ClosedFormDesigner<C, E, Z> {
     #[inline(always)]
     fn design(&self, t: f64, model: &RegularModel<3, 1, E>) -> Result<Design<2, E>, DesignError> {
         let plant = self.plant(model)?;

@@ -52,7 +52,7 @@ pub mod vehicle;
 pub use nominal::{Command, Nominal, NominalPoint, PitchCoefficients};
 pub use pitch::{
     pitch_blocks, pitch_rates, AttitudeRate, AttitudeRateModel, PitchModel, PitchPlane, PitchPlaneIn,
-    PitchPlanes, PitchRateModel, PitchReference, PitchSample, ServoAttitude, ServoRate,
+    PitchPlanes, PitchRateModel, PitchReference, PitchSample, PitchZeros, ServoAttitude, ServoRate,
 };
 pub use program::PitchProgram;
 pub use vehicle::{MassState, Vehicle};

@@ -57,6 +57,20 @@ pub fn pitch_blocks<T: Real>(c: &PitchCoefficients<T>) -> (Matrix3<T>, Vector3<T
     )
 }
 
+/// The entries of [`pitch_blocks`]' `A` and `B` that are zero by
+/// construction (`A[1][2]`, `A[2][0]`, `A[2][2]`, `B[2]`): declared to a
+/// closed-form designer of the servo-augmented [`PitchModel`], whose `A11`
+/// and `A12` these are, so that its design plant's transfer function leaves
+/// their products out
+/// ([`siso_transfer3_zeros`](vsc_core::linalg::siso_transfer3_zeros)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PitchZeros;
+
+impl vsc_core::linalg::Zeros3 for PitchZeros {
+    const A: [[bool; 3]; 3] = [[false, false, false], [false, false, true], [true, false, true]];
+    const B: [bool; 3] = [false, false, true];
+}
+
 /// The truth pitch plane at one instant, in the scalar `T` (`f64` by
 /// default; [`Lanes`] for the truths of several runs).
 #[derive(Clone, Copy, Debug, PartialEq)]
