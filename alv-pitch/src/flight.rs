@@ -193,7 +193,10 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
                 .fold(delta_c + self.acc.sums_after(delta_c), |a, x| a + *x);
         let finite = (sum * zero).le(zero);
         let (theta_out, alpha_out) = self.acc.beyond(&obs);
-        let newly = self.live.and(finite.not().or(theta_out).or(alpha_out));
+        // One lane flies only while it lives (its loss stops the flight):
+        // a constant mask lets the compiler drop the selects by it.
+        let live = if L == 1 { T::Mask::splat(true) } else { self.live };
+        let newly = live.and(finite.not().or(theta_out).or(alpha_out));
         if newly.any() {
             let held = st.system.controller.design().map_or(0, |d| d.held_steps);
             for (i, l) in self.lost.iter_mut().enumerate() {
@@ -208,14 +211,15 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
                     *l = Some((st.t, reason, held, st.system.held_commands()));
                 }
             }
-            self.live = self.live.and(newly.not());
+            self.live = live.and(newly.not());
         }
         if !self.live.any() {
             return Flow::Stop;
         }
-        self.acc.add(&obs, self.h, self.live);
+        let live = if L == 1 { live } else { self.live };
+        self.acc.add(&obs, self.h, live);
         if self.every > 0 && st.k.is_multiple_of(self.every) {
-            for i in (0..L).filter(|&i| self.live.lane(i)) {
+            for i in (0..L).filter(|&i| live.lane(i)) {
                 let r = &mut self.row;
                 r.set(Channel::T, st.t);
                 r.set(Channel::ThetaC, cmd.theta);

@@ -76,9 +76,10 @@ pub trait Controller {
     /// handed to [`Controller::control`] at the control instants).
     fn sample(&self, t: f64) -> Self::Sample;
 
-    /// The time-only part of the control at the control instant `t`,
-    /// computed one step ahead so that it overlaps the integration of the
-    /// step before (it must not depend on the state).
+    /// The time-only part of the control at the control instant `t` (it
+    /// must not depend on the state, so that a driver may compute it ahead
+    /// of the state; [`simulate`](crate::sim::simulate) computes it at the
+    /// instant, just before the control).
     fn preview(&self, t: f64) -> Self::Preview;
 
     /// The command at the start of a control step (see [`ControlInput`]).
@@ -107,7 +108,7 @@ pub struct ControlInput<'a, C: Controller + ?Sized> {
     pub h: f64,
     /// The controller's sample at `t`.
     pub sample: &'a C::Sample,
-    /// Its preview for `t`, made one step ahead.
+    /// Its preview for `t`.
     pub preview: &'a C::Preview,
     /// The measurement `y`.
     pub y: &'a C::Measurement,

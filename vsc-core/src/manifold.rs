@@ -21,9 +21,10 @@
 //! stage time by [`SlidingManifold::sample`] and handed to every evaluation
 //! at that time. What its control-time update needs from time alone (an
 //! on-line redesign on the design model at `t`) is its
-//! [`SlidingManifold::Preview`], computed one step ahead by
-//! [`SlidingManifold::preview`] (so that it overlaps the integration of the
-//! step before) and applied by [`SlidingManifold::update`] at `t`. Both manifolds of `vsc-laws` take their reference the same
+//! [`SlidingManifold::Preview`], computed by [`SlidingManifold::preview`]
+//! from time alone (so a driver may compute it ahead of the state; the
+//! framework's computes it at the control instant) and applied by
+//! [`SlidingManifold::update`] at `t`. Both manifolds of `vsc-laws` take their reference the same
 //! way, as a [`Reference`] of the design model's state: a [`Setpoint`]
 //! `(x1d, x1d', x2d, x2d')` at each instant. A closure
 //! `Fn(f64) -> Setpoint<N1, M>` is a reference, and so is [`Regulation`]
@@ -124,8 +125,8 @@ pub trait SlidingManifold<const N1: usize, const M: usize, T: Real = f64> {
     fn sample(&self, t: f64) -> Self::Sample;
 
     /// The time-only part of the update at the control instant `t`, with the
-    /// design model `model` at `t`: computed one step ahead, it must not
-    /// depend on the state (an on-line redesign, say).
+    /// design model `model` at `t`: it must not depend on the state (an
+    /// on-line redesign, say).
     fn preview(&self, t: f64, model: &RegularModel<N1, M, T::Elem>) -> Self::Preview;
 
     /// The sliding variable `sigma`.
@@ -149,7 +150,7 @@ pub trait SlidingManifold<const N1: usize, const M: usize, T: Real = f64> {
     ) -> SVector<T, M>;
 
     /// `d sigma' / d u` at time `t` under `model` (`B2` unless overridden).
-    /// It depends on time alone, so the controller inverts it one step ahead.
+    /// It depends on time alone, so the controller inverts it in its preview.
     fn input_gain(&self, _t: f64, model: &RegularModel<N1, M, T::Elem>) -> SMatrix<T::Elem, M, M> {
         model.b2
     }

@@ -404,9 +404,12 @@ where
     let mut x = x0;
     let mut t = span.time(0);
     let mut s = sys.sample(t);
-    let mut p = sys.preview(t);
     let mut k = 0;
     loop {
+        // The control's time-only part, at the instant itself. Computed
+        // ahead of the integration before, it was carried across the step
+        // (60 instructions a DSM step of spills; docs/performance.md).
+        let p = sys.preview(t);
         let u = sys.control(t, &s, &p, &x, span.h);
         let flow = observe(&Step {
             k,
@@ -425,8 +428,6 @@ where
             };
         }
         let t1 = span.time(k + 1);
-        // The next control's time-only part, ahead of the integration.
-        p = sys.preview(t1);
         let held = Held {
             system: &*sys,
             control: u,
