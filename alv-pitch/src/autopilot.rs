@@ -64,6 +64,7 @@
 use nalgebra::{Matrix1x2, Vector2, Vector3};
 use vsc_core::controller::SmcController;
 use vsc_core::design::{DesignError, Prototype};
+use vsc_core::linalg::StateOutput;
 use vsc_core::onboard::OnBoard;
 use vsc_core::plant::ServoAugmented;
 use vsc_core::scalar::{Element, Real};
@@ -113,6 +114,7 @@ pub type DsmControllerOf<'a, E, T> = SmcController<
         3,
         2,
         E,
+        StateOutput<2>,
     >,
     Saturation<T>,
     3,
@@ -273,7 +275,13 @@ fn dsm_in<'a, E: Element>(
         &model,
         nominal.points().iter().map(|pt| pt.t),
     )
-    .map_err(no_design(p))?;
+    .map_err(no_design(p))?
+    // The attitude, theta = x1[2], known at compile time (the same row).
+    .with_output(StateOutput::<2>)
+    .map_err(|source| InputError::Design {
+        context: "dsm: the attitude output".to_string(),
+        source,
+    })?;
     let law = dsm_law(p, servo_tau);
     let law = Saturation {
         rho: <E as Real>::from_f64(law.rho),

@@ -172,6 +172,84 @@ impl<E: Element, const N: usize> OutputRow<N, E> {
     }
 }
 
+/// An output `y = h^T x` of an `N`-state vector, in the element scalar `E`:
+/// a row given at run time ([`OutputRow`]) or a state known at compile time
+/// ([`StateOutput`]), which a manifold evaluates at every stage.
+pub trait Output<const N: usize, E: Element = f64>: Copy {
+    /// The row `h`.
+    fn row(&self) -> SVector<E, N>;
+    /// `k` when the row is the unit row `e_k`.
+    fn unit(&self) -> Option<usize>;
+    /// `h^T v`, for `v` in any scalar whose lanes take `E` (every lane by
+    /// the same row).
+    fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T;
+}
+
+impl<E: Element, const N: usize> Output<N, E> for OutputRow<N, E> {
+    #[inline(always)]
+    fn row(&self) -> SVector<E, N> {
+        self.h
+    }
+    #[inline(always)]
+    fn unit(&self) -> Option<usize> {
+        self.unit
+    }
+    #[inline(always)]
+    fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T {
+        OutputRow::dot(self, v)
+    }
+}
+
+/// The output `y = x_K`, the unit row `e_K` known at compile time: `h^T v`
+/// is `v[K]` with no test of the row at run time, and the entries of `v`
+/// the output does not read are not computed at all once inlined (for the
+/// launch vehicle's dynamic manifold, about 50 instructions a step against
+/// [`OutputRow`]'s run-time unit row; docs/performance.md). A `K` that is
+/// not below the state's size does not compile.
+///
+/// ```
+/// use vsc_core::linalg::{Output, OutputRow, StateOutput};
+/// use vsc_core::nalgebra::Vector3;
+/// let v = Vector3::new(1.0, 2.0, 3.0);
+/// assert_eq!(Output::<3, f64>::dot(&StateOutput::<2>, &v), 3.0);
+/// let row = OutputRow::new(Vector3::new(0.0, 0.0, 1.0));
+/// assert_eq!(Output::<3, f64>::row(&StateOutput::<2>), *row.row());
+/// ```
+///
+/// ```compile_fail
+/// use vsc_core::linalg::{Output, StateOutput};
+/// use vsc_core::nalgebra::Vector3;
+/// // x_3 of a three-state vector (its states are x_0 to x_2).
+/// let _ = Output::<3, f64>::dot(&StateOutput::<3>, &Vector3::new(1.0, 2.0, 3.0));
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StateOutput<const K: usize>;
+
+impl<const K: usize> StateOutput<K> {
+    /// `K < N`, checked when an `N`-state output is instantiated.
+    const fn in_range<const N: usize>() {
+        assert!(K < N, "StateOutput<K>: K must be below the number of states");
+    }
+}
+
+impl<E: Element, const K: usize, const N: usize> Output<N, E> for StateOutput<K> {
+    #[inline(always)]
+    fn row(&self) -> SVector<E, N> {
+        const { Self::in_range::<N>() };
+        SVector::from_fn(|i, _| if i == K { E::one() } else { E::zero() })
+    }
+    #[inline(always)]
+    fn unit(&self) -> Option<usize> {
+        const { Self::in_range::<N>() };
+        Some(K)
+    }
+    #[inline(always)]
+    fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T {
+        const { Self::in_range::<N>() };
+        v[K]
+    }
+}
+
 /// The transfer function `c^T (sI - A)^{-1} b = (n2 s^2 + n1 s + n0) /
 /// (s^3 + d2 s^2 + d1 s + d0)` of a three-state SISO model, by cofactor
 /// expansion: `adj(sI - A) = I s^2 + (A + d2 I) s + adj(A)`.

@@ -817,3 +817,82 @@ fn multi_input_loop_slides_on_every_channel() {
     assert!(Vector2::new(x[0], x[1]).norm() < 1e-6, "{x}");
     assert!(sys.controller.last().unwrap().sigma.norm() < 1e-6);
 }
+
+/// A pitch-plane-like design plant with a first-order servo: `x1 = (v, q,
+/// theta)`, `x2 = delta`, the zeros of `vsc_plants::launch::PitchZeros`.
+fn servo_pitch_model() -> RegularModel<3, 1> {
+    let mut m = model3(
+        Matrix3::new(-0.5, 0.2, -0.1, 0.3, -0.4, 0.0, 0.0, 1.0, 0.0),
+        Vector3::new(0.1, 2.0, 0.0),
+    );
+    m.a22 = Matrix1::new(-20.0);
+    m.b2 = Matrix1::new(20.0);
+    m
+}
+
+/// The zeros of [`servo_pitch_model`]'s `A11` and `A12`.
+struct ServoPitchZeros;
+impl vsc_core::linalg::Zeros3 for ServoPitchZeros {
+    const A: [[bool; 3]; 3] = [[false, false, false], [false, false, true], [true, false, true]];
+    const B: [bool; 3] = [false, false, true];
+}
+
+/// The bits of every step of a DSM on [`servo_pitch_model`] regulating the
+/// attitude from an offset, with the manifold `m` (its output in any
+/// representation).
+fn servo_pitch_dsm_bits<M: SlidingManifold<3, 1, f64, State = SVector<f64, 2>>>(m: M) -> Vec<u64> {
+    let model = servo_pitch_model();
+    let mut dsm = FeedbackLoop::new(
+        RegularPlant::new(model),
+        SmcController::new(model, m, Saturation { rho: 40.0, eps: 0.05 }),
+    );
+    let x0 = dsm.state(SVector::<f64, 4>::new(0.0, 0.0, 0.1, 0.0));
+    bits_of_each_step(&mut dsm, x0, &Span::new(0.0, 4.0, H).unwrap(), false)
+}
+
+#[test]
+fn an_output_known_at_compile_time_and_declared_zeros_fly_the_same_bits() {
+    use vsc_core::linalg::{Output, OutputRow, StateOutput};
+    // StateOutput<K> is the unit row e_K of OutputRow, in every method.
+    let v = Vector3::new(0.25, -1.5, 3.0);
+    for (k, (row, dot)) in [
+        (Output::<3, f64>::row(&StateOutput::<0>), Output::<3, f64>::dot(&StateOutput::<0>, &v)),
+        (Output::<3, f64>::row(&StateOutput::<1>), Output::<3, f64>::dot(&StateOutput::<1>, &v)),
+        (Output::<3, f64>::row(&StateOutput::<2>), Output::<3, f64>::dot(&StateOutput::<2>, &v)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let e = OutputRow::new(Vector3::from_fn(|i, _| if i == k { 1.0 } else { 0.0 }));
+        assert_eq!(row, *e.row());
+        assert_eq!(dot, e.dot(&v));
+        assert_eq!(dot, v[k]);
+    }
+    assert_eq!(Output::<3, f64>::unit(&StateOutput::<2>), Some(2));
+    // The same DSM (on-line redesign, equivalent control) with its output as
+    // a run-time row, as a state known at compile time, and with the design
+    // plant's zeros declared: every state and command of every step the same.
+    let h = Vector3::new(0.0, 0.0, 1.0);
+    let model = servo_pitch_model();
+    let designer = || ClosedFormDesigner::itae(h, 2.0, f64::INFINITY).unwrap();
+    let manifold = || DynamicManifold::new(h, Regulation, designer(), &model).unwrap();
+    let base = servo_pitch_dsm_bits(manifold());
+    let known = servo_pitch_dsm_bits(manifold().with_output(StateOutput::<2>).unwrap());
+    let zeros = DynamicManifold::new(h, Regulation, designer().with_zeros::<ServoPitchZeros>(), &model)
+        .unwrap()
+        .with_output(StateOutput::<2>)
+        .unwrap();
+    let zeros = servo_pitch_dsm_bits(zeros);
+    assert_eq!(base.len(), 7 * 4001, "6 states and a command a step");
+    assert!(base == known, "StateOutput<2> flies other bits than OutputRow e_3");
+    assert!(base == zeros, "the declared zeros fly other bits");
+    // The regulation works: the attitude is within a tenth of its 0.1 rad
+    // offset after 4 s (ITAE-4 at 2 rad/s settles in about 3 s).
+    let theta_end = f64::from_bits(base[base.len() - 7 + 2]);
+    assert!(theta_end.abs() < 0.01, "theta(4 s) = {theta_end}");
+    // Another row is refused: the design in force was made for e_3.
+    assert_eq!(
+        manifold().with_output(StateOutput::<1>).err(),
+        Some(DesignError::OutputRow)
+    );
+}

@@ -114,6 +114,10 @@ pub enum DesignError {
     /// A search for a good design was given no instant to design at.
     #[error("no instant to design at")]
     NoInstant,
+    /// An output row in a new representation is not the row the design
+    /// was made for.
+    #[error("the output row given is not the row the design was made for")]
+    OutputRow,
     /// A fixed design was asked for a new design: it has no designer.
     #[error("a fixed design has no designer")]
     NoDesigner,

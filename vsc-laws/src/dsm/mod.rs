@@ -65,7 +65,7 @@ pub use design::{
 use nalgebra::SVector;
 use vsc_core::controller::{SmcController, Split};
 use vsc_core::design::DesignError;
-use vsc_core::linalg::OutputRow;
+use vsc_core::linalg::{Output, OutputRow};
 use vsc_core::manifold::{Reference, Setpoint, SlidingManifold};
 use vsc_core::plant::{RegularForm, RegularModel};
 use vsc_core::scalar::{Element, Real};
@@ -87,11 +87,15 @@ pub type DynamicController<
 /// `sigma = x2 + W(s) e`, `e = h^T (x1d - x1)`, for a regular-form design
 /// model with `M = 1` (see the module docs). Its output row and design are
 /// in the element scalar `E` (`f64` by default); it evaluates in any scalar
-/// whose lanes take `E`.
+/// whose lanes take `E`. The output `O` is a row given at run time
+/// ([`OutputRow`], the default) or a state known at compile time
+/// ([`StateOutput`](vsc_core::linalg::StateOutput), from
+/// [`DynamicManifold::with_output`]), which evaluates the error without a
+/// test of the row.
 #[derive(Clone, Debug)]
-pub struct DynamicManifold<R, D, const N1: usize, const NQ: usize, E = f64> {
+pub struct DynamicManifold<R, D, const N1: usize, const NQ: usize, E = f64, O = OutputRow<N1, E>> {
     /// Output row `h`.
-    pub output: OutputRow<N1, E>,
+    pub output: O,
     /// The reference of `x1`.
     pub reference: R,
     /// The designer run at every control step.
@@ -147,6 +151,33 @@ where
             design: OnlineDesign::new(design),
         }
     }
+}
+
+impl<R, D, E, O, const N1: usize, const NQ: usize> DynamicManifold<R, D, N1, NQ, E, O>
+where
+    E: Element,
+    O: Output<N1, E>,
+{
+    /// The same manifold with its output row in another representation
+    /// (a [`StateOutput`](vsc_core::linalg::StateOutput) for a unit row, say):
+    /// the row must be the same, since the design in force was made for it.
+    ///
+    /// # Errors
+    /// [`DesignError::OutputRow`] when `output`'s row is not this one's.
+    pub fn with_output<O2: Output<N1, E>>(
+        self,
+        output: O2,
+    ) -> Result<DynamicManifold<R, D, N1, NQ, E, O2>, DesignError> {
+        if output.row() != self.output.row() {
+            return Err(DesignError::OutputRow);
+        }
+        Ok(DynamicManifold {
+            output,
+            reference: self.reference,
+            designer: self.designer,
+            design: self.design,
+        })
+    }
 
     /// The error `e = h^T (x1d - x1)` at setpoint `r`.
     #[inline(always)]
@@ -155,12 +186,13 @@ where
     }
 }
 
-impl<R, D, T, const N1: usize, const NQ: usize> SlidingManifold<N1, 1, T>
-    for DynamicManifold<R, D, N1, NQ, T::Elem>
+impl<R, D, O, T, const N1: usize, const NQ: usize> SlidingManifold<N1, 1, T>
+    for DynamicManifold<R, D, N1, NQ, T::Elem, O>
 where
     T: Real,
     R: Reference<N1, 1, T>,
     D: CompensatorDesigner<N1, NQ, T::Elem>,
+    O: Output<N1, T::Elem>,
 {
     type State = SVector<T, NQ>;
     type Sample = R::Sample;
