@@ -298,7 +298,10 @@ fn the_pitch_planes_declared_zeros_give_the_same_designs_bit_for_bit() {
     let (mut designs, mut held) = (0, 0);
     // Every grid point and every midpoint between two.
     let pts = st.nominal.points();
-    let times = pts.iter().map(|p| p.t).chain(pts.windows(2).map(|w| 0.5 * (w[0].t + w[1].t)));
+    let times = pts
+        .iter()
+        .map(|p| p.t)
+        .chain(pts.windows(2).map(|w| 0.5 * (w[0].t + w[1].t)));
     for t in times {
         let m = model.model(t);
         let b = m.a12.column(0).into_owned();
@@ -308,7 +311,11 @@ fn the_pitch_planes_declared_zeros_give_the_same_designs_bit_for_bit() {
         // is a signed zero at lift-off, where M_vz = 0).
         assert_eq!((n, d), (nd, dd), "t = {t}: transfer function");
         let bits = |v: [f64; 3]| v.map(|x| if x == 0.0 { 0 } else { x.to_bits() });
-        assert_eq!((bits(n), bits(d)), (bits(nd), bits(dd)), "t = {t}: transfer function's bits");
+        assert_eq!(
+            (bits(n), bits(d)),
+            (bits(nd), bits(dd)),
+            "t = {t}: transfer function's bits"
+        );
         match (dense.design(t, &m), zeros.design(t, &m)) {
             (Ok(a), Ok(b)) => {
                 let w = |d: &vsc_laws::dsm::Design<2>| d.w.indices().map(f64::to_bits);

@@ -643,7 +643,8 @@ fn zeros_agree_with_the_dense_expansion<Z: vsc_core::linalg::Zeros3>(name: &str,
         let mut a = SMatrix::<f64, 3, 3>::from_fn(|i, j| if Z::A[i][j] { 0.0 } else { rnd() });
         let mut b = SVector::<f64, 3>::from_fn(|i, _| if Z::B[i] { 0.0 } else { rnd() });
         // Every third model breaks the pattern in one declared entry.
-        let breaks = case % 3 == 2 && !(declared.is_empty() && !Z::B.contains(&true));
+        let has_zeros = !declared.is_empty() || Z::B.contains(&true);
+        let breaks = case % 3 == 2 && has_zeros;
         if breaks {
             let pick = case / 3;
             let nb = Z::B.iter().filter(|&&z| z).count();
@@ -663,8 +664,16 @@ fn zeros_agree_with_the_dense_expansion<Z: vsc_core::linalg::Zeros3>(name: &str,
             let (nf, df) = siso_transfer(&a, &b, h);
             for k in 0..3 {
                 if breaks {
-                    assert_eq!(n[k].to_bits(), nd[k].to_bits(), "{name} case {case} n{k}: broken pattern");
-                    assert_eq!(d[k].to_bits(), dd[k].to_bits(), "{name} case {case} d{k}: broken pattern");
+                    assert_eq!(
+                        n[k].to_bits(),
+                        nd[k].to_bits(),
+                        "{name} case {case} n{k}: broken pattern"
+                    );
+                    assert_eq!(
+                        d[k].to_bits(),
+                        dd[k].to_bits(),
+                        "{name} case {case} d{k}: broken pattern"
+                    );
                 } else {
                     assert_eq!(n[k], nd[k], "{name} case {case} n{k}");
                     assert_eq!(d[k], dd[k], "{name} case {case} d{k}");
@@ -674,7 +683,10 @@ fn zeros_agree_with_the_dense_expansion<Z: vsc_core::linalg::Zeros3>(name: &str,
             }
         }
     }
-    assert!(broken > 0 || declared.is_empty(), "{name}: no model broke the pattern");
+    assert!(
+        broken > 0 || declared.is_empty(),
+        "{name}: no model broke the pattern"
+    );
 }
 
 #[test]
@@ -690,7 +702,10 @@ fn declared_zeros_give_the_dense_transfer_function() {
     let (a0, a1, a2) = (6.0, 11.0, 6.0);
     let a = SMatrix::<f64, 3, 3>::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -a0, -a1, -a2);
     let b = SVector::<f64, 3>::new(0.0, 0.0, 1.0);
-    for (k, num) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].iter().enumerate() {
+    for (k, num) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        .iter()
+        .enumerate()
+    {
         let e = SVector::<f64, 3>::from_fn(|i, _| if i == k { 1.0 } else { 0.0 });
         let (n, d) = siso_transfer3_zeros::<zeros::Companion, f64>(&a, &b, &OutputRow::new(e));
         assert_eq!(&n, num, "x{}", k + 1);

@@ -856,9 +856,18 @@ fn an_output_known_at_compile_time_and_declared_zeros_fly_the_same_bits() {
     // StateOutput<K> is the unit row e_K of OutputRow, in every method.
     let v = Vector3::new(0.25, -1.5, 3.0);
     for (k, (row, dot)) in [
-        (Output::<3, f64>::row(&StateOutput::<0>), Output::<3, f64>::dot(&StateOutput::<0>, &v)),
-        (Output::<3, f64>::row(&StateOutput::<1>), Output::<3, f64>::dot(&StateOutput::<1>, &v)),
-        (Output::<3, f64>::row(&StateOutput::<2>), Output::<3, f64>::dot(&StateOutput::<2>, &v)),
+        (
+            Output::<3, f64>::row(&StateOutput::<0>),
+            Output::<3, f64>::dot(&StateOutput::<0>, &v),
+        ),
+        (
+            Output::<3, f64>::row(&StateOutput::<1>),
+            Output::<3, f64>::dot(&StateOutput::<1>, &v),
+        ),
+        (
+            Output::<3, f64>::row(&StateOutput::<2>),
+            Output::<3, f64>::dot(&StateOutput::<2>, &v),
+        ),
     ]
     .into_iter()
     .enumerate()
@@ -884,7 +893,10 @@ fn an_output_known_at_compile_time_and_declared_zeros_fly_the_same_bits() {
         .unwrap();
     let zeros = servo_pitch_dsm_bits(zeros);
     assert_eq!(base.len(), 7 * 4001, "6 states and a command a step");
-    assert!(base == known, "StateOutput<2> flies other bits than OutputRow e_3");
+    assert!(
+        base == known,
+        "StateOutput<2> flies other bits than OutputRow e_3"
+    );
     assert!(base == zeros, "the declared zeros fly other bits");
     // The regulation works: the attitude is within a tenth of its 0.1 rad
     // offset after 4 s (ITAE-4 at 2 rad/s settles in about 3 s).

@@ -429,7 +429,12 @@ fn the_pitch_zeros_are_the_zeros_of_the_pitch_blocks() {
     let (a, b, _) = pitch_blocks(&c);
     for i in 0..3 {
         for j in 0..3 {
-            assert_eq!(a[(i, j)] == 0.0, PitchZeros::A[i][j], "A[{i}][{j}] = {}", a[(i, j)]);
+            assert_eq!(
+                a[(i, j)] == 0.0,
+                PitchZeros::A[i][j],
+                "A[{i}][{j}] = {}",
+                a[(i, j)]
+            );
         }
         assert_eq!(b[i] == 0.0, PitchZeros::B[i], "B[{i}] = {}", b[i]);
     }
