@@ -64,7 +64,7 @@
 use nalgebra::{Matrix1x2, Vector2, Vector3};
 use vsc_core::controller::SmcController;
 use vsc_core::design::{DesignError, Prototype};
-use vsc_core::linalg::StateOutput;
+use vsc_core::linalg::{Output, OutputRow, StateOutput};
 use vsc_core::onboard::OnBoard;
 use vsc_core::plant::ServoAugmented;
 use vsc_core::scalar::{Element, Real};
@@ -114,7 +114,7 @@ pub type DsmControllerOf<'a, E, T> = SmcController<
         3,
         2,
         E,
-        StateOutput<2>,
+        <T as AttitudeOutput<E>>::Output,
     >,
     Saturation<T>,
     3,
@@ -253,7 +253,7 @@ pub fn dsm<'a>(p: &Dsm, servo_tau: f64, nominal: &'a Nominal) -> Result<DsmContr
 /// `f64` (on the ground), the design model, the designer's constants and
 /// the reaching law rounded once into `E`, and the first design is the first good
 /// one in `E` (for `f64` every rounding is the identity).
-fn dsm_in<'a, E: Element>(
+fn dsm_in<'a, E: Element + AttitudeOutput<E>>(
     p: &Dsm,
     servo_tau: f64,
     nominal: &'a Nominal,
@@ -277,7 +277,7 @@ fn dsm_in<'a, E: Element>(
     )
     .map_err(no_design(p))?
     // The attitude, theta = x1[2], known at compile time (the same row).
-    .with_output(StateOutput::<2>)
+    .with_output(E::attitude())
     .map_err(|source| InputError::Design {
         context: "dsm: the attitude output".to_string(),
         source,
@@ -341,9 +341,50 @@ pub trait PitchAutopilot<T: Real<Elem = f64> = f64>:
 pub trait InLanes: PitchAutopilot {
     /// The same autopilot with its signals in the scalar `U`: its design
     /// model, manifold and the design in force are kept.
-    type In<U: Real<Elem = f64>>: PitchAutopilot<U, Sample = Self::Sample>;
+    type In<U: Real<Elem = f64> + AttitudeOutput<f64>>: PitchAutopilot<U, Sample = Self::Sample>;
     /// This autopilot with its signals in `U` (every lane the same gains).
-    fn in_scalar<U: Real<Elem = f64>>(self) -> Self::In<U>;
+    fn in_scalar<U: Real<Elem = f64> + AttitudeOutput<f64>>(self) -> Self::In<U>;
+}
+
+/// How the DSM reads its attitude output `theta = x1[2]` with its signals
+/// in the scalar `Self`: as [`StateOutput<2>`], known at compile time, in
+/// one lane (`f64`, the on-board `f32`, the dual numbers of the exact
+/// Jacobians), and as the run-time row [`OutputRow`] `e_3` in a campaign's
+/// lanes. Both give the same bits; the choice is the code's. The scalar
+/// flight is 43 instructions a step cheaper with the constant row, but the
+/// 8-lane loop 70 a flight-step dearer, its register allocation tipped
+/// into spills (docs/performance.md).
+pub trait AttitudeOutput<E: Element> {
+    /// The output's representation.
+    type Output: Output<3, E> + core::fmt::Debug + Clone;
+    /// The attitude as that output.
+    fn attitude() -> Self::Output;
+}
+
+macro_rules! state_attitude {
+    ($($t:ty => $e:ty),*) => {$(
+        impl AttitudeOutput<$e> for $t {
+            type Output = StateOutput<2>;
+            fn attitude() -> StateOutput<2> {
+                StateOutput
+            }
+        }
+    )*};
+}
+state_attitude!(f64 => f64, f32 => f32);
+
+impl<const K: usize> AttitudeOutput<f64> for vsc_core::dual::Dual<K> {
+    type Output = StateOutput<2>;
+    fn attitude() -> StateOutput<2> {
+        StateOutput
+    }
+}
+
+impl<const L: usize> AttitudeOutput<f64> for vsc_core::scalar::Lanes<L> {
+    type Output = OutputRow<3>;
+    fn attitude() -> OutputRow<3> {
+        OutputRow::new(Vector3::new(0.0, 0.0, 1.0))
+    }
 }
 
 /// The one reaching law of the study's autopilots, in `U`.
@@ -356,8 +397,8 @@ fn law_in<T: Real<Elem = f64>, U: Real<Elem = f64>>(l: Saturation<T>) -> Saturat
 }
 
 macro_rules! pitch_law {
-    ($ty:ident, $sign:expr, |$c:ident| $design:expr) => {
-        impl<'a, T: Real<Elem = f64>> PitchAutopilot<T> for $ty<'a, T> {
+    ($ty:ident, $sign:expr, |$c:ident| $design:expr, |$s:ident| $lanes:expr) => {
+        impl<'a, T: Real<Elem = f64> + AttitudeOutput<f64>> PitchAutopilot<T> for $ty<'a, T> {
             #[inline(always)]
             fn sigma(&self) -> T {
                 self.last()
@@ -377,17 +418,26 @@ macro_rules! pitch_law {
         }
 
         impl<'a> InLanes for $ty<'a> {
-            type In<U: Real<Elem = f64>> = $ty<'a, U>;
-            fn in_scalar<U: Real<Elem = f64>>(self) -> $ty<'a, U> {
-                self.with_laws(law_in)
+            type In<U: Real<Elem = f64> + AttitudeOutput<f64>> = $ty<'a, U>;
+            fn in_scalar<U: Real<Elem = f64> + AttitudeOutput<f64>>(self) -> $ty<'a, U> {
+                let $s = self.with_laws(law_in);
+                $lanes
             }
         }
     };
 }
 
-pitch_law!(CsmController, -1.0, |_c| None);
-pitch_law!(DsmController, 1.0, |c| Some(c.manifold.design));
-pitch_law!(RateDsmController, 1.0, |c| Some(c.manifold.design));
+pitch_law!(CsmController, -1.0, |_c| None, |c| c);
+pitch_law!(DsmController, 1.0, |c| Some(c.manifold.design), |c| {
+    // The same row e_3, in the representation of U.
+    c.map_manifold(|m| DynamicManifold {
+        output: U::attitude(),
+        reference: m.reference,
+        designer: m.designer,
+        design: m.design,
+    })
+});
+pitch_law!(RateDsmController, 1.0, |c| Some(c.manifold.design), |c| c);
 
 /// The CSM autopilot computing in `f32` on an on-board computer (see
 /// [`OnBoard`]): the same autopilot as [`CsmController`], its gains and signals

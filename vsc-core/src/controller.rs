@@ -350,6 +350,24 @@ where
         }
     }
 
+    /// The same controller with the manifold `f` makes of its own (the same
+    /// manifold in another representation, say): the design model,
+    /// coordinates, reaching laws and the parts of the last control are
+    /// kept.
+    pub fn map_manifold<S2: SlidingManifold<N1, M, T>>(
+        self,
+        f: impl FnOnce(S) -> S2,
+    ) -> SmcController<D, K, S2, R, N1, M, T> {
+        SmcController {
+            model: self.model,
+            coordinates: self.coordinates,
+            manifold: f(self.manifold),
+            laws: self.laws,
+            equivalent: self.equivalent,
+            last: self.last,
+        }
+    }
+
     /// The same controller without the equivalent control (`u = u_disc`).
     pub fn without_equivalent(mut self) -> Self {
         self.equivalent = Equivalent::Omitted;
