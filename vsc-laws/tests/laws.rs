@@ -819,7 +819,8 @@ fn multi_input_loop_slides_on_every_channel() {
 }
 
 /// A pitch-plane-like design plant with a first-order servo: `x1 = (v, q,
-/// theta)`, `x2 = delta`, the zeros of `vsc_plants::launch::PitchZeros`.
+/// theta)`, `x2 = delta`, with the zeros `vsc_plants::launch::PitchZeros`
+/// declares.
 fn servo_pitch_model() -> RegularModel<3, 1> {
     let mut m = model3(
         Matrix3::new(-0.5, 0.2, -0.1, 0.3, -0.4, 0.0, 0.0, 1.0, 0.0),
@@ -828,13 +829,6 @@ fn servo_pitch_model() -> RegularModel<3, 1> {
     m.a22 = Matrix1::new(-20.0);
     m.b2 = Matrix1::new(20.0);
     m
-}
-
-/// The zeros of [`servo_pitch_model`]'s `A11` and `A12`.
-struct ServoPitchZeros;
-impl vsc_core::linalg::Zeros3 for ServoPitchZeros {
-    const A: [[bool; 3]; 3] = [[false, false, false], [false, false, true], [true, false, true]];
-    const B: [bool; 3] = [false, false, true];
 }
 
 /// The bits of every step of a DSM on [`servo_pitch_model`] regulating the
@@ -887,10 +881,15 @@ fn an_output_known_at_compile_time_and_declared_zeros_fly_the_same_bits() {
     let manifold = || DynamicManifold::new(h, Regulation, designer(), &model).unwrap();
     let base = servo_pitch_dsm_bits(manifold());
     let known = servo_pitch_dsm_bits(manifold().with_output(StateOutput::<2>).unwrap());
-    let zeros = DynamicManifold::new(h, Regulation, designer().with_zeros::<ServoPitchZeros>(), &model)
-        .unwrap()
-        .with_output(StateOutput::<2>)
-        .unwrap();
+    let zeros = DynamicManifold::new(
+        h,
+        Regulation,
+        designer().with_zeros::<vsc_plants::launch::PitchZeros>(),
+        &model,
+    )
+    .unwrap()
+    .with_output(StateOutput::<2>)
+    .unwrap();
     let zeros = servo_pitch_dsm_bits(zeros);
     assert_eq!(base.len(), 7 * 4001, "6 states and a command a step");
     assert!(
