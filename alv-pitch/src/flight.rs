@@ -152,6 +152,18 @@ struct Observer<T: Real, F, const L: usize> {
 }
 
 impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F, L> {
+    /// The lanes that still fly. One lane flies only while it lives (its
+    /// loss stops the flight), so for `L = 1` this is the constant `true`,
+    /// which lets the compiler drop every select by it.
+    #[inline(always)]
+    fn flying(&self) -> T::Mask {
+        if L == 1 {
+            T::Mask::splat(true)
+        } else {
+            self.live
+        }
+    }
+
     /// Observes one step (inlined into the flight, so that it compiles for
     /// the flight's vector unit).
     #[inline(always)]
@@ -193,9 +205,7 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
                 .fold(delta_c + self.acc.sums_after(delta_c), |a, x| a + *x);
         let finite = (sum * zero).le(zero);
         let (theta_out, alpha_out) = self.acc.beyond(&obs);
-        // One lane flies only while it lives (its loss stops the flight):
-        // a constant mask lets the compiler drop the selects by it.
-        let live = if L == 1 { T::Mask::splat(true) } else { self.live };
+        let live = self.flying();
         let newly = live.and(finite.not().or(theta_out).or(alpha_out));
         if newly.any() {
             let held = st.system.controller.design().map_or(0, |d| d.held_steps);
@@ -216,7 +226,7 @@ impl<T: Real<Elem = f64>, F: FnMut(usize, &[f64]), const L: usize> Observer<T, F
         if !self.live.any() {
             return Flow::Stop;
         }
-        let live = if L == 1 { live } else { self.live };
+        let live = self.flying();
         self.acc.add(&obs, self.h, live);
         if self.every > 0 && st.k.is_multiple_of(self.every) {
             for i in (0..L).filter(|&i| live.lane(i)) {

@@ -203,8 +203,8 @@ impl<E: Element, const N: usize> Output<N, E> for OutputRow<N, E> {
 /// The output `y = x_K`, the unit row `e_K` known at compile time: `h^T v`
 /// is `v[K]` with no test of the row at run time, and the entries of `v`
 /// the output does not read are not computed at all once inlined (for the
-/// launch vehicle's dynamic manifold, about 50 instructions a step against
-/// [`OutputRow`]'s run-time unit row; docs/performance.md). A `K` that is
+/// launch vehicle's scalar DSM flight, 43 instructions a step fewer than
+/// with [`OutputRow`]'s run-time unit row; docs/performance.md). A `K` that is
 /// not below the state's size does not compile.
 ///
 /// ```
@@ -313,8 +313,8 @@ impl Zeros3 for Dense {
 ///
 /// The check costs nothing when the model is assembled inline with literal
 /// zeros (the compiler folds it, and the products it leaves out); for the
-/// launch vehicle's design plant it takes the cofactors from about 70
-/// instructions to about 20 (docs/performance.md).
+/// launch vehicle's design plant it takes the cofactors from 69
+/// instructions a step to 28 (docs/performance.md).
 #[inline(always)]
 pub fn siso_transfer3_zeros<Z: Zeros3, E: Element>(
     a: &SMatrix<E, 3, 3>,
