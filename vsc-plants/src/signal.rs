@@ -13,7 +13,10 @@
 //! such signals: `f11` a step plus a gust, `f12` a step plus a sine. A
 //! signal is `Copy` and evaluates without allocation or division (the
 //! angular frequencies are computed once, and a signal is zero without
-//! looking at its pulses outside the hull of their windows).
+//! looking at its pulses outside the hull of their windows). A
+//! [`SignalLanes`] evaluates `L` signals in the lanes of one flight.
+
+use vsc_core::scalar::{each, LaneMask, Lanes, Mask, Real};
 
 /// One windowed pulse.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -339,5 +342,137 @@ impl Signal {
             3 => w[0].at(t) + w[1].at(t) + w[2].at(t),
             _ => w[0].at(t) + w[1].at(t) + w[2].at(t) + w[3].at(t),
         }
+    }
+}
+
+/// `L` signals packed for evaluation in the lanes of one flight (the
+/// disturbances of a campaign's runs): [`SignalLanes::at`] is bit for bit
+/// `[signals[0].at(t), ..., signals[L - 1].at(t)]`, but
+///
+/// - outside the hull of every lane's windows it is zeros after one test;
+/// - the `k`-th windows of the lanes are compared, opened and scaled in
+///   lanes (vector compares and blends), from arrays packed once;
+/// - a `sin` or `cos` is taken only for the lanes whose window is open at
+///   `t`, and once for all where the lanes' `k`-th windows are the same but
+///   for their amplitudes (as [`Signal::at_shared`]; a campaign's `f12`).
+///
+/// Evaluated lane by lane, a campaign's `f11` (its gust shifted run by
+/// run) was a call a lane at every stage: 17 % of an 8-lane CSM campaign's
+/// instructions (docs/campaigns.md).
+#[derive(Clone, Copy, Debug)]
+pub struct SignalLanes<const L: usize> {
+    signals: [Signal; L],
+    windows: [WindowLanes<L>; Signal::CAPACITY],
+    /// The largest pulse count of the lanes.
+    len: usize,
+    /// The hull of the lanes' hulls: every lane is zero outside.
+    hull: (f64, f64),
+}
+
+/// The `k`-th windows of `L` signals, packed.
+#[derive(Clone, Copy, Debug)]
+struct WindowLanes<const L: usize> {
+    start: Lanes<L>,
+    end: Lanes<L>,
+    amplitude: Lanes<L>,
+    /// Whether lane `i` has a `k`-th pulse (its value is added).
+    present: LaneMask<L>,
+    /// Each lane's window, for its shape.
+    windows: [Window; L],
+    shape: ShapeLanes,
+}
+
+/// How the lanes' `k`-th windows take their shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ShapeLanes {
+    /// Every lane's is a constant: no shape to take.
+    Constant,
+    /// The same window in every lane but for the amplitude: one `sin` or
+    /// `cos` for all.
+    Shared,
+    /// Each open lane takes its own.
+    PerLane,
+}
+
+impl<const L: usize> SignalLanes<L> {
+    /// Packs `signals`, lane `i` evaluating `signals[i]`.
+    pub fn pack(signals: [Signal; L]) -> Self {
+        let len = signals
+            .iter()
+            .map(|s| s.len.min(Signal::CAPACITY))
+            .max()
+            .unwrap_or(0);
+        let windows = core::array::from_fn(|k| {
+            let windows: [Window; L] = core::array::from_fn(|i| signals[i].windows[k]);
+            let shape = if windows.iter().all(|w| w.shape == Shape::Constant) {
+                ShapeLanes::Constant
+            } else if windows.iter().all(|w| windows[0].same_but_amplitude(w)) {
+                ShapeLanes::Shared
+            } else {
+                ShapeLanes::PerLane
+            };
+            WindowLanes {
+                start: Lanes(windows.map(|w| w.start)),
+                end: Lanes(windows.map(|w| w.end)),
+                amplitude: Lanes(windows.map(|w| w.amplitude)),
+                present: LaneMask::new(core::array::from_fn(|i| k < signals[i].len)),
+                windows,
+                shape,
+            }
+        });
+        let open = signals.iter().filter(|s| s.hull.0 < s.hull.1);
+        let lo = open.clone().map(|s| s.hull.0).fold(f64::INFINITY, f64::min);
+        let hi = open.map(|s| s.hull.1).fold(f64::NEG_INFINITY, f64::max);
+        Self {
+            signals,
+            windows,
+            len,
+            hull: if lo < hi {
+                (lo, hi)
+            } else {
+                (f64::INFINITY, f64::INFINITY)
+            },
+        }
+    }
+
+    /// The signals, lane by lane.
+    pub fn signals(&self) -> &[Signal; L] {
+        &self.signals
+    }
+
+    /// The lanes' values at `t`: bit for bit each signal's [`Signal::at`]
+    /// (the same phases, products and sums in the same order; a lane's
+    /// missing pulses are not added, so a `-0` stays `-0`).
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> [f64; L] {
+        let zero = Lanes::splat(0.0);
+        if !(t >= self.hull.0 && t < self.hull.1) {
+            return zero.0;
+        }
+        // In lanes of f64 and their masks, which stay in vector registers
+        // (arrays of `bool` cost a pack and an unpack at every use).
+        let at = Lanes::<L>::splat(t);
+        let mut out = zero;
+        for (k, w) in self.windows[..self.len].iter().enumerate() {
+            let open = at.ge(w.start).and(at.lt(w.end));
+            let v = match w.shape {
+                // `Window::at` of a constant: its amplitude inside.
+                ShapeLanes::Constant => Lanes::select(open, w.amplitude, zero),
+                // One window for all lanes: all open or all closed.
+                ShapeLanes::Shared if open.lane(0) => match w.windows[0].shape_at(t) {
+                    None => w.amplitude,
+                    Some(f) => w.amplitude * Lanes::splat(f),
+                },
+                ShapeLanes::Shared => zero,
+                ShapeLanes::PerLane if open.any() => Lanes(each(|i| w.windows[i].at(t))),
+                ShapeLanes::PerLane => zero,
+            };
+            out = if k == 0 {
+                v
+            } else {
+                Lanes::select(w.present, out + v, out)
+            };
+        }
+        out.0
     }
 }

@@ -177,3 +177,130 @@ fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
     assert!(Signal::zero().same_windows(&Signal::zero()));
     assert_eq!(Signal::at_shared(&[Signal::zero(); 4], 3.0), [0.0; 4]);
 }
+
+#[test]
+fn packed_signals_give_each_lanes_own_value_bit_for_bit() {
+    use vsc_plants::signal::{Pulse, Signal, SignalLanes};
+    // A small deterministic generator (no dependency): xorshift64*.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn pick<T: Copy>(&mut self, of: &[T]) -> T {
+            of[((self.next() * of.len() as f64) as usize).min(of.len() - 1)]
+        }
+        /// A pulse whose value may be -0 (a negative amplitude times a
+        /// zero shape, a step of -0) and whose window may share an edge
+        /// with other lanes'.
+        fn pulse(&mut self, edge: f64) -> Pulse {
+            let a = self.pick(&[-1.5, -0.0, 0.0, 2.0, 0.25]);
+            let free = 2.0 + 6.0 * self.next();
+            let start = self.pick(&[edge, edge + 1.0, free]);
+            let len = self.pick(&[0.0, 1.0, 3.0, f64::INFINITY]);
+            match self.pick(&[0, 1, 2, 3]) {
+                0 => Pulse::Step {
+                    value: a,
+                    start,
+                    end: start + len,
+                },
+                1 => Pulse::Gust {
+                    peak: a,
+                    start,
+                    duration: if len.is_finite() { len } else { 2.5 },
+                },
+                2 => {
+                    let period = 0.7 + self.next();
+                    Pulse::Sine {
+                        amplitude: a,
+                        start,
+                        period,
+                        end: start + len,
+                    }
+                }
+                _ => Pulse::Zero,
+            }
+        }
+    }
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let times: Vec<f64> = (0..=2400)
+        .map(|k| -0.5 + k as f64 * 0.005)
+        .chain([1.0, 2.0, 3.0, 4.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY])
+        .collect();
+    let mut kinds = [0usize; 3];
+    for case in 0..300 {
+        let edge = 1.0 + (case % 3) as f64;
+        // Every fourth case: one geometry, amplitudes per lane (shared).
+        let template: Vec<Pulse> = (0..1 + case % 4).map(|_| rng.pulse(edge)).collect();
+        let signals: [Signal; 8] = core::array::from_fn(|i| {
+            if case % 4 == 0 {
+                let scale = [1.0, -1.0, 0.5, 0.0][i % 4];
+                let scaled: Vec<Pulse> = template
+                    .iter()
+                    .map(|p| match *p {
+                        Pulse::Step { value, start, end } => Pulse::Step {
+                            value: value * scale,
+                            start,
+                            end,
+                        },
+                        Pulse::Gust {
+                            peak,
+                            start,
+                            duration,
+                        } => Pulse::Gust {
+                            peak: peak * scale,
+                            start,
+                            duration,
+                        },
+                        Pulse::Sine {
+                            amplitude,
+                            start,
+                            period,
+                            end,
+                        } => Pulse::Sine {
+                            amplitude: amplitude * scale,
+                            start,
+                            period,
+                            end,
+                        },
+                        Pulse::Zero => Pulse::Zero,
+                    })
+                    .collect();
+                Signal::sum(&scaled).unwrap()
+            } else {
+                // Each lane its own pulses, 0 to 4 of them.
+                let n = rng.pick(&[0, 1, 2, 3, 4]);
+                let pulses: Vec<Pulse> = (0..n).map(|_| rng.pulse(edge)).collect();
+                Signal::sum(&pulses).unwrap()
+            }
+        });
+        let packed = SignalLanes::pack(signals);
+        assert_eq!(packed.signals(), &signals);
+        for &t in &times {
+            let lanes = packed.at(t);
+            for (i, s) in signals.iter().enumerate() {
+                let v = s.at(t);
+                assert!(
+                    v.to_bits() == lanes[i].to_bits(),
+                    "case {case}, lane {i}, t = {t}: {} packed vs {v} ({:?})",
+                    lanes[i],
+                    s.pulses()
+                );
+                let negative_zero = v.to_bits() == (-0.0f64).to_bits();
+                kinds[if negative_zero { 2 } else { usize::from(v != 0.0) }] += 1;
+            }
+        }
+    }
+    // The cases reached nonzero values and negative zeros, not only zeros.
+    assert!(
+        kinds.iter().all(|&n| n > 1000),
+        "+0, nonzero, -0 values: {kinds:?}"
+    );
+    // Four lanes and one lane pack too.
+    let one = SignalLanes::pack([Signal::pulse(Pulse::step_from(-0.0, 1.0))]);
+    assert_eq!(one.at(2.0)[0].to_bits(), (-0.0f64).to_bits());
+    assert_eq!(SignalLanes::pack([Signal::zero(); 4]).at(3.0), [0.0; 4]);
+}

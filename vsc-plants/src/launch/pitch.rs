@@ -39,7 +39,7 @@ use vsc_core::scalar::{each, Element, Lanes, Real};
 use vsc_core::table::UniformSeries;
 
 use super::nominal::{Command, Nominal, PitchCoefficients};
-use crate::signal::Signal;
+use crate::signal::{Signal, SignalLanes};
 
 /// The pitch equations without disturbances in matrix form: the blocks
 /// `(A, B, c)` of `x' = A x + B delta + c` for the state `(v_z, q, theta)`
@@ -173,25 +173,23 @@ impl<T: Real> Plant for PitchPlaneIn<'_, T> {
 }
 
 /// The truth pitch planes of `L` runs in the lanes of one state: lane `i`
-/// flies `flights[i]` with the disturbances `f11[i]`, `f12[i]`, bit for bit
-/// as a [`PitchPlane`] of those would. When the flights share one
+/// flies `flights()[i]` with the disturbances `f11()[i]`, `f12()[i]`, bit
+/// for bit as a [`PitchPlane`] of those would. When the flights share one
 /// coefficient grid (a campaign's truths do), their tables are packed into
 /// one of lanes, looked up once for all; otherwise each lane looks up its
-/// own.
+/// own. The disturbances are packed too ([`SignalLanes`]). All is packed
+/// once, by [`PitchPlanes::pack`], so the fields are read-only.
 #[derive(Clone, Debug)]
 pub struct PitchPlanes<'a, const L: usize> {
-    /// The flight of each lane.
-    pub flights: [&'a Nominal; L],
-    /// The `v_z` disturbance of each lane, m/s^2.
-    pub f11: [Signal; L],
-    /// The `q` disturbance of each lane, rad/s^2.
-    pub f12: [Signal; L],
+    /// The flight of each lane ([`PitchPlanes::flights`]).
+    flights: [&'a Nominal; L],
+    /// The `v_z` disturbances of the lanes, m/s^2, packed
+    /// ([`PitchPlanes::f11`]).
+    f11: SignalLanes<L>,
+    /// The `q` disturbances of the lanes, rad/s^2, packed.
+    f12: SignalLanes<L>,
     /// The flights' coefficient tables in lanes, when they share a grid.
     table: Option<UniformSeries<PitchCoefficients<Lanes<L>>>>,
-    /// Whether the lanes' `f11`, `f12` have the same windows but for their
-    /// amplitudes ([`Signal::same_windows`]: a campaign's `f12`, a sweep of an
-    /// amplitude), so that each window's `sin`/`cos` is taken once for all.
-    shared: [bool; 2],
 }
 
 impl<'a, const L: usize> PitchPlanes<'a, L> {
@@ -215,15 +213,27 @@ impl<'a, const L: usize> PitchPlanes<'a, L> {
                 UniformSeries::new(first.t0(), first.dt(), samples).ok()
             })
             .flatten();
-        let (f11, f12) = (each.map(|p| p.f11), each.map(|p| p.f12));
-        let same = |s: &[Signal; L]| s.iter().all(|x| s[0].same_windows(x));
         Self {
             flights,
-            shared: [same(&f11), same(&f12)],
-            f11,
-            f12,
+            f11: SignalLanes::pack(each.map(|p| p.f11)),
+            f12: SignalLanes::pack(each.map(|p| p.f12)),
             table,
         }
+    }
+
+    /// The flight of each lane.
+    pub fn flights(&self) -> &[&'a Nominal; L] {
+        &self.flights
+    }
+
+    /// The `v_z` disturbance of each lane, m/s^2.
+    pub fn f11(&self) -> &[Signal; L] {
+        self.f11.signals()
+    }
+
+    /// The `q` disturbance of each lane, rad/s^2.
+    pub fn f12(&self) -> &[Signal; L] {
+        self.f12.signals()
     }
 
     /// Whether the lanes look their coefficients up in one packed table.
@@ -245,14 +255,8 @@ impl<const L: usize> Plant for PitchPlanes<'_, L> {
         };
         PitchSample {
             coeffs,
-            f11: Lanes(match self.shared[0] {
-                true => Signal::at_shared(&self.f11, t),
-                false => each(|i| self.f11[i].at(t)),
-            }),
-            f12: Lanes(match self.shared[1] {
-                true => Signal::at_shared(&self.f12, t),
-                false => each(|i| self.f12[i].at(t)),
-            }),
+            f11: Lanes(self.f11.at(t)),
+            f12: Lanes(self.f12.at(t)),
         }
     }
 
