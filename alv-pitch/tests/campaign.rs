@@ -329,27 +329,51 @@ fn rows_stream_out_in_index_order_while_the_campaign_flies() {
         seed: 2,
         shard: [1, 1],
     };
-    let flown = AtomicUsize::new(0);
-    let mut seen = Vec::new();
-    let mut flown_at_first = None;
-    let report = campaign::fly_runs(
-        &st,
-        &c,
-        1,
-        &|| {
-            flown.fetch_add(1, Ordering::Relaxed);
-        },
-        |(runs, _)| {
-            flown_at_first.get_or_insert(flown.load(Ordering::Relaxed));
-            seen.push(runs.split(',').next().unwrap().parse::<usize>().unwrap());
-            Ok(())
-        },
-    )
-    .unwrap();
-    // The first rows leave after one chunk, not after the campaign.
-    assert_eq!(flown_at_first, Some(campaign::CHUNK_PER_THREAD));
-    assert_eq!(seen, (0..100).collect::<Vec<_>>());
-    assert_eq!((report.runs, report.flights, report.threads), (100, 100, 1));
+    for threads in [1, 2] {
+        for lanes in [1, 4, 8] {
+            let flown = AtomicUsize::new(0);
+            let mut seen = Vec::new();
+            let mut flown_at_first = None;
+            let window = campaign::CHUNK_PER_THREAD * threads;
+            let report = campaign::fly_runs_in_lanes(
+                &st,
+                &c,
+                threads,
+                lanes,
+                &|| {
+                    flown.fetch_add(1, Ordering::Relaxed);
+                },
+                |(runs, _)| {
+                    let i = runs.split(',').next().unwrap().parse::<usize>().unwrap();
+                    if i == 0 {
+                        // A slow disk: the workers would race ahead here.
+                        std::thread::sleep(std::time::Duration::from_millis(300));
+                    }
+                    let n = flown.load(Ordering::Relaxed);
+                    flown_at_first.get_or_insert(n);
+                    // No group starts a window or more past the rows written.
+                    assert!(
+                        n <= i + window + lanes,
+                        "row {i} written with {n} runs flown (threads {threads}, lanes {lanes})"
+                    );
+                    seen.push(i);
+                    Ok(())
+                },
+            )
+            .unwrap();
+            // The first rows leave within a window, not after the campaign.
+            let first = flown_at_first.unwrap();
+            assert!(
+                (1..=window + lanes).contains(&first),
+                "first rows after {first} runs (threads {threads}, lanes {lanes})"
+            );
+            assert_eq!(seen, (0..100).collect::<Vec<_>>());
+            assert_eq!(
+                (report.runs, report.flights, report.threads, report.lanes),
+                (100, 100, threads, lanes)
+            );
+        }
+    }
 }
 
 #[test]
@@ -397,7 +421,7 @@ fn a_failing_write_stops_the_campaign_after_the_rows_before_it() {
                 (0..37).collect::<Vec<_>>(),
                 "threads {threads}, lanes {lanes}"
             );
-            // No run was started beyond one chunk past the failing one.
+            // No run was started a window or more past the failing one.
             let limit = 37 + campaign::CHUNK_PER_THREAD * threads + lanes;
             let n = flown.load(Ordering::Relaxed);
             assert!(
@@ -405,6 +429,103 @@ fn a_failing_write_stops_the_campaign_after_the_rows_before_it() {
                 "flown {n}, threads {threads}, lanes {lanes}"
             );
         }
+    }
+}
+
+#[test]
+fn the_scheduler_writes_in_order_within_its_window_and_stops_on_errors_and_panics() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::time::Duration;
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        for (groups, size, window) in [(0, 4, 8), (1, 4, 4), (50, 4, 8), (37, 1, 1), (20, 8, 64)] {
+            let first = |g: usize| 100 + g * size;
+            let started = AtomicUsize::new(0);
+            let mut written = Vec::new();
+            campaign::in_order(
+                &pool,
+                groups,
+                first,
+                window,
+                |g| {
+                    started.fetch_add(1, Ordering::SeqCst);
+                    // Later groups are faster: they finish out of order.
+                    std::thread::sleep(Duration::from_micros(((groups - g) % 5) as u64 * 200));
+                    Ok::<_, String>(g)
+                },
+                |g| {
+                    if g == 0 {
+                        // A slow write: the workers would race ahead here.
+                        std::thread::sleep(Duration::from_millis(15));
+                    }
+                    // Nothing starts a window or more past the first unwritten run.
+                    let n = started.load(Ordering::SeqCst);
+                    let bound = (window.div_ceil(size) + threads).max(1);
+                    assert!(
+                        n <= g + bound,
+                        "group {g} written with {n} started ({threads} threads)"
+                    );
+                    written.push(g);
+                    Ok(())
+                },
+            )
+            .unwrap();
+            assert_eq!(written, (0..groups).collect::<Vec<_>>(), "{threads} threads");
+        }
+        // An error of a group, or of a write, comes back after the groups before it.
+        for failing_write in [false, true] {
+            let started = AtomicUsize::new(0);
+            let mut written = Vec::new();
+            let e = campaign::in_order(
+                &pool,
+                1000,
+                |g| g,
+                4,
+                |g| {
+                    started.fetch_add(1, Ordering::SeqCst);
+                    if g == 9 && !failing_write {
+                        return Err(format!("group {g} failed"));
+                    }
+                    Ok(g)
+                },
+                |g| {
+                    if g == 9 {
+                        return Err(format!("write {g} failed"));
+                    }
+                    written.push(g);
+                    Ok(())
+                },
+            )
+            .unwrap_err();
+            assert!(e.contains(" 9 failed"), "{e}");
+            assert_eq!(written, (0..9).collect::<Vec<_>>());
+            let n = started.load(Ordering::SeqCst);
+            assert!((10..=9 + 4 + threads).contains(&n), "{n} started");
+        }
+        // A panicking group while the others wait at the window: the panic
+        // comes back (no worker waits for ever).
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            campaign::in_order(
+                &pool,
+                100,
+                |g| g,
+                2,
+                |g| {
+                    if g == 0 {
+                        std::thread::sleep(Duration::from_millis(20));
+                        panic!("group 0 broke");
+                    }
+                    Ok::<_, String>(g)
+                },
+                |_| Ok(()),
+            )
+        }));
+        let payload = caught.expect_err("the panic is resumed");
+        let text = payload.downcast_ref::<&str>().copied().unwrap_or_default();
+        assert_eq!(text, "group 0 broke");
     }
 }
 

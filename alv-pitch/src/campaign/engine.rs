@@ -4,8 +4,6 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use rayon::prelude::*;
-
 use super::lanes::{best_lanes, check_lanes, on_vector_unit};
 use super::{check, laws, trace_samples, Campaign, CHUNK_PER_THREAD, TRACE_DT};
 use crate::dispersion::Draw;
@@ -205,44 +203,145 @@ pub fn fly_runs_in_lanes(
         samples: trace_samples(study),
     };
     let range = c.range();
-    let chunk = CHUNK_PER_THREAD * pool.current_num_threads();
-    // A chunk holds whole groups of `lanes` runs (but the last).
-    let chunk = chunk.div_ceil(lanes) * lanes;
-    let start = Instant::now();
-    let mut i0 = range.start;
-    while i0 < range.end {
-        let i1 = (i0 + chunk).min(range.end);
-        let groups: Vec<Result<Vec<Rows>, InputError>> = pool.install(|| {
-            (i0..i1)
-                .step_by(lanes)
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .map(|g| {
-                    let end = (g + lanes).min(i1);
-                    let rows = match lanes {
-                        8 => shared.dispatched::<8>(g, end),
-                        4 => shared.dispatched::<4>(g, end),
-                        _ => (g..end).map(|i| shared.scalar(i)).collect(),
-                    };
-                    for _ in g..end {
-                        progress();
-                    }
-                    rows
-                })
-                .collect()
-        });
-        for g in groups {
-            for r in g? {
-                sink(&r)?;
-            }
+    // At most `window` runs' rows are flown ahead of the last one written:
+    // a constant memory, and no barrier (the workers fly on while the
+    // rows before theirs are written).
+    let window = (CHUNK_PER_THREAD * pool.current_num_threads()).div_ceil(lanes) * lanes;
+    // Group `g` holds the runs from `first(g)` (at most `lanes` of them).
+    let first = |g: usize| range.start + g * lanes;
+    let fly = |g: usize| {
+        let (first, end) = (first(g), (first(g) + lanes).min(range.end));
+        let rows = match lanes {
+            8 => shared.dispatched::<8>(first, end),
+            4 => shared.dispatched::<4>(first, end),
+            _ => (first..end).map(|i| shared.scalar(i)).collect(),
+        };
+        for _ in first..end {
+            progress();
         }
-        i0 = i1;
-    }
+        rows.map_err(Error::from)
+    };
+    let start = Instant::now();
+    in_order(&pool, range.len().div_ceil(lanes), first, window, fly, |rows| {
+        rows.iter().try_for_each(&mut sink)
+    })?;
     Ok(Report {
         runs: range.len(),
         flights: range.len() * laws.len(),
         threads: pool.current_num_threads(),
         lanes,
         flying: start.elapsed(),
+    })
+}
+
+/// The campaign's scheduler: flies `groups` groups on `pool` (`fly(g)`
+/// gives the result of group `g`, whose first run is `first(g)`, increasing
+/// in `g`) and hands each result to `write` in group order, on the calling
+/// thread, while the workers fly on. A group is started only when its first
+/// run is fewer than `window` runs past the first run not yet written, so
+/// at most `window` runs' results (plus the groups in flight) are held
+/// whatever the number of groups, and no worker waits for another's group
+/// or for a write (a window, not a barrier).
+///
+/// # Errors
+/// The first error in group order, `fly`'s or `write`'s: the groups before
+/// it are written, the groups being flown finish, no other starts.
+///
+/// # Panics
+/// A panic of `fly` is resumed on the calling thread once every worker has
+/// stopped (none starts another group).
+pub fn in_order<R: Send, E: Send>(
+    pool: &rayon::ThreadPool,
+    groups: usize,
+    first: impl Fn(usize) -> usize + Sync,
+    window: usize,
+    fly: impl Fn(usize) -> Result<R, E> + Sync,
+    mut write: impl FnMut(R) -> Result<(), E>,
+) -> Result<(), E> {
+    use std::collections::BTreeMap;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::{mpsc, Condvar, Mutex, MutexGuard};
+
+    /// The first run not yet written, its change signalled, and the flag
+    /// that stops the workers.
+    struct Gate {
+        written: Mutex<usize>,
+        moved: Condvar,
+        stop: AtomicBool,
+    }
+    impl Gate {
+        fn lock(&self) -> MutexGuard<'_, usize> {
+            self.written.lock().unwrap_or_else(|e| e.into_inner())
+        }
+        fn stop(&self) {
+            self.stop.store(true, Ordering::Release);
+            let _w = self.lock();
+            self.moved.notify_all();
+        }
+        fn stopped(&self) -> bool {
+            self.stop.load(Ordering::Acquire)
+        }
+    }
+    /// Stops the workers if its worker unwinds (so that none waits for a
+    /// group that will never be written).
+    struct StopOnPanic<'a>(&'a Gate);
+    impl Drop for StopOnPanic<'_> {
+        fn drop(&mut self) {
+            if std::thread::panicking() {
+                self.0.stop();
+            }
+        }
+    }
+
+    if groups == 0 {
+        return Ok(());
+    }
+    let gate = Gate {
+        written: Mutex::new(first(0)),
+        moved: Condvar::new(),
+        stop: AtomicBool::new(false),
+    };
+    let next = AtomicUsize::new(0);
+    let may_start = |g: usize| {
+        let mut w = gate.lock();
+        while first(g) >= *w + window && !gate.stopped() {
+            w = gate.moved.wait(w).unwrap_or_else(|e| e.into_inner());
+        }
+        !gate.stopped()
+    };
+    let (tx, rx) = mpsc::channel::<(usize, Result<R, E>)>();
+    pool.in_place_scope(|scope| {
+        for _ in 0..pool.current_num_threads() {
+            let tx = tx.clone();
+            let (next, fly, may_start, gate) = (&next, &fly, &may_start, &gate);
+            scope.spawn(move |_| {
+                let _guard = StopOnPanic(gate);
+                loop {
+                    let g = next.fetch_add(1, Ordering::Relaxed);
+                    if g >= groups || !may_start(g) || tx.send((g, fly(g))).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut pending = BTreeMap::new();
+        let mut due = 0;
+        let mut result = Ok(());
+        'receive: for (g, r) in rx.iter() {
+            pending.insert(g, r);
+            while let Some(r) = pending.remove(&due) {
+                if let Err(e) = r.and_then(&mut write) {
+                    result = Err(e);
+                    break 'receive;
+                }
+                due += 1;
+                let mut w = gate.lock();
+                *w = if due < groups { first(due) } else { usize::MAX / 2 };
+                gate.moved.notify_all();
+            }
+        }
+        gate.stop();
+        result
     })
 }

@@ -3,9 +3,10 @@
 //!
 //! A campaign flies `runs` dispersed truth models (see [`crate::dispersion`]) against
 //! each chosen autopilot, which keeps designing from the nominal coefficients. Run `i`
-//! depends only on `(seed, i)`; runs execute in parallel (rayon) in chunks, and each
-//! chunk's rows are written in index order as it completes, so the outputs do not depend
-//! on the thread count and the memory does not grow with the runs.
+//! depends only on `(seed, i)`; runs execute in parallel (rayon) in groups of lanes, and
+//! the rows are written in index order as they complete, no group starting a window of
+//! [`CHUNK_PER_THREAD`] runs a thread past the last row written, so the outputs do not
+//! depend on the thread count and the memory does not grow with the runs.
 //!
 //! # The directory
 //! A campaign directory holds `campaign.json` (the [`Manifest`]: what was run, a SHA-256
@@ -24,8 +25,8 @@
 //! unsharded campaign, so the result is the same byte for byte.
 //!
 //! # Memory
-//! Nothing is held per run: rows stream to the files in chunks of [`CHUNK_PER_THREAD`]
-//! runs a thread; the summary's percentiles are exact order statistics found by a radix
+//! Nothing is held per run: rows stream to the files in index order, at most
+//! [`CHUNK_PER_THREAD`] runs a thread ahead of the last written; the summary's percentiles are exact order statistics found by a radix
 //! selection in a few passes over the written files ([`summary`]), with a fixed memory.
 
 mod engine;
@@ -41,7 +42,7 @@ use crate::error::{Allowed, Error, InputError, Name, Param};
 use crate::output::DirectorySet;
 use crate::study::{Autopilot, Study};
 
-pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
+pub use engine::{fly_runs, fly_runs_in_lanes, in_order, Report, Rows};
 pub use files::merge;
 pub(crate) use lanes::on_vector_unit;
 pub use lanes::{best_lanes, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS, VECTOR_CLONES};
@@ -94,8 +95,11 @@ pub const MAX_RUNS: usize = 10_000_000;
 /// The most worker threads.
 pub const MAX_THREADS: usize = 256;
 
-/// Runs a thread flies between two writes of the rows: the rows of at most
-/// `CHUNK_PER_THREAD x threads` runs are in memory at once.
+/// Runs a thread may fly ahead of the last row written: no group of runs
+/// starts `CHUNK_PER_THREAD x threads` runs or more past the first run not
+/// yet written, so the rows of at most that many runs (and the groups in
+/// flight) are in memory at once. The workers do not wait for each other:
+/// a window, not a barrier.
 pub const CHUNK_PER_THREAD: usize = 32;
 
 /// What a campaign runs.
