@@ -317,50 +317,64 @@ fn the_summary_is_the_sorted_percentiles_of_the_written_rows() {
     std::fs::remove_dir_all(&d).ok();
 }
 
-#[test]
-fn rows_stream_out_in_index_order_while_the_campaign_flies() {
+/// A short CSM campaign of `runs` runs flown by the CLI's engine with
+/// `threads` and `lanes`; `row(i, n)` gets each row's run index `i` and the
+/// runs flown so far `n`. Returns the engine's result and the runs flown.
+fn fly_counting(
+    runs: usize,
+    threads: usize,
+    lanes: usize,
+    mut row: impl FnMut(usize, usize) -> Result<(), alv_pitch::error::Error>,
+) -> (Result<campaign::Report, alv_pitch::error::Error>, usize) {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let mut s = Scenario::default();
     s.program.horizon = 5.0;
     let st = Study::new(s).unwrap();
     let c = Campaign {
         laws: vec![Autopilot::Csm],
-        runs: 100,
+        runs,
         seed: 2,
         shard: [1, 1],
     };
+    let flown = AtomicUsize::new(0);
+    let r = campaign::fly_runs_in_lanes(
+        &st,
+        &c,
+        threads,
+        lanes,
+        &|| {
+            flown.fetch_add(1, Ordering::Relaxed);
+        },
+        |(runs, _)| {
+            let i = runs.split(',').next().unwrap().parse::<usize>().unwrap();
+            row(i, flown.load(Ordering::Relaxed))
+        },
+    );
+    (r, flown.load(Ordering::Relaxed))
+}
+
+#[test]
+fn rows_stream_out_in_index_order_while_the_campaign_flies() {
     for threads in [1, 2] {
         for lanes in [1, 4, 8] {
-            let flown = AtomicUsize::new(0);
             let mut seen = Vec::new();
             let mut flown_at_first = None;
             let window = campaign::CHUNK_PER_THREAD * threads;
-            let report = campaign::fly_runs_in_lanes(
-                &st,
-                &c,
-                threads,
-                lanes,
-                &|| {
-                    flown.fetch_add(1, Ordering::Relaxed);
-                },
-                |(runs, _)| {
-                    let i = runs.split(',').next().unwrap().parse::<usize>().unwrap();
-                    if i == 0 {
-                        // A slow disk: the workers would race ahead here.
-                        std::thread::sleep(std::time::Duration::from_millis(300));
-                    }
-                    let n = flown.load(Ordering::Relaxed);
-                    flown_at_first.get_or_insert(n);
-                    // No group starts a window or more past the rows written.
-                    assert!(
-                        n <= i + window + lanes,
-                        "row {i} written with {n} runs flown (threads {threads}, lanes {lanes})"
-                    );
-                    seen.push(i);
-                    Ok(())
-                },
-            )
-            .unwrap();
+            let (report, _) = fly_counting(100, threads, lanes, |i, n| {
+                if i == 0 {
+                    // A slow disk: the workers would race ahead here.
+                    std::thread::sleep(std::time::Duration::from_millis(300));
+                }
+                flown_at_first.get_or_insert(n);
+                // No group starts a window or more past the rows written.
+                assert!(
+                    n <= i + window + lanes,
+                    "row {i} written with {n} runs flown (threads {threads}, lanes {lanes})"
+                );
+                seen.push(i);
+                Ok(())
+            });
+            let report = report.unwrap();
             // The first rows leave within a window, not after the campaign.
             let first = flown_at_first.unwrap();
             assert!(
@@ -378,41 +392,20 @@ fn rows_stream_out_in_index_order_while_the_campaign_flies() {
 
 #[test]
 fn a_failing_write_stops_the_campaign_after_the_rows_before_it() {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let mut s = Scenario::default();
-    s.program.horizon = 5.0;
-    let st = Study::new(s).unwrap();
-    let c = Campaign {
-        laws: vec![Autopilot::Csm],
-        runs: 150,
-        seed: 4,
-        shard: [1, 1],
-    };
     for threads in [1, 2] {
         for lanes in [1, 4, 8] {
-            let flown = AtomicUsize::new(0);
             let mut seen = Vec::new();
-            let r = campaign::fly_runs_in_lanes(
-                &st,
-                &c,
-                threads,
-                lanes,
-                &|| {
-                    flown.fetch_add(1, Ordering::Relaxed);
-                },
-                |(runs, _)| {
-                    let i = runs.split(',').next().unwrap().parse::<usize>().unwrap();
-                    if i == 37 {
-                        return Err(alv_pitch::error::Error::Io {
-                            action: "write",
-                            path: "full-disk".into(),
-                            source: std::io::Error::other("no space left"),
-                        });
-                    }
-                    seen.push(i);
-                    Ok(())
-                },
-            );
+            let (r, n) = fly_counting(150, threads, lanes, |i, _| {
+                if i == 37 {
+                    return Err(alv_pitch::error::Error::Io {
+                        action: "write",
+                        path: "full-disk".into(),
+                        source: std::io::Error::other("no space left"),
+                    });
+                }
+                seen.push(i);
+                Ok(())
+            });
             let e = r.expect_err("the sink's error comes back");
             assert!(e.to_string().contains("full-disk"), "{e}");
             // Every row before the failing one was written, in order, and none after.
@@ -423,7 +416,6 @@ fn a_failing_write_stops_the_campaign_after_the_rows_before_it() {
             );
             // No run was started a window or more past the failing one.
             let limit = 37 + campaign::CHUNK_PER_THREAD * threads + lanes;
-            let n = flown.load(Ordering::Relaxed);
             assert!(
                 (38..=limit).contains(&n),
                 "flown {n}, threads {threads}, lanes {lanes}"
@@ -441,7 +433,16 @@ fn the_scheduler_writes_in_order_within_its_window_and_stops_on_errors_and_panic
             .num_threads(threads)
             .build()
             .unwrap();
-        for (groups, size, window) in [(0, 4, 8), (1, 4, 4), (50, 4, 8), (37, 1, 1), (20, 8, 64)] {
+        // A window of 0 is taken as 1 (a group at a time), a huge one as no bound.
+        for (groups, size, window) in [
+            (0, 4, 8),
+            (1, 4, 4),
+            (50, 4, 8),
+            (37, 1, 1),
+            (20, 8, 64),
+            (9, 3, 0),
+            (30, 2, usize::MAX),
+        ] {
             let first = |g: usize| 100 + g * size;
             let started = AtomicUsize::new(0);
             let mut written = Vec::new();
@@ -463,7 +464,7 @@ fn the_scheduler_writes_in_order_within_its_window_and_stops_on_errors_and_panic
                     }
                     // Nothing starts a window or more past the first unwritten run.
                     let n = started.load(Ordering::SeqCst);
-                    let bound = (window.div_ceil(size) + threads).max(1);
+                    let bound = (window.max(1).div_ceil(size).saturating_add(threads)).max(1);
                     assert!(
                         n <= g + bound,
                         "group {g} written with {n} started ({threads} threads)"

@@ -226,6 +226,28 @@ def test_the_study_frozen_loop_margins_agree_with_python_control():
         assert row["w_pm_rad_s"][0] == pytest.approx(wgc[i], rel=1e-6), law
 
 
+def longest_stall(work):
+    """The longest time this thread could not run Python while `work` ran
+    on another thread: about the whole of `work` where it holds the GIL, a
+    scheduling slice where it releases it."""
+    th = threading.Thread(target=work)
+    stall = 0.0
+    last = time.perf_counter()
+    th.start()
+    while th.is_alive():
+        now = time.perf_counter()
+        stall = max(stall, now - last)
+        last = now
+    th.join()
+    return stall
+
+
+def timed(work):
+    t0 = time.perf_counter()
+    work()
+    return time.perf_counter() - t0
+
+
 def test_flights_release_the_gil():
     p = lag()
     c = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(RHO, EPS))
@@ -233,24 +255,16 @@ def test_flights_release_the_gil():
     def fly():
         vsc.simulate(p, c, [0.3, 0.0], 60.0, 1e-4, every=100000)
 
+    # The probe sees a call that holds the GIL: `sum` over a range runs in C
+    # without releasing it, and this thread stalls for most of it.
+    def held():
+        sum(range(5_000_000))
+
+    assert max(longest_stall(held) for _ in range(2)) > 0.5 * min(timed(held) for _ in range(3))
+    # A flight releases it: this thread runs on while the flight flies (the
+    # test asks for one free slice, not for a second free core; measured
+    # 0.7 ms of stall in a 0.3 s flight).
     fly()  # warm
-    best = None
-    for _ in range(3):
-        t0 = time.perf_counter()
-        fly()
-        fly()
-        serial = time.perf_counter() - t0
-        threads = [threading.Thread(target=fly) for _ in range(2)]
-        t0 = time.perf_counter()
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
-        parallel = time.perf_counter() - t0
-        ratio = parallel / serial
-        best = ratio if best is None else min(best, ratio)
-        if best < 0.75:
-            break
-    # Two flights on two threads take about the time of one (0.5 of the two
-    # in series); a held GIL would make it 1.0.
-    assert best < 0.75, f"two threads took {best:.2f} of the serial time"
+    alone = timed(fly)
+    stall = min(longest_stall(fly) for _ in range(3))
+    assert stall < 0.25 * alone, f"stalled {stall:.3f} s of a {alone:.3f} s flight"

@@ -238,7 +238,8 @@ pub fn fly_runs_in_lanes(
 /// gives the result of group `g`, whose first run is `first(g)`, increasing
 /// in `g`) and hands each result to `write` in group order, on the calling
 /// thread, while the workers fly on. A group is started only when its first
-/// run is fewer than `window` runs past the first run not yet written, so
+/// run is fewer than `window` runs (at least 1) past the first run not yet
+/// written, so
 /// at most `window` runs' results (plus the groups in flight) are held
 /// whatever the number of groups, and no worker waits for another's group
 /// or for a write (a window, not a barrier).
@@ -302,9 +303,11 @@ pub fn in_order<R: Send, E: Send>(
         stop: AtomicBool::new(false),
     };
     let next = AtomicUsize::new(0);
+    // The first unwritten group can always start, so nothing waits for ever.
+    let window = window.max(1);
     let may_start = |g: usize| {
         let mut w = gate.lock();
-        while first(g) >= *w + window && !gate.stopped() {
+        while first(g) >= w.saturating_add(window) && !gate.stopped() {
             w = gate.moved.wait(w).unwrap_or_else(|e| e.into_inner());
         }
         !gate.stopped()
@@ -337,7 +340,7 @@ pub fn in_order<R: Send, E: Send>(
                 }
                 due += 1;
                 let mut w = gate.lock();
-                *w = if due < groups { first(due) } else { usize::MAX / 2 };
+                *w = if due < groups { first(due) } else { usize::MAX };
                 gate.moved.notify_all();
             }
         }
