@@ -283,51 +283,6 @@ impl Signal {
         &self.pulses[..self.len.min(Self::CAPACITY)]
     }
 
-    /// Whether `other` has the windows of `self` but for their amplitudes
-    /// (the same pulses in the same order, each with the same start, end and
-    /// frequency): then [`Signal::at_shared`] evaluates both at once.
-    pub fn same_windows(&self, other: &Signal) -> bool {
-        self.len == other.len
-            && self.hull.0.to_bits() == other.hull.0.to_bits()
-            && self.hull.1.to_bits() == other.hull.1.to_bits()
-            && self
-                .windows
-                .iter()
-                .zip(&other.windows)
-                .all(|(a, b)| a.same_but_amplitude(b))
-    }
-
-    /// The values at `t` of `L` signals whose windows are the first's but
-    /// for their amplitudes ([`Signal::same_windows`]), each window's `sin`
-    /// or `cos` taken once for all: bit for bit `signals[i].at(t)` (the same
-    /// phase, the same product, the same sum in the same order). For
-    /// signals of other windows, the values are not theirs: check first.
-    #[inline(always)]
-    pub fn at_shared<const L: usize>(signals: &[Signal; L], t: f64) -> [f64; L] {
-        let first = &signals[0];
-        let mut out = [0.0; L];
-        if !(t >= first.hull.0 && t < first.hull.1) {
-            return out;
-        }
-        for k in 0..first.len.min(Self::CAPACITY) {
-            let w = &first.windows[k];
-            let open = t >= w.start && t < w.end;
-            // The sin or cos only inside the window, as `at` takes it.
-            let shape = if open { w.shape_at(t) } else { None };
-            for i in 0..L {
-                // `Window::at`, with the shape taken once for all lanes.
-                let a = signals[i].windows[k].amplitude;
-                let v = match (open, shape) {
-                    (false, _) => 0.0,
-                    (true, None) => a,
-                    (true, Some(f)) => a * f,
-                };
-                out[i] = if k == 0 { v } else { out[i] + v };
-            }
-        }
-        out
-    }
-
     /// Value at `t`: the pulses added in order.
     #[inline(always)]
     pub fn at(&self, t: f64) -> f64 {
@@ -354,11 +309,13 @@ impl Signal {
 ///   lanes (vector compares and blends), from arrays packed once;
 /// - a `sin` or `cos` is taken only for the lanes whose window is open at
 ///   `t`, and once for all where the lanes' `k`-th windows are the same but
-///   for their amplitudes (as [`Signal::at_shared`]; a campaign's `f12`).
+///   for their amplitudes (the same phase, so the same `sin`: a campaign's
+///   `f12`, whose dispersions scale its amplitudes only).
 ///
 /// Evaluated lane by lane, a campaign's `f11` (its gust shifted run by
-/// run) was a call a lane at every stage: 17 % of an 8-lane CSM campaign's
-/// instructions (docs/campaigns.md).
+/// run) was a call a lane at every stage: 17.7 % of an 8-lane CSM
+/// campaign's instructions (docs/performance.md, "The disturbances in
+/// lanes").
 #[derive(Clone, Copy, Debug)]
 pub struct SignalLanes<const L: usize> {
     signals: [Signal; L],

@@ -118,7 +118,7 @@ fn a_servo_and_gyro_chain_integrates_in_lanes_as_it_does_alone() {
 
 #[test]
 fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
-    use vsc_plants::signal::{Pulse, Signal};
+    use vsc_plants::signal::{Pulse, Signal, SignalLanes};
     // f12 of the study: a step and a sine, amplitudes scaled per lane (a
     // campaign's draw), plus a gust and a constant to cover every shape.
     let signal = |a: f64, sine_start: f64, period: f64| {
@@ -148,34 +148,39 @@ fn signals_of_one_geometry_are_evaluated_once_for_all_lanes_bit_for_bit() {
         .unwrap()
     };
     let of = |a: f64| signal(a, 10.0, 7.3);
-    let lanes = [of(1.0), of(0.5), of(1.4999), of(0.0)];
-    assert!(lanes.iter().all(|s| lanes[0].same_windows(s)));
-    let mut inside = 0;
-    for k in 0..=20_000 {
-        let t = -1.0 + k as f64 * 0.00537;
-        let shared = Signal::at_shared(&lanes, t);
-        for i in 0..4 {
-            assert!(
-                same(shared[i], lanes[i].at(t)),
-                "lane {i} at t = {t}: {} vs {}",
-                shared[i],
-                lanes[i].at(t)
-            );
+    // One geometry (each window's shape taken once for all lanes), then
+    // the same with another start, another period and another pulse count
+    // among them (each lane its own).
+    let shared = [of(1.0), of(0.5), of(1.4999), of(0.0)];
+    let mixed = [
+        of(1.0),
+        signal(1.0, 10.5, 7.3),
+        signal(0.7, 10.0, 7.4),
+        Signal::pulse(Pulse::Step {
+            value: 0.05,
+            start: 30.0,
+            end: 60.0,
+        }),
+    ];
+    for lanes in [shared, mixed] {
+        let packed = SignalLanes::pack(lanes);
+        let mut inside = 0;
+        for k in 0..=20_000 {
+            let t = -1.0 + k as f64 * 0.00537;
+            let v = packed.at(t);
+            for i in 0..4 {
+                assert!(
+                    same(v[i], lanes[i].at(t)),
+                    "lane {i} at t = {t}: {} vs {}",
+                    v[i],
+                    lanes[i].at(t)
+                );
+            }
+            inside += usize::from(v[0] != 0.0);
         }
-        inside += usize::from(shared[0] != 0.0);
+        assert!(inside > 10_000, "the windows were sampled: {inside}");
     }
-    assert!(inside > 10_000, "the windows were sampled: {inside}");
-    // Another start, period or pulse count is another geometry.
-    let shifted = signal(1.0, 10.5, 7.3);
-    assert!(!lanes[0].same_windows(&signal(1.0, 10.0, 7.4)));
-    assert!(!lanes[0].same_windows(&shifted));
-    assert!(!lanes[0].same_windows(&Signal::pulse(Pulse::Step {
-        value: 0.05,
-        start: 30.0,
-        end: 60.0
-    })));
-    assert!(Signal::zero().same_windows(&Signal::zero()));
-    assert_eq!(Signal::at_shared(&[Signal::zero(); 4], 3.0), [0.0; 4]);
+    assert_eq!(SignalLanes::pack([Signal::zero(); 4]).at(3.0), [0.0; 4]);
 }
 
 #[test]
@@ -299,8 +304,7 @@ fn packed_signals_give_each_lanes_own_value_bit_for_bit() {
         kinds.iter().all(|&n| n > 1000),
         "+0, nonzero, -0 values: {kinds:?}"
     );
-    // Four lanes and one lane pack too.
+    // One lane packs too.
     let one = SignalLanes::pack([Signal::pulse(Pulse::step_from(-0.0, 1.0))]);
     assert_eq!(one.at(2.0)[0].to_bits(), (-0.0f64).to_bits());
-    assert_eq!(SignalLanes::pack([Signal::zero(); 4]).at(3.0), [0.0; 4]);
 }
