@@ -178,8 +178,6 @@ impl<E: Element, const N: usize> OutputRow<N, E> {
 pub trait Output<const N: usize, E: Element = f64>: Copy {
     /// The row `h`.
     fn row(&self) -> SVector<E, N>;
-    /// `k` when the row is the unit row `e_k`.
-    fn unit(&self) -> Option<usize>;
     /// `h^T v`, for `v` in any scalar whose lanes take `E` (every lane by
     /// the same row).
     fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T;
@@ -189,10 +187,6 @@ impl<E: Element, const N: usize> Output<N, E> for OutputRow<N, E> {
     #[inline(always)]
     fn row(&self) -> SVector<E, N> {
         self.h
-    }
-    #[inline(always)]
-    fn unit(&self) -> Option<usize> {
-        self.unit
     }
     #[inline(always)]
     fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T {
@@ -237,11 +231,6 @@ impl<E: Element, const K: usize, const N: usize> Output<N, E> for StateOutput<K>
     fn row(&self) -> SVector<E, N> {
         const { Self::in_range::<N>() };
         SVector::from_fn(|i, _| if i == K { E::one() } else { E::zero() })
-    }
-    #[inline(always)]
-    fn unit(&self) -> Option<usize> {
-        const { Self::in_range::<N>() };
-        Some(K)
     }
     #[inline(always)]
     fn dot<T: Real<Elem = E>>(&self, v: &SVector<T, N>) -> T {

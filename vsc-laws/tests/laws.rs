@@ -871,7 +871,6 @@ fn an_output_known_at_compile_time_and_declared_zeros_fly_the_same_bits() {
         assert_eq!(dot, e.dot(&v));
         assert_eq!(dot, v[k]);
     }
-    assert_eq!(Output::<3, f64>::unit(&StateOutput::<2>), Some(2));
     // The same DSM (on-line redesign, equivalent control) with its output as
     // a run-time row, as a state known at compile time, and with the design
     // plant's zeros declared: every state and command of every step the same.

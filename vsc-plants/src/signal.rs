@@ -334,8 +334,6 @@ struct WindowLanes<const L: usize> {
     amplitude: Lanes<L>,
     /// Whether lane `i` has a `k`-th pulse (its value is added).
     present: LaneMask<L>,
-    /// Each lane's window, for its shape.
-    windows: [Window; L],
     shape: ShapeLanes,
 }
 
@@ -373,7 +371,6 @@ impl<const L: usize> SignalLanes<L> {
                 end: Lanes(windows.map(|w| w.end)),
                 amplitude: Lanes(windows.map(|w| w.amplitude)),
                 present: LaneMask::new(core::array::from_fn(|i| k < signals[i].len)),
-                windows,
                 shape,
             }
         });
@@ -416,12 +413,12 @@ impl<const L: usize> SignalLanes<L> {
                 // `Window::at` of a constant: its amplitude inside.
                 ShapeLanes::Constant => Lanes::select(open, w.amplitude, zero),
                 // One window for all lanes: all open or all closed.
-                ShapeLanes::Shared if open.lane(0) => match w.windows[0].shape_at(t) {
+                ShapeLanes::Shared if open.lane(0) => match self.signals[0].windows[k].shape_at(t) {
                     None => w.amplitude,
                     Some(f) => w.amplitude * Lanes::splat(f),
                 },
                 ShapeLanes::Shared => zero,
-                ShapeLanes::PerLane if open.any() => Lanes(each(|i| w.windows[i].at(t))),
+                ShapeLanes::PerLane if open.any() => Lanes(each(|i| self.signals[i].windows[k].at(t))),
                 ShapeLanes::PerLane => zero,
             };
             out = if k == 0 {
