@@ -197,11 +197,15 @@ impl Dispersions {
                 ));
             }
         }
-        if !(self.truth_table_dt > 0.0) {
+        if !(self.truth_table_dt >= 1e-3) {
             return Err(InputError::field(
                 "dispersions.truth_table_dt",
                 self.truth_table_dt,
-                "in (0, 0.1] s",
+                Allowed::Within {
+                    lo: 1e-3,
+                    hi: 0.1,
+                    unit: "s",
+                },
             ));
         }
         let (a, b) = (self.disturbance_min, self.disturbance_max);

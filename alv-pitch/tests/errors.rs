@@ -118,7 +118,7 @@ fn a_front_end_spells_each_parameter_its_own_way_and_only_those() {
     assert_eq!(e.name(), Some(&Name::Through("dsm.wn".into(), Param::Values)));
     let e = e.named_by(&|_| "--values");
     assert!(
-        chain(&e).starts_with("dsm.wn (--values) = -1.0: must be in (0, 200.0] rad/s"),
+        chain(&e).starts_with("dsm.wn (--values) = -1.0: must be in [0.1, 200.0] rad/s"),
         "{}",
         chain(&e)
     );
@@ -152,10 +152,10 @@ fn the_values_at_fault_are_data() {
         InputError::Field {
             field,
             value: Value::Number(v),
-            allowed: Allowed::PositiveTo { hi, unit },
+            allowed: Allowed::Within { lo, hi, unit },
         } => {
             assert!(field.is_key("dsm.wn"));
-            assert_eq!((v, hi, unit), (500.0, 200.0, "rad/s"));
+            assert_eq!((v, lo, hi, unit), (500.0, 0.1, 200.0, "rad/s"));
         }
         e => panic!("not dsm.wn's range: {e:?}"),
     }

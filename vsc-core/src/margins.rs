@@ -37,6 +37,17 @@
 //! the crossings are exact to rounding, not read off the grid. A sign
 //! change of `Im L` that is a jump through a pole or a zero on the axis, or
 //! a crossing of the positive real axis, is not a phase crossover.
+//!
+//! # Bounded work
+//! Every refinement is bounded, so that no loop, however absurd, makes
+//! [`margins`] run or allocate without end: each sweep evaluates `L` at most
+//! [`MAX_SWEEP_POINTS`] times (the study's loops take about 800; a sweep
+//! holds at most 32 bytes a point, 6.4 MB), each bisection at most 200
+//! times, and a loop whose largest entry exceeds [`MAX_LOOP_ENTRY`] is
+//! refused before any work ([`MarginError::Scale`]): its frequency response
+//! would overflow `f64` in the elimination. A sweep that cannot resolve `L` within
+//! its points (a response that is not finite, or that turns faster than the
+//! sweep can follow) is [`MarginError::Unresolved`], never a wrong margin.
 
 use alloc::vec::Vec;
 use nalgebra::{Complex, DMatrix};
@@ -226,6 +237,34 @@ pub enum MarginError {
     /// An entry is not finite.
     #[error("the loop has a non-finite entry")]
     NotFinite,
+    /// An entry is so large that the frequency response overflows `f64`.
+    #[error(
+        "the loop's largest entry is {largest:e}, beyond the {limit:e} up to which its frequency response \
+         can be evaluated in f64 (no physical loop has such a gain; check the model's units)"
+    )]
+    Scale {
+        /// The largest absolute entry of `A`, `B`, `C`, `D`.
+        largest: f64,
+        /// [`MAX_LOOP_ENTRY`].
+        limit: f64,
+    },
+    /// The frequency sweep did not resolve `L(jw)` within its points.
+    #[error(
+        "the {sweep} was not resolved within {points} evaluations of L (near w = {w:e} rad/s, where L = {value}): \
+         the response is not finite there or turns faster than the sweep can follow"
+    )]
+    Unresolved {
+        /// Which sweep: the imaginary axis (the crossings) or the Nyquist
+        /// contour.
+        sweep: &'static str,
+        /// [`MAX_SWEEP_POINTS`].
+        points: usize,
+        /// The frequency where the refinement was at when the budget ran
+        /// out, rad/s.
+        w: f64,
+        /// `L` (or `1 + L`) there, as text.
+        value: alloc::string::String,
+    },
     /// The eigenvalue solver failed.
     #[error(transparent)]
     Eigen(#[from] CoreError),
@@ -393,13 +432,37 @@ fn turn(a: Complex<f64>, b: Complex<f64>) -> f64 {
     (b * a.conj()).arg()
 }
 
+/// The most evaluations of `L` one frequency sweep of [`margins`] makes
+/// (there are two sweeps a loop). The study's loops take about 800; a
+/// refinement that needs more is refused ([`MarginError::Unresolved`]).
+pub const MAX_SWEEP_POINTS: usize = 200_000;
+
+/// The largest absolute entry of a loop [`margins`] analyses. The
+/// elimination in [`FrequencyResponse::at`] divides complex numbers, which
+/// squares their moduli (overflowing `f64` past about `1e154`), at `|s|` up
+/// to `1e4` times the largest pole modulus (itself up to `n` times the
+/// largest entry); `1e100` keeps every such product finite with a wide
+/// margin, and is far beyond any physical loop gain.
+pub const MAX_LOOP_ENTRY: f64 = 1e100;
+
 /// A sweep of `f(w)` from `w0` to `w1` (log grid), refined until
-/// consecutive values differ by < 15 deg and < 30 % in modulus.
-fn sweep(f: &impl Fn(f64) -> Complex<f64>, w0: f64, w1: f64, start_at_zero: bool) -> Vec<Point> {
+/// consecutive values differ by < 15 deg and < 30 % in modulus, with at most
+/// [`MAX_SWEEP_POINTS`] evaluations of `f`.
+fn sweep(
+    f: &impl Fn(f64) -> Complex<f64>,
+    w0: f64,
+    w1: f64,
+    start_at_zero: bool,
+    name: &'static str,
+) -> Result<Vec<Point>, MarginError> {
     const PER_DECADE: f64 = 50.0;
     const MAX_DEPTH: usize = 40;
     let decades = (w1 / w0).log10();
-    let n = (decades * PER_DECADE).ceil().max(2.0) as usize;
+    // The grid itself within the budget (at most 32 decades for finite,
+    // positive w0 < w1 inside f64).
+    let n = (decades * PER_DECADE)
+        .ceil()
+        .clamp(2.0, MAX_SWEEP_POINTS as f64 / 2.0) as usize;
     let mut grid: Vec<f64> = (0..=n)
         .map(|i| w0 * 10f64.powf(decades * i as f64 / n as f64))
         .collect();
@@ -418,15 +481,26 @@ fn sweep(f: &impl Fn(f64) -> Complex<f64>, w0: f64, w1: f64, start_at_zero: bool
         };
         turn(a.v, b.v).abs() < 15f64.to_radians() && ratio < 1.3
     };
-    let mut out = Vec::with_capacity(grid.len() * 2);
-    let first = Point {
-        w: grid[0],
-        v: f(grid[0]),
+    let mut evaluations = 0usize;
+    let mut eval = |w: f64| -> Result<Point, MarginError> {
+        evaluations += 1;
+        let v = f(w);
+        if evaluations > MAX_SWEEP_POINTS {
+            return Err(MarginError::Unresolved {
+                sweep: name,
+                points: MAX_SWEEP_POINTS,
+                w,
+                value: alloc::format!("{v}"),
+            });
+        }
+        Ok(Point { w, v })
     };
-    out.push(first);
+    let mut out = Vec::with_capacity(grid.len() * 2);
+    out.push(eval(grid[0])?);
     for &w in &grid[1..] {
-        // Depth-first refinement of (last, w).
-        let mut stack = alloc::vec![(Point { w, v: f(w) }, 0usize)];
+        // Depth-first refinement of (last, w): the stack holds at most
+        // MAX_DEPTH + 1 points.
+        let mut stack = alloc::vec![(eval(w)?, 0usize)];
         while let Some((b, depth)) = stack.pop() {
             let a = *out.last().expect("the sweep starts with a point");
             if depth >= MAX_DEPTH || close(&a, &b) {
@@ -435,10 +509,10 @@ fn sweep(f: &impl Fn(f64) -> Complex<f64>, w0: f64, w1: f64, start_at_zero: bool
             }
             let wm = if a.w > 0.0 { (a.w * b.w).sqrt() } else { 0.5 * b.w };
             stack.push((b, depth + 1));
-            stack.push((Point { w: wm, v: f(wm) }, depth + 1));
+            stack.push((eval(wm)?, depth + 1));
         }
     }
-    out
+    Ok(out)
 }
 
 /// The root of `g` between `a` and `b` (opposite signs), by bisection in
@@ -466,10 +540,24 @@ fn bisect(g: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 /// The margins of the loop `l` (see the module docs).
 ///
 /// # Errors
-/// [`MarginError`] for matrices that do not fit or are not finite, an
-/// algebraic loop, an eigenvalue failure, or a closed-loop pole on the axis.
+/// [`MarginError`] for matrices that do not fit, are not finite or are
+/// beyond [`MAX_LOOP_ENTRY`], an algebraic loop, an eigenvalue failure, a
+/// closed-loop pole on the axis, or a response the sweeps cannot resolve
+/// within [`MAX_SWEEP_POINTS`].
 pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
     let hess = FrequencyResponse::new(l)?;
+    let largest =
+        l.a.iter()
+            .chain(l.b.iter())
+            .chain(l.c.iter())
+            .chain(core::iter::once(&l.d))
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+    if largest > MAX_LOOP_ENTRY {
+        return Err(MarginError::Scale {
+            largest,
+            limit: MAX_LOOP_ENTRY,
+        });
+    }
     if 1.0 + l.d == 0.0 {
         return Err(MarginError::AlgebraicLoop);
     }
@@ -485,7 +573,13 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
 
     // Crossings on the imaginary axis.
     let on_axis = |w: f64| hess.at(Complex::new(0.0, w));
-    let pts = sweep(&on_axis, 1e-8 * radius, 1e4 * radius, false);
+    let pts = sweep(
+        &on_axis,
+        1e-8 * radius,
+        1e4 * radius,
+        false,
+        "sweep of the imaginary axis",
+    )?;
     let log_gain = |w: f64| on_axis(w).norm().ln();
     let sin_phase = |w: f64| {
         let v = on_axis(w);
@@ -539,7 +633,13 @@ pub fn margins(l: &StateSpace) -> Result<Margins, MarginError> {
     // Nyquist: the winding of 1 + L along Re s = sigma0, w from 0 to the top
     // of the sweep, doubled by symmetry, plus the tail to 1 + D.
     let one_plus = |w: f64| Complex::new(1.0, 0.0) + hess.at(Complex::new(sigma0, w));
-    let line = sweep(&one_plus, 1e-3 * sigma0, 1e4 * radius, true);
+    let line = sweep(
+        &one_plus,
+        1e-3 * sigma0,
+        1e4 * radius,
+        true,
+        "sweep of the Nyquist contour",
+    )?;
     let mut half: f64 = line.windows(2).map(|p| turn(p[0].v, p[1].v)).sum();
     if let Some(last) = line.last() {
         half += turn(last.v, Complex::new(1.0 + l.d, 0.0));
@@ -632,4 +732,40 @@ pub fn polynomial_crossings(tf: &TransferFunction, w_scale: f64) -> Result<(Vec<
         .filter(|&w| tf.eval_complex(Complex::new(0.0, w)).re < 0.0)
         .collect();
     Ok((wg, wp))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A response that never resolves (not finite, or turning a half-turn
+    /// between any two frequencies) stops at the budget with an error, after
+    /// at most `MAX_SWEEP_POINTS` evaluations.
+    #[test]
+    fn a_sweep_that_cannot_resolve_stops_at_its_budget() {
+        let calls = core::cell::Cell::new(0usize);
+        let nan = |_: f64| {
+            calls.set(calls.get() + 1);
+            Complex::new(f64::NAN, 0.0)
+        };
+        match sweep(&nan, 1e-3, 1e3, false, "test sweep") {
+            Err(MarginError::Unresolved { points, sweep, .. }) => {
+                assert_eq!(points, MAX_SWEEP_POINTS);
+                assert_eq!(sweep, "test sweep");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(calls.get(), MAX_SWEEP_POINTS + 1);
+        // A phase that turns by a fixed large angle at every halving of the
+        // interval, whatever its width: no refinement can follow it.
+        let spin = |w: f64| Complex::from_polar(1.0, 1e12 * w.ln());
+        assert!(matches!(
+            sweep(&spin, 1.0, 10.0, true, "spin"),
+            Err(MarginError::Unresolved { .. })
+        ));
+        // A smooth response takes the grid and a little refinement.
+        let smooth = |w: f64| Complex::new(1.0, 0.0) / Complex::new(1.0, w);
+        let pts = sweep(&smooth, 1e-3, 1e3, false, "smooth").unwrap();
+        assert!(pts.len() >= 301 && pts.len() < 1000, "{}", pts.len());
+    }
 }

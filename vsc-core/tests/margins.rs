@@ -394,3 +394,40 @@ fn the_hessenberg_response_is_infinite_at_a_pole_and_exact_for_one_state() {
         Err(vsc_core::margins::MarginError::NotFinite)
     ));
 }
+
+/// The work of `margins` is bounded whatever the loop: an entry past
+/// `MAX_LOOP_ENTRY` is refused before any sweep, one within it is analysed,
+/// and the answer of a loop scaled by a similarity (same `L`) is the same.
+#[test]
+fn absurd_scales_are_refused_and_large_ones_analysed() {
+    use vsc_core::margins::{MarginError, MAX_LOOP_ENTRY};
+    let base = ss(&[4.0], &[1.0, 3.0, 3.0, 1.0]);
+    let want = margins(&base).unwrap();
+    for k in [1e300, 1e101, f64::MAX] {
+        let big = StateSpace {
+            b: base.b.scale(k),
+            ..base.clone()
+        };
+        match margins(&big) {
+            Err(MarginError::Scale { largest, limit }) => {
+                assert_eq!(limit, MAX_LOOP_ENTRY);
+                assert!(largest >= k * 0.99, "{largest} for {k}");
+            }
+            other => panic!("b scaled by {k}: {other:?}"),
+        }
+    }
+    // b scaled by 1e90 and c by 1e-90: the same L, entries within the bound.
+    let balanced = StateSpace {
+        b: base.b.scale(1e90),
+        c: base.c.scale(1e-90),
+        ..base.clone()
+    };
+    let got = margins(&balanced).unwrap();
+    assert_eq!(got.gain_crossovers.len(), want.gain_crossovers.len());
+    assert_eq!(got.phase_crossovers.len(), want.phase_crossovers.len());
+    for (a, b) in got.phase_crossovers.iter().zip(&want.phase_crossovers) {
+        assert_relative_eq!(a.w, b.w, max_relative = 1e-9);
+        assert_relative_eq!(a.gain_margin, b.gain_margin, max_relative = 1e-9);
+    }
+    assert_eq!(got.nyquist_ccw, want.nyquist_ccw);
+}

@@ -58,11 +58,11 @@ impl Scenario {
         check(
             "program.horizon",
             p.horizon,
-            p.horizon > 0.0 && p.horizon <= self.vehicle.burn_time,
-            Allowed::bound("in (0, vehicle.burn_time = ", self.vehicle.burn_time, "] s"),
+            p.horizon >= 0.1 && p.horizon <= self.vehicle.burn_time,
+            Allowed::bound("in [0.1, vehicle.burn_time = ", self.vehicle.burn_time, "] s"),
         )?;
         positive_to("program.t_kick", p.t_kick, 1000.0, "s")?;
-        positive_to("program.tau_kick", p.tau_kick, 1000.0, "s")?;
+        within("program.tau_kick", p.tau_kick, 0.1, 1000.0, "s")?;
         within("program.q_kick_deg_s", p.q_kick_deg_s, -10.0, 10.0, "deg/s")?;
         within("program.theta0_deg", p.theta0_deg, 0.0, 90.0, "deg")?;
         positive_to("program.table_dt", p.table_dt, 0.1, "s")?;
@@ -134,17 +134,24 @@ impl Scenario {
                 Allowed::bound(sf, start, " s (a window ends after it starts)"),
             )?;
         }
-        positive_to("disturbances.f11_gust_duration", d.f11_gust_duration, 1e4, "s")?;
-        positive_to("disturbances.f12_sine_period", d.f12_sine_period, 1e4, "s")?;
+        within(
+            "disturbances.f11_gust_duration",
+            d.f11_gust_duration,
+            0.01,
+            1e4,
+            "s",
+        )?;
+        within("disturbances.f12_sine_period", d.f12_sine_period, 0.01, 1e4, "s")?;
         within("servo.tau", self.servo.tau, 1e-3, 1.0, "s")?;
-        positive_to(
+        within(
             "servo.rate_limit_deg_s",
             self.servo.rate_limit_deg_s,
+            0.1,
             1000.0,
             "deg/s",
         )?;
-        positive_to("gyro.wn", self.gyro.wn, 1e4, "rad/s")?;
-        positive_to("gyro.zeta", self.gyro.zeta, 5.0, "")?;
+        within("gyro.wn", self.gyro.wn, 1.0, 1e4, "rad/s")?;
+        within("gyro.zeta", self.gyro.zeta, 0.01, 5.0, "")?;
         // Explicit RK4 is stable for |h lambda| < 2.78 on the real axis; the
         // fastest modes are the gyro's (|lambda| = wn) and the servo's
         // (1/tau). Ask for a margin of two, and a step that resolves the
@@ -178,15 +185,21 @@ impl Scenario {
             ),
         )?;
         divides("integrator.dt", h, "program.horizon", p.horizon)?;
-        positive_to("csm.k", self.csm.k, 100.0, "1/s")?;
+        within("csm.k", self.csm.k, 1e-3, 100.0, "1/s")?;
         within("csm.rho", self.csm.rho, 0.0, MAX_GAIN, "rad/s^2")?;
-        positive_to("csm.eps", self.csm.eps, 10.0, "rad/s")?;
-        positive_to("dsm.wn", self.dsm.wn, 200.0, "rad/s")?;
+        within("csm.eps", self.csm.eps, 1e-6, 10.0, "rad/s")?;
+        within("dsm.wn", self.dsm.wn, 0.1, 200.0, "rad/s")?;
         within("dsm.rho", self.dsm.rho, 0.0, MAX_GAIN, "rad")?;
-        positive_to("dsm.eps", self.dsm.eps, 1.0, "rad")?;
+        within("dsm.eps", self.dsm.eps, 1e-6, 1.0, "rad")?;
         within("dsm.max_cond", self.dsm.max_cond, 1.0, 1e16, "")?;
-        positive_to("loss.theta_e_max_deg", self.loss.theta_e_max_deg, 180.0, "deg")?;
-        positive_to("loss.alpha_max_deg", self.loss.alpha_max_deg, 90.0, "deg")?;
+        within(
+            "loss.theta_e_max_deg",
+            self.loss.theta_e_max_deg,
+            1e-4,
+            180.0,
+            "deg",
+        )?;
+        within("loss.alpha_max_deg", self.loss.alpha_max_deg, 1e-4, 90.0, "deg")?;
         within("loss.alpha_min_speed", self.loss.alpha_min_speed, 0.0, 1e4, "m/s")?;
         self.dispersions.validate()
     }

@@ -15,6 +15,7 @@ use alv_pitch::{Autopilot, Scenario, Study};
 use proptest::prelude::*;
 
 mod round3;
+mod round4;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_alv-pitch"))

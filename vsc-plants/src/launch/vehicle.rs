@@ -121,14 +121,14 @@ impl Vehicle {
     /// | field | range |
     /// |---|---|
     /// | `mass0` | 1 to 1e7 kg |
-    /// | `propellant` | > 0 and < `mass0` |
+    /// | `propellant` | at least 1 kg and at most `0.99 mass0` |
     /// | `burn_time` | 1 to 1000 s |
     /// | `thrust_vac` | > 0 N, the sea-level thrust above the lift-off weight and at most 100 times it |
     /// | `exit_area` | 0 to 100 m^2 |
     /// | `length` | 1 to 200 m |
     /// | `diameter` | 0.05 m to `length` |
     /// | `x_cg0`, `x_cg1`, `x_gimbal`, `x_exit` | stations in (0, `length`] m, the gimbal aft of the centre of mass, the exit at or aft of the gimbal |
-    /// | `inertia0`, `inertia1` | > 0 and at most `m length^2 / 4` (all the mass at the two ends) |
+    /// | `inertia0`, `inertia1` | at least `1e-4 m length^2` (a radius of gyration of 1 % of the length) and at most `m length^2 / 4` (all the mass at the two ends) |
     /// | `cmq` | -1000 to 0 |
     /// | `cn_alpha` | 0 to 20 per rad |
     /// | `x_cp` | stations in [0, `length`] m |
@@ -152,12 +152,12 @@ impl Vehicle {
             }
         };
         within("mass0", self.mass0, 1.0, 1e7, "in [1, 1e7] kg")?;
-        positive("propellant", self.propellant)?;
-        if self.propellant >= self.mass0 {
+        within("propellant", self.propellant, 1.0, f64::MAX, "at least 1 kg")?;
+        if !(self.propellant <= 0.99 * self.mass0) {
             return Err(PlantError::Field {
                 field: "propellant",
                 value: self.propellant,
-                allowed: "less than mass0",
+                allowed: "at most 0.99 mass0 (a structure of at least 1 % of the lift-off mass)",
             });
         }
         within("burn_time", self.burn_time, 1.0, 1000.0, "in [1, 1000] s")?;
@@ -205,7 +205,16 @@ impl Vehicle {
             ("inertia0", self.inertia0, self.mass0),
             ("inertia1", self.inertia1, burnt_out),
         ] {
-            positive(f, v)?;
+            // A radius of gyration of at least 1 % of the length (a uniform
+            // rod has 29 %): a smaller inertia is no real vehicle's, and it
+            // would make the pitch dynamics arbitrarily fast.
+            if !(v >= 1e-4 * m * self.length * self.length) {
+                return Err(PlantError::Field {
+                    field: f,
+                    value: v,
+                    allowed: "at least 1e-4 m length^2 kg m^2 (a radius of gyration of at least 1 % of the length; m = mass0 at lift-off, mass0 - propellant at burn-out)",
+                });
+            }
             if v > m * self.length * self.length / 4.0 {
                 return Err(PlantError::Field {
                     field: f,
