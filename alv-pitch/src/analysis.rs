@@ -501,6 +501,20 @@ pub fn csv(rows: &[Frozen]) -> String {
     out
 }
 
+/// The keys of [`loop_json`]'s object, in its order.
+pub const LOOP_JSON_KEYS: [&str; 10] = [
+    "t",
+    "law",
+    "convention",
+    "states",
+    "a",
+    "b",
+    "c",
+    "d",
+    "margins",
+    "closed_loop_poles",
+];
+
 /// The loop broken at the servo command at one instant, as JSON: `t`,
 /// `law`, the state names, `a`, `b`, `c`, `d` row-major (`b` a column,
 /// `c` a row), the convention, and this tool's margins and poles to compare.

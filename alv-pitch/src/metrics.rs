@@ -92,6 +92,26 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// The keys of the metrics JSON (`simulate --metrics`), in its order.
+    pub const JSON_KEYS: [&'static str; 16] = [
+        "law",
+        "completed",
+        "lost_at",
+        "max_abs_theta_e_deg",
+        "rms_theta_e_deg",
+        "max_abs_q_e_deg_s",
+        "itae_theta_e",
+        "max_abs_delta_deg",
+        "max_abs_alpha_deg",
+        "tv_delta_c_deg",
+        "held_steps",
+        "steps",
+        "sigma_sign_changes",
+        "rate_limited_steps",
+        "held_commands",
+        "lost_reason",
+    ];
+
     /// The CSV columns of [`Metrics::csv_fields`].
     pub const CSV_COLUMNS: [&'static str; 11] = [
         "completed",

@@ -35,7 +35,7 @@ pub use crate::trace::{trace_columns, Channel};
 /// the names the tool has always used). A *reaching law* is something else:
 /// the framework's [`vsc_core::reaching::ReachingLaw`], one part of either
 /// autopilot.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Autopilot {
     /// Conventional sliding manifold.

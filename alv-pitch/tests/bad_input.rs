@@ -359,7 +359,12 @@ fn every_command_is_byte_for_byte_reproducible() {
 fn a_failed_write_leaves_the_previous_file_intact() {
     let dir = tmpdir("atomic");
     let p = dir.join("coefficients.csv");
-    std::fs::write(&p, b"old and good").unwrap();
+    // An earlier table of the command (its header), which a rerun replaces.
+    let old = format!(
+        "{}\nold and good\n",
+        alv_pitch::output::COEFFICIENT_COLUMNS.join(",")
+    );
+    std::fs::write(&p, &old).unwrap();
     // A file-size limit of 512 bytes (SIGXFSZ ignored, so the write fails
     // with EFBIG instead of killing the process) stops the write part-way.
     let out = Command::new("sh")
@@ -377,7 +382,7 @@ fn a_failed_write_leaves_the_previous_file_intact() {
         err.contains(&*p.to_string_lossy()) && err.contains("too large"),
         "{err}"
     );
-    assert_eq!(std::fs::read(&p).unwrap(), b"old and good");
+    assert_eq!(std::fs::read_to_string(&p).unwrap(), old);
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())

@@ -779,3 +779,37 @@ fn a_recording_takes_your_channel_names_and_writes_csv_that_reads_back_exactly()
         .collect();
     assert_eq!(back, [0.5, 1.0 / 3.0, f64::INFINITY]);
 }
+
+/// A dispatch cap is one of its names, exactly; unset or empty is no cap;
+/// anything else is an error naming the variable and the names.
+#[test]
+fn a_dispatch_cap_is_read_exactly_or_refused() {
+    use vsc_core::sim::VectorUnit;
+    // A variable of this test's own: the process environment is shared.
+    let var = "VSC_CORE_TEST_DISPATCH_CAP";
+    std::env::remove_var(var);
+    assert_eq!(VectorUnit::cap_from_env(var), Ok(VectorUnit::Avx512));
+    for (v, unit) in [
+        ("", VectorUnit::Avx512),
+        ("baseline", VectorUnit::Baseline),
+        ("avx2", VectorUnit::Avx2),
+        ("avx512", VectorUnit::Avx512),
+    ] {
+        std::env::set_var(var, v);
+        assert_eq!(VectorUnit::cap_from_env(var), Ok(unit), "{v:?}");
+        if !v.is_empty() {
+            assert_eq!(unit.name(), v);
+        }
+    }
+    for v in ["AVX2", "Baseline", " avx2", "avx", "avx512f"] {
+        std::env::set_var(var, v);
+        let e = VectorUnit::cap_from_env(var).unwrap_err();
+        assert_eq!((e.var, e.value.as_str()), (var, v));
+        let text = e.to_string();
+        assert!(
+            text.contains(var) && text.contains("baseline, avx2, avx512"),
+            "{text}"
+        );
+    }
+    std::env::remove_var(var);
+}

@@ -175,6 +175,25 @@ pub(super) fn manifest(dir: &Path) -> Result<Manifest, Error> {
     if k == 0 || k > n || m.runs == 0 || m.runs > MAX_RUNS || n > m.runs || m.laws.is_empty() {
         return Err(bad(CampaignFault::Impossible));
     }
+    // Each law once, in the order the tool flies them: a repeated law would
+    // be counted as one by the summary (its rows under the first), and no
+    // command of the tool writes such a manifest.
+    if !m.laws.windows(2).all(|w| w[0] < w[1]) {
+        return Err(bad(CampaignFault::Laws { laws: m.laws.clone() }));
+    }
+    for (field, v) in [
+        ("scenario", &m.scenario),
+        ("runs_sha256", &m.runs_sha256),
+        ("traces_sha256", &m.traces_sha256),
+    ] {
+        if v.len() != 64
+            || !v
+                .bytes()
+                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+        {
+            return Err(bad(CampaignFault::NotDigest { field }));
+        }
+    }
     let range = shard_range(m.runs, m.shard);
     if m.range != [range.start, range.end] || m.rows != range.len() * m.laws.len() {
         return Err(bad(CampaignFault::Misfit));

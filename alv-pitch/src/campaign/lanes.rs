@@ -24,9 +24,10 @@ pub fn best_lanes() -> usize {
 
 /// The environment variable that, set to `baseline`, keeps the lanes on the
 /// baseline x86-64 code, and set to `avx2`, at most on AVX2 (to compare, or
-/// to profile under valgrind, which does not decode AVX-512). It caps the
-/// lanes only; the framework's [`vsc_core::sim::DISPATCH_ENV`] caps the
-/// lanes and the scalar flight.
+/// to profile under valgrind, which does not decode AVX-512); `avx512`,
+/// empty or unset, no cap. It caps the lanes only; the framework's
+/// [`vsc_core::sim::DISPATCH_ENV`] caps the lanes and the scalar flight.
+/// Any other value of either is refused by [`check_environment`].
 pub const DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 
 /// Whether this build holds the vector clones of the campaign's lane groups
@@ -59,7 +60,7 @@ pub fn dispatch(lanes: usize) -> &'static str {
 /// [`DISPATCH_ENV`] (read at the first call).
 fn unit() -> VectorUnit {
     static CAP: std::sync::OnceLock<VectorUnit> = std::sync::OnceLock::new();
-    let cap = *CAP.get_or_init(|| VectorUnit::allowed_by(DISPATCH_ENV));
+    let cap = *CAP.get_or_init(|| VectorUnit::cap_from_env(DISPATCH_ENV).unwrap_or(VectorUnit::Baseline));
     vsc_core::sim::vector_unit().min(cap)
 }
 
@@ -98,6 +99,26 @@ fn avx2<R>(f: impl FnOnce() -> R) -> R {
 #[target_feature(enable = "avx512f")]
 fn avx512<R>(f: impl FnOnce() -> R) -> R {
     f()
+}
+
+/// Checks the environment variables that cap the dispatch of this crate's
+/// flights ([`DISPATCH_ENV`], [`vsc_core::sim::DISPATCH_ENV`]): every front
+/// end calls it before it flies, so that a value they do not take is
+/// refused, naming the variable and the values it takes, never ignored.
+///
+/// # Errors
+/// [`InputError::Field`] naming the variable.
+pub fn check_environment() -> Result<(), InputError> {
+    for var in [vsc_core::sim::DISPATCH_ENV, DISPATCH_ENV] {
+        if let Err(e) = VectorUnit::cap_from_env(var) {
+            return Err(InputError::text_field(
+                crate::error::Name::key(var),
+                &e.value,
+                "one of baseline, avx2, avx512 (the environment variable unset or empty: the widest unit of this CPU)",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Checks the lanes asked for.

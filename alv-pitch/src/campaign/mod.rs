@@ -45,7 +45,9 @@ use crate::study::{Autopilot, Study};
 pub use engine::{fly_runs, fly_runs_in_lanes, in_order, Report, Rows};
 pub use files::merge;
 pub(crate) use lanes::on_vector_unit;
-pub use lanes::{best_lanes, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS, VECTOR_CLONES};
+pub use lanes::{
+    best_lanes, check_environment, check_lanes, dispatch, DISPATCH_ENV, LANE_COUNTS, VECTOR_CLONES,
+};
 
 /// The prefix of the sample columns of `traces.csv`.
 const TRACE_COLUMN: &str = "theta_e_deg_at_";
@@ -192,11 +194,14 @@ pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
 }
 
 fn laws(c: &Campaign) -> Result<Vec<Autopilot>, InputError> {
-    if c.laws.is_empty() {
+    // Each law once, csm before dsm: the order of the rows, which merge
+    // checks in every manifest.
+    if c.laws.is_empty() || !c.laws.windows(2).all(|w| w[0] < w[1]) {
+        let given: Vec<&str> = c.laws.iter().map(|l| l.name()).collect();
         return Err(InputError::text_field(
             Param::Autopilot,
-            "none",
-            "csm, dsm or both",
+            &format!("[{}]", given.join(", ")),
+            "csm, dsm or both (each law once, csm before dsm)",
         ));
     }
     Ok(c.laws.clone())

@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use alv_pitch::error::{chain, Allowed, Error, Name, Param};
-use alv_pitch::output::Destination;
+use alv_pitch::output::{write_outputs, Destination, FileKind};
 use alv_pitch::{Autopilot, InputError, Study};
 use clap::Args;
 
-use super::args::{LawArg, ScenarioArgs};
+use super::args::{finite, LawArg, ScenarioArgs};
 use super::common::{check_outputs, finite_arg, flag, load, ms, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
@@ -20,18 +20,18 @@ pub(crate) struct AnalyzeCmd {
     #[arg(long, value_enum)]
     pub(super) law: LawArg,
     /// One instant, s.
-    #[arg(long, allow_hyphen_values = true, conflicts_with = "every")]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true, conflicts_with = "every")]
     pub(super) at: Option<f64>,
     /// Spacing of the instants 0, DT, 2 DT, ... up to the horizon, in
     /// seconds (1 s when neither --at nor --every is given).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub(super) every: Option<f64>,
     /// Margins and poles CSV (`-` or absent: standard output; not
     /// written when only --loop-at/--loop-out are given).
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
     /// The instant of the exported broken loop, s.
-    #[arg(long, allow_hyphen_values = true, requires = "loop_out")]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true, requires = "loop_out")]
     pub(super) loop_at: Option<f64>,
     /// The broken loop at --loop-at as JSON {t, law, states, a, b, c, d,
     /// margins, closed_loop_poles}, row-major (`-`: standard output).
@@ -42,6 +42,10 @@ pub(crate) struct AnalyzeCmd {
     /// exact to rounding (docs/analysis.md compares them).
     #[arg(long, value_enum, default_value = "differences")]
     pub(super) jacobians: JacobiansArg,
+    /// Replace an existing --out or --loop-out file that is not this
+    /// command's output (a rerun's files are replaced without it).
+    #[arg(long)]
+    pub(super) force: bool,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -71,6 +75,7 @@ impl AnalyzeCmd {
             loop_at,
             loop_out,
             jacobians,
+            force,
         } = self;
         let sc = top.then(&sc)?;
         let law = Autopilot::from(law);
@@ -79,7 +84,17 @@ impl AnalyzeCmd {
             &["dispersions", other_law(law)],
             "the analysis linearises the nominal loop of one law",
         )?;
-        analyze(&sc, law, at, every, out, loop_at, loop_out, jacobians.into())
+        analyze(
+            &sc,
+            law,
+            at,
+            every,
+            out,
+            loop_at,
+            loop_out,
+            jacobians.into(),
+            force,
+        )
     }
 }
 
@@ -95,6 +110,7 @@ fn analyze(
     loop_at: Option<f64>,
     loop_out: Option<PathBuf>,
     jacobians: alv_pitch::analysis::Jacobians,
+    force: bool,
 ) -> Result<(), Error> {
     use alv_pitch::analysis;
     let table = out.is_some() || at.is_some() || every.is_some() || loop_out.is_none();
@@ -103,12 +119,12 @@ fn analyze(
     if let Some(dt) = every {
         finite_arg(Name::Flag("--every"), dt, dt > 0.0, "a spacing > 0 s")?;
     }
-    let outputs: Vec<(&Destination, &str)> = csv_to
+    let outputs: Vec<(&Destination, FileKind, &str)> = csv_to
         .iter()
-        .map(|d| (d, "--out"))
-        .chain(json_to.iter().map(|d| (d, "--loop-out")))
+        .map(|d| (d, FileKind::Margins, "--out"))
+        .chain(json_to.iter().map(|d| (d, FileKind::Loop, "--loop-out")))
         .collect();
-    check_outputs(&sc.scenario, &outputs)?;
+    check_outputs(&sc.scenario, &outputs, force)?;
     let study = Study::new(load(sc)?)?;
     let horizon = study.nominal.horizon();
     let times = match (at, every) {
@@ -153,7 +169,9 @@ fn analyze(
         move |e: InputError| e.named_by(&|p| if p == Param::At { option } else { flag(p) })
     };
     let start = Instant::now();
-    if let Some(to) = &csv_to {
+    // Both outputs are computed first, then written as one set.
+    let mut csv = None;
+    if csv_to.is_some() {
         let mut a = analysis::analyse_with(&study, law, &times, jacobians).map_err(by(instants))?;
         a.skipped = a.skipped.into_iter().map(|(t, e)| (t, by(instants)(e))).collect();
         for (t, e) in &a.skipped {
@@ -169,32 +187,40 @@ fn analyze(
                 .1
                 .into());
         }
-        to.write(analysis::csv(&a.rows).as_bytes())?;
-        if let Destination::File(p) = to {
-            note!(
-                "alv-pitch: wrote {} instants of the {} loop to {} in {} ms",
-                a.rows.len(),
-                law.name(),
-                p.display(),
-                ms(start.elapsed())
-            );
-        }
+        csv = Some((analysis::csv(&a.rows), a.rows.len(), start.elapsed()));
     }
-    if let (Some(t), Some(to)) = (loop_at, &json_to) {
+    let mut json = None;
+    if let (Some(t), Some(_)) = (loop_at, &json_to) {
         let mut a = analysis::analyse_with(&study, law, &[t], jacobians).map_err(by("--loop-at"))?;
         let f = match a.rows.pop() {
             Some(f) => f,
             None => return Err(by("--loop-at")(a.skipped.remove(0).1).into()),
         };
         let text = alv_pitch::output::json_text(&analysis::loop_json(&f), true, "the loop JSON")?;
-        to.write(format!("{text}\n").as_bytes())?;
-        if let Destination::File(p) = to {
-            note!(
-                "alv-pitch: wrote the {} loop at t = {t:?} s to {}",
-                law.name(),
-                p.display()
-            );
-        }
+        json = Some((format!("{text}\n"), t));
+    }
+    let mut set: Vec<(&Destination, FileKind, &[u8])> = Vec::new();
+    if let (Some(to), Some((text, _, _))) = (&csv_to, &csv) {
+        set.push((to, FileKind::Margins, text.as_bytes()));
+    }
+    if let (Some(to), Some((text, _))) = (&json_to, &json) {
+        set.push((to, FileKind::Loop, text.as_bytes()));
+    }
+    write_outputs(&set, force)?;
+    if let (Some(Destination::File(p)), Some((_, n, took))) = (&csv_to, &csv) {
+        note!(
+            "alv-pitch: wrote {n} instants of the {} loop to {} in {} ms",
+            law.name(),
+            alv_pitch::error::shown(p),
+            ms(*took)
+        );
+    }
+    if let (Some(Destination::File(p)), Some((_, t))) = (&json_to, &json) {
+        note!(
+            "alv-pitch: wrote the {} loop at t = {t:?} s to {}",
+            law.name(),
+            alv_pitch::error::shown(p)
+        );
     }
     Ok(())
 }

@@ -158,15 +158,65 @@ pub(super) enum Cmd {
     Sweep(sweep::SweepCmd),
 }
 
-/// A whole number of the type `T`, with a message that says so (clap's
-/// own would be "invalid digit found in string").
-pub(super) fn whole<T: std::str::FromStr>(s: &str) -> Result<T, String> {
-    s.trim().parse().map_err(|_| {
-        format!(
-            "must be a whole number 0, 1, 2, ... (of at most {} bits)",
-            8 * std::mem::size_of::<T>()
-        )
-    })
+/// A whole number in `lo..=hi`, or the message `must be {domain}`: each
+/// option's parser states the option's own domain (clap's would be "invalid
+/// digit found in string", and a type's range is not the option's).
+fn whole_in(s: &str, lo: u64, hi: u64, domain: &str) -> Result<u64, String> {
+    match s.trim().parse::<u64>() {
+        Ok(n) if (lo..=hi).contains(&n) => Ok(n),
+        _ => Err(format!("must be {domain}")),
+    }
+}
+
+/// `--runs`: 1 to [`alv_pitch::campaign::MAX_RUNS`].
+pub(super) fn runs(s: &str) -> Result<usize, String> {
+    let max = alv_pitch::campaign::MAX_RUNS as u64;
+    whole_in(s, 1, max, &format!("a whole number from 1 to {max}")).map(|n| n as usize)
+}
+
+/// `--seed`: any 64-bit seed.
+pub(super) fn seed(s: &str) -> Result<u64, String> {
+    whole_in(
+        s,
+        0,
+        u64::MAX,
+        "a whole number from 0 to 18446744073709551615 (a 64-bit seed)",
+    )
+}
+
+/// `--threads`: 0 (one per core) to [`alv_pitch::campaign::MAX_THREADS`].
+pub(super) fn threads(s: &str) -> Result<usize, String> {
+    let max = alv_pitch::campaign::MAX_THREADS as u64;
+    whole_in(
+        s,
+        0,
+        max,
+        &format!("a whole number from 0 (one per core) to {max}"),
+    )
+    .map(|n| n as usize)
+}
+
+/// `--lanes`: one of [`alv_pitch::campaign::LANE_COUNTS`].
+pub(super) fn lanes(s: &str) -> Result<usize, String> {
+    match whole_in(s, 1, 8, "") {
+        Ok(n) if alv_pitch::campaign::LANE_COUNTS.contains(&(n as usize)) => Ok(n as usize),
+        _ => Err("must be 1, 4 or 8 (absent: the best for this CPU)".into()),
+    }
+}
+
+/// A count of at least 1 (`--every-steps`).
+pub(super) fn at_least_one(s: &str) -> Result<usize, String> {
+    whole_in(s, 1, usize::MAX as u64, "a whole number of at least 1").map(|n| n as usize)
+}
+
+/// A finite number: `1e309` is refused as what it is, not read as `inf`
+/// and then refused as a value the user did not write.
+pub(super) fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err("must be a finite number (f64 reaches about 1.8e308 in magnitude)".into()),
+        Err(_) => Err("must be a number".into()),
+    }
 }
 
 /// The exit codes, in every command's long help.

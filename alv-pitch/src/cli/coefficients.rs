@@ -3,13 +3,13 @@
 use std::path::PathBuf;
 
 use alv_pitch::error::{Allowed, Error, Name};
-use alv_pitch::output::{coefficients_csv, Destination};
+use alv_pitch::output::{coefficients_csv, write_outputs, Destination, FileKind};
 use alv_pitch::scenario::MAX_TABLE_POINTS;
 use alv_pitch::{InputError, Study};
 use clap::Args;
 
-use super::args::ScenarioArgs;
-use super::common::{check_outputs, finite_arg, load, sets_apply, write_or_print};
+use super::args::{finite, ScenarioArgs};
+use super::common::{check_outputs, finite_arg, load, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -21,12 +21,17 @@ pub(crate) struct CoefficientsCmd {
         long = "sample-dt",
         value_name = "S",
         default_value_t = 0.1,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = finite
     )]
     pub(super) dt: f64,
     /// Output file (`-` or absent: standard output).
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
+    /// Replace an existing --out file that is not a coefficient table (a
+    /// rerun's file is replaced without it).
+    #[arg(long)]
+    pub(super) force: bool,
     /// The old name of --sample-dt, refused with the new one.
     #[arg(long = "dt", hide = true, allow_hyphen_values = true)]
     pub(super) old_dt: Option<String>,
@@ -35,7 +40,13 @@ pub(crate) struct CoefficientsCmd {
 impl CoefficientsCmd {
     /// Runs the command, with `top` the scenario options given before it.
     pub(super) fn run(self, top: &ScenarioArgs) -> Result<(), Error> {
-        let Self { sc, dt, out, old_dt } = self;
+        let Self {
+            sc,
+            dt,
+            out,
+            force,
+            old_dt,
+        } = self;
         if old_dt.is_some() {
             return Err(InputError::option(
                 Name::Flag("--dt"),
@@ -58,9 +69,8 @@ impl CoefficientsCmd {
             ],
             "the coefficients depend on the vehicle and the program only",
         )?;
-        if let Some(p) = &out {
-            check_outputs(&sc.scenario, &[(&Destination::of(p), "--out")])?;
-        }
+        let to = out.as_deref().map_or(Destination::Stdout, Destination::of);
+        check_outputs(&sc.scenario, &[(&to, FileKind::Coefficients, "--out")], force)?;
         let study = Study::new(load(&sc)?)?;
         let h = study.scenario.program.horizon;
         finite_arg(
@@ -85,12 +95,12 @@ impl CoefficientsCmd {
             .into());
         }
         let csv = coefficients_csv(&study.nominal, dt);
-        write_or_print(&out, &csv)?;
-        if let Some(p) = out.as_deref().filter(|p| p.as_os_str() != "-") {
+        write_outputs(&[(&to, FileKind::Coefficients, csv.as_bytes())], force)?;
+        if let Destination::File(p) = &to {
             note!(
                 "alv-pitch: wrote {} rows of the coefficients to {}",
                 csv.lines().count() - 1,
-                p.display()
+                alv_pitch::error::shown(p)
             );
         }
         Ok(())

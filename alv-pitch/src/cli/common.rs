@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use alv_pitch::error::{Error, Name, Param, Refusal};
-use alv_pitch::output::{absolute, read_input, Destination};
+use alv_pitch::output::{absolute, read_input, Destination, FileKind};
 use alv_pitch::{Autopilot, InputError, Scenario};
 
 use super::args::ScenarioArgs;
@@ -20,7 +20,7 @@ pub(super) fn load(args: &ScenarioArgs) -> Result<Scenario, Error> {
         None => Scenario::default(),
         Some(p) => {
             let text = read_input("scenario", p, MAX_SCENARIO_BYTES)?;
-            Scenario::parse_toml_named(&text, &p.display().to_string())?
+            Scenario::parse_toml_named(&text, &alv_pitch::error::shown(p))?
         }
     };
     for s in &args.set {
@@ -28,13 +28,6 @@ pub(super) fn load(args: &ScenarioArgs) -> Result<Scenario, Error> {
     }
     sc.validate()?;
     Ok(sc)
-}
-
-/// Writes `text` to `out` (a file, `-` or absent for standard output).
-pub(super) fn write_or_print(out: &Option<PathBuf>, text: &str) -> Result<(), Error> {
-    out.as_deref()
-        .map_or(Destination::Stdout, Destination::of)
-        .write(text.as_bytes())
 }
 
 /// Refuses the option `name` unless `v` is finite and `ok`.
@@ -100,16 +93,18 @@ pub(super) fn not_the_scenario(
     Ok(())
 }
 
-/// Checks the single-file outputs of a command, `(destination, option)`,
-/// before any work: no two name the same destination (standard output
-/// counts as one), none is or holds the scenario file, and each can take a
-/// file.
+/// Checks the single-file outputs of a command, `(destination, kind,
+/// option)`, before any work: no two name the same destination (standard
+/// output counts as one), none is or holds the scenario file, and each can
+/// take a file of its kind (an existing file is replaced only when it is
+/// one, or with `force`).
 pub(super) fn check_outputs(
     scenario: &Option<PathBuf>,
-    outputs: &[(&Destination, &'static str)],
+    outputs: &[(&Destination, FileKind, &'static str)],
+    force: bool,
 ) -> Result<(), Error> {
-    for (i, &(a, first)) in outputs.iter().enumerate() {
-        for &(b, second) in &outputs[i + 1..] {
+    for (i, &(a, _, first)) in outputs.iter().enumerate() {
+        for &(b, _, second) in &outputs[i + 1..] {
             let same = match (a, b) {
                 (Destination::Stdout, Destination::Stdout) => true,
                 (Destination::File(x), Destination::File(y)) => absolute(x) == absolute(y),
@@ -126,11 +121,11 @@ pub(super) fn check_outputs(
             }
         }
     }
-    for &(d, option) in outputs {
+    for &(d, kind, option) in outputs {
         if let Destination::File(p) = d {
             not_the_scenario(scenario, option, p)?;
         }
-        d.check()?;
+        d.check(kind, force)?;
     }
     Ok(())
 }

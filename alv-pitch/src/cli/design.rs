@@ -2,11 +2,10 @@
 
 use alv_pitch::design::design_at;
 use alv_pitch::error::{Error, Name};
-use alv_pitch::output::Destination;
 use alv_pitch::Study;
 use clap::Args;
 
-use super::args::ScenarioArgs;
+use super::args::{finite, ScenarioArgs};
 use super::common::{finite_arg, load, one_source, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
@@ -15,10 +14,10 @@ pub(crate) struct DesignCmd {
     #[command(flatten)]
     pub(super) sc: ScenarioArgs,
     /// Time, s.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub(super) at: f64,
     /// ITAE natural frequency, rad/s (the scenario's when absent).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub(super) wn: Option<f64>,
 }
 
@@ -53,6 +52,6 @@ impl DesignCmd {
             "a time in [0, horizon] s",
         )?;
         let j = alv_pitch::output::json_text(&design_at(&study, at)?, false, "the design")?;
-        Destination::Stdout.write(format!("{j}\n").as_bytes())
+        alv_pitch::output::print(format!("{j}\n").as_bytes())
     }
 }

@@ -36,7 +36,11 @@ impl MergeCmd {
         }
         let d: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
         campaign::merge(&d, &out, force)?;
-        note!("alv-pitch: merged {} shard(s) into {}", d.len(), out.display());
+        note!(
+            "alv-pitch: merged {} shard(s) into {}",
+            d.len(),
+            alv_pitch::error::shown(&out)
+        );
         Ok(())
     }
 }

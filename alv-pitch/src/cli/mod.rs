@@ -37,6 +37,9 @@ use args::{Cli, Cmd};
 
 /// Runs the parsed command line.
 fn run(cli: Cli) -> Result<(), Error> {
+    // The dispatch caps are read once a process, at the first flight: a
+    // value they do not take is refused first, whatever the command.
+    alv_pitch::campaign::check_environment()?;
     let top = &cli.top;
     match cli.command {
         Cmd::Scenario(c) => c.run(top),
@@ -70,6 +73,28 @@ fn clap_exit(e: clap::Error) -> ExitCode {
                 ExitCode::from(1)
             }
         };
+    }
+    // A value its option's parser refused reads as every other bad value
+    // does: `--lanes = 0: must be 1, 4 or 8 (...)`, the value escaped.
+    if e.kind() == K::ValueValidation {
+        use clap::error::{ContextKind, ContextValue};
+        let text = |k| match e.get(k) {
+            Some(ContextValue::String(s)) => Some(s.clone()),
+            _ => None,
+        };
+        let source = std::error::Error::source(&e).map(|s| s.to_string());
+        if let (Some(arg), Some(value), Some(why)) = (
+            text(ContextKind::InvalidArg),
+            text(ContextKind::InvalidValue),
+            source,
+        ) {
+            let flag = arg.split([' ', '=']).next().unwrap_or(&arg).to_string();
+            let shown = alv_pitch::error::clip(&value, alv_pitch::error::MAX_SHOWN);
+            let line =
+                alv_pitch::error::clip(&format!("{flag} = {shown}: {why}"), alv_pitch::error::MAX_MESSAGE);
+            note!("error: {line}");
+            return ExitCode::from(2);
+        }
     }
     let text = e.render().to_string();
     let mut parts: Vec<String> = text

@@ -9,7 +9,7 @@ use alv_pitch::{Autopilot, Study};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::args::{whole, LawSel, ScenarioArgs};
+use super::args::{self, LawSel, ScenarioArgs};
 use super::common::{lanes_arg, load, not_the_scenario, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
@@ -21,13 +21,13 @@ pub(crate) struct MonteCarloCmd {
     #[arg(long, value_enum)]
     pub(super) law: LawSel,
     /// Number of dispersed runs.
-    #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    #[arg(long, allow_hyphen_values = true, value_parser = args::runs)]
     pub(super) runs: usize,
     /// Seed of the campaign.
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = whole::<u64>)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = args::seed)]
     pub(super) seed: u64,
     /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = args::threads)]
     pub(super) threads: usize,
     /// Run only shard k of N ("k/N", 1 <= k <= N).
     #[arg(long)]
@@ -35,7 +35,7 @@ pub(crate) struct MonteCarloCmd {
     /// Runs flown at once in the vector lanes of one core: 1 (scalar), 4 or
     /// 8; the outputs are the same byte for byte. Default: 8 on AVX2 or
     /// AVX-512, 4 without, the fastest measured (docs/campaigns.md).
-    #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    #[arg(long, allow_hyphen_values = true, value_parser = args::lanes)]
     pub(super) lanes: Option<usize>,
     /// Output directory, written as a set when complete.
     #[arg(long, default_value = "monte-carlo")]
@@ -109,7 +109,7 @@ impl MonteCarloCmd {
                 campaign::dispatch(report.lanes),
                 report.flights_per_second(),
                 total - flying,
-                out.display()
+                alv_pitch::error::shown(&out)
             );
         Ok(())
     }

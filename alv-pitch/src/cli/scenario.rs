@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use alv_pitch::error::{Error, Fault, Name};
-use alv_pitch::output::Destination;
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::InputError;
 use clap::Args;
@@ -49,7 +48,7 @@ impl ScenarioCmd {
                 )
                 .into());
             }
-            return Destination::Stdout.write(DEFAULT_TOML.as_bytes());
+            return alv_pitch::output::print(DEFAULT_TOML.as_bytes());
         }
         if check.is_some() && sc.scenario.is_some() {
             return Err(InputError::option(
@@ -67,13 +66,13 @@ impl ScenarioCmd {
         let origin = sc
             .scenario
             .as_ref()
-            .map_or("the defaults".to_string(), |p| p.display().to_string());
+            .map_or("the defaults".to_string(), |p| alv_pitch::error::shown(p));
         let sets = if sc.set.is_empty() {
             String::new()
         } else {
             format!(" with --set {}", sc.set.join(" --set "))
         };
         let origin = alv_pitch::error::clip(&format!("{origin}{sets}"), 1000).replace('\n', " ");
-        Destination::Stdout.write(format!("# the effective scenario: {origin}\n{text}").as_bytes())
+        alv_pitch::output::print(format!("# the effective scenario: {origin}\n{text}").as_bytes())
     }
 }

@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use alv_pitch::error::{Allowed, Error, Name};
-use alv_pitch::output::{recorder_csv, Destination};
+use alv_pitch::output::{recorder_csv, write_outputs, Destination, FileKind};
 use alv_pitch::{Autopilot, InputError, Study};
 use clap::Args;
 
-use super::args::{whole, LawArg, ScenarioArgs};
+use super::args::{at_least_one, finite, LawArg, ScenarioArgs};
 use super::common::{check_outputs, load, ms, one_source, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
@@ -20,14 +20,14 @@ pub(crate) struct SimulateCmd {
     #[arg(long, value_enum)]
     pub(super) law: LawArg,
     /// DSM natural frequency, rad/s (with --law dsm only).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub(super) wn: Option<f64>,
     /// Switching gain of the chosen law: rad/s^2 for the CSM, rad for the
     /// DSM.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub(super) rho: Option<f64>,
     /// Integration and control step, s.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub(super) dt: Option<f64>,
     /// Trace CSV (`-`: standard output).
     #[arg(long)]
@@ -37,8 +37,12 @@ pub(crate) struct SimulateCmd {
     pub(super) metrics: Option<PathBuf>,
     /// Record every N-th integration step in the trace (with --out only; 10
     /// when absent).
-    #[arg(long = "every-steps", value_name = "N", allow_hyphen_values = true, value_parser = whole::<usize>)]
+    #[arg(long = "every-steps", value_name = "N", allow_hyphen_values = true, value_parser = at_least_one)]
     pub(super) every: Option<usize>,
+    /// Replace an existing --out or --metrics file that is not this
+    /// command's output (a rerun's files are replaced without it).
+    #[arg(long)]
+    pub(super) force: bool,
     /// The old name of --every-steps, refused with the new one.
     #[arg(long = "every", hide = true, allow_hyphen_values = true)]
     pub(super) old_every: Option<String>,
@@ -56,6 +60,7 @@ impl SimulateCmd {
             out,
             metrics,
             every,
+            force,
             old_every,
         } = self;
         if old_every.is_some() {
@@ -65,7 +70,17 @@ impl SimulateCmd {
             )
             .into());
         }
-        simulate(&top.then(&sc)?, law.into(), wn, rho, dt, out, metrics, every)
+        simulate(
+            &top.then(&sc)?,
+            law.into(),
+            wn,
+            rho,
+            dt,
+            out,
+            metrics,
+            every,
+            force,
+        )
     }
 }
 
@@ -83,6 +98,7 @@ fn simulate(
     out: Option<PathBuf>,
     metrics: Option<PathBuf>,
     every: Option<usize>,
+    force: bool,
 ) -> Result<(), Error> {
     sets_apply(
         sc,
@@ -109,12 +125,12 @@ fn simulate(
     }
     let trace_to = out.as_deref().map(Destination::of);
     let metrics_to = metrics.as_deref().map_or(Destination::Stdout, Destination::of);
-    let outputs: Vec<(&Destination, &str)> = trace_to
+    let outputs: Vec<(&Destination, FileKind, &str)> = trace_to
         .iter()
-        .map(|d| (d, "--out"))
-        .chain([(&metrics_to, "--metrics")])
+        .map(|d| (d, FileKind::Trace, "--out"))
+        .chain([(&metrics_to, FileKind::Metrics, "--metrics")])
         .collect();
-    check_outputs(&sc.scenario, &outputs)?;
+    check_outputs(&sc.scenario, &outputs, force)?;
     one_source(sc, "dsm.wn", "--wn", wn.is_some())?;
     let rho_path = match law {
         Autopilot::Csm => "csm.rho",
@@ -188,20 +204,27 @@ fn simulate(
             r.name()
         );
     }
-    if let (Some(to), Some(tr)) = (&trace_to, &run.trace) {
-        to.write(recorder_csv(tr).as_bytes())?;
-        if let Destination::File(p) = to {
-            note!(
-                "alv-pitch: wrote the trace ({} rows, every {every} steps) to {}",
-                tr.rows().count(),
-                p.display()
-            );
-        }
-    }
+    // The trace and the metrics of one flight are a pair: written as one
+    // set, so that concurrent runs never leave one's trace beside
+    // another's metrics.
+    let trace_text = run.trace.as_ref().map(recorder_csv);
     let m = alv_pitch::output::json_text(&run.metrics, false, "the metrics")?;
-    metrics_to.write(format!("{m}\n").as_bytes())?;
+    let metrics_text = format!("{m}\n");
+    let mut set: Vec<(&Destination, FileKind, &[u8])> = Vec::new();
+    if let (Some(to), Some(text)) = (&trace_to, &trace_text) {
+        set.push((to, FileKind::Trace, text.as_bytes()));
+    }
+    set.push((&metrics_to, FileKind::Metrics, metrics_text.as_bytes()));
+    write_outputs(&set, force)?;
+    if let (Some(Destination::File(p)), Some(tr)) = (&trace_to, &run.trace) {
+        note!(
+            "alv-pitch: wrote the trace ({} rows, every {every} steps) to {}",
+            tr.rows().count(),
+            alv_pitch::error::shown(p)
+        );
+    }
     if let Destination::File(p) = &metrics_to {
-        note!("alv-pitch: wrote the metrics to {}", p.display());
+        note!("alv-pitch: wrote the metrics to {}", alv_pitch::error::shown(p));
     }
     Ok(())
 }

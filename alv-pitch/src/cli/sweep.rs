@@ -3,12 +3,11 @@
 use std::path::PathBuf;
 
 use alv_pitch::error::{Error, Name};
-use alv_pitch::output::Destination;
 use alv_pitch::sweep;
 use alv_pitch::{Autopilot, InputError};
 use clap::Args;
 
-use super::args::{whole, LawArg, ScenarioArgs};
+use super::args::{finite, lanes, LawArg, ScenarioArgs};
 use super::common::{lanes_arg, load, not_the_scenario, one_source, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
@@ -20,7 +19,7 @@ pub(crate) struct SweepCmd {
     #[arg(long)]
     pub(super) param: String,
     /// Comma-separated values.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+    #[arg(long, value_parser = finite, value_delimiter = ',', allow_hyphen_values = true, required = true)]
     pub(super) values: Vec<f64>,
     /// The autopilot.
     #[arg(long, value_enum)]
@@ -29,7 +28,7 @@ pub(crate) struct SweepCmd {
     /// of the disturbances (the others change the autopilot and fly one by
     /// one): 1, 4 or 8; the outputs are the same byte for byte. Default: 8 on
     /// AVX2 or AVX-512, 4 without.
-    #[arg(long, allow_hyphen_values = true, value_parser = whole::<usize>)]
+    #[arg(long, allow_hyphen_values = true, value_parser = lanes)]
     pub(super) lanes: Option<usize>,
     /// Output directory for sweep.csv and the figure (CSV on stdout when absent).
     #[arg(long)]
@@ -91,13 +90,13 @@ impl SweepCmd {
             );
         }
         let Some(set) = set else {
-            return Destination::Stdout.write(result.csv().as_bytes());
+            return alv_pitch::output::print(result.csv().as_bytes());
         };
         sweep::write(set.path(), &result).map_err(|e| set.shown(e))?;
         set.commit()?;
         note!(
             "alv-pitch: wrote sweep.csv ({n} rows), sweep.json and sweep.svg/png to {}",
-            out.as_deref().map_or(String::new(), |p| p.display().to_string())
+            out.as_deref().map_or(String::new(), alv_pitch::error::shown)
         );
         Ok(())
     }

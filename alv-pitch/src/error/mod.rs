@@ -87,7 +87,7 @@ pub enum InputError {
     },
     /// An input file the user named cannot be read: it is missing, or not
     /// readable by this user.
-    #[error("cannot read the {what} {}", path.display())]
+    #[error("cannot read the {what} {}", crate::error::shown(path))]
     Unreadable {
         /// What the file is (`scenario`, `shard file`).
         what: &'static str,
@@ -100,7 +100,7 @@ pub enum InputError {
     /// An input file the user named is not a regular file (a device, a
     /// FIFO, a socket or a directory): refused before it is read, so that
     /// nothing can hang or stream without end.
-    #[error("the {what} {} is {kind}; give a regular file", path.display())]
+    #[error("the {what} {} is {kind}; give a regular file", crate::error::shown(path))]
     NotRegular {
         /// What the file is (`scenario`, `shard file`).
         what: &'static str,
@@ -110,7 +110,11 @@ pub enum InputError {
         kind: &'static str,
     },
     /// An input file the user named is larger than such a file can be.
-    #[error("the {what} {} is larger than {} bytes; such a file is far smaller", path.display(), max)]
+    #[error(
+        "the {what} {} is larger than {} bytes; such a file is far smaller",
+        crate::error::shown(path),
+        max
+    )]
     TooLarge {
         /// What the file is.
         what: &'static str,
@@ -121,7 +125,7 @@ pub enum InputError {
     },
     /// A path the user gave cannot name a file: a loop of symbolic links,
     /// a name too long, or a file where a directory should be.
-    #[error("cannot {action} {}", path.display())]
+    #[error("cannot {action} {}", crate::error::shown(path))]
     Path {
         /// What was being done.
         action: &'static str,
@@ -132,7 +136,7 @@ pub enum InputError {
         source: std::io::Error,
     },
     /// A campaign or shard directory that is not what it should be.
-    #[error("{}/{file}: {fault}", dir.display())]
+    #[error("{}/{file}: {fault}", crate::error::shown(dir))]
     Campaign {
         /// The directory.
         dir: PathBuf,
@@ -290,7 +294,7 @@ pub enum Error {
     #[error(transparent)]
     Input(#[from] InputError),
     /// A file or directory could not be read, written or moved (exit code 1).
-    #[error("cannot {action} {}", path.display())]
+    #[error("cannot {action} {}", crate::error::shown(path))]
     Io {
         /// What was being done (`write`, `read`, `create`, ...).
         action: &'static str,
@@ -301,7 +305,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A figure could not be drawn (exit code 1).
-    #[error("cannot draw {}", path.display())]
+    #[error("cannot draw {}", crate::error::shown(path))]
     Draw {
         /// The figure's file.
         path: PathBuf,
@@ -411,7 +415,7 @@ impl InputError {
             if shown.chars().count() > 80 {
                 shown = shown.chars().take(77).collect::<String>() + "...";
             }
-            (line, column, shown)
+            (line, column, escaped(&shown).into_owned())
         });
         Self::Parse {
             origin: origin.to_string(),
@@ -509,18 +513,53 @@ fn is_path_fault(e: &std::io::Error) -> bool {
     }
 }
 
+/// A path as a message shows it: its display form with its control
+/// characters escaped ([`escaped`]), so that a name holding a line break or
+/// an escape sequence shows as what it is.
+pub fn shown(path: &std::path::Path) -> String {
+    escaped(&path.display().to_string()).into_owned()
+}
+
 /// The most characters of a value the user gave that a message shows.
 pub const MAX_SHOWN: usize = 200;
 
 /// The most characters of a whole message (the rest is cut, saying how much).
 pub const MAX_MESSAGE: usize = 2000;
 
-/// `s` cut to `max` characters, saying how many bytes were left out.
+/// `s` cut to `max` characters, saying how many bytes were left out, with
+/// its control characters escaped ([`escaped`]).
 pub fn clip(s: &str, max: usize) -> String {
     match s.char_indices().nth(max) {
-        None => s.to_string(),
-        Some((at, _)) => format!("{}... ({} more bytes)", &s[..at], s.len() - at),
+        None => escaped(s).into_owned(),
+        Some((at, _)) => format!("{}... ({} more bytes)", escaped(&s[..at]), s.len() - at),
     }
+}
+
+/// Whether `c` is a character a message must not echo raw: a control
+/// character (C0, DEL, C1: a line break, a tab, the escape that starts a
+/// terminal's colour or screen-clear sequence) or a bidirectional override
+/// or isolate, which reorders what a terminal shows.
+pub fn is_hidden(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `s` with every [`is_hidden`] character written as its Rust escape (`\n`,
+/// `\t`, `\u{1b}`): a value the user gave (a TOML string, a path, an
+/// environment variable) can neither break a message's line nor drive the
+/// terminal. Text without such characters is returned as it is.
+pub fn escaped(s: &str) -> std::borrow::Cow<'_, str> {
+    if !s.chars().any(is_hidden) {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if is_hidden(c) {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// `e` and its causes in one line: `first: second: third`.
@@ -535,6 +574,9 @@ pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
         }
         cur = c.source();
     }
-    // One line, of a bounded length, whatever the causes quote.
+    // One line, of a bounded length, whatever the causes quote. The values
+    // a user gave are escaped where they enter a message (`clip`, `Name`,
+    // [`shown`]); a line break of a library's own text is a space, and any
+    // other control character left is escaped.
     clip(&s.replace(['\n', '\r'], " "), MAX_MESSAGE)
 }

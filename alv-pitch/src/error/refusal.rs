@@ -131,6 +131,22 @@ pub enum Refusal {
         /// What it is (`a directory`, `a FIFO`).
         kind: &'static str,
     },
+    /// An output path that is a symbolic link to nothing.
+    DanglingLink {
+        /// The link's final target, which does not exist.
+        target: PathBuf,
+    },
+    /// An output path whose name holds a control character.
+    ControlInName,
+    /// `-` given where a directory is written.
+    StdoutDirectory,
+    /// An existing single file that is not an output of this kind.
+    NotThisFile {
+        /// What the command writes there.
+        kind: &'static str,
+        /// The option that would replace it.
+        force: Name,
+    },
     /// The scenario file given twice.
     ScenarioTwice {
         /// Before the command.
@@ -176,6 +192,10 @@ impl Refusal {
             Refusal::HoldsDirectories { force } => Refusal::HoldsDirectories {
                 force: force.named_by(flag),
             },
+            Refusal::NotThisFile { kind, force } => Refusal::NotThisFile {
+                kind,
+                force: force.named_by(flag),
+            },
             Refusal::SameDestination { first } => Refusal::SameDestination {
                 first: first.named_by(flag),
             },
@@ -207,14 +227,14 @@ impl fmt::Display for Refusal {
             Refusal::HoldsShard { out, shard } => write!(
                 f,
                 "{} is (or holds, or is inside) the shard {}; give another directory",
-                out.display(),
-                shard.display()
+                crate::error::shown(out),
+                crate::error::shown(shard)
             ),
             Refusal::ShardTwice { k, n, dirs } => write!(
                 f,
                 "shard {k}/{n} is given twice ({} and {})",
-                dirs[0].display(),
-                dirs[1].display()
+                crate::error::shown(&dirs[0]),
+                crate::error::shown(&dirs[1])
             ),
             Refusal::MissingShards { missing, n } => {
                 let count: usize = missing.iter().map(|&(a, b)| b - a + 1).sum();
@@ -251,12 +271,13 @@ impl fmt::Display for Refusal {
             ),
             Refusal::NotOneValue { given } => write!(f, "{:?}: VALUE must be one TOML value", clip(given)),
             Refusal::NotATable { path, here } => {
-                write!(f, "{}: {here} is a value, not a table", clip(path))
+                write!(f, "{}: {} is a value, not a table", clip(path), clip(here))
             }
             Refusal::NoKey { path, here, key, keys } => write!(
                 f,
-                "{}: {here} has no {:?}; it has {}",
+                "{}: {} has no {:?}; it has {}",
                 clip(path),
+                clip(here),
                 clip(key),
                 keys.join(", ")
             ),
@@ -272,7 +293,7 @@ impl fmt::Display for Refusal {
             Refusal::Busy { lock, holder } => write!(
                 f,
                 "another run is writing it (lock {}{})",
-                lock.display(),
+                crate::error::shown(lock),
                 if holder.is_empty() {
                     String::new()
                 } else {
@@ -292,17 +313,34 @@ impl fmt::Display for Refusal {
                 f,
                 "is {kind}; outputs are written to regular files (or - for standard output)"
             ),
+            Refusal::DanglingLink { target } => write!(
+                f,
+                "is a symbolic link to {}, which does not exist; an output follows a link to what exists \
+                 and creates nothing where only a link names it",
+                crate::error::shown(target)
+            ),
+            Refusal::ControlInName => f.write_str(
+                "holds a control character (a line break, a tab, an escape); give a name without one",
+            ),
+            Refusal::StdoutDirectory => f.write_str(
+                "is standard output where a single file is written; this output is a directory: name one",
+            ),
+            Refusal::NotThisFile { kind, force } => write!(
+                f,
+                "exists and is not {kind} (a file of yours, or another command's output); \
+                 give another path, or {force} to replace it"
+            ),
             Refusal::ScenarioTwice { before, after } => write!(
                 f,
                 "given twice ({} before the command, {} after it); give one scenario file",
-                before.display(),
-                after.display()
+                crate::error::shown(before),
+                crate::error::shown(after)
             ),
             Refusal::IsScenario { out, scenario } => write!(
                 f,
                 "{} is (or holds) the scenario file {}; give another path",
-                out.display(),
-                scenario.display()
+                crate::error::shown(out),
+                crate::error::shown(scenario)
             ),
             Refusal::SameDestination { first } => {
                 write!(f, "names the same destination as {first}; give two different files")
@@ -377,6 +415,23 @@ pub enum CampaignFault {
     /// A manifest whose shard, runs or laws cannot be.
     #[error("has an impossible shard, runs or laws")]
     Impossible,
+    /// A manifest whose laws repeat a law or stand out of the tool's order
+    /// (each law once, `csm` before `dsm`).
+    #[error(
+        "lists the laws [{}]: a campaign flies each law once, csm before dsm",
+        .laws.iter().map(|l| l.name()).collect::<Vec<_>>().join(", ")
+    )]
+    Laws {
+        /// The laws it lists.
+        laws: Vec<Autopilot>,
+    },
+    /// A manifest field that should be a SHA-256 in lower-case hexadecimal
+    /// and is not.
+    #[error("has a {field} that is not a SHA-256 (64 lower-case hexadecimal digits)")]
+    NotDigest {
+        /// The field.
+        field: &'static str,
+    },
     /// A manifest whose range or row count does not fit its shard.
     #[error("has a range or row count that does not fit its shard")]
     Misfit,
@@ -456,7 +511,10 @@ pub enum CampaignFault {
         first_shards: usize,
     },
     /// A shard flown with another scenario.
-    #[error("was run with another scenario than {} (fingerprints differ)", first.display())]
+    #[error(
+        "was run with another scenario than {} (fingerprints differ)",
+        crate::error::shown(first)
+    )]
     OtherScenario {
         /// The first shard.
         first: PathBuf,

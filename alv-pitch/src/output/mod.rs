@@ -12,7 +12,10 @@
 
 pub mod fs;
 
-pub use fs::{absolute, holds_only, open_input, read_input, write_atomic, DirectorySet};
+pub use fs::{
+    absolute, check_replace, holds_only, open_input, read_input, write_atomic, write_files, DirectorySet,
+    FileOut,
+};
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -107,6 +110,75 @@ pub fn coefficients_csv(nominal: &Nominal, dt: f64) -> String {
     s
 }
 
+/// What a single-file output of the tool holds: an existing file is
+/// replaced only when it is one of the same kind (a rerun), or with
+/// `--force`; anything else (a file of the user's, a campaign's `runs.csv`)
+/// is refused ([`FileKind::recognises`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileKind {
+    /// `simulate --out`: the trace CSV of either law.
+    Trace,
+    /// `simulate --metrics`: the metrics JSON.
+    Metrics,
+    /// `analyze --out`: the margins and poles CSV.
+    Margins,
+    /// `analyze --loop-out`: the broken loop JSON.
+    Loop,
+    /// `coefficients --out`: the coefficient schedule CSV.
+    Coefficients,
+}
+
+/// The most bytes of an existing file read to recognise it.
+const RECOGNISE_BYTES: u64 = 1 << 20;
+
+impl FileKind {
+    /// What the command writes, for messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            FileKind::Trace => "a trace of simulate --out",
+            FileKind::Metrics => "metrics of simulate --metrics",
+            FileKind::Margins => "a margins table of analyze --out",
+            FileKind::Loop => "a loop of analyze --loop-out",
+            FileKind::Coefficients => "a coefficient table of coefficients --out",
+        }
+    }
+
+    /// Whether the file at `path` is an output of this kind, by its
+    /// contents: the CSV header the command writes (for a trace, either
+    /// law's), or a JSON object with exactly the keys the command writes.
+    /// A file that cannot be read, is larger than an output of its kind can
+    /// be, or is not UTF-8, is not one.
+    pub fn recognises(self, path: &Path) -> bool {
+        use std::io::Read as _;
+        let mut text = String::new();
+        let read =
+            std::fs::File::open(path).and_then(|f| f.take(RECOGNISE_BYTES + 1).read_to_string(&mut text));
+        if read.is_err() || text.len() as u64 > RECOGNISE_BYTES && self.is_json() {
+            return false;
+        }
+        let first = text.lines().next().unwrap_or("");
+        let keys = |want: &[&str]| {
+            serde_json::from_str::<serde_json::Map<String, serde_json::Value>>(&text)
+                .is_ok_and(|m| m.len() == want.len() && want.iter().all(|k| m.contains_key(*k)))
+        };
+        match self {
+            FileKind::Trace => [crate::Autopilot::Csm, crate::Autopilot::Dsm]
+                .iter()
+                .any(|&l| first == crate::trace::trace_columns(l).join(",")),
+            FileKind::Coefficients => first == COEFFICIENT_COLUMNS.join(","),
+            FileKind::Margins => first
+                .strip_prefix(crate::analysis::CSV_COLUMNS.join(",").as_str())
+                .is_some_and(|rest| rest.is_empty() || rest.starts_with(",pole1_re_rad_s,")),
+            FileKind::Metrics => keys(&crate::study::Metrics::JSON_KEYS),
+            FileKind::Loop => keys(&crate::analysis::LOOP_JSON_KEYS),
+        }
+    }
+
+    fn is_json(self) -> bool {
+        matches!(self, FileKind::Metrics | FileKind::Loop)
+    }
+}
+
 /// Where a single output goes: a file, or standard output for `-`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Destination {
@@ -126,32 +198,67 @@ impl Destination {
         }
     }
 
-    /// Checks, before any work, that the destination can take an output:
-    /// a regular file (or a link to one) or a new file in an existing
-    /// directory. [`Destination::write`] checks again when it writes.
+    /// Checks, before any work, that the destination can take an output of
+    /// `kind`: a new file in an existing directory, or an existing regular
+    /// file (or a link to one) of that kind, or any regular file with
+    /// `force` ([`check_replace`]). [`write_outputs`] checks again under
+    /// the lock when it writes.
     ///
     /// # Errors
-    /// As [`write_atomic`].
-    pub fn check(&self) -> Result<(), Error> {
+    /// As [`write_files`].
+    pub fn check(&self, kind: FileKind, force: bool) -> Result<(), Error> {
         match self {
             Destination::Stdout => Ok(()),
-            Destination::File(p) => fs::check_file(p).map(|_| ()),
-        }
-    }
-
-    /// Writes `contents` there.
-    ///
-    /// # Errors
-    /// As [`write_atomic`]; a failed write to standard output.
-    pub fn write(&self, contents: &[u8]) -> Result<(), Error> {
-        match self {
-            Destination::Stdout => {
-                let mut out = std::io::stdout().lock();
-                out.write_all(contents)
-                    .and_then(|()| out.flush())
-                    .map_err(|e| Error::io("write", "standard output", e))
+            Destination::File(p) => {
+                check_replace(p, &|t| kind.recognises(t), kind.describe(), force).map(|_| ())
             }
-            Destination::File(p) => write_atomic(p, contents),
         }
     }
+}
+
+/// Writes `contents` to standard output.
+///
+/// # Errors
+/// [`Error::Io`] for a failed write.
+pub fn print(contents: &[u8]) -> Result<(), Error> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(contents)
+        .and_then(|()| out.flush())
+        .map_err(|e| Error::io("write", "standard output", e))
+}
+
+/// Writes the single-file outputs of one command, `(destination, kind,
+/// contents)`: the files as one set ([`write_files`]: under their locks,
+/// each replacing only an output of its kind unless `force`), then what
+/// goes to standard output, in order.
+///
+/// # Errors
+/// As [`write_files`]; a failed write to standard output.
+pub fn write_outputs(outputs: &[(&Destination, FileKind, &[u8])], force: bool) -> Result<(), Error> {
+    fn recogniser(kind: FileKind) -> impl Fn(&Path) -> bool {
+        move |p| kind.recognises(p)
+    }
+    let recognisers: Vec<_> = outputs.iter().map(|&(_, kind, _)| recogniser(kind)).collect();
+    let files: Vec<FileOut<'_>> = outputs
+        .iter()
+        .zip(&recognisers)
+        .filter_map(|(&(d, kind, contents), r)| match d {
+            Destination::File(path) => Some(FileOut {
+                path,
+                contents,
+                replaceable: r,
+                kind: kind.describe(),
+            }),
+            Destination::Stdout => None,
+        })
+        .collect();
+    if !files.is_empty() {
+        write_files(&files, force)?;
+    }
+    for &(d, _, contents) in outputs {
+        if *d == Destination::Stdout {
+            print(contents)?;
+        }
+    }
+    Ok(())
 }

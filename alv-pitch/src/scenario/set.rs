@@ -79,6 +79,15 @@ impl Scenario {
                     },
                 ))
             }
+            // A number past f64's range (`1e309`) is no TOML float; it is a
+            // number the user meant, not a bare word.
+            Err(_) if value.parse::<f64>().is_ok_and(|v| v.is_infinite()) => {
+                return Err(InputError::text_field(
+                    crate::error::Name::key(path.to_string()),
+                    value,
+                    "a finite number (f64 reaches about 1.8e308 in magnitude)",
+                ))
+            }
             Err(_) => None,
         }
         .unwrap_or_else(|| toml::Value::String(value.to_string()));

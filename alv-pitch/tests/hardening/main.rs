@@ -513,7 +513,11 @@ fn two_concurrent_writers_into_one_out_do_not_mix() {
 fn outputs_go_through_links_and_never_replace_special_files() {
     let root = fresh("links");
     // A link is followed: the target is written, the link stays a link.
-    std::fs::write(root.join("target.csv"), "old").unwrap();
+    std::fs::write(
+        root.join("target.csv"),
+        format!("{}\nold\n", alv_pitch::output::COEFFICIENT_COLUMNS.join(",")),
+    )
+    .unwrap();
     std::os::unix::fs::symlink("target.csv", root.join("link.csv")).unwrap();
     let (code, err) = run_in(&root, &["coefficients", "--sample-dt", "1", "--out", "link.csv"]);
     assert_eq!(code, Some(0), "{err}");

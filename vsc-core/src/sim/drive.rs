@@ -299,8 +299,10 @@ where
 /// The environment variable that caps [`vector_unit`]: `baseline` keeps
 /// every dispatched loop ([`simulate`]'s, and a caller's such as a campaign's
 /// lanes) on its baseline x86-64 copy, `avx2` at most on AVX2 (to compare,
-/// or to profile on a tool that does not decode an extension). Read once a
-/// process.
+/// or to profile on a tool that does not decode an extension), `avx512` (or
+/// the variable unset, or empty) no cap. Read once a process; any other
+/// value is refused by [`check_dispatch_env`], which every front end calls
+/// before it flies.
 pub const DISPATCH_ENV: &str = "VSC_DISPATCH";
 
 /// An x86-64 vector extension a loop can be dispatched to at run time,
@@ -315,29 +317,79 @@ pub enum VectorUnit {
     Avx512,
 }
 
+/// An environment variable holding a value it does not take.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the environment variable {var} = {value:?}: must be one of {} (or unset, or empty: no cap)", .accepted.join(", "))]
+pub struct EnvValueError {
+    /// The variable.
+    pub var: &'static str,
+    /// Its value (lossy UTF-8), as given.
+    pub value: alloc::string::String,
+    /// The values it takes.
+    pub accepted: &'static [&'static str],
+}
+
 impl VectorUnit {
-    /// The widest unit the environment variable `var` allows: `baseline`,
-    /// `avx2`, or (unset or any other value) no cap, [`VectorUnit::Avx512`].
-    #[cfg(feature = "std")]
-    pub fn allowed_by(var: &str) -> VectorUnit {
-        match std::env::var_os(var) {
-            Some(v) if v == "baseline" => VectorUnit::Baseline,
-            Some(v) if v == "avx2" => VectorUnit::Avx2,
-            _ => VectorUnit::Avx512,
+    /// The names the dispatch variables take, narrowest first.
+    pub const NAMES: [&'static str; 3] = ["baseline", "avx2", "avx512"];
+
+    /// The unit's name in the dispatch variables (`baseline`, `avx2`,
+    /// `avx512`).
+    pub fn name(self) -> &'static str {
+        match self {
+            VectorUnit::Baseline => "baseline",
+            VectorUnit::Avx2 => "avx2",
+            VectorUnit::Avx512 => "avx512",
         }
+    }
+
+    /// The widest unit the environment variable `var` allows: `baseline`,
+    /// `avx2` or `avx512` (exactly, in lower case), or no cap
+    /// ([`VectorUnit::Avx512`]) when it is unset or empty.
+    ///
+    /// # Errors
+    /// [`EnvValueError`] for any other value, naming the variable and the
+    /// values it takes: a cap that is not understood is never ignored.
+    #[cfg(feature = "std")]
+    pub fn cap_from_env(var: &'static str) -> Result<VectorUnit, EnvValueError> {
+        let Some(v) = std::env::var_os(var) else {
+            return Ok(VectorUnit::Avx512);
+        };
+        if v.is_empty() {
+            return Ok(VectorUnit::Avx512);
+        }
+        [VectorUnit::Baseline, VectorUnit::Avx2, VectorUnit::Avx512]
+            .into_iter()
+            .find(|u| v == u.name())
+            .ok_or_else(|| EnvValueError {
+                var,
+                value: v.to_string_lossy().into_owned(),
+                accepted: &Self::NAMES,
+            })
     }
 }
 
+/// Checks [`DISPATCH_ENV`]: what a front end calls before it flies, so that
+/// a value it does not take is refused instead of ignored.
+///
+/// # Errors
+/// As [`VectorUnit::cap_from_env`].
+#[cfg(feature = "std")]
+pub fn check_dispatch_env() -> Result<(), EnvValueError> {
+    VectorUnit::cap_from_env(DISPATCH_ENV).map(|_| ())
+}
+
 /// The widest [`VectorUnit`] of this CPU that a dispatched loop may use,
-/// capped by [`DISPATCH_ENV`], found at the first call. Always
-/// [`VectorUnit::Baseline`] in builds that hold no vector copies: with
-/// debug assertions, without `std`, or off x86-64.
+/// capped by [`DISPATCH_ENV`], found at the first call (a value that
+/// [`check_dispatch_env`] refuses keeps the baseline: the one copy that is
+/// always safe). Always [`VectorUnit::Baseline`] in builds that hold no
+/// vector copies: with debug assertions, without `std`, or off x86-64.
 pub fn vector_unit() -> VectorUnit {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
     {
         static UNIT: std::sync::OnceLock<VectorUnit> = std::sync::OnceLock::new();
         *UNIT.get_or_init(|| {
-            let cap = VectorUnit::allowed_by(DISPATCH_ENV);
+            let cap = VectorUnit::cap_from_env(DISPATCH_ENV).unwrap_or(VectorUnit::Baseline);
             let cpu = if std::arch::is_x86_feature_detected!("avx512f") {
                 VectorUnit::Avx512
             } else if std::arch::is_x86_feature_detected!("avx2") {

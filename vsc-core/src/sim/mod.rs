@@ -32,9 +32,11 @@ mod drive;
 mod integrate;
 mod record;
 
+#[cfg(feature = "std")]
+pub use drive::check_dispatch_env;
 pub use drive::{
-    simulate, simulate_inlined, simulate_unit, vector_unit, zoh_step, ClosedLoop, Flow, Held, Outcome, Span,
-    SpanError, Step, VectorUnit, DISPATCH_ENV,
+    simulate, simulate_inlined, simulate_unit, vector_unit, zoh_step, ClosedLoop, EnvValueError, Flow, Held,
+    Outcome, Span, SpanError, Step, VectorUnit, DISPATCH_ENV,
 };
 pub use integrate::{Dynamics, Euler, FnDynamics, FnDynamicsOf, Integrator, Rk4};
 pub(crate) use record::lane_channel;

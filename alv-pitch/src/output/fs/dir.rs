@@ -64,12 +64,7 @@ impl DirectorySet {
     /// [`Error::Input`] for an `out` that may not be replaced or that
     /// another process is writing; [`Error::Io`] for a fault of the system.
     pub fn open(out: &Path, replaceable: impl Fn(&Path) -> bool, force: bool) -> Result<Self, Error> {
-        let mut target = out.to_path_buf();
-        if let Ok(m) = std::fs::symlink_metadata(out) {
-            if m.file_type().is_symlink() {
-                target = std::fs::canonicalize(out).map_err(|e| Error::io("follow the link", out, e))?;
-            }
-        }
+        let target = super::resolve_dir(out)?;
         let shown = || Name::Path(out.to_path_buf());
         let name = target
             .file_name()

@@ -37,7 +37,7 @@ mod write;
 
 pub use dir::DirectorySet;
 pub use input::{open_input, read_input};
-pub use write::write_atomic;
+pub use write::{check_replace, write_atomic, write_files, FileOut};
 
 use lock::{remove_dead_temporaries, Held, NotHeld};
 
@@ -123,33 +123,81 @@ fn kind_of(m: &std::fs::Metadata) -> &'static str {
     }
 }
 
-/// The path a write to `path` lands on: symbolic links are followed to
-/// their final target (a link's target is replaced, not the link).
+/// Refuses an output path that no file name of an output should have: one
+/// holding a control character (a line break, a tab, an escape sequence),
+/// which breaks every line-based tool and every message that names it.
 ///
 /// # Errors
-/// [`InputError`] when the path (or its target) is a directory or a special
-/// file (device, FIFO, socket), or a loop of links.
-pub(crate) fn resolve(path: &Path) -> Result<PathBuf, Error> {
+/// [`InputError::Option`] naming the path.
+pub(crate) fn plain_name(path: &Path) -> Result<(), Error> {
+    if path.to_string_lossy().chars().any(crate::error::is_hidden) {
+        return Err(InputError::option(Name::Path(path.to_path_buf()), Refusal::ControlInName).into());
+    }
+    Ok(())
+}
+
+/// The final target of `path`, its symbolic links followed, and whether it
+/// exists; a link whose target does not exist and a loop of links are
+/// refused. The one rule of every output path (docs/outputs.md, "Output
+/// paths"): nothing is created at a place that only a link names.
+fn follow(path: &Path) -> Result<(PathBuf, Option<std::fs::Metadata>), Error> {
+    plain_name(path)?;
     let mut p = path.to_path_buf();
+    let mut linked = false;
     for _ in 0..40 {
         match std::fs::symlink_metadata(&p) {
             Ok(m) if m.file_type().is_symlink() => {
                 let t = std::fs::read_link(&p).map_err(|e| Error::io("read the link", &p, e))?;
                 p = if t.is_absolute() { t } else { parent_of(&p).join(t) };
+                plain_name(&p)?;
+                linked = true;
             }
-            Ok(m) if m.is_file() => return Ok(p),
-            Ok(m) => {
+            Ok(m) => return Ok((p, Some(m))),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && linked => {
                 return Err(InputError::option(
                     Name::Path(path.to_path_buf()),
-                    Refusal::NotRegular { kind: kind_of(&m) },
+                    Refusal::DanglingLink { target: p },
                 )
-                .into());
+                .into())
             }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(p),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((p, None)),
             Err(e) => return Err(Error::io("inspect", &p, e)),
         }
     }
     Err(InputError::option(Name::Path(path.to_path_buf()), "is a loop of symbolic links").into())
+}
+
+/// The path a write to `path` lands on: symbolic links are followed to
+/// their final target (a link's target is replaced, not the link).
+///
+/// # Errors
+/// [`InputError`] when the path (or its target) is a directory or a special
+/// file (device, FIFO, socket), a link whose target does not exist, a loop
+/// of links, or a name with a control character.
+pub(crate) fn resolve(path: &Path) -> Result<PathBuf, Error> {
+    match follow(path)? {
+        (p, None) => Ok(p),
+        (p, Some(m)) if m.is_file() => Ok(p),
+        (_, Some(m)) => Err(InputError::option(
+            Name::Path(path.to_path_buf()),
+            Refusal::NotRegular { kind: kind_of(&m) },
+        )
+        .into()),
+    }
+}
+
+/// The directory a directory output `path` lands on, by the same rule as
+/// [`resolve`]'s for a file: links followed to an existing target, `-`
+/// refused (it is standard output, which cannot hold a directory).
+///
+/// # Errors
+/// [`InputError`] for `-`, a link whose target does not exist, a loop of
+/// links, or a name with a control character.
+pub(crate) fn resolve_dir(path: &Path) -> Result<PathBuf, Error> {
+    if path.as_os_str() == "-" {
+        return Err(InputError::option(Name::Path(path.to_path_buf()), Refusal::StdoutDirectory).into());
+    }
+    Ok(follow(path)?.0)
 }
 
 /// `path` made absolute with its links resolved, also when it does not
