@@ -389,6 +389,11 @@ pub fn analyse_with(
         skipped: Vec::new(),
     };
     for &t in times {
+        // Inside a cancelled scope (Ctrl-C in the Python module) the
+        // analysis ends here; its caller drops what it holds.
+        if vsc_core::sim::cancel::cancelled() {
+            break;
+        }
         let r = match &flight {
             Flight::Csm(l) => analyse_loop::<_, 6, 7>(study, l, t, law, jacobians),
             Flight::Dsm(l) => analyse_loop::<_, 8, 9>(study, l, t, law, jacobians),
@@ -518,36 +523,48 @@ pub const LOOP_JSON_KEYS: [&str; 10] = [
 /// The loop broken at the servo command at one instant, as JSON: `t`,
 /// `law`, the state names, `a`, `b`, `c`, `d` row-major (`b` a column,
 /// `c` a row), the convention, and this tool's margins and poles to compare.
+/// A number that is not finite is a string (`"inf"`, `"-inf"`, `"nan"`:
+/// [`crate::output::json_number`]); the worst margins follow the CSV's
+/// conventions ([`vsc_core::margins::Margins::summary`]).
 pub fn loop_json(f: &Frozen) -> serde_json::Value {
     let l = f
         .frozen
         .loop_at_input(0)
         .expect("the pitch loop has one command channel");
-    let a = rows(&l.a);
-    let b: Vec<Vec<f64>> = l.b.iter().map(|v| vec![*v]).collect();
-    let c: Vec<Vec<f64>> = vec![l.c.iter().copied().collect()];
+    let n = crate::output::json_number;
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<serde_json::Value>> {
+        rows(m)
+            .into_iter()
+            .map(|r| r.into_iter().map(n).collect())
+            .collect()
+    };
+    let b: Vec<Vec<serde_json::Value>> = l.b.iter().map(|v| vec![n(*v)]).collect();
+    let c: Vec<Vec<serde_json::Value>> = vec![l.c.iter().map(|v| n(*v)).collect()];
     let m = &f.margins;
-    let opt = |v: Option<f64>| v.map_or(serde_json::Value::Null, |x| serde_json::json!(x));
+    // The worst margins with the CSV's conventions: no gain-reduction margin
+    // is -inf dB, no gain-increase margin +inf dB, no phase or delay margin
+    // NaN.
+    let sum = m.summary();
     serde_json::json!({
-        "t": f.t,
+        "t": n(f.t),
         "law": f.law.name(),
         "convention": "L(s) = c (sI - a)^-1 b + d, broken at the servo command delta_c; the closed loop is 1/(1 + L) (negative feedback), as python-control's stability_margins and MATLAB's margin take it",
         "states": state_names(f.law),
-        "a": a,
+        "a": rows(&l.a),
         "b": b,
         "c": c,
-        "d": [[l.d]],
+        "d": [[n(l.d)]],
         "margins": {
-            "gain_crossovers": m.gain_crossovers.iter().map(|g| serde_json::json!({"w_rad_s": g.w, "pm_deg": g.phase_margin_deg})).collect::<Vec<_>>(),
-            "phase_crossovers": m.phase_crossovers.iter().map(|p| serde_json::json!({"w_rad_s": p.w, "gm": p.gain_margin, "gm_db": p.gain_margin_db()})).collect::<Vec<_>>(),
-            "gm_low_db": opt(m.gain_margin_low().map(|p| p.gain_margin_db())),
-            "gm_high_db": opt(m.gain_margin_high().map(|p| p.gain_margin_db())),
-            "pm_deg": opt(m.phase_margin().map(|g| g.phase_margin_deg)),
-            "delay_margin_s": opt(m.delay_margin().map(|d| d.1)),
+            "gain_crossovers": m.gain_crossovers.iter().map(|g| serde_json::json!({"w_rad_s": n(g.w), "pm_deg": n(g.phase_margin_deg)})).collect::<Vec<_>>(),
+            "phase_crossovers": m.phase_crossovers.iter().map(|p| serde_json::json!({"w_rad_s": n(p.w), "gm": n(p.gain_margin), "gm_db": n(p.gain_margin_db())})).collect::<Vec<_>>(),
+            "gm_low_db": n(sum.gm_low_db),
+            "gm_high_db": n(sum.gm_high_db),
+            "pm_deg": n(sum.pm_deg),
+            "delay_margin_s": n(sum.delay_margin),
             "open_loop_unstable_poles": m.open_loop_unstable,
             "nyquist_ccw": m.nyquist_ccw,
             "closed_loop_unstable_poles": m.closed_loop_unstable,
         },
-        "closed_loop_poles": f.poles.iter().map(|p| [p.s.re, p.s.im]).collect::<Vec<_>>(),
+        "closed_loop_poles": f.poles.iter().map(|p| [n(p.s.re), n(p.s.im)]).collect::<Vec<_>>(),
     })
 }

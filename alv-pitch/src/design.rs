@@ -51,14 +51,15 @@ fn report<const N1: usize>(
         .map_err(|error| Error::Internal(Fault::Poles { t: used, error }))?;
     let c = nominal.coefficients(at);
     let [a1, a2, a3, b2] = design.w.indices();
+    let n = crate::output::json_number;
     Ok(json!({
-        "t": at,
-        "wn": study.scenario.dsm.wn,
-        "plant": {"Zv": c.zv, "Zq": c.zq, "Ztheta": c.ztheta, "Zdelta": c.zdelta, "Mvz": c.mvz, "Mq": c.mq, "Mdelta": c.mdelta},
-        "w": {"a1": a1, "a2": a2, "a3": a3, "b2": b2},
-        "p": design.free[0],
-        "cond": design.cond,
-        "poles": poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+        "t": n(at),
+        "wn": n(study.scenario.dsm.wn),
+        "plant": {"Zv": n(c.zv), "Zq": n(c.zq), "Ztheta": n(c.ztheta), "Zdelta": n(c.zdelta), "Mvz": n(c.mvz), "Mq": n(c.mq), "Mdelta": n(c.mdelta)},
+        "w": {"a1": n(a1), "a2": n(a2), "a3": n(a3), "b2": n(b2)},
+        "p": n(design.free[0]),
+        "cond": n(design.cond),
+        "poles": poles.iter().map(|z| [n(z.re), n(z.im)]).collect::<Vec<_>>(),
         "held": held,
     }))
 }

@@ -57,20 +57,28 @@ pub struct Metrics {
     /// Whether the run reached the horizon.
     pub completed: bool,
     /// When control was lost, s.
+    #[serde(serialize_with = "crate::output::serialize_option_number")]
     pub lost_at: Option<f64>,
     /// max |theta_e|, deg.
+    #[serde(serialize_with = "crate::output::serialize_number")]
     pub max_abs_theta_e_deg: f64,
     /// RMS of theta_e, deg.
+    #[serde(serialize_with = "crate::output::serialize_number")]
     pub rms_theta_e_deg: f64,
     /// max |q_e|, deg/s.
+    #[serde(serialize_with = "crate::output::serialize_number")]
     pub max_abs_q_e_deg_s: f64,
     /// Integral of t |theta_e| dt, rad s^2.
+    #[serde(serialize_with = "crate::output::serialize_number")]
     pub itae_theta_e: f64,
     /// max |delta|, deg.
+    #[serde(serialize_with = "crate::output::serialize_number")]
     pub max_abs_delta_deg: f64,
     /// max |alpha| = max |v_z / V| where V > the loss speed, deg.
+    #[serde(serialize_with = "crate::output::serialize_number")]
     pub max_abs_alpha_deg: f64,
     /// Total variation of delta_c, deg.
+    #[serde(serialize_with = "crate::output::serialize_number")]
     pub tv_delta_c_deg: f64,
     /// Control steps at which the DSM held its design.
     pub held_steps: u64,

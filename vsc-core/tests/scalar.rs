@@ -333,3 +333,68 @@ fn a_regular_form_plant_flies_in_lanes_as_each_run_flies_alone() {
         }
     }
 }
+
+/// A flight inside a cancelled scope stops at its next check (every
+/// `CHECK_EVERY` steps), from another thread, within a fraction of a
+/// second; the same flight outside any scope, or in a scope never
+/// cancelled, flies the same bits to the end.
+#[test]
+fn a_cancelled_flight_stops_at_its_next_check_and_an_uncancelled_one_is_unchanged() {
+    use std::time::{Duration, Instant};
+    use vsc_core::sim::cancel::{cancelled, Cancel, CHECK_EVERY};
+    assert!(!cancelled());
+    let short = Span::new(0.0, 300.0, 1e-3).unwrap();
+    let plain = fly::<f64>(|_| [1.0, 0.0], &short);
+    let token = Cancel::new();
+    let scoped = token.scope(|| fly::<f64>(|_| [1.0, 0.0], &short));
+    assert_eq!(plain, scoped);
+    assert!(Cancel::current().is_none(), "the scope leaked");
+    // A billion steps: hours, unless cancelled.
+    let long = Span::new(0.0, 1e6, 1e-3).unwrap();
+    let token = Cancel::new();
+    let start = Instant::now();
+    let outcome = std::thread::scope(|s| {
+        let t = token.clone();
+        s.spawn(move || {
+            std::thread::sleep(Duration::from_millis(100));
+            t.cancel();
+        });
+        token.scope(|| {
+            assert!(Cancel::current().is_some());
+            let mut sys = FeedbackLoop::new(At::<f64>(core::marker::PhantomData), pd::<f64>());
+            let x = sys.state(SVector::<f64, 2>::new(1.0, 0.0));
+            simulate(&mut sys, &Rk4, x, &long, |_| Flow::Continue)
+        })
+    });
+    assert!(outcome.stopped);
+    assert!(outcome.observed < long.steps);
+    assert_eq!((outcome.observed - 1) % CHECK_EVERY, 0, "{}", outcome.observed);
+    assert!(start.elapsed() < Duration::from_secs(20), "{:?}", start.elapsed());
+    assert!(token.is_cancelled() && !cancelled());
+}
+
+/// An exact span refuses a step that does not divide it (rounding it would
+/// end the flight elsewhere than asked), and a step longer than the span;
+/// the RK4 bound refuses a step past 1.4 over the fastest rate.
+#[test]
+fn an_exact_span_and_the_rk4_bound_refuse_what_would_fly_wrong() {
+    use vsc_core::sim::{check_rk4_step, whole_steps, SpanError};
+    assert_eq!(Span::exact(0.0, 1.0, 0.25).unwrap().steps, 4);
+    assert_eq!(Span::exact(0.0, 100.0, 1e-3).unwrap().steps, 100_000);
+    assert_eq!(whole_steps(0.3, 0.1), Some(3));
+    for (t_end, h) in [(1.0, 0.7), (1.0, 5.0), (1.0, 0.3), (0.0, 0.1)] {
+        match Span::exact(0.0, t_end, h) {
+            Err(SpanError::NotWhole { nearest, .. }) => {
+                for n in nearest {
+                    assert!(whole_steps(t_end, n).is_some() || t_end == 0.0, "{n}");
+                }
+            }
+            other => panic!("{t_end}/{h}: {other:?}"),
+        }
+    }
+    assert!(check_rk4_step(1e-3, &[10.0, 1000.0]).is_ok());
+    assert!(check_rk4_step(1.4e-3, &[1000.0]).is_ok());
+    let e = check_rk4_step(2e-3, &[10.0, 1000.0]).unwrap_err();
+    assert_eq!((e.fastest, e.bound), (1000.0, 1.4e-3));
+    assert!(check_rk4_step(f64::NAN, &[1.0]).is_err());
+}

@@ -45,10 +45,15 @@ pub type Rows = (String, String);
 /// `dispersions.truth_table_dt`). This is the engine of [`run`](super::run) and of the
 /// campaign benchmark.
 ///
+/// Flown inside a [`Cancel::scope`](vsc_core::sim::cancel::Cancel::scope),
+/// the campaign stops at that token's cancellation: every worker's flights
+/// stop at their next check, no group starts, and the call returns
+/// [`Error::Interrupted`] after the rows written before.
+///
 /// # Errors
 /// [`InputError`] for bad arguments (checked first) or a run whose
 /// dispersed truth cannot be flown (naming the run and its draw); what
-/// `sink` returns.
+/// `sink` returns; [`Error::Interrupted`].
 pub fn fly_runs(
     study: &Study,
     c: &Campaign,
@@ -209,12 +214,26 @@ pub fn fly_runs_in_lanes(
     let window = (CHUNK_PER_THREAD * pool.current_num_threads()).div_ceil(lanes) * lanes;
     // Group `g` holds the runs from `first(g)` (at most `lanes` of them).
     let first = |g: usize| range.start + g * lanes;
+    // The caller's cancel token (a Python call that Ctrl-C stops), in every
+    // worker's flights; a group flown after it was cancelled is dropped.
+    let cancel = vsc_core::sim::cancel::Cancel::current();
     let fly = |g: usize| {
         let (first, end) = (first(g), (first(g) + lanes).min(range.end));
-        let rows = match lanes {
+        let flown = || match lanes {
             8 => shared.dispatched::<8>(first, end),
             4 => shared.dispatched::<4>(first, end),
             _ => (first..end).map(|i| shared.scalar(i)).collect(),
+        };
+        let rows = match &cancel {
+            Some(c) if c.is_cancelled() => return Err(Error::Interrupted),
+            Some(c) => {
+                let rows = c.scope(flown);
+                if c.is_cancelled() {
+                    return Err(Error::Interrupted);
+                }
+                rows
+            }
+            None => flown(),
         };
         for _ in first..end {
             progress();

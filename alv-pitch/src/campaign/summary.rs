@@ -312,14 +312,15 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
     summary.insert("seed".into(), c.seed.into());
     let stat = |k: usize| {
         let r = stats.results(k);
-        serde_json::json!({"p50": r[0], "p95": r[1], "p99": r[2], "max": r[3]})
+        let n = crate::output::json_number;
+        serde_json::json!({"p50": n(r[0]), "p95": n(r[1]), "p99": n(r[2]), "max": n(r[3])})
     };
     for (j, law) in c.laws.iter().enumerate() {
         summary.insert(
             law.name().to_string(),
             serde_json::json!({
                 "runs": rows[j],
-                "completed_fraction": completed[j] as f64 / rows[j].max(1) as f64,
+                "completed_fraction": crate::output::json_number(completed[j] as f64 / rows[j].max(1) as f64),
                 "max_abs_theta_e_deg": stat(3 * j),
                 "max_abs_alpha_deg": stat(3 * j + 1),
                 "max_abs_delta_deg": stat(3 * j + 2),

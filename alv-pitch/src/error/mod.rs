@@ -316,6 +316,11 @@ pub enum Error {
     /// A fault of the tool itself (exit code 1).
     #[error("{0}")]
     Internal(Fault),
+    /// The work was cancelled through its [`vsc_core::sim::cancel::Cancel`]
+    /// token (Ctrl-C in the Python module): what was flown is dropped
+    /// (exit code 130, as a shell reports SIGINT).
+    #[error("interrupted: the flights were cancelled")]
+    Interrupted,
 }
 
 /// A fault of the tool itself: what should not happen, each kind with what
@@ -457,6 +462,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Input(_) => 2,
+            Error::Interrupted => 130,
             _ => 1,
         }
     }

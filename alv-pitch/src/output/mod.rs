@@ -58,6 +58,57 @@ pub fn push_row(out: &mut String, row: &[f64]) {
     out.push('\n');
 }
 
+/// A float as every JSON output writes it: a number when finite, else one
+/// of the strings `"inf"`, `"-inf"`, `"nan"` (JSON has no such numbers; a
+/// `null` would lose the sign of an infinite margin). The CSV outputs
+/// spell them `inf`, `-inf`, `NaN`, as Python's `float` reads them; the
+/// JSON strings are those Python's `float` reads too, and the module `vsc`
+/// reads them back as floats ([`json_float`]).
+pub fn json_number(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else if v.is_nan() {
+        serde_json::Value::String("nan".into())
+    } else if v > 0.0 {
+        serde_json::Value::String("inf".into())
+    } else {
+        serde_json::Value::String("-inf".into())
+    }
+}
+
+/// The float a JSON output wrote with [`json_number`] (a number, or one of
+/// its three strings); `None` for anything else.
+pub fn json_float(v: &serde_json::Value) -> Option<f64> {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64(),
+        serde_json::Value::String(s) => match s.as_str() {
+            "inf" => Some(f64::INFINITY),
+            "-inf" => Some(f64::NEG_INFINITY),
+            "nan" => Some(f64::NAN),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// Serialises a float field as [`json_number`] does (for
+/// `#[serde(serialize_with = ...)]`).
+///
+/// # Errors
+/// The serializer's.
+pub fn serialize_number<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    serde::Serialize::serialize(&json_number(*v), s)
+}
+
+/// Serialises an optional float field as [`json_number`] does, `None` as
+/// `null` (for `#[serde(serialize_with = ...)]`).
+///
+/// # Errors
+/// The serializer's.
+pub fn serialize_option_number<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    serde::Serialize::serialize(&v.map(json_number), s)
+}
+
 /// `value` as JSON text (pretty or compact) with every negative zero made
 /// positive, as [`number`] writes floats.
 ///

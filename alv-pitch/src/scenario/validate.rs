@@ -25,8 +25,7 @@ fn positive_to(field: &'static str, v: f64, hi: f64, unit: &'static str) -> Resu
 /// (to 1e-9 relative) of at least one: the one test of "a whole fraction"
 /// behind every step, spacing and grid the tool accepts.
 pub fn whole_steps(span: f64, step: f64) -> Option<usize> {
-    let n = (span / step).round();
-    (n >= 1.0 && (n * step - span).abs() <= 1e-9 * span).then_some(n as usize)
+    vsc_core::sim::whole_steps(span, step)
 }
 
 /// `step` divides `span` into a whole number of steps (to 1e-9 relative):
@@ -161,7 +160,7 @@ impl Scenario {
         check(
             "integrator.dt",
             h,
-            h > 0.0 && h * fastest <= 1.4,
+            h > 0.0 && vsc_core::sim::check_rk4_step(h, &[self.gyro.wn, 1.0 / self.servo.tau]).is_ok(),
             Allowed::bound(
                 "in (0, 1.4 / max(gyro.wn, 1/servo.tau) = ",
                 1.4 / fastest,

@@ -527,3 +527,91 @@ fn one_rule_for_every_output_path() {
     assert_eq!(entries(&root), ["dangling", "dangling2", "shard"]);
     std::fs::remove_dir_all(&root).ok();
 }
+
+/// Every JSON output writes a number that is not finite as the string the
+/// CSV's spelling implies (`"inf"`, `"-inf"`, `"nan"`), never `null`: the
+/// loop's infinite gain-increase margin keeps its sign, as in the CSV, and
+/// reads back as the CSV's float.
+#[test]
+fn infinities_keep_their_sign_in_json() {
+    use super::{fresh, run_in};
+    use alv_pitch::output::{json_float, json_number};
+    for v in [f64::INFINITY, f64::NEG_INFINITY, 1.5, -0.25, 0.0] {
+        assert_eq!(json_float(&json_number(v)), Some(v));
+    }
+    assert!(json_float(&json_number(f64::NAN)).is_some_and(f64::is_nan));
+    assert_eq!(json_float(&serde_json::json!("csm")), None);
+    assert_eq!(json_float(&serde_json::Value::Null), None);
+    let root = fresh("r4-json");
+    let (code, err) = run_in(
+        &root,
+        &[
+            "analyze",
+            "--law",
+            "dsm",
+            "--at",
+            "1",
+            "--out",
+            "m.csv",
+            "--loop-at",
+            "1",
+            "--loop-out",
+            "l.json",
+        ],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let csv = std::fs::read_to_string(root.join("m.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("l.json")).unwrap()).unwrap();
+    let text = std::fs::read_to_string(root.join("l.json")).unwrap();
+    assert!(!text.contains("null"), "{text}");
+    let mut infinite = 0;
+    for (col, key, scale) in [
+        ("gm_low_db", "gm_low_db", 1.0),
+        ("gm_high_db", "gm_high_db", 1.0),
+        ("pm_deg", "pm_deg", 1.0),
+        ("delay_margin_ms", "delay_margin_s", 1e3),
+    ] {
+        let from_csv: f64 = row[head.iter().position(|h| *h == col).unwrap()].parse().unwrap();
+        let from_json =
+            json_float(&j["margins"][key]).unwrap_or_else(|| panic!("{key}: {}", j["margins"][key]));
+        if from_csv.is_infinite() {
+            infinite += 1;
+            assert_eq!(from_json, from_csv, "{key}");
+        } else {
+            assert!(
+                (from_json * scale - from_csv).abs() <= 1e-12 * from_csv.abs(),
+                "{key}"
+            );
+        }
+    }
+    assert!(
+        infinite >= 1,
+        "the DSM at 1 s has no gain-increase margin: {row:?}"
+    );
+    assert_eq!(j["margins"]["gm_high_db"], "inf");
+    // The keys the outputs are recognised by are the keys they write.
+    let keys: Vec<&str> = j.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(keys, alv_pitch::analysis::LOOP_JSON_KEYS);
+    let (code, err) = run_in(
+        &root,
+        &[
+            "--set",
+            "program.horizon=1",
+            "simulate",
+            "--law",
+            "csm",
+            "--metrics",
+            "m.json",
+        ],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("m.json")).unwrap()).unwrap();
+    let keys: Vec<&str> = m.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(keys, alv_pitch::Metrics::JSON_KEYS);
+    std::fs::remove_dir_all(&root).ok();
+}

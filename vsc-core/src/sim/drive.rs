@@ -154,6 +154,21 @@ pub enum SpanError {
         /// End given.
         t_end: f64,
     },
+    /// A step that does not divide the interval into a whole number of
+    /// steps ([`Span::exact`]).
+    #[error(
+        "step h = {h:?} s is not a whole fraction of the interval of {span:?} s (the nearest are {:?} and {:?} s)",
+        nearest[0],
+        nearest[1]
+    )]
+    NotWhole {
+        /// The interval's length, s.
+        span: f64,
+        /// The step given.
+        h: f64,
+        /// The two nearest steps that divide it, s.
+        nearest: [f64; 2],
+    },
     /// More steps than [`Span::MAX_STEPS`].
     #[error("{steps:e} steps of h = {h:?} s exceed the limit of {max:e}", max = Span::MAX_STEPS as f64)]
     TooLong {
@@ -202,6 +217,30 @@ impl Span {
         })
     }
 
+    /// From `t0` to `t_end` with step `h`, which must divide the interval
+    /// into a whole number of at least one step (to 1e-9 relative,
+    /// [`whole_steps`]): a step that does not is refused, never rounded to
+    /// the nearest grid behind the caller's back (what every front end of
+    /// this workspace uses).
+    ///
+    /// # Errors
+    /// As [`Span::new`], and [`SpanError::NotWhole`].
+    pub fn exact(t0: f64, t_end: f64, h: f64) -> Result<Self, SpanError> {
+        let span = Self::new(t0, t_end, h)?;
+        let len = t_end - t0;
+        match whole_steps(len, h) {
+            Some(_) => Ok(span),
+            None => {
+                let n = num_traits::Float::round(len / h).max(1.0);
+                Err(SpanError::NotWhole {
+                    span: len,
+                    h,
+                    nearest: [len / n, len / (n + 1.0)],
+                })
+            }
+        }
+    }
+
     /// The instant `t_k`.
     #[inline(always)]
     pub fn time(&self, k: usize) -> f64 {
@@ -240,6 +279,51 @@ pub enum Flow {
     Stop,
 }
 
+/// The number of steps `step` makes of `span`, when it is a whole number
+/// (to 1e-9 relative) of at least one: the one test of "a whole fraction"
+/// behind every step and grid the front ends accept ([`Span::exact`]).
+pub fn whole_steps(span: f64, step: f64) -> Option<usize> {
+    let n = num_traits::Float::round(span / step);
+    (n >= 1.0 && n <= Span::MAX_STEPS as f64 && num_traits::Float::abs(n * step - span) <= 1e-9 * span)
+        .then_some(n as usize)
+}
+
+/// The largest `h |lambda|` a front end accepts for the fastest mode
+/// `lambda` of a loop flown by [`Rk4`](super::Rk4): explicit RK4 is stable
+/// on the negative real axis for `h |lambda| < 2.785`; 1.4 keeps a margin
+/// of two (and resolves the mode with a few steps a time constant).
+pub const RK4_STEP_BOUND: f64 = 1.4;
+
+/// Why a step is refused for a loop's fastest mode ([`check_rk4_step`]).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("step h = {h:?} s exceeds {bound:?} s, RK4's stability bound 1.4 / {fastest:?} rad/s of the loop's fastest mode (with a margin of two)")]
+pub struct StepBoundError {
+    /// The step given, s.
+    pub h: f64,
+    /// The largest step accepted, s.
+    pub bound: f64,
+    /// The fastest mode's rate, rad/s.
+    pub fastest: f64,
+}
+
+/// Checks a step `h` against the fastest known modes of a loop, `rates`
+/// (rad/s; a first-order lag's `1/tau`, a second-order sensor's `wn`):
+/// `h max(rates) <= RK4_STEP_BOUND`.
+///
+/// # Errors
+/// [`StepBoundError`] with the bound.
+pub fn check_rk4_step(h: f64, rates: &[f64]) -> Result<(), StepBoundError> {
+    let fastest = rates.iter().copied().fold(0.0f64, f64::max);
+    if fastest > 0.0 && !(h * fastest <= RK4_STEP_BOUND) {
+        return Err(StepBoundError {
+            h,
+            bound: RK4_STEP_BOUND / fastest,
+            fastest,
+        });
+    }
+    Ok(())
+}
+
 /// How a simulation ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome<S> {
@@ -249,7 +333,8 @@ pub struct Outcome<S> {
     pub x: S,
     /// Number of steps observed.
     pub observed: usize,
-    /// Whether the observer stopped the run before the end of the span.
+    /// Whether the observer stopped the run before the end of the span, or
+    /// the thread's cancel token did ([`cancel`](super::cancel)).
     pub stopped: bool,
 }
 
@@ -457,6 +542,10 @@ where
     let mut t = span.time(0);
     let mut s = sys.sample(t);
     let mut k = 0;
+    // The step at which the run ends or, every `CHECK_EVERY` steps before
+    // that, the thread's cancel token is read: one compare a step, the one
+    // that ends the span.
+    let mut check = span.steps.min(super::cancel::CHECK_EVERY);
     loop {
         // The control's time-only part, at the instant itself. Computed
         // ahead of the integration before, it was carried across the step
@@ -471,13 +560,17 @@ where
             sample: &s,
             system: &*sys,
         });
-        if flow == Flow::Stop || k == span.steps {
-            return Outcome {
-                t,
-                x,
-                observed: k + 1,
-                stopped: flow == Flow::Stop,
-            };
+        if flow == Flow::Stop || k == check {
+            let cancelled = k < span.steps && flow == Flow::Continue && super::cancel::cancelled();
+            if flow == Flow::Stop || k == span.steps || cancelled {
+                return Outcome {
+                    t,
+                    x,
+                    observed: k + 1,
+                    stopped: flow == Flow::Stop || cancelled,
+                };
+            }
+            check = span.steps.min(check.saturating_add(super::cancel::CHECK_EVERY));
         }
         let t1 = span.time(k + 1);
         let held = Held {

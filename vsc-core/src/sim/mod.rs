@@ -19,15 +19,15 @@
 //! A [`ClosedLoop`] computes its control once per step from the state at its
 //! start and holds it while the state is integrated, as a sampled autopilot
 //! does. The part of the control that depends on time alone (a design model
-//! at `t`, an on-line redesign) is its [`ClosedLoop::Preview`]: [`simulate`]
-//! computes it for `t_{k+1}` before integrating step `k`, so that it
-//! overlaps the integration instead of lengthening the step's chain of
-//! dependent operations. [`simulate`] drives it over a span and shows every step to an
+//! at `t`, an on-line redesign) is its [`ClosedLoop::Preview`], which
+//! [`simulate`] computes at each control instant. [`simulate`] drives it over a span and shows every step to an
 //! observer (which may stop the run); [`record`] keeps a trace. The
 //! integrators advance a whole closed loop (plant, actuator, sensor and
 //! compensator states) as one state vector on the stack: a step allocates
-//! nothing.
+//! nothing. A flight can be cancelled from another thread ([`cancel`]) with
+//! no check on the per-step path.
 
+pub mod cancel;
 mod drive;
 mod integrate;
 mod record;
@@ -35,8 +35,9 @@ mod record;
 #[cfg(feature = "std")]
 pub use drive::check_dispatch_env;
 pub use drive::{
-    simulate, simulate_inlined, simulate_unit, vector_unit, zoh_step, ClosedLoop, EnvValueError, Flow, Held,
-    Outcome, Span, SpanError, Step, VectorUnit, DISPATCH_ENV,
+    check_rk4_step, simulate, simulate_inlined, simulate_unit, vector_unit, whole_steps, zoh_step,
+    ClosedLoop, EnvValueError, Flow, Held, Outcome, Span, SpanError, Step, StepBoundError, VectorUnit,
+    DISPATCH_ENV, RK4_STEP_BOUND,
 };
 pub use integrate::{Dynamics, Euler, FnDynamics, FnDynamicsOf, Integrator, Rk4};
 pub(crate) use record::lane_channel;
