@@ -453,9 +453,11 @@ fn num(v: f64) -> String {
     crate::output::number(v)
 }
 
-/// The margins and poles of `rows` (one law) as CSV with a header.
-pub fn csv(rows: &[Frozen]) -> String {
-    let n = rows.first().map_or(0, |f| f.poles.len());
+/// The margins and poles of `rows` (all of the law `law`) as CSV with a
+/// header: the same columns whatever the rows, none included (a pole's two
+/// columns for each state of the law's loop, [`state_names`]).
+pub fn csv(law: Autopilot, rows: &[Frozen]) -> String {
+    let n = state_names(law).len();
     let mut head: Vec<String> = CSV_COLUMNS.iter().map(|s| s.to_string()).collect();
     for k in 1..=n {
         head.push(format!("pole{k}_re_rad_s"));

@@ -401,7 +401,7 @@ fn exact_jacobians_agree_with_the_differences_to_the_differences_own_error() {
         }
         // The margins' columns, entry by entry.
         let rows = |a: &alv_pitch::analysis::Analysis| -> Vec<Vec<f64>> {
-            csv(&a.rows)
+            csv(law, &a.rows)
                 .lines()
                 .skip(1)
                 .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())

@@ -74,6 +74,12 @@ impl SecondOrderSensor {
         self.zeta
     }
 
+    /// The modulus of its fastest mode, rad/s ([`fastest_rate`]): what an
+    /// explicit integrator's step must resolve.
+    pub fn fastest_rate(&self) -> f64 {
+        fastest_rate(self.wn, self.zeta)
+    }
+
     /// The sensors of `L` runs in the lanes of one (lane `i` is `each[i]`,
     /// bit for bit).
     pub fn pack<const L: usize>(each: [&Self; L]) -> SecondOrderSensor<Lanes<L>> {
@@ -161,5 +167,16 @@ where
     #[inline(always)]
     fn derivative(&self, x: &S::State, input: &SVector<T, N>) -> S::State {
         self.sensor.derivative(x, &SVector::<T, 1>::new(input[K]))
+    }
+}
+
+/// The modulus of the fastest mode of `s^2 + 2 zeta wn s + wn^2`, rad/s:
+/// `wn` when underdamped or critically damped (`zeta <= 1`), else the fast
+/// real root `wn (zeta + sqrt(zeta^2 - 1))` (`9.9 wn` at `zeta = 5`).
+pub fn fastest_rate(wn: f64, zeta: f64) -> f64 {
+    if zeta <= 1.0 {
+        wn
+    } else {
+        wn * (zeta + (zeta * zeta - 1.0).sqrt())
     }
 }

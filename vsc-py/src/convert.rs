@@ -11,7 +11,34 @@ use vsc_core::sim::Recorder;
 /// that every number is the float the text spells (the CLI's bytes, read
 /// as Python reads them).
 pub fn json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
-    py.import("json")?.call_method1("loads", (text,))
+    floats(py, py.import("json")?.call_method1("loads", (text,))?)
+}
+
+/// `v` with every string value `"inf"`, `"-inf"` or `"nan"` (how the
+/// tool's JSON writes a number that is not finite,
+/// `alv_pitch::output::json_number`) as the float it stands for.
+fn floats<'py>(py: Python<'py>, v: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    if let Ok(d) = v.cast::<PyDict>() {
+        let out = PyDict::new(py);
+        for (k, x) in d.iter() {
+            out.set_item(k, floats(py, x)?)?;
+        }
+        return Ok(out.into_any());
+    }
+    if let Ok(l) = v.cast::<PyList>() {
+        let out = PyList::empty(py);
+        for x in l.iter() {
+            out.append(floats(py, x)?)?;
+        }
+        return Ok(out.into_any());
+    }
+    if v.is_instance_of::<pyo3::types::PyString>() {
+        let value = serde_json::Value::String(v.extract::<String>()?);
+        if let Some(f) = alv_pitch::output::json_float(&value) {
+            return Ok(pyo3::types::PyFloat::new(py, f).into_any());
+        }
+    }
+    Ok(v)
 }
 
 /// A JSON text whose numeric lists (and lists of equal numeric lists)
@@ -127,6 +154,146 @@ pub fn csv_table<'py>(py: Python<'py>, header: &str, rows: &[&str]) -> PyResult<
         }
     }
     Ok(out)
+}
+
+/// One column of a [`Table`] as its values arrive, typed as pandas'
+/// `read_csv` types it: `true`/`false` only, numbers (an empty field is
+/// NaN), or text. Text is kept as an index into the column's distinct
+/// values (a law, the reason a run was lost: a few distinct strings), so a
+/// row costs 8 bytes a number column, 1 a flag and 4 a text column.
+#[derive(Debug)]
+enum Column {
+    /// No value yet.
+    Empty,
+    /// `true`/`false`.
+    Flags(Vec<bool>),
+    /// Numbers.
+    Numbers(Vec<f64>),
+    /// Text: each row's index into the distinct values.
+    Text(Vec<u32>, Vec<String>),
+}
+
+impl Column {
+    fn text_of(values: Vec<String>) -> Self {
+        let mut distinct: Vec<String> = Vec::new();
+        let idx = values
+            .into_iter()
+            .map(|v| match distinct.iter().position(|d| *d == v) {
+                Some(i) => i as u32,
+                None => {
+                    distinct.push(v);
+                    (distinct.len() - 1) as u32
+                }
+            })
+            .collect();
+        Column::Text(idx, distinct)
+    }
+
+    /// The column's values as text (to demote it when a value of another
+    /// type arrives: never for the study's tables, whose columns keep one
+    /// type).
+    fn as_text(&self) -> Vec<String> {
+        match self {
+            Column::Empty => Vec::new(),
+            Column::Flags(v) => v.iter().map(|b| b.to_string()).collect(),
+            Column::Numbers(v) => v.iter().map(|x| alv_pitch::output::number(*x)).collect(),
+            Column::Text(i, d) => i.iter().map(|&k| d[k as usize].clone()).collect(),
+        }
+    }
+
+    fn push(&mut self, field: &str) {
+        let number = || {
+            if field.is_empty() {
+                Some(f64::NAN)
+            } else {
+                field.parse::<f64>().ok()
+            }
+        };
+        let flag = match field {
+            "true" => Some(true),
+            "false" => Some(false),
+            _ => None,
+        };
+        match self {
+            Column::Empty => {
+                *self = match (flag, number()) {
+                    (Some(b), _) => Column::Flags(vec![b]),
+                    (_, Some(x)) => Column::Numbers(vec![x]),
+                    _ => Column::text_of(vec![field.to_string()]),
+                }
+            }
+            Column::Flags(v) if flag.is_some() => v.push(flag.unwrap_or_default()),
+            Column::Numbers(v) if number().is_some() => v.push(number().unwrap_or(f64::NAN)),
+            Column::Text(idx, distinct) => {
+                let k = match distinct.iter().position(|d| d == field) {
+                    Some(k) => k,
+                    None => {
+                        distinct.push(field.to_string());
+                        distinct.len() - 1
+                    }
+                };
+                idx.push(k as u32);
+            }
+            _ => {
+                let mut all = self.as_text();
+                all.push(field.to_string());
+                *self = Column::text_of(all);
+            }
+        }
+    }
+
+    fn into_py<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match self {
+            Column::Empty => PyArray1::<f64>::from_vec(py, Vec::new()).into_any(),
+            Column::Flags(v) => PyArray1::from_vec(py, v).into_any(),
+            Column::Numbers(v) => PyArray1::from_vec(py, v).into_any(),
+            Column::Text(idx, distinct) => {
+                // One str object a distinct value, shared by its rows.
+                let strs: Vec<Bound<'py, pyo3::types::PyString>> = distinct
+                    .iter()
+                    .map(|d| pyo3::types::PyString::new(py, d))
+                    .collect();
+                PyList::new(py, idx.iter().map(|&k| strs[k as usize].clone()))?.into_any()
+            }
+        })
+    }
+}
+
+/// A CSV table of the study's writers (a header line, then rows) built row
+/// by row as the rows arrive, in typed columns ([`Column`]): its memory is
+/// that of the values, not of the rows' text.
+#[derive(Debug)]
+pub struct Table {
+    names: Vec<String>,
+    columns: Vec<Column>,
+}
+
+impl Table {
+    /// An empty table with the columns of `header`.
+    pub fn new(header: &str) -> Self {
+        let names: Vec<String> = header.trim_end().split(',').map(str::to_string).collect();
+        let columns = names.iter().map(|_| Column::Empty).collect();
+        Self { names, columns }
+    }
+
+    /// Appends the rows of `lines` (CSV lines in the header's columns).
+    pub fn push_lines(&mut self, lines: &str) {
+        for line in lines.lines() {
+            for (c, f) in self.columns.iter_mut().zip(line.split(',')) {
+                c.push(f);
+            }
+        }
+    }
+
+    /// The table as a dict `{column: values}` (numpy arrays, or a list of
+    /// str for a text column), as [`csv_table`] gives it.
+    pub fn into_dict<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        for (name, c) in self.names.iter().zip(self.columns) {
+            out.set_item(name, c.into_py(py)?)?;
+        }
+        Ok(out)
+    }
 }
 
 /// The matrices `(A, B, C, D)` of a state-space system, as 2-D arrays.

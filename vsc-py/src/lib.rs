@@ -23,11 +23,16 @@ use pyo3::prelude::*;
 mod convert;
 pub mod errors;
 pub mod framework;
+pub mod interrupt;
 pub mod study;
 
 /// The native module `vsc._vsc`.
 #[pymodule]
 fn _vsc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // numpy's C API is imported now, at `import vsc`: imported at the first
+    // array instead, an interrupt pending then (Ctrl-C during a first long
+    // call) failed the import and panicked.
+    let _ = numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     errors::register(m)?;
     study::register(m)?;
     framework::register(m)?;

@@ -120,7 +120,7 @@ fn margins(out: &Path, study: &Study) -> Result<(), Error> {
         }
         write_atomic(
             &out.join(format!("margins_{}.csv", law.name())),
-            margins_csv(&a.rows).as_bytes(),
+            margins_csv(law, &a.rows).as_bytes(),
         )?;
         rows.push(a.rows);
     }

@@ -91,6 +91,10 @@ pub const TRACE_DT: f64 = 0.5;
 /// The format of `campaign.json` written by this version.
 pub const FORMAT: u32 = 2;
 
+/// The seed of a campaign when none is given (the command line's
+/// `--seed` and the Python module's `seed` default alike).
+pub const DEFAULT_SEED: u64 = 1;
+
 /// The largest number of runs of a campaign.
 pub const MAX_RUNS: usize = 10_000_000;
 

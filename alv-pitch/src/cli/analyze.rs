@@ -187,7 +187,7 @@ fn analyze(
                 .1
                 .into());
         }
-        csv = Some((analysis::csv(&a.rows), a.rows.len(), start.elapsed()));
+        csv = Some((analysis::csv(law, &a.rows), a.rows.len(), start.elapsed()));
     }
     let mut json = None;
     if let (Some(t), Some(_)) = (loop_at, &json_to) {

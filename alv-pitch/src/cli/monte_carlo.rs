@@ -24,7 +24,7 @@ pub(crate) struct MonteCarloCmd {
     #[arg(long, allow_hyphen_values = true, value_parser = args::runs)]
     pub(super) runs: usize,
     /// Seed of the campaign.
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = args::seed)]
+    #[arg(long, default_value_t = alv_pitch::campaign::DEFAULT_SEED, allow_hyphen_values = true, value_parser = args::seed)]
     pub(super) seed: u64,
     /// Worker threads (0: one per core).
     #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = args::threads)]

@@ -152,18 +152,21 @@ impl Scenario {
         within("gyro.wn", self.gyro.wn, 1.0, 1e4, "rad/s")?;
         within("gyro.zeta", self.gyro.zeta, 0.01, 5.0, "")?;
         // Explicit RK4 is stable for |h lambda| < 2.78 on the real axis; the
-        // fastest modes are the gyro's (|lambda| = wn) and the servo's
-        // (1/tau). Ask for a margin of two, and a step that resolves the
-        // table grid.
-        let fastest = self.gyro.wn.max(1.0 / self.servo.tau);
+        // fastest modes are the gyro's (|lambda| = wn when zeta <= 1, its
+        // fast real root when overdamped) and the servo's (1/tau). The
+        // framework's check, which the Python module's loops use too: a
+        // margin of two.
+        let gyro = vsc_plants::sensor::fastest_rate(self.gyro.wn, self.gyro.zeta);
+        let rates = [gyro, 1.0 / self.servo.tau];
+        let fastest = gyro.max(1.0 / self.servo.tau);
         let h = self.integrator.dt;
         check(
             "integrator.dt",
             h,
-            h > 0.0 && vsc_core::sim::check_rk4_step(h, &[self.gyro.wn, 1.0 / self.servo.tau]).is_ok(),
+            h > 0.0 && vsc_core::sim::check_rk4_step(h, &rates).is_ok(),
             Allowed::bound(
-                "in (0, 1.4 / max(gyro.wn, 1/servo.tau) = ",
-                1.4 / fastest,
+                "in (0, 1.4 / max(the gyro's fastest mode, 1/servo.tau) = ",
+                vsc_core::sim::RK4_STEP_BOUND / fastest,
                 "] s (RK4's stability with a margin of two)",
             ),
         )?;

@@ -111,6 +111,15 @@ pub enum DesignError {
         /// The order the designer's sizes need.
         needed: usize,
     },
+    /// A set of poles that is not closed under conjugation: the polynomial
+    /// with these roots is not real ([`real_polynomial`]).
+    #[error("the pole {re:?} {sign} {im_abs:?}i has no conjugate among the poles: the polynomial with these roots is not real (give complex poles in conjugate pairs)", sign = if *im < 0.0 { "-" } else { "+" }, im_abs = im.abs())]
+    Unpaired {
+        /// Its real part, rad/s.
+        re: f64,
+        /// Its imaginary part, rad/s.
+        im: f64,
+    },
     /// A search for a good design was given no instant to design at.
     #[error("no instant to design at")]
     NoInstant,
@@ -550,4 +559,33 @@ impl PolePlacement {
             residual,
         })
     }
+}
+
+/// The real monic polynomial with the roots `roots`, which must be closed
+/// under conjugation (each complex root with its conjugate, to `1e-9`
+/// relative to the largest root): [`Polynomial::from_roots`] keeps the real
+/// parts of the coefficients, so a set that is not would be flown as another
+/// polynomial than the one asked for.
+///
+/// # Errors
+/// [`DesignError::Unpaired`] naming a root without its conjugate.
+pub fn real_polynomial(roots: &[nalgebra::Complex<f64>]) -> Result<Polynomial, DesignError> {
+    let scale = roots.iter().fold(1.0f64, |m, z| m.max(z.norm()));
+    let tol = 1e-9 * scale;
+    let mut used = alloc::vec![false; roots.len()];
+    for (i, z) in roots.iter().enumerate() {
+        if used[i] || z.im.abs() <= tol {
+            used[i] = true;
+            continue;
+        }
+        let partner = (0..roots.len()).find(|&j| j != i && !used[j] && (roots[j] - z.conj()).norm() <= tol);
+        match partner {
+            Some(j) => {
+                used[i] = true;
+                used[j] = true;
+            }
+            None => return Err(DesignError::Unpaired { re: z.re, im: z.im }),
+        }
+    }
+    Ok(Polynomial::from_roots(roots))
 }

@@ -14,9 +14,12 @@
 //! Without `std` there are no thread-locals: nothing is ever cancelled.
 
 /// The driver reads the current thread's token every this many steps:
-/// 65 536 steps of the launch-vehicle flight take about 25 ms in a release
-/// build and about 0.3 s in the tests' profile.
-pub const CHECK_EVERY: usize = 1 << 16;
+/// 8 192 steps of the launch-vehicle flight take about 3 ms in a release
+/// build and about 0.1 s in the tests' profile, so that a cancel takes
+/// effect well within half a second in either; the read (a thread-local
+/// and an atomic load, about 20 instructions) costs under 0.01 instruction
+/// a step.
+pub const CHECK_EVERY: usize = 1 << 13;
 
 #[cfg(feature = "std")]
 mod imp {

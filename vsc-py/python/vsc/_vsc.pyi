@@ -63,7 +63,7 @@ def monte_carlo(
     scenario: Scenario,
     law: str,
     runs: int,
-    seed: int = 0,
+    seed: int = 1,
     threads: Optional[int] = None,
     lanes: Optional[int] = None,
     progress: Optional[Callable[[int], Any]] = None,

@@ -101,6 +101,7 @@ impl PyDynamic {
                     "finite complex numbers",
                 ));
             }
+            vsc_core::design::real_polynomial(p).map_err(|e| errors::design("DynamicManifold.poles", e))?;
         }
         Ok(Self {
             output: h.iter().copied().collect(),
@@ -131,7 +132,10 @@ impl PyDynamic {
                         alv_pitch::error::Allowed::count("", order as u64, " poles (2 n1)"),
                     ));
                 }
-                let poly = vsc_core::poly::Polynomial::from_roots(p);
+                // Complex poles in conjugate pairs, or the target would not
+                // be the polynomial of these poles.
+                let poly = vsc_core::design::real_polynomial(p)
+                    .map_err(|e| errors::design("DynamicManifold.poles", e))?;
                 if poly.coeffs().iter().any(|c| !c.is_finite()) {
                     return Err(errors::text_field(
                         "poles",
@@ -446,14 +450,14 @@ pub struct PyGyro {
 #[pymethods]
 impl PyGyro {
     #[new]
-    fn new(wn: f64, zeta: f64, channel: i64) -> PyResult<Self> {
-        if channel < 0 {
-            return Err(errors::field(
-                "Gyro.channel",
-                channel as f64,
-                "a state of the plant, 0 or more",
-            ));
-        }
+    fn new(wn: f64, zeta: f64, channel: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let channel = whole(
+            "Gyro.channel",
+            channel,
+            0,
+            u64::from(u32::MAX),
+            "a state of the plant, 0 or more",
+        )?;
         Ok(Self {
             sensor: SecondOrderSensor::new(wn, zeta).map_err(|e| plant_error("Gyro", e))?,
             channel: channel as usize,

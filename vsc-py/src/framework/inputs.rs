@@ -18,6 +18,15 @@ pub(crate) fn matrix_arg(
     let np = py.import("numpy")?;
     let shape_err =
         |got: String| errors::text_field(name, &got, alv_pitch::error::Allowed::Matrix { rows, cols });
+    // A complex array would lose its imaginary part in the cast with only
+    // a warning: it is refused, as any value of no real matrix.
+    let complex = np
+        .call_method1("iscomplexobj", (x,))
+        .and_then(|b| b.extract::<bool>())
+        .unwrap_or(false);
+    if complex {
+        return Err(shape_err(format!("complex ({})", shown(x))));
+    }
     let a = np
         .call_method1("asarray", (x, "float64"))
         .map_err(|e| shape_err(format!("not numeric ({})", e.value(py))))?;
@@ -43,6 +52,33 @@ pub(crate) fn matrix_arg(
         return Err(errors::field(name, *bad, "finite entries"));
     }
     Ok(DMatrix::from_row_slice(r, c, &flat))
+}
+
+/// A whole-number argument `name` in `lo..=hi` (a Python `int` or an
+/// object with `__index__`, such as a numpy integer; not a `bool`), or a
+/// `FieldError` naming it with `domain`: an `int` past 64 bits is refused
+/// as out of the domain, not raised as an `OverflowError` that names no
+/// argument.
+pub(crate) fn whole(
+    name: &str,
+    v: &Bound<'_, PyAny>,
+    lo: u64,
+    hi: u64,
+    domain: &'static str,
+) -> PyResult<u64> {
+    let bad = || errors::text_field(name, &shown(v), domain);
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad());
+    }
+    match v.extract::<u64>() {
+        Ok(n) if (lo..=hi).contains(&n) => Ok(n),
+        _ => Err(bad()),
+    }
+}
+
+/// `v` as a message shows it: its `repr`, clipped and escaped.
+pub(crate) fn shown(v: &Bound<'_, PyAny>) -> String {
+    v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())
 }
 
 /// A positive finite number named `name`.

@@ -37,6 +37,7 @@ use vsc_laws::dsm::{DynamicManifold, PolePlacementDesigner};
 
 use crate::convert;
 use crate::errors;
+use crate::interrupt;
 
 /// The largest `N1` (so plant order `N1 + 1`) the module builds loops for.
 pub const MAX_N1: usize = 4;
@@ -253,6 +254,17 @@ fn dispatch(
 /// every : int, default 1
 ///     Record every ``every``-th step (and the last).
 ///
+/// Raises
+/// ------
+/// FieldError
+///     A ``t_end`` that ``dt`` does not divide into whole steps (the flight
+///     would end elsewhere than asked), a ``dt`` past RK4's stability for
+///     the servo's or gyro's fastest mode (``1.4 / rate``), a bad
+///     ``every``, or a dispatch variable (``VSC_DISPATCH``) the module does
+///     not take: the command line's checks.
+/// KeyboardInterrupt
+///     Ctrl-C: the flight stops within about half a second.
+///
 /// Returns
 /// -------
 /// dict of str to numpy.ndarray
@@ -262,7 +274,7 @@ fn dispatch(
 ///     sliding variable ``sigma``, the equivalent control ``u_eq`` and the
 ///     reaching (switching) part ``u_disc`` (``u = u_eq + u_disc``).
 #[pyfunction]
-#[pyo3(signature = (plant, controller, x0, t_end, dt, servo = None, gyro = None, every = 1))]
+#[pyo3(signature = (plant, controller, x0, t_end, dt, servo = None, gyro = None, every = None))]
 #[allow(clippy::too_many_arguments)] // the loop's blocks and the span
 fn simulate<'py>(
     py: Python<'py>,
@@ -273,12 +285,18 @@ fn simulate<'py>(
     dt: f64,
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
-    every: i64,
+    every: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if every < 1 {
-        return Err(errors::field("every", every as f64, "at least 1"));
-    }
-    let span = Span::new(0.0, t_end, dt).map_err(|e| span_error(e, t_end, dt))?;
+    let every = match every {
+        Some(e) => whole("every", e, 1, u64::MAX, "a whole number of at least 1")?,
+        None => 1,
+    };
+    environment()?;
+    // The checks of the command-line tool, from the framework: a step that
+    // divides the span, and one within RK4's stability for the blocks'
+    // fastest modes.
+    let span = Span::exact(0.0, t_end, dt).map_err(|e| span_error(e, t_end, dt))?;
+    step_bound(dt, servo.as_ref(), gyro.as_ref())?;
     if span.steps / every as usize > 10_000_000 {
         return Err(errors::field(
             "every",
@@ -293,8 +311,9 @@ fn simulate<'py>(
     let n = plant.n1 + 1;
     let x = matrix_arg(x0, "x0", Some(n), Some(1))?;
     let x: Vec<f64> = x.iter().copied().collect();
-    // The flight holds no Python object: it runs without the GIL.
-    let done = py.detach(|| dispatch(plant, controller, servo, gyro, &x, op))?;
+    // The flight holds no Python object: it runs without the GIL, and
+    // Ctrl-C stops it.
+    let done = interrupt::call(py, || dispatch(plant, controller, servo, gyro, &x, op))??;
     match done {
         Ok(Done::Flown(r, names)) => {
             let n = names.len();
@@ -315,9 +334,52 @@ fn simulate<'py>(
     }
 }
 
+/// Refuses a dispatch variable the flights would not understand.
+fn environment() -> PyResult<()> {
+    vsc_core::sim::check_dispatch_env().map_err(|e| {
+        errors::text_field(
+            e.var,
+            &e.value,
+            "one of baseline, avx2, avx512 (the environment variable unset or empty: the widest unit of this CPU)",
+        )
+    })
+}
+
+/// Refuses a step past RK4's stability for the fastest modes of the servo
+/// and the gyro (the framework's [`vsc_core::sim::check_rk4_step`], the
+/// command line's check).
+fn step_bound(dt: f64, servo: Option<&PyServo>, gyro: Option<&PyGyro>) -> PyResult<()> {
+    let rates: Vec<f64> = servo
+        .map(|s| 1.0 / s.inner.tau())
+        .into_iter()
+        .chain(gyro.map(|g| g.sensor.fastest_rate()))
+        .collect();
+    vsc_core::sim::check_rk4_step(dt, &rates).map_err(|e| {
+        errors::field(
+            "dt",
+            dt,
+            alv_pitch::error::Allowed::bound(
+                "at most ",
+                e.bound,
+                " s, 1.4 over the fastest mode of the servo and gyro (RK4's stability with a margin of two)",
+            ),
+        )
+    })
+}
+
 fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
     use vsc_core::sim::SpanError as E;
     match e {
+        E::NotWhole { span, nearest, .. } if nearest[0] > 0.0 => errors::field(
+            "dt",
+            dt,
+            alv_pitch::error::Allowed::WholeFraction {
+                of: "t_end",
+                span,
+                nearest,
+            },
+        ),
+        E::NotWhole { .. } => errors::field("t_end", t_end, "an end > 0 s (at least one step)"),
         E::Step { .. } => errors::field("dt", dt, "a finite step > 0 s"),
         E::TooLong { .. } => errors::field(
             "dt",
@@ -401,9 +463,13 @@ fn frozen(
         return Err(errors::field("t", t, "a finite instant, s"));
     }
     positive("dt", dt)?;
+    environment()?;
     let x = matrix_arg(x0, "x0", Some(plant.n1 + 1), Some(1))?;
     let x: Vec<f64> = x.iter().copied().collect();
-    match dispatch(plant, controller, servo, gyro, &x, Op::Linearize { t, h: dt })? {
+    let py = x0.py();
+    match interrupt::call(py, || {
+        dispatch(plant, controller, servo, gyro, &x, Op::Linearize { t, h: dt })
+    })?? {
         Ok(Done::Frozen(f)) => Ok(f.loop_at_input(0).expect("one command channel")),
         Ok(Done::Flown(..)) => unreachable!("a linearisation freezes"),
         Err(e) => Err(PyErr::new::<errors::LinearizeError, _>(e)),
@@ -437,8 +503,9 @@ fn margins<'py>(
     dt: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let l = frozen(plant, controller, t, x0, servo, gyro, dt)?;
-    let m =
-        vsc_core::margins::margins(&l).map_err(|e| PyErr::new::<errors::LinearizeError, _>(e.to_string()))?;
+    // Bounded work (vsc_core::margins::MAX_SWEEP_POINTS), without the GIL.
+    let m = interrupt::call(py, || vsc_core::margins::margins(&l))?
+        .map_err(|e| PyErr::new::<errors::LinearizeError, _>(e.to_string()))?;
     let d = PyDict::new(py);
     let sum = m.summary();
     d.set_item("gm_low_db", sum.gm_low_db)?;

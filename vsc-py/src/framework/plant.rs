@@ -271,7 +271,18 @@ impl PyPlant {
         f1: Option<&Bound<'_, PyAny>>,
         f2: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let a = matrix_arg(&sys.getattr("A")?, "A", None, None)?;
+        // Anything without the matrices is refused naming `sys`, not with
+        // Python's AttributeError.
+        let matrix = |m: &str| {
+            sys.getattr(m).map_err(|_| {
+                errors::text_field(
+                    "sys",
+                    &shown(sys),
+                    "a state-space system with matrices A and B (a python-control StateSpace)",
+                )
+            })
+        };
+        let a = matrix_arg(&matrix("A")?, "A", None, None)?;
         let n = a.nrows();
         if a.ncols() != n || !(2..=MAX_N1 + 1).contains(&n) {
             return Err(errors::text_field(
@@ -280,7 +291,7 @@ impl PyPlant {
                 "a square array of order 2 to 5",
             ));
         }
-        let b = matrix_arg(&sys.getattr("B")?, "B", Some(n), Some(1))?;
+        let b = matrix_arg(&matrix("B")?, "B", Some(n), Some(1))?;
         if b.rows(0, n - 1).iter().any(|v| *v != 0.0) || b[n - 1] == 0.0 {
             return Err(errors::text_field(
                 "B",

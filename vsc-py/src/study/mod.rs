@@ -9,6 +9,8 @@ use pyo3::types::PyDict;
 
 use crate::convert;
 use crate::errors;
+use crate::framework::{shown, whole};
+use crate::interrupt;
 
 mod scenario;
 
@@ -26,10 +28,18 @@ pub fn law(law: &str) -> PyResult<Autopilot> {
     }
 }
 
-/// The study of a scenario, built without the GIL.
+/// The study of a scenario, built without the GIL, after the environment
+/// the flights read is checked (the dispatch variables).
 fn study(py: Python<'_>, sc: &PyScenario) -> PyResult<Study> {
+    campaign::check_environment().map_err(errors::input)?;
     let s = sc.inner.clone();
     py.detach(move || Study::new(s)).map_err(errors::input)
+}
+
+/// The scenario of `sc`, copied: the call holds no borrow of it, so that a
+/// callback may change it (the change applies to the next call).
+fn copied(sc: &Bound<'_, PyScenario>) -> PyScenario {
+    sc.borrow().clone()
 }
 
 /// One flight of ``law`` over the scenario's horizon against its nominal
@@ -64,19 +74,19 @@ fn study(py: Python<'_>, sc: &PyScenario) -> PyResult<Study> {
 /// -----
 /// The flight runs without the GIL.
 #[pyfunction(name = "simulate_study")]
-#[pyo3(signature = (scenario, law, every = 10))]
+#[pyo3(signature = (scenario, law, every = None))]
 pub fn simulate<'py>(
     py: Python<'py>,
-    scenario: &PyScenario,
+    scenario: &Bound<'py, PyScenario>,
     law: &str,
-    every: i64,
+    every: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
     let law = self::law(law)?;
-    if every < 0 {
-        return Err(errors::field("every", every as f64, "0 (no trace) or more steps"));
-    }
-    let every = every as usize;
-    let study = study(py, scenario)?;
+    let every = match every {
+        Some(e) => whole("every", e, 0, u64::MAX, "0 (no trace) or more steps")? as usize,
+        None => 10,
+    };
+    let study = study(py, &copied(scenario))?;
     let steps = study.span().steps as f64;
     if every > 0 && steps / every as f64 > MAX_TRACE_ROWS {
         return Err(errors::field(
@@ -89,7 +99,7 @@ pub fn simulate<'py>(
             ),
         ));
     }
-    let run = py.detach(|| study.simulate(law, every)).map_err(errors::input)?;
+    let run = interrupt::call(py, || study.simulate(law, every))?.map_err(errors::input)?;
     let text = alv_pitch::output::json_text(&run.metrics, false, "the metrics").map_err(errors::tool)?;
     let metrics = convert::json(py, &text)?;
     let trace = match &run.trace {
@@ -125,11 +135,11 @@ pub fn simulate<'py>(
 #[pyo3(signature = (scenario, t, wn = None))]
 pub fn design<'py>(
     py: Python<'py>,
-    scenario: &PyScenario,
+    scenario: &Bound<'py, PyScenario>,
     t: f64,
     wn: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let mut sc = scenario.clone();
+    let mut sc = copied(scenario);
     if let Some(wn) = wn {
         sc.inner.dsm.wn = wn;
     }
@@ -235,12 +245,13 @@ fn instants(study: &Study, at: Option<&Bound<'_, PyAny>>, every: Option<f64>) ->
 #[pyo3(signature = (scenario, law, at = None, every = None, jacobians = "differences"))]
 pub fn analyze<'py>(
     py: Python<'py>,
-    scenario: &PyScenario,
+    scenario: &Bound<'py, PyScenario>,
     law: &str,
     at: Option<&Bound<'py, PyAny>>,
     every: Option<f64>,
     jacobians: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let scenario = &copied(scenario);
     let law = self::law(law)?;
     let jacobians = match jacobians {
         "differences" => analysis::Jacobians::Differences,
@@ -256,19 +267,17 @@ pub fn analyze<'py>(
     let study = study(py, scenario)?;
     let at_given = at.is_some();
     let times = instants(&study, at, every)?;
-    let a = py
-        .detach(|| analysis::analyse_with(&study, law, &times, jacobians))
-        .map_err(|e| {
-            let source = if at_given { "at" } else { "every" };
-            errors::input_named(e, &|p| {
-                if p == Param::At {
-                    source
-                } else {
-                    errors::argument(p)
-                }
-            })
-        })?;
-    let text = analysis::csv(&a.rows);
+    let a = interrupt::call(py, || analysis::analyse_with(&study, law, &times, jacobians))?.map_err(|e| {
+        let source = if at_given { "at" } else { "every" };
+        errors::input_named(e, &|p| {
+            if p == Param::At {
+                source
+            } else {
+                errors::argument(p)
+            }
+        })
+    })?;
+    let text = analysis::csv(law, &a.rows);
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
     let rows: Vec<&str> = lines.collect();
@@ -301,14 +310,13 @@ pub fn analyze<'py>(
 #[pyfunction]
 pub fn frozen_loop<'py>(
     py: Python<'py>,
-    scenario: &PyScenario,
+    scenario: &Bound<'py, PyScenario>,
     law: &str,
     t: f64,
 ) -> PyResult<convert::Abcd<'py>> {
     let law = self::law(law)?;
-    let study = study(py, scenario)?;
-    let mut a = py
-        .detach(|| analysis::analyse(&study, law, &[t]))
+    let study = study(py, &copied(scenario))?;
+    let mut a = interrupt::call(py, || analysis::analyse(&study, law, &[t]))?
         .map_err(|e| errors::input_named(e, &|p| if p == Param::At { "t" } else { errors::argument(p) }))?;
     if let Some((_, e)) = a.skipped.pop() {
         return Err(errors::input(e));
@@ -324,6 +332,13 @@ pub fn frozen_loop<'py>(
     Ok(crate::framework::abcd(py, &l))
 }
 
+/// The most rows (runs x laws) a campaign's table in memory may have: a
+/// row of [`convert::Table`] holds 8 bytes a number column (20 in
+/// `runs.csv`), 1 a flag and 4 a text column (8 more once returned as a
+/// list of str): about 184 bytes, so 1.8 GB at most. The command-line tool
+/// streams any campaign to files in constant memory.
+pub const MAX_TABLE_ROWS: usize = 10_000_000;
+
 /// A Monte Carlo campaign of dispersed flights, as ``alv-pitch
 /// monte-carlo`` and on its engine (the same draws, the same lanes, the
 /// same rows), without writing files.
@@ -333,22 +348,27 @@ pub fn frozen_loop<'py>(
 /// scenario : Scenario
 /// law : {"csm", "dsm", "both"}
 /// runs : int
-///     The number of runs (each flown by every law asked).
-/// seed : int
+///     The number of runs (each flown by every law asked), 1 to 1e7, with
+///     at most 1e7 rows (runs x laws) in the table.
+/// seed : int, default 1
+///     Any 64-bit seed, 0 to 2**64 - 1 (the command line's default, 1).
 /// threads : int, optional
-///     Worker threads (one per core when absent).
+///     Worker threads, 1 to 256 (one per core when absent).
 /// lanes : {1, 4, 8}, optional
 ///     Runs flown at once in the vector unit (the best for this CPU when
 ///     absent); the table is the same, bit for bit, for every count.
 /// progress : callable, optional
-///     Called with ``1`` after each run, from a worker thread:
-///     ``tqdm(total=runs).update`` is a progress bar.
+///     Called with ``1`` after each run, in run order, on the calling
+///     thread: ``tqdm(total=runs).update`` is a progress bar. An exception
+///     it raises stops the campaign and is raised at once.
 ///
 /// Returns
 /// -------
 /// dict of str to numpy.ndarray
 ///     The command's ``runs.csv`` by column: ``index``, ``law`` (a list of
-///     str), the metrics and the draw.
+///     str), the metrics and the draw. The columns are built as the runs
+///     arrive: about 184 bytes a row (a float64 a numeric column), never
+///     the rows' text.
 ///
 /// Raises
 /// ------
@@ -357,18 +377,21 @@ pub fn frozen_loop<'py>(
 /// InputError
 ///     A run whose dispersed truth cannot be flown (names the run and its
 ///     draw).
+/// KeyboardInterrupt
+///     Ctrl-C: the flights stop within about half a second and nothing is
+///     returned.
 #[pyfunction]
-#[pyo3(signature = (scenario, law, runs, seed = 0, threads = None, lanes = None, progress = None))]
+#[pyo3(signature = (scenario, law, runs, seed = None, threads = None, lanes = None, progress = None))]
 #[allow(clippy::too_many_arguments)] // one per option of the command
 pub fn monte_carlo<'py>(
     py: Python<'py>,
-    scenario: &PyScenario,
+    scenario: &Bound<'py, PyScenario>,
     law: &str,
-    runs: i64,
-    seed: i64,
-    threads: Option<i64>,
-    lanes: Option<i64>,
-    progress: Option<Py<PyAny>>,
+    runs: &Bound<'py, PyAny>,
+    seed: Option<&Bound<'py, PyAny>>,
+    threads: Option<&Bound<'py, PyAny>>,
+    lanes: Option<&Bound<'py, PyAny>>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let laws =
         match law {
@@ -376,69 +399,93 @@ pub fn monte_carlo<'py>(
             other => vec![self::law(other)
                 .map_err(|_| errors::text_field("law", other, "\"csm\", \"dsm\" or \"both\""))?],
         };
-    if runs < 1 {
-        return Err(errors::field("runs", runs as f64, "at least 1"));
-    }
-    if seed < 0 {
-        return Err(errors::field("seed", seed as f64, "0 or more (a 64-bit seed)"));
-    }
-    let seed = seed as u64;
+    let runs = whole(
+        "runs",
+        runs,
+        1,
+        campaign::MAX_RUNS as u64,
+        "a whole number from 1 to 10000000",
+    )? as usize;
+    let seed = match seed {
+        None => campaign::DEFAULT_SEED,
+        Some(s) => whole(
+            "seed",
+            s,
+            0,
+            u64::MAX,
+            "a whole number from 0 to 18446744073709551615 (a 64-bit seed)",
+        )?,
+    };
     let threads = match threads {
         None => 0,
-        Some(n) if n >= 1 => n as usize,
-        Some(n) => {
-            return Err(errors::field(
-                "threads",
-                n as f64,
-                "at least 1 (absent: one per core)",
-            ))
-        }
+        Some(n) => whole(
+            "threads",
+            n,
+            1,
+            campaign::MAX_THREADS as u64,
+            "a whole number from 1 to 256 (absent: one per core)",
+        )? as usize,
     };
     let lanes = match lanes {
         None => 0,
-        Some(n @ (1 | 4 | 8)) => n as usize,
-        Some(n) => {
-            return Err(errors::field(
-                "lanes",
-                n as f64,
-                "1, 4 or 8 (absent: the best for this CPU)",
-            ))
-        }
+        Some(n) => match whole("lanes", n, 1, 8, "1, 4 or 8 (absent: the best for this CPU)")? {
+            k @ (1 | 4 | 8) => k as usize,
+            _ => {
+                return Err(errors::text_field(
+                    "lanes",
+                    &shown(n),
+                    "1, 4 or 8 (absent: the best for this CPU)",
+                ))
+            }
+        },
     };
     let c = Campaign {
         laws,
-        runs: runs as usize,
+        runs,
         seed,
         shard: [1, 1],
     };
     campaign::check_arguments(&c, threads).map_err(errors::input)?;
-    let study = study(py, scenario)?;
-    campaign::check(&study, &c, threads).map_err(errors::input)?;
-    let failed: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
-    let tick = || {
-        if let Some(cb) = &progress {
-            Python::attach(|py| {
-                if let Err(e) = cb.call1(py, (1,)) {
-                    let mut f = failed.lock().unwrap_or_else(|p| p.into_inner());
-                    f.get_or_insert(e);
-                }
-            });
-        }
-    };
-    let mut rows: Vec<String> = Vec::with_capacity(c.runs * c.laws.len());
-    py.detach(|| {
-        campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &tick, |(r, _)| {
-            rows.extend(r.lines().map(str::to_string));
-            Ok(())
-        })
-    })
-    .map_err(errors::tool)?;
-    if let Some(e) = failed.into_inner().unwrap_or_else(|p| p.into_inner()) {
-        return Err(e);
+    let rows = c.runs * c.laws.len();
+    if rows > MAX_TABLE_ROWS {
+        return Err(errors::input(alv_pitch::InputError::count(
+            Name::Flag("runs"),
+            c.runs as u64,
+            alv_pitch::error::Allowed::count(
+                "at most ",
+                (MAX_TABLE_ROWS / c.laws.len()) as u64,
+                " for a table of at most 1e7 rows in memory (about 184 bytes a row); the command line streams any campaign to files",
+            ),
+        )));
     }
+    let study = study(py, &copied(scenario))?;
+    campaign::check(&study, &c, threads).map_err(errors::input)?;
     let header = campaign::metrics_csv_header();
-    let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
-    convert::csv_table(py, &header, &rows)
+    let mut table = convert::Table::new(&header);
+    // The workers fly; the campaign's thread builds the table in run order
+    // and sends a tick a run; the calling thread calls `progress` with each
+    // and checks for signals.
+    let flown = interrupt::run(
+        py,
+        |ticks: &std::sync::mpsc::Sender<()>| {
+            let r = campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, _)| {
+                table.push_lines(r);
+                let _ = ticks.send(());
+                Ok(())
+            });
+            (r, table)
+        },
+        |py, ()| match &progress {
+            Some(cb) => cb.call1((1,)).map(|_| ()),
+            None => {
+                let _ = py;
+                Ok(())
+            }
+        },
+    )?;
+    let (result, table) = flown;
+    result.map_err(errors::tool)?;
+    table.into_dict(py)
 }
 
 /// Registers the study's class and functions (`vsc._vsc.alv_*`; the package
