@@ -6,6 +6,25 @@
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::Scenario;
 
+/// A campaign of `runs` runs of `law` over a 2 s horizon into `out`, in
+/// `root`, that must succeed; `extra` options after the command's.
+fn campaign(root: &std::path::Path, law: &str, runs: &str, out: &str, extra: &[&str]) {
+    let mut args = vec![
+        "--set",
+        "program.horizon=2",
+        "monte-carlo",
+        "--law",
+        law,
+        "--runs",
+        runs,
+        "--out",
+        out,
+    ];
+    args.extend(extra);
+    let (code, err) = super::run_in(root, &args);
+    assert_eq!(code, Some(0), "{args:?}: {err}");
+}
+
 /// The fields of the default TOML whose comment states a numeric range
 /// `range LO to ...`, with LO: (path, LO).
 fn stated_lower_bounds() -> Vec<(String, f64)> {
@@ -141,25 +160,7 @@ fn forge(dir: &std::path::Path, edit: impl Fn(&mut serde_json::Value), rows: imp
 fn merge_refuses_a_manifest_that_contradicts_itself() {
     use super::{clean, entries, fresh, run_in};
     let root = fresh("r4-manifest");
-    let mc = |law: &str, out: &str| {
-        let (code, err) = run_in(
-            &root,
-            &[
-                "--set",
-                "program.horizon=2",
-                "monte-carlo",
-                "--law",
-                law,
-                "--runs",
-                "6",
-                "--shard",
-                "1/1",
-                "--out",
-                out,
-            ],
-        );
-        assert_eq!(code, Some(0), "{err}");
-    };
+    let mc = |law: &str, out: &str| campaign(&root, law, "6", out, &["--shard", "1/1"]);
     // The one law twice: every row doubled under the second copy.
     let doubled = |l: &str| vec![l.to_string(), l.to_string()];
     let same = |l: &str| vec![l.to_string()];
@@ -302,21 +303,7 @@ fn file_outputs() -> Vec<(Vec<&'static str>, &'static str)> {
 fn single_file_outputs_replace_only_their_own_kind() {
     use super::{clean, fresh, run_in};
     let root = fresh("r4-files");
-    let (code, err) = run_in(
-        &root,
-        &[
-            "--set",
-            "program.horizon=2",
-            "monte-carlo",
-            "--law",
-            "csm",
-            "--runs",
-            "2",
-            "--out",
-            "camp",
-        ],
-    );
-    assert_eq!(code, Some(0), "{err}");
+    campaign(&root, "csm", "2", "camp", &[]);
     let runs_csv = std::fs::read(root.join("camp/runs.csv")).unwrap();
     let outputs = file_outputs();
     for (i, (args, option)) in outputs.iter().enumerate() {
@@ -450,21 +437,7 @@ fn one_rule_for_every_output_path() {
     use super::{clean, entries, fresh, run_in};
     let root = fresh("r4-paths");
     let h = "program.horizon=2";
-    let (code, err) = run_in(
-        &root,
-        &[
-            "--set",
-            h,
-            "monte-carlo",
-            "--law",
-            "csm",
-            "--runs",
-            "2",
-            "--out",
-            "shard",
-        ],
-    );
-    assert_eq!(code, Some(0), "{err}");
+    campaign(&root, "csm", "2", "shard", &[]);
     let commands = |out: &str| -> Vec<Vec<String>> {
         let v = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
         vec![
