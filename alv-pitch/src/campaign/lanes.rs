@@ -101,14 +101,31 @@ fn avx512<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
+/// The variable by which rayon sizes a pool of one thread per core.
+pub const RAYON_ENV: &str = "RAYON_NUM_THREADS";
+
 /// Checks the environment variables that cap the dispatch of this crate's
-/// flights ([`DISPATCH_ENV`], [`vsc_core::sim::DISPATCH_ENV`]): every front
+/// flights ([`DISPATCH_ENV`], [`vsc_core::sim::DISPATCH_ENV`]) and that
+/// size its pools of "one per core" ([`RAYON_ENV`], at most
+/// [`MAX_THREADS`](super::MAX_THREADS) as `--threads`): every front
 /// end calls it before it flies, so that a value they do not take is
 /// refused, naming the variable and the values it takes, never ignored.
 ///
 /// # Errors
 /// [`InputError::Field`] naming the variable.
 pub fn check_environment() -> Result<(), InputError> {
+    // rayon sizes a pool of "one per core" (`--threads 0`) by this variable
+    // when it is set, and ignores it without a word when it does not parse.
+    if let Some(v) = std::env::var_os(RAYON_ENV).filter(|v| !v.is_empty()) {
+        let n = v.to_str().and_then(|s| s.parse::<usize>().ok());
+        if !n.is_some_and(|n| n <= super::MAX_THREADS) {
+            return Err(InputError::text_field(
+                crate::error::Name::key(RAYON_ENV),
+                &v.to_string_lossy(),
+                "a whole number from 0 to 256, the threads of a pool of \"one per core\" (the environment variable unset, empty or 0: one per core)",
+            ));
+        }
+    }
     for var in [vsc_core::sim::DISPATCH_ENV, DISPATCH_ENV] {
         if let Err(e) = VectorUnit::cap_from_env(var) {
             return Err(InputError::text_field(

@@ -256,6 +256,16 @@ fn unknown_dispatch_values_are_refused_naming_the_variable() {
             assert_eq!(code, Some(0), "{var}={good:?}: {err}");
         }
     }
+    // The pool's size by rayon's variable: a whole number within --threads'
+    // bound, or refused (rayon would ignore it, or start 100 000 threads).
+    for bad in ["AVX2", "-1", "100000", "1.5"] {
+        let (code, err) = run("RAYON_NUM_THREADS", bad, &short);
+        clean(code, &err, 2, "RAYON_NUM_THREADS");
+    }
+    for good in ["0", "1", "2", ""] {
+        let (code, err) = run("RAYON_NUM_THREADS", good, &short);
+        assert_eq!(code, Some(0), "RAYON_NUM_THREADS={good:?}: {err}");
+    }
     std::fs::remove_dir_all(&root).ok();
 }
 
