@@ -118,7 +118,7 @@ pub fn check_environment() -> Result<(), InputError> {
     // when it is set, and ignores it without a word when it does not parse.
     if let Some(v) = std::env::var_os(RAYON_ENV).filter(|v| !v.is_empty()) {
         let n = v.to_str().and_then(|s| s.parse::<usize>().ok());
-        if !n.is_some_and(|n| n <= super::MAX_THREADS) {
+        if n.is_none_or(|n| n > super::MAX_THREADS) {
             return Err(InputError::text_field(
                 crate::error::Name::key(RAYON_ENV),
                 &v.to_string_lossy(),
