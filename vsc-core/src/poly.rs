@@ -65,7 +65,10 @@ impl Polynomial {
 
     /// The monic real polynomial with the given roots. Complex roots must come
     /// in conjugate pairs; the imaginary rounding left over by the product is
-    /// dropped.
+    /// dropped (and so is the imaginary part of a set that is not paired:
+    /// [`real_polynomial`](crate::design::real_polynomial) checks the pairs
+    /// and refuses such a set, which is what a front end taking a user's
+    /// poles calls).
     pub fn from_roots(roots: &[Complex<f64>]) -> Self {
         let mut acc: Vec<Complex<f64>> = vec![Complex::new(1.0, 0.0)];
         for &r in roots {

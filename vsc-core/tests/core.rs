@@ -813,3 +813,30 @@ fn a_dispatch_cap_is_read_exactly_or_refused() {
     }
     std::env::remove_var(var);
 }
+
+/// A set of poles is real only in conjugate pairs: each complex pole
+/// without its conjugate is refused by name, a paired set (any order, real
+/// poles among them) gives the product of its factors.
+#[test]
+fn poles_must_come_in_conjugate_pairs() {
+    use vsc_core::design::real_polynomial;
+    let c = |re: f64, im: f64| Complex::new(re, im);
+    let p = real_polynomial(&[c(-1.0, 2.0), c(-3.0, 0.0), c(-1.0, -2.0)]).unwrap();
+    // (s + 3)(s^2 + 2 s + 5) = s^3 + 5 s^2 + 11 s + 15
+    assert_eq!(p.coeffs(), &[15.0, 11.0, 5.0, 1.0]);
+    for bad in [
+        vec![c(-1.0, 2.0), c(-2.0, 0.0)],
+        vec![c(-1.0, 2.0), c(-1.0, 2.0)],
+        vec![c(-1.0, 2.0), c(-1.0, -2.0), c(-5.0, 1.0), c(-5.0, 1.0)],
+        vec![c(-1.0, 2.0), c(-1.0 + 1e-3, -2.0)],
+    ] {
+        match real_polynomial(&bad) {
+            Err(DesignError::Unpaired { im, .. }) => assert!(im != 0.0),
+            other => panic!("{bad:?}: {other:?}"),
+        }
+    }
+    // Rounding of a computed pair is a pair.
+    let z = c(-0.7, 1.3);
+    let w = c(-0.7 * (1.0 + 1e-14), -1.3);
+    assert!(real_polynomial(&[z, w]).is_ok());
+}

@@ -569,8 +569,10 @@ impl PolePlacement {
 ///
 /// # Errors
 /// [`DesignError::Unpaired`] naming a root without its conjugate.
-pub fn real_polynomial(roots: &[nalgebra::Complex<f64>]) -> Result<Polynomial, DesignError> {
-    let scale = roots.iter().fold(1.0f64, |m, z| m.max(z.norm()));
+pub fn real_polynomial(roots: &[Complex<f64>]) -> Result<Polynomial, DesignError> {
+    // Moduli by num-traits (libm without std).
+    let modulus = |z: Complex<f64>| Float::hypot(z.re, z.im);
+    let scale = roots.iter().fold(1.0f64, |m, &z| m.max(modulus(z)));
     let tol = 1e-9 * scale;
     let mut used = alloc::vec![false; roots.len()];
     for (i, z) in roots.iter().enumerate() {
@@ -578,7 +580,7 @@ pub fn real_polynomial(roots: &[nalgebra::Complex<f64>]) -> Result<Polynomial, D
             used[i] = true;
             continue;
         }
-        let partner = (0..roots.len()).find(|&j| j != i && !used[j] && (roots[j] - z.conj()).norm() <= tol);
+        let partner = (0..roots.len()).find(|&j| j != i && !used[j] && modulus(roots[j] - z.conj()) <= tol);
         match partner {
             Some(j) => {
                 used[i] = true;
