@@ -333,7 +333,7 @@ pub fn frozen_loop<'py>(
 }
 
 /// The most rows (runs x laws) a campaign's table in memory may have: a
-/// row of [`convert::Table`] holds 8 bytes a number column (20 in
+/// row of the table (`convert::Table`) holds 8 bytes a number column (20 in
 /// `runs.csv`), 1 a flag and 4 a text column (8 more once returned as a
 /// list of str): about 184 bytes, so 1.8 GB at most. The command-line tool
 /// streams any campaign to files in constant memory.

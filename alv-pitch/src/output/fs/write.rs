@@ -130,7 +130,7 @@ fn temporary(path: &Path, target: &Path) -> Result<(PathBuf, Held), Error> {
 /// [`Error::Input`] for a path that cannot hold an output (a directory, a
 /// special file, a link to nothing, a name with a control character, an
 /// existing file that is not this output without `force`, a lock held for
-/// [`LOCK_WAIT`]); [`Error::Io`] with the path for a fault of the system.
+/// 30 s); [`Error::Io`] with the path for a fault of the system.
 pub fn write_files(files: &[FileOut<'_>], force: bool) -> Result<(), Error> {
     let mut order: Vec<(PathBuf, &FileOut<'_>)> = files
         .iter()
