@@ -534,7 +534,7 @@ pub fn loop_json(f: &Frozen) -> serde_json::Value {
         .loop_at_input(0)
         .expect("the pitch loop has one command channel");
     let n = crate::output::json_number;
-    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<serde_json::Value>> {
+    let matrix = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<serde_json::Value>> {
         rows(m)
             .into_iter()
             .map(|r| r.into_iter().map(n).collect())
@@ -552,7 +552,7 @@ pub fn loop_json(f: &Frozen) -> serde_json::Value {
         "law": f.law.name(),
         "convention": "L(s) = c (sI - a)^-1 b + d, broken at the servo command delta_c; the closed loop is 1/(1 + L) (negative feedback), as python-control's stability_margins and MATLAB's margin take it",
         "states": state_names(f.law),
-        "a": rows(&l.a),
+        "a": matrix(&l.a),
         "b": b,
         "c": c,
         "d": [[n(l.d)]],

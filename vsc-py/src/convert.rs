@@ -113,49 +113,6 @@ pub fn recorder<'py>(py: Python<'py>, r: &Recorder) -> PyResult<Bound<'py, PyDic
     Ok(out)
 }
 
-/// A CSV table of the study's writers (a header line, then rows) as a dict
-/// `{column: values}`, typed per column as pandas' `read_csv` types it: a
-/// bool array for a column of `true`/`false`, a float64 array for a column
-/// of numbers (shortest round-trip form, `inf`, `-inf`, `NaN`; an empty
-/// field is NaN), a list of str for any other (the law, the reason a run
-/// was lost).
-pub fn csv_table<'py>(py: Python<'py>, header: &str, rows: &[&str]) -> PyResult<Bound<'py, PyDict>> {
-    let names: Vec<&str> = header.trim_end().split(',').collect();
-    let mut cols: Vec<Vec<&str>> = vec![Vec::with_capacity(rows.len()); names.len()];
-    for line in rows {
-        for (c, f) in cols.iter_mut().zip(line.trim_end().split(',')) {
-            c.push(f);
-        }
-    }
-    let out = PyDict::new(py);
-    for (name, c) in names.iter().zip(cols) {
-        let flags: Option<Vec<bool>> = c
-            .iter()
-            .map(|f| match *f {
-                "true" => Some(true),
-                "false" => Some(false),
-                _ => None,
-            })
-            .collect();
-        let numbers: Option<Vec<f64>> = c
-            .iter()
-            .map(|f| {
-                if f.is_empty() {
-                    Some(f64::NAN)
-                } else {
-                    f.parse::<f64>().ok()
-                }
-            })
-            .collect();
-        match (flags, numbers) {
-            (Some(b), _) if !c.is_empty() => out.set_item(*name, PyArray1::from_vec(py, b))?,
-            (_, Some(v)) => out.set_item(*name, PyArray1::from_vec(py, v))?,
-            _ => out.set_item(*name, c)?,
-        }
-    }
-    Ok(out)
-}
-
 /// One column of a [`Table`] as its values arrive, typed as pandas'
 /// `read_csv` types it: `true`/`false` only, numbers (an empty field is
 /// NaN), or text. Text is kept as an index into the column's distinct
@@ -167,77 +124,76 @@ enum Column {
     Empty,
     /// `true`/`false`.
     Flags(Vec<bool>),
-    /// Numbers.
-    Numbers(Vec<f64>),
+    /// Numbers, and the rows whose field was empty (NaN here, `""` again
+    /// should the column turn out to be text).
+    Numbers(Vec<f64>, Vec<u32>),
     /// Text: each row's index into the distinct values.
     Text(Vec<u32>, Vec<String>),
 }
 
 impl Column {
-    fn text_of(values: Vec<String>) -> Self {
-        let mut distinct: Vec<String> = Vec::new();
-        let idx = values
-            .into_iter()
-            .map(|v| match distinct.iter().position(|d| *d == v) {
-                Some(i) => i as u32,
-                None => {
-                    distinct.push(v);
-                    (distinct.len() - 1) as u32
-                }
-            })
-            .collect();
-        Column::Text(idx, distinct)
-    }
-
-    /// The column's values as text (to demote it when a value of another
-    /// type arrives: never for the study's tables, whose columns keep one
-    /// type).
-    fn as_text(&self) -> Vec<String> {
+    /// The column's fields as text, to demote it to text when a field of
+    /// another type arrives (a reason a run was lost after runs that were
+    /// not: `""` then `theta_e`). A number is written back in its shortest
+    /// form, an empty field as it was.
+    fn fields(&self) -> Vec<String> {
         match self {
             Column::Empty => Vec::new(),
             Column::Flags(v) => v.iter().map(|b| b.to_string()).collect(),
-            Column::Numbers(v) => v.iter().map(|x| alv_pitch::output::number(*x)).collect(),
+            Column::Numbers(v, empty) => {
+                let mut out: Vec<String> = v.iter().map(|x| alv_pitch::output::number(*x)).collect();
+                for &i in empty {
+                    out[i as usize].clear();
+                }
+                out
+            }
             Column::Text(i, d) => i.iter().map(|&k| d[k as usize].clone()).collect(),
         }
     }
 
+    /// Appends `field` to a text column.
+    fn push_text(idx: &mut Vec<u32>, distinct: &mut Vec<String>, field: &str) {
+        let k = distinct.iter().position(|d| d == field).unwrap_or_else(|| {
+            distinct.push(field.to_string());
+            distinct.len() - 1
+        });
+        idx.push(k as u32);
+    }
+
     fn push(&mut self, field: &str) {
-        let number = || {
-            if field.is_empty() {
-                Some(f64::NAN)
-            } else {
-                field.parse::<f64>().ok()
-            }
-        };
         let flag = match field {
             "true" => Some(true),
             "false" => Some(false),
             _ => None,
         };
-        match self {
-            Column::Empty => {
-                *self = match (flag, number()) {
-                    (Some(b), _) => Column::Flags(vec![b]),
-                    (_, Some(x)) => Column::Numbers(vec![x]),
-                    _ => Column::text_of(vec![field.to_string()]),
+        let number = if field.is_empty() {
+            Some(f64::NAN)
+        } else {
+            field.parse::<f64>().ok()
+        };
+        if matches!(self, Column::Empty) {
+            *self = match (flag, number) {
+                (Some(_), _) => Column::Flags(Vec::new()),
+                (None, Some(_)) => Column::Numbers(Vec::new(), Vec::new()),
+                (None, None) => Column::Text(Vec::new(), Vec::new()),
+            };
+        }
+        match (&mut *self, flag, number) {
+            (Column::Flags(v), Some(b), _) => v.push(b),
+            (Column::Numbers(v, empty), None, Some(x)) => {
+                if field.is_empty() {
+                    empty.push(v.len() as u32);
                 }
+                v.push(x);
             }
-            Column::Flags(v) if flag.is_some() => v.push(flag.unwrap_or_default()),
-            Column::Numbers(v) if number().is_some() => v.push(number().unwrap_or(f64::NAN)),
-            Column::Text(idx, distinct) => {
-                let k = match distinct.iter().position(|d| d == field) {
-                    Some(k) => k,
-                    None => {
-                        distinct.push(field.to_string());
-                        distinct.len() - 1
-                    }
-                };
-                idx.push(k as u32);
-            }
+            (Column::Text(idx, distinct), _, _) => Self::push_text(idx, distinct, field),
             _ => {
-                let mut all = self.as_text();
-                all.push(field.to_string());
-                *self = Column::text_of(all);
+                let mut idx = Vec::new();
+                let mut distinct = Vec::new();
+                for f in self.fields().iter().map(String::as_str).chain([field]) {
+                    Self::push_text(&mut idx, &mut distinct, f);
+                }
+                *self = Column::Text(idx, distinct);
             }
         }
     }
@@ -246,7 +202,7 @@ impl Column {
         Ok(match self {
             Column::Empty => PyArray1::<f64>::from_vec(py, Vec::new()).into_any(),
             Column::Flags(v) => PyArray1::from_vec(py, v).into_any(),
-            Column::Numbers(v) => PyArray1::from_vec(py, v).into_any(),
+            Column::Numbers(v, _) => PyArray1::from_vec(py, v).into_any(),
             Column::Text(idx, distinct) => {
                 // One str object a distinct value, shared by its rows.
                 let strs: Vec<Bound<'py, pyo3::types::PyString>> = distinct
@@ -260,8 +216,12 @@ impl Column {
 }
 
 /// A CSV table of the study's writers (a header line, then rows) built row
-/// by row as the rows arrive, in typed columns ([`Column`]): its memory is
-/// that of the values, not of the rows' text.
+/// by row as the rows arrive, in typed columns as pandas' `read_csv` types
+/// them ([`Column`]: a bool array for `true`/`false`, a float64 array for
+/// numbers in the writers' forms, `inf`, `-inf`, `NaN` and an empty field
+/// as NaN, a list of str for any other column, such as the law or the
+/// reason a run was lost): its memory is that of the values, not of the
+/// rows' text.
 #[derive(Debug)]
 pub struct Table {
     names: Vec<String>,
@@ -286,7 +246,7 @@ impl Table {
     }
 
     /// The table as a dict `{column: values}` (numpy arrays, or a list of
-    /// str for a text column), as [`csv_table`] gives it.
+    /// str for a text column).
     pub fn into_dict<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let out = PyDict::new(py);
         for (name, c) in self.names.iter().zip(self.columns) {

@@ -302,3 +302,26 @@ def test_margins_of_an_absurd_plant_are_refused_not_a_crash():
     with pytest.raises(vsc.InputError):
         vsc.margins(p, c, 0.0, [0.0, 0.0])
     assert time.perf_counter() - t0 < 10.0
+
+
+def test_a_table_whose_runs_complete_then_are_lost_keeps_every_field(alv_pitch, tmp_path):
+    # Run 0 completes (an empty lost_reason and lost_at_s), run 1 is lost:
+    # the column built as numbers turns to text and keeps its empty fields.
+    out = tmp_path / "mix"
+    subprocess.run(
+        [alv_pitch, "--set", "loss.theta_e_max_deg=0.11", "monte-carlo", "--law", "dsm", "--runs", "8", "--seed", "3", "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    lines = (out / "runs.csv").read_text().splitlines()
+    names = lines[0].split(",")
+    rows = [r.split(",") for r in lines[1:]]
+    sc = alv.Scenario()
+    sc.set("loss.theta_e_max_deg", 0.11)
+    t = alv.monte_carlo(sc, "dsm", 8, seed=3)
+    reasons = [r[names.index("lost_reason")] for r in rows]
+    assert reasons[0] == "" and "theta_e" in reasons, reasons
+    assert t["lost_reason"] == reasons
+    lost_at = [float(r[names.index("lost_at_s")]) if r[names.index("lost_at_s")] else np.nan for r in rows]
+    np.testing.assert_array_equal(t["lost_at_s"], lost_at)
+    np.testing.assert_array_equal(t["completed"], [r[names.index("completed")] == "true" for r in rows])

@@ -216,25 +216,21 @@ pub fn fly_runs_in_lanes(
     let first = |g: usize| range.start + g * lanes;
     // The caller's cancel token (a Python call that Ctrl-C stops), in every
     // worker's flights; a group flown after it was cancelled is dropped.
-    let cancel = vsc_core::sim::cancel::Cancel::current();
+    // (Outside any scope: a token of its own, never cancelled.)
+    let cancel = vsc_core::sim::cancel::Cancel::current().unwrap_or_default();
     let fly = |g: usize| {
         let (first, end) = (first(g), (first(g) + lanes).min(range.end));
-        let flown = || match lanes {
+        if cancel.is_cancelled() {
+            return Err(Error::Interrupted);
+        }
+        let rows = cancel.scope(|| match lanes {
             8 => shared.dispatched::<8>(first, end),
             4 => shared.dispatched::<4>(first, end),
             _ => (first..end).map(|i| shared.scalar(i)).collect(),
-        };
-        let rows = match &cancel {
-            Some(c) if c.is_cancelled() => return Err(Error::Interrupted),
-            Some(c) => {
-                let rows = c.scope(flown);
-                if c.is_cancelled() {
-                    return Err(Error::Interrupted);
-                }
-                rows
-            }
-            None => flown(),
-        };
+        });
+        if cancel.is_cancelled() {
+            return Err(Error::Interrupted);
+        }
         for _ in first..end {
             progress();
         }

@@ -127,15 +127,19 @@ pub fn check_environment() -> Result<(), InputError> {
         }
     }
     for var in [vsc_core::sim::DISPATCH_ENV, DISPATCH_ENV] {
-        if let Err(e) = VectorUnit::cap_from_env(var) {
-            return Err(InputError::text_field(
-                crate::error::Name::key(var),
-                &e.value,
-                "one of baseline, avx2, avx512 (the environment variable unset or empty: the widest unit of this CPU)",
-            ));
-        }
+        VectorUnit::cap_from_env(var).map_err(|e| dispatch_refused(&e))?;
     }
     Ok(())
+}
+
+/// A dispatch variable's refused value as the field error every front end
+/// gives, naming the variable and the values it takes.
+pub fn dispatch_refused(e: &vsc_core::sim::EnvValueError) -> InputError {
+    InputError::text_field(
+        crate::error::Name::key(e.var),
+        &e.value,
+        "one of baseline, avx2, avx512 (the environment variable unset or empty: the widest unit of this CPU)",
+    )
 }
 
 /// Checks the lanes asked for.

@@ -310,9 +310,9 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
     let mut summary = serde_json::Map::new();
     summary.insert("runs".into(), c.runs.into());
     summary.insert("seed".into(), c.seed.into());
+    let n = crate::output::json_number;
     let stat = |k: usize| {
         let r = stats.results(k);
-        let n = crate::output::json_number;
         serde_json::json!({"p50": n(r[0]), "p95": n(r[1]), "p99": n(r[2]), "max": n(r[3])})
     };
     for (j, law) in c.laws.iter().enumerate() {
@@ -320,7 +320,7 @@ pub(super) fn finalize(dir: &Path) -> Result<(), Error> {
             law.name().to_string(),
             serde_json::json!({
                 "runs": rows[j],
-                "completed_fraction": crate::output::json_number(completed[j] as f64 / rows[j].max(1) as f64),
+                "completed_fraction": n(completed[j] as f64 / rows[j].max(1) as f64),
                 "max_abs_theta_e_deg": stat(3 * j),
                 "max_abs_alpha_deg": stat(3 * j + 1),
                 "max_abs_delta_deg": stat(3 * j + 2),

@@ -72,7 +72,7 @@ impl ScenarioCmd {
         } else {
             format!(" with --set {}", sc.set.join(" --set "))
         };
-        let origin = alv_pitch::error::clip(&format!("{origin}{sets}"), 1000).replace('\n', " ");
+        let origin = alv_pitch::error::clip(&format!("{origin}{sets}"), 1000);
         alv_pitch::output::print(format!("# the effective scenario: {origin}\n{text}").as_bytes())
     }
 }

@@ -320,7 +320,7 @@ impl fmt::Display for Refusal {
                 crate::error::shown(target)
             ),
             Refusal::ControlInName => f.write_str(
-                "holds a control character (a line break, a tab, an escape); give a name without one",
+                "holds a control character (a line break, a tab, an escape) or a bidirectional override; give a name without one",
             ),
             Refusal::StdoutDirectory => f.write_str(
                 "is standard output where a single file is written; this output is a directory: name one",

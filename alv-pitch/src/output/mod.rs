@@ -200,33 +200,43 @@ impl FileKind {
     /// A file that cannot be read, is larger than an output of its kind can
     /// be, or is not UTF-8, is not one.
     pub fn recognises(self, path: &Path) -> bool {
-        use std::io::Read as _;
-        let mut text = String::new();
-        let read =
-            std::fs::File::open(path).and_then(|f| f.take(RECOGNISE_BYTES + 1).read_to_string(&mut text));
-        if read.is_err() || text.len() as u64 > RECOGNISE_BYTES && self.is_json() {
+        use std::io::{BufRead as _, Read as _};
+        let Ok(file) = std::fs::File::open(path) else {
             return false;
-        }
-        let first = text.lines().next().unwrap_or("");
-        let keys = |want: &[&str]| {
-            serde_json::from_str::<serde_json::Map<String, serde_json::Value>>(&text)
-                .is_ok_and(|m| m.len() == want.len() && want.iter().all(|k| m.contains_key(*k)))
+        };
+        // A JSON output whole (it is small); a CSV output by its header
+        // line alone (a trace may be 160 MB).
+        let json = |want: &[&str]| {
+            let mut text = String::new();
+            (&file)
+                .take(RECOGNISE_BYTES + 1)
+                .read_to_string(&mut text)
+                .is_ok()
+                && text.len() as u64 <= RECOGNISE_BYTES
+                && serde_json::from_str::<serde_json::Map<String, serde_json::Value>>(&text)
+                    .is_ok_and(|m| m.len() == want.len() && want.iter().all(|k| m.contains_key(*k)))
+        };
+        let header = || {
+            let mut line = String::new();
+            let read = std::io::BufReader::new(&file)
+                .take(RECOGNISE_BYTES)
+                .read_line(&mut line);
+            read.map_or(String::new(), |_| line.trim_end_matches(['\n', '\r']).to_string())
         };
         match self {
-            FileKind::Trace => [crate::Autopilot::Csm, crate::Autopilot::Dsm]
-                .iter()
-                .any(|&l| first == crate::trace::trace_columns(l).join(",")),
-            FileKind::Coefficients => first == COEFFICIENT_COLUMNS.join(","),
-            FileKind::Margins => first
+            FileKind::Metrics => json(&crate::study::Metrics::JSON_KEYS),
+            FileKind::Loop => json(&crate::analysis::LOOP_JSON_KEYS),
+            FileKind::Trace => {
+                let first = header();
+                [crate::Autopilot::Csm, crate::Autopilot::Dsm]
+                    .iter()
+                    .any(|&l| first == crate::trace::trace_columns(l).join(","))
+            }
+            FileKind::Coefficients => header() == COEFFICIENT_COLUMNS.join(","),
+            FileKind::Margins => header()
                 .strip_prefix(crate::analysis::CSV_COLUMNS.join(",").as_str())
                 .is_some_and(|rest| rest.is_empty() || rest.starts_with(",pole1_re_rad_s,")),
-            FileKind::Metrics => keys(&crate::study::Metrics::JSON_KEYS),
-            FileKind::Loop => keys(&crate::analysis::LOOP_JSON_KEYS),
         }
-    }
-
-    fn is_json(self) -> bool {
-        matches!(self, FileKind::Metrics | FileKind::Loop)
     }
 }
 
@@ -260,9 +270,7 @@ impl Destination {
     pub fn check(&self, kind: FileKind, force: bool) -> Result<(), Error> {
         match self {
             Destination::Stdout => Ok(()),
-            Destination::File(p) => {
-                check_replace(p, &|t| kind.recognises(t), kind.describe(), force).map(|_| ())
-            }
+            Destination::File(p) => check_replace(p, kind, force).map(|_| ()),
         }
     }
 }
@@ -286,20 +294,10 @@ pub fn print(contents: &[u8]) -> Result<(), Error> {
 /// # Errors
 /// As [`write_files`]; a failed write to standard output.
 pub fn write_outputs(outputs: &[(&Destination, FileKind, &[u8])], force: bool) -> Result<(), Error> {
-    fn recogniser(kind: FileKind) -> impl Fn(&Path) -> bool {
-        move |p| kind.recognises(p)
-    }
-    let recognisers: Vec<_> = outputs.iter().map(|&(_, kind, _)| recogniser(kind)).collect();
     let files: Vec<FileOut<'_>> = outputs
         .iter()
-        .zip(&recognisers)
-        .filter_map(|(&(d, kind, contents), r)| match d {
-            Destination::File(path) => Some(FileOut {
-                path,
-                contents,
-                replaceable: r,
-                kind: kind.describe(),
-            }),
+        .filter_map(|&(d, kind, contents)| match d {
+            Destination::File(path) => Some(FileOut { path, contents, kind }),
             Destination::Stdout => None,
         })
         .collect();

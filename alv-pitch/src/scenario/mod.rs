@@ -16,7 +16,10 @@ mod validate;
 
 pub use model::*;
 pub use set::{unit_of, Accept};
-pub use validate::whole_steps;
+/// The number of steps `step` makes of `span`, when it is a whole number
+/// (to 1e-9 relative) of at least one: the one test of "a whole fraction"
+/// behind every step, spacing and grid the tool accepts (the framework's).
+pub use vsc_core::sim::whole_steps;
 
 use serde::{Deserialize, Serialize};
 use vsc_plants::launch::{PitchProgram, Vehicle};

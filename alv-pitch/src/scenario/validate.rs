@@ -21,25 +21,18 @@ fn positive_to(field: &'static str, v: f64, hi: f64, unit: &'static str) -> Resu
     check(field, v, v > 0.0 && v <= hi, Allowed::PositiveTo { hi, unit })
 }
 
-/// The number of steps `step` makes of `span`, when it is a whole number
-/// (to 1e-9 relative) of at least one: the one test of "a whole fraction"
-/// behind every step, spacing and grid the tool accepts.
-pub fn whole_steps(span: f64, step: f64) -> Option<usize> {
-    vsc_core::sim::whole_steps(span, step)
-}
-
-/// `step` divides `span` into a whole number of steps (to 1e-9 relative):
-/// a step that does not is refused, never rounded behind the user's back.
+/// `step` divides `span` into a whole number of steps (to 1e-9 relative,
+/// the framework's [`vsc_core::sim::whole_steps`]): a step that does not is
+/// refused, never rounded behind the user's back.
 fn divides(field: &'static str, step: f64, span_field: &'static str, span: f64) -> Result<(), InputError> {
-    let n = (span / step).round();
     check(
         field,
         step,
-        whole_steps(span, step).is_some(),
+        vsc_core::sim::whole_steps(span, step).is_some(),
         Allowed::WholeFraction {
             of: span_field,
             span,
-            nearest: [span / n.max(1.0), span / (n + 1.0)],
+            nearest: vsc_core::sim::nearest_steps(span, step),
         },
     )
 }
@@ -156,14 +149,13 @@ impl Scenario {
         // fast real root when overdamped) and the servo's (1/tau). The
         // framework's check, which the Python module's loops use too: a
         // margin of two.
-        let gyro = vsc_plants::sensor::fastest_rate(self.gyro.wn, self.gyro.zeta);
-        let rates = [gyro, 1.0 / self.servo.tau];
-        let fastest = gyro.max(1.0 / self.servo.tau);
+        let fastest =
+            vsc_plants::sensor::fastest_rate(self.gyro.wn, self.gyro.zeta).max(1.0 / self.servo.tau);
         let h = self.integrator.dt;
         check(
             "integrator.dt",
             h,
-            h > 0.0 && vsc_core::sim::check_rk4_step(h, &rates).is_ok(),
+            h > 0.0 && vsc_core::sim::check_rk4_step(h, &[fastest]).is_ok(),
             Allowed::bound(
                 "in (0, 1.4 / max(the gyro's fastest mode, 1/servo.tau) = ",
                 vsc_core::sim::RK4_STEP_BOUND / fastest,

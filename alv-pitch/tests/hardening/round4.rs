@@ -25,8 +25,8 @@ fn campaign(root: &std::path::Path, law: &str, runs: &str, out: &str, extra: &[&
     assert_eq!(code, Some(0), "{args:?}: {err}");
 }
 
-/// The fields of the default TOML whose comment states a numeric range
-/// `range LO to ...`, with LO: (path, LO).
+/// The fields of the default TOML whose comment states a closed numeric
+/// lower end, `range LO to ...`, with LO: (path, LO).
 fn stated_lower_bounds() -> Vec<(String, f64)> {
     let mut table = String::new();
     let mut out = Vec::new();
@@ -45,8 +45,10 @@ fn stated_lower_bounds() -> Vec<(String, f64)> {
         let Some(range) = comment.split("range ").nth(1) else {
             continue;
         };
-        let lo = range.split_whitespace().next().unwrap();
-        if let Ok(lo) = lo.parse::<f64>() {
+        // `range LO to`: a number alone (not `above LO`, an open end, nor
+        // an expression such as `1e-4 mass0 length^2`).
+        let mut words = range.split_whitespace();
+        if let (Some(Ok(lo)), Some("to")) = (words.next().map(str::parse::<f64>), words.next()) {
             out.push((format!("{table}.{}", key.trim()), lo));
         }
     }
@@ -68,6 +70,24 @@ fn every_range_has_the_lower_bound_its_comment_states() {
             .expect_err(&format!("{path} = {below:e} (below {lo}) was accepted"));
         assert!(e.to_string().contains(path.as_str()), "{path}: {e}");
     }
+    // The bound itself is taken: the comment states the domain's edge, not
+    // a value inside it. (At its bound a field may break another one's
+    // range, as vehicle.burn_time = 1 the default horizon's: that refusal
+    // names the other field.)
+    let mut taken = 0;
+    for (path, lo) in &bounds {
+        match Scenario::default()
+            .with_set(&format!("{path}={lo:e}"))
+            .and_then(|s| s.validate())
+        {
+            Ok(()) => taken += 1,
+            Err(e) => assert!(
+                !e.name().is_some_and(|n| n.is_key(path)),
+                "{path} = {lo:e} (its stated bound) refused: {e}"
+            ),
+        }
+    }
+    assert!(taken >= 35, "only {taken} bounds validate alone");
     // No range starts at 0 for a scale whose zero no real system has: the
     // fields of the boundary layers, durations, periods, frequencies,
     // damping and inertia all state a positive bound.

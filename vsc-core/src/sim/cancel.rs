@@ -6,8 +6,9 @@
 //! [`Cancel::cancel`] from the thread that watches for the interrupt. The
 //! driver ([`simulate`](super::simulate), [`simulate_inlined`](super::simulate_inlined))
 //! reads the current thread's token every [`CHECK_EVERY`] steps, at the
-//! compare that already ends the span, so the per-step path gains no
-//! instruction; a cancelled flight stops there as if its observer had
+//! compare that already ended the span (against a local bound now: about 3
+//! instructions a step of register allocation, measured, and no check); a
+//! cancelled flight stops there as if its observer had
 //! stopped it ([`Outcome::stopped`](super::Outcome)), and the front end, which
 //! knows it cancelled, drops its results.
 //!
@@ -16,9 +17,9 @@
 /// The driver reads the current thread's token every this many steps:
 /// 8 192 steps of the launch-vehicle flight take about 3 ms in a release
 /// build and about 0.1 s in the tests' profile, so that a cancel takes
-/// effect well within half a second in either; the read (a thread-local
-/// and an atomic load, about 20 instructions) costs under 0.01 instruction
-/// a step.
+/// effect well within half a second in either; the read itself (a
+/// thread-local and an atomic load, about 20 instructions) costs under
+/// 0.01 instruction a step.
 pub const CHECK_EVERY: usize = 1 << 13;
 
 #[cfg(feature = "std")]

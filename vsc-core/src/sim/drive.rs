@@ -230,14 +230,11 @@ impl Span {
         let len = t_end - t0;
         match whole_steps(len, h) {
             Some(_) => Ok(span),
-            None => {
-                let n = num_traits::Float::round(len / h).max(1.0);
-                Err(SpanError::NotWhole {
-                    span: len,
-                    h,
-                    nearest: [len / n, len / (n + 1.0)],
-                })
-            }
+            None => Err(SpanError::NotWhole {
+                span: len,
+                h,
+                nearest: nearest_steps(len, h),
+            }),
         }
     }
 
@@ -286,6 +283,14 @@ pub fn whole_steps(span: f64, step: f64) -> Option<usize> {
     let n = num_traits::Float::round(span / step);
     (n >= 1.0 && n <= Span::MAX_STEPS as f64 && num_traits::Float::abs(n * step - span) <= 1e-9 * span)
         .then_some(n as usize)
+}
+
+/// The two steps nearest to `step` that divide `span` into a whole number
+/// of steps (the longer first): what a refusal of a step that does not
+/// offers instead.
+pub fn nearest_steps(span: f64, step: f64) -> [f64; 2] {
+    let n = num_traits::Float::round(span / step).max(1.0);
+    [span / n, span / (n + 1.0)]
 }
 
 /// The largest `h |lambda|` a front end accepts for the fastest mode
@@ -415,12 +420,15 @@ pub struct EnvValueError {
 }
 
 impl VectorUnit {
+    /// Every unit, narrowest first.
+    pub const ALL: [VectorUnit; 3] = [VectorUnit::Baseline, VectorUnit::Avx2, VectorUnit::Avx512];
+
     /// The names the dispatch variables take, narrowest first.
-    pub const NAMES: [&'static str; 3] = ["baseline", "avx2", "avx512"];
+    pub const NAMES: [&'static str; 3] = [Self::ALL[0].name(), Self::ALL[1].name(), Self::ALL[2].name()];
 
     /// The unit's name in the dispatch variables (`baseline`, `avx2`,
     /// `avx512`).
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             VectorUnit::Baseline => "baseline",
             VectorUnit::Avx2 => "avx2",
@@ -443,7 +451,7 @@ impl VectorUnit {
         if v.is_empty() {
             return Ok(VectorUnit::Avx512);
         }
-        [VectorUnit::Baseline, VectorUnit::Avx2, VectorUnit::Avx512]
+        Self::ALL
             .into_iter()
             .find(|u| v == u.name())
             .ok_or_else(|| EnvValueError {
@@ -544,7 +552,8 @@ where
     let mut k = 0;
     // The step at which the run ends or, every `CHECK_EVERY` steps before
     // that, the thread's cancel token is read: one compare a step, the one
-    // that ends the span.
+    // that ended the span before (its local bound costs about 3
+    // instructions a step of register allocation, docs/performance.md).
     let mut check = span.steps.min(super::cancel::CHECK_EVERY);
     loop {
         // The control's time-only part, at the instant itself. Computed
@@ -561,16 +570,16 @@ where
             system: &*sys,
         });
         if flow == Flow::Stop || k == check {
-            let cancelled = k < span.steps && flow == Flow::Continue && super::cancel::cancelled();
-            if flow == Flow::Stop || k == span.steps || cancelled {
+            let stopped = flow == Flow::Stop || k < span.steps && super::cancel::cancelled();
+            if stopped || k == span.steps {
                 return Outcome {
                     t,
                     x,
                     observed: k + 1,
-                    stopped: flow == Flow::Stop || cancelled,
+                    stopped,
                 };
             }
-            check = span.steps.min(check.saturating_add(super::cancel::CHECK_EVERY));
+            check = span.steps.min(check + super::cancel::CHECK_EVERY);
         }
         let t1 = span.time(k + 1);
         let held = Held {

@@ -35,9 +35,9 @@ mod record;
 #[cfg(feature = "std")]
 pub use drive::check_dispatch_env;
 pub use drive::{
-    check_rk4_step, simulate, simulate_inlined, simulate_unit, vector_unit, whole_steps, zoh_step,
-    ClosedLoop, EnvValueError, Flow, Held, Outcome, Span, SpanError, Step, StepBoundError, VectorUnit,
-    DISPATCH_ENV, RK4_STEP_BOUND,
+    check_rk4_step, nearest_steps, simulate, simulate_inlined, simulate_unit, vector_unit, whole_steps,
+    zoh_step, ClosedLoop, EnvValueError, Flow, Held, Outcome, Span, SpanError, Step, StepBoundError,
+    VectorUnit, DISPATCH_ENV, RK4_STEP_BOUND,
 };
 pub use integrate::{Dynamics, Euler, FnDynamics, FnDynamicsOf, Integrator, Rk4};
 pub(crate) use record::lane_channel;

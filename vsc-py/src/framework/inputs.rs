@@ -76,7 +76,8 @@ pub(crate) fn whole(
     }
 }
 
-/// `v` as a message shows it: its `repr`, clipped and escaped.
+/// `v` as a message shows it: its `repr` (the error clips and escapes it,
+/// as every value it shows).
 pub(crate) fn shown(v: &Bound<'_, PyAny>) -> String {
     v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())
 }

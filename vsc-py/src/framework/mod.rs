@@ -336,13 +336,7 @@ fn simulate<'py>(
 
 /// Refuses a dispatch variable the flights would not understand.
 fn environment() -> PyResult<()> {
-    vsc_core::sim::check_dispatch_env().map_err(|e| {
-        errors::text_field(
-            e.var,
-            &e.value,
-            "one of baseline, avx2, avx512 (the environment variable unset or empty: the widest unit of this CPU)",
-        )
-    })
+    vsc_core::sim::check_dispatch_env().map_err(|e| errors::input(alv_pitch::campaign::dispatch_refused(&e)))
 }
 
 /// Refuses a step past RK4's stability for the fastest modes of the servo

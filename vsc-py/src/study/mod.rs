@@ -278,10 +278,10 @@ pub fn analyze<'py>(
         })
     })?;
     let text = analysis::csv(law, &a.rows);
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or("");
-    let rows: Vec<&str> = lines.collect();
-    convert::csv_table(py, header, &rows)
+    let (header, rows) = text.split_once('\n').unwrap_or((&text, ""));
+    let mut table = convert::Table::new(header);
+    table.push_lines(rows);
+    table.into_dict(py)
 }
 
 /// The loop of ``law`` frozen at instant ``t`` and broken at the servo
@@ -426,17 +426,12 @@ pub fn monte_carlo<'py>(
             "a whole number from 1 to 256 (absent: one per core)",
         )? as usize,
     };
+    const LANES: &str = "1, 4 or 8 (absent: the best for this CPU)";
     let lanes = match lanes {
         None => 0,
-        Some(n) => match whole("lanes", n, 1, 8, "1, 4 or 8 (absent: the best for this CPU)")? {
-            k @ (1 | 4 | 8) => k as usize,
-            _ => {
-                return Err(errors::text_field(
-                    "lanes",
-                    &shown(n),
-                    "1, 4 or 8 (absent: the best for this CPU)",
-                ))
-            }
+        Some(n) => match whole("lanes", n, 1, 8, LANES)? as usize {
+            k if campaign::LANE_COUNTS.contains(&k) => k,
+            _ => return Err(errors::text_field("lanes", &shown(n), LANES)),
         },
     };
     let c = Campaign {
@@ -463,27 +458,23 @@ pub fn monte_carlo<'py>(
     let header = campaign::metrics_csv_header();
     let mut table = convert::Table::new(&header);
     // The workers fly; the campaign's thread builds the table in run order
-    // and sends a tick a run; the calling thread calls `progress` with each
-    // and checks for signals.
-    let flown = interrupt::run(
+    // and, for a `progress`, sends a tick a run; the calling thread calls
+    // `progress` with each and checks for signals.
+    let ticking = progress.is_some();
+    let (result, table) = interrupt::run(
         py,
         |ticks: &std::sync::mpsc::Sender<()>| {
             let r = campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, _)| {
                 table.push_lines(r);
-                let _ = ticks.send(());
+                if ticking {
+                    let _ = ticks.send(());
+                }
                 Ok(())
             });
             (r, table)
         },
-        |py, ()| match &progress {
-            Some(cb) => cb.call1((1,)).map(|_| ()),
-            None => {
-                let _ = py;
-                Ok(())
-            }
-        },
+        |_, ()| progress.as_ref().map_or(Ok(()), |cb| cb.call1((1,)).map(drop)),
     )?;
-    let (result, table) = flown;
     result.map_err(errors::tool)?;
     table.into_dict(py)
 }

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use crate::error::{Error, InputError, Name, Param, Refusal};
+use crate::output::FileKind;
 
 use std::io::Write as _;
 
@@ -16,44 +17,48 @@ use super::{check_file, name_of, parent_of, remove_dead_temporaries, stem, uniqu
 const LOCK_WAIT: Duration = Duration::from_secs(30);
 
 /// One file of a set written by [`write_files`].
+#[derive(Clone, Copy, Debug)]
 pub struct FileOut<'a> {
     /// Where it goes (a link is followed to its target).
     pub path: &'a Path,
     /// What it holds.
     pub contents: &'a [u8],
-    /// Whether an existing file at the target may be replaced without
-    /// `force`: an output of the same kind, which a rerun replaces.
-    pub replaceable: &'a dyn Fn(&Path) -> bool,
-    /// What the command writes there, for the message (`a trace of
-    /// simulate --out`).
-    pub kind: &'static str,
+    /// What it is: an existing file at the target is replaced without
+    /// `force` only when it is one of this kind (a rerun's).
+    pub kind: FileKind,
 }
 
-/// Checks, before any work, that `path` can take an output file under the
-/// rule of [`write_files`]: a new file in an existing directory, or an
-/// existing regular file (or a link to one) that `replaceable` accepts, or
-/// any regular file with `force`. Returns the target.
+/// Checks, before any work, that `path` can take an output file of `kind`
+/// under the rule of [`write_files`]: a new file in an existing directory,
+/// or an existing regular file (or a link to one) of that kind, or any
+/// regular file with `force`. Returns the target.
 ///
 /// # Errors
 /// As [`write_files`].
-pub fn check_replace(
-    path: &Path,
-    replaceable: &dyn Fn(&Path) -> bool,
-    kind: &'static str,
-    force: bool,
-) -> Result<PathBuf, Error> {
+pub fn check_replace(path: &Path, kind: FileKind, force: bool) -> Result<PathBuf, Error> {
     let target = check_file(path)?;
-    if !force && target.exists() && !replaceable(&target) {
+    if !force && target.exists() && !kind.recognises(&target) {
         return Err(InputError::option(
             Name::Path(path.to_path_buf()),
             Refusal::NotThisFile {
-                kind,
+                kind: kind.describe(),
                 force: Param::Force.into(),
             },
         )
         .into());
     }
     Ok(target)
+}
+
+/// Writes `contents` into the held temporary `held` of `target`, with the
+/// target's permissions when it exists, and syncs it to the disk.
+fn fill(held: &Held, target: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let mut file = &held.file;
+    if let Ok(m) = std::fs::metadata(target) {
+        file.set_permissions(m.permissions())?;
+    }
+    file.write_all(contents)?;
+    file.sync_all()
 }
 
 /// Takes the lock `.NAME.lock` beside `target`, waiting up to [`LOCK_WAIT`]
@@ -145,19 +150,9 @@ pub fn write_files(files: &[FileOut<'_>], force: bool) -> Result<(), Error> {
     // every temporary written before any is renamed.
     let mut written = Vec::with_capacity(order.len());
     for (_, f) in &order {
-        let target = check_replace(f.path, f.replaceable, f.kind, force)?;
+        let target = check_replace(f.path, f.kind, force)?;
         let (tmp, held) = temporary(f.path, &target)?;
-        let res = (|| {
-            let mut file = &held.file;
-            if let Ok(m) = std::fs::metadata(&target) {
-                file.set_permissions(m.permissions())?;
-            }
-            file.write_all(f.contents)?;
-            file.sync_all()
-        })();
-        if let Err(e) = res {
-            return Err(Error::io("write", f.path, e));
-        }
+        fill(&held, &target, f.contents).map_err(|e| Error::io("write", f.path, e))?;
         written.push((tmp, held, target, f.path));
     }
     for (tmp, held, target, path) in written {
@@ -187,15 +182,7 @@ pub fn write_files(files: &[FileOut<'_>], force: bool) -> Result<(), Error> {
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
     let target = check_file(path)?;
     let (tmp, held) = temporary(path, &target)?;
-    let res = (|| {
-        let mut f = &held.file;
-        if let Ok(m) = std::fs::metadata(&target) {
-            f.set_permissions(m.permissions())?;
-        }
-        f.write_all(contents)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, &target)
-    })();
+    let res = fill(&held, &target, contents).and_then(|()| std::fs::rename(&tmp, &target));
     match res {
         Ok(()) => {
             // The name is the target's now: the lock must not unlink it.
