@@ -131,28 +131,67 @@ impl<'a> Autopilots<'a> {
         })
     }
 
-    /// Flies `law` against `L` truths in the lanes of one register (lane
-    /// `i` against `truths[i]`) from rest on the pad, the metrics of each
-    /// bit for bit those of its own scalar flight; `traces[i]` gets lane
-    /// `i`'s theta_e (rad) every `every`-th step while it flies (nothing
-    /// for `every = 0`).
+    /// Flies `law` against `truths` (1 to [`LANES`](vsc_core::sim::LANES))
+    /// in the lanes of one register (lane `i` against `truths[i]`) from
+    /// rest on the pad, the metrics of each bit for bit those of its own
+    /// scalar flight, in the framework's one flight in lanes on the widest
+    /// unit of this CPU ([`vsc_core::sim::on_lanes_unit`]); fewer truths
+    /// than lanes fill the spare lanes with copies of the last, whose
+    /// results are dropped. `traces[i]` (for the first `traces.len()`
+    /// truths) gets lane `i`'s theta_e (rad) every `every`-th step while it
+    /// flies (nothing for `every = 0`).
+    ///
+    /// This is the only call of the flight in lanes: the campaign's groups
+    /// and the sweeps both fly through it, so that the build compiles each
+    /// autopilot's lanes once for each vector unit.
     ///
     /// # Errors
-    /// [`InputError`] for a servo that is not valid, or a law these
-    /// autopilots were not built for.
+    /// [`InputError`] for a servo that is not valid, a law these autopilots
+    /// were not built for, or no truths or more than the lanes.
+    #[inline(never)]
+    pub fn fly_group(
+        &self,
+        study: &'a Study,
+        law: Autopilot,
+        truths: &[&'a Truth],
+        every: usize,
+        traces: &mut [Vec<f64>],
+    ) -> Result<Vec<Metrics>, InputError> {
+        use vsc_core::sim::LANES;
+        let n = truths.len();
+        if !(1..=LANES).contains(&n) {
+            return Err(InputError::count(
+                Param::Lanes,
+                n as u64,
+                "1 to 8 truths in one group of lanes",
+            ));
+        }
+        let refs: [&Truth; LANES] = core::array::from_fn(|k| truths[k.min(n - 1)]);
+        let record = |i: usize, row: &[f64]| {
+            if let Some(t) = traces.get_mut(i) {
+                t.push(row[Channel::ThetaE.index()]);
+            }
+        };
+        let m = vsc_core::sim::on_lanes_unit(
+            #[inline(always)]
+            || self.fly_lanes::<LANES, _>(study, law, refs, every, record),
+        )?;
+        Ok(m[..n].to_vec())
+    }
+
+    /// [`Autopilots::fly_group`] of `L` truths, inlined into its caller.
     #[inline(always)]
-    pub fn fly_lanes<const L: usize>(
+    fn fly_lanes<const L: usize, F: FnMut(usize, &[f64])>(
         &self,
         study: &'a Study,
         law: Autopilot,
         truths: [&'a Truth; L],
         every: usize,
-        traces: &mut LaneTraces<L>,
+        record: F,
     ) -> Result<[Metrics; L], InputError> {
         let s = &study.scenario;
         let span = study.span();
         let x0 = [study.on_the_pad(); L];
-        let record = |i: usize, row: &[f64]| traces[i].push(row[Channel::ThetaE.index()]);
         Ok(match (law, &self.dsm) {
             (Autopilot::Csm, _) => {
                 let mut l = study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths)?;
@@ -175,10 +214,6 @@ impl<'a> Autopilots<'a> {
         })
     }
 }
-
-/// The theta_e samples of `L` flights in lanes (see
-/// [`Autopilots::fly_lanes`]).
-pub type LaneTraces<const L: usize> = [Vec<f64>; L];
 
 /// The closed loop of the study with autopilot `C`.
 pub type PitchLoop<'a, C> = LanesLoop<PitchPlane<'a>, f64, C>;

@@ -26,7 +26,7 @@ use crate::campaign::{fingerprint, set_param};
 use crate::error::{Error, Fault, InputError, Param, Refusal};
 use crate::output::{read_input, write_atomic, DirectorySet};
 use crate::plot;
-use crate::study::{Autopilot, Autopilots, LaneTraces, Metrics, Study, Truth};
+use crate::study::{Autopilot, Metrics, Study, Truth};
 
 /// The most values of one sweep (each is a whole flight).
 pub const MAX_VALUES: usize = 10_000;
@@ -191,31 +191,10 @@ pub fn fly_values_in_lanes(
                 }
             })
             .collect();
-        metrics.extend(match lanes {
-            8 => in_lanes::<8>(&study, &autopilots, law, &truths)?,
-            _ => in_lanes::<4>(&study, &autopilots, law, &truths)?,
-        });
+        let refs: Vec<&Truth> = truths.iter().collect();
+        metrics.extend(autopilots.fly_group(&study, law, &refs, 0, &mut [])?);
     }
     Ok((Sweep { manifest, metrics }, lanes))
-}
-
-/// The metrics of `truths` (at most `L`) flown in the lanes of one
-/// register; a short group fills its spare lanes with its last truth, whose
-/// metrics are dropped.
-fn in_lanes<const L: usize>(
-    study: &Study,
-    autopilots: &Autopilots<'_>,
-    law: Autopilot,
-    truths: &[Truth],
-) -> Result<Vec<Metrics>, InputError> {
-    let n = truths.len();
-    let refs: [&Truth; L] = core::array::from_fn(|k| &truths[k.min(n - 1)]);
-    let mut traces: LaneTraces<L> = core::array::from_fn(|_| Vec::new());
-    let m = crate::campaign::on_vector_unit::<L, _>(
-        #[inline(always)]
-        || autopilots.fly_lanes(study, law, refs, 0, &mut traces),
-    )?;
-    Ok(m[..n].to_vec())
 }
 
 /// The manifest of a sweep.

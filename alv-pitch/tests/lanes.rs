@@ -213,7 +213,7 @@ fn truths_on_different_grids_fly_in_lanes_each_on_its_own_table() {
     for law in [alv_pitch::Autopilot::Csm, alv_pitch::Autopilot::Dsm] {
         let mut traces = [Vec::new(), Vec::new()];
         let lanes = ap
-            .fly_lanes(&st, law, [&truths[0], &truths[1]], 0, &mut traces)
+            .fly_group(&st, law, &[&truths[0], &truths[1]], 0, &mut traces)
             .unwrap();
         for (k, t) in truths.iter().enumerate() {
             let scalar = st.simulate_against(law, 0, t).unwrap().metrics;

@@ -123,3 +123,65 @@ impl<V: StateVector> Sensor for PassThrough<V> {
         *x
     }
 }
+
+/// A block chosen at run time: `Some(block)` is the block, `None` the
+/// ideal pass-through, whose states (the block's, held in the loop state
+/// all the same) stay at zero and are read by nothing. One loop type then
+/// flies both, where `FeedbackLoop<_, A, _, _>` and
+/// `FeedbackLoop<_, PassThrough<_>, _, _>` would be two loops compiled
+/// twice (a front end that takes the block as an option, such as the
+/// Python module, would compile each combination of options again). The
+/// `match` a call costs is one branch that never changes over a flight.
+///
+/// The flight of `None` is bit for bit that of the [`PassThrough`] loop:
+/// the command (or measured state) passes unchanged and the idle states'
+/// derivative is exactly zero. Drop the idle states from what the loop
+/// reports ([`Recorder::retain_channels`](crate::sim::Recorder::retain_channels),
+/// [`FrozenLoop::without_states`](crate::frozen::FrozenLoop::without_states)).
+impl<A> Actuator for Option<A>
+where
+    A: Actuator<Output = <A as Actuator>::Command>,
+{
+    type State = A::State;
+    type Command = A::Command;
+    type Output = A::Output;
+    #[inline(always)]
+    fn output(&self, x: &A::State, command: &A::Command) -> A::Output {
+        match self {
+            Some(a) => a.output(x, command),
+            None => *command,
+        }
+    }
+    #[inline(always)]
+    fn derivative(&self, x: &A::State, command: &A::Command) -> A::State {
+        match self {
+            Some(a) => a.derivative(x, command),
+            None => StateVector::zeros(),
+        }
+    }
+}
+
+/// A sensor chosen at run time (see the [`Actuator`] of `Option`): `None`
+/// measures the plant state itself.
+impl<S> Sensor for Option<S>
+where
+    S: Sensor<Output = <S as Sensor>::Input>,
+{
+    type State = S::State;
+    type Input = S::Input;
+    type Output = S::Output;
+    #[inline(always)]
+    fn output(&self, x: &S::State, input: &S::Input) -> S::Output {
+        match self {
+            Some(s) => s.output(x, input),
+            None => *input,
+        }
+    }
+    #[inline(always)]
+    fn derivative(&self, x: &S::State, input: &S::Input) -> S::State {
+        match self {
+            Some(s) => s.derivative(x, input),
+            None => StateVector::zeros(),
+        }
+    }
+}

@@ -92,6 +92,15 @@ use crate::state::StateVector;
 /// Why a loop could not be linearised at an instant.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LinearizeError {
+    /// A state asked to be dropped ([`FrozenLoop::without_states`]) that
+    /// is not idle: out of range, or coupled to the rest of the loop.
+    #[error("state {state} of the loop frozen at t = {t:?} s cannot be dropped: it is out of range, or coupled to the loop (nonzero in A, B, K or the base state)")]
+    Coupled {
+        /// The instant, s.
+        t: f64,
+        /// The state's index in the stacked state.
+        state: usize,
+    },
     /// The derivative or the control is not affine about the base state
     /// (a saturation or limit is met within the difference step).
     #[error(
@@ -189,6 +198,43 @@ impl FrozenLoop {
     /// The frozen closed-loop matrix `A + B K`.
     pub fn closed(&self) -> DMatrix<f64> {
         &self.a + &self.b * &self.k
+    }
+
+    /// The frozen loop without the states `drop` (their rows and columns
+    /// removed from `A`, `B`, `K` and `x0`): exact when they are decoupled,
+    /// as the idle states of a block chosen at run time are (an `Option`
+    /// block of [`blocks`](crate::blocks) that is `None`), so the same
+    /// matrices as the loop built without them.
+    ///
+    /// # Errors
+    /// [`LinearizeError::Coupled`] for a dropped state that is out of
+    /// range, or that another state, the command or the control reads or
+    /// that moves (a nonzero entry in its row or column of `A`, its row of
+    /// `B` or its column of `K`, or a nonzero base value): dropping it would
+    /// change the loop.
+    pub fn without_states(&self, drop: &[usize]) -> Result<FrozenLoop, LinearizeError> {
+        let n = self.states();
+        for &d in drop {
+            let coupled = d >= n
+                || self.x0[d] != 0.0
+                || self.a.row(d).iter().any(|&v| v != 0.0)
+                || self.a.column(d).iter().any(|&v| v != 0.0)
+                || self.b.row(d).iter().any(|&v| v != 0.0)
+                || self.k.column(d).iter().any(|&v| v != 0.0);
+            if coupled {
+                return Err(LinearizeError::Coupled { t: self.t, state: d });
+            }
+        }
+        let keep: alloc::vec::Vec<usize> = (0..n).filter(|i| !drop.contains(i)).collect();
+        let m = self.inputs();
+        Ok(FrozenLoop {
+            t: self.t,
+            x0: DVector::from_fn(keep.len(), |i, _| self.x0[keep[i]]),
+            u0: self.u0.clone(),
+            a: DMatrix::from_fn(keep.len(), keep.len(), |i, j| self.a[(keep[i], keep[j])]),
+            b: DMatrix::from_fn(keep.len(), m, |i, j| self.b[(keep[i], j)]),
+            k: DMatrix::from_fn(m, keep.len(), |i, j| self.k[(i, keep[j])]),
+        })
     }
 
     /// The loop transfer function at input `channel`, the loop opened at

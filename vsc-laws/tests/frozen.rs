@@ -267,3 +267,155 @@ fn a_smooth_nonlinear_loop_linearises_to_its_tangent() {
         Err(LinearizeError::NotAffine { .. } | LinearizeError::Jump { .. })
     ));
 }
+
+mod run_time_blocks {
+    //! The framework's `Option` blocks (`vsc_core::blocks`): one loop type
+    //! for a servo and a gyro given or not, which flies and freezes as the
+    //! loop built with the blocks or without them, bit for bit.
+    use super::*;
+    use vsc_core::sim::record;
+    use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
+
+    type Gyro = ChannelSensor<SecondOrderSensor, 2, 1>;
+
+    fn servo() -> FirstOrderActuator {
+        // A rate limit the flight meets, so that the servo's nonlinear
+        // branch is flown too.
+        FirstOrderActuator::new(0.05, 2.0).unwrap()
+    }
+
+    fn gyro() -> Gyro {
+        ChannelSensor::new(SecondOrderSensor::new(60.0, 0.7).unwrap())
+    }
+
+    fn plant() -> RegularPlant<DoubleIntegrator, 1, 1> {
+        RegularPlant::new(DoubleIntegrator::default())
+    }
+
+    /// The loop of `servo` and `gyro` as options (state `[x1, x2, servo,
+    /// gyro, gyro_rate]`).
+    fn optional(
+        s: Option<FirstOrderActuator>,
+        g: Option<Gyro>,
+    ) -> impl vsc_core::sim::ClosedLoop<State = SVector<f64, 5>, Control = SVector<f64, 1>> + Clone {
+        FeedbackLoop::new(plant(), csm()).with_actuator(s).with_sensor(g)
+    }
+
+    const X0: [f64; 2] = [0.4, -0.1];
+
+    /// The optional loop's trace with its idle states dropped, and its
+    /// frozen loop at t = 0 without them.
+    fn optional_results(s: Option<FirstOrderActuator>, g: Option<Gyro>) -> (Vec<Vec<f64>>, Vec<String>) {
+        let idle: Vec<usize> = s
+            .is_none()
+            .then_some(2)
+            .into_iter()
+            .chain(g.is_none().then_some([3, 4]).into_iter().flatten())
+            .collect();
+        let mut sys = optional(s, g);
+        let x0 = SVector::<f64, 5>::new(X0[0], X0[1], 0.0, 0.0, 0.0);
+        let (_, mut r) = record(&mut sys, &Rk4, x0, &Span::new(0.0, 3.0, 1e-3).unwrap(), 7);
+        r.retain_channels(|j, _| j == 0 || !idle.contains(&(j - 1)));
+        (r.rows().map(<[f64]>::to_vec).collect(), r.names().to_vec())
+    }
+
+    fn typed_results<L>(mut sys: L, x0: L::State) -> Vec<Vec<f64>>
+    where
+        L: vsc_core::sim::ClosedLoop,
+        L::State: vsc_core::state::StateVector<Scalar = f64>,
+        L::Control: vsc_core::state::StateVector<Scalar = f64>,
+    {
+        let (_, r) = record(&mut sys, &Rk4, x0, &Span::new(0.0, 3.0, 1e-3).unwrap(), 7);
+        r.rows().map(<[f64]>::to_vec).collect()
+    }
+
+    #[test]
+    fn each_choice_flies_bit_for_bit_as_the_loop_of_its_own_type() {
+        let base = FeedbackLoop::new(plant(), csm());
+        let x = SVector::<f64, 2>::from_row_slice(&X0);
+        type Case = (Option<FirstOrderActuator>, Option<Gyro>, Vec<Vec<f64>>, usize);
+        let cases: [Case; 4] = [
+            (None, None, typed_results(base.clone(), x), 2),
+            (
+                Some(servo()),
+                None,
+                typed_results(
+                    base.clone().with_actuator(servo()),
+                    SVector::<f64, 3>::new(X0[0], X0[1], 0.0),
+                ),
+                3,
+            ),
+            (
+                None,
+                Some(gyro()),
+                typed_results(
+                    base.clone().with_sensor(gyro()),
+                    SVector::<f64, 4>::new(X0[0], X0[1], 0.0, 0.0),
+                ),
+                4,
+            ),
+            (
+                Some(servo()),
+                Some(gyro()),
+                typed_results(
+                    base.clone().with_actuator(servo()).with_sensor(gyro()),
+                    SVector::<f64, 5>::new(X0[0], X0[1], 0.0, 0.0, 0.0),
+                ),
+                5,
+            ),
+        ];
+        for (s, g, typed, states) in cases {
+            let what = format!("servo {}, gyro {}", s.is_some(), g.is_some());
+            let (rows, names) = optional_results(s, g);
+            // t, the loop's states, the command.
+            assert_eq!(names.len(), 1 + states + 1, "{what}: {names:?}");
+            assert_eq!(rows.len(), typed.len(), "{what}");
+            assert!(rows.len() > 400, "{what}: a flight of 3 s, every 7th step");
+            for (k, (a, b)) in rows.iter().zip(&typed).enumerate() {
+                let (a, b): (Vec<u64>, Vec<u64>) = (
+                    a.iter().map(|v| v.to_bits()).collect(),
+                    b.iter().map(|v| v.to_bits()).collect(),
+                );
+                assert_eq!(a, b, "{what}: row {k}");
+            }
+            // The flight moved (so that the equality says something).
+            assert!((rows[rows.len() - 1][1] - X0[0]).abs() > 0.1, "{what}");
+        }
+    }
+
+    #[test]
+    fn idle_states_are_dropped_exactly_from_the_frozen_loop_and_live_ones_refused() {
+        let x0 = SVector::<f64, 5>::new(0.1, -0.2 + 1e-4, 0.0, 0.0, 0.0);
+        let f = linearize(&optional(None, None), 0.5, 1e-3, &x0).unwrap();
+        let dropped = f.without_states(&[2, 3, 4]).unwrap();
+        let typed = linearize(
+            &FeedbackLoop::new(plant(), csm()),
+            0.5,
+            1e-3,
+            &x0.fixed_rows::<2>(0).into_owned(),
+        )
+        .unwrap();
+        assert_eq!(dropped, typed, "the same matrices, to the bit");
+        // With the servo given, its state is live: refused, the rest kept.
+        let x0 = SVector::<f64, 5>::new(0.1, -0.2 + 1e-4, 0.01, 0.0, 0.0);
+        let f = linearize(&optional(Some(servo()), None), 0.5, 1e-3, &x0).unwrap();
+        assert!(matches!(
+            f.without_states(&[2]),
+            Err(LinearizeError::Coupled { state: 2, .. })
+        ));
+        assert!(matches!(
+            f.without_states(&[5]),
+            Err(LinearizeError::Coupled { state: 5, .. })
+        ));
+        let kept = f.without_states(&[3, 4]).unwrap();
+        assert_eq!(kept.states(), 3);
+        let typed = linearize(
+            &FeedbackLoop::new(plant(), csm()).with_actuator(servo()),
+            0.5,
+            1e-3,
+            &x0.fixed_rows::<3>(0).into_owned(),
+        )
+        .unwrap();
+        assert_eq!(kept, typed);
+    }
+}

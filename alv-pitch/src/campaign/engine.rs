@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use super::lanes::{best_lanes, check_lanes, on_vector_unit};
+use super::lanes::{best_lanes, check_lanes};
 use super::{check, laws, trace_samples, Campaign, CHUNK_PER_THREAD, TRACE_DT};
 use crate::dispersion::Draw;
 use crate::error::{Error, Fault, InputError};
@@ -140,39 +140,29 @@ impl Shared<'_> {
         Ok(rows)
     }
 
-    /// The runs `first..end` (at most `L`), each law flown in the lanes
-    /// of one register; a short group fills its spare lanes with copies
-    /// of its last run, whose results are dropped.
-    #[inline(always)]
-    fn group<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
+    /// The runs `first..end` (at most [`LANES`](vsc_core::sim::LANES)),
+    /// each law flown in the lanes of one register
+    /// ([`Autopilots::fly_group`](crate::study::Autopilots::fly_group)).
+    fn group(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
         let n = end - first;
         let draws: Vec<Draw> = (first..end).map(|i| self.draw(i)).collect();
         let mut truths = Vec::with_capacity(n);
         for (k, d) in draws.iter().enumerate() {
             truths.push(self.truth((first + k, d))?);
         }
-        let refs: [&crate::study::Truth; L] = core::array::from_fn(|k| &truths[k.min(n - 1)]);
+        let refs: Vec<&crate::study::Truth> = truths.iter().collect();
         let mut rows = vec![Rows::default(); n];
         for &law in &self.laws {
-            let mut traces: [Vec<f64>; L] = core::array::from_fn(|_| Vec::with_capacity(self.samples));
+            let mut traces = vec![Vec::with_capacity(self.samples); n];
             let metrics = self
                 .autopilots
-                .fly_lanes(self.study, law, refs, self.every, &mut traces)
+                .fly_group(self.study, law, &refs, self.every, &mut traces)
                 .map_err(|e| in_run((first, &draws[0]), e))?;
             for k in 0..n {
                 self.push_rows(&mut rows[k], (first + k, &draws[k]), law, &metrics[k], &traces[k]);
             }
         }
         Ok(rows)
-    }
-
-    /// [`Shared::group`] of `L` lanes on the widest vector unit of this CPU
-    /// ([`on_vector_unit`]).
-    fn dispatched<const L: usize>(&self, first: usize, end: usize) -> Result<Vec<Rows>, InputError> {
-        on_vector_unit::<L, _>(
-            #[inline(always)]
-            || self.group::<L>(first, end),
-        )
     }
 }
 
@@ -224,9 +214,8 @@ pub fn fly_runs_in_lanes(
             return Err(Error::Interrupted);
         }
         let rows = cancel.scope(|| match lanes {
-            8 => shared.dispatched::<8>(first, end),
-            4 => shared.dispatched::<4>(first, end),
-            _ => (first..end).map(|i| shared.scalar(i)).collect(),
+            1 => (first..end).map(|i| shared.scalar(i)).collect(),
+            _ => shared.group(first, end),
         });
         if cancel.is_cancelled() {
             return Err(Error::Interrupted);

@@ -44,10 +44,9 @@ use crate::study::{Autopilot, Study};
 
 pub use engine::{fly_runs, fly_runs_in_lanes, in_order, Report, Rows};
 pub use files::merge;
-pub(crate) use lanes::on_vector_unit;
 pub use lanes::{
-    best_lanes, check_environment, check_lanes, dispatch, dispatch_refused, DISPATCH_ENV, LANE_COUNTS,
-    RAYON_ENV, VECTOR_CLONES,
+    best_lanes, check_environment, check_lanes, dispatch, dispatch_refused, LANES, LANE_COUNTS, RAYON_ENV,
+    RETIRED_DISPATCH_ENV, VECTOR_CLONES,
 };
 
 /// The prefix of the sample columns of `traces.csv`.

@@ -259,6 +259,15 @@ fn unknown_dispatch_values_are_refused_naming_the_variable() {
         (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
     };
     let short = ["--set", "program.horizon=1", "simulate", "--law", "csm"];
+    // The variable that capped the lanes alone is retired: any value is
+    // refused, naming the one that caps every flight now (never ignored).
+    for old in ["baseline", "avx2", "avx512", "bogus"] {
+        let (code, err) = run("ALV_PITCH_DISPATCH", old, &short);
+        clean(code, &err, 2, "ALV_PITCH_DISPATCH");
+        assert!(err.contains("VSC_DISPATCH"), "{err}");
+    }
+    let (code, err) = run("ALV_PITCH_DISPATCH", "", &short);
+    assert_eq!(code, Some(0), "ALV_PITCH_DISPATCH empty: {err}");
     for var in ["ALV_PITCH_DISPATCH", "VSC_DISPATCH"] {
         for bad in ["AVX2", "bogus", "avx 2", "sse2", "avx512f", "\u{1b}[2J"] {
             for args in [&short[..], &["design", "--at", "40"], &["scenario"]] {
@@ -271,10 +280,10 @@ fn unknown_dispatch_values_are_refused_naming_the_variable() {
                 );
             }
         }
-        for good in ["baseline", "avx2", "avx512", ""] {
-            let (code, err) = run(var, good, &short);
-            assert_eq!(code, Some(0), "{var}={good:?}: {err}");
-        }
+    }
+    for good in ["baseline", "avx2", "avx512", ""] {
+        let (code, err) = run("VSC_DISPATCH", good, &short);
+        assert_eq!(code, Some(0), "VSC_DISPATCH={good:?}: {err}");
     }
     // The pool's size by rayon's variable: a whole number within --threads'
     // bound, or refused (rayon would ignore it, or start 100 000 threads).

@@ -355,15 +355,15 @@ pub struct Outcome<S> {
 /// # The AVX2 clone
 /// In a release build with `std` on x86-64, the loop (everything inlined
 /// into it) is also compiled for AVX2, and a CPU that has AVX2 flies that
-/// copy ([`simulate_unit`] says which). It is the same source: IEEE add,
+/// copy ([`simulate_unit`](super::simulate_unit) says which; [`dispatch`](super::dispatch) lists every copy the framework compiles). It is the same source: IEEE add,
 /// multiply, divide and square root are exact, and Rust fuses no
 /// multiply-add, so it gives the same bits. Its gain is not the width but
 /// the three-operand instruction forms, which save the register copies of
 /// SSE2's two-operand ones: on the launch-vehicle study's flight, 16 % fewer
 /// instructions a step (docs/performance.md). Calls the loop does not
 /// inline run their baseline code either way. Set the environment variable
-/// [`DISPATCH_ENV`] to `baseline` to keep the baseline copy
-/// ([`vector_unit`]); builds with debug assertions hold only the baseline
+/// [`DISPATCH_ENV`](super::DISPATCH_ENV) to `baseline` to keep the baseline copy
+/// ([`vector_unit`](super::vector_unit)); builds with debug assertions hold only the baseline
 /// copy, so that the tests do not compile every loop twice.
 #[inline(never)]
 pub fn simulate<L, I, F>(
@@ -379,132 +379,11 @@ where
     F: FnMut(&Step<'_, L>) -> Flow,
 {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
-    if simulate_unit() == "avx2" {
+    if super::simulate_unit() == "avx2" {
         // SAFETY: the CPU has AVX2 (detected at run time).
         return unsafe { simulate_avx2(sys, integrator, x0, span, observe) };
     }
     simulate_inlined(sys, integrator, x0, span, observe)
-}
-
-/// The environment variable that caps [`vector_unit`]: `baseline` keeps
-/// every dispatched loop ([`simulate`]'s, and a caller's such as a campaign's
-/// lanes) on its baseline x86-64 copy, `avx2` at most on AVX2 (to compare,
-/// or to profile on a tool that does not decode an extension), `avx512` (or
-/// the variable unset, or empty) no cap. Read once a process; any other
-/// value is refused by [`check_dispatch_env`], which every front end calls
-/// before it flies.
-pub const DISPATCH_ENV: &str = "VSC_DISPATCH";
-
-/// An x86-64 vector extension a loop can be dispatched to at run time,
-/// narrowest first.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum VectorUnit {
-    /// The baseline (SSE2) code.
-    Baseline,
-    /// AVX2.
-    Avx2,
-    /// AVX-512 (foundation).
-    Avx512,
-}
-
-/// An environment variable holding a value it does not take.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("the environment variable {var} = {value:?}: must be one of {} (or unset, or empty: no cap)", .accepted.join(", "))]
-pub struct EnvValueError {
-    /// The variable.
-    pub var: &'static str,
-    /// Its value (lossy UTF-8), as given.
-    pub value: alloc::string::String,
-    /// The values it takes.
-    pub accepted: &'static [&'static str],
-}
-
-impl VectorUnit {
-    /// Every unit, narrowest first.
-    pub const ALL: [VectorUnit; 3] = [VectorUnit::Baseline, VectorUnit::Avx2, VectorUnit::Avx512];
-
-    /// The names the dispatch variables take, narrowest first.
-    pub const NAMES: [&'static str; 3] = [Self::ALL[0].name(), Self::ALL[1].name(), Self::ALL[2].name()];
-
-    /// The unit's name in the dispatch variables (`baseline`, `avx2`,
-    /// `avx512`).
-    pub const fn name(self) -> &'static str {
-        match self {
-            VectorUnit::Baseline => "baseline",
-            VectorUnit::Avx2 => "avx2",
-            VectorUnit::Avx512 => "avx512",
-        }
-    }
-
-    /// The widest unit the environment variable `var` allows: `baseline`,
-    /// `avx2` or `avx512` (exactly, in lower case), or no cap
-    /// ([`VectorUnit::Avx512`]) when it is unset or empty.
-    ///
-    /// # Errors
-    /// [`EnvValueError`] for any other value, naming the variable and the
-    /// values it takes: a cap that is not understood is never ignored.
-    #[cfg(feature = "std")]
-    pub fn cap_from_env(var: &'static str) -> Result<VectorUnit, EnvValueError> {
-        let Some(v) = std::env::var_os(var) else {
-            return Ok(VectorUnit::Avx512);
-        };
-        if v.is_empty() {
-            return Ok(VectorUnit::Avx512);
-        }
-        Self::ALL
-            .into_iter()
-            .find(|u| v == u.name())
-            .ok_or_else(|| EnvValueError {
-                var,
-                value: v.to_string_lossy().into_owned(),
-                accepted: &Self::NAMES,
-            })
-    }
-}
-
-/// Checks [`DISPATCH_ENV`]: what a front end calls before it flies, so that
-/// a value it does not take is refused instead of ignored.
-///
-/// # Errors
-/// As [`VectorUnit::cap_from_env`].
-#[cfg(feature = "std")]
-pub fn check_dispatch_env() -> Result<(), EnvValueError> {
-    VectorUnit::cap_from_env(DISPATCH_ENV).map(|_| ())
-}
-
-/// The widest [`VectorUnit`] of this CPU that a dispatched loop may use,
-/// capped by [`DISPATCH_ENV`], found at the first call (a value that
-/// [`check_dispatch_env`] refuses keeps the baseline: the one copy that is
-/// always safe). Always [`VectorUnit::Baseline`] in builds that hold no
-/// vector copies: with debug assertions, without `std`, or off x86-64.
-pub fn vector_unit() -> VectorUnit {
-    #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
-    {
-        static UNIT: std::sync::OnceLock<VectorUnit> = std::sync::OnceLock::new();
-        *UNIT.get_or_init(|| {
-            let cap = VectorUnit::cap_from_env(DISPATCH_ENV).unwrap_or(VectorUnit::Baseline);
-            let cpu = if std::arch::is_x86_feature_detected!("avx512f") {
-                VectorUnit::Avx512
-            } else if std::arch::is_x86_feature_detected!("avx2") {
-                VectorUnit::Avx2
-            } else {
-                VectorUnit::Baseline
-            };
-            cpu.min(cap)
-        })
-    }
-    #[cfg(not(all(feature = "std", target_arch = "x86_64", not(debug_assertions))))]
-    VectorUnit::Baseline
-}
-
-/// Which copy of the loop [`simulate`] flies on this CPU: `"avx2"` or
-/// `"baseline"` (see [the AVX2 clone](simulate#the-avx2-clone)).
-pub fn simulate_unit() -> &'static str {
-    if vector_unit() >= VectorUnit::Avx2 {
-        "avx2"
-    } else {
-        "baseline"
-    }
 }
 
 /// [`simulate_inlined`] compiled for AVX2 (see [`simulate`]).

@@ -28,16 +28,20 @@
 //! no check on the per-step path.
 
 pub mod cancel;
+pub mod dispatch;
 mod drive;
 mod integrate;
 mod record;
 
 #[cfg(feature = "std")]
-pub use drive::check_dispatch_env;
+pub use dispatch::check_dispatch_env;
+pub use dispatch::{
+    lanes_unit, on_lanes_unit, simulate_unit, vector_unit, EnvValueError, VectorUnit, DISPATCH_ENV, LANES,
+    VECTOR_CLONES,
+};
 pub use drive::{
-    check_rk4_step, nearest_steps, simulate, simulate_inlined, simulate_unit, vector_unit, whole_steps,
-    zoh_step, ClosedLoop, EnvValueError, Flow, Held, Outcome, Span, SpanError, Step, StepBoundError,
-    VectorUnit, DISPATCH_ENV, RK4_STEP_BOUND,
+    check_rk4_step, nearest_steps, simulate, simulate_inlined, whole_steps, zoh_step, ClosedLoop, Flow, Held,
+    Outcome, Span, SpanError, Step, StepBoundError, RK4_STEP_BOUND,
 };
 pub use integrate::{Dynamics, Euler, FnDynamics, FnDynamicsOf, Integrator, Rk4};
 pub(crate) use record::lane_channel;

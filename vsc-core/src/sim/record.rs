@@ -174,6 +174,30 @@ impl Recorder {
         self.data.chunks_exact(self.names.len().max(1))
     }
 
+    /// Keeps the channels for which `keep(index, name)` holds, in order,
+    /// and drops the others from every row (the idle states of a block
+    /// chosen at run time, say: the `Option` blocks of
+    /// [`blocks`](crate::blocks)).
+    pub fn retain_channels(&mut self, mut keep: impl FnMut(usize, &str) -> bool) {
+        let w = self.names.len();
+        let kept: Vec<bool> = self.names.iter().enumerate().map(|(j, n)| keep(j, n)).collect();
+        if kept.iter().all(|&k| k) {
+            return;
+        }
+        let mut i = 0;
+        self.data.retain(|_| {
+            let k = kept[i % w];
+            i += 1;
+            k
+        });
+        let mut j = 0;
+        self.names.retain(|_| {
+            let k = kept[j];
+            j += 1;
+            k
+        });
+    }
+
     /// The same recording with its channels renamed, in order: your own
     /// names (`["t_s", "x1_m", "x2_m_s", "u_N"]`) for [`record`]'s `t, x0,
     /// .., u0`, with their units as you like them.

@@ -70,7 +70,10 @@ fn state_names(n1: usize, servo: bool, gyro: bool, nq: usize) -> Vec<String> {
     v
 }
 
-fn go<L>(mut sys: L, x0: L::State, op: Op, names: Vec<String>) -> Result<Done, String>
+/// Flies or linearises `sys` from `x0`; the states `idle` (those of the
+/// blocks the user did not give, which fly as `None`, idle at zero) are
+/// dropped from what it gives.
+fn go<L>(mut sys: L, x0: L::State, op: Op, names: Vec<String>, idle: &[usize]) -> Result<Done, String>
 where
     L: ClosedLoop + Clone + ReportsParts<1>,
     L::State: StateVector<Scalar = f64>,
@@ -78,7 +81,7 @@ where
 {
     match op {
         Op::Fly { span, every } => {
-            let (_, r) = record_with(
+            let (_, mut r) = record_with(
                 &mut sys,
                 &Rk4,
                 x0,
@@ -87,9 +90,12 @@ where
                 ControlParts::<1>::channels(),
                 |st, row| ControlParts::append(st.system.last_parts().as_ref(), row),
             );
+            // Channel 0 is `t`, then state `j - 1`.
+            r.retain_channels(|j, _| j == 0 || !idle.contains(&(j - 1)));
             Ok(Done::Flown(r, names))
         }
         Op::Linearize { t, h } => linearize(&sys, t, h, &x0)
+            .and_then(|f| f.without_states(idle))
             .map(Done::Frozen)
             .map_err(|e| e.to_string()),
     }
@@ -119,31 +125,29 @@ macro_rules! sized {
                     k: g.channel,
                 });
                 let servo = servo.map(|s| s.inner);
+                // One loop type for every choice of servo and gyro: each is
+                // an `Option` block (vsc_core::blocks), whose idle states
+                // (servo at N, gyro at N + 1 and N + 2) are dropped from
+                // the result; the manifold and the size stay types.
+                let idle: Vec<usize> = servo
+                    .is_none()
+                    .then_some(N)
+                    .into_iter()
+                    .chain(
+                        gyro.is_none()
+                            .then_some([N + 1, N + 2])
+                            .into_iter()
+                            .flatten(),
+                    )
+                    .collect();
                 macro_rules! blocks {
                     ($ctl:expr, $nq:expr) => {{
-                        let l = FeedbackLoop::new(truth, $ctl);
+                        let l = FeedbackLoop::new(truth, $ctl)
+                            .with_actuator(servo)
+                            .with_sensor(gyro);
                         let names = state_names(N1, servo.is_some(), gyro.is_some(), $nq);
-                        Ok(match (servo, gyro) {
-                            (None, None) => {
-                                let x0 = l.state(x);
-                                go(l, x0, op, names)
-                            }
-                            (Some(a), None) => {
-                                let l = l.with_actuator(a);
-                                let x0 = l.state(x);
-                                go(l, x0, op, names)
-                            }
-                            (None, Some(g)) => {
-                                let l = l.with_sensor(g);
-                                let x0 = l.state(x);
-                                go(l, x0, op, names)
-                            }
-                            (Some(a), Some(g)) => {
-                                let l = l.with_actuator(a).with_sensor(g);
-                                let x0 = l.state(x);
-                                go(l, x0, op, names)
-                            }
-                        })
+                        let x0 = l.state(x);
+                        Ok(go(l, x0, op, names, &idle))
                     }};
                 }
                 match &c.manifold {

@@ -1,0 +1,212 @@
+//! What is compiled and what is dispatched: the one place that decides
+//! which copies of a flight a build holds and which one a CPU flies.
+//!
+//! A flight is generic code, inlined into one loop per closed-loop type;
+//! each copy of that loop for another vector unit costs its whole build
+//! again. So the framework compiles exactly these, and every front end
+//! (the study's campaigns and sweeps, the Python module) flies through
+//! them:
+//!
+//! | flight | copies (release, x86-64, `std`) | picked by |
+//! |---|---|---|
+//! | one flight, `f64` ([`simulate`](super::simulate)) | baseline, AVX2 | [`simulate_unit`] |
+//! | [`LANES`] flights in the lanes of one register ([`on_lanes_unit`]) | baseline, AVX2, AVX-512 | [`lanes_unit`] |
+//!
+//! What each copy buys was measured on the launch-vehicle study
+//! (docs/performance.md): the AVX2 copy of the scalar flight 16 % fewer
+//! instructions a step (three-operand forms, not width); the lanes on AVX2
+//! about 3x the scalar flight's throughput, on AVX-512 a few per cent more.
+//! Fewer lanes than [`LANES`] (a short group, or a caller that asks for 4)
+//! fly in the same loop with their spare lanes holding copies, whose
+//! results are dropped: lanes are independent, so each lane's bytes are
+//! its own flight's whatever the others hold.
+//!
+//! Builds with debug assertions, without `std`, or off x86-64 hold only
+//! the baseline copies ([`VECTOR_CLONES`]), so that the tests do not
+//! compile every flight again for each unit. The copies are the same
+//! source: IEEE add, multiply, divide and square root are exact per lane
+//! and Rust fuses no multiply-add, so every copy gives the same bits.
+//! [`DISPATCH_ENV`] caps the unit, for every flight of a process.
+
+/// The lane count of the framework's flights in lanes: eight `f64`, one
+/// AVX-512 register or two AVX2 ones ([`on_lanes_unit`]).
+pub const LANES: usize = 8;
+
+/// Whether this build holds the vector copies of the flights (AVX2 for the
+/// scalar flight, AVX2 and AVX-512 for the lanes): release builds with
+/// `std` on x86-64 do; a build with debug assertions (the dev profile of
+/// the tests) flies the baseline copies only.
+pub const VECTOR_CLONES: bool = cfg!(all(
+    feature = "std",
+    target_arch = "x86_64",
+    not(debug_assertions)
+));
+
+/// The environment variable that caps [`vector_unit`]: `baseline` keeps
+/// every dispatched loop ([`simulate`](super::simulate)'s, and a caller's such as a campaign's
+/// lanes) on its baseline x86-64 copy, `avx2` at most on AVX2 (to compare,
+/// or to profile on a tool that does not decode an extension), `avx512` (or
+/// the variable unset, or empty) no cap. Read once a process; any other
+/// value is refused by [`check_dispatch_env`], which every front end calls
+/// before it flies.
+pub const DISPATCH_ENV: &str = "VSC_DISPATCH";
+
+/// An x86-64 vector extension a loop can be dispatched to at run time,
+/// narrowest first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum VectorUnit {
+    /// The baseline (SSE2) code.
+    Baseline,
+    /// AVX2.
+    Avx2,
+    /// AVX-512 (foundation).
+    Avx512,
+}
+
+/// An environment variable holding a value it does not take.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the environment variable {var} = {value:?}: must be one of {} (or unset, or empty: no cap)", .accepted.join(", "))]
+pub struct EnvValueError {
+    /// The variable.
+    pub var: &'static str,
+    /// Its value (lossy UTF-8), as given.
+    pub value: alloc::string::String,
+    /// The values it takes.
+    pub accepted: &'static [&'static str],
+}
+
+impl VectorUnit {
+    /// Every unit, narrowest first.
+    pub const ALL: [VectorUnit; 3] = [VectorUnit::Baseline, VectorUnit::Avx2, VectorUnit::Avx512];
+
+    /// The names the dispatch variables take, narrowest first.
+    pub const NAMES: [&'static str; 3] = [Self::ALL[0].name(), Self::ALL[1].name(), Self::ALL[2].name()];
+
+    /// The unit's name in the dispatch variables (`baseline`, `avx2`,
+    /// `avx512`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            VectorUnit::Baseline => "baseline",
+            VectorUnit::Avx2 => "avx2",
+            VectorUnit::Avx512 => "avx512",
+        }
+    }
+
+    /// The widest unit the environment variable `var` allows: `baseline`,
+    /// `avx2` or `avx512` (exactly, in lower case), or no cap
+    /// ([`VectorUnit::Avx512`]) when it is unset or empty.
+    ///
+    /// # Errors
+    /// [`EnvValueError`] for any other value, naming the variable and the
+    /// values it takes: a cap that is not understood is never ignored.
+    #[cfg(feature = "std")]
+    pub fn cap_from_env(var: &'static str) -> Result<VectorUnit, EnvValueError> {
+        let Some(v) = std::env::var_os(var) else {
+            return Ok(VectorUnit::Avx512);
+        };
+        if v.is_empty() {
+            return Ok(VectorUnit::Avx512);
+        }
+        Self::ALL
+            .into_iter()
+            .find(|u| v == u.name())
+            .ok_or_else(|| EnvValueError {
+                var,
+                value: v.to_string_lossy().into_owned(),
+                accepted: &Self::NAMES,
+            })
+    }
+}
+
+/// Checks [`DISPATCH_ENV`]: what a front end calls before it flies, so that
+/// a value it does not take is refused instead of ignored.
+///
+/// # Errors
+/// As [`VectorUnit::cap_from_env`].
+#[cfg(feature = "std")]
+pub fn check_dispatch_env() -> Result<(), EnvValueError> {
+    VectorUnit::cap_from_env(DISPATCH_ENV).map(|_| ())
+}
+
+/// The widest [`VectorUnit`] of this CPU that a dispatched loop may use,
+/// capped by [`DISPATCH_ENV`], found at the first call (a value that
+/// [`check_dispatch_env`] refuses keeps the baseline: the one copy that is
+/// always safe). Always [`VectorUnit::Baseline`] in builds that hold no
+/// vector copies: with debug assertions, without `std`, or off x86-64.
+pub fn vector_unit() -> VectorUnit {
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+    {
+        static UNIT: std::sync::OnceLock<VectorUnit> = std::sync::OnceLock::new();
+        *UNIT.get_or_init(|| {
+            let cap = VectorUnit::cap_from_env(DISPATCH_ENV).unwrap_or(VectorUnit::Baseline);
+            let cpu = if std::arch::is_x86_feature_detected!("avx512f") {
+                VectorUnit::Avx512
+            } else if std::arch::is_x86_feature_detected!("avx2") {
+                VectorUnit::Avx2
+            } else {
+                VectorUnit::Baseline
+            };
+            cpu.min(cap)
+        })
+    }
+    #[cfg(not(all(feature = "std", target_arch = "x86_64", not(debug_assertions))))]
+    VectorUnit::Baseline
+}
+
+/// Which copy of the loop [`simulate`] flies on this CPU: `"avx2"` or
+/// `"baseline"` (see [the AVX2 clone](super::simulate#the-avx2-clone)).
+pub fn simulate_unit() -> &'static str {
+    if vector_unit() >= VectorUnit::Avx2 {
+        "avx2"
+    } else {
+        "baseline"
+    }
+}
+
+/// Which copy of a flight in [`LANES`] lanes [`on_lanes_unit`] flies on
+/// this CPU: `"avx512f"`, `"avx2"` or `"baseline"` (capped by
+/// [`DISPATCH_ENV`]; always `"baseline"` without [`VECTOR_CLONES`]).
+pub fn lanes_unit() -> &'static str {
+    match vector_unit() {
+        VectorUnit::Avx512 => "avx512f",
+        VectorUnit::Avx2 => "avx2",
+        VectorUnit::Baseline => "baseline",
+    }
+}
+
+/// Calls `f`, a flight in [`LANES`] lanes inlined into it, from the copy of
+/// this function compiled for the widest unit of this CPU
+/// ([`lanes_unit`]), so that the flight's lane arithmetic is compiled for
+/// that unit; without [`VECTOR_CLONES`], `f` itself.
+///
+/// Every call of it compiles `f` three times: call it from one place for
+/// each flight type (a function that is not inlined, holding the only call
+/// of the flight), never from each caller that groups runs.
+#[inline(always)]
+pub fn on_lanes_unit<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+    {
+        match vector_unit() {
+            // SAFETY: the CPU has the extension (detected at run time).
+            VectorUnit::Avx512 => return unsafe { avx512(f) },
+            // SAFETY: as above.
+            VectorUnit::Avx2 => return unsafe { avx2(f) },
+            VectorUnit::Baseline => {}
+        }
+    }
+    f()
+}
+
+/// `f()` compiled for AVX2 (see [`on_lanes_unit`]).
+#[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+#[target_feature(enable = "avx2")]
+fn avx2<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+/// `f()` compiled for AVX-512 (see [`on_lanes_unit`]).
+#[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
+#[target_feature(enable = "avx512f")]
+fn avx512<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
