@@ -9,8 +9,15 @@
 //! 4. `pytest vsc-py/tests`, with the command-line tool the tests compare
 //!    against (`ALV_PITCH_BIN`, the dev build of step 1).
 //!
-//! `--rust` runs step 1 only, `--python` steps 2 to 4 only. Arguments after
-//! `--` go to pytest.
+//! 5. The wheel a team shares: `maturin build --release` writes one abi3
+//!    wheel under `target/wheels`, which is installed into a fresh
+//!    environment (`target/wheel-venv`) and runs the README's Python
+//!    snippet from outside the source tree. It costs a release build (a few
+//!    CPU-minutes), so it runs under CI (`CI=true`) or with `--wheel`, and
+//!    says that it is skipped otherwise.
+//!
+//! `--rust` runs step 1 only, `--python` steps 2 to 4 only, `--wheel` step
+//! 5 only. Arguments after `--` go to pytest.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -19,7 +26,7 @@ use std::process::Command;
 const REQUIREMENTS: &[&str] = &["maturin>=1.7,<2", "numpy>=1.21", "pytest>=7", "control>=0.10"];
 
 /// The usage line of the command.
-pub const USAGE: &str = "usage: cargo xtask test [--rust | --python] [-- PYTEST-ARGS...]";
+pub const USAGE: &str = "usage: cargo xtask test [--rust | --python | --wheel] [-- PYTEST-ARGS...]";
 
 /// Which steps to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,6 +34,7 @@ enum Part {
     All,
     Rust,
     Python,
+    Wheel,
 }
 
 /// A failed step: its message and exit code.
@@ -207,14 +215,19 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
         part = match (a.as_str(), part) {
             ("--rust", Part::All) => Part::Rust,
             ("--python", Part::All) => Part::Python,
-            ("--rust" | "--python", _) => {
-                return Err(failed(format!("give --rust or --python, not both\n{USAGE}"), 2))
+            ("--wheel", Part::All) => Part::Wheel,
+            ("--rust" | "--python" | "--wheel", _) => {
+                return Err(failed(format!("give one of --rust, --python, --wheel\n{USAGE}"), 2))
             }
             (other, _) => return Err(failed(format!("unknown argument {other}\n{USAGE}"), 2)),
         };
     }
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    if part != Part::Python {
+    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
+    if part == Part::Wheel {
+        return wheel(root, &target);
+    }
+    if matches!(part, Part::All | Part::Rust) {
         check_features(&cargo, root)?;
         run(
             "cargo test --workspace",
@@ -226,7 +239,6 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
     if part == Part::Rust {
         return Ok(());
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
     let venv = target.join("py-venv");
     let py = environment(&venv)?;
     let bin = venv.join("bin");
@@ -267,5 +279,91 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
             .env("PATH", &path)
             .args(["-m", "pytest", "-q", "tests"])
             .args(pytest_args),
+    )?;
+    if part == Part::Python {
+        return Ok(());
+    }
+    if std::env::var_os("CI").is_some_and(|v| v == "true") {
+        wheel(root, &target)
+    } else {
+        eprintln!(
+            "xtask test: the release wheel's test skipped (a release build of vsc-py, a few CPU-minutes): \
+             CI=true runs it, or `cargo xtask test --wheel` alone"
+        );
+        Ok(())
+    }
+}
+
+/// What the wheel's test runs: the README's first Python snippet, from a
+/// directory outside the source tree (so that `import vsc` is the
+/// installed wheel's), with the checks of the pytest of the same snippet.
+const SNIPPET_CHECK: &str = r#"
+import pathlib, re, sys
+import vsc
+assert "site-packages" in vsc.__file__, vsc.__file__
+readme = pathlib.Path(sys.argv[1]).read_text()
+blocks = re.findall(r"```python\n(.*?)```", readme, re.S)
+assert blocks, "the README has a Python snippet"
+scope = {}
+exec(compile(blocks[0], "README.md", "exec"), scope)
+assert scope["metrics"]["completed"] is True
+assert len(scope["runs"]["index"]) == 200
+assert abs(scope["tr"]["x1[0]"][-1]) < 1e-6
+print("the README's snippet ran on the wheel", vsc.__file__)
+"#;
+
+/// Step 5: `maturin build --release` (one abi3 wheel), installed into a
+/// fresh environment, which runs the README's Python snippet.
+fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
+    // maturin from the test environment (made if need be).
+    let py = environment(&target.join("py-venv"))?;
+    let maturin = py.with_file_name("maturin");
+    let out = target.join("wheels");
+    if out.is_dir() {
+        for e in std::fs::read_dir(&out).map_err(|e| failed(format!("{}: {e}", out.display()), 1))?.flatten() {
+            if e.file_name().to_string_lossy().ends_with(".whl") {
+                std::fs::remove_file(e.path()).map_err(|e| failed(format!("cannot clear an old wheel: {e}"), 1))?;
+            }
+        }
+    }
+    run(
+        "maturin build --release (vsc-py)",
+        Command::new(&maturin)
+            .current_dir(root.join("vsc-py"))
+            .args(["build", "--release", "--quiet", "--out"])
+            .arg(&out),
+    )?;
+    let wheels: Vec<PathBuf> = std::fs::read_dir(&out)
+        .map_err(|e| failed(format!("{}: {e}", out.display()), 1))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "whl"))
+        .collect();
+    let [whl] = &wheels[..] else {
+        return Err(failed(format!("maturin wrote {} wheels, not one: {wheels:?}", wheels.len()), 1));
+    };
+    let name = whl.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    if !name.contains("-abi3-") {
+        return Err(failed(format!("the wheel {name} is not abi3 (one wheel for every CPython >= 3.9)"), 1));
+    }
+    let venv = target.join("wheel-venv");
+    run(
+        &format!("a fresh environment at {}", venv.display()),
+        Command::new(python()).args(["-m", "venv", "--clear"]).arg(&venv),
+    )?;
+    let vpy = venv.join("bin").join("python");
+    run(
+        &format!("pip install {name}"),
+        Command::new(&vpy)
+            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
+            .arg(whl),
+    )?;
+    let outside = std::env::temp_dir();
+    run(
+        "the README's Python snippet on the installed wheel",
+        Command::new(&vpy)
+            .current_dir(&outside)
+            .args(["-c", SNIPPET_CHECK])
+            .arg(root.join("README.md")),
     )
 }
