@@ -217,7 +217,10 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
             ("--python", Part::All) => Part::Python,
             ("--wheel", Part::All) => Part::Wheel,
             ("--rust" | "--python" | "--wheel", _) => {
-                return Err(failed(format!("give one of --rust, --python, --wheel\n{USAGE}"), 2))
+                return Err(failed(
+                    format!("give one of --rust, --python, --wheel\n{USAGE}"),
+                    2,
+                ))
             }
             (other, _) => return Err(failed(format!("unknown argument {other}\n{USAGE}"), 2)),
         };
@@ -320,9 +323,13 @@ fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
     let maturin = py.with_file_name("maturin");
     let out = target.join("wheels");
     if out.is_dir() {
-        for e in std::fs::read_dir(&out).map_err(|e| failed(format!("{}: {e}", out.display()), 1))?.flatten() {
+        for e in std::fs::read_dir(&out)
+            .map_err(|e| failed(format!("{}: {e}", out.display()), 1))?
+            .flatten()
+        {
             if e.file_name().to_string_lossy().ends_with(".whl") {
-                std::fs::remove_file(e.path()).map_err(|e| failed(format!("cannot clear an old wheel: {e}"), 1))?;
+                std::fs::remove_file(e.path())
+                    .map_err(|e| failed(format!("cannot clear an old wheel: {e}"), 1))?;
             }
         }
     }
@@ -340,11 +347,20 @@ fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
         .filter(|p| p.extension().is_some_and(|x| x == "whl"))
         .collect();
     let [whl] = &wheels[..] else {
-        return Err(failed(format!("maturin wrote {} wheels, not one: {wheels:?}", wheels.len()), 1));
+        return Err(failed(
+            format!("maturin wrote {} wheels, not one: {wheels:?}", wheels.len()),
+            1,
+        ));
     };
-    let name = whl.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = whl
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     if !name.contains("-abi3-") {
-        return Err(failed(format!("the wheel {name} is not abi3 (one wheel for every CPython >= 3.9)"), 1));
+        return Err(failed(
+            format!("the wheel {name} is not abi3 (one wheel for every CPython >= 3.9)"),
+            1,
+        ));
     }
     let venv = target.join("wheel-venv");
     run(
