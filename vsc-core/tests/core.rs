@@ -780,6 +780,29 @@ fn a_recording_takes_your_channel_names_and_writes_csv_that_reads_back_exactly()
     assert_eq!(back, [0.5, 1.0 / 3.0, f64::INFINITY]);
 }
 
+#[test]
+fn channels_are_dropped_from_every_row_in_order() {
+    use vsc_core::sim::Recorder;
+    let mut r = Recorder::new(["t", "x0", "x1", "x2", "u0"], 3);
+    for k in 0..3 {
+        let k = k as f64;
+        r.push(&[k, 10.0 + k, 20.0 + k, 30.0 + k, 40.0 + k]);
+    }
+    let mut all = r.clone();
+    all.retain_channels(|_, _| true);
+    assert_eq!(all, r, "keeping every channel changes nothing");
+    // By index and by name, as a block's idle states are dropped.
+    r.retain_channels(|j, name| j != 1 && name != "x2");
+    assert_eq!(r.names(), ["t", "x1", "u0"]);
+    assert_eq!(r.len(), 3);
+    assert_eq!(r.row(0), [0.0, 20.0, 40.0]);
+    assert_eq!(r.row(2), [2.0, 22.0, 42.0]);
+    assert_eq!(r.channel("u0").unwrap(), vec![40.0, 41.0, 42.0]);
+    let mut none = r.clone();
+    none.retain_channels(|_, _| false);
+    assert!(none.names().is_empty() && none.is_empty());
+}
+
 /// A dispatch cap is one of its names, exactly; unset or empty is no cap;
 /// anything else is an error naming the variable and the names.
 #[test]
