@@ -127,11 +127,20 @@ impl<V: StateVector> Sensor for PassThrough<V> {
 /// A block chosen at run time: `Some(block)` is the block, `None` the
 /// ideal pass-through, whose states (the block's, held in the loop state
 /// all the same) stay at zero and are read by nothing. One loop type then
-/// flies both, where `FeedbackLoop<_, A, _, _>` and
-/// `FeedbackLoop<_, PassThrough<_>, _, _>` would be two loops compiled
-/// twice (a front end that takes the block as an option, such as the
-/// Python module, would compile each combination of options again). The
-/// `match` a call costs is one branch that never changes over a flight.
+/// serves both, where `FeedbackLoop<_, A, _, _>` and
+/// `FeedbackLoop<_, PassThrough<_>, _, _>` are two loops, each compiled
+/// again (a front end that takes blocks as options compiles each
+/// combination).
+///
+/// It is not free in a flight: the idle states are integrated with the
+/// others and every call branches. Measured (callgrind, the Python
+/// module's loops on a first-order plant, docs/performance.md): a CSM
+/// 341 -> 509 instructions a step with a servo and a gyro left out as
+/// `None`, 579 -> 620 with both given; a DSM 1297 -> 1458 and 1548 ->
+/// 1587. So fly a loop whose step matters as its own type, and take the
+/// `Option` blocks where code size matters more than a step: a
+/// linearisation (once a call; the Python module's), a design tool, a test
+/// of every choice.
 ///
 /// The flight of `None` is bit for bit that of the [`PassThrough`] loop:
 /// the command (or measured state) passes unchanged and the idle states'

@@ -70,35 +70,45 @@ fn state_names(n1: usize, servo: bool, gyro: bool, nq: usize) -> Vec<String> {
     v
 }
 
-/// Flies or linearises `sys` from `x0`; the states `idle` (those of the
-/// blocks the user did not give, which fly as `None`, idle at zero) are
-/// dropped from what it gives.
-fn go<L>(mut sys: L, x0: L::State, op: Op, names: Vec<String>, idle: &[usize]) -> Result<Done, String>
+/// Flies `sys` from `x0` over `span`, recording every `every`-th step.
+/// Each loop it flies is its own type, the blocks given and no others: a
+/// block left out as an idle `Option` would cost every step (measured:
+/// docs/performance.md, "Options at run time").
+fn fly<L>(mut sys: L, x0: L::State, span: Span, every: usize, names: Vec<String>) -> Done
 where
-    L: ClosedLoop + Clone + ReportsParts<1>,
+    L: ClosedLoop + ReportsParts<1>,
     L::State: StateVector<Scalar = f64>,
     L::Control: StateVector<Scalar = f64>,
 {
-    match op {
-        Op::Fly { span, every } => {
-            let (_, mut r) = record_with(
-                &mut sys,
-                &Rk4,
-                x0,
-                &span,
-                every,
-                ControlParts::<1>::channels(),
-                |st, row| ControlParts::append(st.system.last_parts().as_ref(), row),
-            );
-            // Channel 0 is `t`, then state `j - 1`.
-            r.retain_channels(|j, _| j == 0 || !idle.contains(&(j - 1)));
-            Ok(Done::Flown(r, names))
-        }
-        Op::Linearize { t, h } => linearize(&sys, t, h, &x0)
-            .and_then(|f| f.without_states(idle))
-            .map(Done::Frozen)
-            .map_err(|e| e.to_string()),
-    }
+    let (_, r) = record_with(
+        &mut sys,
+        &Rk4,
+        x0,
+        &span,
+        every,
+        ControlParts::<1>::channels(),
+        |st, row| ControlParts::append(st.system.last_parts().as_ref(), row),
+    );
+    Done::Flown(r, names)
+}
+
+/// Linearises `sys` about `x0` at `t` and drops the states `idle`: the
+/// loop holds the servo and the gyro as `Option` blocks
+/// (`vsc_core::blocks`), so that one loop of each size and manifold
+/// serves every choice of blocks (the linearisation is the largest code of
+/// this module, and runs once a call, not once a step); the idle states
+/// of a block left out are exactly decoupled, so the matrices are those of
+/// the loop built without it, bit for bit (vsc-laws' tests/frozen.rs).
+fn freeze<L>(sys: L, x0: L::State, t: f64, h: f64, idle: &[usize]) -> Result<Done, String>
+where
+    L: ClosedLoop + Clone,
+    L::State: StateVector<Scalar = f64>,
+    L::Control: StateVector<Scalar = f64>,
+{
+    linearize(&sys, t, h, &x0)
+        .and_then(|f| f.without_states(idle))
+        .map(Done::Frozen)
+        .map_err(|e| e.to_string())
 }
 
 /// Builds and runs the loop of one size.
@@ -125,10 +135,10 @@ macro_rules! sized {
                     k: g.channel,
                 });
                 let servo = servo.map(|s| s.inner);
-                // One loop type for every choice of servo and gyro: each is
-                // an `Option` block (vsc_core::blocks), whose idle states
-                // (servo at N, gyro at N + 1 and N + 2) are dropped from
-                // the result; the manifold and the size stay types.
+                // The flight: one loop type for each choice of blocks (the
+                // flight's speed). The linearisation: one loop for all,
+                // the blocks as `Option`s, whose idle states (servo at N,
+                // gyro at N + 1 and N + 2) are dropped from the result.
                 let idle: Vec<usize> = servo
                     .is_none()
                     .then_some(N)
@@ -142,12 +152,34 @@ macro_rules! sized {
                     .collect();
                 macro_rules! blocks {
                     ($ctl:expr, $nq:expr) => {{
-                        let l = FeedbackLoop::new(truth, $ctl)
-                            .with_actuator(servo)
-                            .with_sensor(gyro);
+                        let l = FeedbackLoop::new(truth, $ctl);
                         let names = state_names(N1, servo.is_some(), gyro.is_some(), $nq);
-                        let x0 = l.state(x);
-                        Ok(go(l, x0, op, names, &idle))
+                        Ok(match (op, servo, gyro) {
+                            (Op::Linearize { t, h }, _, _) => {
+                                let l = l.with_actuator(servo).with_sensor(gyro);
+                                let x0 = l.state(x);
+                                freeze(l, x0, t, h, &idle)
+                            }
+                            (Op::Fly { span, every }, None, None) => {
+                                let x0 = l.state(x);
+                                Ok(fly(l, x0, span, every, names))
+                            }
+                            (Op::Fly { span, every }, Some(a), None) => {
+                                let l = l.with_actuator(a);
+                                let x0 = l.state(x);
+                                Ok(fly(l, x0, span, every, names))
+                            }
+                            (Op::Fly { span, every }, None, Some(g)) => {
+                                let l = l.with_sensor(g);
+                                let x0 = l.state(x);
+                                Ok(fly(l, x0, span, every, names))
+                            }
+                            (Op::Fly { span, every }, Some(a), Some(g)) => {
+                                let l = l.with_actuator(a).with_sensor(g);
+                                let x0 = l.state(x);
+                                Ok(fly(l, x0, span, every, names))
+                            }
+                        })
                     }};
                 }
                 match &c.manifold {
