@@ -222,6 +222,40 @@ fn truths_on_different_grids_fly_in_lanes_each_on_its_own_table() {
     }
 }
 
+#[test]
+fn a_group_holds_one_to_eight_truths_and_each_flies_its_own_flight() {
+    // The one call site of the flight in lanes: fewer truths than lanes
+    // fill the spare lanes with copies, whose results are dropped; none,
+    // or more than the lanes, is an error naming the lanes.
+    let st = study(5.0);
+    let ap = st.autopilots(&[alv_pitch::Autopilot::Dsm]).unwrap();
+    let truth = st.truth(&st.scenario).unwrap();
+    let scalar = st
+        .simulate_against(alv_pitch::Autopilot::Dsm, 0, &truth)
+        .unwrap()
+        .metrics;
+    for n in [1, 3, 8] {
+        let refs = vec![&truth; n];
+        let mut traces = vec![Vec::new(); n];
+        let m = ap
+            .fly_group(&st, alv_pitch::Autopilot::Dsm, &refs, 100, &mut traces)
+            .unwrap();
+        assert_eq!(m.len(), n);
+        assert!(m.iter().all(|x| *x == scalar), "{n} truths");
+        assert!(
+            traces.iter().all(|t| t.len() == traces[0].len() && t.len() > 40),
+            "{n}"
+        );
+    }
+    for n in [0, 9] {
+        let refs = vec![&truth; n];
+        let e = ap
+            .fly_group(&st, alv_pitch::Autopilot::Dsm, &refs, 0, &mut [])
+            .unwrap_err();
+        assert!(e.to_string().contains("lanes"), "{n}: {e}");
+    }
+}
+
 mod sweeps {
     use alv_pitch::sweep;
     use alv_pitch::{Autopilot, Scenario};
