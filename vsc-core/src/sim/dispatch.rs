@@ -153,7 +153,7 @@ pub fn vector_unit() -> VectorUnit {
     VectorUnit::Baseline
 }
 
-/// Which copy of the loop [`simulate`] flies on this CPU: `"avx2"` or
+/// Which copy of the loop [`simulate`](super::simulate) flies on this CPU: `"avx2"` or
 /// `"baseline"` (see [the AVX2 clone](super::simulate#the-avx2-clone)).
 pub fn simulate_unit() -> &'static str {
     if vector_unit() >= VectorUnit::Avx2 {
