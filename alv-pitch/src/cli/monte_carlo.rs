@@ -33,8 +33,9 @@ pub(crate) struct MonteCarloCmd {
     #[arg(long)]
     pub(super) shard: Option<String>,
     /// Runs flown at once in the vector lanes of one core: 1 (scalar), 4 or
-    /// 8; the outputs are the same byte for byte. Default: 8 on AVX2 or
-    /// AVX-512, 4 without, the fastest measured (docs/campaigns.md).
+    /// 8 (4 fly in the 8-lane loop with copies in the spare lanes); the
+    /// outputs are the same byte for byte. Default: 8, the fastest measured
+    /// on every unit (docs/performance.md).
     #[arg(long, allow_hyphen_values = true, value_parser = args::lanes)]
     pub(super) lanes: Option<usize>,
     /// Output directory, written as a set when complete.

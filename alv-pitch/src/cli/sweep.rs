@@ -26,8 +26,8 @@ pub(crate) struct SweepCmd {
     pub(super) law: LawArg,
     /// Values flown at once in the vector lanes of one core, for a parameter
     /// of the disturbances (the others change the autopilot and fly one by
-    /// one): 1, 4 or 8; the outputs are the same byte for byte. Default: 8 on
-    /// AVX2 or AVX-512, 4 without.
+    /// one): 1, 4 or 8 (4 fly in the 8-lane loop with copies in the spare
+    /// lanes); the outputs are the same byte for byte. Default: 8.
     #[arg(long, allow_hyphen_values = true, value_parser = lanes)]
     pub(super) lanes: Option<usize>,
     /// Output directory for sweep.csv and the figure (CSV on stdout when absent).
