@@ -8,17 +8,18 @@ use crate::error::{InputError, Param};
 /// [`LANES`] lanes (`vsc_core::sim::dispatch`): a group of 4 fills its
 /// spare lanes with copies of its last run, whose results are dropped, so
 /// that the bytes are the same and the build holds one lane flight, not
-/// two (4 lanes are slower than 8 on every unit this project measured).
+/// two. (Four lanes of their own were faster than eight only in the
+/// baseline code, which a CPU without AVX2 flies: 3.1 s against 4.1 s for
+/// 1000 DSM runs; that copy was given up, docs/performance.md.)
 pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
 
 /// The lanes of the framework's flight in lanes (8).
 pub use vsc_core::sim::LANES;
 
 /// The best lane count for this CPU: [`LANES`] on every unit. Measured on
-/// this project's machine (docs/campaigns.md), 1000 DSM runs on 2 threads:
-/// 8 lanes 1.01 s on AVX-512 and 1.30 s on AVX2, the scalar flight 4.3 s;
-/// in the baseline (SSE2) code 8 lanes 3.3 s, still ahead of the scalar
-/// flight.
+/// this project's machine (docs/performance.md, "What a release build
+/// costs"), 1000 DSM runs on 2 threads: 8 lanes 1.4 s on AVX-512 and 1.8 s
+/// on AVX2, in the baseline (SSE2) code 4.0 s, the scalar flight 5.7 s.
 pub fn best_lanes() -> usize {
     LANES
 }
