@@ -15,7 +15,7 @@
 //! What each copy buys was measured on the launch-vehicle study
 //! (docs/performance.md): the AVX2 copy of the scalar flight 16 % fewer
 //! instructions a step (three-operand forms, not width); the lanes on AVX2
-//! about 3x the scalar flight's throughput, on AVX-512 a few per cent more.
+//! about 3x the scalar flight's throughput, on AVX-512 a fifth faster again.
 //! Fewer lanes than [`LANES`] (a short group, or a caller that asks for 4)
 //! fly in the same loop with their spare lanes holding copies, whose
 //! results are dropped: lanes are independent, so each lane's bytes are
