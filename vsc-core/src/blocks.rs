@@ -29,6 +29,13 @@ pub trait Actuator {
     fn output(&self, x: &Self::State, command: &Self::Command) -> Self::Output;
     /// The rate of its states.
     fn derivative(&self, x: &Self::State, command: &Self::Command) -> Self::State;
+    /// Whether its states are idle: held at zero and read by nothing (an
+    /// `Option` block that is `None`; `false` for any other block).
+    /// [`FeedbackLoop::idle_states`](crate::feedback::FeedbackLoop::idle_states)
+    /// reads it.
+    fn is_idle(&self) -> bool {
+        false
+    }
 }
 
 /// A sensor: `xs' = g(xs, x)`, measurement `y = h(xs, x)` of the plant
@@ -44,6 +51,10 @@ pub trait Sensor {
     fn output(&self, x: &Self::State, input: &Self::Input) -> Self::Output;
     /// The rate of its states.
     fn derivative(&self, x: &Self::State, input: &Self::Input) -> Self::State;
+    /// Whether its states are idle (see [`Actuator::is_idle`]).
+    fn is_idle(&self) -> bool {
+        false
+    }
 }
 
 impl<T: Actuator + ?Sized> Actuator for &T {
@@ -58,6 +69,9 @@ impl<T: Actuator + ?Sized> Actuator for &T {
     fn derivative(&self, x: &Self::State, c: &Self::Command) -> Self::State {
         (**self).derivative(x, c)
     }
+    fn is_idle(&self) -> bool {
+        (**self).is_idle()
+    }
 }
 
 impl<T: Sensor + ?Sized> Sensor for &T {
@@ -71,6 +85,9 @@ impl<T: Sensor + ?Sized> Sensor for &T {
     #[inline(always)]
     fn derivative(&self, x: &Self::State, i: &Self::Input) -> Self::State {
         (**self).derivative(x, i)
+    }
+    fn is_idle(&self) -> bool {
+        (**self).is_idle()
     }
 }
 
@@ -144,8 +161,10 @@ impl<V: StateVector> Sensor for PassThrough<V> {
 ///
 /// The flight of `None` is bit for bit that of the [`PassThrough`] loop:
 /// the command (or measured state) passes unchanged and the idle states'
-/// derivative is exactly zero. Drop the idle states from what the loop
-/// reports ([`Recorder::retain_channels`](crate::sim::Recorder::retain_channels),
+/// derivative is exactly zero. The loop names its idle states
+/// ([`FeedbackLoop::idle_states`](crate::feedback::FeedbackLoop::idle_states));
+/// drop them from what it reports
+/// ([`Recorder::retain_channels`](crate::sim::Recorder::retain_channels),
 /// [`FrozenLoop::without_states`](crate::frozen::FrozenLoop::without_states)).
 impl<A> Actuator for Option<A>
 where
@@ -167,6 +186,9 @@ where
             Some(a) => a.derivative(x, command),
             None => StateVector::zeros(),
         }
+    }
+    fn is_idle(&self) -> bool {
+        self.is_none()
     }
 }
 
@@ -192,5 +214,8 @@ where
             Some(s) => s.derivative(x, input),
             None => StateVector::zeros(),
         }
+    }
+    fn is_idle(&self) -> bool {
+        self.is_none()
     }
 }

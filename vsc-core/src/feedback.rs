@@ -157,6 +157,23 @@ where
     /// Size of the stacked state.
     pub const DIM: usize = Self::CONTROLLER + C::State::DIM;
 
+    /// The indices in the stacked state of the idle blocks' states (an
+    /// actuator or sensor that says [`Actuator::is_idle`], such as an
+    /// `Option` block that is `None`), in order: what
+    /// [`FrozenLoop::without_states`](crate::frozen::FrozenLoop::without_states)
+    /// and [`Recorder::retain_channels`](crate::sim::Recorder::retain_channels)
+    /// drop to give the loop built without them.
+    pub fn idle_states(&self) -> alloc::vec::Vec<usize> {
+        let mut idle = alloc::vec::Vec::new();
+        if self.actuator.is_idle() {
+            idle.extend(Self::ACTUATOR..Self::SENSOR);
+        }
+        if self.sensor.is_idle() {
+            idle.extend(Self::SENSOR..Self::CONTROLLER);
+        }
+        idle
+    }
+
     /// The parts of the stacked state `x = [x; xa; xs; z]`.
     ///
     /// # Panics

@@ -306,13 +306,15 @@ mod run_time_blocks {
     /// The optional loop's trace with its idle states dropped, and its
     /// frozen loop at t = 0 without them.
     fn optional_results(s: Option<FirstOrderActuator>, g: Option<Gyro>) -> (Vec<Vec<f64>>, Vec<String>) {
-        let idle: Vec<usize> = s
-            .is_none()
-            .then_some(2)
+        let mut sys = FeedbackLoop::new(plant(), csm()).with_actuator(s).with_sensor(g);
+        let idle = sys.idle_states();
+        // The stacked state [x1, x2, servo, gyro, gyro_rate].
+        let expected: Vec<usize> = [(s.is_none(), 2..3), (g.is_none(), 3..5)]
             .into_iter()
-            .chain(g.is_none().then_some([3, 4]).into_iter().flatten())
+            .filter_map(|(idle, r)| idle.then_some(r))
+            .flatten()
             .collect();
-        let mut sys = optional(s, g);
+        assert_eq!(idle, expected);
         let x0 = SVector::<f64, 5>::new(X0[0], X0[1], 0.0, 0.0, 0.0);
         let (_, mut r) = record(&mut sys, &Rk4, x0, &Span::new(0.0, 3.0, 1e-3).unwrap(), 7);
         r.retain_channels(|j, _| j == 0 || !idle.contains(&(j - 1)));
@@ -386,8 +388,13 @@ mod run_time_blocks {
     #[test]
     fn idle_states_are_dropped_exactly_from_the_frozen_loop_and_live_ones_refused() {
         let x0 = SVector::<f64, 5>::new(0.1, -0.2 + 1e-4, 0.0, 0.0, 0.0);
+        let idle = FeedbackLoop::new(plant(), csm())
+            .with_actuator(None::<FirstOrderActuator>)
+            .with_sensor(None::<Gyro>)
+            .idle_states();
+        assert_eq!(idle, [2, 3, 4]);
         let f = linearize(&optional(None, None), 0.5, 1e-3, &x0).unwrap();
-        let dropped = f.without_states(&[2, 3, 4]).unwrap();
+        let dropped = f.without_states(&idle).unwrap();
         let typed = linearize(
             &FeedbackLoop::new(plant(), csm()),
             0.5,

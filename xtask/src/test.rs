@@ -11,8 +11,8 @@
 //!
 //! 5. The wheel a team shares: `maturin build --release` writes one abi3
 //!    wheel under `target/wheels`, which is installed into a fresh
-//!    environment (`target/wheel-venv`) and runs the README's Python
-//!    snippet from outside the source tree. It costs a release build (a few
+//!    environment (`target/wheel-venv`), which runs the pytest of the
+//!    README's Python snippet from outside the source tree. It costs a release build (a few
 //!    CPU-minutes), so it runs under CI (`CI=true`) or with `--wheel`, and
 //!    says that it is skipped otherwise.
 //!
@@ -297,23 +297,9 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
     }
 }
 
-/// What the wheel's test runs: the README's first Python snippet, from a
-/// directory outside the source tree (so that `import vsc` is the
-/// installed wheel's), with the checks of the pytest of the same snippet.
-const SNIPPET_CHECK: &str = r#"
-import pathlib, re, sys
-import vsc
-assert "site-packages" in vsc.__file__, vsc.__file__
-readme = pathlib.Path(sys.argv[1]).read_text()
-blocks = re.findall(r"```python\n(.*?)```", readme, re.S)
-assert blocks, "the README has a Python snippet"
-scope = {}
-exec(compile(blocks[0], "README.md", "exec"), scope)
-assert scope["metrics"]["completed"] is True
-assert len(scope["runs"]["index"]) == 200
-assert abs(scope["tr"]["x1[0]"][-1]) < 1e-6
-print("the README's snippet ran on the wheel", vsc.__file__)
-"#;
+/// The pytest of the README's Python snippet, which the wheel's test runs
+/// against the installed wheel.
+const SNIPPET_TEST: &str = "tests/test_study.py::test_the_readme_python_snippet_runs";
 
 /// Step 5: `maturin build --release` (one abi3 wheel), installed into a
 /// fresh environment, which runs the README's Python snippet.
@@ -369,17 +355,26 @@ fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
     )?;
     let vpy = venv.join("bin").join("python");
     run(
-        &format!("pip install {name}"),
+        &format!("pip install {name} pytest"),
         Command::new(&vpy)
             .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
-            .arg(whl),
+            .arg(whl)
+            .arg("pytest>=7"),
     )?;
+    // From outside the source tree, so that `import vsc` is the wheel's.
     let outside = std::env::temp_dir();
+    run(
+        "import vsc from the installed wheel",
+        Command::new(&vpy).current_dir(&outside).args([
+            "-c",
+            "import vsc; assert 'site-packages' in vsc.__file__, vsc.__file__; print('vsc from', vsc.__file__)",
+        ]),
+    )?;
     run(
         "the README's Python snippet on the installed wheel",
         Command::new(&vpy)
             .current_dir(&outside)
-            .args(["-c", SNIPPET_CHECK])
-            .arg(root.join("README.md")),
+            .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
+            .arg(root.join("vsc-py").join(SNIPPET_TEST)),
     )
 }

@@ -17,6 +17,30 @@ use proptest::prelude::*;
 mod round3;
 mod round4;
 
+/// A campaign's arguments: `--set horizon` (`program.horizon=..`), then
+/// `monte-carlo` of `law` with `runs` runs into `out`, then `extra`.
+fn mc_args<'a>(
+    horizon: &'a str,
+    law: &'a str,
+    runs: &'a str,
+    out: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut a = vec![
+        "--set",
+        horizon,
+        "monte-carlo",
+        "--law",
+        law,
+        "--runs",
+        runs,
+        "--out",
+        out,
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
 }

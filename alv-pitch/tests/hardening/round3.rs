@@ -55,22 +55,9 @@ fn ok_stdout(dir: &Path, args: &[&str]) -> String {
     out
 }
 
-/// A campaign's arguments: `law`, `runs`, `out`, then `extra`, over a 10 s
-/// horizon.
+/// A campaign's arguments over a 10 s horizon ([`super::mc_args`]).
 fn mc_args<'a>(law: &'a str, runs: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut a = vec![
-        "--set",
-        "program.horizon=10",
-        "monte-carlo",
-        "--law",
-        law,
-        "--runs",
-        runs,
-        "--out",
-        out,
-    ];
-    a.extend_from_slice(extra);
-    a
+    super::mc_args("program.horizon=10", law, runs, out, extra)
 }
 
 /// Every file of `dir`, with its bytes.

@@ -9,18 +9,7 @@ use alv_pitch::Scenario;
 /// A campaign of `runs` runs of `law` over a 2 s horizon into `out`, in
 /// `root`, that must succeed; `extra` options after the command's.
 fn campaign(root: &std::path::Path, law: &str, runs: &str, out: &str, extra: &[&str]) {
-    let mut args = vec![
-        "--set",
-        "program.horizon=2",
-        "monte-carlo",
-        "--law",
-        law,
-        "--runs",
-        runs,
-        "--out",
-        out,
-    ];
-    args.extend(extra);
+    let args = super::mc_args("program.horizon=2", law, runs, out, extra);
     let (code, err) = super::run_in(root, &args);
     assert_eq!(code, Some(0), "{args:?}: {err}");
 }

@@ -137,19 +137,8 @@ macro_rules! sized {
                 let servo = servo.map(|s| s.inner);
                 // The flight: one loop type for each choice of blocks (the
                 // flight's speed). The linearisation: one loop for all,
-                // the blocks as `Option`s, whose idle states (servo at N,
-                // gyro at N + 1 and N + 2) are dropped from the result.
-                let idle: Vec<usize> = servo
-                    .is_none()
-                    .then_some(N)
-                    .into_iter()
-                    .chain(
-                        gyro.is_none()
-                            .then_some([N + 1, N + 2])
-                            .into_iter()
-                            .flatten(),
-                    )
-                    .collect();
+                // the blocks as `Option`s, whose idle states the loop names
+                // and the result drops.
                 macro_rules! blocks {
                     ($ctl:expr, $nq:expr) => {{
                         let l = FeedbackLoop::new(truth, $ctl);
@@ -157,7 +146,7 @@ macro_rules! sized {
                         Ok(match (op, servo, gyro) {
                             (Op::Linearize { t, h }, _, _) => {
                                 let l = l.with_actuator(servo).with_sensor(gyro);
-                                let x0 = l.state(x);
+                                let (x0, idle) = (l.state(x), l.idle_states());
                                 freeze(l, x0, t, h, &idle)
                             }
                             (Op::Fly { span, every }, None, None) => {
