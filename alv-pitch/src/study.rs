@@ -122,12 +122,7 @@ impl<'a> Autopilots<'a> {
             (Autopilot::Dsm, Some(DsmAutopilot::Rate(c))) => {
                 Flight::RateDsm(study.closed_loop(c.clone(), truth)?)
             }
-            (Autopilot::Dsm, None) => {
-                return Err(InputError::option(
-                    Param::Autopilot,
-                    "these autopilots were built without the DSM",
-                ))
-            }
+            (Autopilot::Dsm, None) => return Err(no_dsm()),
         })
     }
 
@@ -143,7 +138,14 @@ impl<'a> Autopilots<'a> {
     ///
     /// This is the only call of the flight in lanes: the campaign's groups
     /// and the sweeps both fly through it, so that the build compiles each
-    /// autopilot's lanes once for each vector unit.
+    /// autopilot's lanes once for each vector unit. Two flights are not
+    /// compiled in lanes, and fly one by one in the scalar flight with the
+    /// same bytes: every flight of a release build on a CPU (or under a
+    /// `VSC_DISPATCH` cap) below AVX2, which has no copy of the lanes
+    /// ([`vsc_core::sim::on_lanes_unit`] returns `None`), and the DSM of the
+    /// rejected rate reading (`dsm.reading = "rate_all_poles"`), the study's
+    /// counter-example, which no campaign flies by default: its two copies
+    /// of the lanes would cost the release build about 20 CPU-seconds.
     ///
     /// # Errors
     /// [`InputError`] for a servo that is not valid, a law these autopilots
@@ -172,14 +174,20 @@ impl<'a> Autopilots<'a> {
                 t.push(row[Channel::ThetaE.index()]);
             }
         };
-        let m = vsc_core::sim::on_lanes_unit(
+        let in_lanes = vsc_core::sim::on_lanes_unit(
             #[inline(always)]
             || self.fly_lanes::<LANES, _>(study, law, refs, every, record),
-        )?;
-        Ok(m[..n].to_vec())
+        )
+        .flatten();
+        match in_lanes {
+            Some(m) => Ok(m?[..n].to_vec()),
+            None => self.fly_one_by_one(study, law, truths, every, traces),
+        }
     }
 
-    /// [`Autopilots::fly_group`] of `L` truths, inlined into its caller.
+    /// [`Autopilots::fly_group`] of `L` truths, inlined into its caller;
+    /// `None` for the flight that is not compiled in lanes (the DSM of the
+    /// rate reading).
     #[inline(always)]
     fn fly_lanes<const L: usize, F: FnMut(usize, &[f64])>(
         &self,
@@ -188,31 +196,50 @@ impl<'a> Autopilots<'a> {
         truths: [&'a Truth; L],
         every: usize,
         record: F,
-    ) -> Result<[Metrics; L], InputError> {
+    ) -> Option<Result<[Metrics; L], InputError>> {
         let s = &study.scenario;
         let span = study.span();
         let x0 = [study.on_the_pad(); L];
-        Ok(match (law, &self.dsm) {
+        let m = match (law, &self.dsm) {
             (Autopilot::Csm, _) => {
-                let mut l = study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths)?;
-                fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
+                let l = study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths);
+                l.map(|mut l| fly_lanes(&mut l, &span, x0, law, &s.loss, every, record))
             }
             (Autopilot::Dsm, Some(DsmAutopilot::Attitude(c))) => {
-                let mut l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths)?;
-                fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
+                let l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths);
+                l.map(|mut l| fly_lanes(&mut l, &span, x0, law, &s.loss, every, record))
             }
-            (Autopilot::Dsm, Some(DsmAutopilot::Rate(c))) => {
-                let mut l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths)?;
-                fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)
-            }
-            (Autopilot::Dsm, None) => {
-                return Err(InputError::option(
-                    Param::Autopilot,
-                    "these autopilots were built without the DSM",
-                ))
-            }
-        })
+            (Autopilot::Dsm, Some(DsmAutopilot::Rate(_))) => return None,
+            (Autopilot::Dsm, None) => Err(no_dsm()),
+        };
+        Some(m)
     }
+
+    /// [`Autopilots::fly_group`] in the scalar flight, one truth after the
+    /// other: the same metrics and traces, bit for bit.
+    fn fly_one_by_one(
+        &self,
+        study: &'a Study,
+        law: Autopilot,
+        truths: &[&'a Truth],
+        every: usize,
+        traces: &mut [Vec<f64>],
+    ) -> Result<Vec<Metrics>, InputError> {
+        let mut metrics = Vec::with_capacity(truths.len());
+        for (i, t) in truths.iter().enumerate() {
+            let r = self.flight(study, law, Some(t))?.fly(study, every);
+            if let Some(tr) = traces.get_mut(i) {
+                tr.extend(r.channel(Channel::ThetaE).unwrap_or_default());
+            }
+            metrics.push(r.metrics);
+        }
+        Ok(metrics)
+    }
+}
+
+/// The error of a DSM flight asked of autopilots built without it.
+fn no_dsm() -> InputError {
+    InputError::option(Param::Autopilot, "these autopilots were built without the DSM")
 }
 
 /// The closed loop of the study with autopilot `C`.

@@ -256,6 +256,36 @@ fn a_group_holds_one_to_eight_truths_and_each_flies_its_own_flight() {
     }
 }
 
+#[test]
+fn the_rate_reading_flies_its_group_one_by_one_with_the_bytes_of_its_scalar_flights() {
+    // The DSM of the rejected rate reading has no copy in lanes: its group
+    // flies one truth after the other in the scalar flight, and gives each
+    // truth's metrics and theta_e trace as its own flight does; it is lost
+    // within seconds, so the traces also cover a flight that stops.
+    let mut s = Scenario::default();
+    s.program.horizon = 20.0;
+    s.dsm.reading = alv_pitch::scenario::DsmReading::RateAllPoles;
+    let st = Study::new(s).unwrap();
+    let other = st.scenario.dispersions.draw(7, 3).apply(&st.scenario);
+    let truths = [st.truth(&st.scenario).unwrap(), st.truth(&other).unwrap()];
+    let ap = st.autopilots(&[Autopilot::Dsm]).unwrap();
+    let refs = [&truths[0], &truths[1], &truths[0]];
+    let mut traces = vec![Vec::new(); 2];
+    let m = ap.fly_group(&st, Autopilot::Dsm, &refs, 50, &mut traces).unwrap();
+    assert_eq!(m.len(), 3);
+    for (k, t) in refs.iter().enumerate() {
+        let r = st.simulate_against(Autopilot::Dsm, 50, t).unwrap();
+        assert_eq!(m[k], r.metrics, "truth {k}");
+        if let Some(tr) = traces.get(k) {
+            let te = r.channel(alv_pitch::trace::Channel::ThetaE).unwrap();
+            assert!(te.len() > 10, "{}", te.len());
+            assert_eq!(tr, &te, "trace {k}");
+        }
+    }
+    assert_ne!(m[0], m[1], "two truths, two flights");
+    assert!(m.iter().all(|x| !x.completed), "lost within seconds: {m:?}");
+}
+
 mod sweeps {
     use alv_pitch::sweep;
     use alv_pitch::{Autopilot, Scenario};

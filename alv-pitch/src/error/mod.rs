@@ -445,7 +445,7 @@ pub enum DrawError {
     Layout,
     /// The bitmap could not be encoded as PNG.
     #[error("cannot encode the PNG image: {0}")]
-    Encode(image::ImageError),
+    Encode(png::EncodingError),
 }
 
 impl Error {

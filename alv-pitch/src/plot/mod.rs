@@ -247,12 +247,17 @@ pub fn svg(f: &impl Drawable, size: (u32, u32)) -> Result<String, DrawError> {
 /// # Errors
 /// [`DrawError`] if plotters cannot draw it or the image cannot be encoded.
 pub fn png(f: &impl Drawable, (w, h): (u32, u32)) -> Result<Vec<u8>, DrawError> {
-    use image::ImageEncoder;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     f.draw_bitmap(Glyphs::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area())?;
     let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+    let mut e = png::Encoder::new(&mut out, w, h);
+    e.set_color(png::ColorType::Rgb);
+    e.set_depth(png::BitDepth::Eight);
+    e.set_compression(png::Compression::Fast);
+    e.set_filter(png::FilterType::Sub);
+    e.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    e.write_header()
+        .and_then(|mut w| w.write_image_data(&rgb))
         .map_err(DrawError::Encode)?;
     Ok(out)
 }

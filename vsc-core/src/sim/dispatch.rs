@@ -10,20 +10,25 @@
 //! | flight | copies (release, x86-64, `std`) | picked by |
 //! |---|---|---|
 //! | one flight, `f64` ([`simulate`](super::simulate)) | baseline, AVX2 | [`simulate_unit`] |
-//! | [`LANES`] flights in the lanes of one register ([`on_lanes_unit`]) | baseline, AVX2, AVX-512 | [`lanes_unit`] |
+//! | [`LANES`] flights in the lanes of one register ([`on_lanes_unit`]) | AVX2, AVX-512 | [`lanes_unit`] |
 //!
 //! What each copy buys was measured on the launch-vehicle study
 //! (docs/performance.md): the AVX2 copy of the scalar flight 16 % fewer
 //! instructions a step (three-operand forms, not width); the lanes on AVX2
 //! about 3x the scalar flight's throughput, on AVX-512 a fifth faster again.
+//! A baseline (SSE2) copy of the lanes would buy a CPU without AVX2 1.4x
+//! the scalar flight's throughput (4.0 s against 5.7 s for 1000 runs) for
+//! about a tenth of the study's release build: such a CPU (or a cap below
+//! AVX2) flies the runs one by one in the scalar flight instead
+//! ([`on_lanes_unit`] returns `None`), with the same bytes.
 //! Fewer lanes than [`LANES`] (a short group, or a caller that asks for 4)
 //! fly in the same loop with their spare lanes holding copies, whose
 //! results are dropped: lanes are independent, so each lane's bytes are
 //! its own flight's whatever the others hold.
 //!
 //! Builds with debug assertions, without `std`, or off x86-64 hold only
-//! the baseline copies ([`VECTOR_CLONES`]), so that the tests do not
-//! compile every flight again for each unit. The copies are the same
+//! the baseline copies, the lanes' too ([`VECTOR_CLONES`]), so that the
+//! tests do not compile every flight again for each unit. The copies are the same
 //! source: IEEE add, multiply, divide and square root are exact per lane
 //! and Rust fuses no multiply-add, so every copy gives the same bits.
 //! [`DISPATCH_ENV`] caps the unit, for every flight of a process.
@@ -33,9 +38,10 @@
 pub const LANES: usize = 8;
 
 /// Whether this build holds the vector copies of the flights (AVX2 for the
-/// scalar flight, AVX2 and AVX-512 for the lanes): release builds with
-/// `std` on x86-64 do; a build with debug assertions (the dev profile of
-/// the tests) flies the baseline copies only.
+/// scalar flight, AVX2 and AVX-512 for the lanes, which then have no
+/// baseline copy): release builds with `std` on x86-64 do; a build with
+/// debug assertions (the dev profile of the tests) flies the baseline
+/// copies only.
 pub const VECTOR_CLONES: bool = cfg!(all(
     feature = "std",
     target_arch = "x86_64",
@@ -164,12 +170,15 @@ pub fn simulate_unit() -> &'static str {
 }
 
 /// Which copy of a flight in [`LANES`] lanes [`on_lanes_unit`] flies on
-/// this CPU: `"avx512f"`, `"avx2"` or `"baseline"` (capped by
-/// [`DISPATCH_ENV`]; always `"baseline"` without [`VECTOR_CLONES`]).
+/// this CPU: `"avx512f"`, `"avx2"`, `"baseline"` (the one copy of a build
+/// without [`VECTOR_CLONES`]) or `"scalar"` (a build with the clones on a
+/// CPU, or under a [`DISPATCH_ENV`] cap, below AVX2: no copy of the lanes,
+/// the runs fly one by one in the scalar flight).
 pub fn lanes_unit() -> &'static str {
     match vector_unit() {
         VectorUnit::Avx512 => "avx512f",
         VectorUnit::Avx2 => "avx2",
+        VectorUnit::Baseline if VECTOR_CLONES => "scalar",
         VectorUnit::Baseline => "baseline",
     }
 }
@@ -179,22 +188,29 @@ pub fn lanes_unit() -> &'static str {
 /// ([`lanes_unit`]), so that the flight's lane arithmetic is compiled for
 /// that unit; without [`VECTOR_CLONES`], `f` itself.
 ///
-/// Every call of it compiles `f` three times: call it from one place for
-/// each flight type (a function that is not inlined, holding the only call
-/// of the flight), never from each caller that groups runs.
+/// `None` (and `f` not called) where this build holds no copy of the lanes
+/// for this CPU: with [`VECTOR_CLONES`], on a unit below AVX2 (the CPU's,
+/// or a cap of [`DISPATCH_ENV`]). The caller then flies its runs one by
+/// one in its scalar flight, which gives the same bytes (see the
+/// [module](self) for why the copy is not built).
+///
+/// Every call of it compiles `f` once for each vector unit: call it from
+/// one place for each flight type (a function that is not inlined, holding
+/// the only call of the flight), never from each caller that groups runs.
 #[inline(always)]
-pub fn on_lanes_unit<R>(f: impl FnOnce() -> R) -> R {
+pub fn on_lanes_unit<R>(f: impl FnOnce() -> R) -> Option<R> {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
     {
         match vector_unit() {
             // SAFETY: the CPU has the extension (detected at run time).
-            VectorUnit::Avx512 => return unsafe { avx512(f) },
+            VectorUnit::Avx512 => Some(unsafe { avx512(f) }),
             // SAFETY: as above.
-            VectorUnit::Avx2 => return unsafe { avx2(f) },
-            VectorUnit::Baseline => {}
+            VectorUnit::Avx2 => Some(unsafe { avx2(f) }),
+            VectorUnit::Baseline => None,
         }
     }
-    f()
+    #[cfg(not(all(feature = "std", target_arch = "x86_64", not(debug_assertions))))]
+    Some(f())
 }
 
 /// `f()` compiled for AVX2 (see [`on_lanes_unit`]).
