@@ -200,19 +200,23 @@ impl<'a> Autopilots<'a> {
         let s = &study.scenario;
         let span = study.span();
         let x0 = [study.on_the_pad(); L];
-        let m = match (law, &self.dsm) {
-            (Autopilot::Csm, _) => {
-                let l = study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths);
-                l.map(|mut l| fly_lanes(&mut l, &span, x0, law, &s.loss, every, record))
-            }
+        // No closure around the flight (`Result::map`): a closure is not
+        // inlined into the vector unit's copy of the caller, and would fly
+        // in the baseline code.
+        Some(match (law, &self.dsm) {
+            (Autopilot::Csm, _) => match study.lanes_loop(self.csm.clone().in_scalar::<Lanes<L>>(), truths) {
+                Ok(mut l) => Ok(fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)),
+                Err(e) => Err(e),
+            },
             (Autopilot::Dsm, Some(DsmAutopilot::Attitude(c))) => {
-                let l = study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths);
-                l.map(|mut l| fly_lanes(&mut l, &span, x0, law, &s.loss, every, record))
+                match study.lanes_loop(c.clone().in_scalar::<Lanes<L>>(), truths) {
+                    Ok(mut l) => Ok(fly_lanes(&mut l, &span, x0, law, &s.loss, every, record)),
+                    Err(e) => Err(e),
+                }
             }
             (Autopilot::Dsm, Some(DsmAutopilot::Rate(_))) => return None,
             (Autopilot::Dsm, None) => Err(no_dsm()),
-        };
-        Some(m)
+        })
     }
 
     /// [`Autopilots::fly_group`] in the scalar flight, one truth after the

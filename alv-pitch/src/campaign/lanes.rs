@@ -9,8 +9,9 @@ use crate::error::{InputError, Param};
 /// spare lanes with copies of its last run, whose results are dropped, so
 /// that the bytes are the same and the build holds one lane flight, not
 /// two. (Four lanes of their own were faster than eight only in the
-/// baseline code, which a CPU without AVX2 flies: 3.1 s against 4.1 s for
-/// 1000 DSM runs; that copy was given up, docs/performance.md.)
+/// baseline code: 3.1 s against 4.1 s for 1000 DSM runs; that copy was
+/// given up, docs/performance.md. A release build has no baseline copy of
+/// the lanes at all: a CPU without AVX2 flies them one by one.)
 pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
 
 /// The lanes of the framework's flight in lanes (8).
@@ -19,7 +20,9 @@ pub use vsc_core::sim::LANES;
 /// The best lane count for this CPU: [`LANES`] on every unit. Measured on
 /// this project's machine (docs/performance.md, "What a release build
 /// costs"), 1000 DSM runs on 2 threads: 8 lanes 1.4 s on AVX-512 and 1.8 s
-/// on AVX2, in the baseline (SSE2) code 4.0 s, the scalar flight 5.7 s.
+/// on AVX2, the scalar flight 5.7 s (which a release build on a CPU
+/// without AVX2 flies for every lane count: it holds no baseline copy of
+/// the lanes, which took 4.0 s).
 pub fn best_lanes() -> usize {
     LANES
 }
@@ -37,9 +40,11 @@ pub const RETIRED_DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 pub use vsc_core::sim::VECTOR_CLONES;
 
 /// The vector extension a flight in `lanes` lanes is dispatched to on this
-/// CPU (`"avx512f"`, `"avx2"` or `"baseline"`): the scalar flight (1 lane)
-/// [`vsc_core::sim::simulate_unit`], 4 or 8 lanes the framework's flight in
-/// [`LANES`] lanes, [`vsc_core::sim::lanes_unit`]. Both read the CPU and
+/// CPU (`"avx512f"`, `"avx2"`, `"baseline"` or `"scalar"`): the scalar
+/// flight (1 lane) [`vsc_core::sim::simulate_unit`], 4 or 8 lanes the
+/// framework's flight in [`LANES`] lanes, [`vsc_core::sim::lanes_unit`]
+/// (`"scalar"`: no copy of the lanes for this CPU, the runs fly one by
+/// one; the DSM of the rate reading always does). Both read the CPU and
 /// [`vsc_core::sim::DISPATCH_ENV`] once a process.
 pub fn dispatch(lanes: usize) -> &'static str {
     if lanes < 4 {

@@ -35,7 +35,8 @@ pub(crate) struct MonteCarloCmd {
     /// Runs flown at once in the vector lanes of one core: 1 (scalar), 4 or
     /// 8 (4 fly in the 8-lane loop with copies in the spare lanes); the
     /// outputs are the same byte for byte. Default: 8, the fastest measured
-    /// on every unit (docs/performance.md).
+    /// (docs/performance.md). A release build flies lanes on AVX2 or
+    /// AVX-512; a CPU without them flies the runs one by one.
     #[arg(long, allow_hyphen_values = true, value_parser = args::lanes)]
     pub(super) lanes: Option<usize>,
     /// Output directory, written as a set when complete.
