@@ -28,7 +28,9 @@
 //!   regime (boundary layer, limits inactive), and broken at the command;
 //! - `margins` (feature `faer`): gain, phase and delay margins and the
 //!   Nyquist count of a SISO loop; `analysis` (feature `faer`):
-//!   eigenvalues, poles, singular values of any size.
+//!   eigenvalues, poles, singular values of any size;
+//! - `campaign` (feature `campaign`): dispersion campaigns of any loop, on
+//!   threads, one random stream a run, in shards, into streaming sinks.
 //!
 //! ## Flying a plant in a few lines
 //! ```
@@ -97,6 +99,9 @@ extern crate alloc;
 #[cfg_attr(docsrs, doc(cfg(feature = "faer")))]
 pub mod analysis;
 pub mod blocks;
+#[cfg(feature = "campaign")]
+#[cfg_attr(docsrs, doc(cfg(feature = "campaign")))]
+pub mod campaign;
 pub mod controller;
 pub mod design;
 pub mod dual;

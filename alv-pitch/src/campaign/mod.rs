@@ -42,12 +42,14 @@ use crate::error::{Allowed, Error, InputError, Name, Param};
 use crate::output::DirectorySet;
 use crate::study::{Autopilot, Study};
 
-pub use engine::{fly_runs, fly_runs_in_lanes, in_order, Report, Rows};
+pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
 pub use files::merge;
 pub use lanes::{
     best_lanes, check_environment, check_lanes, dispatch, dispatch_refused, LANES, LANE_COUNTS, RAYON_ENV,
     RETIRED_DISPATCH_ENV, VECTOR_CLONES,
 };
+/// The framework's scheduler, which the engine flies on.
+pub use vsc_core::campaign::in_order;
 
 /// The prefix of the sample columns of `traces.csv`.
 const TRACE_COLUMN: &str = "theta_e_deg_at_";

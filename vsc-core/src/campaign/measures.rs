@@ -1,0 +1,340 @@
+//! What each run of a campaign of closed loops yields ([`Measures`]), the
+//! flights ([`fly_loop`], [`fly_loops`]) and a streaming CSV sink
+//! ([`CsvSink`]).
+
+use std::io::Write;
+
+use crate::sim::{simulate, ClosedLoop, Dynamics, Flow, Integrator, Span, Step};
+
+use super::{fly, CampaignError, ChaCha8Rng, Plan, Report};
+
+/// A function of one step: a channel of the loop (a state, the control, a
+/// signal of the sample or of the controller).
+type Probe<L> = Box<dyn Fn(&Step<'_, L>) -> f64 + Send + Sync>;
+
+/// A condition of one step: the loss criterion.
+type Criterion<L> = Box<dyn Fn(&Step<'_, L>) -> bool + Send + Sync>;
+
+/// How a measure folds its channel over a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Fold {
+    /// The largest `|f|`.
+    Peak,
+    /// `sqrt(mean f^2)` over the steps observed.
+    Rms,
+    /// `sum f h` over the steps integrated (left rectangles).
+    Integral,
+    /// `f` at the last step observed.
+    Final,
+    /// `f` at the step nearest the instant (absent if the run ends first).
+    At(f64),
+}
+
+/// What each run of a campaign yields, in columns: folds of channels over
+/// the run (peak, RMS, integral, final value), samples at instants, and a
+/// loss criterion that stops a run (its measures are then those of the
+/// steps up to the loss, and [`RunRecord::lost_at`] says when).
+///
+/// A channel is a closure of the [`Step`] the flight's observer sees: its
+/// time, state, held control, sample and the loop after its control.
+pub struct Measures<L: ClosedLoop + ?Sized> {
+    cols: Vec<(String, Fold, Probe<L>)>,
+    lost: Option<Criterion<L>>,
+}
+
+impl<L: ClosedLoop + ?Sized> Default for Measures<L> {
+    fn default() -> Self {
+        Measures {
+            cols: Vec::new(),
+            lost: None,
+        }
+    }
+}
+
+impl<L: ClosedLoop + ?Sized> core::fmt::Debug for Measures<L> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Measures")
+            .field("names", &self.names())
+            .field("lost_when", &self.lost.is_some())
+            .finish()
+    }
+}
+
+impl<L: ClosedLoop + ?Sized> Measures<L> {
+    /// No measures yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// No measures yet, for loops of the type of `sys`: the same as
+    /// [`Measures::new`], with the loop type taken from a value (so that
+    /// the closures' step type is known, even for an `impl ClosedLoop`).
+    pub fn of(sys: &L) -> Self {
+        let _ = sys;
+        Self::default()
+    }
+
+    fn with(
+        mut self,
+        name: &str,
+        fold: Fold,
+        f: impl Fn(&Step<'_, L>) -> f64 + Send + Sync + 'static,
+    ) -> Self {
+        self.cols.push((name.to_owned(), fold, Box::new(f)));
+        self
+    }
+
+    /// The largest `|f|` over the run.
+    pub fn peak(self, name: &str, f: impl Fn(&Step<'_, L>) -> f64 + Send + Sync + 'static) -> Self {
+        self.with(name, Fold::Peak, f)
+    }
+
+    /// The root mean square of `f` over the steps observed.
+    pub fn rms(self, name: &str, f: impl Fn(&Step<'_, L>) -> f64 + Send + Sync + 'static) -> Self {
+        self.with(name, Fold::Rms, f)
+    }
+
+    /// The integral of `f` over the run, `sum f(t_k) h` over the steps
+    /// integrated (the last step observed is not).
+    pub fn integral(self, name: &str, f: impl Fn(&Step<'_, L>) -> f64 + Send + Sync + 'static) -> Self {
+        self.with(name, Fold::Integral, f)
+    }
+
+    /// `f` at the last step observed (the end of the span, or the loss).
+    pub fn final_value(self, name: &str, f: impl Fn(&Step<'_, L>) -> f64 + Send + Sync + 'static) -> Self {
+        self.with(name, Fold::Final, f)
+    }
+
+    /// `f` at the step nearest the instant `t` (s): a trace sampled at
+    /// chosen instants, one column each. Absent when the run ends before.
+    pub fn at(self, name: &str, t: f64, f: impl Fn(&Step<'_, L>) -> f64 + Send + Sync + 'static) -> Self {
+        self.with(name, Fold::At(t), f)
+    }
+
+    /// Stops a run at the first step where `lost` holds: its measures are
+    /// those of the steps up to that one, and its record says when.
+    pub fn lost_when(mut self, lost: impl Fn(&Step<'_, L>) -> bool + Send + Sync + 'static) -> Self {
+        self.lost = Some(Box::new(lost));
+        self
+    }
+
+    /// The names of the columns, in order.
+    pub fn names(&self) -> Vec<&str> {
+        self.cols.iter().map(|(n, _, _)| n.as_str()).collect()
+    }
+}
+
+/// What one run yielded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunRecord {
+    /// The run's index in the campaign.
+    pub run: usize,
+    /// The time of the step where the loss criterion held, s (`None`: the
+    /// run flew the whole span).
+    pub lost_at: Option<f64>,
+    /// One value a measure, in the order of [`Measures::names`] (`None`:
+    /// an instant the run did not reach).
+    pub values: Vec<Option<f64>>,
+}
+
+/// Flies `sys` from `x0` over `span` once, folding `measures` over its
+/// steps (see [`simulate`], which it calls).
+pub fn fly_loop<L, I>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    measures: &Measures<L>,
+    run: usize,
+) -> RunRecord
+where
+    L: ClosedLoop,
+    I: Integrator,
+{
+    let n = measures.cols.len();
+    let mut acc = vec![0.0_f64; n];
+    let mut seen: Vec<Option<f64>> = vec![None; n];
+    let mut last = vec![0.0_f64; n];
+    let mut lost_at = None;
+    let at_step: Vec<Option<usize>> = measures
+        .cols
+        .iter()
+        .map(|(_, fold, _)| match *fold {
+            Fold::At(t) if t >= span.t0 => Some(((t - span.t0) / span.h).round() as usize),
+            _ => None,
+        })
+        .collect();
+    let out = simulate(sys, integrator, x0, span, |s| {
+        for (c, (_, fold, f)) in measures.cols.iter().enumerate() {
+            match fold {
+                Fold::At(_) => {
+                    if at_step[c] == Some(s.k) {
+                        seen[c] = Some(f(s));
+                    }
+                }
+                Fold::Peak => acc[c] = acc[c].max(f(s).abs()),
+                Fold::Rms => {
+                    let v = f(s);
+                    acc[c] += v * v;
+                }
+                Fold::Integral => {
+                    let v = f(s);
+                    acc[c] += v * span.h;
+                    last[c] = v * span.h;
+                }
+                Fold::Final => last[c] = f(s),
+            }
+        }
+        match &measures.lost {
+            Some(lost) if lost(s) => {
+                lost_at = Some(s.t);
+                Flow::Stop
+            }
+            _ => Flow::Continue,
+        }
+    });
+    let steps = out.observed.max(1) as f64;
+    let values = measures
+        .cols
+        .iter()
+        .enumerate()
+        .map(|(c, (_, fold, _))| match fold {
+            Fold::At(_) => seen[c],
+            Fold::Peak => Some(acc[c]),
+            Fold::Rms => Some((acc[c] / steps).sqrt()),
+            // The last step observed is not integrated.
+            Fold::Integral => Some(acc[c] - last[c]),
+            Fold::Final => Some(last[c]),
+        })
+        .collect();
+    RunRecord { run, lost_at, values }
+}
+
+/// Flies the runs of `plan`'s shard, each the loop and start that
+/// `make(run, rng)` builds from the run's own stream, folding `measures`
+/// over its flight ([`fly_loop`]), and hands each run's record to `sink` in
+/// run order (see [`fly`](super::fly): threads, constant memory, cancel).
+///
+/// # Errors
+/// As [`fly`](super::fly): a bad plan, the first run whose `make` or
+/// `sink` failed, or an interruption.
+pub fn fly_loops<L, I, E, M>(
+    plan: &Plan,
+    span: &Span,
+    integrator: &I,
+    measures: &Measures<L>,
+    make: M,
+    mut sink: impl FnMut(&RunRecord) -> Result<(), E>,
+) -> Result<Report, CampaignError<E>>
+where
+    L: ClosedLoop,
+    I: Integrator + Sync,
+    E: Send,
+    M: Fn(usize, &mut ChaCha8Rng) -> Result<(L, L::State), E> + Sync,
+{
+    fly(
+        plan,
+        |i, rng| {
+            let (mut sys, x0) = make(i, rng)?;
+            Ok(fly_loop(&mut sys, integrator, x0, span, measures, i))
+        },
+        |_, r| sink(&r),
+    )
+}
+
+/// Writes a campaign's records as CSV as they come: a header
+/// `run,lost_at,<measures>`, then one row a run (`lost_at` empty for a run
+/// that flew the whole span, a value empty for an instant not reached;
+/// numbers in Rust's shortest round-trip form, so that equal bytes mean
+/// equal numbers).
+#[derive(Debug)]
+pub struct CsvSink<W: Write> {
+    out: W,
+    header: Option<String>,
+    line: String,
+}
+
+impl<W: Write> CsvSink<W> {
+    /// A sink writing to `out`, its header the columns of `measures`
+    /// (written with the first row, or by [`CsvSink::finish`]).
+    pub fn new<L: ClosedLoop + ?Sized>(out: W, measures: &Measures<L>) -> Self {
+        let mut header = String::from("run,lost_at");
+        for n in measures.names() {
+            header.push(',');
+            header.push_str(n);
+        }
+        header.push('\n');
+        CsvSink {
+            out,
+            header: Some(header),
+            line: String::new(),
+        }
+    }
+
+    fn flush_header(&mut self) -> std::io::Result<()> {
+        if let Some(h) = self.header.take() {
+            self.out.write_all(h.as_bytes())?;
+        }
+        Ok(())
+    }
+
+    /// Writes one run's row.
+    ///
+    /// # Errors
+    /// What the writer returns.
+    pub fn write(&mut self, r: &RunRecord) -> std::io::Result<()> {
+        use core::fmt::Write as _;
+        self.flush_header()?;
+        self.line.clear();
+        let _ = write!(self.line, "{},", r.run);
+        if let Some(t) = r.lost_at {
+            let _ = write!(self.line, "{t:?}");
+        }
+        for v in &r.values {
+            self.line.push(',');
+            if let Some(v) = v {
+                let _ = write!(self.line, "{v:?}");
+            }
+        }
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())
+    }
+
+    /// Writes the header if no row did, flushes, and hands the writer back.
+    ///
+    /// # Errors
+    /// What the writer returns.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        self.flush_header()?;
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+/// An uncontrolled system as a [`ClosedLoop`] (no control, no preview):
+/// a campaign of [`Dynamics`] alone, such as a plant's free response.
+#[derive(Clone, Copy, Debug)]
+pub struct Autonomous<D>(pub D);
+
+impl<D: Dynamics> ClosedLoop for Autonomous<D> {
+    type State = D::State;
+    type Control = ();
+    type Sample = D::Sample;
+    type Preview = ();
+    #[inline(always)]
+    fn sample(&self, t: f64) -> D::Sample {
+        self.0.sample(t)
+    }
+    #[inline(always)]
+    fn sample_between(&self, t: f64, start: &D::Sample) -> D::Sample {
+        self.0.sample_between(t, start)
+    }
+    #[inline(always)]
+    fn preview(&self, _t: f64) {}
+    #[inline(always)]
+    fn control(&mut self, _t: f64, _s: &D::Sample, _p: &(), _x: &D::State, _h: f64) {}
+    #[inline(always)]
+    fn derivative(&self, s: &D::Sample, x: &D::State, _u: &()) -> D::State {
+        self.0.derivative(s, x)
+    }
+}
