@@ -12,8 +12,6 @@
 //! shard, or the other runs.
 
 use rand::Rng;
-use rand_chacha::rand_core::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Allowed, InputError};
@@ -256,10 +254,10 @@ impl Dispersions {
         }
     }
 
-    /// The draw of run `index` of a campaign with `seed`.
+    /// The draw of run `index` of a campaign with `seed`, from the run's
+    /// own stream ([`vsc_core::campaign::run_rng`]).
     pub fn draw(&self, seed: u64, index: u64) -> Draw {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(index);
+        let mut rng = vsc_core::campaign::run_rng(seed, index);
         let mut sym = |h: f64| if h > 0.0 { rng.random_range(-h..h) } else { 0.0 };
         let cn_alpha = 1.0 + sym(self.cn_alpha_rel);
         let x_cp = sym(self.x_cp_m);

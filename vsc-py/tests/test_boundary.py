@@ -46,6 +46,13 @@ LONG_CALLS = {
         "c = vsc.Controller(vsc.ConventionalManifold([2.0]), vsc.ReachingLaw.saturation(2.0, 0.01));"
         "vsc.simulate(p, c, [0.3, 0.0], 1e5, 1e-4, every=10**9)"
     ),
+    # The framework's campaign: many short flights, the token checked
+    # between them as well as in each.
+    "monte_carlo_loop": (
+        "import numpy as np; p = vsc.RegularPlant(np.array([[-1.0]]), np.array([[1.0]]), np.array([[0.0]]), 0.0, 1.0);"
+        "c = vsc.Controller(vsc.ConventionalManifold([2.0]), vsc.ReachingLaw.saturation(2.0, 0.01));"
+        "vsc.monte_carlo(p, c, [0.3, 0.0], 10.0, 1e-3, runs=10**8)"
+    ),
 }
 
 # Sends SIGINT to this process `delay` s after the call starts, and prints

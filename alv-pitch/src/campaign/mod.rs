@@ -123,10 +123,11 @@ pub struct Campaign {
     pub shard: [usize; 2],
 }
 
-/// The runs `[(k-1) n / N, k n / N)` of shard `k/N` (computed without overflow).
+/// The runs `[(k-1) n / N, k n / N)` of shard `k/N`, the framework's
+/// [`vsc_core::campaign::Shard::range`]; no runs for a shard that is not
+/// one (`k` of 0 or past `N`), which the checks refuse before.
 pub fn shard_range(runs: usize, [k, n]: [usize; 2]) -> std::ops::Range<usize> {
-    let at = |j: usize| ((j as u128 * runs as u128) / n.max(1) as u128) as usize;
-    at(k.saturating_sub(1))..at(k)
+    vsc_core::campaign::Shard::new(k, n).map_or(0..0, |s| s.range(runs))
 }
 
 impl Campaign {

@@ -11,7 +11,8 @@ callback per integration step, and the GIL released while a loop flies.
   :class:`ReachingLaw`, :class:`Controller`, :class:`Servo`, :class:`Gyro`,
   the disturbances (:func:`step`, :func:`gust`, :func:`sine`,
   :class:`Sampled`), and :func:`simulate`, :func:`linearize`,
-  :func:`margins`.
+  :func:`margins`, and :func:`monte_carlo` (a dispersion campaign of
+  :func:`simulate` flights on the framework's engine).
 
 Bad input raises :class:`InputError` (a ``ValueError``) or one of its
 subclasses, naming the field.
@@ -42,6 +43,7 @@ from ._vsc import (
     margins,
 )
 from ._vsc import linearize_loop as linearize
+from ._vsc import monte_carlo_loop as monte_carlo
 from . import alv
 
 __all__ = [
@@ -67,5 +69,6 @@ __all__ = [
     "simulate",
     "linearize",
     "margins",
+    "monte_carlo",
     "alv",
 ]

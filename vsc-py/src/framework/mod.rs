@@ -11,6 +11,7 @@
 //! `vsc-plants`, as a user crate would be: the gyro on a run-time channel
 //! ([`Gyro`]) and the sampled disturbance are blocks of this crate.
 
+mod campaign;
 mod control;
 mod inputs;
 mod plant;
@@ -340,23 +341,26 @@ fn simulate<'py>(
     // Ctrl-C stops it.
     let done = interrupt::call(py, || dispatch(plant, controller, servo, gyro, &x, op))??;
     match done {
-        Ok(Done::Flown(r, names)) => {
-            let n = names.len();
-            let mut all = vec!["t".to_string()];
-            all.extend(names);
-            all.extend(["u", "sigma", "u_eq", "u_disc"].map(String::from));
-            let r = r.renamed(all).map_err(|e| {
-                errors::text_field(
-                    "trace",
-                    &e.to_string(),
-                    alv_pitch::error::Allowed::count("", (n + 5) as u64, " channels"),
-                )
-            })?;
-            convert::recorder(py, &r)
-        }
+        Ok(Done::Flown(r, names)) => convert::recorder(py, &named(r, names)?),
         Ok(Done::Frozen(_)) => unreachable!("a flight records"),
         Err(e) => Err(errors::text_field("simulate", &e, "a loop that can be flown")),
     }
+}
+
+/// A flight's trace with the channels `simulate` returns: `t`, the
+/// loop's states `names`, the command `u` and its parts.
+fn named(r: Recorder, names: Vec<String>) -> PyResult<Recorder> {
+    let n = names.len();
+    let mut all = vec!["t".to_string()];
+    all.extend(names);
+    all.extend(["u", "sigma", "u_eq", "u_disc"].map(String::from));
+    r.renamed(all).map_err(|e| {
+        errors::text_field(
+            "trace",
+            &e.to_string(),
+            alv_pitch::error::Allowed::count("", (n + 5) as u64, " channels"),
+        )
+    })
 }
 
 /// Refuses a dispatch variable the flights would not understand.
@@ -553,6 +557,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(gust, m)?)?;
     m.add_function(wrap_pyfunction!(sine, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(linearize_loop, m)?)?;
     m.add_function(wrap_pyfunction!(margins, m)?)?;
     Ok(())

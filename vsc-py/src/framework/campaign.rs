@@ -1,0 +1,353 @@
+//! `vsc.monte_carlo`: a dispersion campaign of a user's loop on the
+//! framework's engine (`vsc_core::campaign`), each run the flight
+//! `vsc.simulate` flies, with the run's own matrices and start.
+
+use nalgebra::DMatrix;
+use numpy::{PyArray2, PyArray3, PyArrayDyn, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use vsc_core::campaign::{fly, CampaignError, Plan, Shard};
+use vsc_core::sim::Span;
+
+use super::{
+    dispatch, environment, named, span_error, step_bound, whole, Done, Op, PyController, PyGyro, PyPlant,
+    PyServo,
+};
+use crate::{errors, interrupt};
+
+/// A per-run stack of `rows x cols` matrices, `name` of shape
+/// `(runs, rows, cols)` (`(runs, rows)` when `cols` is 1): finite, real.
+fn stack_arg(x: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> PyResult<Vec<DMatrix<f64>>> {
+    let py = x.py();
+    let np = py.import("numpy")?;
+    let want = if rows == 1 && cols == 1 {
+        "an array of shape (runs,), one value a run"
+    } else if cols == 1 {
+        "an array of shape (runs, n), one row a run (n = n1 + 1, the plant's order)"
+    } else {
+        "an array of shape (runs, n, n), one matrix a run (n = n1 + 1, the plant's order)"
+    };
+    let bad = |got: String| match rows {
+        1 => errors::text_field(name, &got, want),
+        n => errors::text_field(name, &format!("{got}, n = {n}"), want),
+    };
+    let complex = np
+        .call_method1("iscomplexobj", (x,))
+        .and_then(|b| b.extract::<bool>())
+        .unwrap_or(false);
+    if complex {
+        return Err(bad("complex".into()));
+    }
+    let a = np
+        .call_method1("asarray", (x, "float64"))
+        .map_err(|e| bad(format!("not numeric ({})", e.value(py))))?
+        .cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| bad("not an array".into()))?;
+    let ro = a.readonly();
+    let v = ro.as_array();
+    let runs = match (v.shape(), cols) {
+        ([k], 1) if rows == 1 => *k,
+        ([k, r], 1) if *r == rows => *k,
+        ([k, r, c], _) if *r == rows && *c == cols => *k,
+        (s, _) => return Err(bad(format!("shape {s:?}"))),
+    };
+    if runs == 0 {
+        return Err(bad("no runs (shape with 0 first)".into()));
+    }
+    let flat: Vec<f64> = v.iter().copied().collect();
+    if let Some(bad) = flat.iter().find(|x| !x.is_finite()) {
+        return Err(errors::field(name, *bad, "finite entries"));
+    }
+    let m = rows * cols;
+    Ok(flat
+        .chunks(m)
+        .map(|c| DMatrix::from_row_slice(rows, cols, c))
+        .collect())
+}
+
+/// What one run of the campaign gave: its channels' last values and
+/// largest magnitudes, and the rows at the instants.
+struct RunOut {
+    last: Vec<f64>,
+    peak: Vec<f64>,
+    at: Vec<Vec<f64>>,
+}
+
+/// A dispersion campaign of a loop: ``runs`` flights of
+/// :func:`simulate`, each with its own plant matrix ``a[i]``, input gain
+/// ``b2[i]`` and start ``x0[i]`` (where given; the plant's and ``x0``
+/// otherwise), flown on threads without the GIL. Each run is the flight
+/// that :func:`simulate` flies with the same arguments, bit for bit, and
+/// yields its channels (the columns :func:`simulate` returns, but ``t``)
+/// at the end, their largest magnitude, and their values at the instants
+/// ``at``. Memory is that of the results and one flight per thread.
+///
+/// Parameters
+/// ----------
+/// plant, controller, servo, gyro, t_end, dt
+///     As :func:`simulate`; the controller designs on its ``model`` when it
+///     has one (the nominal plant), else on each run's plant.
+/// x0 : array_like, (n,) or (runs, n)
+///     The plant state at rest, for every run or one row a run.
+/// runs : int, optional
+///     The number of runs (1 to 1e9); taken from the per-run arrays when
+///     absent, which must then agree.
+/// a : array_like, (runs, n, n), optional
+///     Each run's plant matrix, the blocks ``[[a11, a12], [a21, a22]]``
+///     of :class:`Plant` (not for a scheduled plant).
+/// b2 : array_like, (runs,), optional
+///     Each run's input gain (non-zero).
+/// at : sequence of float, optional
+///     Instants (s, within the span): the rows at the nearest steps.
+/// threads : int, default 0
+///     Worker threads, 0 for one per core (at most 256).
+/// shard : (int, int), optional
+///     ``(k, n)``: fly only the runs ``[(k-1) runs / n, k runs / n)``, as
+///     the command line's ``--shard k/n``; the shards' tables, stacked in
+///     order, are the whole campaign's.
+///
+/// Returns
+/// -------
+/// dict
+///     ``names`` (the channels), ``run`` (the indices flown), ``final`` and
+///     ``peak`` of shape (runs flown, channels), ``t`` (the instants of
+///     ``at`` on the step grid) and ``at`` of shape (runs flown, instants,
+///     channels).
+///
+/// Raises
+/// ------
+/// FieldError
+///     A bad argument, named (``a``, ``b2``, ``x0``, ``runs``, ``at``,
+///     ``threads``, ``shard``, and :func:`simulate`'s), or the first run
+///     whose plant cannot be flown (``run`` and its index).
+/// KeyboardInterrupt
+///     Ctrl-C: the campaign stops within about half a second.
+#[pyfunction]
+#[pyo3(name = "monte_carlo_loop")] // `vsc.monte_carlo`; `monte_carlo` is the study's
+#[pyo3(signature = (plant, controller, x0, t_end, dt, runs = None, a = None, b2 = None, at = None, servo = None, gyro = None, threads = None, shard = None))]
+#[allow(clippy::too_many_arguments)] // simulate's arguments and the dispersion
+pub(super) fn monte_carlo<'py>(
+    py: Python<'py>,
+    plant: &PyPlant,
+    controller: &PyController,
+    x0: &Bound<'py, PyAny>,
+    t_end: f64,
+    dt: f64,
+    runs: Option<&Bound<'py, PyAny>>,
+    a: Option<&Bound<'py, PyAny>>,
+    b2: Option<&Bound<'py, PyAny>>,
+    at: Option<Vec<f64>>,
+    servo: Option<PyServo>,
+    gyro: Option<PyGyro>,
+    threads: Option<&Bound<'py, PyAny>>,
+    shard: Option<(i64, i64)>,
+) -> PyResult<Bound<'py, PyDict>> {
+    environment()?;
+    let n = plant.n1 + 1;
+    let span = Span::exact(0.0, t_end, dt).map_err(|e| span_error(e, t_end, dt))?;
+    step_bound(dt, servo.as_ref(), gyro.as_ref())?;
+    let a = a.map(|a| stack_arg(a, "a", n, n)).transpose()?;
+    if a.is_some() && plant.schedule.is_some() {
+        return Err(errors::text_field(
+            "a",
+            "given for a scheduled plant",
+            "a plant of constant matrices (a scheduled plant's samples are its own)",
+        ));
+    }
+    let b2 = b2.map(|b| stack_arg(b, "b2", 1, 1)).transpose()?;
+    if let Some(b) = b2.iter().flatten().position(|b| b[0] == 0.0) {
+        return Err(errors::field(
+            format!("b2[{b}]"),
+            0.0,
+            "non-zero (the input must reach x2)",
+        ));
+    }
+    // One start for every run, (n,), or one row a run, (runs, n).
+    let ndim = x0
+        .py()
+        .import("numpy")?
+        .call_method1("ndim", (x0,))?
+        .extract::<usize>()
+        .unwrap_or(0);
+    let x0s = if ndim == 2 {
+        (None, Some(stack_arg(x0, "x0", n, 1)?))
+    } else {
+        (Some(super::matrix_arg(x0, "x0", Some(n), Some(1))?), None)
+    };
+    // The runs: given, or the per-run arrays' length, which must agree.
+    let lengths = [
+        ("a", a.as_ref().map(Vec::len)),
+        ("b2", b2.as_ref().map(Vec::len)),
+        ("x0", x0s.1.as_ref().map(Vec::len)),
+    ];
+    let runs = match runs {
+        Some(r) => whole(
+            "runs",
+            r,
+            1,
+            vsc_core::campaign::MAX_RUNS as u64,
+            "a whole number from 1 to 1e9",
+        )? as usize,
+        None => lengths.iter().find_map(|(_, l)| *l).unwrap_or(1),
+    };
+    for (name, l) in lengths {
+        if let Some(l) = l.filter(|l| *l != runs) {
+            return Err(errors::field(
+                name,
+                l as f64,
+                alv_pitch::error::Allowed::count("one row a run: ", runs as u64, " rows"),
+            ));
+        }
+    }
+    let at = at.unwrap_or_default();
+    let mut steps_at = Vec::with_capacity(at.len());
+    for &t in &at {
+        if !t.is_finite() || t < span.t0 || t > t_end {
+            return Err(errors::field("at", t, "instants within the span, 0 to t_end s"));
+        }
+        steps_at.push(((t - span.t0) / span.h).round() as usize);
+    }
+    let threads = match threads {
+        Some(t) => whole(
+            "threads",
+            t,
+            0,
+            vsc_core::campaign::MAX_THREADS as u64,
+            "0 (one per core) to 256",
+        )? as usize,
+        None => 0,
+    };
+    let shard = match shard {
+        None => Shard::WHOLE,
+        Some((k, m)) => usize::try_from(k)
+            .ok()
+            .zip(usize::try_from(m).ok())
+            .and_then(|(k, m)| Shard::new(k, m).ok())
+            .ok_or_else(|| errors::text_field("shard", &format!("({k}, {m})"), "(k, n) with 1 <= k <= n"))?,
+    };
+    let plan = Plan {
+        runs,
+        seed: 0,
+        shard,
+        threads,
+    };
+    // Run `i`'s plant and start.
+    let run_plant = |i: usize| {
+        let mut p = plant.clone();
+        if let Some(a) = &a {
+            p.model.copy_from(&a[i]);
+        }
+        if let Some(b) = &b2 {
+            p.b2 = b[i][0];
+        }
+        p
+    };
+    let start = |i: usize| -> Vec<f64> {
+        match (&x0s.0, &x0s.1) {
+            (_, Some(s)) => s[i].iter().copied().collect(),
+            (Some(m), None) => m.iter().copied().collect(),
+            (None, None) => unreachable!("x0 is one of the two"),
+        }
+    };
+    let op = Op::Fly { span, every: 1 };
+    // Each worker reduces its run's trace to the run's row before handing
+    // it on: the scheduler's window holds rows, not traces, and memory is
+    // one trace a thread.
+    let summary = |r: &vsc_core::sim::Recorder| {
+        let k = r.names().len() - 1;
+        let mut peak = vec![0.0f64; k];
+        for row in r.rows() {
+            for (p, v) in peak.iter_mut().zip(&row[1..]) {
+                *p = p.max(v.abs());
+            }
+        }
+        let last = r.row(r.len() - 1)[1..].to_vec();
+        let at = steps_at
+            .iter()
+            .map(|&s| {
+                if s < r.len() {
+                    r.row(s)[1..].to_vec()
+                } else {
+                    vec![f64::NAN; k]
+                }
+            })
+            .collect();
+        RunOut { last, peak, at }
+    };
+    let flown = interrupt::call(py, || {
+        let mut names = None;
+        let mut out: Vec<RunOut> = Vec::with_capacity(plan.range().len().min(1 << 16));
+        let r = fly(
+            &plan,
+            |i, _| {
+                let done = dispatch(
+                    &run_plant(i),
+                    controller,
+                    servo,
+                    gyro,
+                    &start(i),
+                    op,
+                )
+                .map_err(|e| (i, Err(e)))?;
+                match done {
+                    Ok(Done::Flown(r, ch)) => {
+                        let r = named(r, ch).map_err(|e| (i, Err(e)))?;
+                        Ok((r.names()[1..].to_vec(), summary(&r)))
+                    }
+                    Ok(Done::Frozen(_)) => unreachable!("a flight records"),
+                    Err(e) => Err((i, Ok(e))),
+                }
+            },
+            |_, (ch, row)| {
+                names.get_or_insert(ch);
+                out.push(row);
+                Ok(())
+            },
+        );
+        r.map(|_| (names, out))
+    })?;
+    let (names, out) = match flown {
+        Ok(v) => v,
+        Err(CampaignError::Interrupted) => {
+            return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+                "the campaign was interrupted",
+            ))
+        }
+        Err(CampaignError::Run {
+            source: (_, Err(e)), ..
+        }) => return Err(e),
+        Err(CampaignError::Run {
+            run,
+            source: (_, Ok(e)),
+        }) => {
+            return Err(errors::text_field(
+                format!("run {run}"),
+                &e,
+                "a loop that can be flown",
+            ))
+        }
+        Err(CampaignError::Plan(e)) => return Err(errors::text_field(e.field, &e.value, e.expected)),
+        Err(CampaignError::ThreadPool(e)) => {
+            return Err(errors::text_field("threads", &e, "threads the system can start"))
+        }
+    };
+    let names = names.unwrap_or_default();
+    let k = names.len();
+    let m = out.len();
+    let d = PyDict::new(py);
+    d.set_item("names", names)?;
+    d.set_item("run", plan.range().collect::<Vec<usize>>())?;
+    let table = |f: &dyn Fn(&RunOut) -> &Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = out.iter().flat_map(|r| f(r).iter().copied()).collect();
+        numpy::PyArray1::from_vec(py, flat).reshape([m, k])
+    };
+    d.set_item("final", table(&|r| &r.last)?)?;
+    d.set_item("peak", table(&|r| &r.peak)?)?;
+    let t: Vec<f64> = steps_at.iter().map(|&s| span.t0 + s as f64 * span.h).collect();
+    d.set_item("t", t)?;
+    let flat: Vec<f64> = out.iter().flat_map(|r| r.at.iter().flatten().copied()).collect();
+    let at3: Bound<'py, PyArray3<f64>> =
+        numpy::PyArray1::from_vec(py, flat).reshape([m, steps_at.len(), k])?;
+    d.set_item("at", at3)?;
+    Ok(d)
+}

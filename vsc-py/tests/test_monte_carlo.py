@@ -1,0 +1,109 @@
+"""vsc.monte_carlo: a dispersion campaign of a user's loop on the framework's engine."""
+
+import numpy as np
+import pytest
+
+import vsc
+
+RHO, EPS, S1, F1 = 2.0, 0.01, 2.0, 0.5
+
+
+def plant(a11=-1.0, b2=1.0, f1=F1):
+    """x1' = a11 x1 + x2 + f1 (unmatched), x2' = b2 u."""
+    return vsc.RegularPlant(np.array([[a11]]), np.array([[1.0]]), np.array([[0.0]]), 0.0, b2, f1=f1)
+
+
+def controllers():
+    law = vsc.ReachingLaw.saturation(RHO, EPS)
+    return {
+        "csm": vsc.Controller(vsc.ConventionalManifold([S1]), law),
+        "dsm": vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), law, model=plant()),
+    }
+
+
+def dispersion(runs, seed=4):
+    g = np.random.default_rng(seed)
+    a11 = g.uniform(-1.5, -0.5, runs)
+    b2 = g.uniform(0.8, 1.2, runs)
+    x0 = np.column_stack([g.uniform(-0.5, 0.5, runs), np.zeros(runs)])
+    a = np.zeros((runs, 2, 2))
+    a[:, 0, 0], a[:, 0, 1] = a11, 1.0
+    return a11, b2, x0, a
+
+
+@pytest.mark.parametrize("law", ["csm", "dsm"])
+def test_each_run_is_the_flight_of_simulate_bit_for_bit(law):
+    runs, t_end, dt = 12, 6.0, 1e-3
+    a11, b2, x0, a = dispersion(runs)
+    c = controllers()[law]
+    mc = vsc.monte_carlo(plant(), c, x0, t_end, dt, a=a, b2=b2, at=[0.5, 2.0, t_end], threads=2)
+    assert mc["run"] == list(range(runs))
+    assert mc["final"].shape == (runs, len(mc["names"]))
+    assert mc["at"].shape == (runs, 3, len(mc["names"]))
+    np.testing.assert_array_equal(mc["t"], [0.5, 2.0, t_end])
+    for i in range(runs):
+        tr = vsc.simulate(plant(a11[i], b2[i]), c, x0[i], t_end, dt)
+        assert list(tr)[1:] == mc["names"]
+        rows = np.column_stack([tr[n] for n in mc["names"]])
+        np.testing.assert_array_equal(mc["final"][i], rows[-1])
+        np.testing.assert_array_equal(mc["peak"][i], np.abs(rows).max(axis=0))
+        for j, t in enumerate(mc["t"]):
+            np.testing.assert_array_equal(mc["at"][i, j], rows[int(round(t / dt))])
+
+
+def test_the_csm_keeps_each_runs_offset_and_the_dsm_removes_it():
+    # At rest the CSM's x1 = (sigma + f1) / (1 - a11 + s1 ... ): with
+    # x1' = a11 x1 + x2 + f1 = 0 and sigma = s1 x1 + x2 = s1 f1 eps / (rho b2)
+    # (the law's rate -(rho/eps) b2 sigma balancing -s1 f1), x1 = (f1 - sigma) / (s1 + a11)
+    # up to the sign conventions checked by the framework's test of one plant.
+    runs = 40
+    a11, b2, x0, a = dispersion(runs, seed=9)
+    csm = vsc.monte_carlo(plant(), controllers()["csm"], x0, 30.0, 1e-3, a=a, b2=b2)
+    dsm = vsc.monte_carlo(plant(), controllers()["dsm"], x0, 30.0, 1e-3, a=a, b2=b2)
+    k = csm["names"].index("x1[0]")
+    x1_csm, x1_dsm = np.abs(csm["final"][:, k]), np.abs(dsm["final"][:, k])
+    assert x1_csm.min() > 0.1, "the unmatched f1 leaves an offset under the CSM"
+    assert x1_dsm.max() < 1e-4, "the DSM's integrator removes it in every run"
+    # The offset moves with each run's own a11: the dispersion is each run's.
+    assert np.corrcoef(a11, x1_csm)[0, 1] ** 2 > 0.9
+
+
+def test_shards_stack_to_the_whole_campaign_and_threads_do_not_matter():
+    runs = 10
+    _, b2, x0, a = dispersion(runs)
+    c = controllers()["csm"]
+    whole = vsc.monte_carlo(plant(), c, x0, 2.0, 1e-3, a=a, b2=b2, threads=1)
+    two = vsc.monte_carlo(plant(), c, x0, 2.0, 1e-3, a=a, b2=b2, threads=2)
+    np.testing.assert_array_equal(whole["final"], two["final"])
+    parts = [vsc.monte_carlo(plant(), c, x0, 2.0, 1e-3, a=a, b2=b2, shard=(k, 3)) for k in (1, 2, 3)]
+    assert sum((p["run"] for p in parts), []) == list(range(runs))
+    np.testing.assert_array_equal(np.vstack([p["final"] for p in parts]), whole["final"])
+    np.testing.assert_array_equal(np.vstack([p["peak"] for p in parts]), whole["peak"])
+
+
+def test_one_start_for_every_run_and_runs_by_count():
+    c = controllers()["csm"]
+    mc = vsc.monte_carlo(plant(), c, [0.3, 0.0], 1.0, 1e-3, runs=3)
+    assert mc["final"].shape[0] == 3
+    assert (mc["final"] == mc["final"][0]).all(), "no dispersion: three equal runs"
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(a=np.zeros((3, 3, 3))), "a"),
+        (dict(a=np.full((3, 2, 2), np.nan)), "a"),
+        (dict(b2=np.array([1.0, 0.0, 1.0])), "b2[1]"),
+        (dict(b2=np.ones(3), runs=4), "b2"),
+        (dict(b2=np.ones((3, 2))), "b2"),
+        (dict(runs=0), "runs"),
+        (dict(threads=300), "threads"),
+        (dict(shard=(0, 2)), "shard"),
+        (dict(shard=(3, 2)), "shard"),
+        (dict(at=[5.0]), "at"),
+    ],
+)
+def test_a_bad_argument_is_refused_naming_it(kwargs, field):
+    with pytest.raises(vsc.FieldError) as e:
+        vsc.monte_carlo(plant(), controllers()["csm"], [0.3, 0.0], 1.0, 1e-3, **kwargs)
+    assert e.value.field == field, str(e.value)
