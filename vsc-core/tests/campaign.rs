@@ -6,7 +6,8 @@ use std::sync::Mutex;
 
 use vsc_core::campaign::rand::Rng;
 use vsc_core::campaign::{
-    fly, fly_loops, in_order, run_rng, Autonomous, CampaignError, CsvSink, Measures, Plan, RunRecord, Shard,
+    fly, fly_groups, fly_loops, in_order, run_rng, Autonomous, CampaignError, CsvSink, Measures, Plan,
+    RunRecord, Shard,
 };
 use vsc_core::nalgebra::SVector;
 use vsc_core::sim::cancel::Cancel;
@@ -415,4 +416,86 @@ fn the_scheduler_writes_in_order_within_its_window_and_stops_on_errors_and_panic
         let text = payload.downcast_ref::<&str>().copied().unwrap_or_default();
         assert_eq!(text, "group 0 broke");
     }
+}
+
+#[test]
+fn groups_of_runs_reach_the_sink_run_by_run_as_single_runs_do() {
+    // A caller that flies several runs at once (lanes) gets ranges of
+    // consecutive runs; the sink sees the same sequence as `fly`'s.
+    let draw = |i: usize| gain(&mut run_rng(21, i as u64));
+    for threads in [1, 2] {
+        for shard in [Shard::WHOLE, Shard::new(2, 3).unwrap()] {
+            let plan = Plan {
+                runs: 50,
+                seed: 21,
+                shard,
+                threads,
+            };
+            let mut single = Vec::new();
+            fly(
+                &plan,
+                |_, rng| Ok::<_, String>(gain(rng)),
+                |i, k| {
+                    single.push((i, k));
+                    Ok(())
+                },
+            )
+            .unwrap();
+            for size in [1, 3, 8, 64] {
+                let mut grouped = Vec::new();
+                let seen = Mutex::new(Vec::new());
+                let r = fly_groups(
+                    &plan,
+                    size,
+                    |runs| {
+                        assert!(runs.len() <= size && !runs.is_empty());
+                        seen.lock().unwrap().push(runs.clone());
+                        Ok::<_, String>(runs.map(draw).collect())
+                    },
+                    |i, k| {
+                        grouped.push((i, k));
+                        Ok(())
+                    },
+                )
+                .unwrap();
+                assert_eq!(r.runs, plan.range().len());
+                assert_eq!(grouped, single, "size {size}, {threads} threads, shard {shard}");
+                let mut starts: Vec<usize> = seen.into_inner().unwrap().iter().map(|g| g.start).collect();
+                starts.sort_unstable();
+                let expected: Vec<usize> = plan.range().step_by(size).collect();
+                assert_eq!(starts, expected, "groups start every {size} runs of the shard");
+            }
+        }
+    }
+    // A group's error is its first run's; a size of 0 is refused by name.
+    let plan = Plan {
+        runs: 20,
+        threads: 2,
+        ..Plan::default()
+    };
+    let e = fly_groups(
+        &plan,
+        4,
+        |runs| {
+            if runs.contains(&9) {
+                Err("bad group")
+            } else {
+                Ok(runs.collect())
+            }
+        },
+        |_, _| Ok(()),
+    )
+    .unwrap_err();
+    assert!(matches!(e, CampaignError::Run { run: 8, .. }), "{e:?}");
+    let e = fly_groups(
+        &plan,
+        0,
+        |runs| Ok::<_, String>(runs.collect()),
+        |_, _: usize| Ok(()),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("group size") && e.to_string().contains('0'),
+        "{e}"
+    );
 }

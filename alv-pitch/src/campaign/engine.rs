@@ -2,10 +2,10 @@
 //! lanes, its rows handed to a sink in index order.
 
 use std::fmt::Write as _;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use super::lanes::{best_lanes, check_lanes};
-use super::{check, laws, trace_samples, Campaign, CHUNK_PER_THREAD, TRACE_DT};
+use super::{check, laws, trace_samples, Campaign, TRACE_DT};
 use crate::dispersion::Draw;
 use crate::error::{Error, Fault, InputError};
 use crate::output::push_row;
@@ -185,10 +185,6 @@ pub fn fly_runs_in_lanes(
     check_lanes(lanes)?;
     let lanes = if lanes == 0 { best_lanes() } else { lanes };
     let laws = laws(c)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Internal(Fault::ThreadPool(e)))?;
     let shared = Shared {
         study,
         autopilots: study.autopilots(&laws)?,
@@ -198,42 +194,45 @@ pub fn fly_runs_in_lanes(
         samples: trace_samples(study),
     };
     let range = c.range();
-    // At most `window` runs' rows are flown ahead of the last one written:
-    // a constant memory, and no barrier (the workers fly on while the
-    // rows before theirs are written).
-    let window = (CHUNK_PER_THREAD * pool.current_num_threads()).div_ceil(lanes) * lanes;
-    // Group `g` holds the runs from `first(g)` (at most `lanes` of them).
-    let first = |g: usize| range.start + g * lanes;
-    // The caller's cancel token (a Python call that Ctrl-C stops), in every
-    // worker's flights; a group flown after it was cancelled is dropped.
-    // (Outside any scope: a token of its own, never cancelled.)
-    let cancel = vsc_core::sim::cancel::Cancel::current().unwrap_or_default();
-    let fly = |g: usize| {
-        let (first, end) = (first(g), (first(g) + lanes).min(range.end));
-        if cancel.is_cancelled() {
-            return Err(Error::Interrupted);
-        }
-        let rows = cancel.scope(|| match lanes {
-            1 => (first..end).map(|i| shared.scalar(i)).collect(),
-            _ => shared.group(first, end),
-        });
-        if cancel.is_cancelled() {
-            return Err(Error::Interrupted);
-        }
-        for _ in first..end {
-            progress();
+    // The framework's engine (`vsc_core::campaign`): groups of `lanes` runs
+    // on the pool, their rows handed to `sink` in run order with at most
+    // `CHUNK_PER_THREAD` runs a thread flown ahead (constant memory, no
+    // barrier), the caller's cancel token (a Python call that Ctrl-C
+    // stops) in every worker's flights.
+    let plan = vsc_core::campaign::Plan {
+        runs: c.runs,
+        seed: c.seed,
+        shard: vsc_core::campaign::Shard::new(c.shard[0], c.shard[1])
+            .map_err(|e| Error::Internal(Fault::Plan(e)))?,
+        threads,
+    };
+    let group = |runs: std::ops::Range<usize>| {
+        let rows = match lanes {
+            1 => runs.clone().map(|i| shared.scalar(i)).collect(),
+            _ => shared.group(runs.start, runs.end),
+        };
+        if !vsc_core::sim::cancel::cancelled() {
+            for _ in runs {
+                progress();
+            }
         }
         rows.map_err(Error::from)
     };
-    let start = Instant::now();
-    vsc_core::campaign::in_order(&pool, range.len().div_ceil(lanes), first, window, fly, |rows| {
-        rows.iter().try_for_each(&mut sink)
+    let report = vsc_core::campaign::fly_groups(&plan, lanes, group, |_, rows| sink(&rows)).map_err(|e| {
+        use vsc_core::campaign::CampaignError as C;
+        match e {
+            C::Run { source, .. } => source,
+            C::Interrupted => Error::Interrupted,
+            C::ThreadPool(e) => Error::Internal(Fault::ThreadPool(e)),
+            C::Plan(e) => Error::Internal(Fault::Plan(e)),
+        }
     })?;
+    debug_assert_eq!(report.runs, range.len());
     Ok(Report {
         runs: range.len(),
         flights: range.len() * laws.len(),
-        threads: pool.current_num_threads(),
+        threads: report.threads,
         lanes,
-        flying: start.elapsed(),
+        flying: report.elapsed,
     })
 }

@@ -107,8 +107,9 @@ pub const MAX_THREADS: usize = 256;
 /// starts `CHUNK_PER_THREAD x threads` runs or more past the first run not
 /// yet written, so the rows of at most that many runs (and the groups in
 /// flight) are in memory at once. The workers do not wait for each other:
-/// a window, not a barrier.
-pub const CHUNK_PER_THREAD: usize = 32;
+/// a window, not a barrier. The framework engine's (`vsc_core::campaign`),
+/// which the campaign flies on.
+pub use vsc_core::campaign::CHUNK_PER_THREAD;
 
 /// What a campaign runs.
 #[derive(Clone, Debug, PartialEq, Eq)]

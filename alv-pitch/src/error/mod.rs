@@ -342,6 +342,9 @@ pub enum Fault {
     /// The worker threads could not be started.
     #[error("cannot start the thread pool: {0}")]
     ThreadPool(rayon::ThreadPoolBuildError),
+    /// The framework's engine refused a plan the campaign's checks passed.
+    #[error("the campaign's plan: {0}")]
+    Plan(vsc_core::campaign::PlanError),
     /// The progress bar's template was refused.
     #[error("progress bar: {0}")]
     Progress(indicatif::style::TemplateError),

@@ -262,7 +262,7 @@ pub enum CampaignError<E> {
     Interrupted,
     /// The thread pool could not be built.
     #[error("cannot start the campaign's threads: {0}")]
-    ThreadPool(String),
+    ThreadPool(rayon::ThreadPoolBuildError),
 }
 
 /// What a campaign flew.
@@ -293,7 +293,7 @@ pub fn pool<E>(threads: usize) -> Result<rayon::ThreadPool, CampaignError<E>> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| CampaignError::ThreadPool(e.to_string()))
+        .map_err(CampaignError::ThreadPool)
 }
 
 /// Flies the runs of `plan`'s shard on its threads: `fly(i, rng)` gives run
@@ -319,33 +319,87 @@ pub fn pool<E>(threads: usize) -> Result<rayon::ThreadPool, CampaignError<E>> {
 pub fn fly<R: Send, E: Send>(
     plan: &Plan,
     fly: impl Fn(usize, &mut ChaCha8Rng) -> Result<R, E> + Sync,
+    sink: impl FnMut(usize, R) -> Result<(), E>,
+) -> Result<Report, CampaignError<E>> {
+    fly_groups(
+        plan,
+        1,
+        |runs| runs.map(|i| fly(i, &mut run_rng(plan.seed, i as u64))).collect(),
+        sink,
+    )
+}
+
+/// [`fly`] in groups of `size` consecutive runs (the last may be
+/// shorter), for a caller that flies several runs at once, such as in
+/// the lanes of one register: `fly_group(runs)` gives the results of the
+/// runs `runs`, in order (drawing each from its own [`run_rng`]), and
+/// `sink(i, result)` gets them in run order. A group's error is reported
+/// as that of its first run.
+///
+/// # Errors
+/// As [`fly`]; [`CampaignError::Plan`] naming `size` for 0.
+///
+/// # Panics
+/// A panic of `fly_group` is resumed on the calling thread once every
+/// worker has stopped; a group that gives other than one result a run is
+/// a programming error, which panics.
+pub fn fly_groups<R: Send, E: Send>(
+    plan: &Plan,
+    size: usize,
+    fly_group: impl Fn(Range<usize>) -> Result<Vec<R>, E> + Sync,
     mut sink: impl FnMut(usize, R) -> Result<(), E>,
 ) -> Result<Report, CampaignError<E>> {
     plan.check()?;
+    if size == 0 {
+        return Err(PlanError {
+            field: "group size",
+            value: "0".into(),
+            expected: "at least 1 run a group",
+        }
+        .into());
+    }
     let pool = pool(plan.threads)?;
     let range = plan.range();
     let cancel = Cancel::current().unwrap_or_default();
-    let window = CHUNK_PER_THREAD * pool.current_num_threads();
+    // At most a window of runs flown ahead of the first one not yet in the
+    // sink: constant memory, and no barrier.
+    let window = (CHUNK_PER_THREAD * pool.current_num_threads()).div_ceil(size) * size;
+    let first = |g: usize| range.start + g * size;
     let start = Instant::now();
     let one = |g: usize| {
-        let i = range.start + g;
+        let runs = first(g)..(first(g) + size).min(range.end);
         if cancel.is_cancelled() {
             return Err(CampaignError::Interrupted);
         }
-        let r = cancel.scope(|| fly(i, &mut run_rng(plan.seed, i as u64)));
+        let r = cancel.scope(|| fly_group(runs.clone()));
         if cancel.is_cancelled() {
             return Err(CampaignError::Interrupted);
         }
-        r.map(|r| (i, r))
-            .map_err(|source| CampaignError::Run { run: i, source })
+        let r = r.map_err(|source| CampaignError::Run {
+            run: runs.start,
+            source,
+        })?;
+        assert_eq!(
+            r.len(),
+            runs.len(),
+            "fly_groups: one result a run of the group {runs:?}"
+        );
+        Ok((runs.start, r))
     };
     in_order(
         &pool,
-        range.len(),
-        |g| range.start + g,
+        range.len().div_ceil(size),
+        first,
         window,
         one,
-        |(i, r)| sink(i, r).map_err(|source| CampaignError::Run { run: i, source }),
+        |(start, rs)| {
+            rs.into_iter().enumerate().try_for_each(|(k, r)| {
+                sink(start + k, r).map_err(|source| CampaignError::Run {
+                    run: start + k,
+                    source,
+                })
+            })
+        },
     )?;
     Ok(Report {
         runs: range.len(),

@@ -280,15 +280,8 @@ pub(super) fn monte_carlo<'py>(
         let r = fly(
             &plan,
             |i, _| {
-                let done = dispatch(
-                    &run_plant(i),
-                    controller,
-                    servo,
-                    gyro,
-                    &start(i),
-                    op,
-                )
-                .map_err(|e| (i, Err(e)))?;
+                let done = dispatch(&run_plant(i), controller, servo, gyro, &start(i), op)
+                    .map_err(|e| (i, Err(e)))?;
                 match done {
                     Ok(Done::Flown(r, ch)) => {
                         let r = named(r, ch).map_err(|e| (i, Err(e)))?;
@@ -328,7 +321,11 @@ pub(super) fn monte_carlo<'py>(
         }
         Err(CampaignError::Plan(e)) => return Err(errors::text_field(e.field, &e.value, e.expected)),
         Err(CampaignError::ThreadPool(e)) => {
-            return Err(errors::text_field("threads", &e, "threads the system can start"))
+            return Err(errors::text_field(
+                "threads",
+                &e.to_string(),
+                "threads the system can start",
+            ))
         }
     };
     let names = names.unwrap_or_default();
