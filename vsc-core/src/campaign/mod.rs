@@ -23,6 +23,9 @@
 //!   RMS, integrals, final values, samples at instants, and a loss
 //!   criterion that stops a run and keeps its measures up to the loss), and
 //!   [`CsvSink`] writes one row a run as it comes.
+//! - [`Manifest`] and [`merge`]: each shard's table described (campaign,
+//!   shard, header, rows, SHA-256, the caller's fingerprint) and a set of
+//!   shards verified and joined into the whole campaign's table.
 //!
 //! ```
 //! use vsc_core::campaign::rand::Rng;
@@ -62,9 +65,11 @@
 
 mod measures;
 mod schedule;
+mod shards;
 
 pub use measures::{fly_loop, fly_loops, Autonomous, CsvSink, Measures, RunRecord};
 pub use schedule::in_order;
+pub use shards::{merge, Manifest, MergeError, MANIFEST_FORMAT};
 
 /// The random-number crate the draws use (`rng.random_range(a..b)` needs
 /// its [`Rng`](rand::Rng) trait in scope).
