@@ -98,6 +98,15 @@ impl MonteCarloCmd {
         let res = campaign::run_in_lanes(&study, &c, threads, lanes, &out, force, &|| bar.inc(1));
         bar.finish_and_clear();
         let report = res?;
+        // The DSM of the rate reading has no copy in lanes: say so.
+        let rate_one_by_one = report.lanes > 1
+            && c.laws.contains(&alv_pitch::Autopilot::Dsm)
+            && study.scenario.dsm.reading == alv_pitch::scenario::DsmReading::RateAllPoles;
+        let unit = if rate_one_by_one {
+            format!("{}; the rate reading's DSM one by one", campaign::dispatch(report.lanes))
+        } else {
+            campaign::dispatch(report.lanes).to_string()
+        };
         let total = start.elapsed().as_secs_f64();
         let flying = report.flying.as_secs_f64();
         note!(
@@ -108,7 +117,7 @@ impl MonteCarloCmd {
                 c.laws.len(),
                 report.threads,
                 report.lanes,
-                campaign::dispatch(report.lanes),
+                unit,
                 report.flights_per_second(),
                 total - flying,
                 alv_pitch::error::shown(&out)
