@@ -107,3 +107,55 @@ def test_a_bad_argument_is_refused_naming_it(kwargs, field):
     with pytest.raises(vsc.FieldError) as e:
         vsc.monte_carlo(plant(), controllers()["csm"], [0.3, 0.0], 1.0, 1e-3, **kwargs)
     assert e.value.field == field, str(e.value)
+
+
+def test_named_entries_are_drawn_from_each_runs_stream_and_flown_as_simulate_would():
+    c = controllers()["csm"]
+    spec = {"a[0, 0]": ("uniform", -1.5, -0.5), "b2": ("normal", 1.0, 0.05), "x0[0]": ("uniform", -0.5, 0.5)}
+    mc = vsc.monte_carlo(plant(), c, [0.0, 0.0], 3.0, 1e-3, runs=9, disperse=spec, seed=11, threads=2)
+    assert mc["drawn_names"] == list(spec)
+    d = mc["drawn"]
+    assert d.shape == (9, 3)
+    for i in range(9):
+        tr = vsc.simulate(plant(d[i, 0], d[i, 1]), c, [d[i, 2], 0.0], 3.0, 1e-3)
+        np.testing.assert_array_equal(mc["final"][i], [tr[n][-1] for n in mc["names"]])
+    # The same draws for any threads and shards; another seed, others.
+    one = vsc.monte_carlo(plant(), c, [0.0, 0.0], 3.0, 1e-3, runs=9, disperse=spec, seed=11, threads=1)
+    np.testing.assert_array_equal(one["drawn"], d)
+    parts = [vsc.monte_carlo(plant(), c, [0.0, 0.0], 3.0, 1e-3, runs=9, disperse=spec, seed=11, shard=(k, 2)) for k in (1, 2)]
+    np.testing.assert_array_equal(np.vstack([p["drawn"] for p in parts]), d)
+    np.testing.assert_array_equal(np.vstack([p["final"] for p in parts]), mc["final"])
+    other = vsc.monte_carlo(plant(), c, [0.0, 0.0], 3.0, 1e-3, runs=9, disperse=spec, seed=12)
+    assert not np.array_equal(other["drawn"], d)
+
+
+def test_the_draws_have_their_distributions():
+    c = controllers()["csm"]
+    n = 4000
+    spec = {"a[0, 0]": ("uniform", -2.0, -1.0), "a[1, 1]": ("normal", 0.5, 0.2), "x0[1]": ("uniform", 0.3, 0.3)}
+    d = vsc.monte_carlo(plant(), c, [0.0, 0.0], 1e-3, 1e-3, runs=n, disperse=spec, seed=3)["drawn"]
+    u, g, k = d[:, 0], d[:, 1], d[:, 2]
+    assert u.min() >= -2.0 and u.max() < -1.0
+    assert abs(u.mean() + 1.5) < 4 * (1 / np.sqrt(12)) / np.sqrt(n)
+    assert abs(g.mean() - 0.5) < 4 * 0.2 / np.sqrt(n)
+    assert abs(g.std() - 0.2) < 0.01
+    assert (k == 0.3).all(), "lo == hi: the value itself"
+
+
+@pytest.mark.parametrize(
+    "spec, field",
+    [
+        ({"a[2, 0]": ("uniform", 0, 1)}, "disperse"),
+        ({"a[0]": ("uniform", 0, 1)}, "disperse"),
+        ({"c": ("uniform", 0, 1)}, "disperse"),
+        ({"b2": ("uniform", 2, 1)}, 'disperse["b2"]'),
+        ({"b2": ("normal", 1, -1)}, 'disperse["b2"]'),
+        ({"b2": ("cauchy", 0, 1)}, 'disperse["b2"]'),
+        ({"b2": ("uniform", 0, float("nan"))}, 'disperse["b2"]'),
+        ({"b2": 1.0}, 'disperse["b2"]'),
+    ],
+)
+def test_a_bad_dispersion_is_refused_naming_the_entry(spec, field):
+    with pytest.raises(vsc.FieldError) as e:
+        vsc.monte_carlo(plant(), controllers()["csm"], [0.3, 0.0], 1.0, 1e-3, runs=2, disperse=spec)
+    assert e.value.field == field, str(e.value)

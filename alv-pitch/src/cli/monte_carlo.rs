@@ -103,7 +103,10 @@ impl MonteCarloCmd {
             && c.laws.contains(&alv_pitch::Autopilot::Dsm)
             && study.scenario.dsm.reading == alv_pitch::scenario::DsmReading::RateAllPoles;
         let unit = if rate_one_by_one {
-            format!("{}; the rate reading's DSM one by one", campaign::dispatch(report.lanes))
+            format!(
+                "{}; the rate reading's DSM one by one",
+                campaign::dispatch(report.lanes)
+            )
         } else {
             campaign::dispatch(report.lanes).to_string()
         };

@@ -65,9 +65,93 @@ fn stack_arg(x: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> PyRe
         .collect())
 }
 
+/// A plant entry a dispersion draws: `a[i, j]`, `b2` or `x0[i]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Entry {
+    A(usize, usize),
+    B2,
+    X0(usize),
+}
+
+/// How an entry is drawn from the run's stream.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Dist {
+    /// Uniform on `[lo, hi)` (`lo` itself when `lo == hi`).
+    Uniform(f64, f64),
+    /// Normal of mean `m` and standard deviation `sd`, by Box-Muller from
+    /// two uniform draws (`u1` in (0, 1], `u2` in [0, 1)):
+    /// `m + sd sqrt(-2 ln u1) cos(2 pi u2)`.
+    Normal(f64, f64),
+}
+
+impl Dist {
+    fn draw(&self, rng: &mut vsc_core::campaign::ChaCha8Rng) -> f64 {
+        use vsc_core::campaign::rand::Rng;
+        match *self {
+            Dist::Uniform(lo, hi) if hi > lo => rng.random_range(lo..hi),
+            Dist::Uniform(lo, _) => lo,
+            Dist::Normal(m, sd) => {
+                let u1 = 1.0 - rng.random::<f64>();
+                let u2 = rng.random::<f64>();
+                m + sd * (-2.0 * u1.ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
+            }
+        }
+    }
+}
+
+/// The entry named `key` of a plant of order `n`.
+fn entry(key: &str, n: usize) -> Option<Entry> {
+    let index = |s: &str| s.trim().parse::<usize>().ok().filter(|i| *i < n);
+    if key == "b2" {
+        return Some(Entry::B2);
+    }
+    if let Some(i) = key.strip_prefix("x0[").and_then(|r| r.strip_suffix(']')) {
+        return index(i).map(Entry::X0);
+    }
+    let (i, j) = key
+        .strip_prefix("a[")
+        .and_then(|r| r.strip_suffix(']'))?
+        .split_once(',')?;
+    Some(Entry::A(index(i)?, index(j)?))
+}
+
+/// `disperse`: entries named `a[i, j]`, `b2`, `x0[i]`, each a
+/// `("uniform", lo, hi)` or `("normal", mean, sd)`, in the dict's order.
+fn dispersion(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Vec<(String, Entry, Dist)>> {
+    const WHAT: &str = "(\"uniform\", lo, hi) with lo <= hi, or (\"normal\", mean, sd) with sd >= 0, finite";
+    let mut out = Vec::new();
+    for (k, v) in d.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| errors::text_field("disperse", &k.to_string(), "entry names (str)"))?;
+        let e = entry(&key, n).ok_or_else(|| {
+            errors::text_field(
+                "disperse",
+                &key,
+                "an entry of the plant: \"a[i, j]\" or \"x0[i]\" (0 <= i, j < n = n1 + 1) or \"b2\"",
+            )
+        })?;
+        if out.iter().any(|(_, f, _)| *f == e) {
+            return Err(errors::text_field("disperse", &key, "each entry once"));
+        }
+        let field = format!("disperse[{key:?}]");
+        let (name, p, q): (String, f64, f64) = v
+            .extract()
+            .map_err(|_| errors::text_field(&field, &v.to_string(), WHAT))?;
+        let dist = match name.as_str() {
+            "uniform" if p.is_finite() && q.is_finite() && p <= q => Dist::Uniform(p, q),
+            "normal" if p.is_finite() && q.is_finite() && q >= 0.0 => Dist::Normal(p, q),
+            _ => return Err(errors::text_field(&field, &v.to_string(), WHAT)),
+        };
+        out.push((key, e, dist));
+    }
+    Ok(out)
+}
+
 /// What one run of the campaign gave: its channels' last values and
 /// largest magnitudes, and the rows at the instants.
 struct RunOut {
+    drawn: Vec<f64>,
     last: Vec<f64>,
     peak: Vec<f64>,
     at: Vec<Vec<f64>>,
@@ -97,6 +181,15 @@ struct RunOut {
 ///     of :class:`Plant` (not for a scheduled plant).
 /// b2 : array_like, (runs,), optional
 ///     Each run's input gain (non-zero).
+/// disperse : dict, optional
+///     Entries drawn for each run from its own random stream (ChaCha8 of
+///     ``seed`` on the run's stream, as the study's campaigns: a run's draw
+///     does not depend on threads or shards), after ``a``, ``b2`` and
+///     ``x0``: keys ``"a[i, j]"``, ``"b2"``, ``"x0[i]"`` (0-based), values
+///     ``("uniform", lo, hi)`` or ``("normal", mean, sd)`` (Box-Muller),
+///     drawn in the dict's order.
+/// seed : int, default 0
+///     The seed of the draws.
 /// at : sequence of float, optional
 ///     Instants (s, within the span): the rows at the nearest steps.
 /// threads : int, default 0
@@ -111,8 +204,9 @@ struct RunOut {
 /// dict
 ///     ``names`` (the channels), ``run`` (the indices flown), ``final`` and
 ///     ``peak`` of shape (runs flown, channels), ``t`` (the instants of
-///     ``at`` on the step grid) and ``at`` of shape (runs flown, instants,
-///     channels).
+///     ``at`` on the step grid), ``at`` of shape (runs flown, instants,
+///     channels), ``drawn_names`` (the keys of ``disperse``) and ``drawn``
+///     of shape (runs flown, entries): each run's draws.
 ///
 /// Raises
 /// ------
@@ -124,7 +218,7 @@ struct RunOut {
 ///     Ctrl-C: the campaign stops within about half a second.
 #[pyfunction]
 #[pyo3(name = "monte_carlo_loop")] // `vsc.monte_carlo`; `monte_carlo` is the study's
-#[pyo3(signature = (plant, controller, x0, t_end, dt, runs = None, a = None, b2 = None, at = None, servo = None, gyro = None, threads = None, shard = None))]
+#[pyo3(signature = (plant, controller, x0, t_end, dt, runs = None, a = None, b2 = None, disperse = None, seed = 0, at = None, servo = None, gyro = None, threads = None, shard = None))]
 #[allow(clippy::too_many_arguments)] // simulate's arguments and the dispersion
 pub(super) fn monte_carlo<'py>(
     py: Python<'py>,
@@ -136,6 +230,8 @@ pub(super) fn monte_carlo<'py>(
     runs: Option<&Bound<'py, PyAny>>,
     a: Option<&Bound<'py, PyAny>>,
     b2: Option<&Bound<'py, PyAny>>,
+    disperse: Option<&Bound<'py, PyDict>>,
+    seed: u64,
     at: Option<Vec<f64>>,
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
@@ -174,6 +270,21 @@ pub(super) fn monte_carlo<'py>(
     } else {
         (Some(super::matrix_arg(x0, "x0", Some(n), Some(1))?), None)
     };
+    let disperse = disperse
+        .map(|d| dispersion(d, n))
+        .transpose()?
+        .unwrap_or_default();
+    if plant.schedule.is_some()
+        && disperse
+            .iter()
+            .any(|(_, e, _)| matches!(e, Entry::A(..) | Entry::B2))
+    {
+        return Err(errors::text_field(
+            "disperse",
+            "a or b2 of a scheduled plant",
+            "x0 entries only (a scheduled plant's samples are its own)",
+        ));
+    }
     // The runs: given, or the per-run arrays' length, which must agree.
     let lengths = [
         ("a", a.as_ref().map(Vec::len)),
@@ -227,7 +338,7 @@ pub(super) fn monte_carlo<'py>(
     };
     let plan = Plan {
         runs,
-        seed: 0,
+        seed,
         shard,
         threads,
     };
@@ -272,20 +383,40 @@ pub(super) fn monte_carlo<'py>(
                 }
             })
             .collect();
-        RunOut { last, peak, at }
+        RunOut {
+            drawn: Vec::new(),
+            last,
+            peak,
+            at,
+        }
     };
     let flown = interrupt::call(py, || {
         let mut names = None;
         let mut out: Vec<RunOut> = Vec::with_capacity(plan.range().len().min(1 << 16));
         let r = fly(
             &plan,
-            |i, _| {
-                let done = dispatch(&run_plant(i), controller, servo, gyro, &start(i), op)
-                    .map_err(|e| (i, Err(e)))?;
+            |i, rng| {
+                let (mut p, mut x) = (run_plant(i), start(i));
+                let mut drawn = Vec::with_capacity(disperse.len());
+                for (_, e, d) in &disperse {
+                    let v = d.draw(rng);
+                    match *e {
+                        Entry::A(r, c) => p.model[(r, c)] = v,
+                        Entry::B2 => p.b2 = v,
+                        Entry::X0(r) => x[r] = v,
+                    }
+                    drawn.push(v);
+                }
+                if p.b2 == 0.0 {
+                    return Err((i, Ok("b2 drawn 0: the input must reach x2".to_owned())));
+                }
+                let done = dispatch(&p, controller, servo, gyro, &x, op).map_err(|e| (i, Err(e)))?;
                 match done {
                     Ok(Done::Flown(r, ch)) => {
                         let r = named(r, ch).map_err(|e| (i, Err(e)))?;
-                        Ok((r.names()[1..].to_vec(), summary(&r)))
+                        let mut row = summary(&r);
+                        row.drawn = drawn;
+                        Ok((r.names()[1..].to_vec(), row))
                     }
                     Ok(Done::Frozen(_)) => unreachable!("a flight records"),
                     Err(e) => Err((i, Ok(e))),
@@ -346,5 +477,14 @@ pub(super) fn monte_carlo<'py>(
     let at3: Bound<'py, PyArray3<f64>> =
         numpy::PyArray1::from_vec(py, flat).reshape([m, steps_at.len(), k])?;
     d.set_item("at", at3)?;
+    d.set_item(
+        "drawn_names",
+        disperse.iter().map(|(k, _, _)| k.clone()).collect::<Vec<_>>(),
+    )?;
+    let flat: Vec<f64> = out.iter().flat_map(|r| r.drawn.iter().copied()).collect();
+    d.set_item(
+        "drawn",
+        numpy::PyArray1::from_vec(py, flat).reshape([m, disperse.len()])?,
+    )?;
     Ok(d)
 }
