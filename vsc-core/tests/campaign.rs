@@ -618,3 +618,103 @@ fn a_manifest_is_read_strictly_naming_the_line() {
         Err(MergeError::Manifest { line: 8, .. })
     ));
 }
+
+/// `x' = -k x + 1` over any scalar: `f64` for one run, `Lanes<8>` for eight.
+struct LagOf<T> {
+    k: T,
+}
+
+impl<T: vsc_core::scalar::Real> Dynamics for LagOf<T> {
+    type State = SVector<T, 1>;
+    type Sample = ();
+    fn sample(&self, _t: f64) {}
+    fn derivative(&self, _: &(), x: &SVector<T, 1>) -> SVector<T, 1> {
+        SVector::<T, 1>::new(-self.k * x[0] + vsc_core::scalar::convert::<f64, T>(1.0))
+    }
+}
+
+#[test]
+fn a_loop_generic_over_the_scalar_flies_in_lanes_with_the_bytes_of_its_single_runs() {
+    // The engine's hook for lanes: `fly_groups` hands a group of up to
+    // LANES runs, the caller packs their draws into `Lanes<8>`, flies the
+    // loop once on the widest vector unit (`on_lanes_unit`; one by one
+    // where the build has no copy of the lanes for this CPU) and unpacks a
+    // record a lane. IEEE arithmetic is exact per lane, so each lane's
+    // numbers are its run's scalar flight's.
+    use vsc_core::scalar::{Lanes, Real};
+    use vsc_core::sim::{on_lanes_unit, simulate, Flow, LANES};
+    let plan = Plan {
+        runs: 61,
+        seed: 17,
+        threads: 2,
+        ..Plan::default()
+    };
+    let scalar_measures = Measures::<Autonomous<LagOf<f64>>>::new()
+        .final_value("x_end", |s| s.x[0])
+        .peak("x_peak", |s| s.x[0]);
+    let one_run = |i: usize| {
+        let k = gain(&mut run_rng(plan.seed, i as u64));
+        (Autonomous(LagOf { k }), SVector::<f64, 1>::zeros())
+    };
+    let mut single = CsvSink::new(Vec::new(), &scalar_measures);
+    fly_loops(
+        &plan,
+        &span(),
+        &Rk4,
+        &scalar_measures,
+        |i, _| Ok::<_, std::io::Error>(one_run(i)),
+        |r| single.write(r),
+    )
+    .unwrap();
+    let single = single.finish().unwrap();
+
+    let mut lanes = CsvSink::new(Vec::new(), &scalar_measures);
+    fly_groups(
+        &plan,
+        LANES,
+        |runs| {
+            let n = runs.len();
+            let k: Vec<f64> = runs
+                .clone()
+                .map(|i| gain(&mut run_rng(plan.seed, i as u64)))
+                .collect();
+            let in_lanes = on_lanes_unit(|| {
+                let mut sys = Autonomous(LagOf {
+                    k: Lanes::<LANES>::from_lanes(|l| k[l.min(n - 1)]),
+                });
+                let (mut last, mut peak) = ([0.0; LANES], [0.0f64; LANES]);
+                simulate(&mut sys, &Rk4, SVector::zeros(), &span(), |s| {
+                    for l in 0..LANES {
+                        peak[l] = peak[l].max(s.x[0].0[l].abs());
+                        last[l] = s.x[0].0[l];
+                    }
+                    Flow::Continue
+                });
+                (last, peak)
+            });
+            Ok::<_, std::io::Error>(match in_lanes {
+                Some((last, peak)) => runs
+                    .enumerate()
+                    .map(|(l, i)| RunRecord {
+                        run: i,
+                        lost_at: None,
+                        values: vec![Some(last[l]), Some(peak[l])],
+                    })
+                    .collect(),
+                None => runs
+                    .map(|i| {
+                        let (mut sys, x0) = one_run(i);
+                        vsc_core::campaign::fly_loop(&mut sys, &Rk4, x0, &span(), &scalar_measures, i)
+                    })
+                    .collect(),
+            })
+        },
+        |_, r| lanes.write(&r),
+    )
+    .unwrap();
+    let lanes = lanes.finish().unwrap();
+    assert_eq!(
+        String::from_utf8(lanes).unwrap(),
+        String::from_utf8(single).unwrap()
+    );
+}
