@@ -204,6 +204,15 @@ fn a_lost_run_keeps_its_measures_up_to_the_loss() {
 }
 
 #[test]
+fn a_peak_is_nan_once_its_channel_is() {
+    use vsc_core::campaign::peak;
+    assert_eq!(peak(0.0, -3.0), 3.0);
+    assert_eq!(peak(3.0, 1.0), 3.0);
+    assert!(peak(3.0, f64::NAN).is_nan());
+    assert!(peak(f64::NAN, 1.0).is_nan(), "a diverged run stays NaN");
+}
+
+#[test]
 fn a_bad_plan_is_refused_naming_the_field_and_the_value() {
     let go = |p: Plan| fly(&p, |i, _| Ok::<_, String>(i), |_, _| Ok(())).map(|r| r.runs);
     for (p, field, value) in [
@@ -685,7 +694,7 @@ fn a_loop_generic_over_the_scalar_flies_in_lanes_with_the_bytes_of_its_single_ru
                 let (mut last, mut peak) = ([0.0; LANES], [0.0f64; LANES]);
                 simulate(&mut sys, &Rk4, SVector::zeros(), &span(), |s| {
                     for l in 0..LANES {
-                        peak[l] = peak[l].max(s.x[0].0[l].abs());
+                        peak[l] = vsc_core::campaign::peak(peak[l], s.x[0].0[l]);
                         last[l] = s.x[0].0[l];
                     }
                     Flow::Continue

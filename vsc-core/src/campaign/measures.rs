@@ -84,7 +84,7 @@ impl<L: ClosedLoop + ?Sized> Measures<L> {
         self
     }
 
-    /// The largest `|f|` over the run.
+    /// The largest `|f|` over the run (NaN if `f` ever is: see [`peak`]).
     pub fn peak(self, name: &str, f: impl Fn(&Step<'_, L>) -> f64 + Send + Sync + 'static) -> Self {
         self.with(name, Fold::Peak, f)
     }
@@ -121,6 +121,18 @@ impl<L: ClosedLoop + ?Sized> Measures<L> {
     /// The names of the columns, in order.
     pub fn names(&self) -> Vec<&str> {
         self.cols.iter().map(|(n, _, _)| n.as_str()).collect()
+    }
+}
+
+/// The larger of `acc` and `|v|`, NaN once either is (`f64::max` would
+/// drop a NaN and hide a run that diverged).
+#[inline]
+pub fn peak(acc: f64, v: f64) -> f64 {
+    let v = v.abs();
+    if acc.is_nan() || v.is_nan() {
+        f64::NAN
+    } else {
+        acc.max(v)
     }
 }
 
@@ -172,7 +184,7 @@ where
                         seen[c] = Some(f(s));
                     }
                 }
-                Fold::Peak => acc[c] = acc[c].max(f(s).abs()),
+                Fold::Peak => acc[c] = peak(acc[c], f(s)),
                 Fold::Rms => {
                     let v = f(s);
                     acc[c] += v * v;

@@ -67,7 +67,7 @@ mod measures;
 mod schedule;
 mod shards;
 
-pub use measures::{fly_loop, fly_loops, Autonomous, CsvSink, Measures, RunRecord};
+pub use measures::{fly_loop, fly_loops, peak, Autonomous, CsvSink, Measures, RunRecord};
 pub use schedule::in_order;
 pub use shards::{merge, Manifest, MergeError, MANIFEST_FORMAT};
 

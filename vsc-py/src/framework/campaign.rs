@@ -369,7 +369,7 @@ pub(super) fn monte_carlo<'py>(
         let mut peak = vec![0.0f64; k];
         for row in r.rows() {
             for (p, v) in peak.iter_mut().zip(&row[1..]) {
-                *p = p.max(v.abs());
+                *p = vsc_core::campaign::peak(*p, *v);
             }
         }
         let last = r.row(r.len() - 1)[1..].to_vec();
