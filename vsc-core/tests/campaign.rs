@@ -6,8 +6,8 @@ use std::sync::Mutex;
 
 use vsc_core::campaign::rand::Rng;
 use vsc_core::campaign::{
-    fly, fly_groups, fly_loops, in_order, merge, run_rng, Autonomous, CampaignError, CsvSink, Manifest,
-    Measures, MergeError, Plan, RunRecord, Shard,
+    fly, fly_groups, fly_loops, in_order, merge, run_rng, Autonomous, CampaignError, Channels, CsvSink, Fold,
+    Manifest, Measures, MergeError, Plan, RunRecord, Shard,
 };
 use vsc_core::nalgebra::SVector;
 use vsc_core::sim::cancel::Cancel;
@@ -726,4 +726,50 @@ fn a_loop_generic_over_the_scalar_flies_in_lanes_with_the_bytes_of_its_single_ru
         String::from_utf8(lanes).unwrap(),
         String::from_utf8(single).unwrap()
     );
+}
+
+#[test]
+fn typed_channels_fold_to_the_bytes_of_boxed_measures() {
+    // The fast form (one closure a step, compiled into the loop) and the
+    // boxed columns give the same records, losses included.
+    for lost in [false, true] {
+        let boxed = if lost {
+            measures().lost_when(|s| s.x[0] > 0.6)
+        } else {
+            measures()
+        };
+        let plan = Plan {
+            runs: 80,
+            seed: 13,
+            threads: 2,
+            ..Plan::default()
+        };
+        let (a, _) = flown(&plan, &boxed);
+        let folds = [
+            Fold::Final,
+            Fold::Final,
+            Fold::Peak,
+            Fold::Integral,
+            Fold::Rms,
+            Fold::At(1.0),
+            Fold::At(20.0),
+        ];
+        let names = ["k", "x_end", "x_peak", "x_int", "x_rms", "x_at_1", "x_at_20"];
+        let typed = Channels::new(names, folds, |s: &vsc_core::sim::Step<'_, Sys>| {
+            let x = s.x[0];
+            [s.system.0.k, x, x, x, x, x, x]
+        });
+        let mut csv = CsvSink::new(Vec::new(), &boxed);
+        let make = |_: usize, rng: &mut vsc_core::campaign::ChaCha8Rng| {
+            Ok::<_, std::io::Error>((Autonomous(Lag { k: gain(rng) }), SVector::<f64, 1>::zeros()))
+        };
+        if lost {
+            let typed = typed.lost_when(|s: &vsc_core::sim::Step<'_, Sys>| s.x[0] > 0.6);
+            fly_loops(&plan, &span(), &Rk4, &typed, make, |r| csv.write(r)).unwrap();
+        } else {
+            fly_loops(&plan, &span(), &Rk4, &typed, make, |r| csv.write(r)).unwrap();
+        }
+        let b = String::from_utf8(csv.finish().unwrap()).unwrap();
+        assert_eq!(a, b, "lost: {lost}");
+    }
 }

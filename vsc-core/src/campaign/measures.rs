@@ -17,8 +17,8 @@ type Criterion<L> = Box<dyn Fn(&Step<'_, L>) -> bool + Send + Sync>;
 
 /// How a measure folds its channel over a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Fold {
-    /// The largest `|f|`.
+pub enum Fold {
+    /// The largest `|f|` ([`peak`]: NaN once `f` is).
     Peak,
     /// `sqrt(mean f^2)` over the steps observed.
     Rms,
@@ -26,8 +26,64 @@ enum Fold {
     Integral,
     /// `f` at the last step observed.
     Final,
-    /// `f` at the step nearest the instant (absent if the run ends first).
+    /// `f` at the step nearest the instant, s (absent if the run ends first).
     At(f64),
+}
+
+/// One column's running fold.
+#[derive(Clone, Copy, Debug)]
+struct Acc {
+    acc: f64,
+    last: f64,
+    seen: Option<f64>,
+    /// The step of an [`Fold::At`] instant.
+    at: Option<usize>,
+}
+
+impl Acc {
+    fn new(fold: Fold, span: &Span) -> Self {
+        let at = match fold {
+            Fold::At(t) if t >= span.t0 => Some(((t - span.t0) / span.h).round() as usize),
+            _ => None,
+        };
+        Acc {
+            acc: 0.0,
+            last: 0.0,
+            seen: None,
+            at,
+        }
+    }
+
+    /// Whether the fold reads its channel at step `k`.
+    #[inline(always)]
+    fn reads(&self, fold: Fold, k: usize) -> bool {
+        !matches!(fold, Fold::At(_)) || self.at == Some(k)
+    }
+
+    #[inline(always)]
+    fn step(&mut self, fold: Fold, v: f64, h: f64) {
+        match fold {
+            Fold::At(_) => self.seen = Some(v),
+            Fold::Peak => self.acc = peak(self.acc, v),
+            Fold::Rms => self.acc += v * v,
+            Fold::Integral => {
+                self.acc += v * h;
+                self.last = v * h;
+            }
+            Fold::Final => self.last = v,
+        }
+    }
+
+    fn value(&self, fold: Fold, steps: usize) -> Option<f64> {
+        match fold {
+            Fold::At(_) => self.seen,
+            Fold::Peak => Some(self.acc),
+            Fold::Rms => Some((self.acc / steps.max(1) as f64).sqrt()),
+            // The last step observed is not integrated.
+            Fold::Integral => Some(self.acc - self.last),
+            Fold::Final => Some(self.last),
+        }
+    }
 }
 
 /// What each run of a campaign yields, in columns: folds of channels over
@@ -163,38 +219,16 @@ where
     L: ClosedLoop,
     I: Integrator,
 {
-    let n = measures.cols.len();
-    let mut acc = vec![0.0_f64; n];
-    let mut seen: Vec<Option<f64>> = vec![None; n];
-    let mut last = vec![0.0_f64; n];
-    let mut lost_at = None;
-    let at_step: Vec<Option<usize>> = measures
+    let mut accs: Vec<Acc> = measures
         .cols
         .iter()
-        .map(|(_, fold, _)| match *fold {
-            Fold::At(t) if t >= span.t0 => Some(((t - span.t0) / span.h).round() as usize),
-            _ => None,
-        })
+        .map(|(_, fold, _)| Acc::new(*fold, span))
         .collect();
+    let mut lost_at = None;
     let out = simulate(sys, integrator, x0, span, |s| {
-        for (c, (_, fold, f)) in measures.cols.iter().enumerate() {
-            match fold {
-                Fold::At(_) => {
-                    if at_step[c] == Some(s.k) {
-                        seen[c] = Some(f(s));
-                    }
-                }
-                Fold::Peak => acc[c] = peak(acc[c], f(s)),
-                Fold::Rms => {
-                    let v = f(s);
-                    acc[c] += v * v;
-                }
-                Fold::Integral => {
-                    let v = f(s);
-                    acc[c] += v * span.h;
-                    last[c] = v * span.h;
-                }
-                Fold::Final => last[c] = f(s),
+        for (a, (_, fold, f)) in accs.iter_mut().zip(&measures.cols) {
+            if a.reads(*fold, s.k) {
+                a.step(*fold, f(s), span.h);
             }
         }
         match &measures.lost {
@@ -205,21 +239,161 @@ where
             _ => Flow::Continue,
         }
     });
-    let steps = out.observed.max(1) as f64;
-    let values = measures
-        .cols
+    let values = accs
         .iter()
-        .enumerate()
-        .map(|(c, (_, fold, _))| match fold {
-            Fold::At(_) => seen[c],
-            Fold::Peak => Some(acc[c]),
-            Fold::Rms => Some((acc[c] / steps).sqrt()),
-            // The last step observed is not integrated.
-            Fold::Integral => Some(acc[c] - last[c]),
-            Fold::Final => Some(last[c]),
-        })
+        .zip(&measures.cols)
+        .map(|(a, (_, fold, _))| a.value(*fold, out.observed))
         .collect();
     RunRecord { run, lost_at, values }
+}
+
+/// What each run yields from one typed closure a step: `channels(step)`
+/// returns the `K` channels, each folded as its [`Fold`]. The same columns
+/// as [`Measures`], compiled into the flight's own loop (no call through a
+/// pointer a column a step): the fast form for a campaign whose steps are
+/// cheap. A loss criterion stops a run as [`Measures::lost_when`] does.
+pub struct Channels<F, G, const K: usize> {
+    names: [String; K],
+    folds: [Fold; K],
+    channels: F,
+    lost: G,
+}
+
+/// When a run is lost: any `Fn(&Step) -> bool`, or [`Never`].
+pub trait LossCriterion<L: ClosedLoop + ?Sized> {
+    /// Whether the run is lost at this step.
+    fn lost(&self, s: &Step<'_, L>) -> bool;
+}
+
+impl<L: ClosedLoop + ?Sized, G: Fn(&Step<'_, L>) -> bool> LossCriterion<L> for G {
+    #[inline(always)]
+    fn lost(&self, s: &Step<'_, L>) -> bool {
+        self(s)
+    }
+}
+
+/// No loss criterion: every run flies its whole span.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Never;
+
+impl<L: ClosedLoop + ?Sized> LossCriterion<L> for Never {
+    #[inline(always)]
+    fn lost(&self, _: &Step<'_, L>) -> bool {
+        false
+    }
+}
+
+impl<F, const K: usize> Channels<F, Never, K> {
+    /// The channels `channels(step)`, named `names`, folded `folds`.
+    pub fn new(names: [&str; K], folds: [Fold; K], channels: F) -> Self {
+        Channels {
+            names: names.map(str::to_owned),
+            folds,
+            channels,
+            lost: Never,
+        }
+    }
+}
+
+impl<F, G, const K: usize> Channels<F, G, K> {
+    /// Stops a run at the first step where `lost` holds (see
+    /// [`Measures::lost_when`]).
+    pub fn lost_when<H>(self, lost: H) -> Channels<F, H, K> {
+        Channels {
+            names: self.names,
+            folds: self.folds,
+            channels: self.channels,
+            lost,
+        }
+    }
+
+    /// The names of the columns, in order.
+    pub fn names(&self) -> Vec<&str> {
+        self.names.iter().map(String::as_str).collect()
+    }
+}
+
+impl<F, G, const K: usize> core::fmt::Debug for Channels<F, G, K> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Channels")
+            .field("names", &self.names)
+            .field("folds", &self.folds)
+            .finish_non_exhaustive()
+    }
+}
+
+/// What a campaign of loops `L` records of each run: [`Measures`] (boxed
+/// columns) or [`Channels`] (one typed closure).
+pub trait Measure<L: ClosedLoop>: Sync {
+    /// The names of the columns, in order.
+    fn columns(&self) -> Vec<&str>;
+    /// Flies `sys` from `x0` over `span`, run `run`, folding the columns.
+    fn fly<I: Integrator>(
+        &self,
+        sys: &mut L,
+        integrator: &I,
+        x0: L::State,
+        span: &Span,
+        run: usize,
+    ) -> RunRecord;
+}
+
+impl<L: ClosedLoop> Measure<L> for Measures<L> {
+    fn columns(&self) -> Vec<&str> {
+        self.names()
+    }
+    fn fly<I: Integrator>(
+        &self,
+        sys: &mut L,
+        integrator: &I,
+        x0: L::State,
+        span: &Span,
+        run: usize,
+    ) -> RunRecord {
+        fly_loop(sys, integrator, x0, span, self, run)
+    }
+}
+
+impl<L, F, G, const K: usize> Measure<L> for Channels<F, G, K>
+where
+    L: ClosedLoop,
+    F: Fn(&Step<'_, L>) -> [f64; K] + Sync,
+    G: LossCriterion<L> + Sync,
+{
+    fn columns(&self) -> Vec<&str> {
+        self.names()
+    }
+    fn fly<I: Integrator>(
+        &self,
+        sys: &mut L,
+        integrator: &I,
+        x0: L::State,
+        span: &Span,
+        run: usize,
+    ) -> RunRecord {
+        let mut accs = self.folds.map(|f| Acc::new(f, span));
+        let mut lost_at = None;
+        let out = simulate(sys, integrator, x0, span, |s| {
+            let v = (self.channels)(s);
+            for ((a, fold), v) in accs.iter_mut().zip(self.folds).zip(v) {
+                if a.reads(fold, s.k) {
+                    a.step(fold, v, span.h);
+                }
+            }
+            if self.lost.lost(s) {
+                lost_at = Some(s.t);
+                Flow::Stop
+            } else {
+                Flow::Continue
+            }
+        });
+        let values = accs
+            .iter()
+            .zip(self.folds)
+            .map(|(a, f)| a.value(f, out.observed))
+            .collect();
+        RunRecord { run, lost_at, values }
+    }
 }
 
 /// Flies the runs of `plan`'s shard, each the loop and start that
@@ -234,7 +408,7 @@ pub fn fly_loops<L, I, E, M>(
     plan: &Plan,
     span: &Span,
     integrator: &I,
-    measures: &Measures<L>,
+    measures: &impl Measure<L>,
     make: M,
     mut sink: impl FnMut(&RunRecord) -> Result<(), E>,
 ) -> Result<Report, CampaignError<E>>
@@ -248,7 +422,7 @@ where
         plan,
         |i, rng| {
             let (mut sys, x0) = make(i, rng)?;
-            Ok(fly_loop(&mut sys, integrator, x0, span, measures, i))
+            Ok(measures.fly(&mut sys, integrator, x0, span, i))
         },
         |_, r| sink(&r),
     )
@@ -269,9 +443,14 @@ pub struct CsvSink<W: Write> {
 impl<W: Write> CsvSink<W> {
     /// A sink writing to `out`, its header the columns of `measures`
     /// (written with the first row, or by [`CsvSink::finish`]).
-    pub fn new<L: ClosedLoop + ?Sized>(out: W, measures: &Measures<L>) -> Self {
+    pub fn new<L: ClosedLoop>(out: W, measures: &impl Measure<L>) -> Self {
+        Self::with_columns(out, &measures.columns())
+    }
+
+    /// A sink writing to `out` with the columns `names`.
+    pub fn with_columns(out: W, names: &[&str]) -> Self {
         let mut header = String::from("run,lost_at");
-        for n in measures.names() {
+        for n in names {
             header.push(',');
             header.push_str(n);
         }

@@ -67,7 +67,10 @@ mod measures;
 mod schedule;
 mod shards;
 
-pub use measures::{fly_loop, fly_loops, peak, Autonomous, CsvSink, Measures, RunRecord};
+pub use measures::{
+    fly_loop, fly_loops, peak, Autonomous, Channels, CsvSink, Fold, LossCriterion, Measure, Measures, Never,
+    RunRecord,
+};
 pub use schedule::in_order;
 pub use shards::{merge, Manifest, MergeError, MANIFEST_FORMAT};
 
