@@ -159,3 +159,40 @@ def test_a_bad_dispersion_is_refused_naming_the_entry(spec, field):
     with pytest.raises(vsc.FieldError) as e:
         vsc.monte_carlo(plant(), controllers()["csm"], [0.3, 0.0], 1.0, 1e-3, runs=2, disperse=spec)
     assert e.value.field == field, str(e.value)
+
+
+def test_a_loss_ends_each_run_where_its_flight_crosses_the_bound():
+    runs, t_end, dt, bound = 10, 6.0, 1e-3, 0.35
+    a11, b2, x0, a = dispersion(runs, seed=5)
+    c = controllers()["csm"]
+    mc = vsc.monte_carlo(plant(), c, x0, t_end, dt, a=a, b2=b2, at=[0.5, 5.0], lost={"x1[0]": bound})
+    lost = 0
+    for i in range(runs):
+        tr = vsc.simulate(plant(a11[i], b2[i]), c, x0[i], t_end, dt)
+        rows = np.column_stack([tr[n] for n in mc["names"]])
+        over = np.nonzero(~(np.abs(tr["x1[0]"]) <= bound))[0]
+        end = over[0] + 1 if len(over) else len(rows)
+        if len(over):
+            lost += 1
+            assert mc["lost_at"][i] == tr["t"][over[0]]
+        else:
+            assert np.isnan(mc["lost_at"][i])
+        np.testing.assert_array_equal(mc["final"][i], rows[end - 1])
+        np.testing.assert_array_equal(mc["peak"][i], np.abs(rows[:end]).max(axis=0))
+        for j, t in enumerate(mc["t"]):
+            s = int(round(t / dt))
+            if s < end:
+                np.testing.assert_array_equal(mc["at"][i, j], rows[s])
+            else:
+                assert np.isnan(mc["at"][i, j]).all()
+    assert 0 < lost < runs, f"{lost} of {runs} lost: the bound cuts some runs, not all"
+
+
+@pytest.mark.parametrize(
+    "lost, field",
+    [({"x9": 1.0}, "lost"), ({"x1[0]": 0.0}, 'lost["x1[0]"]'), ({"x1[0]": float("inf")}, 'lost["x1[0]"]'), ({"x2": "a"}, 'lost["x2"]')],
+)
+def test_a_bad_loss_is_refused_naming_it(lost, field):
+    with pytest.raises(vsc.FieldError) as e:
+        vsc.monte_carlo(plant(), controllers()["csm"], [0.3, 0.0], 1.0, 1e-3, runs=2, lost=lost)
+    assert e.value.field == field, str(e.value)

@@ -151,6 +151,7 @@ fn dispersion(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Vec<(String, Entry, D
 /// What one run of the campaign gave: its channels' last values and
 /// largest magnitudes, and the rows at the instants.
 struct RunOut {
+    lost_at: f64,
     drawn: Vec<f64>,
     last: Vec<f64>,
     peak: Vec<f64>,
@@ -192,6 +193,11 @@ struct RunOut {
 ///     The seed of the draws.
 /// at : sequence of float, optional
 ///     Instants (s, within the span): the rows at the nearest steps.
+/// lost : dict, optional
+///     A loss criterion, channel name to bound: a run is lost at the first
+///     step where a channel's magnitude passes its bound (or is not
+///     finite); its ``final``, ``peak`` and ``at`` are then those of the
+///     steps up to that one (``at`` past it NaN), and ``lost_at`` says when.
 /// threads : int, default 0
 ///     Worker threads, 0 for one per core (at most 256).
 /// shard : (int, int), optional
@@ -206,7 +212,8 @@ struct RunOut {
 ///     ``peak`` of shape (runs flown, channels), ``t`` (the instants of
 ///     ``at`` on the step grid), ``at`` of shape (runs flown, instants,
 ///     channels), ``drawn_names`` (the keys of ``disperse``) and ``drawn``
-///     of shape (runs flown, entries): each run's draws.
+///     of shape (runs flown, entries): each run's draws, and ``lost_at``
+///     (runs flown,): the time of each run's loss, NaN for none.
 ///
 /// Raises
 /// ------
@@ -218,7 +225,7 @@ struct RunOut {
 ///     Ctrl-C: the campaign stops within about half a second.
 #[pyfunction]
 #[pyo3(name = "monte_carlo_loop")] // `vsc.monte_carlo`; `monte_carlo` is the study's
-#[pyo3(signature = (plant, controller, x0, t_end, dt, runs = None, a = None, b2 = None, disperse = None, seed = 0, at = None, servo = None, gyro = None, threads = None, shard = None))]
+#[pyo3(signature = (plant, controller, x0, t_end, dt, runs = None, a = None, b2 = None, disperse = None, seed = 0, at = None, lost = None, servo = None, gyro = None, threads = None, shard = None))]
 #[allow(clippy::too_many_arguments)] // simulate's arguments and the dispersion
 pub(super) fn monte_carlo<'py>(
     py: Python<'py>,
@@ -233,6 +240,7 @@ pub(super) fn monte_carlo<'py>(
     disperse: Option<&Bound<'py, PyDict>>,
     seed: u64,
     at: Option<Vec<f64>>,
+    lost: Option<&Bound<'py, PyDict>>,
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
     threads: Option<&Bound<'py, PyAny>>,
@@ -318,6 +326,21 @@ pub(super) fn monte_carlo<'py>(
         }
         steps_at.push(((t - span.t0) / span.h).round() as usize);
     }
+    // The loss criterion: channel name -> bound.
+    let mut watch: Vec<(String, f64)> = Vec::new();
+    for (k, v) in lost.iter().flat_map(|d| d.iter()) {
+        let key: String = k
+            .extract()
+            .map_err(|_| errors::text_field("lost", &k.to_string(), "channel names (str)"))?;
+        let bound: f64 = v
+            .extract()
+            .ok()
+            .filter(|b: &f64| b.is_finite() && *b > 0.0)
+            .ok_or_else(|| {
+                errors::text_field(format!("lost[{key:?}]"), &v.to_string(), "a finite bound > 0")
+            })?;
+        watch.push((key, bound));
+    }
     let threads = match threads {
         Some(t) => whole(
             "threads",
@@ -364,19 +387,27 @@ pub(super) fn monte_carlo<'py>(
     // Each worker reduces its run's trace to the run's row before handing
     // it on: the scheduler's window holds rows, not traces, and memory is
     // one trace a thread.
-    let summary = |r: &vsc_core::sim::Recorder| {
+    let summary = |r: &vsc_core::sim::Recorder, watched: &[(usize, f64)]| {
         let k = r.names().len() - 1;
+        // The first row where a watched channel is past its bound (or not
+        // finite) ends the run: what follows is what a flight stopped there
+        // would give.
+        let hit = r
+            .rows()
+            .position(|row| watched.iter().any(|&(c, b)| !(row[c].abs() <= b)));
+        let end = hit.map_or(r.len(), |e| e + 1);
+        let lost_at = hit.map_or(f64::NAN, |e| r.row(e)[0]);
         let mut peak = vec![0.0f64; k];
-        for row in r.rows() {
+        for row in r.rows().take(end) {
             for (p, v) in peak.iter_mut().zip(&row[1..]) {
                 *p = vsc_core::campaign::peak(*p, *v);
             }
         }
-        let last = r.row(r.len() - 1)[1..].to_vec();
+        let last = r.row(end - 1)[1..].to_vec();
         let at = steps_at
             .iter()
             .map(|&s| {
-                if s < r.len() {
+                if s < end {
                     r.row(s)[1..].to_vec()
                 } else {
                     vec![f64::NAN; k]
@@ -384,6 +415,7 @@ pub(super) fn monte_carlo<'py>(
             })
             .collect();
         RunOut {
+            lost_at,
             drawn: Vec::new(),
             last,
             peak,
@@ -414,7 +446,27 @@ pub(super) fn monte_carlo<'py>(
                 match done {
                     Ok(Done::Flown(r, ch)) => {
                         let r = named(r, ch).map_err(|e| (i, Err(e)))?;
-                        let mut row = summary(&r);
+                        let mut watched = Vec::with_capacity(watch.len());
+                        for (key, b) in &watch {
+                            let c = r
+                                .names()
+                                .iter()
+                                .position(|n| n == key)
+                                .filter(|&c| c > 0)
+                                .ok_or_else(|| {
+                                    let all = r.names()[1..].join(", ");
+                                    (
+                                        i,
+                                        Err(errors::text_field(
+                                            "lost",
+                                            &format!("{key:?} (the channels: {all})"),
+                                            "a channel of the flight",
+                                        )),
+                                    )
+                                })?;
+                            watched.push((c, *b));
+                        }
+                        let mut row = summary(&r, &watched);
                         row.drawn = drawn;
                         Ok((r.names()[1..].to_vec(), row))
                     }
@@ -477,6 +529,10 @@ pub(super) fn monte_carlo<'py>(
     let at3: Bound<'py, PyArray3<f64>> =
         numpy::PyArray1::from_vec(py, flat).reshape([m, steps_at.len(), k])?;
     d.set_item("at", at3)?;
+    d.set_item(
+        "lost_at",
+        numpy::PyArray1::from_vec(py, out.iter().map(|r| r.lost_at).collect()),
+    )?;
     d.set_item(
         "drawn_names",
         disperse.iter().map(|(k, _, _)| k.clone()).collect::<Vec<_>>(),
