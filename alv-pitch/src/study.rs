@@ -174,11 +174,15 @@ impl<'a> Autopilots<'a> {
                 t.push(row[Channel::ThetaE.index()]);
             }
         };
-        let in_lanes = vsc_core::sim::on_lanes_unit(
-            #[inline(always)]
-            || self.fly_lanes::<LANES, _>(study, law, refs, every, record),
-        )
-        .flatten();
+        let in_lanes = if study.flies_in_lanes(law) {
+            vsc_core::sim::on_lanes_unit(
+                #[inline(always)]
+                || self.fly_lanes::<LANES, _>(study, law, refs, every, record),
+            )
+            .flatten()
+        } else {
+            None
+        };
         match in_lanes {
             Some(m) => Ok(m?[..n].to_vec()),
             None => self.fly_one_by_one(study, law, truths, every, traces),
@@ -414,6 +418,13 @@ impl Study {
     /// [`InputError`] when the DSM has no good design.
     pub fn simulate_against(&self, law: Autopilot, every: usize, truth: &Truth) -> Result<Run, InputError> {
         Ok(self.prepare(law, Some(truth))?.fly(self, every))
+    }
+
+    /// Whether `law` has a copy of the flight in lanes
+    /// ([`Autopilots::fly_group`]): every law but the DSM of the rejected
+    /// rate reading, whose groups fly one by one.
+    pub fn flies_in_lanes(&self, law: Autopilot) -> bool {
+        !(law == Autopilot::Dsm && self.scenario.dsm.reading == DsmReading::RateAllPoles)
     }
 
     /// The pitch-plane state `(v_z, q, theta)` at rest on the pad: every

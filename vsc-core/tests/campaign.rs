@@ -576,7 +576,7 @@ fn shards_with_manifests_merge_into_the_whole_campaign_and_refuse_what_does_not_
             MergeError::Mismatch {
                 field: "fingerprint",
                 ..
-            } | MergeError::Table { .. }
+            }
         ),
         "{e}"
     );
@@ -584,7 +584,7 @@ fn shards_with_manifests_merge_into_the_whole_campaign_and_refuse_what_does_not_
     thirds[0] = shard(1, 3);
     assert!(matches!(
         merge(&thirds).unwrap_err(),
-        MergeError::Mismatch { field: "shards", .. } | MergeError::Table { .. }
+        MergeError::Mismatch { field: "shards", .. }
     ));
     assert!(matches!(merge(&[]).unwrap_err(), MergeError::Cover(_)));
     // A table whose rows are not its shard's runs has no manifest.

@@ -193,7 +193,6 @@ pub fn fly_runs_in_lanes(
         every: (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize,
         samples: trace_samples(study),
     };
-    let range = c.range();
     // The framework's engine (`vsc_core::campaign`): groups of `lanes` runs
     // on the pool, their rows handed to `sink` in run order with at most
     // `CHUNK_PER_THREAD` runs a thread flown ahead (constant memory, no
@@ -227,10 +226,9 @@ pub fn fly_runs_in_lanes(
             C::Plan(e) => Error::Internal(Fault::Plan(e)),
         }
     })?;
-    debug_assert_eq!(report.runs, range.len());
     Ok(Report {
-        runs: range.len(),
-        flights: range.len() * laws.len(),
+        runs: report.runs,
+        flights: report.runs * laws.len(),
         threads: report.threads,
         lanes,
         flying: report.elapsed,

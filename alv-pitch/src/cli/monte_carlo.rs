@@ -98,10 +98,8 @@ impl MonteCarloCmd {
         let res = campaign::run_in_lanes(&study, &c, threads, lanes, &out, force, &|| bar.inc(1));
         bar.finish_and_clear();
         let report = res?;
-        // The DSM of the rate reading has no copy in lanes: say so.
-        let rate_one_by_one = report.lanes > 1
-            && c.laws.contains(&alv_pitch::Autopilot::Dsm)
-            && study.scenario.dsm.reading == alv_pitch::scenario::DsmReading::RateAllPoles;
+        // A law without a copy in lanes (the rate reading's DSM): say so.
+        let rate_one_by_one = report.lanes > 1 && c.laws.iter().any(|&l| !study.flies_in_lanes(l));
         let unit = if rate_one_by_one {
             format!(
                 "{}; the rate reading's DSM one by one",

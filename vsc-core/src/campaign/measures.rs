@@ -33,6 +33,7 @@ pub enum Fold {
 /// One column's running fold.
 #[derive(Clone, Copy, Debug)]
 struct Acc {
+    fold: Fold,
     acc: f64,
     last: f64,
     seen: Option<f64>,
@@ -47,6 +48,7 @@ impl Acc {
             _ => None,
         };
         Acc {
+            fold,
             acc: 0.0,
             last: 0.0,
             seen: None,
@@ -56,13 +58,13 @@ impl Acc {
 
     /// Whether the fold reads its channel at step `k`.
     #[inline(always)]
-    fn reads(&self, fold: Fold, k: usize) -> bool {
-        !matches!(fold, Fold::At(_)) || self.at == Some(k)
+    fn reads(&self, k: usize) -> bool {
+        !matches!(self.fold, Fold::At(_)) || self.at == Some(k)
     }
 
     #[inline(always)]
-    fn step(&mut self, fold: Fold, v: f64, h: f64) {
-        match fold {
+    fn step(&mut self, v: f64, h: f64) {
+        match self.fold {
             Fold::At(_) => self.seen = Some(v),
             Fold::Peak => self.acc = peak(self.acc, v),
             Fold::Rms => self.acc += v * v,
@@ -74,8 +76,8 @@ impl Acc {
         }
     }
 
-    fn value(&self, fold: Fold, steps: usize) -> Option<f64> {
-        match fold {
+    fn value(&self, steps: usize) -> Option<f64> {
+        match self.fold {
             Fold::At(_) => self.seen,
             Fold::Peak => Some(self.acc),
             Fold::Rms => Some((self.acc / steps.max(1) as f64).sqrt()),
@@ -84,6 +86,35 @@ impl Acc {
             Fold::Final => Some(self.last),
         }
     }
+}
+
+/// Flies `sys` once, `step` folding each observed step into `accs`, until
+/// `lost` holds or the span ends: the one flight of [`Measures`] and
+/// [`Channels`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // the flight's and the folds' (private)
+fn fly_folding<L: ClosedLoop, I: Integrator>(
+    sys: &mut L,
+    integrator: &I,
+    x0: L::State,
+    span: &Span,
+    run: usize,
+    accs: &mut [Acc],
+    mut step: impl FnMut(&Step<'_, L>, &mut [Acc]),
+    lost: impl Fn(&Step<'_, L>) -> bool,
+) -> RunRecord {
+    let mut lost_at = None;
+    let out = simulate(sys, integrator, x0, span, |s| {
+        step(s, accs);
+        if lost(s) {
+            lost_at = Some(s.t);
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    });
+    let values = accs.iter().map(|a| a.value(out.observed)).collect();
+    RunRecord { run, lost_at, values }
 }
 
 /// What each run of a campaign yields, in columns: folds of channels over
@@ -224,27 +255,22 @@ where
         .iter()
         .map(|(_, fold, _)| Acc::new(*fold, span))
         .collect();
-    let mut lost_at = None;
-    let out = simulate(sys, integrator, x0, span, |s| {
-        for (a, (_, fold, f)) in accs.iter_mut().zip(&measures.cols) {
-            if a.reads(*fold, s.k) {
-                a.step(*fold, f(s), span.h);
+    fly_folding(
+        sys,
+        integrator,
+        x0,
+        span,
+        run,
+        &mut accs,
+        |s, accs| {
+            for (a, (_, _, f)) in accs.iter_mut().zip(&measures.cols) {
+                if a.reads(s.k) {
+                    a.step(f(s), span.h);
+                }
             }
-        }
-        match &measures.lost {
-            Some(lost) if lost(s) => {
-                lost_at = Some(s.t);
-                Flow::Stop
-            }
-            _ => Flow::Continue,
-        }
-    });
-    let values = accs
-        .iter()
-        .zip(&measures.cols)
-        .map(|(a, (_, fold, _))| a.value(*fold, out.observed))
-        .collect();
-    RunRecord { run, lost_at, values }
+        },
+        |s| measures.lost.as_ref().is_some_and(|lost| lost(s)),
+    )
 }
 
 /// What each run yields from one typed closure a step: `channels(step)`
@@ -372,27 +398,22 @@ where
         run: usize,
     ) -> RunRecord {
         let mut accs = self.folds.map(|f| Acc::new(f, span));
-        let mut lost_at = None;
-        let out = simulate(sys, integrator, x0, span, |s| {
-            let v = (self.channels)(s);
-            for ((a, fold), v) in accs.iter_mut().zip(self.folds).zip(v) {
-                if a.reads(fold, s.k) {
-                    a.step(fold, v, span.h);
+        fly_folding(
+            sys,
+            integrator,
+            x0,
+            span,
+            run,
+            &mut accs,
+            |s, accs| {
+                for (a, v) in accs.iter_mut().zip((self.channels)(s)) {
+                    if a.reads(s.k) {
+                        a.step(v, span.h);
+                    }
                 }
-            }
-            if self.lost.lost(s) {
-                lost_at = Some(s.t);
-                Flow::Stop
-            } else {
-                Flow::Continue
-            }
-        });
-        let values = accs
-            .iter()
-            .zip(self.folds)
-            .map(|(a, f)| a.value(f, out.observed))
-            .collect();
-        RunRecord { run, lost_at, values }
+            },
+            |s| self.lost.lost(s),
+        )
     }
 }
 

@@ -221,20 +221,25 @@ impl Plan {
                 expected: "1 to 1 000 000 000",
             });
         }
-        if self.threads > MAX_THREADS {
-            return Err(PlanError {
-                field: "threads",
-                value: self.threads.to_string(),
-                expected: "0 (one per core) to 256",
-            });
-        }
-        Ok(())
+        check_threads(self.threads)
     }
 
     /// The runs this plan's shard flies.
     pub fn range(&self) -> Range<usize> {
         self.shard.range(self.runs)
     }
+}
+
+/// `threads` within 0 to [`MAX_THREADS`].
+fn check_threads(threads: usize) -> Result<(), PlanError> {
+    if threads > MAX_THREADS {
+        return Err(PlanError {
+            field: "threads",
+            value: threads.to_string(),
+            expected: "0 (one per core) to 256",
+        });
+    }
+    Ok(())
 }
 
 /// A [`Plan`] field out of range.
@@ -290,14 +295,7 @@ pub struct Report {
 /// [`CampaignError::Plan`] for more than [`MAX_THREADS`];
 /// [`CampaignError::ThreadPool`] if it cannot be built.
 pub fn pool<E>(threads: usize) -> Result<rayon::ThreadPool, CampaignError<E>> {
-    if threads > MAX_THREADS {
-        return Err(PlanError {
-            field: "threads",
-            value: threads.to_string(),
-            expected: "0 (one per core) to 256",
-        }
-        .into());
-    }
+    check_threads(threads)?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
