@@ -267,7 +267,10 @@ fn the_rate_reading_flies_its_group_one_by_one_with_the_bytes_of_its_scalar_flig
     s.dsm.reading = alv_pitch::scenario::DsmReading::RateAllPoles;
     let st = Study::new(s).unwrap();
     assert!(!st.flies_in_lanes(Autopilot::Dsm) && st.flies_in_lanes(Autopilot::Csm));
-    assert!(study(1.0).flies_in_lanes(Autopilot::Dsm), "the attitude DSM has its lanes");
+    assert!(
+        study(1.0).flies_in_lanes(Autopilot::Dsm),
+        "the attitude DSM has its lanes"
+    );
     let other = st.scenario.dispersions.draw(7, 3).apply(&st.scenario);
     let truths = [st.truth(&st.scenario).unwrap(), st.truth(&other).unwrap()];
     let ap = st.autopilots(&[Autopilot::Dsm]).unwrap();
