@@ -1,6 +1,6 @@
 # A Monte Carlo campaign of the ALV pitch study as a Kubernetes Indexed Job: 16 shards.
 # JOB_COMPLETION_INDEX is 0-based; alv-pitch's shards are numbered 1..16.
-# Needs an image with the alv-pitch binary (e.g. built from `cargo build --release -p alv-pitch`),
+# Needs an image with the alv-pitch binary (e.g. built from `cargo build --release -p alv-pitch-cli`),
 # a ConfigMap "alv-scenario" holding scenario.toml and a ReadWriteMany claim "alv-results".
 #   kubectl apply -f deploy/k8s-campaign.yaml
 #   kubectl wait --for=condition=complete job/alv-mc --timeout=2h

@@ -10,8 +10,9 @@
 //! the reproduction ([`cases`]), one on-line design inspected ([`design`]),
 //! Monte Carlo campaigns ([`campaign`], [`dispersion`]), parameter sweeps
 //! ([`sweep`]), the frozen-time
-//! margins and poles along the flight ([`analysis`]) and the outputs of
-//! the command-line tool ([`output`], [`plot`]).
+//! margins and poles along the flight ([`analysis`]), and the texts every
+//! output writes ([`output`]). The command-line tool `alv-pitch`, its files,
+//! directories and figures are the crate `alv-pitch-cli`.
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -26,7 +27,6 @@ pub mod error;
 pub mod flight;
 pub mod metrics;
 pub mod output;
-pub mod plot;
 pub mod scenario;
 pub mod study;
 pub mod sweep;

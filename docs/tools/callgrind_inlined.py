@@ -9,7 +9,7 @@ chain, then sums the counts by every frame of the chain: an inclusive
 profile of the inlined functions.
 
     CARGO_PROFILE_RELEASE_DEBUG=line-tables-only CARGO_TARGET_DIR=target-lt \\
-        cargo build --release -p alv-pitch
+        cargo build --release -p alv-pitch-cli
     valgrind --tool=callgrind --dump-instr=yes --compress-pos=no --compress-strings=no \\
         --callgrind-out-file=cg.out target-lt/release/alv-pitch simulate --law dsm --metrics m.json
     python3 docs/tools/callgrind_inlined.py cg.out target-lt/release/alv-pitch \\

@@ -17,6 +17,6 @@ def alv_pitch():
     if not (os.path.isfile(path) and os.access(path, os.X_OK)):
         found = shutil.which("alv-pitch")
         if found is None:
-            pytest.fail(f"no alv-pitch binary at {path}; run `cargo build -p alv-pitch` (cargo xtask test does)")
+            pytest.fail(f"no alv-pitch binary at {path}; run `cargo build -p alv-pitch-cli` (cargo xtask test does)")
         path = found
     return path

@@ -14,9 +14,9 @@ use std::process::ExitCode;
 use alv_pitch::analysis::{analyse, csv as margins_csv, instants, Frozen};
 use alv_pitch::cases::{cases, metrics_json, metrics_markdown, run_case};
 use alv_pitch::error::{chain, Error, Fault};
-use alv_pitch::output::write_atomic;
-use alv_pitch::plot::{register_fonts, write, Figure, Line, Panel, Scatter, ScatterPanel};
 use alv_pitch::{Autopilot, Scenario, Study};
+use alv_pitch_cli::output::write_atomic;
+use alv_pitch_cli::plot::{register_fonts, write, Figure, Line, Panel, Scatter, ScatterPanel};
 
 const USAGE: &str = "usage: cargo xtask reproduce-figures [--out DIR]\n       cargo xtask test [--rust | --python] [-- PYTEST-ARGS...]";
 

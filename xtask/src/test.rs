@@ -172,7 +172,7 @@ fn differing_features(cargo: &str, root: &Path, package: &str, edges: &str) -> O
 }
 
 /// Checks that the packages the README's commands select alone (`cargo
-/// xtask reproduce-figures`: xtask; `cargo run -p alv-pitch`; `cargo run -p
+/// xtask reproduce-figures`: xtask; `cargo run -p alv-pitch-cli`; `cargo run -p
 /// vsc-laws --example ..`, with its dev-dependencies) resolve every
 /// dependency with the test build's features, so that no crate is built
 /// twice (xtask/workspace-hack/Cargo.toml); warns for vsc-py (then
@@ -180,7 +180,7 @@ fn differing_features(cargo: &str, root: &Path, package: &str, edges: &str) -> O
 fn check_features(cargo: &str, root: &Path) -> Result<(), Failed> {
     for (package, edges) in [
         ("xtask", "normal,build"),
-        ("alv-pitch", "normal,build"),
+        ("alv-pitch-cli", "normal,build"),
         ("vsc-laws", "normal,build,dev"),
     ] {
         if let Some(d) = differing_features(cargo, root, package, edges).filter(|d| !d.is_empty()) {
@@ -250,7 +250,7 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
             .chain(std::env::var_os("PATH").map_or_else(Vec::new, |p| std::env::split_paths(&p).collect())),
     )
     .map_err(|e| failed(format!("PATH: {e}"), 1))?;
-    // The binary the tests compare against: step 1 builds it (alv-pitch's
+    // The binary the tests compare against: step 1 builds it (alv-pitch-cli's
     // integration tests run it); `--python` alone builds it if need be.
     let alv_pitch = target.join("debug").join("alv-pitch");
     if part == Part::Python || !alv_pitch.is_file() {
@@ -260,7 +260,7 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
                 "build",
                 "--quiet",
                 "-p",
-                "alv-pitch",
+                "alv-pitch-cli",
                 "--bin",
                 "alv-pitch",
             ]),

@@ -42,7 +42,8 @@ pub type Rows = (String, String);
 /// core), calling `progress` after each run and handing the rows of every
 /// run to `sink` in index order. The autopilots are designed once; each run
 /// builds only what its draw changes (its truth flight, on the grid
-/// `dispersions.truth_table_dt`). This is the engine of [`run`](super::run) and of the
+/// `dispersions.truth_table_dt`). This is the engine of the tool's campaign directory
+/// (`alv_pitch_cli::campaign::run`), of the Python module's campaign and of the
 /// campaign benchmark.
 ///
 /// Flown inside a [`Cancel::scope`](vsc_core::sim::cancel::Cancel::scope),

@@ -3,47 +3,28 @@
 //!
 //! A campaign flies `runs` dispersed truth models (see [`crate::dispersion`]) against
 //! each chosen autopilot, which keeps designing from the nominal coefficients. Run `i`
-//! depends only on `(seed, i)`; runs execute in parallel (rayon) in groups of lanes, and
-//! the rows are written in index order as they complete, no group starting a window of
-//! [`CHUNK_PER_THREAD`] runs a thread past the last row written, so the outputs do not
-//! depend on the thread count and the memory does not grow with the runs.
+//! depends only on `(seed, i)`; runs execute in parallel (rayon) in groups of lanes on the
+//! framework's engine ([`vsc_core::campaign`]), and the rows come back in index order as
+//! they complete, no group starting a window of [`CHUNK_PER_THREAD`] runs a thread past
+//! the last row delivered, so the rows do not depend on the thread count and the memory
+//! does not grow with the runs.
 //!
-//! # The directory
-//! A campaign directory holds `campaign.json` (the [`Manifest`]: what was run, a SHA-256
-//! fingerprint of the scenario, the rows and the SHA-256 of each data file), `runs.csv`
-//! (one row per run and law: the metrics and the draw) and `traces.csv` (theta_e in deg
-//! every [`TRACE_DT`] s, one named column a sample, see [`traces_header`]), and, once complete, `summary.json`, `envelope.{svg,png}` (p5-p95 of
-//! theta_e(t)) and `histogram.{svg,png}` (of max |theta_e|). It is written as a set
-//! ([`crate::output::DirectorySet`]): in a temporary sibling under a lock, moved into place
-//! when complete.
-//!
-//! # Shards
-//! Shard `k/N` (`1 <= k <= N`, as cargo-nextest's `--partition count:k/N`) holds the runs
-//! `[(k-1) n / N, k n / N)` and no summary. [`merge`] verifies every shard (the manifest,
-//! each file's checksum, every row: width, index, law, order, no gap or repeat) while it
-//! streams the rows in run order into the merged files, and finalizes by the same code as an
-//! unsharded campaign, so the result is the same byte for byte.
-//!
-//! # Memory
-//! Nothing is held per run: rows stream to the files in index order, at most
-//! [`CHUNK_PER_THREAD`] runs a thread ahead of the last written; the summary's percentiles are exact order statistics found by a radix
-//! selection in a few passes over the written files ([`summary`]), with a fixed memory.
+//! Each run gives one row of `runs.csv` per law (the metrics and the draw, in the columns
+//! of [`metrics_csv_header`]) and one of `traces.csv` (theta_e in deg every [`TRACE_DT`]
+//! s, see [`traces_header`]). Shard `k/N` (`1 <= k <= N`, as cargo-nextest's
+//! `--partition count:k/N`) holds the runs `[(k-1) n / N, k n / N)` ([`shard_range`]).
+//! The campaign directory, its manifest, the verified merge of shards and the summary's
+//! figures are the tool's (the crate `alv-pitch-cli`).
 
 mod engine;
-mod files;
 mod lanes;
-pub mod summary;
 
-use std::path::Path;
+use sha2::{Digest, Sha256};
 
-use serde::{Deserialize, Serialize};
-
-use crate::error::{Allowed, Error, InputError, Name, Param};
-use crate::output::DirectorySet;
+use crate::error::{Allowed, InputError, Name, Param};
 use crate::study::{Autopilot, Study};
 
 pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
-pub use files::merge;
 pub use lanes::{
     best_lanes, check_environment, check_lanes, dispatch, dispatch_refused, LANES, LANE_COUNTS, RAYON_ENV,
     RETIRED_DISPATCH_ENV, VECTOR_CLONES,
@@ -74,7 +55,7 @@ pub fn traces_header(samples: usize) -> String {
 }
 
 /// Whether `line` is a header [`traces_header`] writes (any sample count).
-pub(crate) fn is_traces_header(line: &str) -> bool {
+pub fn is_traces_header(line: &str) -> bool {
     let fields: Vec<&str> = line.trim_end().split(',').collect();
     fields.len() > 2
         && fields[..2] == ["index", "law"]
@@ -82,16 +63,13 @@ pub(crate) fn is_traces_header(line: &str) -> bool {
 }
 
 /// The number of trace samples of a flight of `study`.
-pub(crate) fn trace_samples(study: &Study) -> usize {
+pub fn trace_samples(study: &Study) -> usize {
     let every = (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize;
     study.span().steps / every + 1
 }
 
 /// Spacing of the recorded theta_e traces, s.
 pub const TRACE_DT: f64 = 0.5;
-
-/// The format of `campaign.json` written by this version.
-pub const FORMAT: u32 = 2;
 
 /// The seed of a campaign when none is given (the command line's
 /// `--seed` and the Python module's `seed` default alike).
@@ -143,39 +121,19 @@ impl Campaign {
     }
 }
 
-/// `campaign.json`: what a directory holds and how to check it.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Manifest {
-    /// [`FORMAT`].
-    pub format: u32,
-    /// `"monte-carlo"`.
-    pub kind: String,
-    /// The laws.
-    pub laws: Vec<Autopilot>,
-    /// Runs of the whole campaign.
-    pub runs: usize,
-    /// The seed.
-    pub seed: u64,
-    /// `[k, N]`, 1-based.
-    pub shard: [usize; 2],
-    /// The run indices `[first, end)` of this directory.
-    pub range: [usize; 2],
-    /// SHA-256 of the scenario's canonical TOML.
-    pub scenario: String,
-    /// Data rows of `runs.csv` and `traces.csv`.
-    pub rows: usize,
-    /// SHA-256 of `runs.csv`.
-    pub runs_sha256: String,
-    /// SHA-256 of `traces.csv`.
-    pub traces_sha256: String,
-}
-
-pub(crate) const KIND: &str = "monte-carlo";
-
 /// The fingerprint of a scenario: the SHA-256 of its canonical TOML.
 pub fn fingerprint(s: &crate::Scenario) -> String {
-    files::hex(&files::sha256(toml::to_string(s).unwrap_or_default().as_bytes()))
+    hex(&sha256(toml::to_string(s).unwrap_or_default().as_bytes()))
+}
+
+/// SHA-256 of `bytes`.
+pub fn sha256(bytes: &[u8]) -> [u8; 32] {
+    Sha256::digest(bytes).into()
+}
+
+/// Lower-case hexadecimal.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Parses `k/N` with `1 <= k <= N`.
@@ -201,7 +159,11 @@ pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
     Ok([k, n])
 }
 
-fn laws(c: &Campaign) -> Result<Vec<Autopilot>, InputError> {
+/// The laws of `c`, each once, csm before dsm.
+///
+/// # Errors
+/// [`InputError`] naming [`Param::Autopilot`] otherwise.
+pub fn laws(c: &Campaign) -> Result<Vec<Autopilot>, InputError> {
     // Each law once, csm before dsm: the order of the rows, which merge
     // checks in every manifest.
     if c.laws.is_empty() || !c.laws.windows(2).all(|w| w[0] < w[1]) {
@@ -281,99 +243,6 @@ pub fn check(study: &Study, c: &Campaign, threads: usize) -> Result<(), InputErr
             })?;
     }
     Ok(())
-}
-
-/// The files a campaign directory may hold.
-pub const CAMPAIGN_FILES: [&str; 8] = [
-    "campaign.json",
-    "runs.csv",
-    "traces.csv",
-    "summary.json",
-    "envelope.svg",
-    "envelope.png",
-    "histogram.svg",
-    "histogram.png",
-];
-
-/// The manifest of a finished campaign in `dir` (which holds campaign
-/// files only), if it holds one.
-fn finished(dir: &Path) -> Option<Manifest> {
-    if !crate::output::holds_only(dir, &CAMPAIGN_FILES) {
-        return None;
-    }
-    crate::output::read_input("manifest", &dir.join("campaign.json"), files::MAX_MANIFEST)
-        .ok()
-        .and_then(|text| serde_json::from_str::<Manifest>(&text).ok())
-        .filter(|m| m.kind == KIND)
-}
-
-/// Whether `dir` holds a finished run of the same campaign as `c` on the
-/// scenario of fingerprint `scenario`: the same laws, runs, seed, shard and
-/// scenario, and nothing else. Only such a directory is replaced without
-/// `--force`: rerunning a campaign into its own directory replaces it, but a
-/// typo in `--out` or `--shard` never destroys another campaign.
-pub fn is_campaign_of(dir: &Path, c: &Campaign, scenario: &str) -> bool {
-    finished(dir).is_some_and(|m| {
-        m.laws == c.laws
-            && m.runs == c.runs
-            && m.seed == c.seed
-            && m.shard == c.shard
-            && m.scenario == scenario
-    })
-}
-
-/// Runs this campaign's shard into `out` with `threads` worker threads (0: one per
-/// core) and a callback after each run (for a progress bar). Writes the directory as a
-/// set, streaming the rows; an existing non-empty `out` must be a finished campaign,
-/// unless `force`.
-///
-/// # Errors
-/// [`Error`] for bad input (checked before anything is written) or a failed write; `out`
-/// keeps its previous contents then.
-pub fn run(
-    study: &Study,
-    c: &Campaign,
-    threads: usize,
-    out: &Path,
-    force: bool,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Report, Error> {
-    run_in_lanes(study, c, threads, 0, out, force, progress)
-}
-
-/// [`run`] with the runs flown `lanes` at a time (see [`fly_runs_in_lanes`]);
-/// the directory is the same, byte for byte, for every lane count.
-///
-/// # Errors
-/// As [`run`], and [`InputError`] naming [`Param::Lanes`].
-pub fn run_in_lanes(
-    study: &Study,
-    c: &Campaign,
-    threads: usize,
-    lanes: usize,
-    out: &Path,
-    force: bool,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Report, Error> {
-    check(study, c, threads)?;
-    check_lanes(lanes)?;
-    // Refuse a busy or foreign `out` before the work, not after it.
-    let scenario = fingerprint(&study.scenario);
-    let set = DirectorySet::open(out, |d| is_campaign_of(d, c, &scenario), force)?;
-    let written = (|| {
-        let mut w = files::Writers::create(set.path(), &traces_header(trace_samples(study)))?;
-        let report = fly_runs_in_lanes(study, c, threads, lanes, progress, |(runs, traces)| {
-            w.push(runs, traces)
-        })?;
-        w.finish(set.path(), c, &scenario)?;
-        if c.is_whole() {
-            summary::finalize(set.path())?;
-        }
-        Ok(report)
-    })();
-    let report = written.map_err(|e| set.shown(e))?;
-    set.commit()?;
-    Ok(report)
 }
 
 /// The header of `runs.csv`, with its line end (the rows of the engine,

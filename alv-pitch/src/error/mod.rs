@@ -345,9 +345,10 @@ pub enum Fault {
     /// The framework's engine refused a plan the campaign's checks passed.
     #[error("the campaign's plan: {0}")]
     Plan(vsc_core::campaign::PlanError),
-    /// The progress bar's template was refused.
+    /// The progress bar's template was refused (the progress library's
+    /// message).
     #[error("progress bar: {0}")]
-    Progress(indicatif::style::TemplateError),
+    Progress(String),
     /// A shipped font could not be registered.
     #[error("cannot register the DejaVu Sans{} font", if *.bold { " Bold" } else { "" })]
     Font {
@@ -446,9 +447,9 @@ pub enum DrawError {
     /// The figure's layout does not fit its size.
     #[error("the figure's layout does not fit")]
     Layout,
-    /// The bitmap could not be encoded as PNG.
+    /// The bitmap could not be encoded as PNG (the encoder's error).
     #[error("cannot encode the PNG image: {0}")]
-    Encode(png::EncodingError),
+    Encode(Box<dyn std::error::Error + Send + Sync>),
 }
 
 impl Error {

@@ -401,16 +401,16 @@ pub enum CampaignFault {
     #[error("is not a campaign manifest ({0})")]
     NotManifest(serde_json::Error),
     /// A manifest of another format or kind.
-    #[error(
-        "is format {format} of kind {kind:?}; this version reads format {} of {:?}",
-        super::super::campaign::FORMAT,
-        super::super::campaign::KIND
-    )]
+    #[error("is format {format} of kind {kind:?}; this version reads format {reads} of {reads_kind:?}")]
     Format {
         /// Its format.
         format: u32,
         /// Its kind.
         kind: String,
+        /// The format this version reads.
+        reads: u32,
+        /// The kind this version reads.
+        reads_kind: &'static str,
     },
     /// A manifest whose shard, runs or laws cannot be.
     #[error("has an impossible shard, runs or laws")]

@@ -1,0 +1,900 @@
+//! The third round of the adversarial suite: each test is a class of ways
+//! to make the tool lie (wrong numbers with exit 0), lose a result, or hang,
+//! tried with several cases (docs/campaigns.md, "What is promised, and how
+//! it is tested").
+
+use std::io::Write as _;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use super::{bin, clean, entries, fresh, run_in, with};
+use alv_pitch::scenario::DEFAULT_TOML;
+
+/// Runs the tool in `dir` with a deadline: (exit code, stdout, stderr);
+/// a run still going at the deadline is killed and fails the test (a hang).
+fn run_within(dir: &Path, args: &[&str], secs: u64) -> (Option<i32>, String, String) {
+    let mut child = bin()
+        .current_dir(dir)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Drained while it runs: a full pipe would stall it.
+    let drain = |r: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut s = String::new();
+            if let Some(mut r) = r {
+                let _ = r.read_to_string(&mut s);
+            }
+            s
+        })
+    };
+    let out = drain(child.stdout.take().map(|r| Box::new(r) as _));
+    let err = drain(child.stderr.take().map(|r| Box::new(r) as _));
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status.code(), out.join().unwrap(), err.join().unwrap());
+        }
+        if start.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("alv-pitch {args:?} hung (killed after {secs} s)");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The stdout of a successful run.
+fn ok_stdout(dir: &Path, args: &[&str]) -> String {
+    let (code, out, err) = run_within(dir, args, 120);
+    assert_eq!(code, Some(0), "{args:?}: {err}");
+    out
+}
+
+/// A campaign's arguments over a 10 s horizon ([`super::mc_args`]).
+fn mc_args<'a>(law: &'a str, runs: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    super::mc_args("program.horizon=10", law, runs, out, extra)
+}
+
+/// Every file of `dir`, with its bytes.
+fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    entries(dir)
+        .into_iter()
+        .map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap()))
+        .collect()
+}
+
+#[test]
+fn scenario_options_before_and_after_the_command_all_apply_in_order() {
+    let root = fresh("r3-set");
+    // The issue's case: rho before the command, horizon after it.
+    let split = ok_stdout(
+        &root,
+        &[
+            "--set",
+            "csm.rho=0.1",
+            "simulate",
+            "--law",
+            "csm",
+            "--set",
+            "program.horizon=30",
+        ],
+    );
+    let after = ok_stdout(
+        &root,
+        &[
+            "simulate",
+            "--law",
+            "csm",
+            "--set",
+            "csm.rho=0.1",
+            "--set",
+            "program.horizon=30",
+        ],
+    );
+    let dropped = ok_stdout(
+        &root,
+        &["simulate", "--law", "csm", "--set", "program.horizon=30"],
+    );
+    assert_eq!(split, after, "a --set before the command was dropped");
+    assert_ne!(split, dropped, "rho = 0.1 flies differently from rho = 0.01");
+    // The printed scenario holds both, and the later of two wins.
+    let printed = ok_stdout(
+        &root,
+        &[
+            "--set",
+            "csm.rho=0.1",
+            "--set",
+            "dsm.wn=7",
+            "scenario",
+            "--set",
+            "program.horizon=30",
+            "--set",
+            "dsm.wn=9",
+        ],
+    );
+    let sc = alv_pitch::Scenario::from_toml(printed.split_once('\n').unwrap().1).unwrap();
+    assert_eq!((sc.csm.rho, sc.program.horizon, sc.dsm.wn), (0.1, 30.0, 9.0));
+    // A campaign's fingerprint is that of the whole scenario.
+    for (out, args) in [
+        (
+            "a",
+            vec![
+                "--set",
+                "csm.rho=0.1",
+                "monte-carlo",
+                "--law",
+                "csm",
+                "--runs",
+                "2",
+                "--out",
+                "a",
+                "--set",
+                "program.horizon=10",
+            ],
+        ),
+        (
+            "b",
+            vec![
+                "monte-carlo",
+                "--law",
+                "csm",
+                "--runs",
+                "2",
+                "--out",
+                "b",
+                "--set",
+                "program.horizon=10",
+                "--set",
+                "csm.rho=0.1",
+            ],
+        ),
+    ] {
+        ok_stdout(&root, &args);
+        assert!(root.join(out).join("campaign.json").is_file());
+    }
+    assert_eq!(contents(&root.join("a")), contents(&root.join("b")));
+    // --scenario on both sides is refused, not silently one of them.
+    std::fs::write(root.join("s.toml"), "[dsm]\nwn = 8.0\n").unwrap();
+    let (code, err) = run_in(
+        &root,
+        &["--scenario", "s.toml", "scenario", "--scenario", "s.toml"],
+    );
+    clean(code, &err, 2, "--scenario");
+    // A --set the command does not read would change nothing it reports.
+    for (args, names) in [
+        (
+            vec!["simulate", "--law", "dsm", "--set", "csm.rho=0.1"],
+            "csm.rho changes nothing here",
+        ),
+        (
+            vec!["--set", "dispersions.mass_rel=0.3", "simulate", "--law", "csm"],
+            "dispersions.mass_rel",
+        ),
+        (
+            vec!["analyze", "--law", "csm", "--at", "10", "--set", "dsm.wn=8"],
+            "dsm.wn",
+        ),
+        (
+            vec!["coefficients", "--set", "dsm.wn=8"],
+            "vehicle and the program only",
+        ),
+        (vec!["design", "--at", "10", "--set", "csm.k=2"], "csm.k"),
+        (
+            vec![
+                "monte-carlo",
+                "--law",
+                "csm",
+                "--runs",
+                "1",
+                "--out",
+                "x",
+                "--set",
+                "dsm.rho=1",
+            ],
+            "the CSM only",
+        ),
+        (
+            vec![
+                "sweep", "--param", "dsm.wn", "--values", "3", "--law", "dsm", "--set", "dsm.wn=8",
+            ],
+            "--param",
+        ),
+    ] {
+        let (code, err) = run_in(&root, &args);
+        clean(code, &err, 2, names);
+    }
+    assert!(!root.join("x").exists());
+    // An option and a --set of the same field: one would be dropped.
+    for args in [
+        vec!["--set", "dsm.wn=8", "simulate", "--law", "dsm", "--wn", "5"],
+        vec!["simulate", "--law", "csm", "--rho", "0.2", "--set", "csm.rho=0.1"],
+        vec![
+            "simulate",
+            "--law",
+            "dsm",
+            "--dt",
+            "0.002",
+            "--set",
+            "integrator.dt=0.001",
+        ],
+        vec!["design", "--at", "10", "--wn", "5", "--set", "dsm.wn=8"],
+    ] {
+        let (code, err) = run_in(&root, &args);
+        clean(code, &err, 2, "both set");
+    }
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+#[cfg(unix)]
+fn inputs_are_regular_files_of_bounded_size_and_never_hang() {
+    let root = fresh("r3-read");
+    let fifo = root.join("fifo");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let f = fifo.to_str().unwrap();
+    for (args, names) in [
+        (
+            vec!["--scenario", "/dev/zero", "scenario"],
+            "special file (a device)",
+        ),
+        (
+            vec!["--scenario", "/dev/zero", "simulate", "--law", "csm"],
+            "special file",
+        ),
+        (vec!["scenario", "--check", "/dev/urandom"], "special file"),
+        (vec!["--scenario", f, "scenario"], "special file (a FIFO)"),
+        (
+            vec!["simulate", "--law", "dsm", "--scenario", f],
+            "special file (a FIFO)",
+        ),
+        (vec!["--scenario", ".", "scenario"], "directory"),
+    ] {
+        let (code, _, err) = run_within(&root, &args, 20);
+        clean(code, &err, 2, names);
+    }
+    // A scenario larger than any real one is refused, not read whole; one
+    // just under the limit is read.
+    let mut big = String::from(DEFAULT_TOML);
+    let pad = "# padding padding padding padding padding padding padding padding\n";
+    while big.len() < (1 << 20) + 10 {
+        big.push_str(pad);
+    }
+    std::fs::write(root.join("big.toml"), &big).unwrap();
+    let (code, _, err) = run_within(&root, &["--scenario", "big.toml", "scenario"], 20);
+    clean(code, &err, 2, "larger than 1048576 bytes");
+    let mut fits = String::from(DEFAULT_TOML);
+    while fits.len() + pad.len() <= 1 << 20 {
+        fits.push_str(pad);
+    }
+    std::fs::write(root.join("fits.toml"), &fits).unwrap();
+    ok_stdout(&root, &["--scenario", "fits.toml", "scenario"]);
+    // A shard whose files are a FIFO or a link to a device: refused, at once.
+    ok_stdout(&root, &mc_args("csm", "2", "s1", &["--shard", "1/2"]));
+    ok_stdout(&root, &mc_args("csm", "2", "s2", &["--shard", "2/2"]));
+    for (file, target) in [
+        ("campaign.json", "fifo"),
+        ("traces.csv", "fifo"),
+        ("runs.csv", "/dev/zero"),
+    ] {
+        let bad = root.join("bad");
+        let _ = std::fs::remove_dir_all(&bad);
+        std::fs::create_dir(&bad).unwrap();
+        for e in entries(&root.join("s1")) {
+            if e != file {
+                std::fs::copy(root.join("s1").join(&e), bad.join(&e)).unwrap();
+            }
+        }
+        let t = if target.starts_with('/') {
+            target.into()
+        } else {
+            root.join(target)
+        };
+        std::os::unix::fs::symlink(t, bad.join(file)).unwrap();
+        let (code, _, err) = run_within(&root, &["merge", "bad", "s2", "--out", "m"], 20);
+        clean(code, &err, 2, "special file");
+        assert!(!root.join("m").exists());
+    }
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+#[cfg(unix)]
+fn the_lock_is_the_kernels_and_a_pid_in_it_decides_nothing() {
+    let root = fresh("r3-lock");
+    ok_stdout(&root, &mc_args("csm", "2", "camp", &[]));
+    let before = contents(&root.join("camp"));
+    // A lock file left by a run killed as PID 1 in a container, an empty one
+    // (killed between creating and writing it), one of garbage: none is
+    // held, so none blocks; the next run takes over and removes the debris.
+    for text in ["1\n", "", "not a pid at all", "held by pid 4294967295\n"] {
+        std::fs::write(root.join(".camp.lock"), text).unwrap();
+        std::fs::create_dir(root.join(".camp.tmp-1-0-1")).unwrap();
+        std::fs::write(root.join(".camp.tmp-1-0-1/runs.csv"), "partial").unwrap();
+        ok_stdout(&root, &mc_args("csm", "2", "camp", &[]));
+        assert_eq!(entries(&root), ["camp"], "lock text {text:?}");
+        assert_eq!(contents(&root.join("camp")), before);
+    }
+    // A live writer is seen by its lock, wherever its PID lives: a writer in
+    // another PID namespace (here: another process holding the lock, whose
+    // file names a PID that does not exist here) keeps its directory.
+    let lock = std::fs::File::create(root.join(".camp.lock")).unwrap();
+    lock.lock().unwrap();
+    (&lock).write_all(b"held by pid 999999999\n").unwrap();
+    std::fs::create_dir(root.join(".camp.tmp-999999999-0-1")).unwrap();
+    for extra in [&[][..], &["--force"][..]] {
+        let (code, err) = run_in(&root, &mc_args("csm", "2", "camp", extra));
+        clean(code, &err, 2, "another run is writing it");
+        assert!(err.contains("held by pid 999999999"), "{err}");
+        assert!(
+            root.join(".camp.tmp-999999999-0-1").is_dir(),
+            "a live writer's directory was removed"
+        );
+    }
+    drop(lock);
+    ok_stdout(&root, &mc_args("csm", "2", "camp", &[]));
+    assert_eq!(entries(&root), ["camp"]);
+    // Two writers started together: one writes, the other is refused, and
+    // the directory is the one campaign whole.
+    let spawn = || {
+        bin()
+            .current_dir(&root)
+            .args(mc_args("dsm", "40", "race", &[]))
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(), spawn());
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let codes = [a.status.code(), b.status.code()];
+    assert!(
+        codes == [Some(0), Some(0)] || codes.contains(&Some(2)) && codes.contains(&Some(0)),
+        "{codes:?}"
+    );
+    assert_eq!(entries(&root.join("race")).len(), 8);
+    assert_eq!(entries(&root), ["camp", "race"]);
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+#[cfg(unix)]
+fn a_closed_or_full_standard_error_loses_no_result() {
+    let root = fresh("r3-stderr");
+    let full = || std::fs::File::create("/dev/full").unwrap();
+    let run_full = |args: &[&str]| {
+        bin()
+            .current_dir(&root)
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(full())
+            .status()
+            .unwrap()
+            .code()
+    };
+    assert_eq!(
+        run_full(&[
+            "--set",
+            "program.horizon=10",
+            "simulate",
+            "--law",
+            "csm",
+            "--metrics",
+            "m.json"
+        ]),
+        Some(0)
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("m.json")).unwrap()).unwrap();
+    assert_eq!(m["completed"], true);
+    assert_eq!(run_full(&mc_args("csm", "2", "s1", &["--shard", "1/2"])), Some(0));
+    assert_eq!(run_full(&mc_args("csm", "2", "s2", &["--shard", "2/2"])), Some(0));
+    assert_eq!(run_full(&["merge", "s1", "s2", "--out", "m"]), Some(0));
+    assert_eq!(entries(&root.join("m")).len(), 8);
+    // A failure still exits with its code when its message cannot be shown.
+    assert_eq!(run_full(&["simulate", "--law", "csm", "--rho", "-1"]), Some(2));
+    assert_eq!(run_full(&["simulate", "--law"]), Some(2));
+    // Help that cannot be written is a failure, not a success.
+    for args in [&["--help"][..], &["simulate", "--help"][..], &["--version"][..]] {
+        let o = bin()
+            .args(args)
+            .stdout(full())
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        clean(o.status.code(), &err, 1, "standard output");
+    }
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+#[cfg(unix)]
+fn a_killed_run_leaves_nothing_the_next_run_does_not_clear() {
+    let root = fresh("r3-debris");
+    ok_stdout(&root, &mc_args("csm", "2", "camp", &[]));
+    let first = contents(&root.join("camp"));
+    // Killed between moving the old set aside and moving the new one in (the
+    // two-step commit where no exchange is possible): `camp` is missing and
+    // the old set is beside it. The next run restores it, then finds it is
+    // another campaign and keeps it.
+    std::fs::rename(root.join("camp"), root.join(".camp.old-77-0-5")).unwrap();
+    std::fs::create_dir(root.join(".camp.tmp-77-1-6")).unwrap();
+    let (code, err) = run_in(&root, &mc_args("csm", "3", "camp", &[]));
+    clean(code, &err, 2, "--force");
+    assert_eq!(entries(&root), ["camp"]);
+    assert_eq!(contents(&root.join("camp")), first);
+    // A finished rerun over it replaces it in one exchange: nothing beside.
+    ok_stdout(&root, &mc_args("csm", "2", "camp", &[]));
+    assert_eq!(entries(&root), ["camp"]);
+    // A killed simulate left a temporary file; the next write of the same
+    // output removes it. One that a live writer holds is kept.
+    std::fs::write(root.join(".m.json.tmp-42-0-7"), "partial").unwrap();
+    let held = std::fs::File::create(root.join(".m.json.tmp-43-0-8")).unwrap();
+    held.lock().unwrap();
+    std::fs::write(root.join(".other.json.tmp-44-0-9"), "another output's").unwrap();
+    let sim = [
+        "--set",
+        "program.horizon=5",
+        "simulate",
+        "--law",
+        "csm",
+        "--metrics",
+        "m.json",
+    ];
+    ok_stdout(&root, &sim);
+    assert_eq!(
+        entries(&root),
+        [".m.json.tmp-43-0-8", ".other.json.tmp-44-0-9", "camp", "m.json"]
+    );
+    drop(held);
+    ok_stdout(&root, &sim);
+    assert!(!root.join(".m.json.tmp-43-0-8").exists());
+    // A real kill in the middle of a campaign, then a rerun: the lock and
+    // the temporary directory of the killed run are gone, the set is whole.
+    let mut child = bin()
+        .current_dir(&root)
+        .args(mc_args("dsm", "2000", "big", &[]))
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !entries(&root).iter().any(|e| e.starts_with(".big.tmp-")) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the campaign never started"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!root.join("big").exists());
+    ok_stdout(&root, &mc_args("dsm", "2", "big", &[]));
+    assert!(
+        entries(&root).iter().all(|e| !e.starts_with(".big.")),
+        "{:?}",
+        entries(&root)
+    );
+    // A file-size limit (ulimit -f) with SIGXFSZ at its default: a clean
+    // failure with its message (not a kill by signal), nothing left behind.
+    let o = Command::new("sh")
+        .current_dir(&root)
+        .arg("-c")
+        .arg(format!(
+            "ulimit -f 8; exec '{}' --set program.horizon=10 monte-carlo --law both --runs 8 --out cut",
+            env!("CARGO_BIN_EXE_alv-pitch")
+        ))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    clean(o.status.code(), &err, 1, "too large");
+    assert!(
+        entries(&root).iter().all(|e| !e.starts_with(".cut.")) && !root.join("cut").exists(),
+        "{:?}",
+        entries(&root)
+    );
+    std::fs::remove_dir_all(&root).ok();
+}
+
+/// The numeric keys of the default scenario with the range its comment
+/// states: `(table, key, lo, hi)`, a bound that names another field is
+/// `None`.
+fn stated_ranges() -> Vec<(String, String, Option<f64>, Option<f64>)> {
+    let mut table = String::new();
+    let mut out = Vec::new();
+    for line in DEFAULT_TOML.lines() {
+        let code = line.split('#').next().unwrap().trim();
+        if let Some(t) = code.strip_prefix('[').and_then(|c| c.strip_suffix(']')) {
+            table = t.to_string();
+            continue;
+        }
+        let Some((key, value)) = code.split_once('=') else {
+            continue;
+        };
+        if value.trim().parse::<f64>().is_err() {
+            continue;
+        }
+        let comment = line.split_once('#').map_or("", |c| c.1);
+        let Some(range) = comment.split("range ").nth(1) else {
+            continue;
+        };
+        let (lo, hi) = range.split_once(" to ").unwrap();
+        out.push((
+            table.clone(),
+            key.trim().to_string(),
+            lo.trim().parse().ok(),
+            hi.trim().parse().ok(),
+        ));
+    }
+    out
+}
+
+#[test]
+fn absurd_physics_is_refused_by_name_at_every_stated_range() {
+    let ranges = stated_ranges();
+    // Every numeric parameter states its range (thrust_vac states it in
+    // words: a thrust-to-weight ratio).
+    let numeric = DEFAULT_TOML
+        .lines()
+        .filter(|l| {
+            let code = l.split('#').next().unwrap();
+            code.split_once('=')
+                .is_some_and(|(_, v)| v.trim().parse::<f64>().is_ok())
+        })
+        .count();
+    assert_eq!(ranges.len() + 1, numeric, "{ranges:?}");
+    let mut tried = 0;
+    for (table, key, lo, hi) in &ranges {
+        let field = format!("{table}.{key}");
+        let mut outside = Vec::new();
+        if let Some(lo) = lo {
+            outside.push(lo - 1.0 - lo.abs());
+        }
+        if let Some(hi) = hi {
+            outside.push(hi + 1.0 + hi.abs());
+        }
+        for v in outside {
+            let e = alv_pitch::Scenario::from_toml(&with(table, key, &format!("{v:?}")))
+                .err()
+                .unwrap_or_else(|| panic!("{field} = {v:?} accepted"));
+            let text = alv_pitch::error::chain(&e);
+            // A range on another field's value is checked on its own name;
+            // the vehicle's come through the plant with their prefix.
+            assert!(text.contains(&format!("{field} = ")), "{field} = {v:?}: {text}");
+            tried += 1;
+        }
+    }
+    assert!(tried > 70, "{tried}");
+    // The issue's cases, and the tables' values.
+    for (table, key, value, names) in [
+        ("servo", "tau", "1e300", "servo.tau = 1e300"),
+        ("vehicle", "thrust_vac", "1e308", "vehicle.thrust_vac"),
+        (
+            "vehicle",
+            "x_cp",
+            "[[0.0, 8.0], [3.0, 1e6]]",
+            "vehicle.x_cp = 1000000.0",
+        ),
+        ("vehicle", "cd", "[[0.0, 0.3], [4.0, -0.3]]", "vehicle.cd = -0.3"),
+        (
+            "vehicle",
+            "cn_alpha",
+            "[[0.0, -2.2], [3.5, 2.3]]",
+            "vehicle.cn_alpha = -2.2",
+        ),
+        (
+            "vehicle",
+            "cd",
+            "[[0.0, 0.3], [400.0, 0.3]]",
+            "Mach numbers in [0, 50]",
+        ),
+        ("vehicle", "inertia0", "3.9e12", "vehicle.inertia0"),
+        ("vehicle", "x_exit", "28.0", "at or aft of the gimbal"),
+        (
+            "disturbances",
+            "f12_step_end",
+            "10.0",
+            "a window ends after it starts",
+        ),
+    ] {
+        let e = alv_pitch::Scenario::from_toml(&with(table, key, value)).unwrap_err();
+        let text = alv_pitch::error::chain(&e);
+        assert!(text.contains(names), "{table}.{key} = {value}: {text}");
+    }
+    // Through the command line too, exit 2 before any flight.
+    let root = fresh("r3-physics");
+    let (code, err) = run_in(&root, &["--set", "servo.tau=1e300", "simulate", "--law", "csm"]);
+    clean(code, &err, 2, "servo.tau = 1e300: must be in [0.001, 1.0] s");
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+fn values_are_honoured_or_refused_never_changed() {
+    let root = fresh("r3-values");
+    // The coefficients' spacing: a multiple of the nominal grid is honoured
+    // exactly, anything else is refused with the grid.
+    let csv = ok_stdout(&root, &["coefficients", "--sample-dt", "0.02"]);
+    let t: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(t.len(), 5001);
+    for (k, w) in t.windows(2).enumerate() {
+        assert!((w[1] - w[0] - 0.02).abs() < 1e-9, "row {k}: {w:?}");
+    }
+    for dt in ["0.015", "1e-4", "0.0333"] {
+        let (code, err) = run_in(&root, &["coefficients", "--sample-dt", dt]);
+        clean(code, &err, 2, "whole multiple of the nominal's grid");
+    }
+    // Steps that do not divide the horizon would move its end.
+    for args in [
+        vec!["simulate", "--law", "csm", "--dt", "0.0015"],
+        vec!["--set", "program.table_dt=0.03", "simulate", "--law", "csm"],
+    ] {
+        let (code, err) = run_in(&root, &args);
+        clean(code, &err, 2, "whole fraction of program.horizon");
+    }
+    // A campaign's trace columns are named by their time: a step that does
+    // not divide the 0.5 s spacing is refused.
+    let (code, err) = run_in(
+        &root,
+        &[
+            "--set",
+            "program.horizon=3",
+            "--set",
+            "integrator.dt=0.003",
+            "monte-carlo",
+            "--law",
+            "csm",
+            "--runs",
+            "1",
+            "--out",
+            "mc",
+        ],
+    );
+    clean(code, &err, 2, "trace spacing 0.5 s");
+    // One --set is one value: a line break or a second assignment is refused.
+    for set in [
+        "dsm.wn=5\nrho=0.9",
+        "dsm.wn=5\r",
+        "dsm.wn=5 \n dsm.rho = 0.9",
+        "dsm.wn = 5\u{7}",
+    ] {
+        let (code, err) = run_in(&root, &["--set", set, "scenario"]);
+        clean(code, &err, 2, "--set");
+    }
+    let (code, err) = run_in(&root, &["--set", "dsm.wn={a = 1, b = 2}", "scenario"]);
+    assert_eq!(code, Some(2), "{err}");
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+fn only_a_rerun_of_the_same_output_replaces_it_without_force() {
+    let root = fresh("r3-replace");
+    ok_stdout(&root, &mc_args("both", "6", "mc", &[]));
+    let whole = contents(&root.join("mc"));
+    // Another law, other runs, another seed, one shard of it, another
+    // scenario: each is another campaign.
+    for (args, why) in [
+        (mc_args("csm", "1", "mc", &[]), "law and runs"),
+        (mc_args("both", "5", "mc", &[]), "runs"),
+        (mc_args("both", "6", "mc", &["--seed", "2"]), "seed"),
+        (mc_args("both", "6", "mc", &["--shard", "1/2"]), "shard"),
+        (mc_args("both", "6", "mc", &["--set", "dsm.wn=6"]), "scenario"),
+    ] {
+        let (code, err) = run_in(&root, &args);
+        clean(code, &err, 2, "--force");
+        assert_eq!(contents(&root.join("mc")), whole, "replaced by another {why}");
+    }
+    // The same campaign again replaces it (with the same bytes).
+    ok_stdout(&root, &mc_args("both", "6", "mc", &[]));
+    assert_eq!(contents(&root.join("mc")), whole);
+    // The typo `--shard 2/4 --out s1` over shard 1/4 is refused.
+    ok_stdout(&root, &mc_args("csm", "4", "s1", &["--shard", "1/4"]));
+    let s1 = contents(&root.join("s1"));
+    let (code, err) = run_in(&root, &mc_args("csm", "4", "s1", &["--shard", "2/4"]));
+    clean(code, &err, 2, "--force");
+    assert_eq!(contents(&root.join("s1")), s1);
+    // A merge over another campaign is refused; over its own result it is
+    // the same campaign.
+    ok_stdout(&root, &mc_args("csm", "2", "a", &["--shard", "1/2"]));
+    ok_stdout(&root, &mc_args("csm", "2", "b", &["--shard", "2/2"]));
+    let (code, err) = run_in(&root, &["merge", "a", "b", "--out", "mc"]);
+    clean(code, &err, 2, "--force");
+    assert_eq!(contents(&root.join("mc")), whole);
+    ok_stdout(&root, &["merge", "a", "b", "--out", "m"]);
+    ok_stdout(&root, &["merge", "a", "b", "--out", "m"]);
+    ok_stdout(&root, &mc_args("csm", "2", "m", &[]));
+    // A sweep: only the same parameter, values, law and scenario.
+    let sweep = |values: &str, extra: &[&str]| {
+        let mut a = vec![
+            "--set",
+            "program.horizon=5",
+            "sweep",
+            "--param",
+            "dsm.wn",
+            "--values",
+            values,
+            "--law",
+            "dsm",
+            "--out",
+            "sw",
+        ];
+        a.extend_from_slice(extra);
+        run_in(&root, &a)
+    };
+    assert_eq!(sweep("4,5", &[]).0, Some(0));
+    let sw = contents(&root.join("sw"));
+    for (values, extra) in [("4,6", &[][..]), ("4,5", &["--set", "dsm.rho=0.2"][..])] {
+        let (code, err) = sweep(values, extra);
+        clean(code, &err, 2, "--force");
+        assert_eq!(contents(&root.join("sw")), sw);
+    }
+    assert_eq!(sweep("4,5", &[]).0, Some(0));
+    assert_eq!(sweep("4,6", &["--force"]).0, Some(0));
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+#[cfg(unix)]
+fn messages_are_one_bounded_line_with_one_exit_code_per_kind() {
+    let root = fresh("r3-messages");
+    // A huge value is not echoed whole (an argument is at most 128 KiB; a
+    // scenario file carries more).
+    let huge = "x".repeat(100_000);
+    let set = format!("dsm.variant={huge}");
+    let (code, err) = run_in(&root, &["--set", &set, "scenario"]);
+    clean(code, &err, 2, "dsm.variant");
+    assert!(err.len() < 3000, "{} bytes", err.len());
+    std::fs::write(
+        root.join("huge.toml"),
+        format!("[dsm]\nvariant = \"{}\"\n", "y".repeat(900_000)),
+    )
+    .unwrap();
+    let (code, err) = run_in(&root, &["--scenario", "huge.toml", "scenario"]);
+    clean(code, &err, 2, "huge.toml");
+    assert!(err.len() < 3000, "{} bytes", err.len());
+    // Merging one shard of 100 000: the missing ones as ranges.
+    ok_stdout(&root, &mc_args("csm", "2", "one", &["--shard", "1/2"]));
+    let m = root.join("one/campaign.json");
+    let mut j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+    j["runs"] = 100_000.into();
+    j["shard"] = serde_json::json!([1, 100_000]);
+    j["range"] = serde_json::json!([0, 1]);
+    j["rows"] = 1.into();
+    std::fs::write(&m, serde_json::to_string(&j).unwrap()).unwrap();
+    let (code, err) = run_in(&root, &["merge", "one", "--out", "m"]);
+    clean(
+        code,
+        &err,
+        2,
+        "shard(s) 2/100000 to 100000/100000 missing (99999 of 100000)",
+    );
+    assert!(err.len() < 300, "{err}");
+    // A loop of links as --out is bad input for every command.
+    ok_stdout(&root, &mc_args("csm", "2", "s1", &["--shard", "1/2"]));
+    ok_stdout(&root, &mc_args("csm", "2", "s2", &["--shard", "2/2"]));
+    std::os::unix::fs::symlink("loop", root.join("loop")).unwrap();
+    for args in [
+        vec!["simulate", "--law", "csm", "--metrics", "loop/m.json"],
+        vec!["simulate", "--law", "csm", "--out", "loop"],
+        vec!["coefficients", "--out", "loop"],
+        vec!["monte-carlo", "--law", "csm", "--runs", "1", "--out", "loop"],
+        vec!["monte-carlo", "--law", "csm", "--runs", "1", "--out", "loop/x"],
+        vec![
+            "sweep", "--param", "dsm.wn", "--values", "5", "--law", "dsm", "--out", "loop",
+        ],
+        vec!["merge", "s1", "s2", "--out", "loop"],
+        vec!["analyze", "--law", "csm", "--at", "1", "--out", "loop"],
+        vec!["--scenario", "loop", "scenario"],
+    ] {
+        let (code, err) = run_in(&root, &args);
+        clean(code, &err, 2, "loop");
+    }
+    // A missing shard directory is missing, not "not a directory".
+    let (code, err) = run_in(&root, &["merge", "no-such-shard", "--out", "m"]);
+    clean(code, &err, 2, "does not exist");
+    // The extreme draw's failure names the field and the bound it breaks.
+    let (code, err) = run_in(
+        &root,
+        &[
+            "--set",
+            "program.horizon=0.5",
+            "monte-carlo",
+            "--law",
+            "csm",
+            "--runs",
+            "1",
+            "--out",
+            "x",
+        ],
+    );
+    clean(
+        code,
+        &err,
+        2,
+        "dispersions.truth_table_dt (the dispersed truth's program.table_dt) = 0.1: must be at most program.horizon / 10 = 0.05 s",
+    );
+    // Names up to the file system's 255 bytes are outputs like any other.
+    let long = format!("{}.json", "n".repeat(250));
+    ok_stdout(
+        &root,
+        &[
+            "--set",
+            "program.horizon=2",
+            "simulate",
+            "--law",
+            "csm",
+            "--metrics",
+            &long,
+        ],
+    );
+    assert!(root.join(&long).is_file());
+    let long_dir = "d".repeat(255);
+    ok_stdout(&root, &mc_args("csm", "1", &long_dir, &[]));
+    assert_eq!(entries(&root.join(&long_dir)).len(), 8);
+    // clap's errors on one line, exit 2; a count that is negative is about
+    // that option.
+    for (args, names) in [
+        (vec!["monte-carlo", "--law", "csm", "--runs", "-5"], "--runs"),
+        (
+            vec!["monte-carlo", "--law", "csm", "--runs", "1", "--threads", "-1"],
+            "--threads",
+        ),
+        (
+            vec![
+                "simulate",
+                "--law",
+                "csm",
+                "--out",
+                "t.csv",
+                "--every-steps",
+                "-10",
+            ],
+            "--every-steps",
+        ),
+        (vec!["simulate", "--law", "pid"], "pid"),
+        (vec!["simulate", "--bogus"], "--bogus"),
+        (vec!["simulate"], "--law"),
+        (vec![], "a command is needed"),
+        (vec!["fly"], "fly"),
+    ] {
+        let (code, err) = run_in(&root, &args);
+        clean(code, &err, 2, names);
+        assert_eq!(err.lines().filter(|l| !l.trim().is_empty()).count(), 1, "{err}");
+    }
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+fn concurrent_writers_of_one_file_all_succeed_and_leave_one_whole_file() {
+    let root = fresh("r3-concurrent");
+    let target = root.join("out.csv");
+    std::thread::scope(|s| {
+        for w in 0..6 {
+            let target = &target;
+            s.spawn(move || {
+                for i in 0..60 {
+                    let body = format!("writer {w} write {i}\n").repeat(200);
+                    alv_pitch_cli::output::write_atomic(target, body.as_bytes())
+                        .unwrap_or_else(|e| panic!("writer {w} write {i}: {}", alv_pitch::error::chain(&e)));
+                }
+            });
+        }
+    });
+    // One whole write of one writer, and no temporary left by anyone.
+    let text = std::fs::read_to_string(&target).unwrap();
+    let first = text.lines().next().unwrap().to_string();
+    assert!(
+        text.lines().all(|l| l == first) && text.lines().count() == 200,
+        "a mixed file"
+    );
+    assert_eq!(entries(&root), ["out.csv"]);
+    std::fs::remove_dir_all(&root).ok();
+}
