@@ -3,8 +3,8 @@
 //! margins against python-control's polynomial method, Nyquist against the
 //! eigenvalues, and the `analyze` command.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod support;
+use support::{bin, fresh};
 
 use alv_pitch::analysis::{analyse, instants, state_names, CSV_COLUMNS};
 use alv_pitch::autopilot::PitchAutopilot;
@@ -24,17 +24,6 @@ use vsc_plants::signal::Signal;
 
 fn study() -> Study {
     Study::new(Scenario::default()).unwrap()
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
-}
-
-fn fresh(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("alv-analysis-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// Sorted for comparison: by real, then imaginary part.

@@ -2,23 +2,16 @@
 //! code 2 and names its field; random mutations never panic; runs are
 //! byte-for-byte reproducible; a failed write keeps the previous file.
 
-use std::path::{Path, PathBuf};
+mod support;
+use support::{bin, fresh};
+
+use std::path::Path;
 use std::process::Command;
 
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::{Autopilot, Scenario, Study};
 use alv_pitch_cli::output::write_atomic;
 use proptest::prelude::*;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("alv-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// The default TOML with the first line starting with `key =` (inside
 /// `[section]`) replaced by `key = value`.
@@ -59,7 +52,7 @@ fn run_with(text: &str, dir: &Path, i: usize) -> (Option<i32>, String) {
 
 #[test]
 fn malformed_scenarios_exit_2_and_name_the_field() {
-    let dir = tmpdir("bad");
+    let dir = fresh("bad");
     let cases: Vec<(String, &str)> = vec![
         (with("vehicle", "mass0", "-1.0"), "vehicle.mass0"),
         (with("vehicle", "mass0", "0.0"), "vehicle.mass0"),
@@ -314,7 +307,7 @@ proptest! {
 
 #[test]
 fn every_command_is_byte_for_byte_reproducible() {
-    let dir = tmpdir("det");
+    let dir = fresh("det");
     let runs: Vec<Vec<String>> = vec![
         vec!["scenario".into(), "--print-default".into()],
         vec!["coefficients".into(), "--sample-dt".into(), "1".into()],
@@ -357,7 +350,7 @@ fn every_command_is_byte_for_byte_reproducible() {
 #[test]
 #[cfg(unix)]
 fn a_failed_write_leaves_the_previous_file_intact() {
-    let dir = tmpdir("atomic");
+    let dir = fresh("atomic");
     let p = dir.join("coefficients.csv");
     // An earlier table of the command (its header), which a rerun replaces.
     let old = format!(

@@ -1,6 +1,9 @@
 //! Monte Carlo campaigns and sweeps: independence of the thread count and of sharding,
 //! the declared dispersions, and an autopilot that designs from the nominal only.
 
+mod support;
+use support::fresh;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -17,13 +20,6 @@ const FILES: [&str; 8] = [
     "histogram.svg",
     "histogram.png",
 ];
-
-fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("alv-mc-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn short_study() -> Study {
     // A 40 s horizon keeps the test fast and still crosses the f11 and f12 steps.
@@ -51,13 +47,13 @@ fn thread_count_and_sharding_do_not_change_a_byte() {
         seed: 11,
         shard: [1, 1],
     };
-    let (d1, d2) = (tmp("t1"), tmp("t2"));
+    let (d1, d2) = (fresh("t1"), fresh("t2"));
     campaign::run(&st, &c, 1, &d1, false, &|| {}).unwrap();
     campaign::run(&st, &c, 2, &d2, false, &|| {}).unwrap();
     same(&d1, &d2);
     let shards: Vec<PathBuf> = (1..=4)
         .map(|k| {
-            let d = tmp(&format!("s{k}"));
+            let d = fresh(&format!("s{k}"));
             campaign::run(
                 &st,
                 &Campaign {
@@ -73,12 +69,12 @@ fn thread_count_and_sharding_do_not_change_a_byte() {
             d
         })
         .collect();
-    let merged = tmp("merged");
+    let merged = fresh("merged");
     let refs: Vec<&Path> = shards.iter().rev().map(|p| p.as_path()).collect();
     campaign::merge(&refs, &merged, false).unwrap();
     same(&d1, &merged);
     // Incomplete or foreign shards are refused.
-    assert!(campaign::merge(&refs[..3], &tmp("bad"), false).is_err());
+    assert!(campaign::merge(&refs[..3], &fresh("bad"), false).is_err());
     let runs = std::fs::read_to_string(d1.join("runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 8 * 2);
     for d in shards.iter().chain([&d1, &d2, &merged]) {
@@ -281,7 +277,7 @@ fn the_summary_is_the_sorted_percentiles_of_the_written_rows() {
         seed: 4,
         shard: [1, 1],
     };
-    let d = tmp("summary");
+    let d = fresh("summary");
     campaign::run(&st, &c, 2, &d, false, &|| {}).unwrap();
     let runs = std::fs::read_to_string(d.join("runs.csv")).unwrap();
     let header: Vec<&str> = runs.lines().next().unwrap().split(',').collect();

@@ -2,18 +2,14 @@
 //! thread count and sharding, short groups, and lanes lost while the others
 //! fly on.
 
+mod support;
+use support::fresh;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use alv_pitch::{Autopilot, Scenario, Study};
 use alv_pitch_cli::campaign::{self, Campaign, Rows};
-
-fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("alv-lanes-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn study(horizon: f64) -> Study {
     let mut s = Scenario::default();
@@ -67,11 +63,11 @@ fn every_lane_count_thread_count_and_sharding_gives_the_same_bytes() {
         );
     }
     // Shards flown in lanes, merged: the directory of the scalar campaign.
-    let whole = tmp("whole");
+    let whole = fresh("whole");
     campaign::run_in_lanes(&st, &c, 1, 1, &whole, false, &|| {}).unwrap();
     let shards: Vec<PathBuf> = (1..=3)
         .map(|k| {
-            let d = tmp(&format!("shard{k}"));
+            let d = fresh(&format!("shard{k}"));
             let s = Campaign {
                 shard: [k, 3],
                 ..c.clone()
@@ -80,7 +76,7 @@ fn every_lane_count_thread_count_and_sharding_gives_the_same_bytes() {
             d
         })
         .collect();
-    let merged = tmp("merged");
+    let merged = fresh("merged");
     let refs: Vec<&Path> = shards.iter().map(|p| p.as_path()).collect();
     campaign::merge(&refs, &merged, false).unwrap();
     for f in ["runs.csv", "traces.csv", "summary.json", "campaign.json"] {

@@ -2,7 +2,8 @@
 //! constants, step-size convergence, the on-line design against an
 //! independent root computation, and the command-line interface.
 
-use std::process::Command;
+mod support;
+use support::bin;
 
 use alv_pitch::scenario::{DsmReading, DEFAULT_TOML};
 use alv_pitch::{Autopilot, Scenario, Study};
@@ -10,10 +11,6 @@ use vsc_core::design::Prototype;
 
 fn study(s: Scenario) -> Study {
     Study::new(s).expect("valid scenario")
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
 }
 
 #[test]

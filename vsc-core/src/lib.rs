@@ -30,7 +30,11 @@
 //!   Nyquist count of a SISO loop; `analysis` (feature `faer`):
 //!   eigenvalues, poles, singular values of any size;
 //! - `campaign` (feature `campaign`): dispersion campaigns of any loop, on
-//!   threads, one random stream a run, in shards, into streaming sinks.
+//!   threads, one random stream a run, in shards, into streaming sinks;
+//! - [`scalar`]: the scalar a loop computes in (`f64`, `f32`, lanes of
+//!   either), [`dual`]: dual numbers for exact derivatives of a loop,
+//!   [`onboard`]: an `f32` controller flown against an `f64` truth;
+//! - [`prelude`]: the names a loop of one's own needs, in one import.
 //!
 //! ## Flying a plant in a few lines
 //! ```
@@ -115,6 +119,7 @@ pub mod margins;
 pub mod onboard;
 pub mod plant;
 pub mod poly;
+pub mod prelude;
 pub mod reaching;
 pub mod scalar;
 pub mod sim;

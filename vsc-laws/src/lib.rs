@@ -18,7 +18,8 @@
 //!   the constant plus proportional law is Gao, Wang and Homaifa's (1995)
 //!   discrete reaching law;
 //! - [`differentiator`]: Levant's robust exact differentiator (2003) of
-//!   order 1 to 3, as a block and as a sensor of the loop.
+//!   order 1 to 3, as a block and as a sensor of the loop;
+//! - [`prelude`]: the manifolds and reaching laws in one import.
 //!
 //! `no_std` (with `alloc`) without the default `std` feature; nothing here
 //! allocates per step.
@@ -71,5 +72,6 @@ pub mod differentiator;
 pub mod discrete;
 pub mod dsm;
 pub mod integral;
+pub mod prelude;
 pub mod reaching;
 pub mod terminal;

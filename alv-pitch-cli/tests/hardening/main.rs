@@ -5,6 +5,10 @@
 //! run is finite or flagged; options that do not apply are refused; one exit
 //! code per kind of fault; messages in one line with shortest numbers.
 
+#[path = "../support/mod.rs"]
+mod support;
+use support::{bin, fresh};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -14,8 +18,8 @@ use alv_pitch::{Autopilot, Scenario, Study};
 use alv_pitch_cli::campaign::{self, Campaign};
 use proptest::prelude::*;
 
-mod round3;
-mod round4;
+mod bounds_and_paths;
+mod silent_failures;
 
 /// A campaign's arguments: `--set horizon` (`program.horizon=..`), then
 /// `monte-carlo` of `law` with `runs` runs into `out`, then `extra`.
@@ -39,18 +43,6 @@ fn mc_args<'a>(
     ];
     a.extend_from_slice(extra);
     a
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
-}
-
-/// A fresh, empty directory for one test.
-fn fresh(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("alv-hard-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// Runs the tool in `dir` and returns (exit code, stderr).

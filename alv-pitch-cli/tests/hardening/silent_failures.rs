@@ -1,5 +1,5 @@
-//! The third round of the adversarial suite: each test is a class of ways
-//! to make the tool lie (wrong numbers with exit 0), lose a result, or hang,
+//! Silent failures: each test is a class of ways to make the tool lie
+//! (wrong numbers with exit 0), lose a result, or hang,
 //! tried with several cases (docs/campaigns.md, "What is promised, and how
 //! it is tested").
 

@@ -1,4 +1,4 @@
-//! The fourth round of the adversarial suite (issue 38): bounded analysis,
+//! Bounds and paths: bounded analysis,
 //! absurd values, outputs that never replace a stranger's file, one rule for
 //! every output path, environment variables and messages. Each test is a
 //! class, tried with several cases.

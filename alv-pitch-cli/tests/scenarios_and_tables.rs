@@ -1,23 +1,15 @@
-//! What a newcomer meets first: scenario files that hold only what they
-//! change, `--set`, `scenario --check`, rectangular CSVs with integers as
-//! integers, and one line from every writer.
+//! Scenario files and tables, as a user first meets them: scenario files
+//! that hold only what they change, `--set`, `scenario --check`, rectangular
+//! CSVs with integers as integers, and one line from every writer.
+
+mod support;
+use support::{bin, fresh};
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::Scenario;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_alv-pitch"))
-}
-
-fn fresh(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("alv-newcomer-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn run(args: &[&str], dir: &PathBuf) -> (Option<i32>, String, String) {
     let o: Output = bin().current_dir(dir).args(args).output().unwrap();
