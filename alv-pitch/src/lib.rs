@@ -41,3 +41,9 @@ pub use study::{Autopilot, Flight, Metrics, Run, Study};
 #[cfg(doctest)]
 #[doc = include_str!("../../README.md")]
 pub struct ReadmeDoctests;
+
+/// The framework guide's Rust examples (docs/framework.md), compiled and run
+/// as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/framework.md")]
+pub struct FrameworkDoctests;

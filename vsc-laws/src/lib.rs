@@ -62,6 +62,42 @@
 //! 3.000e0 3.319e-2 -6.638e-2
 //! ");
 //! ```
+//!
+//! ## The catalogue, and its gallery
+//! vsc-laws holds the published manifolds, laws and differentiators, each with its paper in its
+//! module doc and a test of the property that defines it (`vsc-laws/tests/<module>.rs`):
+//!
+//! | block | from | held to |
+//! |---|---|---|
+//! | `csm::RegularManifold` | Utkin; the paper's eq. 4 | the hand-derived steady error under an unmatched offset |
+//! | `dsm::DynamicManifold` | the paper's eq. 12-15 | the placed roots; the unmatched offset integrated away |
+//! | `integral::IntegralManifold` | Utkin and Shi 1996 | `|sigma| <= eps D / rho` from `t = 0`, the nominal response kept |
+//! | `terminal::{TerminalManifold, FastTerminalManifold}` | Man, Paplinski and Wu 1994; Yu and Man 2002 | the analytic settling time on the manifold |
+//! | `terminal::NonsingularTerminalManifold` | Feng, Yu and Man 2002 | the settling time, and a command bounded where the plain terminal one is not |
+//! | `discrete::SampledManifold` + `reaching::ConstantProportional` | Gao, Wang and Homaifa 1995 | the discrete recursion to 1e-12, the quasi-sliding band `eps T` (`eps T + 2 W` disturbed) |
+//! | `reaching::Twisting` | Levant 1993 | the contraction `(r1 - r2)/(r1 + r2)` per half turn, the convergence time, `|sigma| = O(h^2)` sampled |
+//! | `reaching::{Sign, Saturation, ..., SuperTwisting}` | Gao and Hung 1993; Fallaha et al. 2011; Levant 1993 | their reaching times |
+//! | `differentiator::Levant` (orders 1-3) | Levant 2003 | exactness on polynomials, and the noise exponents `(n+1-i)/(n+1)` fitted |
+//!
+//! The gallery flies every manifold on one benchmark plant, the double integrator with a matched
+//! `f2 = 0.3 + 0.5 sin 3t` and an unmatched `f1 = 0.2` from 5 s, with the same boundary-layer law
+//! (`rho` 2, `eps` 0.01) unless the row names another. It uses only the public API:
+//!
+//! ```sh
+//! cargo run --release -p vsc-laws --example gallery   # prints the table; writes target/gallery/gallery.{md,svg}
+//! ```
+//!
+//! The gallery's figure is `figures/gallery.svg` in the repository.
+//!
+//! Its table (`figures/gallery.md`, which a snapshot test holds) reads: the dynamic manifold alone
+//! rejects the unmatched `f1` (7.7e-4 against the static manifolds' 0.1); the terminal forms pull
+//! `x1` to 0.025-0.027, but `f1` enters a terminal `sigma'` through the slope
+//! `beta gamma |x1|^(gamma-1)`, which grows without bound at the origin: near `x1 = 0.01` it is as
+//! large as `rho`, and the plain terminal manifold leaves its layer at every period of `f2`
+//! (`|sigma|` up to 0.14, so no frozen margins at its end); the nonsingular form's reaching is
+//! slowed by its factor `|x2|^(2/3)` (4.3 s), and it too leaves its layer; Gao's law holds a 3e-3 band at the price of
+//! a command that switches at every step (total variation 4.3e4 against 18). Where a row has no
+//! margins the table says why.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 // `!(x > limit)` is written on purpose: unlike `x <= limit` it is true for NaN.

@@ -47,7 +47,7 @@ fn the_gallery_table_is_the_snapshot_and_each_row_shows_its_manifolds_property()
         "saturated at its end"
     );
     let text = render(&rows);
-    // The README's copy (figures/gallery.md, written by `cargo xtask
+    // The committed copy (figures/gallery.md, written by `cargo xtask
     // reproduce-figures`) is what the code produces.
     let committed = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../figures/gallery.md"))
         .expect("figures/gallery.md");

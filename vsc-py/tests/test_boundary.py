@@ -1,7 +1,7 @@
 """The Python boundary as strict as the command line: signals and callback
 errors stop a long call at once, a campaign's table grows with its values
 only, and the module checks what the tool checks, with the same defaults
-and domains (issue 38)."""
+and domains."""
 
 import os
 import signal
@@ -60,6 +60,9 @@ LONG_CALLS = {
 PROBE = textwrap.dedent(
     """
     import os, signal, sys, threading, time
+    # Python's own handler, whatever this process inherited: a shell runs
+    # a background job with SIGINT ignored, and Python then keeps it so.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     import vsc
     from vsc import alv
     {warm}

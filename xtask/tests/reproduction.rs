@@ -1,8 +1,8 @@
 //! The committed reproduction outputs are what the code produces: the
 //! metrics table (rounded to 4 significant digits, so one-ulp noise cannot
 //! move it) is recomputed and compared with `figures/metrics.md`, and the
-//! README embeds that very table. Regenerate with
-//! `cargo xtask reproduce-figures` and paste the table into the README.
+//! reproduction notes (docs/reproduction.md) embed that very table. Regenerate with
+//! `cargo xtask reproduce-figures` and paste the table into docs/reproduction.md.
 
 use std::path::Path;
 
@@ -28,10 +28,10 @@ fn committed_metrics_table_is_what_the_code_produces() {
         committed, fresh,
         "figures/metrics.md is stale: run cargo xtask reproduce-figures"
     );
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let notes = std::fs::read_to_string(root().join("docs/reproduction.md")).unwrap();
     assert!(
-        readme.contains(&fresh),
-        "README.md does not embed figures/metrics.md"
+        notes.contains(&fresh),
+        "docs/reproduction.md does not embed figures/metrics.md"
     );
 }
 
@@ -127,14 +127,19 @@ fn reproduce_figures_writes_every_file_and_reproduces_the_committed_ones() {
 }
 
 #[test]
-fn the_readme_shows_every_figure_and_the_first_command_shows_progress() {
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+fn the_docs_show_every_figure_and_the_first_command_shows_progress() {
+    let notes = std::fs::read_to_string(root().join("docs/reproduction.md")).unwrap();
     for k in 1..=9 {
-        let shown = readme
+        let shown = notes
             .lines()
-            .any(|l| l.contains(&format!("](figures/fig{k}_")) && l.contains(".png)"));
-        assert!(shown, "README.md does not show Figure {k}");
+            .any(|l| l.contains(&format!("](../figures/fig{k}_")) && l.contains(".png)"));
+        assert!(shown, "docs/reproduction.md does not show Figure {k}");
     }
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    assert!(
+        readme.contains("](figures/fig9_csm_vs_dsm.png)"),
+        "README.md does not show Figure 9"
+    );
     // The alias of the first command does not hide cargo's build progress.
     let config = std::fs::read_to_string(root().join(".cargo/config.toml")).unwrap();
     let alias = config.lines().find(|l| l.starts_with("xtask")).unwrap();

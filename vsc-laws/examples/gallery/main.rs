@@ -11,7 +11,7 @@
 //!
 //! prints the table and writes `DIR/gallery.md` and `DIR/gallery.svg`
 //! (`DIR` = `target/gallery` unless given; `cargo xtask reproduce-figures`
-//! writes the README's copy into `figures/`). It uses only the public API:
+//! writes the copy the docs show into `figures/`). It uses only the public API:
 //! nothing here is an item a user crate could not write.
 
 mod table;
