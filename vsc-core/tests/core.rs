@@ -837,6 +837,33 @@ fn a_dispatch_cap_is_read_exactly_or_refused() {
     std::env::remove_var(var);
 }
 
+/// The code a flight runs on is named in reports as the target feature
+/// (`avx512f`, not the cap's `avx512`), or `scalar`; the scalar flight's
+/// copy is never AVX-512 and the lanes' agree with the vector unit.
+#[test]
+fn the_code_a_flight_runs_on_is_named_by_its_target_feature() {
+    use vsc_core::sim::{lanes_unit, simulate_unit, vector_unit, FlightCode, VectorUnit, VECTOR_CLONES};
+    let names: Vec<String> = [
+        FlightCode::Vector(VectorUnit::Baseline),
+        FlightCode::Vector(VectorUnit::Avx2),
+        FlightCode::Vector(VectorUnit::Avx512),
+        FlightCode::Scalar,
+    ]
+    .iter()
+    .map(|c| c.to_string())
+    .collect();
+    assert_eq!(names, ["baseline", "avx2", "avx512f", "scalar"]);
+    assert!(simulate_unit() <= VectorUnit::Avx2);
+    assert_eq!(
+        simulate_unit() == VectorUnit::Avx2,
+        vector_unit() >= VectorUnit::Avx2
+    );
+    match lanes_unit() {
+        FlightCode::Scalar => assert!(VECTOR_CLONES && vector_unit() == VectorUnit::Baseline),
+        FlightCode::Vector(u) => assert_eq!(u, vector_unit()),
+    }
+}
+
 /// A set of poles is real only in conjugate pairs: each complex pole
 /// without its conjugate is refused by name, a paired set (any order, real
 /// poles among them) gives the product of its factors.

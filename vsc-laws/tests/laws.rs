@@ -705,7 +705,7 @@ fn simulate_flies_the_bits_of_the_inlined_loop_on_every_copy() {
     assert_eq!(a.len(), 4 * (span.steps + 1));
     assert!(
         a == b,
-        "simulate ({}) and the inlined loop differ",
+        "simulate ({:?}) and the inlined loop differ",
         simulate_unit()
     );
     #[cfg(target_arch = "x86_64")]
@@ -724,7 +724,7 @@ fn simulate_flies_the_bits_of_the_inlined_loop_on_every_copy() {
     if cfg!(debug_assertions) {
         assert_eq!(
             simulate_unit(),
-            "baseline",
+            vsc_core::sim::VectorUnit::Baseline,
             "debug builds hold the baseline copy only"
         );
     }

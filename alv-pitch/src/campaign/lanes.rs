@@ -17,6 +17,9 @@ pub const LANE_COUNTS: [usize; 3] = [1, 4, 8];
 /// The lanes of the framework's flight in lanes (8).
 pub use vsc_core::sim::LANES;
 
+/// The code a flight runs on ([`dispatch`]).
+pub use vsc_core::sim::FlightCode;
+
 /// The best lane count for this CPU: [`LANES`] on every unit. Measured on
 /// this project's machine (docs/performance.md, "What a release build
 /// costs"), 1000 DSM runs on 2 threads: 8 lanes 1.4 s on AVX-512 and 1.8 s
@@ -39,16 +42,15 @@ pub const RETIRED_DISPATCH_ENV: &str = "ALV_PITCH_DISPATCH";
 /// figures) flies the baseline code only.
 pub use vsc_core::sim::VECTOR_CLONES;
 
-/// The vector extension a flight in `lanes` lanes is dispatched to on this
-/// CPU (`"avx512f"`, `"avx2"`, `"baseline"` or `"scalar"`): the scalar
-/// flight (1 lane) [`vsc_core::sim::simulate_unit`], 4 or 8 lanes the
-/// framework's flight in [`LANES`] lanes, [`vsc_core::sim::lanes_unit`]
-/// (`"scalar"`: no copy of the lanes for this CPU, the runs fly one by
-/// one; the DSM of the rate reading always does). Both read the CPU and
-/// [`vsc_core::sim::DISPATCH_ENV`] once a process.
-pub fn dispatch(lanes: usize) -> &'static str {
+/// The code a flight in `lanes` lanes runs on on this CPU: the scalar
+/// flight (1 lane) on [`vsc_core::sim::simulate_unit`]'s copy, 4 or 8 lanes
+/// the framework's flight in [`LANES`] lanes, [`vsc_core::sim::lanes_unit`]
+/// ([`FlightCode::Scalar`]: no copy of the lanes for this CPU, the runs fly
+/// one by one; the DSM of the rate reading always does). Both read the CPU
+/// and [`vsc_core::sim::DISPATCH_ENV`] once a process.
+pub fn dispatch(lanes: usize) -> FlightCode {
     if lanes < 4 {
-        vsc_core::sim::simulate_unit()
+        FlightCode::Vector(vsc_core::sim::simulate_unit())
     } else {
         vsc_core::sim::lanes_unit()
     }

@@ -26,8 +26,8 @@ use crate::study::{Autopilot, Study};
 
 pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
 pub use lanes::{
-    best_lanes, check_environment, check_lanes, dispatch, dispatch_refused, LANES, LANE_COUNTS, RAYON_ENV,
-    RETIRED_DISPATCH_ENV, VECTOR_CLONES,
+    best_lanes, check_environment, check_lanes, dispatch, dispatch_refused, FlightCode, LANES, LANE_COUNTS,
+    RAYON_ENV, RETIRED_DISPATCH_ENV, VECTOR_CLONES,
 };
 /// The framework's scheduler, which the engine flies on.
 pub use vsc_core::campaign::in_order;

@@ -159,27 +159,56 @@ pub fn vector_unit() -> VectorUnit {
     VectorUnit::Baseline
 }
 
-/// Which copy of the loop [`simulate`](super::simulate) flies on this CPU: `"avx2"` or
-/// `"baseline"` (see [the AVX2 clone](super::simulate#the-avx2-clone)).
-pub fn simulate_unit() -> &'static str {
+/// Which copy of the loop [`simulate`](super::simulate) flies on this CPU:
+/// [`VectorUnit::Avx2`] or [`VectorUnit::Baseline`] (see [the AVX2
+/// clone](super::simulate#the-avx2-clone)).
+pub fn simulate_unit() -> VectorUnit {
     if vector_unit() >= VectorUnit::Avx2 {
-        "avx2"
+        VectorUnit::Avx2
     } else {
-        "baseline"
+        VectorUnit::Baseline
+    }
+}
+
+/// The code a flight runs on: the copy compiled for a vector unit, or, for
+/// flights in lanes on a CPU this build holds no copy of the lanes for, the
+/// scalar flight, one run at a time (with the same bytes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FlightCode {
+    /// The copy compiled for this unit.
+    Vector(VectorUnit),
+    /// No copy of the lanes for this CPU: the runs fly one by one.
+    Scalar,
+}
+
+impl FlightCode {
+    /// Its name in the tools' reports: `baseline`, `avx2`, `avx512f` (the
+    /// target feature) or `scalar`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FlightCode::Vector(VectorUnit::Baseline) => "baseline",
+            FlightCode::Vector(VectorUnit::Avx2) => "avx2",
+            FlightCode::Vector(VectorUnit::Avx512) => "avx512f",
+            FlightCode::Scalar => "scalar",
+        }
+    }
+}
+
+impl core::fmt::Display for FlightCode {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
 /// Which copy of a flight in [`LANES`] lanes [`on_lanes_unit`] flies on
-/// this CPU: `"avx512f"`, `"avx2"`, `"baseline"` (the one copy of a build
-/// without [`VECTOR_CLONES`]) or `"scalar"` (a build with the clones on a
-/// CPU, or under a [`DISPATCH_ENV`] cap, below AVX2: no copy of the lanes,
-/// the runs fly one by one in the scalar flight).
-pub fn lanes_unit() -> &'static str {
+/// this CPU: AVX-512, AVX2, the baseline (the one copy of a build without
+/// [`VECTOR_CLONES`]) or [`FlightCode::Scalar`] (a build with the clones on
+/// a CPU, or under a [`DISPATCH_ENV`] cap, below AVX2: no copy of the
+/// lanes, the runs fly one by one in the scalar flight).
+pub fn lanes_unit() -> FlightCode {
     match vector_unit() {
-        VectorUnit::Avx512 => "avx512f",
-        VectorUnit::Avx2 => "avx2",
-        VectorUnit::Baseline if VECTOR_CLONES => "scalar",
-        VectorUnit::Baseline => "baseline",
+        VectorUnit::Baseline if VECTOR_CLONES => FlightCode::Scalar,
+        unit => FlightCode::Vector(unit),
     }
 }
 

@@ -379,7 +379,7 @@ where
     F: FnMut(&Step<'_, L>) -> Flow,
 {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(debug_assertions)))]
-    if super::simulate_unit() == "avx2" {
+    if super::simulate_unit() == super::VectorUnit::Avx2 {
         // SAFETY: the CPU has AVX2 (detected at run time).
         return unsafe { simulate_avx2(sys, integrator, x0, span, observe) };
     }

@@ -36,8 +36,8 @@ mod record;
 #[cfg(feature = "std")]
 pub use dispatch::check_dispatch_env;
 pub use dispatch::{
-    lanes_unit, on_lanes_unit, simulate_unit, vector_unit, EnvValueError, VectorUnit, DISPATCH_ENV, LANES,
-    VECTOR_CLONES,
+    lanes_unit, on_lanes_unit, simulate_unit, vector_unit, EnvValueError, FlightCode, VectorUnit,
+    DISPATCH_ENV, LANES, VECTOR_CLONES,
 };
 pub use drive::{
     check_rk4_step, nearest_steps, simulate, simulate_inlined, whole_steps, zoh_step, ClosedLoop, Flow, Held,
