@@ -174,11 +174,21 @@ where
         idle
     }
 
+    /// The parts of the stacked state `x = [x; xa; xs; z]` given as a
+    /// slice (a row of a recording, say); `None` if `x` is shorter than
+    /// [`Self::DIM`]. The loop's own state splits without a check:
+    /// [`FeedbackLoop::split`].
+    #[inline(always)]
+    pub fn try_parts(&self, x: &[ScalarOf<P>]) -> Option<PartsOf<P, A, S, C>> {
+        (x.len() >= Self::DIM).then(|| self.parts(x))
+    }
+
     /// The parts of the stacked state `x = [x; xa; xs; z]`.
     ///
     /// # Panics
-    /// If `x` is shorter than [`Self::DIM`]: pass the loop's own state (its
-    /// type guarantees the length).
+    /// If `x` is shorter than [`Self::DIM`]: pass the loop's own state to
+    /// [`FeedbackLoop::split`] (its type fixes the length), or use
+    /// [`FeedbackLoop::try_parts`].
     #[inline(always)]
     pub fn parts(&self, x: &[ScalarOf<P>]) -> PartsOf<P, A, S, C> {
         LoopState {
@@ -266,6 +276,27 @@ where
     }
 }
 
+impl<P, A, S, C, const N2: usize, const N3: usize, const N: usize> FeedbackLoop<P, A, S, C>
+where
+    P: Plant,
+    A: Actuator<Output = P::Input>,
+    S: Sensor<Input = P::State>,
+    C: Controller<Measurement = S::Output, Applied = A::Output, Command = A::Command>,
+    A::State: StateVector<Scalar = ScalarOf<P>>,
+    S::State: StateVector<Scalar = ScalarOf<P>>,
+    C::State: StateVector<Scalar = ScalarOf<P>>,
+    <P::State as StateVector>::Dim: DimNameAdd<<A::State as StateVector>::Dim, Output = Const<N2>>,
+    Const<N2>: DimNameAdd<<S::State as StateVector>::Dim, Output = Const<N3>>,
+    Const<N3>: DimNameAdd<<C::State as StateVector>::Dim, Output = Const<N>>,
+{
+    /// The parts of the loop's own state: its type fixes the length, so
+    /// nothing is checked and nothing can fail.
+    #[inline(always)]
+    pub fn split(&self, x: &SVector<ScalarOf<P>, N>) -> PartsOf<P, A, S, C> {
+        self.parts(StateVector::as_slice(x))
+    }
+}
+
 impl<P, A, S, C, const N2: usize, const N3: usize, const N: usize> ClosedLoop for FeedbackLoop<P, A, S, C>
 where
     P: Plant,
@@ -325,7 +356,7 @@ where
         x: &SVector<ScalarOf<P>, N>,
         h: f64,
     ) -> A::Command {
-        let p = self.parts(StateVector::as_slice(x));
+        let p = self.split(x);
         let (y, applied) = self.signals(&p, &self.command);
         let input = ControlInput {
             t,
@@ -350,7 +381,7 @@ where
         x: &SVector<ScalarOf<P>, N>,
         u: &A::Command,
     ) -> SVector<ScalarOf<P>, N> {
-        let p = self.parts(StateVector::as_slice(x));
+        let p = self.split(x);
         let (y, applied) = self.signals(&p, u);
         self.stack(&LoopState {
             plant: self.plant.derivative(&s.plant, &p.plant, &applied),

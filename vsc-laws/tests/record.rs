@@ -166,3 +166,22 @@ fn a_loop_is_named_by_its_aliases_and_flies() {
     let end = simulate(&mut dsm, &Rk4, x0, &span, |_| Flow::Continue);
     assert!(end.x[0].abs() < 1e-6, "DSM x1 = {}", end.x[0]);
 }
+
+/// The loop's own state splits into its blocks' parts with no check (its
+/// type fixes the length); a slice splits only when it is long enough, and
+/// gives the same parts.
+#[test]
+fn a_loop_state_splits_by_type_and_a_short_slice_is_refused() {
+    let sys = dsm_loop(DoubleIntegrator::default());
+    // [x1, x2, z]: the plant's two states, then the compensator's one.
+    let x = SVector::<f64, 3>::new(0.25, -1.5, 7.0);
+    let p = sys.split(&x);
+    assert_eq!((p.plant[0], p.plant[1], p.controller[0]), (0.25, -1.5, 7.0));
+    let from_slice = sys.try_parts(x.as_slice()).expect("a whole state");
+    assert_eq!(from_slice, p);
+    assert!(sys.try_parts(&x.as_slice()[..2]).is_none());
+    assert!(sys.try_parts(&[]).is_none());
+    // A longer row (a recording's, with more channels after the state) splits on its head.
+    let row = [0.25, -1.5, 7.0, 99.0];
+    assert_eq!(sys.try_parts(&row), Some(p));
+}
