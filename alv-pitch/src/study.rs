@@ -23,7 +23,7 @@ use vsc_plants::launch::{Nominal, PitchPlane, PitchPlanes, PitchSample};
 use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
 use crate::autopilot::{self, CsmController, DsmController, InLanes, PitchAutopilot, RateDsmController};
-use crate::error::{InputError, Param};
+use crate::error::{Allowed, InputError, Param};
 use crate::scenario::{Disturbances, DsmReading, Scenario, Servo};
 
 pub use crate::flight::{fly, fly_lanes, LanesLoop};
@@ -72,6 +72,8 @@ pub struct Study {
     pub scenario: Scenario,
     /// The nominal flight and coefficient schedule.
     pub nominal: Nominal,
+    /// The time grid of every flight, built once by [`Span::new`]'s checks.
+    span: Span,
 }
 
 /// A truth model: its own flight and coefficients, servo and disturbances.
@@ -273,7 +275,21 @@ impl Study {
         scenario.validate()?;
         let nominal = Nominal::compute(&scenario.vehicle, &scenario.program)
             .map_err(|e| InputError::plant("vehicle.", "the nominal flight cannot be computed", e))?;
-        Ok(Self { scenario, nominal })
+        let h = scenario.integrator.dt;
+        // The validation above bounds the step and the horizon, so the
+        // framework's checks pass; their error would name the step.
+        let span = Span::new(0.0, scenario.program.horizon, h).map_err(|_| {
+            InputError::field(
+                "integrator.dt",
+                h,
+                Allowed::Text("a step that divides the horizon into a time grid"),
+            )
+        })?;
+        Ok(Self {
+            scenario,
+            nominal,
+            span,
+        })
     }
 
     /// The CSM autopilot of the scenario.
@@ -435,12 +451,7 @@ impl Study {
 
     /// The time grid of a flight: `0` to the horizon at the integrator step.
     pub fn span(&self) -> Span {
-        let h = self.scenario.integrator.dt;
-        Span {
-            t0: 0.0,
-            h,
-            steps: (self.scenario.program.horizon / h).round() as usize,
-        }
+        self.span
     }
 }
 
