@@ -252,6 +252,13 @@ where
         x
     }
 
+    /// The parts of the loop's own state: its type fixes the length, so
+    /// nothing is checked and nothing can fail.
+    #[inline(always)]
+    pub fn split(&self, x: &SVector<ScalarOf<P>, N>) -> PartsOf<P, A, S, C> {
+        self.parts(StateVector::as_slice(x))
+    }
+
     /// The state with plant state `x` and every other part zero.
     pub fn state(&self, x: P::State) -> SVector<ScalarOf<P>, N> {
         self.stack(&LoopState {
@@ -273,27 +280,6 @@ where
     #[inline]
     fn last_parts(&self) -> Option<crate::controller::ControlParts<M, T>> {
         self.controller.last_parts()
-    }
-}
-
-impl<P, A, S, C, const N2: usize, const N3: usize, const N: usize> FeedbackLoop<P, A, S, C>
-where
-    P: Plant,
-    A: Actuator<Output = P::Input>,
-    S: Sensor<Input = P::State>,
-    C: Controller<Measurement = S::Output, Applied = A::Output, Command = A::Command>,
-    A::State: StateVector<Scalar = ScalarOf<P>>,
-    S::State: StateVector<Scalar = ScalarOf<P>>,
-    C::State: StateVector<Scalar = ScalarOf<P>>,
-    <P::State as StateVector>::Dim: DimNameAdd<<A::State as StateVector>::Dim, Output = Const<N2>>,
-    Const<N2>: DimNameAdd<<S::State as StateVector>::Dim, Output = Const<N3>>,
-    Const<N3>: DimNameAdd<<C::State as StateVector>::Dim, Output = Const<N>>,
-{
-    /// The parts of the loop's own state: its type fixes the length, so
-    /// nothing is checked and nothing can fail.
-    #[inline(always)]
-    pub fn split(&self, x: &SVector<ScalarOf<P>, N>) -> PartsOf<P, A, S, C> {
-        self.parts(StateVector::as_slice(x))
     }
 }
 

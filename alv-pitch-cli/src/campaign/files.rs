@@ -8,8 +8,10 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
+use vsc_core::campaign::hex;
+
 use super::{
-    hex, is_campaign_of, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
+    is_campaign_of, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
 };
 use crate::output::DirectorySet;
 use alv_pitch::error::{clip, CampaignFault, Error, Fault, InputError, Param, Refusal, RowFault, MAX_SHOWN};

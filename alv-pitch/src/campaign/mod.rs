@@ -19,8 +19,6 @@
 mod engine;
 mod lanes;
 
-use sha2::{Digest, Sha256};
-
 use crate::error::{Allowed, InputError, Name, Param};
 use crate::study::{Autopilot, Study};
 
@@ -123,17 +121,7 @@ impl Campaign {
 
 /// The fingerprint of a scenario: the SHA-256 of its canonical TOML.
 pub fn fingerprint(s: &crate::Scenario) -> String {
-    hex(&sha256(toml::to_string(s).unwrap_or_default().as_bytes()))
-}
-
-/// SHA-256 of `bytes`.
-pub fn sha256(bytes: &[u8]) -> [u8; 32] {
-    Sha256::digest(bytes).into()
-}
-
-/// Lower-case hexadecimal.
-pub fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
+    vsc_core::campaign::sha256_hex(toml::to_string(s).unwrap_or_default().as_bytes())
 }
 
 /// Parses `k/N` with `1 <= k <= N`.

@@ -72,7 +72,7 @@ pub use measures::{
     RunRecord,
 };
 pub use schedule::in_order;
-pub use shards::{merge, Manifest, MergeError, MANIFEST_FORMAT};
+pub use shards::{hex, merge, sha256_hex, Manifest, MergeError, MANIFEST_FORMAT};
 
 /// The random-number crate the draws use (`rng.random_range(a..b)` needs
 /// its [`Rng`](rand::Rng) trait in scope).

@@ -94,8 +94,14 @@ pub enum MergeError {
     Cover(String),
 }
 
-fn hex(bytes: &[u8]) -> String {
+/// `bytes` in lower-case hexadecimal (a digest as manifests write it).
+pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The SHA-256 of `bytes`, in lower-case hexadecimal.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
 }
 
 impl Manifest {
@@ -126,7 +132,7 @@ impl Manifest {
             fingerprint: fingerprint.to_owned(),
             header,
             rows,
-            sha256: hex(&Sha256::digest(table)),
+            sha256: sha256_hex(table),
         })
     }
 
@@ -222,7 +228,7 @@ pub fn merge(shards: &[(Manifest, Vec<u8>)]) -> Result<Vec<u8>, MergeError> {
     };
     for (m, table) in shards {
         let bad = |why: String| MergeError::Table { shard: m.shard, why };
-        let sha = hex(&Sha256::digest(table));
+        let sha = sha256_hex(table);
         if sha != m.sha256 {
             return Err(bad(format!(
                 "its table's SHA-256 is {sha}, its manifest says {} (changed or cut short)",

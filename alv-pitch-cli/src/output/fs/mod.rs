@@ -25,7 +25,8 @@
 //!   them), so every name the file system takes can be an output.
 
 //!
-//! The module is cut by what it does: `input` reads inputs, `lock`
+//! The module is cut by what it does: the study library reads inputs
+//! (`alv_pitch::output::read_input`, re-exported here), `lock`
 //! holds the advisory locks and removes dead temporaries, [`write`] writes
 //! one file atomically, `dir` writes a directory as a set; the names of
 //! temporaries and the resolution of paths are here.
