@@ -55,8 +55,10 @@ LONG_CALLS = {
     ),
 }
 
-# Sends SIGINT to this process `delay` s after the call starts, and prints
-# how long after the signal the call raised, and what.
+# Sends SIGINT to this process `delay` s after the call starts (0.4 s: well
+# into the flight, which the checks of its arguments precede by
+# milliseconds), and prints how long after the signal the call raised, and
+# what.
 PROBE = textwrap.dedent(
     """
     import os, signal, sys, threading, time
@@ -83,7 +85,7 @@ PROBE = textwrap.dedent(
 )
 
 
-def interrupted_after(call, warm="", delay=1.0):
+def interrupted_after(call, warm="", delay=0.4):
     code = PROBE.format(call=call, warm=warm, delay=delay)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     words = out.stdout.split()

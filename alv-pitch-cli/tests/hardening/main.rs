@@ -165,16 +165,27 @@ fn corruption() -> impl Strategy<Value = (usize, Corruption)> {
     (0..3usize, c)
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
-    /// Any truncation, flipped byte or appended garbage in any shard file
-    /// gives a clean input error and writes nothing, or (for a change that
-    /// means nothing, e.g. JSON whitespace) the very same merge.
-    #[test]
-    fn a_corrupt_shard_is_refused_without_panic((file, c) in corruption()) {
-        let root = fresh(&format!("fuzz-{}", std::thread::current().name().unwrap_or("t").len()));
-        let (a, b, merged) = shards(&root);
-        let bad = root.join("bad");
+/// Any truncation, flipped byte or appended garbage in any shard file gives
+/// a clean input error and writes nothing, or (for a change that means
+/// nothing, e.g. JSON whitespace) the very same merge. The shards are flown
+/// once; each of the 64 cases corrupts its own copy (flying them again for
+/// every case cost this binary 55 of its 60 CPU-seconds).
+#[test]
+fn a_corrupt_shard_is_refused_without_panic() {
+    use proptest::test_runner::{Config, TestCaseError, TestRunner};
+    let root = fresh("fuzz");
+    let (a, b, merged) = shards(&root);
+    let case = root.join("case");
+    let mut runner = TestRunner::new(Config {
+        cases: 64,
+        ..Config::default()
+    });
+    let result = runner.run(&corruption(), |(file, c)| {
+        if case.exists() {
+            std::fs::remove_dir_all(&case).unwrap();
+        }
+        std::fs::create_dir_all(&case).unwrap();
+        let bad = case.join("bad");
         copy_dir(&b, &bad);
         let name = ["campaign.json", "runs.csv", "traces.csv"][file];
         let p = bad.join(name);
@@ -188,22 +199,33 @@ proptest! {
             Corruption::Append(extra) => bytes.extend_from_slice(extra),
         }
         std::fs::write(&p, &bytes).unwrap();
-        let out = root.join("out");
+        let out = case.join("out");
         match campaign::merge(&[&a, &bad], &out, false) {
             Err(Error::Input(e)) => {
                 let msg = e.to_string();
                 prop_assert!(msg.contains("bad"), "does not name the shard: {msg}");
                 prop_assert!(!out.exists(), "a refused merge wrote {}", out.display());
-                prop_assert!(!entries(&root).iter().any(|n| n.starts_with(".out")), "{:?}", entries(&root));
+                prop_assert!(
+                    !entries(&case).iter().any(|n| n.starts_with(".out")),
+                    "{:?}",
+                    entries(&case)
+                );
             }
-            Err(e) => prop_assert!(false, "not an input error: {e}"),
+            Err(e) => return Err(TestCaseError::fail(format!("not an input error: {e}"))),
             Ok(()) => {
                 for f in ["runs.csv", "traces.csv", "summary.json"] {
-                    prop_assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(merged.join(f)).unwrap());
+                    prop_assert_eq!(
+                        std::fs::read(out.join(f)).unwrap(),
+                        std::fs::read(merged.join(f)).unwrap()
+                    );
                 }
             }
         }
-        std::fs::remove_dir_all(&root).ok();
+        Ok(())
+    });
+    std::fs::remove_dir_all(&root).ok();
+    if let Err(e) = result {
+        panic!("{e}");
     }
 }
 

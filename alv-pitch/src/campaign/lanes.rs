@@ -20,15 +20,14 @@ pub use vsc_core::sim::LANES;
 /// The code a flight runs on ([`dispatch`]).
 pub use vsc_core::sim::FlightCode;
 
-/// The best lane count for this CPU: [`LANES`] on every unit. Measured on
-/// this project's machine (docs/performance.md, "What a release build
-/// costs"), 1000 DSM runs on 2 threads: 8 lanes 1.4 s on AVX-512 and 1.8 s
-/// on AVX2, the scalar flight 5.7 s (which a release build on a CPU
-/// without AVX2 flies for every lane count: it holds no baseline copy of
-/// the lanes, which took 4.0 s).
-pub fn best_lanes() -> usize {
-    LANES
-}
+/// The best lane count for this build and CPU: the framework's
+/// [`vsc_core::sim::best_lanes`], [`LANES`] in an optimised build and 1 in
+/// a build with debug assertions. Measured on this project's machine
+/// (docs/performance.md, "What a release build costs"), 1000 DSM runs on 2
+/// threads: 8 lanes 1.4 s on AVX-512 and 1.8 s on AVX2, the scalar flight
+/// 5.7 s (which a release build on a CPU without AVX2 flies for every lane
+/// count: it holds no baseline copy of the lanes, which took 4.0 s).
+pub use vsc_core::sim::best_lanes;
 
 /// The variable that capped the lanes alone before the dispatch became the
 /// framework's: now refused by [`check_environment`] when set, naming

@@ -37,6 +37,22 @@
 /// AVX-512 register or two AVX2 ones ([`on_lanes_unit`]).
 pub const LANES: usize = 8;
 
+/// The lane count to fly many runs in when the caller does not choose:
+/// [`LANES`] in an optimised build, 1 (one run at a time) in a build with
+/// debug assertions. The lanes pay only where they are optimised: in the
+/// dev profile of the tests (opt-level 1, no loop vectoriser, the lanes
+/// kept on the stack) a campaign flew 2.5x (DSM) to 4x (CSM) slower in 8
+/// lanes than one by one, measured on this project's machine
+/// (docs/performance.md). Every lane count gives the same bytes, so the
+/// choice is one of speed only.
+pub const fn best_lanes() -> usize {
+    if cfg!(debug_assertions) {
+        1
+    } else {
+        LANES
+    }
+}
+
 /// Whether this build holds the vector copies of the flights (AVX2 for the
 /// scalar flight, AVX2 and AVX-512 for the lanes, which then have no
 /// baseline copy): release builds with `std` on x86-64 do; a build with

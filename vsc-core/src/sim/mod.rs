@@ -36,7 +36,7 @@ mod record;
 #[cfg(feature = "std")]
 pub use dispatch::check_dispatch_env;
 pub use dispatch::{
-    lanes_unit, on_lanes_unit, simulate_unit, vector_unit, EnvValueError, FlightCode, VectorUnit,
+    best_lanes, lanes_unit, on_lanes_unit, simulate_unit, vector_unit, EnvValueError, FlightCode, VectorUnit,
     DISPATCH_ENV, LANES, VECTOR_CLONES,
 };
 pub use drive::{

@@ -355,8 +355,10 @@ pub const MAX_TABLE_ROWS: usize = 10_000_000;
 /// threads : int, optional
 ///     Worker threads, 1 to 256 (one per core when absent).
 /// lanes : {1, 4, 8}, optional
-///     Runs flown at once in the vector unit (the best for this CPU when
-///     absent); the table is the same, bit for bit, for every count.
+///     Runs flown at once in the vector unit (absent: the best for this
+///     build and CPU, 8 in a release build such as the wheel, 1 in the dev
+///     build of the tests); the table is the same, bit for bit, for every
+///     count.
 /// progress : callable, optional
 ///     Called with ``1`` after each run, in run order, on the calling
 ///     thread: ``tqdm(total=runs).update`` is a progress bar. An exception
