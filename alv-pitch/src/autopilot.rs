@@ -62,6 +62,7 @@
 //! `q_c' - (M_vz v_z + M_q q_m + M_delta delta)`.
 
 use nalgebra::{Matrix1x2, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
 use vsc_core::controller::SmcController;
 use vsc_core::design::{DesignError, Prototype};
 use vsc_core::linalg::{Output, OutputRow, StateOutput};
@@ -82,6 +83,41 @@ use vsc_plants::sensor::{ChannelSensor, SecondOrderSensor};
 
 use crate::error::InputError;
 use crate::scenario::{Csm, Dsm, DsmVariant};
+
+/// Which autopilot flies: the CSM or the DSM (`"csm"` or `"dsm"` in every
+/// output and manifest, `--law` on the command line and `law` in Python,
+/// the names the tool has always used). A *reaching law* is something else:
+/// the framework's [`vsc_core::reaching::ReachingLaw`], one part of either
+/// autopilot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Autopilot {
+    /// Conventional sliding manifold.
+    Csm,
+    /// Dynamic sliding manifold.
+    Dsm,
+}
+
+impl Autopilot {
+    /// `"csm"` or `"dsm"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Autopilot::Csm => "csm",
+            Autopilot::Dsm => "dsm",
+        }
+    }
+}
+
+/// The autopilot's former name: "law" named both the autopilot and its
+/// reaching law.
+#[deprecated(note = "renamed `Autopilot`: \"law\" named both the autopilot and its reaching law")]
+pub type Law = Autopilot;
+
+impl std::fmt::Display for Autopilot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// The autopilots' measurement: `v_z` and `theta` directly, `q` through the
 /// rate gyro (state index 1 of the pitch plane).

@@ -12,7 +12,6 @@
 
 use std::time::{Duration, Instant};
 
-use serde::{Deserialize, Serialize};
 use vsc_core::feedback::{FeedbackLoop, LoopSample};
 use vsc_core::nalgebra::SVector;
 use vsc_core::scalar::Lanes;
@@ -26,44 +25,11 @@ use crate::autopilot::{self, CsmController, DsmController, InLanes, PitchAutopil
 use crate::error::{Allowed, InputError, Param};
 use crate::scenario::{Disturbances, DsmReading, Scenario, Servo};
 
+#[allow(deprecated)]
+pub use crate::autopilot::{Autopilot, Law};
 pub use crate::flight::{fly, fly_lanes, LanesLoop};
 pub use crate::metrics::{LostReason, Metrics};
 pub use crate::trace::{trace_columns, Channel};
-
-/// Which autopilot flies: the CSM or the DSM (`"csm"` or `"dsm"` in every
-/// output and manifest, `--law` on the command line and `law` in Python,
-/// the names the tool has always used). A *reaching law* is something else:
-/// the framework's [`vsc_core::reaching::ReachingLaw`], one part of either
-/// autopilot.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Autopilot {
-    /// Conventional sliding manifold.
-    Csm,
-    /// Dynamic sliding manifold.
-    Dsm,
-}
-
-impl Autopilot {
-    /// `"csm"` or `"dsm"`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Autopilot::Csm => "csm",
-            Autopilot::Dsm => "dsm",
-        }
-    }
-}
-
-/// The autopilot's former name: "law" named both the autopilot and its
-/// reaching law.
-#[deprecated(note = "renamed `Autopilot`: \"law\" named both the autopilot and its reaching law")]
-pub type Law = Autopilot;
-
-impl std::fmt::Display for Autopilot {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// A validated scenario with its nominal flight.
 #[derive(Clone, Debug)]

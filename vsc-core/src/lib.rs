@@ -30,7 +30,10 @@
 //!   Nyquist count of a SISO loop; `analysis` (feature `faer`):
 //!   eigenvalues, poles, singular values of any size;
 //! - `campaign` (feature `campaign`): dispersion campaigns of any loop, on
-//!   threads, one random stream a run, in shards, into streaming sinks;
+//!   threads (and in SIMD lanes), one random stream a run, in shards, into
+//!   streaming sinks;
+//! - [`input`]: the vocabulary of bad input (the value, what a field
+//!   allows, a field error) and the rules that keep a message one line;
 //! - [`scalar`]: the scalar a loop computes in (`f64`, `f32`, lanes of
 //!   either), [`dual`]: dual numbers for exact derivatives of a loop,
 //!   [`onboard`]: an `f32` controller flown against an `f64` truth;
@@ -111,6 +114,7 @@ pub mod design;
 pub mod dual;
 pub mod feedback;
 pub mod frozen;
+pub mod input;
 pub mod linalg;
 pub mod manifold;
 #[cfg(feature = "faer")]

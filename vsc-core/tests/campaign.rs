@@ -6,10 +6,11 @@ use std::sync::Mutex;
 
 use vsc_core::campaign::rand::Rng;
 use vsc_core::campaign::{
-    fly, fly_groups, fly_loops, in_order, merge, run_rng, Autonomous, CampaignError, Channels, CsvSink, Fold,
-    Manifest, Measures, MergeError, Plan, RunRecord, Shard,
+    fly, fly_dispersed, fly_groups, fly_loops, in_order, merge, run_rng, Autonomous, CampaignError, Channels,
+    CsvSink, Dispersed, Fold, Manifest, Measures, MergeError, Plan, RunRecord, Shard,
 };
 use vsc_core::nalgebra::SVector;
+use vsc_core::scalar::Real;
 use vsc_core::sim::cancel::Cancel;
 use vsc_core::sim::{Dynamics, Rk4, Span};
 
@@ -642,90 +643,160 @@ impl<T: vsc_core::scalar::Real> Dynamics for LagOf<T> {
     }
 }
 
-#[test]
-fn a_loop_generic_over_the_scalar_flies_in_lanes_with_the_bytes_of_its_single_runs() {
-    // The engine's hook for lanes: `fly_groups` hands a group of up to
-    // LANES runs, the caller packs their draws into `Lanes<8>`, flies the
-    // loop once on the widest vector unit (`on_lanes_unit`; one by one
-    // where the build has no copy of the lanes for this CPU) and unpacks a
-    // record a lane. IEEE arithmetic is exact per lane, so each lane's
-    // numbers are its run's scalar flight's.
-    use vsc_core::scalar::{Lanes, Real};
-    use vsc_core::sim::{on_lanes_unit, simulate, Flow, LANES};
-    let plan = Plan {
-        runs: 61,
-        seed: 17,
-        threads: 2,
-        ..Plan::default()
-    };
-    let scalar_measures = Measures::<Autonomous<LagOf<f64>>>::new()
-        .final_value("x_end", |s| s.x[0])
-        .peak("x_peak", |s| s.x[0]);
-    let one_run = |i: usize| {
-        let k = gain(&mut run_rng(plan.seed, i as u64));
-        (Autonomous(LagOf { k }), SVector::<f64, 1>::zeros())
-    };
-    let mut single = CsvSink::new(Vec::new(), &scalar_measures);
-    fly_loops(
-        &plan,
-        &span(),
-        &Rk4,
-        &scalar_measures,
-        |i, _| Ok::<_, std::io::Error>(one_run(i)),
-        |r| single.write(r),
-    )
-    .unwrap();
-    let single = single.finish().unwrap();
+/// The lag of [`measures`] as a family generic over the scalar: the same
+/// columns, a gain a run, lost (when `lost_above` is set) once `x` exceeds
+/// it, and a draw refused at run `refuse`.
+struct Lags {
+    lost_above: Option<f64>,
+    refuse: Option<usize>,
+}
 
-    let mut lanes = CsvSink::new(Vec::new(), &scalar_measures);
-    fly_groups(
-        &plan,
-        LANES,
-        |runs| {
-            let n = runs.len();
-            let k: Vec<f64> = runs
-                .clone()
-                .map(|i| gain(&mut run_rng(plan.seed, i as u64)))
-                .collect();
-            let in_lanes = on_lanes_unit(|| {
-                let mut sys = Autonomous(LagOf {
-                    k: Lanes::<LANES>::from_lanes(|l| k[l.min(n - 1)]),
-                });
-                let (mut last, mut peak) = ([0.0; LANES], [0.0f64; LANES]);
-                simulate(&mut sys, &Rk4, SVector::zeros(), &span(), |s| {
-                    for l in 0..LANES {
-                        peak[l] = vsc_core::campaign::peak(peak[l], s.x[0].0[l]);
-                        last[l] = s.x[0].0[l];
-                    }
-                    Flow::Continue
-                });
-                (last, peak)
-            });
-            Ok::<_, std::io::Error>(match in_lanes {
-                Some((last, peak)) => runs
-                    .enumerate()
-                    .map(|(l, i)| RunRecord {
-                        run: i,
-                        lost_at: None,
-                        values: vec![Some(last[l]), Some(peak[l])],
-                    })
-                    .collect(),
-                None => runs
-                    .map(|i| {
-                        let (mut sys, x0) = one_run(i);
-                        vsc_core::campaign::fly_loop(&mut sys, &Rk4, x0, &span(), &scalar_measures, i)
-                    })
-                    .collect(),
-            })
-        },
-        |_, r| lanes.write(&r),
-    )
-    .unwrap();
-    let lanes = lanes.finish().unwrap();
-    assert_eq!(
-        String::from_utf8(lanes).unwrap(),
-        String::from_utf8(single).unwrap()
-    );
+impl Dispersed<7> for Lags {
+    type Draw = f64;
+    type Error = String;
+    type Loop<T: Real> = Autonomous<LagOf<T>>;
+    fn names(&self) -> [&str; 7] {
+        ["k", "x_end", "x_peak", "x_int", "x_rms", "x_at_1", "x_at_20"]
+    }
+    fn folds(&self) -> [Fold; 7] {
+        [
+            Fold::Final,
+            Fold::Final,
+            Fold::Peak,
+            Fold::Integral,
+            Fold::Rms,
+            Fold::At(1.0),
+            Fold::At(20.0),
+        ]
+    }
+    fn draw(&self, run: usize, rng: &mut vsc_core::campaign::ChaCha8Rng) -> Result<f64, String> {
+        if self.refuse == Some(run) {
+            return Err(format!("run {run} refused"));
+        }
+        Ok(gain(rng))
+    }
+    fn build<T: Real>(&self, draws: &[&f64]) -> (Autonomous<LagOf<T>>, SVector<T, 1>) {
+        (
+            Autonomous(LagOf {
+                k: T::from_lanes(|l| *draws[l]),
+            }),
+            SVector::zeros(),
+        )
+    }
+    fn channels<T: Real>(&self, s: &vsc_core::sim::Step<'_, Autonomous<LagOf<T>>>) -> [T; 7] {
+        let x = s.x[0];
+        [s.system.0.k, x, x, x, x, x, x]
+    }
+    fn lost<T: Real>(&self, s: &vsc_core::sim::Step<'_, Autonomous<LagOf<T>>>) -> T::Mask {
+        match self.lost_above {
+            Some(b) => s.x[0].gt(T::from_f64(b)),
+            None => <T::Mask as vsc_core::scalar::Mask>::splat(false),
+        }
+    }
+}
+
+/// The CSV of the family's campaign flown `lanes` at a time.
+fn dispersed(plan: &Plan, family: &Lags, lanes: usize) -> Result<String, CampaignError<String>> {
+    let mut csv = CsvSink::with_columns(Vec::new(), &family.names());
+    fly_dispersed(plan, &span(), &Rk4, family, lanes, |r| {
+        csv.write(r).map_err(|e| e.to_string())
+    })?;
+    Ok(String::from_utf8(csv.finish().unwrap()).unwrap())
+}
+
+#[test]
+fn a_family_generic_over_the_scalar_flies_in_lanes_with_the_bytes_of_its_runs_flown_alone() {
+    // The reference: the boxed measures over the f64 loop, one run at a
+    // time (another flight and another fold than the family's).
+    for lost_above in [None, Some(0.6)] {
+        let mut m = measures();
+        if let Some(b) = lost_above {
+            m = m.lost_when(move |s| s.x[0] > b);
+        }
+        let plan = Plan {
+            runs: 61,
+            seed: 17,
+            threads: 2,
+            ..Plan::default()
+        };
+        let (alone, records) = flown(&plan, &m);
+        if lost_above.is_some() {
+            // Some lanes of a group are lost (k < 1/0.6) and others fly on.
+            let lost = records.iter().filter(|r| r.lost_at.is_some()).count();
+            assert!(lost > 5 && lost < 56, "{lost} of 61 lost");
+        }
+        let family = Lags {
+            lost_above,
+            refuse: None,
+        };
+        for lanes in [0, 1, 3, 4, 8] {
+            for threads in [1, 2] {
+                let plan = Plan { threads, ..plan };
+                assert_eq!(
+                    dispersed(&plan, &family, lanes).unwrap(),
+                    alone,
+                    "lanes {lanes}, threads {threads}, lost above {lost_above:?}"
+                );
+            }
+        }
+        // Shards of the lanes, joined, are the whole campaign.
+        let mut joined = String::new();
+        for k in 1..=3 {
+            let plan = Plan {
+                shard: Shard::new(k, 3).unwrap(),
+                ..plan
+            };
+            let text = dispersed(&plan, &family, 8).unwrap();
+            let body = text.split_once('\n').unwrap();
+            if k == 1 {
+                joined.push_str(body.0);
+                joined.push('\n');
+            }
+            joined.push_str(body.1);
+        }
+        assert_eq!(joined, alone);
+    }
+}
+
+#[test]
+fn a_refused_draw_stops_the_lanes_at_its_run_after_the_runs_before_it() {
+    for lanes in [1, 8] {
+        let family = Lags {
+            lost_above: None,
+            refuse: Some(13),
+        };
+        let plan = Plan {
+            runs: 40,
+            seed: 3,
+            threads: 2,
+            ..Plan::default()
+        };
+        let mut got = Vec::new();
+        let e = fly_dispersed(&plan, &span(), &Rk4, &family, lanes, |r| {
+            got.push(r.run);
+            Ok::<_, String>(())
+        })
+        .unwrap_err();
+        match e {
+            CampaignError::Run { run, source } => {
+                assert_eq!(run, 13);
+                assert_eq!(source, "run 13 refused");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(got, (0..13).collect::<Vec<_>>(), "lanes {lanes}");
+    }
+    let family = Lags {
+        lost_above: None,
+        refuse: None,
+    };
+    match dispersed(&Plan::default(), &family, 9) {
+        Err(CampaignError::Plan(e)) => {
+            assert_eq!((e.field, e.value.as_str()), ("lanes", "9"));
+            assert!(e.to_string().contains("lanes = 9"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]

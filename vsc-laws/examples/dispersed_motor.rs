@@ -26,14 +26,14 @@
 //! Run: `cargo run --release -p vsc-laws --example dispersed_motor -- [RUNS] [THREADS]`
 
 use vsc_core::campaign::rand::Rng;
-use vsc_core::campaign::{fly_loops, ChaCha8Rng, Measures, Plan, Report, RunRecord};
+use vsc_core::campaign::{fly_loops, ChaCha8Rng, Channels, Fold, Measure, Plan, Report, RunRecord};
 use vsc_core::controller::{Augmented, SmcController};
 use vsc_core::design::Prototype;
 use vsc_core::feedback::FeedbackLoop;
 use vsc_core::manifold::Setpoint;
 use vsc_core::nalgebra::{Matrix1x2, Matrix2, SVector, Vector1, Vector2};
 use vsc_core::plant::{LinearModel, LinearPlant, Plant, ServoAugmented};
-use vsc_core::sim::{ClosedLoop, Rk4, Span};
+use vsc_core::sim::{ClosedLoop, Rk4, Span, Step};
 use vsc_laws::csm::RegularManifold;
 use vsc_laws::dsm::{DynamicManifold, PolePlacementDesigner};
 use vsc_laws::reaching::Saturation;
@@ -204,14 +204,20 @@ pub fn draw(rng: &mut ChaCha8Rng) -> Motor {
 }
 
 /// The columns of every run: `[e_end, e_peak, e_at_2s, i_peak]` (rad, rad,
-/// rad, A), the error `theta_d - theta`.
-fn measures<L: ClosedLoop<State: core::ops::Index<usize, Output = f64>>>() -> Measures<L> {
-    Measures::<L>::new()
-        .final_value("e_end", |s| reference(s.t).x1[0] - s.x[0])
-        .peak("e_peak", |s| reference(s.t).x1[0] - s.x[0])
-        .at("e_at_2s", 2.0, |s| reference(s.t).x1[0] - s.x[0])
-        .peak("i_peak", |s| s.x[2])
-        .lost_when(|s| !s.x[0].is_finite() || (reference(s.t).x1[0] - s.x[0]).abs() > 1.0)
+/// rad, A), the error `theta_d - theta`; a run is lost when its error
+/// passes 1 rad or is not finite. One typed closure a step ([`Channels`]),
+/// compiled into the flight's loop.
+fn measures<L: ClosedLoop<State: core::ops::Index<usize, Output = f64>>>() -> impl Measure<L> {
+    let error = |s: &Step<'_, L>| reference(s.t).x1[0] - s.x[0];
+    Channels::new(
+        ["e_end", "e_peak", "e_at_2s", "i_peak"],
+        [Fold::Final, Fold::Peak, Fold::At(2.0), Fold::Peak],
+        move |s: &Step<'_, L>| {
+            let e = error(s);
+            [e, e, e, s.x[2]]
+        },
+    )
+    .lost_when(move |s: &Step<'_, L>| !s.x[0].is_finite() || error(s).abs() > 1.0)
 }
 
 /// A loop type whose truth is swapped for a drawn motor.

@@ -8,10 +8,11 @@
 //! panic is expected to cross the boundary; should one, PyO3 raises it as
 //! `pyo3_runtime.PanicException` rather than abort the interpreter.
 
-use alv_pitch::error::{Allowed, Name, Param};
+use alv_pitch::error::Param;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use vsc_core::input::Allowed;
 
 create_exception!(
     vsc,
@@ -58,7 +59,7 @@ create_exception!(
 
 /// The text of an error with its causes, as the command-line tool prints it.
 pub fn message(e: &(dyn std::error::Error + 'static)) -> String {
-    alv_pitch::error::chain(e)
+    vsc_core::input::chain(e)
 }
 
 /// A Python exception of `T` with message `msg` and the attributes `attrs`.
@@ -138,10 +139,25 @@ pub fn tool(e: alv_pitch::error::Error) -> PyErr {
     }
 }
 
+/// The framework's field error as a [`FieldError`], with its attributes.
+pub fn field_error(e: &vsc_core::input::FieldError) -> PyErr {
+    raise::<FieldError>(
+        message(e),
+        &[
+            (
+                "field",
+                text(&vsc_core::input::clip(&e.field, vsc_core::input::MAX_SHOWN)),
+            ),
+            ("value", text(&e.value.to_string())),
+            ("allowed", text(&e.allowed.to_string())),
+        ],
+    )
+}
+
 /// A field error named `field` with `value` (shortest form) and what is allowed.
 pub fn field(field: impl AsRef<str>, value: f64, allowed: impl Into<Allowed>) -> PyErr {
-    input(alv_pitch::InputError::field(
-        Name::key(field.as_ref().to_string()),
+    field_error(&vsc_core::input::FieldError::number(
+        field.as_ref().to_string(),
         value,
         allowed,
     ))
@@ -149,8 +165,8 @@ pub fn field(field: impl AsRef<str>, value: f64, allowed: impl Into<Allowed>) ->
 
 /// A field error named `field` with a value given as text.
 pub fn text_field(field: impl AsRef<str>, value: &str, allowed: impl Into<Allowed>) -> PyErr {
-    input(alv_pitch::InputError::text_field(
-        Name::key(field.as_ref().to_string()),
+    field_error(&vsc_core::input::FieldError::text(
+        field.as_ref().to_string(),
         value,
         allowed,
     ))

@@ -337,3 +337,36 @@ def test_a_table_whose_runs_complete_then_are_lost_keeps_every_field(alv_pitch, 
     lost_at = [float(r[names.index("lost_at_s")]) if r[names.index("lost_at_s")] else np.nan for r in rows]
     np.testing.assert_array_equal(t["lost_at_s"], lost_at)
     np.testing.assert_array_equal(t["completed"], [r[names.index("completed")] == "true" for r in rows])
+
+
+def test_the_type_stubs_name_every_public_function_and_class_with_its_parameters():
+    # A stub missing or out of date misleads an editor and a type checker
+    # silently: each public name of the compiled module has one, and each
+    # function's parameters (names, order, which have defaults) are the
+    # module's own signature.
+    import ast
+    import inspect
+    import pathlib
+
+    import vsc._vsc as m
+
+    stub = pathlib.Path(vsc.__file__).with_name("_vsc.pyi")
+    tree = ast.parse(stub.read_text())
+    defs = {n.name: n for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    public = sorted(k for k in dir(m) if not k.startswith("_"))
+    assert [k for k in public if k not in defs] == [], "public names without a stub"
+    for name in public:
+        obj = getattr(m, name)
+        node = defs[name]
+        if not callable(obj) or isinstance(obj, type) or not isinstance(node, ast.FunctionDef):
+            continue
+        try:
+            want = inspect.signature(obj)
+        except (TypeError, ValueError):
+            continue
+        args = node.args
+        got = [a.arg for a in args.posonlyargs + args.args + args.kwonlyargs]
+        assert got == list(want.parameters), f"{name}: stub {got}, module {list(want.parameters)}"
+        n_default = len(args.defaults) + sum(d is not None for d in args.kw_defaults)
+        want_default = sum(p.default is not inspect.Parameter.empty for p in want.parameters.values())
+        assert n_default == want_default, f"{name}: {n_default} defaults in the stub, {want_default} in the module"

@@ -31,6 +31,15 @@ def dispersion(runs, seed=4):
     return a11, b2, x0, a
 
 
+def folds(rows, dt):
+    """The RMS over the rows and the integral by left rectangles (every row
+    but the last), summed in order (``cumsum`` adds one by one, as the
+    engine does; ``sum`` would add pairwise)."""
+    rms = np.sqrt(np.cumsum(rows * rows, axis=0)[-1] / len(rows))
+    integral = np.cumsum(rows[:-1] * dt, axis=0)[-1] if len(rows) > 1 else np.zeros(rows.shape[1])
+    return rms, integral
+
+
 @pytest.mark.parametrize("law", ["csm", "dsm"])
 def test_each_run_is_the_flight_of_simulate_bit_for_bit(law):
     runs, t_end, dt = 12, 6.0, 1e-3
@@ -47,6 +56,9 @@ def test_each_run_is_the_flight_of_simulate_bit_for_bit(law):
         rows = np.column_stack([tr[n] for n in mc["names"]])
         np.testing.assert_array_equal(mc["final"][i], rows[-1])
         np.testing.assert_array_equal(mc["peak"][i], np.abs(rows).max(axis=0))
+        rms, integral = folds(rows, dt)
+        np.testing.assert_array_equal(mc["rms"][i], rms)
+        np.testing.assert_array_equal(mc["integral"][i], integral)
         for j, t in enumerate(mc["t"]):
             np.testing.assert_array_equal(mc["at"][i, j], rows[int(round(t / dt))])
 
@@ -179,6 +191,9 @@ def test_a_loss_ends_each_run_where_its_flight_crosses_the_bound():
             assert np.isnan(mc["lost_at"][i])
         np.testing.assert_array_equal(mc["final"][i], rows[end - 1])
         np.testing.assert_array_equal(mc["peak"][i], np.abs(rows[:end]).max(axis=0))
+        rms, integral = folds(rows[:end], dt)
+        np.testing.assert_array_equal(mc["rms"][i], rms)
+        np.testing.assert_array_equal(mc["integral"][i], integral)
         for j, t in enumerate(mc["t"]):
             s = int(round(t / dt))
             if s < end:

@@ -164,6 +164,19 @@ pub(super) fn other_law(law: Autopilot) -> &'static str {
     }
 }
 
+/// `e` with each scenario field that an option set named as that option
+/// (`given`: the field's path and the option, for the options given), in
+/// its causes too: a bad `--wn` is reported as `--wn`, not `dsm.wn`.
+pub(super) fn as_options(e: InputError, given: &[(&str, &'static str)]) -> InputError {
+    e.map_names(&|n| {
+        let flag = given
+            .iter()
+            .find(|(path, _)| n.is_key(path))
+            .map(|&(_, flag)| flag);
+        flag.map_or(n, Name::Flag)
+    })
+}
+
 /// Refuses an option that sets the scenario field `path` (`--wn` sets
 /// `dsm.wn`) given together with a `--set` of that field: one of the two
 /// would be dropped without a word.

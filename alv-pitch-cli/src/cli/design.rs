@@ -6,7 +6,7 @@ use alv_pitch::Study;
 use clap::Args;
 
 use super::args::{finite, ScenarioArgs};
-use super::common::{finite_arg, load, one_source, sets_apply};
+use super::common::{as_options, finite_arg, load, one_source, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -37,13 +37,8 @@ impl DesignCmd {
             scenario.dsm.wn = wn;
         }
         // A bad value given as --wn is reported under that name.
-        let study = Study::new(scenario).map_err(|e| {
-            if wn.is_some() {
-                e.renamed("dsm.wn", Name::Flag("--wn"))
-            } else {
-                e
-            }
-        })?;
+        let given: &[(&str, &'static str)] = if wn.is_some() { &[("dsm.wn", "--wn")] } else { &[] };
+        let study = Study::new(scenario).map_err(|e| as_options(e, given))?;
         let h = study.scenario.program.horizon;
         finite_arg(
             Name::Flag("--at"),

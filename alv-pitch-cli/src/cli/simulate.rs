@@ -9,7 +9,7 @@ use alv_pitch_cli::output::{recorder_csv, write_outputs, Destination, FileKind};
 use clap::Args;
 
 use super::args::{at_least_one, finite, LawArg, ScenarioArgs};
-use super::common::{check_outputs, load, ms, one_source, other_law, sets_apply};
+use super::common::{as_options, check_outputs, load, ms, one_source, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -152,24 +152,16 @@ fn simulate(
         scenario.integrator.dt = dt;
     }
     // A bad value given as an argument is reported under its name.
+    let given: Vec<(&str, &'static str)> = [
+        (dt.is_some(), "integrator.dt", "--dt"),
+        (wn.is_some(), "dsm.wn", "--wn"),
+        (rho.is_some(), rho_path, "--rho"),
+    ]
+    .into_iter()
+    .filter_map(|(set, path, flag)| set.then_some((path, flag)))
+    .collect();
     let start = Instant::now();
-    let study = Study::new(scenario).map_err(|e| {
-        let e = if dt.is_some() {
-            e.renamed("integrator.dt", Name::Flag("--dt"))
-        } else {
-            e
-        };
-        let e = if wn.is_some() {
-            e.renamed("dsm.wn", Name::Flag("--wn"))
-        } else {
-            e
-        };
-        match (rho, law) {
-            (Some(_), Autopilot::Csm) => e.renamed("csm.rho", Name::Flag("--rho")),
-            (Some(_), Autopilot::Dsm) => e.renamed("dsm.rho", Name::Flag("--rho")),
-            _ => e,
-        }
-    })?;
+    let study = Study::new(scenario).map_err(|e| as_options(e, &given))?;
     let steps = study.span().steps as f64;
     if trace_to.is_some() && steps / every as f64 > MAX_TRACE_ROWS {
         return Err(InputError::field(

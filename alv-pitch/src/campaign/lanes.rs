@@ -98,7 +98,7 @@ pub fn dispatch_refused(e: &vsc_core::sim::EnvValueError) -> InputError {
     InputError::text_field(
         crate::error::Name::key(e.var),
         &e.value,
-        "one of baseline, avx2, avx512 (the environment variable unset or empty: the widest unit of this CPU)",
+        vsc_core::sim::DISPATCH_VALUES,
     )
 }
 

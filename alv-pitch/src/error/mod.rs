@@ -169,48 +169,46 @@ pub enum InputError {
 
 impl InputError {
     /// The same error, with the scenario field `from` reported as `to`
-    /// (for example a scenario field set from a command-line option).
+    /// (for example a scenario field set from a command-line option), in
+    /// its causes too (see [`InputError::map_names`]).
     pub fn renamed(self, from: &str, to: impl Into<Name>) -> Self {
-        match self {
-            Self::Field {
-                field,
-                value,
-                allowed,
-            } if field.is_key(from) => Self::Field {
-                field: to.into(),
-                value,
-                allowed,
-            },
-            e => e,
-        }
+        let to = to.into();
+        self.map_names(&|n| if n.is_key(from) { to.clone() } else { n })
     }
 
     /// The same error with every [`Param`] it names spelt as the front end
     /// `flag` spells it (the command line's options, Python's arguments),
-    /// in its causes too.
+    /// in its causes too (see [`InputError::map_names`]).
     pub fn named_by(self, flag: &impl Fn(Param) -> &'static str) -> Self {
+        self.map_names(&|n| n.named_by(flag))
+    }
+
+    /// The same error with every [`Name`] it holds (the field, the option,
+    /// those of a refusal and of the causes) passed through `f`: the one
+    /// way a front end renames what an error names.
+    pub fn map_names(self, f: &impl Fn(Name) -> Name) -> Self {
         match self {
             Self::Field {
                 field,
                 value,
                 allowed,
             } => Self::Field {
-                field: field.named_by(flag),
+                field: f(field),
                 value,
                 allowed,
             },
             Self::Option { option, reason } => Self::Option {
-                option: option.named_by(flag),
-                reason: Box::new(reason.named_by(flag)),
+                option: f(option),
+                reason: Box::new(reason.map_names(f)),
             },
             Self::Run { run, draw, source } => Self::Run {
                 run,
                 draw,
-                source: Box::new(source.named_by(flag)),
+                source: Box::new(source.map_names(f)),
             },
             Self::Dispersion { draw, source } => Self::Dispersion {
                 draw,
-                source: Box::new(source.named_by(flag)),
+                source: Box::new(source.map_names(f)),
             },
             e => e,
         }
@@ -530,63 +528,4 @@ pub fn shown(path: &std::path::Path) -> String {
     escaped(&path.display().to_string()).into_owned()
 }
 
-/// The most characters of a value the user gave that a message shows.
-pub const MAX_SHOWN: usize = 200;
-
-/// The most characters of a whole message (the rest is cut, saying how much).
-pub const MAX_MESSAGE: usize = 2000;
-
-/// `s` cut to `max` characters, saying how many bytes were left out, with
-/// its control characters escaped ([`escaped`]).
-pub fn clip(s: &str, max: usize) -> String {
-    match s.char_indices().nth(max) {
-        None => escaped(s).into_owned(),
-        Some((at, _)) => format!("{}... ({} more bytes)", escaped(&s[..at]), s.len() - at),
-    }
-}
-
-/// Whether `c` is a character a message must not echo raw: a control
-/// character (C0, DEL, C1: a line break, a tab, the escape that starts a
-/// terminal's colour or screen-clear sequence) or a bidirectional override
-/// or isolate, which reorders what a terminal shows.
-pub fn is_hidden(c: char) -> bool {
-    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
-}
-
-/// `s` with every [`is_hidden`] character written as its Rust escape (`\n`,
-/// `\t`, `\u{1b}`): a value the user gave (a TOML string, a path, an
-/// environment variable) can neither break a message's line nor drive the
-/// terminal. Text without such characters is returned as it is.
-pub fn escaped(s: &str) -> std::borrow::Cow<'_, str> {
-    if !s.chars().any(is_hidden) {
-        return std::borrow::Cow::Borrowed(s);
-    }
-    let mut out = String::with_capacity(s.len() + 8);
-    for c in s.chars() {
-        if is_hidden(c) {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
-    }
-    std::borrow::Cow::Owned(out)
-}
-
-/// `e` and its causes in one line: `first: second: third`.
-pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        let msg = c.to_string();
-        if !s.ends_with(&msg) {
-            s.push_str(": ");
-            s.push_str(&msg);
-        }
-        cur = c.source();
-    }
-    // One line, of a bounded length, whatever the causes quote. The values
-    // a user gave are escaped where they enter a message (`clip`, `Name`,
-    // [`shown`]); a line break of a library's own text is a space, and any
-    // other control character left is escaped.
-    clip(&s.replace(['\n', '\r'], " "), MAX_MESSAGE)
-}
+pub use vsc_core::input::{chain, clip, escaped, is_hidden, MAX_MESSAGE, MAX_SHOWN};

@@ -1,6 +1,6 @@
 //! What a bad-input error names, typed: the field or parameter
-//! ([`Name`], [`Param`]), the value given ([`Value`]) and what is allowed
-//! ([`Allowed`]).
+//! ([`Name`], [`Param`]); the value given ([`Value`]) and what is allowed
+//! ([`Allowed`]) are the framework's ([`vsc_core::input`]).
 //!
 //! The library names its own parameters ([`Param`]: `runs`, `lanes`, the
 //! analysis instant `at`); a front end says how its user spelt them: the
@@ -10,6 +10,8 @@
 use std::borrow::Cow;
 use std::fmt;
 use std::path::PathBuf;
+
+pub use vsc_core::input::{Allowed, Value};
 
 /// What an input error is about.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -117,138 +119,6 @@ impl Param {
             Param::Set => "set",
             Param::Force => "force",
         }
-    }
-}
-
-/// The value an input error shows.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Value {
-    /// A number, shown in shortest round-trip form (`0.5`, `1e-9`).
-    Number(f64),
-    /// A count, shown as an integer.
-    Count(u64),
-    /// Text the user gave, clipped to [`MAX_SHOWN`](super::MAX_SHOWN)
-    /// characters.
-    Text(String),
-}
-
-impl Value {
-    /// Text the user gave, clipped.
-    pub fn text(s: &str) -> Self {
-        Value::Text(super::clip(s, super::MAX_SHOWN))
-    }
-}
-
-impl fmt::Display for Value {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Value::Number(v) => write!(f, "{v:?}"),
-            Value::Count(n) => write!(f, "{n}"),
-            Value::Text(s) => f.write_str(s),
-        }
-    }
-}
-
-/// What a field allows.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Allowed {
-    /// A domain in words (`a finite number > 0`).
-    Text(&'static str),
-    /// `in [lo, hi] unit`.
-    Within {
-        /// The least value.
-        lo: f64,
-        /// The largest value.
-        hi: f64,
-        /// The unit (empty for none).
-        unit: &'static str,
-    },
-    /// `in (0, hi] unit`.
-    PositiveTo {
-        /// The largest value.
-        hi: f64,
-        /// The unit (empty for none).
-        unit: &'static str,
-    },
-    /// A bound that depends on other inputs: `before`, the bound, `after`
-    /// (`at most program.horizon / 10 = 12.0 s`).
-    Bound {
-        /// The words before the bound.
-        before: &'static str,
-        /// The bound.
-        bound: Value,
-        /// The words after it.
-        after: &'static str,
-    },
-    /// A whole fraction of another field: `a whole fraction of {of} =
-    /// {span} s (the nearest are .. and .. s)`.
-    WholeFraction {
-        /// The field divided.
-        of: &'static str,
-        /// Its value, s.
-        span: f64,
-        /// The two nearest steps that divide it, s.
-        nearest: [f64; 2],
-    },
-    /// A matrix of `rows x cols` finite floats (`None`: any number).
-    Matrix {
-        /// Rows.
-        rows: Option<usize>,
-        /// Columns.
-        cols: Option<usize>,
-    },
-}
-
-impl Allowed {
-    /// `before`, the number `bound`, `after`.
-    pub fn bound(before: &'static str, bound: f64, after: &'static str) -> Self {
-        Allowed::Bound {
-            before,
-            bound: Value::Number(bound),
-            after,
-        }
-    }
-
-    /// `before`, the count `n`, `after` (`3 entries, one per state of x1`).
-    pub fn count(before: &'static str, n: u64, after: &'static str) -> Self {
-        Allowed::Bound {
-            before,
-            bound: Value::Count(n),
-            after,
-        }
-    }
-}
-
-impl fmt::Display for Allowed {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let unit = |u: &str| {
-            if u.is_empty() {
-                String::new()
-            } else {
-                format!(" {u}")
-            }
-        };
-        match self {
-            Allowed::Text(s) => f.write_str(s),
-            Allowed::Within { lo, hi, unit: u } => write!(f, "in [{lo:?}, {hi:?}]{}", unit(u)),
-            Allowed::PositiveTo { hi, unit: u } => write!(f, "in (0, {hi:?}]{}", unit(u)),
-            Allowed::Bound { before, bound, after } => write!(f, "{before}{bound}{after}"),
-            Allowed::WholeFraction { of, span, nearest } => write!(
-                f,
-                "a whole fraction of {of} = {span:?} s (the nearest are {:?} and {:?} s)",
-                nearest[0], nearest[1]
-            ),
-            Allowed::Matrix { rows, cols } => {
-                let n = |v: &Option<usize>| v.map_or("n".to_string(), |k| k.to_string());
-                write!(f, "a {} x {} array of finite floats", n(rows), n(cols))
-            }
-        }
-    }
-}
-
-impl From<&'static str> for Allowed {
-    fn from(s: &'static str) -> Self {
-        Allowed::Text(s)
     }
 }
 

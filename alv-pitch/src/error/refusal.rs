@@ -183,26 +183,18 @@ pub enum Refusal {
 }
 
 impl Refusal {
-    /// The same reason with every parameter it names spelt by `flag`.
-    pub(super) fn named_by(self, flag: &impl Fn(super::Param) -> &'static str) -> Self {
+    /// The same reason with every name it holds passed through `f` (see
+    /// [`InputError::map_names`](super::InputError::map_names)).
+    pub(super) fn map_names(self, f: &impl Fn(super::Name) -> super::Name) -> Self {
         match self {
-            Refusal::NotThisOutput { force } => Refusal::NotThisOutput {
-                force: force.named_by(flag),
-            },
-            Refusal::HoldsDirectories { force } => Refusal::HoldsDirectories {
-                force: force.named_by(flag),
-            },
+            Refusal::NotThisOutput { force } => Refusal::NotThisOutput { force: f(force) },
+            Refusal::HoldsDirectories { force } => Refusal::HoldsDirectories { force: f(force) },
             Refusal::NotThisFile { kind, force } => Refusal::NotThisFile {
                 kind,
-                force: force.named_by(flag),
+                force: f(force),
             },
-            Refusal::SameDestination { first } => Refusal::SameDestination {
-                first: first.named_by(flag),
-            },
-            Refusal::SetTwice { path, set } => Refusal::SetTwice {
-                path,
-                set: set.named_by(flag),
-            },
+            Refusal::SameDestination { first } => Refusal::SameDestination { first: f(first) },
+            Refusal::SetTwice { path, set } => Refusal::SetTwice { path, set: f(set) },
             other => other,
         }
     }

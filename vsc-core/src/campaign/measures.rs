@@ -32,7 +32,7 @@ pub enum Fold {
 
 /// One column's running fold.
 #[derive(Clone, Copy, Debug)]
-struct Acc {
+pub(super) struct Acc {
     fold: Fold,
     acc: f64,
     last: f64,
@@ -42,7 +42,7 @@ struct Acc {
 }
 
 impl Acc {
-    fn new(fold: Fold, span: &Span) -> Self {
+    pub(super) fn new(fold: Fold, span: &Span) -> Self {
         let at = match fold {
             Fold::At(t) if t >= span.t0 => Some(((t - span.t0) / span.h).round() as usize),
             _ => None,
@@ -58,12 +58,12 @@ impl Acc {
 
     /// Whether the fold reads its channel at step `k`.
     #[inline(always)]
-    fn reads(&self, k: usize) -> bool {
+    pub(super) fn reads(&self, k: usize) -> bool {
         !matches!(self.fold, Fold::At(_)) || self.at == Some(k)
     }
 
     #[inline(always)]
-    fn step(&mut self, v: f64, h: f64) {
+    pub(super) fn step(&mut self, v: f64, h: f64) {
         match self.fold {
             Fold::At(_) => self.seen = Some(v),
             Fold::Peak => self.acc = peak(self.acc, v),
@@ -76,7 +76,7 @@ impl Acc {
         }
     }
 
-    fn value(&self, steps: usize) -> Option<f64> {
+    pub(super) fn value(&self, steps: usize) -> Option<f64> {
         match self.fold {
             Fold::At(_) => self.seen,
             Fold::Peak => Some(self.acc),

@@ -23,6 +23,12 @@
 //!   RMS, integrals, final values, samples at instants, and a loss
 //!   criterion that stops a run and keeps its measures up to the loss), and
 //!   [`CsvSink`] writes one row a run as it comes.
+//! - [`fly_dispersed`]: the same for a family of loops generic over the
+//!   scalar ([`Dispersed`]: a draw a run, the loop of one draw or of
+//!   [`LANES`](crate::sim::LANES) draws, typed channels and a loss
+//!   criterion a lane), flown eight runs at a time in one
+//!   [`Lanes`](crate::scalar::Lanes) loop on the widest vector unit, with the
+//!   bytes of its runs flown one by one.
 //! - [`Manifest`] and [`merge`]: each shard's table described (campaign,
 //!   shard, header, rows, SHA-256, the caller's fingerprint) and a set of
 //!   shards verified and joined into the whole campaign's table.
@@ -63,10 +69,12 @@
 //! assert!(text.starts_with("run,lost_at,x_end,x_at_1s\n0,,"));
 //! ```
 
+mod lanes;
 mod measures;
 mod schedule;
 mod shards;
 
+pub use lanes::{fly_dispersed, Dispersed};
 pub use measures::{
     fly_loop, fly_loops, peak, Autonomous, Channels, CsvSink, Fold, LossCriterion, Measure, Measures, Never,
     RunRecord,

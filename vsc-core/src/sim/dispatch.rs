@@ -85,6 +85,11 @@ pub enum VectorUnit {
     Avx512,
 }
 
+/// What [`DISPATCH_ENV`] takes, as a field error says it (every front end
+/// refuses another value with these words).
+pub const DISPATCH_VALUES: &str =
+    "one of baseline, avx2, avx512 (the environment variable unset or empty: the widest unit of this CPU)";
+
 /// An environment variable holding a value it does not take.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("the environment variable {var} = {value:?}: must be one of {} (or unset, or empty: no cap)", .accepted.join(", "))]

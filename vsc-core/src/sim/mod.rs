@@ -37,7 +37,7 @@ mod record;
 pub use dispatch::check_dispatch_env;
 pub use dispatch::{
     best_lanes, lanes_unit, on_lanes_unit, simulate_unit, vector_unit, EnvValueError, FlightCode, VectorUnit,
-    DISPATCH_ENV, LANES, VECTOR_CLONES,
+    DISPATCH_ENV, DISPATCH_VALUES, LANES, VECTOR_CLONES,
 };
 pub use drive::{
     check_rk4_step, nearest_steps, simulate, simulate_inlined, whole_steps, zoh_step, ClosedLoop, Flow, Held,

@@ -172,6 +172,24 @@ def simulate(
     gyro: Optional[Gyro] = None,
     every: int = 1,
 ) -> Dict[str, Matrix]: ...
+def monte_carlo_loop(
+    plant: RegularPlant,
+    controller: Controller,
+    x0: ArrayLike,
+    t_end: float,
+    dt: float,
+    runs: Optional[int] = None,
+    a: Optional[ArrayLike] = None,
+    b2: Optional[ArrayLike] = None,
+    disperse: Optional[Dict[str, Tuple[str, float, float]]] = None,
+    seed: int = 0,
+    at: Optional[Sequence[float]] = None,
+    lost: Optional[Dict[str, float]] = None,
+    servo: Optional[Servo] = None,
+    gyro: Optional[Gyro] = None,
+    threads: Optional[int] = None,
+    shard: Optional[Tuple[int, int]] = None,
+) -> Dict[str, Union[npt.NDArray[Any], List[str], List[int]]]: ...
 def linearize_loop(
     plant: RegularPlant,
     controller: Controller,

@@ -2,8 +2,7 @@
 //! framework's engine (`vsc_core::campaign`), each run the flight
 //! `vsc.simulate` flies, with the run's own matrices and start.
 
-use nalgebra::DMatrix;
-use numpy::{PyArray2, PyArray3, PyArrayDyn, PyArrayMethods};
+use numpy::{PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsc_core::campaign::{fly, CampaignError, Plan, Shard};
@@ -15,146 +14,18 @@ use super::{
 };
 use crate::{errors, interrupt};
 
-/// A per-run stack of `rows x cols` matrices, `name` of shape
-/// `(runs, rows, cols)` (`(runs, rows)` when `cols` is 1): finite, real.
-fn stack_arg(x: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> PyResult<Vec<DMatrix<f64>>> {
-    let py = x.py();
-    let np = py.import("numpy")?;
-    let want = if rows == 1 && cols == 1 {
-        "an array of shape (runs,), one value a run"
-    } else if cols == 1 {
-        "an array of shape (runs, n), one row a run (n = n1 + 1, the plant's order)"
-    } else {
-        "an array of shape (runs, n, n), one matrix a run (n = n1 + 1, the plant's order)"
-    };
-    let bad = |got: String| match rows {
-        1 => errors::text_field(name, &got, want),
-        n => errors::text_field(name, &format!("{got}, n = {n}"), want),
-    };
-    let complex = np
-        .call_method1("iscomplexobj", (x,))
-        .and_then(|b| b.extract::<bool>())
-        .unwrap_or(false);
-    if complex {
-        return Err(bad("complex".into()));
-    }
-    let a = np
-        .call_method1("asarray", (x, "float64"))
-        .map_err(|e| bad(format!("not numeric ({})", e.value(py))))?
-        .cast_into::<PyArrayDyn<f64>>()
-        .map_err(|_| bad("not an array".into()))?;
-    let ro = a.readonly();
-    let v = ro.as_array();
-    let runs = match (v.shape(), cols) {
-        ([k], 1) if rows == 1 => *k,
-        ([k, r], 1) if *r == rows => *k,
-        ([k, r, c], _) if *r == rows && *c == cols => *k,
-        (s, _) => return Err(bad(format!("shape {s:?}"))),
-    };
-    if runs == 0 {
-        return Err(bad("no runs (shape with 0 first)".into()));
-    }
-    let flat: Vec<f64> = v.iter().copied().collect();
-    if let Some(bad) = flat.iter().find(|x| !x.is_finite()) {
-        return Err(errors::field(name, *bad, "finite entries"));
-    }
-    let m = rows * cols;
-    Ok(flat
-        .chunks(m)
-        .map(|c| DMatrix::from_row_slice(rows, cols, c))
-        .collect())
-}
+use super::dispersion::{dispersion, stack_arg, Entry};
 
-/// A plant entry a dispersion draws: `a[i, j]`, `b2` or `x0[i]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Entry {
-    A(usize, usize),
-    B2,
-    X0(usize),
-}
-
-/// How an entry is drawn from the run's stream.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Dist {
-    /// Uniform on `[lo, hi)` (`lo` itself when `lo == hi`).
-    Uniform(f64, f64),
-    /// Normal of mean `m` and standard deviation `sd`, by Box-Muller from
-    /// two uniform draws (`u1` in (0, 1], `u2` in [0, 1)):
-    /// `m + sd sqrt(-2 ln u1) cos(2 pi u2)`.
-    Normal(f64, f64),
-}
-
-impl Dist {
-    fn draw(&self, rng: &mut vsc_core::campaign::ChaCha8Rng) -> f64 {
-        use vsc_core::campaign::rand::Rng;
-        match *self {
-            Dist::Uniform(lo, hi) if hi > lo => rng.random_range(lo..hi),
-            Dist::Uniform(lo, _) => lo,
-            Dist::Normal(m, sd) => {
-                let u1 = 1.0 - rng.random::<f64>();
-                let u2 = rng.random::<f64>();
-                m + sd * (-2.0 * u1.ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
-            }
-        }
-    }
-}
-
-/// The entry named `key` of a plant of order `n`.
-fn entry(key: &str, n: usize) -> Option<Entry> {
-    let index = |s: &str| s.trim().parse::<usize>().ok().filter(|i| *i < n);
-    if key == "b2" {
-        return Some(Entry::B2);
-    }
-    if let Some(i) = key.strip_prefix("x0[").and_then(|r| r.strip_suffix(']')) {
-        return index(i).map(Entry::X0);
-    }
-    let (i, j) = key
-        .strip_prefix("a[")
-        .and_then(|r| r.strip_suffix(']'))?
-        .split_once(',')?;
-    Some(Entry::A(index(i)?, index(j)?))
-}
-
-/// `disperse`: entries named `a[i, j]`, `b2`, `x0[i]`, each a
-/// `("uniform", lo, hi)` or `("normal", mean, sd)`, in the dict's order.
-fn dispersion(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Vec<(String, Entry, Dist)>> {
-    const WHAT: &str = "(\"uniform\", lo, hi) with lo <= hi, or (\"normal\", mean, sd) with sd >= 0, finite";
-    let mut out = Vec::new();
-    for (k, v) in d.iter() {
-        let key: String = k
-            .extract()
-            .map_err(|_| errors::text_field("disperse", &k.to_string(), "entry names (str)"))?;
-        let e = entry(&key, n).ok_or_else(|| {
-            errors::text_field(
-                "disperse",
-                &key,
-                "an entry of the plant: \"a[i, j]\" or \"x0[i]\" (0 <= i, j < n = n1 + 1) or \"b2\"",
-            )
-        })?;
-        if out.iter().any(|(_, f, _)| *f == e) {
-            return Err(errors::text_field("disperse", &key, "each entry once"));
-        }
-        let field = format!("disperse[{key:?}]");
-        let (name, p, q): (String, f64, f64) = v
-            .extract()
-            .map_err(|_| errors::text_field(&field, &v.to_string(), WHAT))?;
-        let dist = match name.as_str() {
-            "uniform" if p.is_finite() && q.is_finite() && p <= q => Dist::Uniform(p, q),
-            "normal" if p.is_finite() && q.is_finite() && q >= 0.0 => Dist::Normal(p, q),
-            _ => return Err(errors::text_field(&field, &v.to_string(), WHAT)),
-        };
-        out.push((key, e, dist));
-    }
-    Ok(out)
-}
-
-/// What one run of the campaign gave: its channels' last values and
-/// largest magnitudes, and the rows at the instants.
+/// What one run of the campaign gave: its channels' last values, largest
+/// magnitudes, root mean squares and integrals, and the rows at the
+/// instants.
 struct RunOut {
     lost_at: f64,
     drawn: Vec<f64>,
     last: Vec<f64>,
     peak: Vec<f64>,
+    rms: Vec<f64>,
+    integral: Vec<f64>,
     at: Vec<Vec<f64>>,
 }
 
@@ -164,8 +35,8 @@ struct RunOut {
 /// otherwise), flown on threads without the GIL. Each run is the flight
 /// that :func:`simulate` flies with the same arguments, bit for bit, and
 /// yields its channels (the columns :func:`simulate` returns, but ``t``)
-/// at the end, their largest magnitude, and their values at the instants
-/// ``at``. Memory is that of the results and one flight per thread.
+/// at the end, their largest magnitude, root mean square and integral,
+/// and their values at the instants ``at``. Memory is that of the results and one flight per thread.
 ///
 /// Parameters
 /// ----------
@@ -196,8 +67,9 @@ struct RunOut {
 /// lost : dict, optional
 ///     A loss criterion, channel name to bound: a run is lost at the first
 ///     step where a channel's magnitude passes its bound (or is not
-///     finite); its ``final``, ``peak`` and ``at`` are then those of the
-///     steps up to that one (``at`` past it NaN), and ``lost_at`` says when.
+///     finite); its ``final``, ``peak``, ``rms``, ``integral`` and ``at``
+///     are then those of the steps up to that one (``at`` past it NaN), and
+///     ``lost_at`` says when.
 /// threads : int, default 0
 ///     Worker threads, 0 for one per core (at most 256).
 /// shard : (int, int), optional
@@ -208,8 +80,11 @@ struct RunOut {
 /// Returns
 /// -------
 /// dict
-///     ``names`` (the channels), ``run`` (the indices flown), ``final`` and
-///     ``peak`` of shape (runs flown, channels), ``t`` (the instants of
+///     ``names`` (the channels), ``run`` (the indices flown), ``final``,
+///     ``peak`` (the largest magnitude, NaN once a value is), ``rms``
+///     (``sqrt(mean v^2)`` over the steps observed) and ``integral``
+///     (``sum v dt`` over the steps integrated: every step observed but the
+///     last), each of shape (runs flown, channels), ``t`` (the instants of
 ///     ``at`` on the step grid), ``at`` of shape (runs flown, instants,
 ///     channels), ``drawn_names`` (the keys of ``disperse``) and ``drawn``
 ///     of shape (runs flown, entries): each run's draws, and ``lost_at``
@@ -314,7 +189,7 @@ pub(super) fn monte_carlo<'py>(
             return Err(errors::field(
                 name,
                 l as f64,
-                alv_pitch::error::Allowed::count("one row a run: ", runs as u64, " rows"),
+                vsc_core::input::Allowed::count("one row a run: ", runs as u64, " rows"),
             ));
         }
     }
@@ -397,12 +272,22 @@ pub(super) fn monte_carlo<'py>(
             .position(|row| watched.iter().any(|&(c, b)| !(row[c].abs() <= b)));
         let end = hit.map_or(r.len(), |e| e + 1);
         let lost_at = hit.map_or(f64::NAN, |e| r.row(e)[0]);
+        // The folds of `vsc_core::campaign::Fold`: Peak, Rms over the
+        // rows observed, Integral by left rectangles (the last row
+        // observed is not integrated).
         let mut peak = vec![0.0f64; k];
-        for row in r.rows().take(end) {
-            for (p, v) in peak.iter_mut().zip(&row[1..]) {
-                *p = vsc_core::campaign::peak(*p, *v);
+        let mut squares = vec![0.0f64; k];
+        let mut integral = vec![0.0f64; k];
+        for (j, row) in r.rows().take(end).enumerate() {
+            for (c, v) in row[1..].iter().enumerate() {
+                peak[c] = vsc_core::campaign::peak(peak[c], *v);
+                squares[c] += v * v;
+                if j + 1 < end {
+                    integral[c] += v * span.h;
+                }
             }
         }
+        let rms = squares.iter().map(|s| (s / end as f64).sqrt()).collect();
         let last = r.row(end - 1)[1..].to_vec();
         let at = steps_at
             .iter()
@@ -419,6 +304,8 @@ pub(super) fn monte_carlo<'py>(
             drawn: Vec::new(),
             last,
             peak,
+            rms,
+            integral,
             at,
         }
     };
@@ -523,6 +410,8 @@ pub(super) fn monte_carlo<'py>(
     };
     d.set_item("final", table(&|r| &r.last)?)?;
     d.set_item("peak", table(&|r| &r.peak)?)?;
+    d.set_item("rms", table(&|r| &r.rms)?)?;
+    d.set_item("integral", table(&|r| &r.integral)?)?;
     let t: Vec<f64> = steps_at.iter().map(|&s| span.t0 + s as f64 * span.h).collect();
     d.set_item("t", t)?;
     let flat: Vec<f64> = out.iter().flat_map(|r| r.at.iter().flatten().copied()).collect();

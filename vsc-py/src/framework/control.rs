@@ -129,7 +129,7 @@ impl PyDynamic {
                     return Err(errors::field(
                         "poles",
                         p.len() as f64,
-                        alv_pitch::error::Allowed::count("", order as u64, " poles (2 n1)"),
+                        vsc_core::input::Allowed::count("", order as u64, " poles (2 n1)"),
                     ));
                 }
                 // Complex poles in conjugate pairs, or the target would not

@@ -17,7 +17,7 @@ pub(crate) fn matrix_arg(
     let py = x.py();
     let np = py.import("numpy")?;
     let shape_err =
-        |got: String| errors::text_field(name, &got, alv_pitch::error::Allowed::Matrix { rows, cols });
+        |got: String| errors::text_field(name, &got, vsc_core::input::Allowed::Matrix { rows, cols });
     // A complex array would lose its imaginary part in the cast with only
     // a warning: it is refused, as any value of no real matrix.
     let complex = np

@@ -13,6 +13,7 @@
 
 mod campaign;
 mod control;
+mod dispersion;
 mod inputs;
 mod plant;
 mod signals;
@@ -178,7 +179,7 @@ macro_rules! sized {
                             return Err(errors::field(
                                 "s1",
                                 m.s1.len() as f64,
-                                alv_pitch::error::Allowed::count(
+                                vsc_core::input::Allowed::count(
                                     "",
                                     N1 as u64,
                                     " entries, one per state of x1",
@@ -194,7 +195,7 @@ macro_rules! sized {
                             return Err(errors::field(
                                 "output",
                                 d.output.len() as f64,
-                                alv_pitch::error::Allowed::count(
+                                vsc_core::input::Allowed::count(
                                     "",
                                     N1 as u64,
                                     " entries, one per state of x1",
@@ -240,7 +241,7 @@ fn dispatch(
             return Err(errors::field(
                 "Controller.model",
                 m.n1 as f64,
-                alv_pitch::error::Allowed::count("a model of the plant's n1 = ", plant.n1 as u64, ""),
+                vsc_core::input::Allowed::count("a model of the plant's n1 = ", plant.n1 as u64, ""),
             ));
         }
     }
@@ -249,7 +250,7 @@ fn dispatch(
             return Err(errors::field(
                 "Gyro.channel",
                 g.channel as f64,
-                alv_pitch::error::Allowed::count("a state of the plant, 0 to ", (n - 1) as u64, ""),
+                vsc_core::input::Allowed::count("a state of the plant, 0 to ", (n - 1) as u64, ""),
             ));
         }
     }
@@ -358,14 +359,15 @@ fn named(r: Recorder, names: Vec<String>) -> PyResult<Recorder> {
         errors::text_field(
             "trace",
             &e.to_string(),
-            alv_pitch::error::Allowed::count("", (n + 5) as u64, " channels"),
+            vsc_core::input::Allowed::count("", (n + 5) as u64, " channels"),
         )
     })
 }
 
 /// Refuses a dispatch variable the flights would not understand.
 fn environment() -> PyResult<()> {
-    vsc_core::sim::check_dispatch_env().map_err(|e| errors::input(alv_pitch::campaign::dispatch_refused(&e)))
+    vsc_core::sim::check_dispatch_env()
+        .map_err(|e| errors::text_field(e.var, &e.value, vsc_core::sim::DISPATCH_VALUES))
 }
 
 /// Refuses a step past RK4's stability for the fastest modes of the servo
@@ -381,7 +383,7 @@ fn step_bound(dt: f64, servo: Option<&PyServo>, gyro: Option<&PyGyro>) -> PyResu
         errors::field(
             "dt",
             dt,
-            alv_pitch::error::Allowed::bound(
+            vsc_core::input::Allowed::bound(
                 "at most ",
                 e.bound,
                 " s, 1.4 over the fastest mode of the servo and gyro (RK4's stability with a margin of two)",
@@ -396,7 +398,7 @@ fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
         E::NotWhole { span, nearest, .. } if nearest[0] > 0.0 => errors::field(
             "dt",
             dt,
-            alv_pitch::error::Allowed::WholeFraction {
+            vsc_core::input::Allowed::WholeFraction {
                 of: "t_end",
                 span,
                 nearest,
@@ -407,7 +409,7 @@ fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
         E::TooLong { .. } => errors::field(
             "dt",
             dt,
-            alv_pitch::error::Allowed::count(
+            vsc_core::input::Allowed::count(
                 "a step that fits the span (at most ",
                 vsc_core::sim::Span::MAX_STEPS as u64,
                 " steps)",

@@ -188,7 +188,7 @@ impl PyPlant {
                 return Err(errors::field(
                     &name,
                     p.n1 as f64,
-                    alv_pitch::error::Allowed::count("n1 = ", first.n1 as u64, " (that of plants[0])"),
+                    vsc_core::input::Allowed::count("n1 = ", first.n1 as u64, " (that of plants[0])"),
                 ));
             }
             let disturbed = p.f1.iter().chain([&p.f2]).any(|c| !c.is_zero());
@@ -203,7 +203,7 @@ impl PyPlant {
                 return Err(errors::field(
                     format!("{name}.b2"),
                     p.b2,
-                    alv_pitch::error::Allowed::bound(
+                    vsc_core::input::Allowed::bound(
                         "of the sign of plants[0].b2 = ",
                         first.b2,
                         " (b2 must not cross zero)",

@@ -224,7 +224,7 @@ pub(crate) fn pulses(ps: &[FwPulse], name: &str) -> PyResult<Channel> {
             errors::field(
                 name,
                 ps.len() as f64,
-                alv_pitch::error::Allowed::count(
+                vsc_core::input::Allowed::count(
                     "at most ",
                     vsc_plants::signal::Signal::CAPACITY as u64,
                     " pulses on one channel",
@@ -247,7 +247,7 @@ pub(crate) fn channels(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> Py
             return Err(errors::field(
                 name,
                 s.columns.len() as f64,
-                alv_pitch::error::Allowed::count(
+                vsc_core::input::Allowed::count(
                     "a Sampled of ",
                     n as u64,
                     " channels (columns), one per state of x1",
@@ -268,14 +268,14 @@ pub(crate) fn channels(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> Py
         errors::text_field(
             name,
             &x.to_string(),
-            alv_pitch::error::Allowed::count("", n as u64, " channels, one per state of x1"),
+            vsc_core::input::Allowed::count("", n as u64, " channels, one per state of x1"),
         )
     })?;
     if items.len() != n {
         return Err(errors::field(
             name,
             items.len() as f64,
-            alv_pitch::error::Allowed::count("", n as u64, " channels, one per state of x1"),
+            vsc_core::input::Allowed::count("", n as u64, " channels, one per state of x1"),
         ));
     }
     items
