@@ -500,6 +500,68 @@ fn check_closed_form_equals_general(a: Matrix3<f64>, b: Vector3<f64>, h: Vector3
     assert!(est.cond >= 1.0);
 }
 
+#[test]
+fn a_plant_of_small_high_frequency_gain_is_designed_by_the_pivoted_solve() {
+    // A case proptest found: n1 = h^T A b = -1.87e-4 against n0 = -0.96,
+    // so n0 / (n1 wn) = 1e4 at wn = 0.5. The closed form's
+    // back-substitution through n1 gave a3 = -0.2890625 where the
+    // Sylvester solve (normalised condition number 163) gives -0.28886;
+    // the designer now solves the pivoted system for such a plant.
+    let a = [
+        -1.396144071259166,
+        0.8672057972655012,
+        -0.3802107776730366,
+        1.4154247818657713,
+        2.5166226199573374,
+        -2.232848090755495,
+        1.4510509717931959,
+        -1.4715693591887684,
+        1.5567660006825366,
+    ];
+    let b = Vector3::new(-0.05759769154832944, -0.6385529501267482, -1.3055315160340262);
+    let h0 = Vector3::new(-0.6958202741830843, 0.3550933538078843, 0.681846892165241);
+    let h = h0 - b * (h0.dot(&b) / b.dot(&b));
+    let closed = ClosedFormDesigner::itae(h, 0.5, f64::INFINITY).unwrap();
+    let plant = closed.plant(&model3(Matrix3::from_row_slice(&a), b)).unwrap();
+    assert!(!closed.closed_form_is_accurate(&plant), "{plant:?}");
+    // The closed form alone is off in the fourth digit; the designer is not.
+    let raw = closed.solve(&plant).unwrap();
+    let pivoted = closed.solve_pivoted(&plant).unwrap();
+    assert!((raw[1] - pivoted[1]).abs() > 1e-4, "a3: {raw:?} {pivoted:?}");
+    assert_eq!(closed.unknowns(&plant), Some(pivoted));
+    check_closed_form_equals_general(Matrix3::from_row_slice(&a), b, h, 0.5);
+    // The pivoted solution meets the design equation D (s^2 + b2 s) -
+    // N (a1 s^2 + a2 s + a3) = T4 (s + p), multiplied out here.
+    let [b2, a3, a2, a1, p] = pivoted;
+    let ([n0, n1], [d0, d1, d2]) = (plant.num, plant.den);
+    let t = Prototype::Itae(4).polynomial(0.5).unwrap();
+    let t = t.coeffs();
+    let lhs = [
+        0.0 - n0 * a3,
+        d0 * b2 - n0 * a2 - n1 * a3,
+        d0 + d1 * b2 - n0 * a1 - n1 * a2,
+        d1 + d2 * b2 - n1 * a1,
+        d2 + b2,
+        1.0,
+    ];
+    let rhs = [
+        t[0] * p,
+        t[0] + t[1] * p,
+        t[1] + t[2] * p,
+        t[2] + t[3] * p,
+        t[3] + p,
+        1.0,
+    ];
+    for k in 0..6 {
+        assert!(
+            (lhs[k] - rhs[k]).abs() <= 1e-9 * (1.0 + rhs[k].abs()),
+            "s^{k}: {} vs {}",
+            lhs[k],
+            rhs[k]
+        );
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
     #[test]

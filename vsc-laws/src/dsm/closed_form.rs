@@ -30,7 +30,10 @@
 //! ([`vsc_core::linalg::siso_transfer3_row`], about 30 for a unit output row, fewer
 //! for a model with declared zeros: [`ClosedFormDesigner::with_zeros`]), no allocation; equal to
 //! the general Sylvester solution ([`PolePlacementDesigner`](super::PolePlacementDesigner)),
-//! which the tests check.
+//! which the tests check. For a plant whose high-frequency gain `n1` is
+//! small against its zero (`|n0| > `[`MAX_ZERO_RATIO`]` |n1| wn`) the
+//! back-substitution through `n1` loses digits, and the designer solves the
+//! pivoted Sylvester system instead.
 //!
 //! # Conditioning
 //! The closed form gives no condition number by itself. The designer asks a
@@ -55,6 +58,13 @@ use vsc_core::scalar::{Element, Real};
 use vsc_core::table::UniformSeries;
 
 use super::{Compensator, CompensatorDesigner, Design};
+
+/// The largest `|n0| / (|n1| scale)` for which the closed form designs
+/// ([`ClosedFormDesigner::closed_form_is_accurate`]); past it the designer
+/// solves the pivoted Sylvester system instead. The closed form's error
+/// grows about as the cube of this ratio times the unit roundoff: at 100,
+/// about 1e-10 relative.
+pub const MAX_ZERO_RATIO: f64 = 100.0;
 
 /// A third-order design plant of relative degree two,
 /// `G = (n1 s + n0)/(s^3 + d2 s^2 + d1 s + d0)`, in the element scalar `E`.
@@ -308,6 +318,57 @@ impl<C, E: Element, Z: Zeros3> ClosedFormDesigner<C, E, Z> {
     }
 }
 
+impl<C, E: Element, Z: Zeros3> ClosedFormDesigner<C, E, Z> {
+    /// Whether the closed form is accurate for `plant`: `|n0| <= `
+    /// [`MAX_ZERO_RATIO`]` |n1| scale`. Its back-substitution divides by
+    /// `n1` three times in a row, each multiplying the rounding error of the
+    /// step before by about `|n0| / (|n1| scale)`: far below one for the
+    /// launch vehicle (the plant zero `n0 / n1` is a fraction of `wn`), but
+    /// a plant whose high-frequency gain `n1` is small lost half its digits
+    /// (`n0 / (n1 wn) = 1e4`: `a3` wrong in the fourth digit, where the
+    /// normalised Sylvester system's condition number was 163).
+    #[inline(always)]
+    pub fn closed_form_is_accurate(&self, plant: &ThirdOrderPlant<E>) -> bool {
+        Real::abs(plant.num[0])
+            <= <E as Real>::from_f64(MAX_ZERO_RATIO) * Real::abs(plant.num[1]) * self.scale
+    }
+
+    /// The unknowns `[b2, a3, a2, a1, p]` the designer uses: the closed form
+    /// ([`ClosedFormDesigner::solve`]) where it is accurate, the pivoted
+    /// solve ([`ClosedFormDesigner::solve_pivoted`]) otherwise.
+    #[inline(always)]
+    pub fn unknowns(&self, plant: &ThirdOrderPlant<E>) -> Option<[E; 5]> {
+        if self.closed_form_is_accurate(plant) {
+            self.solve(plant)
+        } else {
+            self.solve_pivoted(plant)
+        }
+    }
+
+    /// The unknowns `[b2, a3, a2, a1, p]` by the pivoted Sylvester solve
+    /// (the typed [`SquareProblem`]: an LU with partial pivoting, in `f64`),
+    /// for a plant the closed form is not accurate for; `None` when it is
+    /// singular or the result is not finite.
+    pub fn solve_pivoted(&self, plant: &ThirdOrderPlant<E>) -> Option<[E; 5]> {
+        let f = |v: E| v.to_f64();
+        let num = Vector3::new(f(plant.num[0]), f(plant.num[1]), 0.0);
+        let den = Vector3::new(f(plant.den[0]), f(plant.den[1]), f(plant.den[2]));
+        let target = self.target.map(f);
+        let (x, _) = SquareProblem::<3, 2, 1> {
+            num: &num,
+            den: &den,
+            fixed: &[0.0],
+            target: &target,
+            feedback: Feedback::Positive,
+            scale: f(self.scale),
+        }
+        .solve::<5>(f64::INFINITY)
+        .ok()?;
+        let out: [E; 5] = core::array::from_fn(|i| <E as Real>::from_f64(x[i]));
+        out.iter().all(|v| Real::is_finite(*v)).then_some(out)
+    }
+}
+
 impl<C, Z: Zeros3> ClosedFormDesigner<C, f64, Z> {
     /// The exact condition number of the design on `model` at the times
     /// `t0 + k dt` up to `t1` (infinite where singular or the model does not
@@ -333,7 +394,7 @@ impl<C, Z: Zeros3> ClosedFormDesigner<C, f64, Z> {
                 let t = t0 + k as f64 * dt;
                 let m = model.model(t);
                 match self.plant(&m) {
-                    Ok(plant) => match self.solve(&plant) {
+                    Ok(plant) => match self.unknowns(&plant) {
                         Some(sol) => ExactCondition.condition(&FrozenDesign {
                             t,
                             plant: &plant,
@@ -357,7 +418,7 @@ impl<C: Conditioning<E>, E: Element, Z: Zeros3> CompensatorDesigner<3, 2, E> for
     fn design(&self, t: f64, model: &RegularModel<3, 1, E>) -> Result<Design<2, E>, DesignError> {
         let plant = self.plant(model)?;
         let sol = self
-            .solve(&plant)
+            .unknowns(&plant)
             .ok_or(DesignError::Singular { cond: f64::INFINITY })?;
         let cond = self.conditioning.condition(&FrozenDesign {
             t,

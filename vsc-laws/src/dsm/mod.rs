@@ -55,7 +55,7 @@ mod design;
 
 pub use closed_form::{
     ClosedFormDesigner, Conditioning, EstimatedCondition, ExactCondition, FrozenDesign, TabulatedCondition,
-    ThirdOrderPlant,
+    ThirdOrderPlant, MAX_ZERO_RATIO,
 };
 pub use compensator::Compensator;
 pub use design::{
