@@ -464,6 +464,16 @@ fn check_closed_form_equals_general(a: Matrix3<f64>, b: Vector3<f64>, h: Vector3
     let m = model3(a, b);
     let closed = ClosedFormDesigner::itae(h, wn, f64::INFINITY).unwrap();
     let general = general_designer(h, wn);
+    if let Err(DesignError::Inaccurate { ratio, limit }) = closed.design(0.0, &m) {
+        // A plant of small high-frequency gain: the closed form refuses it
+        // (its ratio past the limit), and the general designer is the one.
+        let plant = closed.plant(&m).unwrap();
+        assert!(
+            !closed.closed_form_is_accurate(&plant) && ratio > limit,
+            "{ratio} {limit}"
+        );
+        return;
+    }
     let (Ok(c), Ok(g)) = (closed.design(0.0, &m), general.design(0.0, &m)) else {
         // Both must refuse together (a singular system).
         assert_eq!(closed.design(0.0, &m).is_ok(), general.design(0.0, &m).is_ok());
@@ -501,12 +511,11 @@ fn check_closed_form_equals_general(a: Matrix3<f64>, b: Vector3<f64>, h: Vector3
 }
 
 #[test]
-fn a_plant_of_small_high_frequency_gain_is_designed_by_the_pivoted_solve() {
+fn a_plant_of_small_high_frequency_gain_is_refused_by_the_closed_form_and_designed_by_the_general_one() {
     // A case proptest found: n1 = h^T A b = -1.87e-4 against n0 = -0.96,
     // so n0 / (n1 wn) = 1e4 at wn = 0.5. The closed form's
     // back-substitution through n1 gave a3 = -0.2890625 where the
-    // Sylvester solve (normalised condition number 163) gives -0.28886;
-    // the designer now solves the pivoted system for such a plant.
+    // Sylvester solve (normalised condition number 163) gives -0.28886.
     let a = [
         -1.396144071259166,
         0.8672057972655012,
@@ -521,18 +530,29 @@ fn a_plant_of_small_high_frequency_gain_is_designed_by_the_pivoted_solve() {
     let b = Vector3::new(-0.05759769154832944, -0.6385529501267482, -1.3055315160340262);
     let h0 = Vector3::new(-0.6958202741830843, 0.3550933538078843, 0.681846892165241);
     let h = h0 - b * (h0.dot(&b) / b.dot(&b));
+    let m = model3(Matrix3::from_row_slice(&a), b);
     let closed = ClosedFormDesigner::itae(h, 0.5, f64::INFINITY).unwrap();
-    let plant = closed.plant(&model3(Matrix3::from_row_slice(&a), b)).unwrap();
+    let plant = closed.plant(&m).unwrap();
     assert!(!closed.closed_form_is_accurate(&plant), "{plant:?}");
-    // The closed form alone is off in the fourth digit; the designer is not.
+    match closed.design(0.0, &m) {
+        Err(e @ DesignError::Inaccurate { ratio, limit }) => {
+            assert!(
+                (ratio - 1.03e4).abs() < 100.0 && limit == 100.0,
+                "{ratio} {limit}"
+            );
+            assert!(e.to_string().contains("pole-placement designer"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // What the closed form would give is off in the fourth digit.
     let raw = closed.solve(&plant).unwrap();
-    let pivoted = closed.solve_pivoted(&plant).unwrap();
-    assert!((raw[1] - pivoted[1]).abs() > 1e-4, "a3: {raw:?} {pivoted:?}");
-    assert_eq!(closed.unknowns(&plant), Some(pivoted));
-    check_closed_form_equals_general(Matrix3::from_row_slice(&a), b, h, 0.5);
-    // The pivoted solution meets the design equation D (s^2 + b2 s) -
+    let g = general_designer(h, 0.5).design(0.0, &m).unwrap();
+    let gi = g.w.indices();
+    assert!((raw[1] - gi[2]).abs() > 1e-4, "a3: {raw:?} {gi:?}");
+    // The general design meets the design equation D (s^2 + b2 s) -
     // N (a1 s^2 + a2 s + a3) = T4 (s + p), multiplied out here.
-    let [b2, a3, a2, a1, p] = pivoted;
+    let [a1, a2, a3, b2] = gi;
+    let p = g.free[0];
     let ([n0, n1], [d0, d1, d2]) = (plant.num, plant.den);
     let t = Prototype::Itae(4).polynomial(0.5).unwrap();
     let t = t.coeffs();
@@ -542,7 +562,6 @@ fn a_plant_of_small_high_frequency_gain_is_designed_by_the_pivoted_solve() {
         d0 + d1 * b2 - n0 * a1 - n1 * a2,
         d1 + d2 * b2 - n1 * a1,
         d2 + b2,
-        1.0,
     ];
     let rhs = [
         t[0] * p,
@@ -550,9 +569,8 @@ fn a_plant_of_small_high_frequency_gain_is_designed_by_the_pivoted_solve() {
         t[1] + t[2] * p,
         t[2] + t[3] * p,
         t[3] + p,
-        1.0,
     ];
-    for k in 0..6 {
+    for k in 0..5 {
         assert!(
             (lhs[k] - rhs[k]).abs() <= 1e-9 * (1.0 + rhs[k].abs()),
             "s^{k}: {} vs {}",

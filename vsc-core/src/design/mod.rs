@@ -130,6 +130,17 @@ pub enum DesignError {
         /// Number of unknowns.
         unknowns: usize,
     },
+    /// A closed-form designer's back-substitution would lose digits on
+    /// this plant: its high-frequency gain is small against its zero
+    /// (`|n0| / (|n1| wn)` past the designer's limit). The general
+    /// pole-placement designer designs it.
+    #[error("the closed form would lose digits on this plant: |n0| / (|n1| wn) = {ratio:e}, above {limit:e} (a small high-frequency gain n1); design it with the pole-placement designer")]
+    Inaccurate {
+        /// `|n0| / (|n1| wn)` of the plant.
+        ratio: f64,
+        /// The designer's limit.
+        limit: f64,
+    },
     /// The Sylvester system is singular to working precision (for example,
     /// `N` and `D F` share a root).
     #[error("singular Sylvester system (condition number {cond:e})")]

@@ -32,8 +32,10 @@
 //! the general Sylvester solution ([`PolePlacementDesigner`](super::PolePlacementDesigner)),
 //! which the tests check. For a plant whose high-frequency gain `n1` is
 //! small against its zero (`|n0| > `[`MAX_ZERO_RATIO`]` |n1| wn`) the
-//! back-substitution through `n1` loses digits, and the designer solves the
-//! pivoted Sylvester system instead.
+//! back-substitution through `n1` loses digits, and the designer refuses it
+//! ([`DesignError::Inaccurate`], which the loop treats as any failed
+//! design: it holds the last one); the general
+//! [`PolePlacementDesigner`](super::PolePlacementDesigner) designs it.
 //!
 //! # Conditioning
 //! The closed form gives no condition number by itself. The designer asks a
@@ -61,7 +63,8 @@ use super::{Compensator, CompensatorDesigner, Design};
 
 /// The largest `|n0| / (|n1| scale)` for which the closed form designs
 /// ([`ClosedFormDesigner::closed_form_is_accurate`]); past it the designer
-/// solves the pivoted Sylvester system instead. The closed form's error
+/// refuses the plant ([`DesignError::Inaccurate`]), which the general
+/// [`PolePlacementDesigner`](super::PolePlacementDesigner) designs. The closed form's error
 /// grows about as the cube of this ratio times the unit roundoff: at 100,
 /// about 1e-10 relative.
 pub const MAX_ZERO_RATIO: f64 = 100.0;
@@ -333,39 +336,15 @@ impl<C, E: Element, Z: Zeros3> ClosedFormDesigner<C, E, Z> {
             <= <E as Real>::from_f64(MAX_ZERO_RATIO) * Real::abs(plant.num[1]) * self.scale
     }
 
-    /// The unknowns `[b2, a3, a2, a1, p]` the designer uses: the closed form
-    /// ([`ClosedFormDesigner::solve`]) where it is accurate, the pivoted
-    /// solve ([`ClosedFormDesigner::solve_pivoted`]) otherwise.
-    #[inline(always)]
-    pub fn unknowns(&self, plant: &ThirdOrderPlant<E>) -> Option<[E; 5]> {
-        if self.closed_form_is_accurate(plant) {
-            self.solve(plant)
-        } else {
-            self.solve_pivoted(plant)
+    /// The refusal of a plant the closed form is not accurate for, with its
+    /// ratio.
+    #[cold]
+    fn inaccurate(&self, plant: &ThirdOrderPlant<E>) -> DesignError {
+        let ratio = Real::abs(plant.num[0]).to_f64() / (Real::abs(plant.num[1]) * self.scale).to_f64();
+        DesignError::Inaccurate {
+            ratio,
+            limit: MAX_ZERO_RATIO,
         }
-    }
-
-    /// The unknowns `[b2, a3, a2, a1, p]` by the pivoted Sylvester solve
-    /// (the typed [`SquareProblem`]: an LU with partial pivoting, in `f64`),
-    /// for a plant the closed form is not accurate for; `None` when it is
-    /// singular or the result is not finite.
-    pub fn solve_pivoted(&self, plant: &ThirdOrderPlant<E>) -> Option<[E; 5]> {
-        let f = |v: E| v.to_f64();
-        let num = Vector3::new(f(plant.num[0]), f(plant.num[1]), 0.0);
-        let den = Vector3::new(f(plant.den[0]), f(plant.den[1]), f(plant.den[2]));
-        let target = self.target.map(f);
-        let (x, _) = SquareProblem::<3, 2, 1> {
-            num: &num,
-            den: &den,
-            fixed: &[0.0],
-            target: &target,
-            feedback: Feedback::Positive,
-            scale: f(self.scale),
-        }
-        .solve::<5>(f64::INFINITY)
-        .ok()?;
-        let out: [E; 5] = core::array::from_fn(|i| <E as Real>::from_f64(x[i]));
-        out.iter().all(|v| Real::is_finite(*v)).then_some(out)
     }
 }
 
@@ -394,7 +373,8 @@ impl<C, Z: Zeros3> ClosedFormDesigner<C, f64, Z> {
                 let t = t0 + k as f64 * dt;
                 let m = model.model(t);
                 match self.plant(&m) {
-                    Ok(plant) => match self.unknowns(&plant) {
+                    Ok(plant) if !self.closed_form_is_accurate(&plant) => f64::INFINITY,
+                    Ok(plant) => match self.solve(&plant) {
                         Some(sol) => ExactCondition.condition(&FrozenDesign {
                             t,
                             plant: &plant,
@@ -417,8 +397,14 @@ impl<C: Conditioning<E>, E: Element, Z: Zeros3> CompensatorDesigner<3, 2, E> for
     #[inline(always)]
     fn design(&self, t: f64, model: &RegularModel<3, 1, E>) -> Result<Design<2, E>, DesignError> {
         let plant = self.plant(model)?;
+        if !self.closed_form_is_accurate(&plant) {
+            // A refusal, not a call of the pivoted solve: a call inside the
+            // flight's step (every vector register is caller-saved) cost the
+            // DSM flight 38 instructions a step even when never taken.
+            return Err(self.inaccurate(&plant));
+        }
         let sol = self
-            .unknowns(&plant)
+            .solve(&plant)
             .ok_or(DesignError::Singular { cond: f64::INFINITY })?;
         let cond = self.conditioning.condition(&FrozenDesign {
             t,
