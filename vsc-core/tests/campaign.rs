@@ -643,6 +643,18 @@ impl<T: vsc_core::scalar::Real> Dynamics for LagOf<T> {
     }
 }
 
+/// The columns of [`measures`], in order, and their folds.
+const NAMES: [&str; 7] = ["k", "x_end", "x_peak", "x_int", "x_rms", "x_at_1", "x_at_20"];
+const FOLDS: [Fold; 7] = [
+    Fold::Final,
+    Fold::Final,
+    Fold::Peak,
+    Fold::Integral,
+    Fold::Rms,
+    Fold::At(1.0),
+    Fold::At(20.0),
+];
+
 /// The lag of [`measures`] as a family generic over the scalar: the same
 /// columns, a gain a run, lost (when `lost_above` is set) once `x` exceeds
 /// it, and a draw refused at run `refuse`.
@@ -656,18 +668,10 @@ impl Dispersed<7> for Lags {
     type Error = String;
     type Loop<T: Real> = Autonomous<LagOf<T>>;
     fn names(&self) -> [&str; 7] {
-        ["k", "x_end", "x_peak", "x_int", "x_rms", "x_at_1", "x_at_20"]
+        NAMES
     }
     fn folds(&self) -> [Fold; 7] {
-        [
-            Fold::Final,
-            Fold::Final,
-            Fold::Peak,
-            Fold::Integral,
-            Fold::Rms,
-            Fold::At(1.0),
-            Fold::At(20.0),
-        ]
+        FOLDS
     }
     fn draw(&self, run: usize, rng: &mut vsc_core::campaign::ChaCha8Rng) -> Result<f64, String> {
         if self.refuse == Some(run) {
@@ -816,17 +820,7 @@ fn typed_channels_fold_to_the_bytes_of_boxed_measures() {
             ..Plan::default()
         };
         let (a, _) = flown(&plan, &boxed);
-        let folds = [
-            Fold::Final,
-            Fold::Final,
-            Fold::Peak,
-            Fold::Integral,
-            Fold::Rms,
-            Fold::At(1.0),
-            Fold::At(20.0),
-        ];
-        let names = ["k", "x_end", "x_peak", "x_int", "x_rms", "x_at_1", "x_at_20"];
-        let typed = Channels::new(names, folds, |s: &vsc_core::sim::Step<'_, Sys>| {
+        let typed = Channels::new(NAMES, FOLDS, |s: &vsc_core::sim::Step<'_, Sys>| {
             let x = s.x[0];
             [s.system.0.k, x, x, x, x, x, x]
         });

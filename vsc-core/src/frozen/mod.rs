@@ -57,7 +57,7 @@
 //! holds has no linear control law there.
 //!
 //! **Exact derivatives: dual numbers.** [`linearize_exact`] flies the loop
-//! once in [`Dual`] numbers of `n + m` partials (a loop whose blocks are
+//! once in [`Dual`](crate::dual::Dual) numbers of `n + m` partials (a loop whose blocks are
 //! generic over their scalar, instantiated in `Dual<K>`): the stacked state
 //! is seeded as partials `0..n`, the command as `n..n + m`, and one
 //! derivative and one control evaluation give `A`, `B` and `K` exact to

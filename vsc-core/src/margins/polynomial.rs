@@ -1,5 +1,5 @@
 //! The loop as a transfer function, and its crossings by python-control's
-//! polynomial method: an independent path to what [`margins`](super::margins)
+//! polynomial method: an independent path to what [`margins`](super::margins)(super::margins)
 //! computes from the state space, for cross-checks.
 
 use alloc::vec::Vec;
@@ -19,10 +19,10 @@ fn characteristic(m: &DMatrix<f64>) -> Result<Polynomial, CoreError> {
 /// `N = (1 + D_l) det(sI - A_cl) - det(sI - A)`, with `A_cl` the closed
 /// loop (so that `1 + L = (1 + D_l) det(sI - A_cl) / det(sI - A)`), both
 /// from eigenvalues. An independent path to `L(s)` for cross-checks; the
-/// state-space evaluation of [`margins`] is the better conditioned one.
+/// state-space evaluation of [`margins`](super::margins) is the better conditioned one.
 ///
 /// # Errors
-/// As [`margins`].
+/// As [`margins`](super::margins).
 pub fn transfer_function(l: &StateSpace) -> Result<TransferFunction, MarginError> {
     if 1.0 + l.d == 0.0 {
         return Err(MarginError::AlgebraicLoop);
@@ -52,7 +52,7 @@ fn on_axis(p: &Polynomial) -> (Polynomial, Polynomial) {
 /// method: the positive real roots of `|N(jw)|^2 - |D(jw)|^2` and of
 /// `Im(N(jw) conj D(jw))` (the latter where `Re L < 0`), with `s` scaled by
 /// `w_scale` (rad/s) to balance the coefficients. An independent check of
-/// [`margins`]; its accuracy falls with the spread of the coefficients.
+/// [`margins`](super::margins); its accuracy falls with the spread of the coefficients.
 ///
 /// # Errors
 /// [`CoreError`] if a root finder fails.

@@ -165,12 +165,12 @@ pub(super) fn turn(a: Complex<f64>, b: Complex<f64>) -> f64 {
     (b * a.conj()).arg()
 }
 
-/// The most evaluations of `L` one frequency sweep of [`margins`] makes
+/// The most evaluations of `L` one frequency sweep of [`margins`](super::margins) makes
 /// (there are two sweeps a loop). The study's loops take about 800; a
 /// refinement that needs more is refused ([`MarginError::Unresolved`]).
 pub const MAX_SWEEP_POINTS: usize = 200_000;
 
-/// The largest absolute entry of a loop [`margins`] analyses. The
+/// The largest absolute entry of a loop [`margins`](super::margins) analyses. The
 /// elimination in [`FrequencyResponse::at`] divides complex numbers, which
 /// squares their moduli (overflowing `f64` past about `1e154`), at `|s|` up
 /// to `1e4` times the largest pole modulus (itself up to `n` times the
