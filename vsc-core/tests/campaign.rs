@@ -838,3 +838,50 @@ fn typed_channels_fold_to_the_bytes_of_boxed_measures() {
         assert_eq!(a, b, "lost: {lost}");
     }
 }
+
+#[test]
+fn a_fold_of_a_series_is_the_fold_a_flight_makes_of_its_steps() {
+    // 1, 2, 3, 4 at h = 0.5 from t = 0: the last step observed is not
+    // integrated (left rectangles), the RMS is over the four observed.
+    let short = Span {
+        t0: 0.0,
+        h: 0.5,
+        steps: 3,
+    };
+    let v = [1.0, 2.0, 3.0, 4.0];
+    assert_eq!(Fold::Integral.of_series(&short, v), Some(3.0));
+    assert_eq!(Fold::Rms.of_series(&short, v), Some((30.0f64 / 4.0).sqrt()));
+    assert_eq!(Fold::Peak.of_series(&short, [1.0, -5.0, 3.0]), Some(5.0));
+    assert!(Fold::Peak
+        .of_series(&short, [1.0, f64::NAN, 3.0])
+        .unwrap()
+        .is_nan());
+    assert_eq!(Fold::Final.of_series(&short, v), Some(4.0));
+    assert_eq!(Fold::At(1.0).of_series(&short, v), Some(3.0));
+    assert_eq!(Fold::At(5.0).of_series(&short, v), None);
+    // A flight of the lag folds its steps as the series of its recorded
+    // states does, to the bit.
+    let m = Measures::<Sys>::new()
+        .integral("x_int", |s| s.x[0])
+        .rms("x_rms", |s| s.x[0]);
+    let mut sys = Autonomous(Lag { k: 1.5 });
+    let flown = vsc_core::campaign::fly_loop(&mut sys, &Rk4, SVector::zeros(), &span(), &m, 0);
+    let mut xs = Vec::new();
+    vsc_core::sim::simulate(
+        &mut Autonomous(Lag { k: 1.5 }),
+        &Rk4,
+        SVector::zeros(),
+        &span(),
+        |s| {
+            xs.push(s.x[0]);
+            vsc_core::sim::Flow::Continue
+        },
+    );
+    assert_eq!(
+        flown.values,
+        vec![
+            Fold::Integral.of_series(&span(), xs.iter().copied()),
+            Fold::Rms.of_series(&span(), xs.iter().copied())
+        ]
+    );
+}

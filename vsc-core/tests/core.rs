@@ -318,27 +318,17 @@ fn fixed_and_general_solvers_agree() {
     assert_relative_eq!(cond, general.cond, max_relative = 1e-8);
     // Both solvers assemble `Problem`'s Sylvester system, so their agreement
     // would pass an assembly error: hold the typed solution to the
-    // equation itself, multiplied out here by plain convolution,
+    // equation itself, multiplied out by the polynomial layer,
     // `D F Q' - N P = T R` (positive feedback), with `Q' = s + x0`,
     // `P = x1 + x2 s + x3 s^2`, `R = s + x4`, `F = s`.
-    fn conv(a: &[f64], b: &[f64]) -> Vec<f64> {
-        let mut c = vec![0.0; a.len() + b.len() - 1];
-        for (i, x) in a.iter().enumerate() {
-            for (j, y) in b.iter().enumerate() {
-                c[i + j] += x * y;
-            }
-        }
-        c
+    let p = |c: &[f64]| Polynomial::new(c.to_vec());
+    let lhs = &(&(&p(&den) * &p(&[0.0, 1.0])) * &p(&[x[0], 1.0])) - &(&p(&num) * &p(&[x[1], x[2], x[3]]));
+    let rhs = &target * &p(&[x[4], 1.0]);
+    assert_eq!(lhs.coeffs().len(), rhs.coeffs().len());
+    for (c, want) in lhs.coeffs().iter().zip(rhs.coeffs()) {
+        assert_relative_eq!(*c, *want, max_relative = 1e-10, epsilon = 1e-9);
     }
-    let lhs_d = conv(&conv(&den, &[0.0, 1.0]), &[x[0], 1.0]);
-    let lhs_n = conv(&num, &[x[1], x[2], x[3]]);
-    let rhs = conv(target.coeffs(), &[x[4], 1.0]);
-    assert_eq!(lhs_d.len(), rhs.len());
-    for k in 0..rhs.len() {
-        let c = lhs_d[k] - lhs_n.get(k).copied().unwrap_or(0.0);
-        assert_relative_eq!(c, rhs[k], max_relative = 1e-10, epsilon = 1e-9);
-    }
-    assert_eq!(rhs[rhs.len() - 1], 1.0, "monic");
+    assert_eq!(rhs.coeffs()[5], 1.0, "monic");
 }
 
 #[test]

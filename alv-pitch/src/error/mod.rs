@@ -14,6 +14,8 @@ mod refusal;
 
 pub use names::{Allowed, Name, Param, Value};
 pub use refusal::{CampaignFault, Refusal, RowFault};
+/// The text rules of every message (the framework's, [`vsc_core::input`]).
+pub use vsc_core::input::{chain, clip, escaped, is_hidden, MAX_MESSAGE, MAX_SHOWN};
 
 /// Bad input (exit code 2).
 #[derive(Debug, thiserror::Error)]
@@ -527,5 +529,3 @@ fn is_path_fault(e: &std::io::Error) -> bool {
 pub fn shown(path: &std::path::Path) -> String {
     escaped(&path.display().to_string()).into_owned()
 }
-
-pub use vsc_core::input::{chain, clip, escaped, is_hidden, MAX_MESSAGE, MAX_SHOWN};

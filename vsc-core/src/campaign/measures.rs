@@ -30,6 +30,24 @@ pub enum Fold {
     At(f64),
 }
 
+impl Fold {
+    /// This fold of the series `values`, one value a step from `span.t0`
+    /// (the steps observed), as a campaign folds a channel over a flight:
+    /// the same operations in the same order, so the same bits. `None` for
+    /// an [`Fold::At`] instant the series does not reach.
+    pub fn of_series(self, span: &Span, values: impl IntoIterator<Item = f64>) -> Option<f64> {
+        let mut acc = Acc::new(self, span);
+        let mut steps = 0;
+        for (k, v) in values.into_iter().enumerate() {
+            if acc.reads(k) {
+                acc.step(v, span.h);
+            }
+            steps = k + 1;
+        }
+        acc.value(steps)
+    }
+}
+
 /// One column's running fold.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Acc {
@@ -68,8 +86,11 @@ impl Acc {
             Fold::At(_) => self.seen = Some(v),
             Fold::Peak => self.acc = peak(self.acc, v),
             Fold::Rms => self.acc += v * v,
+            // The step before is integrated once this one is observed: the
+            // last step observed never is, and the sum holds exactly the
+            // terms integrated, in order.
             Fold::Integral => {
-                self.acc += v * h;
+                self.acc += self.last;
                 self.last = v * h;
             }
             Fold::Final => self.last = v,
@@ -81,8 +102,7 @@ impl Acc {
             Fold::At(_) => self.seen,
             Fold::Peak => Some(self.acc),
             Fold::Rms => Some((self.acc / steps.max(1) as f64).sqrt()),
-            // The last step observed is not integrated.
-            Fold::Integral => Some(self.acc - self.last),
+            Fold::Integral => Some(self.acc),
             Fold::Final => Some(self.last),
         }
     }

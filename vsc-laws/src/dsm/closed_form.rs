@@ -319,9 +319,7 @@ impl<C, E: Element, Z: Zeros3> ClosedFormDesigner<C, E, Z> {
         let out = [p + c4, a3p * p + a3c, a2p * p + a2c, a1p * p + a1c, p];
         out.iter().all(|v| Real::is_finite(*v)).then_some(out)
     }
-}
 
-impl<C, E: Element, Z: Zeros3> ClosedFormDesigner<C, E, Z> {
     /// Whether the closed form is accurate for `plant`: `|n0| <= `
     /// [`MAX_ZERO_RATIO`]` |n1| scale`. Its back-substitution divides by
     /// `n1` three times in a row, each multiplying the rounding error of the

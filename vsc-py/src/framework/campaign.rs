@@ -5,7 +5,7 @@
 use numpy::{PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use vsc_core::campaign::{fly, CampaignError, Plan, Shard};
+use vsc_core::campaign::{fly, CampaignError, Fold, Plan, Shard};
 use vsc_core::sim::Span;
 
 use super::{
@@ -272,22 +272,16 @@ pub(super) fn monte_carlo<'py>(
             .position(|row| watched.iter().any(|&(c, b)| !(row[c].abs() <= b)));
         let end = hit.map_or(r.len(), |e| e + 1);
         let lost_at = hit.map_or(f64::NAN, |e| r.row(e)[0]);
-        // The folds of `vsc_core::campaign::Fold`: Peak, Rms over the
-        // rows observed, Integral by left rectangles (the last row
-        // observed is not integrated).
-        let mut peak = vec![0.0f64; k];
-        let mut squares = vec![0.0f64; k];
-        let mut integral = vec![0.0f64; k];
-        for (j, row) in r.rows().take(end).enumerate() {
-            for (c, v) in row[1..].iter().enumerate() {
-                peak[c] = vsc_core::campaign::peak(peak[c], *v);
-                squares[c] += v * v;
-                if j + 1 < end {
-                    integral[c] += v * span.h;
-                }
-            }
-        }
-        let rms = squares.iter().map(|s| (s / end as f64).sqrt()).collect();
+        // The framework's folds, over the rows observed.
+        let fold = |f: Fold| -> Vec<f64> {
+            (1..=k)
+                .map(|c| {
+                    f.of_series(&span, r.rows().take(end).map(|row| row[c]))
+                        .unwrap_or(f64::NAN)
+                })
+                .collect()
+        };
+        let (peak, rms, integral) = (fold(Fold::Peak), fold(Fold::Rms), fold(Fold::Integral));
         let last = r.row(end - 1)[1..].to_vec();
         let at = steps_at
             .iter()
