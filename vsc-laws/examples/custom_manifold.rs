@@ -78,3 +78,13 @@ pub fn main() {
         end.x[0]
     );
 }
+
+/// `cargo test` runs the example (`test = true` in Cargo.toml): its
+/// assertions (the integral manifold removes the steady error the static one leaves) hold.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_example_runs_and_its_assertions_hold() {
+        super::main();
+    }
+}

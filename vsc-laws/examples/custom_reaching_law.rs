@@ -61,3 +61,13 @@ pub fn main() {
         end.x[0], end.x[1]
     );
 }
+
+/// `cargo test` runs the example (`test = true` in Cargo.toml): its
+/// assertions (the hyperbolic law reaches and holds its manifold) hold.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_example_runs_and_its_assertions_hold() {
+        super::main();
+    }
+}

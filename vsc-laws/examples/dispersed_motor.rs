@@ -324,3 +324,46 @@ pub fn print(runs: usize, threads: usize) {
         );
     }
 }
+
+/// `cargo test` runs these (`test = true` in Cargo.toml): each run of a
+/// campaign against its closed form, and the printout.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_dispersion_campaign_on_a_user_plant_meets_each_runs_closed_form() {
+        use super::{campaign, csm, csm_steady_error, draw, dsm};
+        use vsc_core::campaign::run_rng;
+        let runs = 240;
+        let (c, report) = campaign(&csm(), runs, 2);
+        assert_eq!((report.runs, c.len()), (runs, runs));
+        // Every CSM run settles on the steady error its own drawn load and
+        // torque gain leave (1.5 s after the load, at poles of 20 rad/s).
+        let mut worst = 0.0f64;
+        for r in &c {
+            let m = draw(&mut run_rng(2026, r.run as u64));
+            let load = m.load.at(10.0);
+            let e_end = -r.values[0].unwrap();
+            let exact = csm_steady_error(m.kt, load);
+            assert!((e_end - exact).abs() < 1e-7, "run {}: {e_end} vs {exact}", r.run);
+            assert_eq!(r.lost_at, None);
+            worst = worst.max(exact.abs());
+        }
+        assert!(worst > 0.02, "the largest loads leave {worst} rad");
+        // The DSM's integrator removes every one of them.
+        let (d, _) = campaign(&dsm(), runs, 2);
+        for (r, rc) in d.iter().zip(&c) {
+            let e = r.values[0].unwrap().abs();
+            assert!(e < 1e-4, "run {}: {e}", r.run);
+            let ec = rc.values[0].unwrap().abs();
+            assert!(e < 0.01 * ec.max(1e-3), "run {}: DSM {e} vs CSM {ec}", r.run);
+            assert_eq!(r.lost_at, None);
+        }
+        // One thread flies the same numbers.
+        assert_eq!(campaign(&dsm(), 40, 1).0, d[..40].to_vec());
+    }
+
+    #[test]
+    fn the_dispersed_motor_example_prints_its_percentiles() {
+        super::print(60, 2);
+    }
+}

@@ -175,3 +175,13 @@ pub fn main() {
         peak_rudder.to_degrees()
     );
 }
+
+/// `cargo test` runs the example (`test = true` in Cargo.toml): its
+/// assertions (the ship's DSM autopilot holds its heading) hold.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_example_runs_and_its_assertions_hold() {
+        super::main();
+    }
+}

@@ -18,7 +18,7 @@
 //! 5). With measurement noise bounded by `eps` the error is
 //! `|z_i - f^(i)| <= mu_i L^(i/(n+1)) eps^((n+1-i)/(n+1))`, and sampled
 //! with period `tau` it is `mu_i L tau^(n+1-i)`: the best a differentiator
-//! of a signal of that class can do (`vsc-laws/tests/differentiator.rs`
+//! of a signal of that class can do (`vsc-laws/tests/suite/differentiator.rs`
 //! holds the block to both).
 //!
 //! Symbols: `f` the signal (any unit `U`), `z_i` the estimate of

@@ -40,7 +40,7 @@
 //! other reaching law on it is that law's discrete-time form, and a
 //! continuous law's in-layer gain `q` (`rho / eps` for the saturation law)
 //! must keep `q T < 2` for the layer to be stable, `< 1` for it to be
-//! monotone (`vsc-laws/tests/discrete.rs`).
+//! monotone (`vsc-laws/tests/suite/discrete.rs`).
 //!
 //! Symbols: `T` the control period (s); `s`, `sigma` in the unit of `x2`;
 //! `q` in 1/s; `eps` in the unit of `x2` per second.

@@ -34,7 +34,7 @@
 //! `x2 != 0`: the plain terminal law demands an unbounded command when the
 //! state crosses `x1 = 0` off the manifold. The drift is evaluated with
 //! `|x1|` floored at [`TerminalManifold::floor`] so that it stays finite;
-//! `vsc-laws/tests/terminal.rs` shows the command growing without that bound
+//! `vsc-laws/tests/suite/terminal.rs` shows the command growing without that bound
 //! as the floor falls.
 //!
 //! **The nonsingular form** moves the power onto `x2`: `sigma' = k (d + b2 u)`

@@ -25,6 +25,19 @@ use std::process::Command;
 /// What the environment holds: changing this list remakes it.
 const REQUIREMENTS: &[&str] = &["maturin>=1.7,<2", "numpy>=1.21", "pytest>=7", "control>=0.10"];
 
+/// `python -m pip install`, quiet, without writing the bytecode of every
+/// module it installs (scipy's and matplotlib's alone were about 10 of its 17
+/// CPU-seconds): Python compiles a module when it is first imported, and
+/// pytest imports a few of them.
+const PIP_INSTALL: &[&str] = &[
+    "-m",
+    "pip",
+    "install",
+    "--quiet",
+    "--disable-pip-version-check",
+    "--no-compile",
+];
+
 /// The usage line of the command.
 pub const USAGE: &str = "usage: cargo xtask test [--rust | --python | --wheel] [-- PYTEST-ARGS...]";
 
@@ -106,9 +119,7 @@ fn environment(venv: &Path) -> Result<PathBuf, Failed> {
     )?;
     run(
         &format!("pip install {}", REQUIREMENTS.join(" ")),
-        Command::new(&py)
-            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
-            .args(REQUIREMENTS),
+        Command::new(&py).args(PIP_INSTALL).args(REQUIREMENTS),
     )?;
     std::fs::write(&stamp, want).map_err(|e| failed(format!("cannot write {}: {e}", stamp.display()), 1))?;
     Ok(py)
@@ -356,10 +367,7 @@ fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
     let vpy = venv.join("bin").join("python");
     run(
         &format!("pip install {name} pytest"),
-        Command::new(&vpy)
-            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
-            .arg(whl)
-            .arg("pytest>=7"),
+        Command::new(&vpy).args(PIP_INSTALL).arg(whl).arg("pytest>=7"),
     )?;
     // From outside the source tree, so that `import vsc` is the wheel's.
     let outside = std::env::temp_dir();

@@ -65,7 +65,7 @@
 //! loops, docs/analysis.md "Exact Jacobians"): they agree to 1e-11 of each
 //! matrix's largest entry, the differences' own error `u |f| / step`; on a
 //! smooth nonlinear loop the differences carry the curvature (1e-7 on the
-//! terminal manifold of `vsc-laws/tests/exact.rs`, the duals 2e-16); and
+//! terminal manifold of `vsc-laws/tests/suite/exact.rs`, the duals 2e-16); and
 //! the duals cost one evaluation of each function in `n + m`-wide numbers
 //! where the differences take at least `8n + 4m` scalar ones. What they do
 //! not do is the kink test: a dual takes the derivative of the branch it is

@@ -1,7 +1,7 @@
 //! The gallery's flights and table: every manifold of the catalogue on one
 //! benchmark plant, with a comparable reaching law, through the public API
 //! only (this file is an example: it can use nothing a user crate could
-//! not). `vsc-laws/tests/gallery.rs` snapshots the table.
+//! not). `vsc-laws/examples/gallery/main.rs` snapshots the table.
 //!
 //! The plant is the catalogue double integrator `x1' = x2 + f1`,
 //! `x2' = u + f2` with a matched `f2 = 0.3 + 0.5 sin 3t` (`|f2| <= 0.8`)

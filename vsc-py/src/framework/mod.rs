@@ -100,7 +100,7 @@ where
 /// serves every choice of blocks (the linearisation is the largest code of
 /// this module, and runs once a call, not once a step); the idle states
 /// of a block left out are exactly decoupled, so the matrices are those of
-/// the loop built without it, bit for bit (vsc-laws' tests/frozen.rs).
+/// the loop built without it, bit for bit (vsc-laws' tests/suite/frozen.rs).
 fn freeze<L>(sys: L, x0: L::State, t: f64, h: f64, idle: &[usize]) -> Result<Done, String>
 where
     L: ClosedLoop + Clone,

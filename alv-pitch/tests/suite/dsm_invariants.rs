@@ -12,10 +12,6 @@ use vsc_core::nalgebra::SVector;
 use vsc_core::sim::Recorder;
 use vsc_laws::reaching::{ReachingBound, Saturation};
 
-// Counts the allocations of the current thread (the framework's counting
-// allocator), so that tests running in parallel do not see each other's.
-#[global_allocator]
-static GLOBAL: vsc_core::testing::CountingAllocator = vsc_core::testing::CountingAllocator;
 use vsc_core::testing::allocations;
 
 /// `(t, theta_e, sigma)` of a recorded run, `theta_e` in deg.

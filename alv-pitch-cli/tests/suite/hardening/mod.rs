@@ -5,8 +5,7 @@
 //! run is finite or flagged; options that do not apply are refused; one exit
 //! code per kind of fault; messages in one line with shortest numbers.
 
-#[path = "../support/mod.rs"]
-mod support;
+use crate::support;
 use support::{bin, fresh};
 
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! thread count and sharding, short groups, and lanes lost while the others
 //! fly on.
 
-mod support;
+use crate::support;
 use support::fresh;
 
 use std::path::{Path, PathBuf};

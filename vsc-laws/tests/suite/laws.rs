@@ -28,10 +28,6 @@ use vsc_plants::catalog::DoubleIntegrator;
 use vsc_plants::ltv::ScheduledPlant;
 use vsc_plants::signal::{Pulse, Signal};
 
-// Counts the allocations of the current thread (the framework's counting
-// allocator), so that tests running in parallel do not see each other's.
-#[global_allocator]
-static GLOBAL: vsc_core::testing::CountingAllocator = vsc_core::testing::CountingAllocator;
 use vsc_core::testing::allocations;
 
 const H: f64 = 1e-3;

@@ -2,7 +2,7 @@
 //! code 2 and names its field; random mutations never panic; runs are
 //! byte-for-byte reproducible; a failed write keeps the previous file.
 
-mod support;
+use crate::support;
 use support::{bin, fresh};
 
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! Benchmarks of the case study's per-step control and of whole flights,
 //! all through the framework's closed loop (release build).
 //!
-//! `cargo bench -p alv-pitch` runs them; `docs/performance.md` reports the figures.
+//! `cargo bench -p vsc-benches --bench step` runs them; `docs/performance.md` reports the figures.
 
 use std::hint::black_box;
 

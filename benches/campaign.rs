@@ -4,7 +4,7 @@
 //! 4 and 8 lanes back to back. `docs/campaigns.md`
 //! reports the figures; the CLI's flights/s line measures the same phase.
 //!
-//! `cargo bench -p alv-pitch --bench campaign`
+//! `cargo bench -p vsc-benches --bench campaign`
 
 use std::hint::black_box;
 

@@ -1,7 +1,7 @@
 //! Monte Carlo campaigns and sweeps: independence of the thread count and of sharding,
 //! the declared dispersions, and an autopilot that designs from the nominal only.
 
-mod support;
+use crate::support;
 use support::fresh;
 
 use std::path::{Path, PathBuf};

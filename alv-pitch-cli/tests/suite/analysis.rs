@@ -3,7 +3,7 @@
 //! margins against python-control's polynomial method, Nyquist against the
 //! eigenvalues, and the `analyze` command.
 
-mod support;
+use crate::support;
 use support::{bin, fresh};
 
 use alv_pitch::analysis::{analyse, instants, state_names, CSV_COLUMNS};

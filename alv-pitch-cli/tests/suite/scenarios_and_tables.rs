@@ -2,7 +2,7 @@
 //! that hold only what they change, `--set`, `scenario --check`, rectangular
 //! CSVs with integers as integers, and one line from every writer.
 
-mod support;
+use crate::support;
 use support::{bin, fresh};
 
 use std::path::PathBuf;

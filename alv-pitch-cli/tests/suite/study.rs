@@ -2,7 +2,7 @@
 //! constants, step-size convergence, the on-line design against an
 //! independent root computation, and the command-line interface.
 
-mod support;
+use crate::support;
 use support::bin;
 
 use alv_pitch::scenario::{DsmReading, DEFAULT_TOML};
