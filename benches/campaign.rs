@@ -38,15 +38,22 @@ fn bench(c: &mut Criterion) {
                 .collect(),
             runs: 200,
             seed: 1,
-            shard: [1, 1],
+            shard: campaign::Shard::WHOLE,
         };
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut bytes = 0;
-                campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, t)| {
-                    bytes += r.len() + t.len();
-                    Ok(())
-                })
+                campaign::fly_runs_in_lanes(
+                    &study,
+                    &c,
+                    threads,
+                    campaign::LaneCount::new(lanes).unwrap(),
+                    &|| {},
+                    |(r, t)| {
+                        bytes += r.len() + t.len();
+                        Ok(())
+                    },
+                )
                 .unwrap();
                 black_box(bytes)
             })

@@ -39,8 +39,8 @@ fn input<'a, C: Controller>(
 fn bench(c: &mut Criterion) {
     let study = Study::new(Scenario::default()).unwrap();
     let t = 40.0;
-    let cmd = study.nominal.command(t);
-    let h = study.scenario.integrator.dt;
+    let cmd = study.nominal().command(t);
+    let h = study.scenario().integrator.dt;
     // A state near the program at t = 40 s: (v_z, q_m, theta) and delta.
     let y = Vector3::new(0.5, cmd.q, cmd.theta - 1e-3);
     let delta = Vector1::new(0.01);
@@ -73,7 +73,7 @@ fn bench(c: &mut Criterion) {
     });
     let model = ServoAugmented::new(
         PitchModel {
-            flight: &study.nominal,
+            flight: study.nominal(),
         },
         [0.1],
     )

@@ -25,9 +25,9 @@ fn main() {
     // Built before the flights, as the study's engine builds each group's.
     let truths: Vec<_> = (0..runs)
         .map(|i| {
-            let draw = study.scenario.dispersions.draw(plan.seed, i as u64);
+            let draw = study.scenario().dispersions.draw(plan.seed, i as u64);
             study
-                .truth(&draw.apply(&study.scenario))
+                .truth(&draw.apply(study.scenario()))
                 .expect("a dispersed truth")
         })
         .collect();

@@ -11,7 +11,7 @@ use alv_pitch::{Autopilot, Scenario, Study};
 fn main() {
     let n: u64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20);
     let study = Study::new(Scenario::default()).expect("default scenario is valid");
-    let disp = study.scenario.dispersions;
+    let disp = study.scenario().dispersions;
     println!(
         "grid s | build ms | law | max d(max theta_e) deg | its rel. | max d(RMS theta_e) deg | max d(max alpha) deg | max rel. d(TV delta_c) | verdicts differ"
     );
@@ -21,11 +21,11 @@ fn main() {
                 (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0, 0.0);
             for i in 0..n {
                 let draw = disp.draw(1, i);
-                let sc = draw.apply(&study.scenario);
+                let sc = draw.apply(study.scenario());
                 // The reference on the study's grid (a campaign's draw puts
                 // its truth on dispersions.truth_table_dt).
                 let mut fine_sc = sc.clone();
-                fine_sc.program.table_dt = study.scenario.program.table_dt;
+                fine_sc.program.table_dt = study.scenario().program.table_dt;
                 let fine = study.truth(&fine_sc).expect("valid truth");
                 let mut coarse_sc = sc.clone();
                 coarse_sc.program.table_dt = grid;
@@ -46,7 +46,7 @@ fn main() {
                 dtv = dtv.max(((a.tv_delta_c_deg - b.tv_delta_c_deg) / a.tv_delta_c_deg).abs());
             }
             // The study's own grid builds the same truth: no difference at all.
-            if grid == study.scenario.program.table_dt {
+            if grid == study.scenario().program.table_dt {
                 assert_eq!(
                     (dte, drms, dal, dtv, verdicts),
                     (0.0, 0.0, 0.0, 0.0, 0),

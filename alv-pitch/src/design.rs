@@ -25,8 +25,8 @@ fn report<const N1: usize>(
     model: &impl RegularForm<N1, 1>,
     plant: impl Fn(&RegularModel<N1, 1>) -> Result<(Polynomial, Polynomial), DesignError>,
 ) -> Result<serde_json::Value, Error> {
-    let nominal = &study.nominal;
-    let p = &study.scenario.dsm;
+    let nominal = study.nominal();
+    let p = &study.scenario().dsm;
     // At `at`, else the last good design on the nominal grid before it:
     // what the flight's on-line design holds there.
     let grid_before = nominal.points().iter().rev().map(|p| p.t).filter(|&t| t <= at);
@@ -54,7 +54,7 @@ fn report<const N1: usize>(
     let n = crate::output::json_number;
     Ok(json!({
         "t": n(at),
-        "wn": n(study.scenario.dsm.wn),
+        "wn": n(study.scenario().dsm.wn),
         "plant": {"Zv": n(c.zv), "Zq": n(c.zq), "Ztheta": n(c.ztheta), "Zdelta": n(c.zdelta), "Mvz": n(c.mvz), "Mq": n(c.mq), "Mdelta": n(c.mdelta)},
         "w": {"a1": n(a1), "a2": n(a2), "a3": n(a3), "b2": n(b2)},
         "p": n(design.free[0]),
@@ -72,12 +72,12 @@ fn report<const N1: usize>(
 /// or when no design exists at or before `at`; [`Error::Internal`] if the
 /// poles cannot be computed.
 pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, Error> {
-    let s = &study.scenario;
+    let s = study.scenario();
     let p = &s.dsm;
     let tau = s.servo.tau;
     match p.reading {
         DsmReading::Attitude => {
-            let model = attitude_model(&study.nominal, tau)?;
+            let model = attitude_model(study.nominal(), tau)?;
             let designer = attitude_designer(p)?;
             report(study, at, &designer, &model, |m| {
                 let g = designer.plant(m)?;
@@ -88,7 +88,7 @@ pub fn design_at(study: &Study, at: f64) -> Result<serde_json::Value, Error> {
             })
         }
         DsmReading::RateAllPoles => {
-            let model = rate_model(&study.nominal, tau)?;
+            let model = rate_model(study.nominal(), tau)?;
             let designer = rate_designer(p)?;
             report(study, at, &designer, &model, |m| {
                 let (n, d) = designer.plant(m);

@@ -34,10 +34,11 @@ pub use crate::trace::{trace_columns, Channel};
 /// A validated scenario with its nominal flight.
 #[derive(Clone, Debug)]
 pub struct Study {
-    /// The scenario.
-    pub scenario: Scenario,
+    /// The scenario, validated by [`Study::new`] (private, so that it stays
+    /// the scenario the nominal flight and the time grid were made from).
+    scenario: Scenario,
     /// The nominal flight and coefficient schedule.
-    pub nominal: Nominal,
+    nominal: Nominal,
     /// The time grid of every flight, built once by [`Span::new`]'s checks.
     span: Span,
 }
@@ -169,7 +170,7 @@ impl<'a> Autopilots<'a> {
         every: usize,
         record: F,
     ) -> Option<Result<[Metrics; L], InputError>> {
-        let s = &study.scenario;
+        let s = study.scenario();
         let span = study.span();
         let x0 = [study.on_the_pad(); L];
         // No closure around the flight (`Result::map`): a closure is not
@@ -256,6 +257,17 @@ impl Study {
             nominal,
             span,
         })
+    }
+
+    /// The scenario, as validated.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The nominal flight and coefficient schedule of the scenario's
+    /// vehicle and pitch program.
+    pub fn nominal(&self) -> &Nominal {
+        &self.nominal
     }
 
     /// The CSM autopilot of the scenario.

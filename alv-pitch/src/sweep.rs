@@ -19,7 +19,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::campaign::{best_lanes, check_lanes};
+use crate::campaign::LaneCount;
 use crate::campaign::{fingerprint, set_param};
 use crate::error::{Error, InputError, Param, Refusal};
 use crate::study::{Autopilot, Metrics, Study, Truth};
@@ -145,23 +145,20 @@ fn only_disturbances_differ(scenarios: &[crate::Scenario]) -> bool {
 }
 
 /// [`fly_values`] with the values flown `lanes` at a time in the lanes of
-/// one register when they differ in their disturbances alone (`0`: the
-/// [`best_lanes`]; `1`: one by one), and one by one otherwise. The metrics
-/// are the same, bit for bit, for every lane count. Returns the sweep and
-/// the lanes it flew in (1 when one by one).
+/// one register ([`LaneCount`]) when they differ in their disturbances
+/// alone, and one by one otherwise. The metrics are the same, bit for bit,
+/// for every lane count. Returns the sweep and the lanes it flew in (1 when
+/// one by one).
 ///
 /// # Errors
-/// As [`fly_values`]; [`InputError`] naming
-/// [`Param::Lanes`] for a count not in
-/// [`LANE_COUNTS`](crate::campaign::LANE_COUNTS).
+/// As [`fly_values`].
 pub fn fly_values_in_lanes(
     manifest: Manifest,
     scenarios: Vec<crate::Scenario>,
-    lanes: usize,
+    lanes: LaneCount,
     mut progress: impl FnMut(usize, f64),
 ) -> Result<(Sweep, usize), Error> {
-    check_lanes(lanes)?;
-    let lanes = if lanes == 0 { best_lanes() } else { lanes };
+    let lanes = lanes.get();
     if lanes == 1 || !only_disturbances_differ(&scenarios) {
         return Ok((fly_values(manifest, scenarios, progress)?, 1));
     }
@@ -181,7 +178,7 @@ pub fn fly_values_in_lanes(
                 let i = g * lanes + k;
                 progress(i, manifest.values[i]);
                 Truth {
-                    flight: study.nominal.clone(),
+                    flight: study.nominal().clone(),
                     servo: sc.servo,
                     disturbances: sc.disturbances,
                 }

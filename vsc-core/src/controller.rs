@@ -244,6 +244,24 @@ pub struct SmcPreview<const N1: usize, const M: usize, P, E = f64> {
 /// A sliding-mode controller: a design model, a manifold, and one reaching
 /// law per channel, each with its own state (see the module docs), in the
 /// scalar `T` (`f64` by default).
+///
+/// # Its type parameters
+/// `D` the design model, `K` how its state is read from the loop, `S` the
+/// manifold, `R` the reaching law, `T` the scalar; `N1` and `M` are the
+/// design model's sizes (`x1` and the inputs). `D` fixes them already
+/// (`D: RegularForm<N1, M>`), but they stay parameters: they size the
+/// controller's own arrays (`[R; M]`, the parts it reports), and stable Rust
+/// cannot use a trait's associated constant as a const-generic argument
+/// (that needs the unstable `generic_const_exprs`). They are inferred where
+/// a controller is built, so code names them only to name the type; name it
+/// once with an alias:
+///
+/// ```
+/// use vsc_core::controller::{SmcController, Split};
+/// use vsc_core::plant::RegularPlant;
+/// // A CSM on a plant with x1 of size 1 and one input.
+/// type Autopilot<P, S, R> = SmcController<RegularPlant<P, 1, 1>, Split, S, R, 1, 1>;
+/// ```
 #[derive(Clone, Debug)]
 pub struct SmcController<D, K, S, R, const N1: usize, const M: usize, T = f64> {
     /// The design model the control is computed on (in `T::Elem`).

@@ -144,7 +144,7 @@ fn margins(out: &Path, study: &Study) -> Result<(), Error> {
     let pm = get(&|f| f.margins.phase_margin().map_or(f64::NAN, |g| g.phase_margin_deg));
     let dm = get(&|f| f.margins.delay_margin().map_or(f64::NAN, |d| d.1 * 1e3));
     let wc = get(&|f| f.margins.phase_margin().map_or(f64::NAN, |g| g.w));
-    let hold = vec![0.5 * study.scenario.integrator.dt * 1e3; t.len()];
+    let hold = vec![0.5 * study.scenario().integrator.dt * 1e3; t.len()];
     fn two<'a>(ylabel: &'a str, v: &'a [Vec<f64>; 2], log: bool) -> Panel<'a> {
         Panel {
             ylabel,
@@ -157,7 +157,7 @@ fn margins(out: &Path, study: &Study) -> Result<(), Error> {
     dm_panel
         .lines
         .push(Line::new("half the control step (the hold's delay)", &hold));
-    let windows = study.scenario.disturbances.named_windows();
+    let windows = study.scenario().disturbances.named_windows();
     write(
         &out.join("fig7_margins"),
         &timed(
@@ -177,7 +177,7 @@ fn margins(out: &Path, study: &Study) -> Result<(), Error> {
         ),
         (1200, 1700),
     )?;
-    let horizon = study.nominal.horizon();
+    let horizon = study.nominal().horizon();
     let pole_data: Vec<[Vec<f64>; 3]> = rows
         .iter()
         .map(|r| {
@@ -224,8 +224,8 @@ fn reproduce(out: &Path) -> Result<(), Error> {
     let deg = 180.0 / std::f64::consts::PI;
     let base = Scenario::default();
     let study = Study::new(base.clone())?;
-    let nom = study.nominal.points();
-    let stride = (0.1 / study.nominal.dt()).round() as usize;
+    let nom = study.nominal().points();
+    let stride = (0.1 / study.nominal().dt()).round() as usize;
     let pts: Vec<_> = nom.iter().step_by(stride).collect();
     let t: Vec<f64> = pts.iter().map(|p| p.t).collect();
     let get =

@@ -10,9 +10,7 @@ use sha2::{Digest, Sha256};
 
 use vsc_core::campaign::hex;
 
-use super::{
-    is_campaign_of, metrics_csv_header, shard_range, summary, Campaign, Manifest, FORMAT, KIND, MAX_RUNS,
-};
+use super::{is_campaign_of, metrics_csv_header, summary, Campaign, Manifest, Shard, FORMAT, KIND, MAX_RUNS};
 use crate::output::DirectorySet;
 use alv_pitch::error::{clip, CampaignFault, Error, Fault, InputError, Param, Refusal, RowFault, MAX_SHOWN};
 use alv_pitch::study::Autopilot;
@@ -108,7 +106,7 @@ impl Writers {
             laws: c.laws.clone(),
             runs: c.runs,
             seed: c.seed,
-            shard: c.shard,
+            shard: c.shard.into(),
             range: [r.start, r.end],
             scenario: scenario.into(),
             rows,
@@ -165,8 +163,8 @@ pub(super) fn manifest(dir: &Path) -> Result<Manifest, Error> {
             reads_kind: KIND,
         }));
     }
-    let [k, n] = m.shard;
-    if k == 0 || k > n || m.runs == 0 || m.runs > MAX_RUNS || n > m.runs || m.laws.is_empty() {
+    let shard = Shard::new(m.shard[0], m.shard[1]).map_err(|_| bad(CampaignFault::Impossible))?;
+    if m.runs == 0 || m.runs > MAX_RUNS || shard.n() > m.runs || m.laws.is_empty() {
         return Err(bad(CampaignFault::Impossible));
     }
     // Each law once, in the order the tool flies them: a repeated law would
@@ -188,7 +186,7 @@ pub(super) fn manifest(dir: &Path) -> Result<Manifest, Error> {
             return Err(bad(CampaignFault::NotDigest { field }));
         }
     }
-    let range = shard_range(m.runs, m.shard);
+    let range = shard.range(m.runs);
     if m.range != [range.start, range.end] || m.rows != range.len() * m.laws.len() {
         return Err(bad(CampaignFault::Misfit));
     }
@@ -416,7 +414,7 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
         laws: first.laws.clone(),
         runs: first.runs,
         seed: first.seed,
-        shard: [1, 1],
+        shard: Shard::WHOLE,
     };
     // The traces' header of the first shard, which every shard must share.
     let traces_header = {
@@ -437,7 +435,8 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
         let header = metrics_csv_header();
         let width = header.trim_end().split(',').count();
         for (dir, m) in &parts {
-            let range = shard_range(m.runs, m.shard);
+            // Checked by `manifest` to be its shard's runs.
+            let range = m.range[0]..m.range[1];
             copy_checked(
                 dir,
                 "runs.csv",

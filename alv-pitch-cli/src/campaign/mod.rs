@@ -12,7 +12,7 @@
 //! when complete.
 //!
 //! # Shards
-//! Shard `k/N` holds the runs `[(k-1) n / N, k n / N)` ([`shard_range`]) and no summary.
+//! Shard `k/N` holds the runs `[(k-1) n / N, k n / N)` ([`Shard::range`]) and no summary.
 //! [`merge`] verifies every shard (the manifest, each file's checksum, every row: width,
 //! index, law, order, no gap or repeat) while it streams the rows in run order into the
 //! merged files, and finalizes by the same code as an unsharded campaign, so the result is
@@ -107,7 +107,7 @@ pub fn is_campaign_of(dir: &Path, c: &Campaign, scenario: &str) -> bool {
         m.laws == c.laws
             && m.runs == c.runs
             && m.seed == c.seed
-            && m.shard == c.shard
+            && m.shard == <[usize; 2]>::from(c.shard)
             && m.scenario == scenario
     })
 }
@@ -128,28 +128,26 @@ pub fn run(
     force: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Report, Error> {
-    run_in_lanes(study, c, threads, 0, out, force, progress)
+    run_in_lanes(study, c, threads, LaneCount::Best, out, force, progress)
 }
 
 /// [`run`] with the runs flown `lanes` at a time (see [`fly_runs_in_lanes`]);
 /// the directory is the same, byte for byte, for every lane count.
 ///
 /// # Errors
-/// As [`run`], and [`alv_pitch::InputError`] naming
-/// [`alv_pitch::error::Param::Lanes`].
+/// As [`run`].
 pub fn run_in_lanes(
     study: &Study,
     c: &Campaign,
     threads: usize,
-    lanes: usize,
+    lanes: LaneCount,
     out: &Path,
     force: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Report, Error> {
     check(study, c, threads)?;
-    check_lanes(lanes)?;
     // Refuse a busy or foreign `out` before the work, not after it.
-    let scenario = fingerprint(&study.scenario);
+    let scenario = fingerprint(study.scenario());
     let set = DirectorySet::open(out, |d| is_campaign_of(d, c, &scenario), force)?;
     let written = (|| {
         let mut w = files::Writers::create(set.path(), &traces_header(trace_samples(study)))?;

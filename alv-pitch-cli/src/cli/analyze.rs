@@ -126,7 +126,7 @@ fn analyze(
         .collect();
     check_outputs(&sc.scenario, &outputs, force)?;
     let study = Study::new(load(sc)?)?;
-    let horizon = study.nominal.horizon();
+    let horizon = study.nominal().horizon();
     let times = match (at, every) {
         (Some(t), _) => {
             finite_arg(

@@ -72,7 +72,7 @@ impl CoefficientsCmd {
         let to = out.as_deref().map_or(Destination::Stdout, Destination::of);
         check_outputs(&sc.scenario, &[(&to, FileKind::Coefficients, "--out")], force)?;
         let study = Study::new(load(&sc)?)?;
-        let h = study.scenario.program.horizon;
+        let h = study.scenario().program.horizon;
         finite_arg(
             Name::Flag("--sample-dt"),
             dt,
@@ -81,7 +81,7 @@ impl CoefficientsCmd {
         )?;
         // Rows are the nominal's grid points: a spacing off that grid
         // is refused, never rounded to it.
-        let grid = study.nominal.dt();
+        let grid = study.nominal().dt();
         if alv_pitch::scenario::whole_steps(dt, grid).is_none() {
             return Err(InputError::field(
                 Name::Flag("--sample-dt"),
@@ -94,7 +94,7 @@ impl CoefficientsCmd {
             )
             .into());
         }
-        let csv = coefficients_csv(&study.nominal, dt);
+        let csv = coefficients_csv(study.nominal(), dt);
         write_outputs(&[(&to, FileKind::Coefficients, csv.as_bytes())], force)?;
         if let Destination::File(p) = &to {
             note!(

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use alv_pitch::error::{Error, Name, Param, Refusal};
 use alv_pitch::{Autopilot, InputError, Scenario};
+use alv_pitch_cli::campaign::LaneCount;
 use alv_pitch_cli::output::{absolute, read_input, Destination, FileKind};
 
 use super::args::ScenarioArgs;
@@ -14,7 +15,12 @@ use super::args::ScenarioArgs;
 pub(super) const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 
 /// The scenario of a command: the defaults, the `--scenario` file over
-/// them, then each `--set` in order, validated once.
+/// them, then each `--set` in order. Not validated here: the library
+/// validates it once, where it enters ([`Study::new`](alv_pitch::Study::new),
+/// or [`set_param`](alv_pitch::campaign::set_param) for each value of a
+/// sweep), after the command's own options (`--wn`, `--dt`, ...) are
+/// applied, so that an option given in place of a file's value is the one
+/// checked.
 pub(super) fn load(args: &ScenarioArgs) -> Result<Scenario, Error> {
     let mut sc = match &args.scenario {
         None => Scenario::default(),
@@ -26,7 +32,6 @@ pub(super) fn load(args: &ScenarioArgs) -> Result<Scenario, Error> {
     for s in &args.set {
         sc = sc.with_set(s)?;
     }
-    sc.validate()?;
     Ok(sc)
 }
 
@@ -200,19 +205,22 @@ pub(super) fn one_source(
     Ok(())
 }
 
-/// The `--lanes` given (absent: 0, the best for this CPU), checked: 0 is the
-/// default's internal name, not a count to give.
-pub(super) fn lanes_arg(lanes: Option<usize>) -> Result<usize, Error> {
-    // The library takes 0 for the best; on the command line that is the
-    // option left out, so every other count gets the same sentence.
-    match lanes {
-        None => Ok(0),
-        Some(n) if alv_pitch_cli::campaign::LANE_COUNTS.contains(&n) => Ok(n),
-        Some(n) => Err(InputError::text_field(
+/// The `--lanes` given (absent: the best for this CPU), checked: 0 is the
+/// library's name of the best, not a count to give.
+pub(super) fn lanes_arg(lanes: Option<usize>) -> Result<LaneCount, Error> {
+    // On the command line the best is the option left out, so every other
+    // count gets the same sentence.
+    let refused = |n: usize| -> Error {
+        InputError::text_field(
             "--lanes",
             &n.to_string(),
             "1, 4 or 8 (absent: the best for this CPU)",
         )
-        .into()),
+        .into()
+    };
+    match lanes {
+        None => Ok(LaneCount::Best),
+        Some(0) => Err(refused(0)),
+        Some(n) => LaneCount::new(n).map_err(|_| refused(n)),
     }
 }

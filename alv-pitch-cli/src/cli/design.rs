@@ -39,7 +39,7 @@ impl DesignCmd {
         // A bad value given as --wn is reported under that name.
         let given: &[(&str, &'static str)] = if wn.is_some() { &[("dsm.wn", "--wn")] } else { &[] };
         let study = Study::new(scenario).map_err(|e| as_options(e, given))?;
-        let h = study.scenario.program.horizon;
+        let h = study.scenario().program.horizon;
         finite_arg(
             Name::Flag("--at"),
             at,

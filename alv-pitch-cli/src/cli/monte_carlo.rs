@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use alv_pitch::error::{Error, Fault};
 use alv_pitch::{Autopilot, Study};
-use alv_pitch_cli::campaign::{self, parse_shard, Campaign};
+use alv_pitch_cli::campaign::{self, parse_shard, Campaign, Shard};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -70,7 +70,7 @@ impl MonteCarloCmd {
         }
         let shard = match shard {
             Some(s) => parse_shard(&s)?,
-            None => [1, 1],
+            None => Shard::WHOLE,
         };
         let laws = match law {
             LawSel::Csm => vec![Autopilot::Csm],

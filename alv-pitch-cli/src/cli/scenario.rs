@@ -62,6 +62,7 @@ impl ScenarioCmd {
             set: sc.set,
         };
         let scenario = load(&sc)?;
+        scenario.validate()?;
         let text = toml::to_string(&scenario).map_err(|e| Error::Internal(Fault::Toml(e)))?;
         let origin = sc
             .scenario

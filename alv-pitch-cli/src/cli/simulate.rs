@@ -183,7 +183,7 @@ fn simulate(
     note!(
         "alv-pitch: {} over {:?} s: set-up {} ms (nominal flight {} ms), flight {} ms ({} steps)",
         law.name(),
-        study.scenario.program.horizon,
+        study.scenario().program.horizon,
         ms(setup_time),
         ms(nominal_time),
         ms(run.flight_time),

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use alv_pitch::error::{Error, Name};
 use alv_pitch::{Autopilot, InputError};
+use alv_pitch_cli::campaign::LaneCount;
 use alv_pitch_cli::sweep;
 use clap::Args;
 
@@ -84,7 +85,7 @@ impl SweepCmd {
                 "alv-pitch: {n} values flown {flown_in} at a time in lanes ({})",
                 alv_pitch_cli::campaign::dispatch(flown_in)
             );
-        } else if lanes > 1 {
+        } else if matches!(lanes, LaneCount::Four | LaneCount::Eight) {
             note!(
                 "alv-pitch: {param} changes the autopilot or the nominal flight: its values flew one by one"
             );

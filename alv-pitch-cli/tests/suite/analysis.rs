@@ -39,10 +39,10 @@ fn the_dsm_design_is_recovered_from_the_frozen_loop() {
     // ITAE4(wn) (s + p) from the pole placement and -rho/(tau eps) from the
     // boundary layer, found here by another path: linearising the loop.
     let st = study();
-    let sc = &st.scenario;
+    let sc = st.scenario();
     let controller = st.dsm().unwrap();
     let plant = PitchPlane {
-        flight: &st.nominal,
+        flight: st.nominal(),
         f11: Signal::zero(),
         f12: Signal::zero(),
     };
@@ -89,7 +89,7 @@ fn frozen_response_matches(law: Autopilot, t: f64) {
     let f = &a.rows[0].frozen;
     let cl = f.closed();
     let mut flight = st.prepare(law, None).unwrap();
-    let servo = FirstOrderActuator::new(st.scenario.servo.tau, f64::INFINITY).unwrap();
+    let servo = FirstOrderActuator::new(st.scenario().servo.tau, f64::INFINITY).unwrap();
     let h = 1e-5;
     let n = f.states();
     // Small against the layer: the DSM's sigma moves by hundreds of times

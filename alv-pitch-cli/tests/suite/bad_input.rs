@@ -396,3 +396,64 @@ fn a_failed_write_leaves_the_previous_file_intact() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The scenario is validated once, after the command's own options: an
+/// option given in place of a file's bad value is the value checked (the
+/// flight is that of the option, to the byte); the file's bad value alone
+/// is still refused, naming its field, by every command that reads it.
+#[test]
+fn an_option_replaces_a_bad_file_value_before_the_one_validation() {
+    let dir = fresh("validate-once");
+    let bad_wn = dir.join("wn.toml");
+    std::fs::write(&bad_wn, with("dsm", "wn", "-4.0")).unwrap();
+    let bad_dt = dir.join("dt.toml");
+    std::fs::write(&bad_dt, with("integrator", "dt", "0.5")).unwrap();
+    let good = dir.join("good.toml");
+    std::fs::write(&good, DEFAULT_TOML).unwrap();
+    let run = |scenario: &Path, args: &[&str]| {
+        let o = bin().arg("--scenario").arg(scenario).args(args).output().unwrap();
+        (
+            o.status.code(),
+            o.stdout,
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    for (file, option, value) in [(&bad_wn, "--wn", "3"), (&bad_dt, "--dt", "0.001")] {
+        let short = [
+            "--set",
+            "program.horizon=20",
+            "simulate",
+            "--law",
+            "dsm",
+            option,
+            value,
+        ];
+        let (code, fixed, err) = run(file, &short);
+        assert_eq!(code, Some(0), "{option}: {err}");
+        let (_, from_good, _) = run(&good, &short);
+        assert_eq!(fixed, from_good, "{option}: the flight of the option");
+        // Without the option the file's value is refused, by name.
+        let field = if option == "--wn" {
+            "dsm.wn"
+        } else {
+            "integrator.dt"
+        };
+        for args in [
+            vec!["simulate", "--law", "dsm"],
+            vec!["design", "--at", "10"],
+            vec!["coefficients"],
+            vec!["scenario"],
+        ] {
+            let (code, _, err) = run(file, &args);
+            assert_eq!(code, Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(field) && !err.contains("panicked"),
+                "{args:?}: {err}"
+            );
+        }
+    }
+    // `design --wn` too.
+    let (code, _, err) = run(&bad_wn, &["design", "--at", "10", "--wn", "3"]);
+    assert_eq!(code, Some(0), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use alv_pitch::{Autopilot, Scenario, Study};
-use alv_pitch_cli::campaign::{self, Campaign};
+use alv_pitch_cli::campaign::{self, Campaign, Shard};
 
 const FILES: [&str; 8] = [
     "campaign.json",
@@ -45,7 +45,7 @@ fn thread_count_and_sharding_do_not_change_a_byte() {
         laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 8,
         seed: 11,
-        shard: [1, 1],
+        shard: Shard::WHOLE,
     };
     let (d1, d2) = (fresh("t1"), fresh("t2"));
     campaign::run(&st, &c, 1, &d1, false, &|| {}).unwrap();
@@ -57,7 +57,7 @@ fn thread_count_and_sharding_do_not_change_a_byte() {
             campaign::run(
                 &st,
                 &Campaign {
-                    shard: [k, 4],
+                    shard: Shard::new(k, 4).unwrap(),
                     ..c.clone()
                 },
                 2,
@@ -123,18 +123,18 @@ fn draws_follow_the_declared_distributions() {
 #[test]
 fn the_autopilot_designs_from_the_nominal_only() {
     let st = short_study();
-    let d = st.scenario.dispersions.draw(1, 3);
-    let truth_sc = d.apply(&st.scenario);
+    let d = st.scenario().dispersions.draw(1, 3);
+    let truth_sc = d.apply(st.scenario());
     let truth = st.truth(&truth_sc).unwrap();
     // The truth is dispersed ...
-    let (a, b) = (truth.flight.coefficients(30.0), st.nominal.coefficients(30.0));
+    let (a, b) = (truth.flight.coefficients(30.0), st.nominal().coefficients(30.0));
     assert!(
         (a.mvz - b.mvz).abs() > 1e-3 * b.mvz.abs(),
         "truth not dispersed: {} vs {}",
         a.mvz,
         b.mvz
     );
-    assert_ne!(truth.servo.tau, st.scenario.servo.tau);
+    assert_ne!(truth.servo.tau, st.scenario().servo.tau);
     // ... while the DSM's on-line design is the nominal one at every instant.
     let every = 1000;
     let disp = st.simulate_against(Autopilot::Dsm, every, &truth).unwrap();
@@ -275,7 +275,7 @@ fn the_summary_is_the_sorted_percentiles_of_the_written_rows() {
         laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 30,
         seed: 4,
-        shard: [1, 1],
+        shard: Shard::WHOLE,
     };
     let d = fresh("summary");
     campaign::run(&st, &c, 2, &d, false, &|| {}).unwrap();
@@ -330,14 +330,14 @@ fn fly_counting(
         laws: vec![Autopilot::Csm],
         runs,
         seed: 2,
-        shard: [1, 1],
+        shard: Shard::WHOLE,
     };
     let flown = AtomicUsize::new(0);
     let r = campaign::fly_runs_in_lanes(
         &st,
         &c,
         threads,
-        lanes,
+        campaign::LaneCount::new(lanes).unwrap(),
         &|| {
             flown.fetch_add(1, Ordering::Relaxed);
         },
@@ -433,9 +433,9 @@ fn the_truth_grid_has_a_default_and_a_domain() {
     // The truth of a draw is on that grid; the study keeps its own.
     let st = Study::new(s.clone()).unwrap();
     let truth = st
-        .truth(&st.scenario.dispersions.draw(1, 0).apply(&st.scenario))
+        .truth(&st.scenario().dispersions.draw(1, 0).apply(st.scenario()))
         .unwrap();
-    assert!((truth.flight.dt() - 0.1).abs() < 1e-12 && (st.nominal.dt() - 0.01).abs() < 1e-12);
+    assert!((truth.flight.dt() - 0.1).abs() < 1e-12 && (st.nominal().dt() - 0.01).abs() < 1e-12);
     for bad in ["0.0", "-0.1", "0.2", "nan"] {
         let text = alv_pitch::scenario::DEFAULT_TOML
             .replace("truth_table_dt = 0.1", &format!("truth_table_dt = {bad}"));

@@ -4,14 +4,14 @@
 
 use alv_pitch::error::{chain, Allowed, Name, Param, Refusal, Value};
 use alv_pitch::{analysis, Autopilot, InputError, Scenario, Study};
-use alv_pitch_cli::campaign::{check_arguments, check_lanes, parse_shard, set_param, Campaign};
+use alv_pitch_cli::campaign::{check_arguments, parse_shard, set_param, Campaign, LaneCount, Shard};
 
-fn campaign(runs: usize, shard: [usize; 2]) -> Campaign {
+fn campaign(runs: usize, [k, n]: [usize; 2]) -> Campaign {
     Campaign {
         laws: vec![Autopilot::Dsm],
         runs,
         seed: 1,
-        shard,
+        shard: Shard::new(k, n).expect("a shard"),
     }
 }
 
@@ -19,14 +19,12 @@ fn campaign(runs: usize, shard: [usize; 2]) -> Campaign {
 /// parameter it must name.
 fn library_errors() -> Vec<(InputError, Param)> {
     let study = Study::new(Scenario::default()).expect("the default study");
-    let horizon = study.nominal.horizon();
+    let horizon = study.nominal().horizon();
     vec![
-        (check_lanes(3).unwrap_err(), Param::Lanes),
+        (LaneCount::new(3).unwrap_err(), Param::Lanes),
         (check_arguments(&campaign(0, [1, 1]), 1).unwrap_err(), Param::Runs),
-        (
-            check_arguments(&campaign(4, [3, 2]), 1).unwrap_err(),
-            Param::Shard,
-        ),
+        (parse_shard("3/2").unwrap_err(), Param::Shard),
+        (parse_shard("0/2").unwrap_err(), Param::Shard),
         (
             check_arguments(&campaign(4, [1, 8]), 1).unwrap_err(),
             Param::Shard,
@@ -102,7 +100,7 @@ fn a_front_end_spells_each_parameter_its_own_way_and_only_those() {
         Param::At => "--every",
         _ => "--other",
     };
-    let e = check_lanes(3).unwrap_err().named_by(&flag);
+    let e = LaneCount::new(3).unwrap_err().named_by(&flag);
     assert_eq!(
         chain(&e),
         "--lanes = 3: must be 1, 4 or 8 (0: the best for this CPU)"
@@ -110,7 +108,7 @@ fn a_front_end_spells_each_parameter_its_own_way_and_only_those() {
     // The instant of an analysis is named as the front end gave it: here
     // by a spacing (analyze --every), not as --at.
     let study = Study::new(Scenario::default()).unwrap();
-    let h = study.nominal.horizon();
+    let h = study.nominal().horizon();
     let e = analysis::analyse(&study, Autopilot::Csm, &[h + 1.0])
         .unwrap_err()
         .named_by(&flag);

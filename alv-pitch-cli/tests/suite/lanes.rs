@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use alv_pitch::{Autopilot, Scenario, Study};
-use alv_pitch_cli::campaign::{self, Campaign, Rows};
+use alv_pitch_cli::campaign::{self, Campaign, LaneCount, Rows, Shard};
 
 fn study(horizon: f64) -> Study {
     let mut s = Scenario::default();
@@ -20,7 +20,7 @@ fn study(horizon: f64) -> Study {
 /// The rows of a campaign flown with `lanes` lanes on `threads` threads.
 fn rows(st: &Study, c: &Campaign, threads: usize, lanes: usize) -> Vec<Rows> {
     let mut out = Vec::new();
-    let report = campaign::fly_runs_in_lanes(st, c, threads, lanes, &|| {}, |r| {
+    let report = campaign::fly_runs_in_lanes(st, c, threads, LaneCount::new(lanes).unwrap(), &|| {}, |r| {
         out.push(r.clone());
         Ok(())
     })
@@ -43,7 +43,7 @@ fn campaign(laws: &[&str], runs: usize, seed: u64) -> Campaign {
             .collect(),
         runs,
         seed,
-        shard: [1, 1],
+        shard: Shard::WHOLE,
     }
 }
 
@@ -64,15 +64,24 @@ fn every_lane_count_thread_count_and_sharding_gives_the_same_bytes() {
     }
     // Shards flown in lanes, merged: the directory of the scalar campaign.
     let whole = fresh("whole");
-    campaign::run_in_lanes(&st, &c, 1, 1, &whole, false, &|| {}).unwrap();
+    campaign::run_in_lanes(&st, &c, 1, LaneCount::One, &whole, false, &|| {}).unwrap();
     let shards: Vec<PathBuf> = (1..=3)
         .map(|k| {
             let d = fresh(&format!("shard{k}"));
             let s = Campaign {
-                shard: [k, 3],
+                shard: Shard::new(k, 3).unwrap(),
                 ..c.clone()
             };
-            campaign::run_in_lanes(&st, &s, 2, [4, 8, 4][k - 1], &d, false, &|| {}).unwrap();
+            campaign::run_in_lanes(
+                &st,
+                &s,
+                2,
+                [LaneCount::Four, LaneCount::Eight, LaneCount::Four][k - 1],
+                &d,
+                false,
+                &|| {},
+            )
+            .unwrap();
             d
         })
         .collect();
@@ -122,7 +131,7 @@ fn lanes_lost_early_keep_their_metrics_while_the_others_fly_on() {
     sorted.sort_by(f64::total_cmp);
     let threshold = 0.5 * (sorted[3] + sorted[4]);
     assert!(sorted[3] < sorted[4], "the draws give distinct errors");
-    let mut s = st.scenario.clone();
+    let mut s = st.scenario().clone();
     s.loss.theta_e_max_deg = threshold;
     let tight = Study::new(s).unwrap();
     let scalar = rows(&tight, &c, 1, 1);
@@ -187,7 +196,19 @@ fn the_lane_count_is_checked_by_name() {
             );
         }
     }
-    assert!(campaign::check_lanes(4).is_ok() && campaign::check_lanes(5).is_err());
+    for (n, count) in [
+        (0, LaneCount::Best),
+        (1, LaneCount::One),
+        (4, LaneCount::Four),
+        (8, LaneCount::Eight),
+    ] {
+        assert_eq!(LaneCount::new(n).ok(), Some(count));
+    }
+    assert_eq!(LaneCount::Best.get(), campaign::best_lanes());
+    assert_eq!(LaneCount::Four.get(), 4);
+    for n in [2, 3, 5, 7, 9, 16] {
+        assert!(LaneCount::new(n).is_err(), "{n}");
+    }
 }
 
 #[test]
@@ -196,9 +217,9 @@ fn truths_on_different_grids_fly_in_lanes_each_on_its_own_table() {
     // packed into one table: each lane looks its own up, and still flies
     // its scalar flight bit for bit.
     let st = study(10.0);
-    let mut fine = st.scenario.clone();
+    let mut fine = st.scenario().clone();
     fine.program.table_dt = 0.005;
-    let truths = [st.truth(&st.scenario).unwrap(), st.truth(&fine).unwrap()];
+    let truths = [st.truth(st.scenario()).unwrap(), st.truth(&fine).unwrap()];
     let l = st.lanes_loop(st.csm(), [&truths[0], &truths[1]]).unwrap();
     assert!(!l.plant.is_packed(), "different grids are not packed");
     let same = st.lanes_loop(st.csm(), [&truths[0], &truths[0]]).unwrap();
@@ -225,7 +246,7 @@ fn a_group_holds_one_to_eight_truths_and_each_flies_its_own_flight() {
     // or more than the lanes, is an error naming the lanes.
     let st = study(5.0);
     let ap = st.autopilots(&[alv_pitch::Autopilot::Dsm]).unwrap();
-    let truth = st.truth(&st.scenario).unwrap();
+    let truth = st.truth(st.scenario()).unwrap();
     let scalar = st
         .simulate_against(alv_pitch::Autopilot::Dsm, 0, &truth)
         .unwrap()
@@ -267,8 +288,8 @@ fn the_rate_reading_flies_its_group_one_by_one_with_the_bytes_of_its_scalar_flig
         study(1.0).flies_in_lanes(Autopilot::Dsm),
         "the attitude DSM has its lanes"
     );
-    let other = st.scenario.dispersions.draw(7, 3).apply(&st.scenario);
-    let truths = [st.truth(&st.scenario).unwrap(), st.truth(&other).unwrap()];
+    let other = st.scenario().dispersions.draw(7, 3).apply(st.scenario());
+    let truths = [st.truth(st.scenario()).unwrap(), st.truth(&other).unwrap()];
     let ap = st.autopilots(&[Autopilot::Dsm]).unwrap();
     let refs = [&truths[0], &truths[1], &truths[0]];
     let mut traces = vec![Vec::new(); 2];
@@ -289,6 +310,7 @@ fn the_rate_reading_flies_its_group_one_by_one_with_the_bytes_of_its_scalar_flig
 
 mod sweeps {
     use alv_pitch::{Autopilot, Scenario};
+    use alv_pitch_cli::campaign::LaneCount;
     use alv_pitch_cli::sweep;
 
     /// The sweep of `param` over `values` flown with `lanes` lanes: its CSV
@@ -299,7 +321,9 @@ mod sweeps {
         let scenarios = sweep::scenarios(&base, param, values, law).unwrap();
         let m = sweep::manifest(&base, param, values, law);
         let mut seen = Vec::new();
-        let (s, used) = sweep::fly_values_in_lanes(m, scenarios, lanes, |i, _| seen.push(i)).unwrap();
+        let (s, used) =
+            sweep::fly_values_in_lanes(m, scenarios, LaneCount::new(lanes).unwrap(), |i, _| seen.push(i))
+                .unwrap();
         assert_eq!(
             seen,
             (0..values.len()).collect::<Vec<_>>(),
@@ -349,12 +373,5 @@ mod sweeps {
         let (csv, used) = flown("csm.rho", &[0.05, 0.1], Autopilot::Csm, 4);
         assert_eq!(used, 1);
         assert_eq!(csv, flown("csm.rho", &[0.05, 0.1], Autopilot::Csm, 1).0);
-        assert!(sweep::fly_values_in_lanes(
-            sweep::manifest(&Scenario::default(), "csm.rho", &[], Autopilot::Csm),
-            Vec::new(),
-            3,
-            |_, _| {}
-        )
-        .is_err());
     }
 }

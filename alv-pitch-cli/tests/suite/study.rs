@@ -241,14 +241,14 @@ fn closed_form_design_equals_the_general_sylvester_solver_along_the_flight() {
     use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner, PolePlacementDesigner};
     use vsc_plants::launch::PitchModel;
     let st = study(Scenario::default());
-    let model = ServoAugmented::new(PitchModel { flight: &st.nominal }, [st.scenario.servo.tau]).unwrap();
+    let model = ServoAugmented::new(PitchModel { flight: st.nominal() }, [st.scenario().servo.tau]).unwrap();
     let h = Vector3::new(0.0, 0.0, 1.0);
     for wn in [1.0, 5.0, 20.0] {
         let t4 = Prototype::Itae(4).polynomial(wn).unwrap();
         let general: PolePlacementDesigner<3, 2> =
             PolePlacementDesigner::new(h, [0.0], t4.coeffs(), wn, f64::INFINITY).unwrap();
         let closed = ClosedFormDesigner::itae(h, wn, f64::INFINITY).unwrap();
-        for pt in st.nominal.points().iter().step_by(250) {
+        for pt in st.nominal().points().iter().step_by(250) {
             let m = model.model(pt.t);
             let g = general.design(pt.t, &m).unwrap();
             let c = closed.design(pt.t, &m).unwrap();
@@ -287,14 +287,14 @@ fn the_pitch_planes_declared_zeros_give_the_same_designs_bit_for_bit() {
     use vsc_laws::dsm::{ClosedFormDesigner, CompensatorDesigner};
     use vsc_plants::launch::{PitchModel, PitchZeros};
     let st = study(Scenario::default());
-    let model = ServoAugmented::new(PitchModel { flight: &st.nominal }, [st.scenario.servo.tau]).unwrap();
+    let model = ServoAugmented::new(PitchModel { flight: st.nominal() }, [st.scenario().servo.tau]).unwrap();
     let h = Vector3::new(0.0, 0.0, 1.0);
-    let dense = ClosedFormDesigner::itae(h, st.scenario.dsm.wn, st.scenario.dsm.max_cond).unwrap();
+    let dense = ClosedFormDesigner::itae(h, st.scenario().dsm.wn, st.scenario().dsm.max_cond).unwrap();
     let zeros = dense.clone().with_zeros::<PitchZeros>();
     let row = OutputRow::new(h);
     let (mut designs, mut held) = (0, 0);
     // Every grid point and every midpoint between two.
-    let pts = st.nominal.points();
+    let pts = st.nominal().points();
     let times = pts
         .iter()
         .map(|p| p.t)

@@ -291,8 +291,8 @@ where
     PitchLoop<'a, C>: Analysed<C, N>,
     DualLoop<'a, C, K>: DualAnalysed<N, K>,
 {
-    let h = study.scenario.integrator.dt;
-    let horizon = study.nominal.horizon();
+    let h = study.scenario().integrator.dt;
+    let horizon = study.nominal().horizon();
     let (frozen, design_held) = frozen_loop::<C, N, K>(sys, t, h, law, jacobians)?;
     // The rates of change, from the loops a little before and after (one
     // side only at the ends of the flight, or where the other side has no
@@ -368,7 +368,7 @@ pub fn analyse_with(
     times: &[f64],
     jacobians: Jacobians,
 ) -> Result<Analysis, InputError> {
-    let horizon = study.nominal.horizon();
+    let horizon = study.nominal().horizon();
     for &t in times {
         if !(t >= 0.0 && t <= horizon) {
             return Err(InputError::field(
@@ -379,7 +379,7 @@ pub fn analyse_with(
         }
     }
     let mut flight = study.prepare(law, None)?;
-    let tau = study.scenario.servo.tau;
+    let tau = study.scenario().servo.tau;
     let servo = FirstOrderActuator::new(tau, f64::INFINITY)
         .map_err(|e| InputError::plant("servo.", "the servo cannot be built", e))?;
     match &mut flight {
@@ -412,7 +412,7 @@ pub fn analyse_with(
 
 /// The instants `first, first + every, ...` up to the horizon.
 pub fn instants(study: &Study, first: f64, every: f64) -> Vec<f64> {
-    let horizon = study.nominal.horizon();
+    let horizon = study.nominal().horizon();
     let n = ((horizon - first) / every + 1e-9).floor().max(0.0) as usize;
     (0..=n).map(|k| first + k as f64 * every).collect()
 }

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::time::Duration;
 
-use super::lanes::{best_lanes, check_lanes};
+use super::lanes::LaneCount;
 use super::{check, laws, trace_samples, Campaign, TRACE_DT};
 use crate::dispersion::Draw;
 use crate::error::{Error, Fault, InputError};
@@ -62,7 +62,7 @@ pub fn fly_runs(
     progress: &(dyn Fn() + Sync),
     sink: impl FnMut(&Rows) -> Result<(), Error>,
 ) -> Result<Report, Error> {
-    fly_runs_in_lanes(study, c, threads, 0, progress, sink)
+    fly_runs_in_lanes(study, c, threads, LaneCount::Best, progress, sink)
 }
 
 /// What every group of runs shares.
@@ -78,7 +78,7 @@ struct Shared<'a> {
 impl Shared<'_> {
     /// The draw of run `i`.
     fn draw(&self, i: usize) -> Draw {
-        self.study.scenario.dispersions.draw(self.c.seed, i as u64)
+        self.study.scenario().dispersions.draw(self.c.seed, i as u64)
     }
 
     /// Appends the rows of run `i` (of draw `draw`) flown with `law`
@@ -109,7 +109,7 @@ impl Shared<'_> {
     /// and its draw.
     fn truth(&self, (i, draw): (usize, &Draw)) -> Result<crate::study::Truth, InputError> {
         self.study
-            .truth(&draw.apply(&self.study.scenario))
+            .truth(&draw.apply(self.study.scenario()))
             .map_err(|e| in_run((i, draw), e))
     }
 }
@@ -168,30 +168,28 @@ impl Shared<'_> {
 }
 
 /// [`fly_runs`] with the runs flown `lanes` at a time in the lanes of one
-/// register (`1`: the scalar flight; `0`: [`best_lanes`]). The rows are the
-/// same, byte for byte, for every lane count.
+/// register ([`LaneCount`]). The rows are the same, byte for byte, for
+/// every lane count.
 ///
 /// # Errors
-/// As [`fly_runs`]; [`InputError`] naming [`Param::Lanes`](crate::error::Param::Lanes) for a count not in
-/// [`LANE_COUNTS`](super::LANE_COUNTS).
+/// As [`fly_runs`].
 pub fn fly_runs_in_lanes(
     study: &Study,
     c: &Campaign,
     threads: usize,
-    lanes: usize,
+    lanes: LaneCount,
     progress: &(dyn Fn() + Sync),
     mut sink: impl FnMut(&Rows) -> Result<(), Error>,
 ) -> Result<Report, Error> {
     check(study, c, threads)?;
-    check_lanes(lanes)?;
-    let lanes = if lanes == 0 { best_lanes() } else { lanes };
+    let lanes = lanes.get();
     let laws = laws(c)?;
     let shared = Shared {
         study,
         autopilots: study.autopilots(&laws)?,
         laws: laws.clone(),
         c,
-        every: (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize,
+        every: (TRACE_DT / study.scenario().integrator.dt).round().max(1.0) as usize,
         samples: trace_samples(study),
     };
     // The framework's engine (`vsc_core::campaign`): groups of `lanes` runs
@@ -202,8 +200,7 @@ pub fn fly_runs_in_lanes(
     let plan = vsc_core::campaign::Plan {
         runs: c.runs,
         seed: c.seed,
-        shard: vsc_core::campaign::Shard::new(c.shard[0], c.shard[1])
-            .map_err(|e| Error::Internal(Fault::Plan(e)))?,
+        shard: c.shard,
         threads,
     };
     let group = |runs: std::ops::Range<usize>| {

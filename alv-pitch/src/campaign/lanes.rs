@@ -102,18 +102,54 @@ pub fn dispatch_refused(e: &vsc_core::sim::EnvValueError) -> InputError {
     )
 }
 
-/// Checks the lanes asked for.
-///
-/// # Errors
-/// [`InputError::Field`] naming [`Param::Lanes`].
-pub fn check_lanes(lanes: usize) -> Result<(), InputError> {
-    if lanes == 0 || LANE_COUNTS.contains(&lanes) {
-        Ok(())
-    } else {
-        Err(InputError::count(
-            Param::Lanes,
-            lanes as u64,
-            "1, 4 or 8 (0: the best for this CPU)",
-        ))
+/// How many runs a campaign or a sweep flies at once in the lanes of one
+/// register: one of [`LANE_COUNTS`], or the best for this build and CPU.
+/// [`LaneCount::new`] is the one check of a count, so a flight is never
+/// handed one it does not fly. The bytes of every output are the same for
+/// every count.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LaneCount {
+    /// [`best_lanes`]: [`LANES`] in an optimised build, 1 in a build with
+    /// debug assertions.
+    #[default]
+    Best,
+    /// One by one: the scalar flight.
+    One,
+    /// Four at a time, in the flight in [`LANES`] lanes with the spare
+    /// lanes filled by copies of the group's last run (their results
+    /// dropped).
+    Four,
+    /// Eight at a time.
+    Eight,
+}
+
+impl LaneCount {
+    /// The count `lanes`: 1, 4 or 8, or 0 for [`LaneCount::Best`].
+    ///
+    /// # Errors
+    /// [`InputError::Field`] naming [`Param::Lanes`] for any other count.
+    pub fn new(lanes: usize) -> Result<Self, InputError> {
+        match lanes {
+            0 => Ok(LaneCount::Best),
+            1 => Ok(LaneCount::One),
+            4 => Ok(LaneCount::Four),
+            8 => Ok(LaneCount::Eight),
+            _ => Err(InputError::count(
+                Param::Lanes,
+                lanes as u64,
+                "1, 4 or 8 (0: the best for this CPU)",
+            )),
+        }
+    }
+
+    /// The runs flown at once: 1, 4 or 8 ([`best_lanes`] for
+    /// [`LaneCount::Best`]).
+    pub fn get(self) -> usize {
+        match self {
+            LaneCount::Best => best_lanes(),
+            LaneCount::One => 1,
+            LaneCount::Four => 4,
+            LaneCount::Eight => 8,
+        }
     }
 }

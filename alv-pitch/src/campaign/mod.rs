@@ -12,7 +12,7 @@
 //! Each run gives one row of `runs.csv` per law (the metrics and the draw, in the columns
 //! of [`metrics_csv_header`]) and one of `traces.csv` (theta_e in deg every [`TRACE_DT`]
 //! s, see [`traces_header`]). Shard `k/N` (`1 <= k <= N`, as cargo-nextest's
-//! `--partition count:k/N`) holds the runs `[(k-1) n / N, k n / N)` ([`shard_range`]).
+//! `--partition count:k/N`) holds the runs `[(k-1) n / N, k n / N)` ([`Shard::range`]).
 //! The campaign directory, its manifest, the verified merge of shards and the summary's
 //! figures are the tool's (the crate `alv-pitch-cli`).
 
@@ -24,11 +24,13 @@ use crate::study::{Autopilot, Study};
 
 pub use engine::{fly_runs, fly_runs_in_lanes, Report, Rows};
 pub use lanes::{
-    best_lanes, check_environment, check_lanes, dispatch, dispatch_refused, FlightCode, LANES, LANE_COUNTS,
+    best_lanes, check_environment, dispatch, dispatch_refused, FlightCode, LaneCount, LANES, LANE_COUNTS,
     RAYON_ENV, RETIRED_DISPATCH_ENV, VECTOR_CLONES,
 };
 /// The framework's scheduler, which the engine flies on.
 pub use vsc_core::campaign::in_order;
+/// Shard `k/N` of a campaign (the framework's): its runs, its text `k/N`.
+pub use vsc_core::campaign::Shard;
 
 /// The prefix of the sample columns of `traces.csv`.
 const TRACE_COLUMN: &str = "theta_e_deg_at_";
@@ -62,7 +64,7 @@ pub fn is_traces_header(line: &str) -> bool {
 
 /// The number of trace samples of a flight of `study`.
 pub fn trace_samples(study: &Study) -> usize {
-    let every = (TRACE_DT / study.scenario.integrator.dt).round().max(1.0) as usize;
+    let every = (TRACE_DT / study.scenario().integrator.dt).round().max(1.0) as usize;
     study.span().steps / every + 1
 }
 
@@ -96,26 +98,19 @@ pub struct Campaign {
     pub runs: usize,
     /// The seed.
     pub seed: u64,
-    /// This directory's shard `[k, N]`, `1 <= k <= N` (`[1, 1]` for a whole campaign).
-    pub shard: [usize; 2],
-}
-
-/// The runs `[(k-1) n / N, k n / N)` of shard `k/N`, the framework's
-/// [`vsc_core::campaign::Shard::range`]; no runs for a shard that is not
-/// one (`k` of 0 or past `N`), which the checks refuse before.
-pub fn shard_range(runs: usize, [k, n]: [usize; 2]) -> std::ops::Range<usize> {
-    vsc_core::campaign::Shard::new(k, n).map_or(0..0, |s| s.range(runs))
+    /// This directory's shard `k/N` ([`Shard::WHOLE`] for a whole campaign).
+    pub shard: Shard,
 }
 
 impl Campaign {
     /// The run indices of this shard.
     pub fn range(&self) -> std::ops::Range<usize> {
-        shard_range(self.runs, self.shard)
+        self.shard.range(self.runs)
     }
 
     /// Whether this is a whole campaign (one shard).
     pub fn is_whole(&self) -> bool {
-        self.shard == [1, 1]
+        self.shard == Shard::WHOLE
     }
 }
 
@@ -128,23 +123,14 @@ pub fn fingerprint(s: &crate::Scenario) -> String {
 ///
 /// # Errors
 /// [`InputError::Field`] naming [`Param::Shard`].
-pub fn parse_shard(s: &str) -> Result<[usize; 2], InputError> {
-    let bad = || {
+pub fn parse_shard(s: &str) -> Result<Shard, InputError> {
+    s.parse().map_err(|_| {
         InputError::text_field(
             Param::Shard,
             s,
             "k/N with 1 <= k <= N (shards are numbered from 1)",
         )
-    };
-    let (k, n) = s.split_once('/').ok_or_else(bad)?;
-    let (k, n): (usize, usize) = (
-        k.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if k == 0 || k > n {
-        return Err(bad());
-    }
-    Ok([k, n])
+    })
 }
 
 /// The laws of `c`, each once, csm before dsm.
@@ -178,11 +164,10 @@ pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
             Allowed::count("1 to ", MAX_RUNS as u64, ""),
         ));
     }
-    let [k, n] = c.shard;
-    if k == 0 || k > n || n > c.runs {
+    if c.shard.n() > c.runs {
         return Err(InputError::text_field(
             Param::Shard,
-            &format!("{k}/{n}"),
+            &c.shard.to_string(),
             Allowed::count("k/N with 1 <= k <= N <= the runs (", c.runs as u64, ")"),
         ));
     }
@@ -205,7 +190,7 @@ pub fn check_arguments(c: &Campaign, threads: usize) -> Result<(), InputError> {
 /// [`InputError`] naming the argument or the dispersion.
 pub fn check(study: &Study, c: &Campaign, threads: usize) -> Result<(), InputError> {
     check_arguments(c, threads)?;
-    let h = study.scenario.integrator.dt;
+    let h = study.scenario().integrator.dt;
     if crate::scenario::whole_steps(TRACE_DT, h).is_none() {
         return Err(InputError::field(
             "integrator.dt",
@@ -217,10 +202,10 @@ pub fn check(study: &Study, c: &Campaign, threads: usize) -> Result<(), InputErr
             ),
         ));
     }
-    let d = &study.scenario.dispersions;
+    let d = &study.scenario().dispersions;
     for corner in [d.extreme(), d.lightest()] {
         corner
-            .apply(&study.scenario)
+            .apply(study.scenario())
             .validate()
             .map_err(|e| InputError::Dispersion {
                 draw: corner.describe(),

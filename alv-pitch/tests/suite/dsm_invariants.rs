@@ -73,13 +73,13 @@ fn after_reaching_sigma_stays_in_its_boundary_layer() {
     let st = Study::new(Scenario::default()).unwrap();
     let run = st.simulate(Autopilot::Dsm, 1).unwrap();
     let e = series(run.trace.as_ref().unwrap());
-    let eps = st.scenario.dsm.eps;
+    let eps = st.scenario().dsm.eps;
     let sigma = |r: &(f64, f64, f64)| r.2;
     // The flight starts on the manifold (theta = theta_c, at rest): it never
     // leaves the layer, steps of the disturbances included.
     assert!(max_abs(&e, 0.0, 100.1, sigma) <= eps, "sigma left the layer");
     // Away from the disturbance switches (1 s after each), it stays deep inside.
-    let switches = st.scenario.disturbances.switch_times();
+    let switches = st.scenario().disturbances.switch_times();
     let near = |t: f64| switches.iter().any(|&s| t >= s && t < s + 1.0);
     let quiet = e
         .iter()
@@ -101,22 +101,22 @@ fn an_off_nominal_start_reaches_the_layer_within_the_laws_bound() {
     let mut s = Scenario::default();
     s.dsm.rho = 0.03;
     let st = Study::new(s).unwrap();
-    let tau = st.scenario.servo.tau;
-    assert!(st.scenario.dsm.rho / tau < st.scenario.servo.rate_limit_deg_s.to_radians());
+    let tau = st.scenario().servo.tau;
+    assert!(st.scenario().dsm.rho / tau < st.scenario().servo.rate_limit_deg_s.to_radians());
     let mut flight = st.prepare(Autopilot::Dsm, None).unwrap();
     let Flight::Dsm(l) = &flight else { unreachable!() };
     // sigma(0) = a1 e(0) with z = 0, delta = 0: the feed-through of W.
     let a1 = l.controller.manifold.design.current.w.d;
-    let eps = st.scenario.dsm.eps;
+    let eps = st.scenario().dsm.eps;
     let e0 = 20.0 * eps / a1.abs();
-    let theta0 = st.scenario.program.theta0_deg.to_radians() - e0;
+    let theta0 = st.scenario().program.theta0_deg.to_radians() - e0;
     let run = flight.fly_from(&st, 1, SVector::<f64, 3>::new(0.0, 0.0, theta0));
     let e = series(run.trace.as_ref().unwrap());
     let sigma0 = e[0].2.abs();
     assert!((sigma0 - 20.0 * eps).abs() < 1e-9, "sigma(0) = {sigma0}");
     let t_reach = e.iter().find(|r| r.2.abs() <= eps).map(|r| r.0).unwrap();
     let law = Saturation {
-        rho: st.scenario.dsm.rho / tau,
+        rho: st.scenario().dsm.rho / tau,
         eps,
     };
     // A perturbation of sigma' of up to 10 % of the law's rate.
@@ -137,11 +137,11 @@ fn the_case_study_flight_allocates_nothing_per_step() {
     for law in [Autopilot::Dsm, Autopilot::Csm] {
         let mut flight = st.prepare(law, None).unwrap();
         let span = st.span();
-        let plant0 = SVector::<f64, 3>::new(0.0, 0.0, st.scenario.program.theta0_deg.to_radians());
+        let plant0 = SVector::<f64, 3>::new(0.0, 0.0, st.scenario().program.theta0_deg.to_radians());
         let before = allocations();
         let m = match &mut flight {
-            Flight::Dsm(l) => fly(l, &span, plant0, law, &st.scenario.loss, 0, None),
-            Flight::Csm(l) => fly(l, &span, plant0, law, &st.scenario.loss, 0, None),
+            Flight::Dsm(l) => fly(l, &span, plant0, law, &st.scenario().loss, 0, None),
+            Flight::Csm(l) => fly(l, &span, plant0, law, &st.scenario().loss, 0, None),
             Flight::RateDsm(_) => unreachable!(),
         };
         assert_eq!(allocations() - before, 0, "{law:?} allocated during the flight");

@@ -62,8 +62,8 @@ fn within(name: &str, st: &Study, a: &Metrics, b: &Metrics, g: f64) -> f64 {
     // bandwidth 1/tau; ITAE integrates t |theta_e| over the horizon.
     let (deg, horizon, tau) = (
         noise.to_degrees(),
-        st.scenario.program.horizon,
-        st.scenario.servo.tau,
+        st.scenario().program.horizon,
+        st.scenario().servo.tau,
     );
     let bounds = [deg, deg, deg / tau, noise * horizon * horizon / 2.0, deg, deg];
     for ((n, (x, y)), bound) in names.iter().zip(a.floats().iter().zip(b.floats())).zip(bounds) {
@@ -102,8 +102,8 @@ fn the_dsm_on_an_f32_computer_tracks_as_its_f64_twin_and_its_command_chatters_wi
     // W is largest at lift-off, the first design (it shrinks as the
     // dynamic pressure grows); 10 % for the designs of the first steps.
     let [a1, a2, _, b2] = dsm.manifold.design.current.w.indices();
-    let d = &st.scenario.dsm;
-    let g = 1.1 * (a1.abs() * d.rho / d.eps + st.scenario.servo.tau * (a2 - a1 * b2).abs());
+    let d = &st.scenario().dsm;
+    let g = 1.1 * (a1.abs() * d.rho / d.eps + st.scenario().servo.tau * (a2 - a1 * b2).abs());
     let growth = within("DSM", &st, &a, &b, g);
     // The chatter is real: the f32 command's total variation is many times
     // the f64 one (73x measured).
@@ -116,11 +116,11 @@ fn the_csm_on_an_f32_computer_tracks_as_its_f64_twin_and_its_command_chatters_wi
     // the attitude by 69 deg, and its metrics measure that drift).
     let st = study(|s| s.csm.rho = 0.1);
     let (a, b) = compare(&st, Autopilot::Csm);
-    let c = &st.scenario.csm;
+    let c = &st.scenario().csm;
     let span = st.span();
     let m_delta = (0..=span.steps)
         .step_by(100)
-        .map(|k| st.nominal.coefficients(k as f64 * span.h).mdelta.abs())
+        .map(|k| st.nominal().coefficients(k as f64 * span.h).mdelta.abs())
         .fold(f64::INFINITY, f64::min);
     let g = 1.1 * c.k * c.rho / (c.eps * m_delta);
     let growth = within("CSM", &st, &a, &b, g);

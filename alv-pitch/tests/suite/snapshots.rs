@@ -50,8 +50,8 @@ fn study() -> Study {
 #[test]
 fn coefficients() {
     let st = study();
-    let stride = (5.0 / st.nominal.dt()).round() as usize;
-    let rows = st.nominal.points().iter().step_by(stride).map(|p| {
+    let stride = (5.0 / st.nominal().dt()).round() as usize;
+    let rows = st.nominal().points().iter().step_by(stride).map(|p| {
         let c = p.coeffs;
         [
             p.t, p.v, p.h, p.mach, p.qbar, p.theta_c, p.q_c, p.qdot_c, c.zv, c.zq, c.ztheta, c.zdelta, c.mvz,
@@ -73,7 +73,7 @@ fn coefficients() {
 
 fn trajectory(law: Autopilot) -> (String, alv_pitch::Run) {
     let st = study();
-    let every = (1.0 / st.scenario.integrator.dt).round() as usize;
+    let every = (1.0 / st.scenario().integrator.dt).round() as usize;
     let run = st.simulate(law, every).unwrap();
     let tr = run.trace.as_ref().unwrap();
     let text = SnapshotText {
@@ -202,7 +202,7 @@ fn margins() {
 #[test]
 fn figure_data() {
     let st = study();
-    let every = (0.1 / st.scenario.integrator.dt).round() as usize;
+    let every = (0.1 / st.scenario().integrator.dt).round() as usize;
     let (csm, dsm) = (
         st.simulate(Autopilot::Csm, every).unwrap(),
         st.simulate(Autopilot::Dsm, every).unwrap(),
@@ -226,6 +226,6 @@ fn figure_data() {
         ],
         rows,
     );
-    let _ = writeln!(out, "windows_s {:?}", st.scenario.disturbances.windows());
+    let _ = writeln!(out, "windows_s {:?}", st.scenario().disturbances.windows());
     insta::assert_snapshot!(out);
 }

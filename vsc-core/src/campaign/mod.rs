@@ -73,14 +73,15 @@ mod lanes;
 mod measures;
 mod schedule;
 mod shards;
+mod sink;
 
 pub use lanes::{fly_dispersed, Dispersed};
 pub use measures::{
-    fly_loop, fly_loops, peak, Autonomous, Channels, CsvSink, Fold, LossCriterion, Measure, Measures, Never,
-    RunRecord,
+    fly_loop, fly_loops, peak, Autonomous, Channels, Fold, LossCriterion, Measure, Measures, Never, RunRecord,
 };
 pub use schedule::in_order;
 pub use shards::{hex, merge, sha256_hex, Manifest, MergeError, MANIFEST_FORMAT};
+pub use sink::CsvSink;
 
 /// The random-number crate the draws use (`rng.random_range(a..b)` needs
 /// its [`Rng`](rand::Rng) trait in scope).
@@ -165,6 +166,13 @@ impl Shard {
     pub fn range(&self, runs: usize) -> Range<usize> {
         let at = |j: usize| ((j as u128 * runs as u128) / self.n as u128) as usize;
         at(self.k - 1)..at(self.k)
+    }
+}
+
+/// `[k, N]`, as a manifest stores a shard.
+impl From<Shard> for [usize; 2] {
+    fn from(s: Shard) -> Self {
+        [s.k, s.n]
     }
 }
 

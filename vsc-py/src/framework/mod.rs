@@ -14,16 +14,18 @@
 mod campaign;
 mod control;
 mod dispersion;
+mod frozen;
 mod inputs;
 mod plant;
 mod signals;
 
 pub use control::*;
+pub use frozen::abcd;
 pub(crate) use inputs::*;
 pub use plant::*;
 pub use signals::*;
 
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsc_core::controller::{ControlParts, ReportsParts, SmcController};
@@ -31,7 +33,6 @@ use vsc_core::feedback::FeedbackLoop;
 use vsc_core::frozen::{linearize, FrozenLoop};
 use vsc_core::manifold::Regulation;
 use vsc_core::plant::{RegularForm, RegularPlant};
-use vsc_core::poly::StateSpace;
 use vsc_core::sim::{record_with, ClosedLoop, Recorder, Rk4, Span};
 use vsc_core::state::StateVector;
 use vsc_laws::csm::RegularManifold;
@@ -419,131 +420,6 @@ fn span_error(e: vsc_core::sim::SpanError, t_end: f64, dt: f64) -> PyErr {
     }
 }
 
-/// The state-space matrices of a SISO loop as 2-D arrays.
-pub fn abcd<'py>(py: Python<'py>, l: &StateSpace) -> convert::Abcd<'py> {
-    let n = l.a.nrows();
-    (
-        convert::matrix(py, &l.a),
-        convert::matrix(py, &DMatrix::from_column_slice(n, 1, l.b.as_slice())),
-        convert::matrix(py, &DMatrix::from_row_slice(1, n, l.c.as_slice())),
-        convert::matrix(py, &DMatrix::from_element(1, 1, l.d)),
-    )
-}
-
-/// The loop frozen at ``t`` about the plant state ``x0`` and broken at the
-/// command (``u``): ``L(s) = C (sI - A)^-1 B + D`` with the
-/// negative-feedback sign, so that ``control.ss(A, B, C, D)`` and
-/// ``control.stability_margins`` take it as it is.
-///
-/// Parameters
-/// ----------
-/// plant, controller, servo, gyro
-///     As :func:`simulate`.
-/// t : float
-///     The instant, s.
-/// x0 : array_like, (n1 + 1,)
-///     The plant state linearised about (servo, gyro, compensator at rest);
-///     it must lie inside the reaching law's boundary layer, where the law
-///     is linear.
-/// dt : float, default 1e-3
-///     The control period handed to the controller, s.
-///
-/// Returns
-/// -------
-/// A, B, C, D : numpy.ndarray
-///
-/// Raises
-/// ------
-/// LinearizeError
-///     A loop that is not affine about ``x0`` (a relay, the edge of the
-///     layer) or holds its command there.
-#[pyfunction]
-#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3))]
-#[allow(clippy::too_many_arguments)] // the loop's blocks and the instant
-fn linearize_loop<'py>(
-    py: Python<'py>,
-    plant: &PyPlant,
-    controller: &PyController,
-    t: f64,
-    x0: &Bound<'py, PyAny>,
-    servo: Option<PyServo>,
-    gyro: Option<PyGyro>,
-    dt: f64,
-) -> PyResult<convert::Abcd<'py>> {
-    let l = frozen(plant, controller, t, x0, servo, gyro, dt)?;
-    Ok(abcd(py, &l))
-}
-
-#[allow(clippy::too_many_arguments)]
-fn frozen(
-    plant: &PyPlant,
-    controller: &PyController,
-    t: f64,
-    x0: &Bound<'_, PyAny>,
-    servo: Option<PyServo>,
-    gyro: Option<PyGyro>,
-    dt: f64,
-) -> PyResult<StateSpace> {
-    if !t.is_finite() {
-        return Err(errors::field("t", t, "a finite instant, s"));
-    }
-    positive("dt", dt)?;
-    environment()?;
-    let x = matrix_arg(x0, "x0", Some(plant.n1 + 1), Some(1))?;
-    let x: Vec<f64> = x.iter().copied().collect();
-    let py = x0.py();
-    match interrupt::call(py, || {
-        dispatch(plant, controller, servo, gyro, &x, Op::Linearize { t, h: dt })
-    })?? {
-        Ok(Done::Frozen(f)) => Ok(f.loop_at_input(0).expect("one command channel")),
-        Ok(Done::Flown(..)) => unreachable!("a linearisation freezes"),
-        Err(e) => Err(PyErr::new::<errors::LinearizeError, _>(e)),
-    }
-}
-
-/// The margins of the loop frozen at ``t`` about ``x0`` and broken at the
-/// command (see :func:`linearize`), by this framework's own algorithm
-/// (``vsc_core::margins``: gain crossings and phase crossings of
-/// ``L(jw)``, the Nyquist count of the closed loop).
-///
-/// Returns
-/// -------
-/// dict
-///     ``gm_low_db`` and ``gm_high_db`` (the gain-reduction and
-///     gain-increase margins, dB, ``-inf``/``inf`` for none), their
-///     frequencies ``w_gm_low``, ``w_gm_high`` (rad/s), ``pm_deg`` and
-///     ``w_pm`` (the smallest phase margin and its crossover), the delay
-///     margin ``delay_margin_s``, and ``stable`` (the closed loop).
-#[pyfunction]
-#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3))]
-#[allow(clippy::too_many_arguments)] // the loop's blocks and the instant
-fn margins<'py>(
-    py: Python<'py>,
-    plant: &PyPlant,
-    controller: &PyController,
-    t: f64,
-    x0: &Bound<'py, PyAny>,
-    servo: Option<PyServo>,
-    gyro: Option<PyGyro>,
-    dt: f64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let l = frozen(plant, controller, t, x0, servo, gyro, dt)?;
-    // Bounded work (vsc_core::margins::MAX_SWEEP_POINTS), without the GIL.
-    let m = interrupt::call(py, || vsc_core::margins::margins(&l))?
-        .map_err(|e| PyErr::new::<errors::LinearizeError, _>(e.to_string()))?;
-    let d = PyDict::new(py);
-    let sum = m.summary();
-    d.set_item("gm_low_db", sum.gm_low_db)?;
-    d.set_item("w_gm_low", sum.w_gm_low)?;
-    d.set_item("gm_high_db", sum.gm_high_db)?;
-    d.set_item("w_gm_high", sum.w_gm_high)?;
-    d.set_item("pm_deg", sum.pm_deg)?;
-    d.set_item("w_pm", sum.w_pm)?;
-    d.set_item("delay_margin_s", sum.delay_margin)?;
-    d.set_item("stable", m.is_stable())?;
-    Ok(d)
-}
-
 /// Registers the framework's classes and functions.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPulse>()?;
@@ -560,7 +436,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sine, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::monte_carlo, m)?)?;
-    m.add_function(wrap_pyfunction!(linearize_loop, m)?)?;
-    m.add_function(wrap_pyfunction!(margins, m)?)?;
+    m.add_function(wrap_pyfunction!(frozen::linearize_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(frozen::margins, m)?)?;
     Ok(())
 }

@@ -43,8 +43,8 @@ pub struct PyPlant {
     /// `b2` (of the first sample, for a scheduled plant).
     pub(crate) b2: f64,
     pub(crate) n1: usize,
-    pub(crate) f1: Vec<Channel>,
-    pub(crate) f2: Channel,
+    pub(crate) f1: Vec<Disturbance>,
+    pub(crate) f2: Disturbance,
     /// The samples of a scheduled plant.
     pub(crate) schedule: Option<Schedule>,
 }
@@ -362,8 +362,8 @@ pub struct UserPlant<const N1: usize> {
     pub(crate) model: RegularModel<N1, 1>,
     /// The models of a scheduled plant on its grid.
     pub(crate) schedule: Option<UniformSeries<RegularModel<N1, 1>>>,
-    pub(crate) f1: Vec<Channel>,
-    pub(crate) f2: Channel,
+    pub(crate) f1: Vec<Disturbance>,
+    pub(crate) f2: Disturbance,
     pub(crate) disturbed: bool,
 }
 

@@ -138,26 +138,26 @@ impl PySampled {
     }
 }
 
-/// One channel of a disturbance.
+/// The disturbance of one channel (the study's `trace::Channel` is a column of a trace): a constant, pulses or samples.
 #[derive(Clone, Debug)]
-pub(crate) enum Channel {
+pub(crate) enum Disturbance {
     Constant(f64),
     Pulses(Box<vsc_plants::signal::Signal>),
     Sampled { t0: f64, dt: f64, v: Vec<f64> },
 }
 
-impl Channel {
+impl Disturbance {
     /// Whether the channel is the constant zero (no disturbance given).
     pub(crate) fn is_zero(&self) -> bool {
-        matches!(self, Channel::Constant(c) if *c == 0.0)
+        matches!(self, Disturbance::Constant(c) if *c == 0.0)
     }
 
     #[inline]
     pub(crate) fn at(&self, t: f64) -> f64 {
         match self {
-            Channel::Constant(c) => *c,
-            Channel::Pulses(s) => s.at(t),
-            Channel::Sampled { t0, dt, v } => {
+            Disturbance::Constant(c) => *c,
+            Disturbance::Pulses(s) => s.at(t),
+            Disturbance::Sampled { t0, dt, v } => {
                 let x = (t - t0) / dt;
                 if !(x > 0.0) {
                     return v[0];
@@ -176,7 +176,7 @@ impl Channel {
 
 /// One channel from a float, a pulse, a list of pulses or a one-column
 /// `Sampled`.
-pub(crate) fn channel(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Channel> {
+pub(crate) fn channel(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Disturbance> {
     if let Ok(p) = x.cast::<PyPulse>() {
         return pulses(&[p.get().inner], name);
     }
@@ -189,7 +189,7 @@ pub(crate) fn channel(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Channel> {
                 "a Sampled of one channel here",
             ));
         }
-        return Ok(Channel::Sampled {
+        return Ok(Disturbance::Sampled {
             t0: s.t0,
             dt: s.dt,
             v: s.columns[0].clone(),
@@ -199,7 +199,7 @@ pub(crate) fn channel(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Channel> {
         if !v.is_finite() {
             return Err(errors::field(name, v, "a finite number"));
         }
-        return Ok(Channel::Constant(v));
+        return Ok(Disturbance::Constant(v));
     }
     if let Ok(items) = x.extract::<Vec<Bound<'_, PyAny>>>() {
         let ps: Option<Vec<FwPulse>> = items
@@ -217,9 +217,9 @@ pub(crate) fn channel(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Channel> {
     ))
 }
 
-pub(crate) fn pulses(ps: &[FwPulse], name: &str) -> PyResult<Channel> {
+pub(crate) fn pulses(ps: &[FwPulse], name: &str) -> PyResult<Disturbance> {
     vsc_plants::signal::Signal::sum(ps)
-        .map(|s| Channel::Pulses(Box::new(s)))
+        .map(|s| Disturbance::Pulses(Box::new(s)))
         .ok_or_else(|| {
             errors::field(
                 name,
@@ -234,9 +234,9 @@ pub(crate) fn pulses(ps: &[FwPulse], name: &str) -> PyResult<Channel> {
 }
 
 /// The disturbance of `n` channels named `name` (`None`: zero).
-pub(crate) fn channels(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> PyResult<Vec<Channel>> {
+pub(crate) fn channels(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> PyResult<Vec<Disturbance>> {
     let Some(x) = x else {
-        return Ok(vec![Channel::Constant(0.0); n]);
+        return Ok(vec![Disturbance::Constant(0.0); n]);
     };
     if n == 1 {
         return Ok(vec![channel(x, name)?]);
@@ -257,7 +257,7 @@ pub(crate) fn channels(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> Py
         return Ok(s
             .columns
             .iter()
-            .map(|v| Channel::Sampled {
+            .map(|v| Disturbance::Sampled {
                 t0: s.t0,
                 dt: s.dt,
                 v: v.clone(),

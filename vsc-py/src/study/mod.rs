@@ -151,7 +151,7 @@ pub fn design<'py>(
             e
         })
     })?;
-    let h = study.scenario.program.horizon;
+    let h = study.scenario().program.horizon;
     if !(t.is_finite() && (0.0..=h).contains(&t)) {
         return Err(errors::field("t", t, "a time in [0, horizon] s"));
     }
@@ -194,7 +194,7 @@ fn instants(study: &Study, at: Option<&Bound<'_, PyAny>>, every: Option<f64>) ->
             if !(dt.is_finite() && dt > 0.0) {
                 return Err(errors::field("every", dt, "a spacing > 0 s"));
             }
-            let h = study.nominal.horizon();
+            let h = study.nominal().horizon();
             if h / dt + 1.0 > analysis::MAX_INSTANTS as f64 {
                 return Err(errors::field(
                     "every",
@@ -430,17 +430,15 @@ pub fn monte_carlo<'py>(
     };
     const LANES: &str = "1, 4 or 8 (absent: the best for this CPU)";
     let lanes = match lanes {
-        None => 0,
-        Some(n) => match whole("lanes", n, 1, 8, LANES)? as usize {
-            k if campaign::LANE_COUNTS.contains(&k) => k,
-            _ => return Err(errors::text_field("lanes", &shown(n), LANES)),
-        },
+        None => campaign::LaneCount::Best,
+        Some(n) => campaign::LaneCount::new(whole("lanes", n, 1, 8, LANES)? as usize)
+            .map_err(|_| errors::text_field("lanes", &shown(n), LANES))?,
     };
     let c = Campaign {
         laws,
         runs,
         seed,
-        shard: [1, 1],
+        shard: campaign::Shard::WHOLE,
     };
     campaign::check_arguments(&c, threads).map_err(errors::input)?;
     let rows = c.runs * c.laws.len();

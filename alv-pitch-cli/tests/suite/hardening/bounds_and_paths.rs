@@ -217,13 +217,13 @@ fn merge_refuses_a_manifest_that_contradicts_itself() {
     // The library refuses a campaign that repeats or reorders its laws
     // before it flies.
     use alv_pitch::Autopilot::{Csm, Dsm};
-    use alv_pitch_cli::campaign::{check_arguments, Campaign};
+    use alv_pitch_cli::campaign::{check_arguments, Campaign, Shard};
     for laws in [vec![Csm, Csm], vec![Dsm, Csm], vec![]] {
         let c = Campaign {
             laws: laws.clone(),
             runs: 4,
             seed: 1,
-            shard: [1, 1],
+            shard: Shard::WHOLE,
         };
         let e = check_arguments(&c, 1).unwrap_err().to_string();
         assert!(e.starts_with("law = ["), "{laws:?}: {e}");

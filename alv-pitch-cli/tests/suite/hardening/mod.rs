@@ -14,7 +14,7 @@ use std::process::{Command, Output};
 use alv_pitch::error::Error;
 use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::{Autopilot, Scenario, Study};
-use alv_pitch_cli::campaign::{self, Campaign};
+use alv_pitch_cli::campaign::{self, Campaign, Shard};
 use proptest::prelude::*;
 
 mod bounds_and_paths;
@@ -110,11 +110,22 @@ fn shards(root: &Path) -> (PathBuf, PathBuf, PathBuf) {
         laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 4,
         seed: 7,
-        shard: [1, 2],
+        shard: Shard::new(1, 2).unwrap(),
     };
     let (a, b, m) = (root.join("s1"), root.join("s2"), root.join("merged"));
     campaign::run(&st, &c, 1, &a, false, &|| {}).unwrap();
-    campaign::run(&st, &Campaign { shard: [2, 2], ..c }, 1, &b, false, &|| {}).unwrap();
+    campaign::run(
+        &st,
+        &Campaign {
+            shard: Shard::new(2, 2).unwrap(),
+            ..c
+        },
+        1,
+        &b,
+        false,
+        &|| {},
+    )
+    .unwrap();
     campaign::merge(&[&a, &b], &m, false).unwrap();
     (a, b, m)
 }
@@ -260,7 +271,7 @@ fn shards_that_do_not_fit_together_are_refused_naming_shard_and_file() {
         laws: vec![Autopilot::Csm, Autopilot::Dsm],
         runs: 4,
         seed: 7,
-        shard: [2, 2],
+        shard: Shard::new(2, 2).unwrap(),
     };
     campaign::run(&Study::new(s).unwrap(), &c, 1, &other, false, &|| {}).unwrap();
     let e = merge(&[&a, &other]).unwrap_err();
