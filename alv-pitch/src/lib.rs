@@ -7,7 +7,7 @@
 //! composed from the framework's design models, manifolds and reaching laws
 //! ([`autopilot`]), the framework's closed loop flown against a truth plant
 //! with servo and gyro, and its metrics ([`study`]), the comparison cases of
-//! the reproduction ([`cases`]), one on-line design inspected ([`design`]),
+//! the reproduction ([`cases`]), one on-line design inspected ([`design_report`]),
 //! Monte Carlo campaigns ([`campaign`], [`dispersion`]), parameter sweeps
 //! ([`sweep`]), the frozen-time
 //! margins and poles along the flight ([`analysis`]), and the texts every
@@ -21,7 +21,7 @@ pub mod analysis;
 pub mod autopilot;
 pub mod campaign;
 pub mod cases;
-pub mod design;
+pub mod design_report;
 pub mod dispersion;
 pub mod error;
 pub mod flight;

@@ -27,7 +27,7 @@
 //! - [`frozen`]: the loop frozen at an instant and linearised in its linear
 //!   regime (boundary layer, limits inactive), and broken at the command;
 //! - `margins` (feature `faer`): gain, phase and delay margins and the
-//!   Nyquist count of a SISO loop; `analysis` (feature `faer`):
+//!   Nyquist count of a SISO loop; `eigen` (feature `faer`):
 //!   eigenvalues, poles, singular values of any size;
 //! - `campaign` (feature `campaign`): dispersion campaigns of any loop, on
 //!   threads (and in SIMD lanes), one random stream a run, in shards, into
@@ -102,9 +102,6 @@
 
 extern crate alloc;
 
-#[cfg(feature = "faer")]
-#[cfg_attr(docsrs, doc(cfg(feature = "faer")))]
-pub mod analysis;
 pub mod blocks;
 #[cfg(feature = "campaign")]
 #[cfg_attr(docsrs, doc(cfg(feature = "campaign")))]
@@ -112,6 +109,9 @@ pub mod campaign;
 pub mod controller;
 pub mod design;
 pub mod dual;
+#[cfg(feature = "faer")]
+#[cfg_attr(docsrs, doc(cfg(feature = "faer")))]
+pub mod eigen;
 pub mod feedback;
 pub mod frozen;
 pub mod input;

@@ -1,6 +1,6 @@
 //! `alv-pitch design`: the DSM design at one instant, as JSON.
 
-use alv_pitch::design::design_at;
+use alv_pitch::design_report::design_at;
 use alv_pitch::error::{Error, Name};
 use alv_pitch::Study;
 use clap::Args;

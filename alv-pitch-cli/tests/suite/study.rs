@@ -77,7 +77,7 @@ fn halving_the_step_changes_the_metrics_by_less_than_two_percent() {
 fn design_places_four_poles_on_the_itae_roots() {
     for wn in [2.0, 5.0] {
         // Independent reference: the ITAE-4 roots by faer.
-        let expect = vsc_core::analysis::roots(&Prototype::Itae(4).polynomial(wn).unwrap()).unwrap();
+        let expect = vsc_core::eigen::roots(&Prototype::Itae(4).polynomial(wn).unwrap()).unwrap();
         for t in [5.0, 20.0, 40.0, 55.0, 80.0, 100.0] {
             let out = bin()
                 .args(["design", "--at", &t.to_string(), "--wn", &wn.to_string()])

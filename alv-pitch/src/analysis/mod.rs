@@ -42,8 +42,8 @@
 //!   read it against the delay margin.
 
 use nalgebra::SVector;
-use vsc_core::analysis::{eigenvector_condition, poles, Pole};
 use vsc_core::dual::Dual;
+use vsc_core::eigen::{eigenvector_condition, poles, Pole};
 use vsc_core::feedback::FeedbackLoop;
 use vsc_core::feedback::{LoopSample, LoopState};
 use vsc_core::frozen::{linearize_exact, linearize_loop, FrozenLoop};

@@ -52,7 +52,7 @@
 use alloc::vec::Vec;
 use nalgebra::{Complex, DMatrix};
 
-use crate::analysis::eigenvalues;
+use crate::eigen::eigenvalues;
 use crate::poly::StateSpace;
 use crate::CoreError;
 

@@ -6,7 +6,7 @@ use alloc::vec::Vec;
 use nalgebra::{Complex, DMatrix};
 
 use super::MarginError;
-use crate::analysis::eigenvalues;
+use crate::eigen::eigenvalues;
 use crate::poly::{Polynomial, StateSpace, TransferFunction};
 use crate::CoreError;
 
@@ -70,7 +70,7 @@ pub fn polynomial_crossings(tf: &TransferFunction, w_scale: f64) -> Result<(Vec<
     let gain = &(&(&rn * &rn) + &(&inn * &inn)) - &(&(&rd * &rd) + &(&id * &id));
     let phase = &(&inn * &rd) - &(&rn * &id);
     let positive = |p: &Polynomial| -> Result<Vec<f64>, CoreError> {
-        let mut v: Vec<f64> = crate::analysis::roots(p)?
+        let mut v: Vec<f64> = crate::eigen::roots(p)?
             .into_iter()
             .filter(|z| z.im.abs() <= 1e-7 * z.norm().max(1e-300) && z.re > 0.0)
             .map(|z| z.re * w_scale)

@@ -4,7 +4,7 @@
 use approx::assert_relative_eq;
 use nalgebra::{Complex, DMatrix, DVector};
 use proptest::prelude::*;
-use vsc_core::analysis::{eigenvalues, roots};
+use vsc_core::eigen::{eigenvalues, roots};
 use vsc_core::margins::{
     margins, polynomial_crossings, response, transfer_function, FrequencyResponse, Margins,
 };
@@ -288,7 +288,7 @@ fn the_transfer_function_of_a_realisation_is_recovered() {
 
 #[test]
 fn the_eigenvector_condition_is_one_for_normal_matrices_and_grows_near_defective_ones() {
-    use vsc_core::analysis::eigenvector_condition;
+    use vsc_core::eigen::eigenvector_condition;
     // A rotation-like normal matrix and a symmetric one.
     let normal = DMatrix::from_row_slice(2, 2, &[0.0, -2.0, 2.0, 0.0]);
     assert!((eigenvector_condition(&normal).unwrap() - 1.0).abs() < 1e-9);

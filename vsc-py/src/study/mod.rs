@@ -156,7 +156,7 @@ pub fn design<'py>(
         return Err(errors::field("t", t, "a time in [0, horizon] s"));
     }
     let d = py
-        .detach(|| alv_pitch::design::design_at(&study, t))
+        .detach(|| alv_pitch::design_report::design_at(&study, t))
         .map_err(errors::tool)?;
     let text = alv_pitch::output::json_text(&d, false, "the design").map_err(errors::tool)?;
     convert::json_arrays(py, &text)
