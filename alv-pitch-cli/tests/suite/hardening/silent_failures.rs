@@ -71,7 +71,7 @@ fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
 #[test]
 fn scenario_options_before_and_after_the_command_all_apply_in_order() {
     let root = fresh("r3-set");
-    // The case: rho before the command, horizon after it.
+    // The reported case: rho before the command, horizon after it.
     let split = ok_stdout(
         &root,
         &[
@@ -570,7 +570,7 @@ fn absurd_physics_is_refused_by_name_at_every_stated_range() {
         }
     }
     assert!(tried > 70, "{tried}");
-    // The cases, and the tables' values.
+    // The reported cases, and the tables' values.
     for (table, key, value, names) in [
         ("servo", "tau", "1e300", "servo.tau = 1e300"),
         ("vehicle", "thrust_vac", "1e308", "vehicle.thrust_vac"),
