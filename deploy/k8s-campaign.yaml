@@ -1,11 +1,16 @@
 # A Monte Carlo campaign of the ALV pitch study as a Kubernetes Indexed Job: 16 shards.
-# JOB_COMPLETION_INDEX is 0-based; alv-pitch's shards are numbered 1..16.
-# Needs an image with the alv-pitch binary (e.g. built from `cargo build --release -p alv-pitch-cli`),
-# a ConfigMap "alv-scenario" holding scenario.toml and a ReadWriteMany claim "alv-results".
+# Each pod runs deploy/shard.sh, the one command line of a shard that the Slurm recipe runs
+# too (JOB_COMPLETION_INDEX is 0-based; alv-pitch's shards are numbered 1..16). Needs:
+# - an image with the alv-pitch binary on its PATH (`cargo install --path alv-pitch-cli`);
+# - a ConfigMap "alv-campaign" holding scenario.toml and shard.sh:
+#     kubectl create configmap alv-campaign --from-file=scenario.toml --from-file=deploy/shard.sh
+# - a ReadWriteMany claim "alv-results".
 #   kubectl apply -f deploy/k8s-campaign.yaml
 #   kubectl wait --for=condition=complete job/alv-mc --timeout=2h
 # then merge, e.g. in a pod mounting the same claim:
-#   alv-pitch merge /results/shard-* --out /results/campaign
+#   alv-pitch merge /results/shards/* --out /results/campaign
+# Not run on a cluster by the tests (none here): they run the pod's command with a stand-in
+# binary and check the shard it asks for (docs/campaigns.md, "Beyond one machine").
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -25,10 +30,14 @@ spec:
             - sh
             - -c
             - >-
-              K=$((JOB_COMPLETION_INDEX + 1)) &&
-              alv-pitch --scenario /config/scenario.toml monte-carlo --law both
-              --runs 100000 --seed 2026 --threads 2
-              --shard "${K}/16" --out "/results/shard-${K}"
+              exec sh /config/shard.sh "$JOB_COMPLETION_INDEX" 16
+          env:
+            - { name: ALV_SCENARIO, value: /config/scenario.toml }
+            - { name: ALV_LAW, value: both }
+            - { name: ALV_RUNS, value: "100000" }
+            - { name: ALV_SEED, value: "2026" }
+            - { name: ALV_THREADS, value: "2" }
+            - { name: ALV_SHARDS_DIR, value: /results/shards }
           resources:
             requests: { cpu: "2", memory: 1Gi }
             limits: { cpu: "2", memory: 2Gi }
@@ -39,4 +48,4 @@ spec:
         - name: results
           persistentVolumeClaim: { claimName: alv-results }
         - name: config
-          configMap: { name: alv-scenario }
+          configMap: { name: alv-campaign }

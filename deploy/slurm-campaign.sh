@@ -1,19 +1,15 @@
 #!/bin/bash
-# A Monte Carlo campaign of the ALV pitch study as a Slurm job array: 16 shards of 2 cores.
-# Submit:  sbatch deploy/slurm-campaign.sh
-# Merge:   sbatch --dependency=afterok:<array job id> --wrap "alv-pitch merge shards/* --out campaign"
+# One array task of a sharded campaign on Slurm: shard SLURM_ARRAY_TASK_ID + 1 of
+# ALV_SHARDS (or SLURM_ARRAY_TASK_COUNT), by the one command line of deploy/shard.sh (the campaign's
+# parameters: see there). Submit with deploy/slurm-submit.sh, which makes the directories
+# Slurm writes the logs into before Slurm opens them, submits the array and the merge that
+# waits for it, and prints both job ids.
 #SBATCH --job-name=alv-mc
-#SBATCH --array=0-15
 #SBATCH --cpus-per-task=2
 #SBATCH --time=01:00:00
-#SBATCH --output=logs/alv-mc-%a.log
 set -euo pipefail
-SHARDS=16            # must equal the size of --array
-RUNS=100000
-SEED=2026
-mkdir -p shards logs
-# Slurm's array index is 0-based; alv-pitch's shards are numbered 1..N.
-K=$((SLURM_ARRAY_TASK_ID + 1))
-alv-pitch --scenario scenario.toml monte-carlo --law both --runs "$RUNS" --seed "$SEED" \
-  --threads "$SLURM_CPUS_PER_TASK" --shard "${K}/${SHARDS}" \
-  --out "shards/${K}"
+# Slurm runs a copy of this script from its spool directory: the recipe's own directory
+# comes from the submit script.
+: "${ALV_DEPLOY:?set by deploy/slurm-submit.sh: the directory of deploy/shard.sh}"
+export ALV_THREADS="${ALV_THREADS:-${SLURM_CPUS_PER_TASK:-0}}"
+exec sh "$ALV_DEPLOY/shard.sh" "$SLURM_ARRAY_TASK_ID" "${ALV_SHARDS:-$SLURM_ARRAY_TASK_COUNT}"

@@ -6,6 +6,7 @@
 //! `cargo xtask test`: every test of the workspace, Rust and Python
 //! ([`mod@test`]).
 
+mod deploy;
 mod test;
 
 use std::path::{Path, PathBuf};

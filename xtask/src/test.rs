@@ -17,7 +17,9 @@
 //!    says that it is skipped otherwise.
 //!
 //! `--rust` runs step 1 only, `--python` steps 2 to 4 only, `--wheel` step
-//! 5 only. Arguments after `--` go to pytest.
+//! 5 only. Arguments after `--` go to pytest. `--deploy` runs the Slurm
+//! recipe on a one-node Slurm ([`crate::deploy`]; `.ci/run` runs it after
+//! the README's command).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -39,7 +41,8 @@ const PIP_INSTALL: &[&str] = &[
 ];
 
 /// The usage line of the command.
-pub const USAGE: &str = "usage: cargo xtask test [--rust | --python | --wheel] [-- PYTEST-ARGS...]";
+pub const USAGE: &str =
+    "usage: cargo xtask test [--rust | --python | --wheel | --deploy] [-- PYTEST-ARGS...]";
 
 /// Which steps to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,6 +51,7 @@ enum Part {
     Rust,
     Python,
     Wheel,
+    Deploy,
 }
 
 /// A failed step: its message and exit code.
@@ -58,7 +62,7 @@ pub struct Failed {
     pub code: u8,
 }
 
-fn failed(message: impl Into<String>, code: u8) -> Failed {
+pub(crate) fn failed(message: impl Into<String>, code: u8) -> Failed {
     Failed {
         message: message.into(),
         code,
@@ -66,7 +70,7 @@ fn failed(message: impl Into<String>, code: u8) -> Failed {
 }
 
 /// Runs `cmd`, failing with `what` and the child's exit code.
-fn run(what: &str, cmd: &mut Command) -> Result<(), Failed> {
+pub(crate) fn run(what: &str, cmd: &mut Command) -> Result<(), Failed> {
     eprintln!("xtask test: {what}");
     let status = cmd
         .status()
@@ -227,9 +231,10 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
             ("--rust", Part::All) => Part::Rust,
             ("--python", Part::All) => Part::Python,
             ("--wheel", Part::All) => Part::Wheel,
-            ("--rust" | "--python" | "--wheel", _) => {
+            ("--deploy", Part::All) => Part::Deploy,
+            ("--rust" | "--python" | "--wheel" | "--deploy", _) => {
                 return Err(failed(
-                    format!("give one of --rust, --python, --wheel\n{USAGE}"),
+                    format!("give one of --rust, --python, --wheel, --deploy\n{USAGE}"),
                     2,
                 ))
             }
@@ -240,6 +245,20 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
     let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
     if part == Part::Wheel {
         return wheel(root, &target);
+    }
+    if part == Part::Deploy {
+        run(
+            "cargo build --bin alv-pitch",
+            Command::new(&cargo).current_dir(root).args([
+                "build",
+                "--quiet",
+                "-p",
+                "alv-pitch-cli",
+                "--bin",
+                "alv-pitch",
+            ]),
+        )?;
+        return crate::deploy::main(root, &target, &target.join("debug").join("alv-pitch"));
     }
     if matches!(part, Part::All | Part::Rust) {
         check_features(&cargo, root)?;

@@ -305,7 +305,9 @@ fn a_vehicle_that_cannot_lift_off_and_malformed_tables_are_bad_input() {
 
 /// The Slurm and Kubernetes files map their 0-based indices to shards
 /// 1..N: each is run with a stand-in `alv-pitch` that prints its arguments,
-/// and every printed shard is accepted by the real parser.
+/// and every printed shard is accepted by the real parser; both run the one
+/// command line of `deploy/shard.sh`, so with the same environment they ask
+/// for the same campaign. (The real Slurm run: `cargo xtask test --deploy`.)
 #[test]
 #[cfg(unix)]
 fn the_deploy_files_map_0_based_indices_to_shards_from_1() {
@@ -323,27 +325,36 @@ fn the_deploy_files_map_0_based_indices_to_shards_from_1() {
         let i = w.iter().position(|a| *a == "--shard").expect("--shard");
         w[i + 1].trim_matches('"').to_string()
     };
-    // Slurm: the script itself, with its array index.
-    for (id, want) in [("0", "1/16"), ("15", "16/16")] {
+    let deploy = repo.join("deploy");
+    // Slurm: the array task's script itself, with its array index.
+    let slurm = |id: &str, env: &[(String, String)]| -> String {
         let o = Command::new("bash")
-            .arg(repo.join("deploy/slurm-campaign.sh"))
+            .arg(deploy.join("slurm-campaign.sh"))
             .current_dir(&root)
             .env("PATH", &path)
+            .env("ALV_DEPLOY", &deploy)
             .env("SLURM_ARRAY_TASK_ID", id)
+            .env("SLURM_ARRAY_TASK_COUNT", "16")
             .env("SLURM_CPUS_PER_TASK", "2")
+            .envs(env.iter().map(|(k, v)| (k, v)))
             .output()
             .unwrap();
-        let out = String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    for (id, want) in [("0", "1/16"), ("15", "16/16")] {
+        let out = slurm(id, &[]);
         assert_eq!(shard_of(&out), want, "{out}");
         assert!(
             out.contains(&format!("--out shards/{}", &want[..want.find('/').unwrap()])),
             "{out}"
         );
+        assert!(out.contains("--threads 2"), "the task's cores: {out}");
         campaign::parse_shard(&shard_of(&out)).unwrap();
     }
-    // Kubernetes: the container's shell command, with its completion index.
-    let yaml = std::fs::read_to_string(repo.join("deploy/k8s-campaign.yaml")).unwrap();
+    // Kubernetes: the container's shell command, with its completion index,
+    // its environment from the manifest and the ConfigMap's shard.sh.
+    let yaml = std::fs::read_to_string(deploy.join("k8s-campaign.yaml")).unwrap();
     let start = yaml.find("- >-").expect("a folded command") + 4;
     let block: Vec<&str> = yaml[start..]
         .lines()
@@ -351,19 +362,36 @@ fn the_deploy_files_map_0_based_indices_to_shards_from_1() {
         .take_while(|l| l.starts_with("              "))
         .map(str::trim)
         .collect();
-    let cmd = block.join(" ");
+    let cmd = block
+        .join(" ")
+        .replace("/config/shard.sh", &deploy.join("shard.sh").display().to_string());
+    let env: Vec<(String, String)> = yaml
+        .lines()
+        .filter_map(|l| {
+            let (k, v) = l.trim().strip_prefix("- { name: ")?.split_once(", value: ")?;
+            Some((
+                k.to_string(),
+                v.trim_end_matches(" }").trim_matches('"').to_string(),
+            ))
+        })
+        .collect();
+    assert!(env.iter().any(|(k, _)| k == "ALV_RUNS"), "{env:?}");
     for (id, want) in [("0", "1/16"), ("15", "16/16")] {
         let o = Command::new("sh")
             .args(["-c", &cmd])
             .current_dir(&root)
             .env("PATH", &path)
             .env("JOB_COMPLETION_INDEX", id)
+            .envs(env.iter().map(|(k, v)| (k, v)))
             .output()
             .unwrap();
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert_eq!(shard_of(&out), want, "{out}");
+        assert!(out.contains("--scenario /config/scenario.toml"), "{out}");
         campaign::parse_shard(&shard_of(&out)).unwrap();
+        // One definition: the pod runs the Slurm task's command line.
+        assert_eq!(out, slurm(id, &env), "the two recipes differ");
     }
     std::fs::remove_dir_all(&root).ok();
 }
