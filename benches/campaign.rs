@@ -8,7 +8,8 @@
 
 use std::hint::black_box;
 
-use alv_pitch::campaign::{self, Campaign};
+use alv_pitch::campaign::{self, Campaign, LaneCount};
+use alv_pitch::Autopilot::{Csm, Dsm};
 use alv_pitch::{Scenario, Study};
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -17,25 +18,21 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("campaign of 200 runs");
     g.sample_size(10);
     for (name, laws, threads, lanes) in [
-        ("dsm, 2 threads, scalar", vec!["dsm"], 2, 1),
-        ("dsm, 2 threads, 4 lanes", vec!["dsm"], 2, 4),
-        ("dsm, 2 threads, 8 lanes", vec!["dsm"], 2, 8),
-        ("dsm, 1 thread, scalar", vec!["dsm"], 1, 1),
-        ("dsm, 1 thread, best lanes", vec!["dsm"], 1, 0),
-        ("both laws, 2 threads, scalar", vec!["csm", "dsm"], 2, 1),
-        ("both laws, 2 threads, best lanes", vec!["csm", "dsm"], 2, 0),
+        ("dsm, 2 threads, scalar", vec![Dsm], 2, LaneCount::One),
+        ("dsm, 2 threads, 4 lanes", vec![Dsm], 2, LaneCount::Four),
+        ("dsm, 2 threads, 8 lanes", vec![Dsm], 2, LaneCount::Eight),
+        ("dsm, 1 thread, scalar", vec![Dsm], 1, LaneCount::One),
+        ("dsm, 1 thread, best lanes", vec![Dsm], 1, LaneCount::Best),
+        ("both laws, 2 threads, scalar", vec![Csm, Dsm], 2, LaneCount::One),
+        (
+            "both laws, 2 threads, best lanes",
+            vec![Csm, Dsm],
+            2,
+            LaneCount::Best,
+        ),
     ] {
         let c = Campaign {
-            laws: laws
-                .into_iter()
-                .map(|l| {
-                    if l == "csm" {
-                        alv_pitch::Autopilot::Csm
-                    } else {
-                        alv_pitch::Autopilot::Dsm
-                    }
-                })
-                .collect(),
+            laws,
             runs: 200,
             seed: 1,
             shard: campaign::Shard::WHOLE,
@@ -43,17 +40,10 @@ fn bench(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut bytes = 0;
-                campaign::fly_runs_in_lanes(
-                    &study,
-                    &c,
-                    threads,
-                    campaign::LaneCount::new(lanes).unwrap(),
-                    &|| {},
-                    |(r, t)| {
-                        bytes += r.len() + t.len();
-                        Ok(())
-                    },
-                )
+                campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, t)| {
+                    bytes += r.len() + t.len();
+                    Ok(())
+                })
                 .unwrap();
                 black_box(bytes)
             })

@@ -21,19 +21,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::test::{failed, run, Failed};
+use alv_pitch::scenario::DEFAULT_TOML;
+use alv_pitch_cli::campaign::CAMPAIGN_FILES;
 
-/// The files of a campaign directory compared with the unsharded campaign.
-const FILES: [&str; 8] = [
-    "campaign.json",
-    "runs.csv",
-    "traces.csv",
-    "summary.json",
-    "envelope.svg",
-    "histogram.svg",
-    "envelope.png",
-    "histogram.png",
-];
+use crate::test::{failed, run, Failed};
 
 /// The small campaign flown (the recipe's defaults are 100 000 runs in 16
 /// shards; the bytes do not depend on the size).
@@ -96,20 +87,15 @@ fn ensure_packages() -> Result<(), String> {
     }
 }
 
-/// The daemons this step started, stopped when dropped.
+/// The daemons this step started (in the foreground, `-D`: children of this
+/// process), stopped when dropped.
 struct Cluster {
-    dir: PathBuf,
     conf: PathBuf,
     daemons: Vec<Child>,
 }
 
 impl Drop for Cluster {
     fn drop(&mut self) {
-        for name in ["slurmd", "slurmctld"] {
-            if let Ok(pid) = std::fs::read_to_string(self.dir.join(format!("{name}.pid"))) {
-                let _ = Command::new("kill").arg(pid.trim()).status();
-            }
-        }
         for d in &mut self.daemons {
             let _ = d.kill();
             let _ = d.wait();
@@ -143,7 +129,6 @@ impl Cluster {
         );
         std::fs::write(&conf, text).map_err(|e| failed(format!("{}: {e}", conf.display()), 1))?;
         let mut cluster = Cluster {
-            dir: dir.to_path_buf(),
             conf,
             daemons: Vec::new(),
         };
@@ -218,7 +203,20 @@ fn submit(
     for (k, v) in env {
         cmd.env(k, v);
     }
-    let text = output(&mut cmd).ok_or_else(|| failed(format!("deploy/slurm-submit.sh {out} failed"), 1))?;
+    let o = cmd
+        .output()
+        .map_err(|e| failed(format!("cannot run deploy/slurm-submit.sh: {e}"), 1))?;
+    if !o.status.success() {
+        return Err(failed(
+            format!(
+                "deploy/slurm-submit.sh {out} failed ({}): {}",
+                o.status,
+                String::from_utf8_lossy(&o.stderr).trim()
+            ),
+            1,
+        ));
+    }
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
     text.lines()
         .find_map(|l| l.strip_prefix("merge "))
         .map(str::to_string)
@@ -227,7 +225,7 @@ fn submit(
 
 /// Checks that every file of `dir` is the unsharded campaign's.
 fn same_bytes(work: &Path, dir: &str) -> Result<(), Failed> {
-    for f in FILES {
+    for f in CAMPAIGN_FILES {
         let (a, b) = (work.join(dir).join(f), work.join("whole").join(f));
         let same = matches!((std::fs::read(&a), std::fs::read(&b)), (Ok(x), Ok(y)) if x == y);
         if !same {
@@ -260,10 +258,9 @@ pub fn main(root: &Path, target: &Path, alv_pitch: &Path) -> Result<(), Failed> 
     let work = base.join("work");
     std::fs::create_dir_all(&work).map_err(|e| failed(format!("{}: {e}", work.display()), 1))?;
     let cluster = Cluster::start(&base.join("slurm"))?;
-    // The scenario: the defaults on a 20 s horizon.
-    let default = output(Command::new(alv_pitch).args(["scenario", "--print-default"]))
-        .ok_or_else(|| failed("alv-pitch scenario --print-default failed", 1))?;
-    let short: String = default
+    // The scenario: the defaults on a 20 s horizon (the file a user would
+    // write: the commented default with one line changed).
+    let short: Vec<&str> = DEFAULT_TOML
         .lines()
         .map(|l| {
             if l.starts_with("horizon = ") {
@@ -272,9 +269,15 @@ pub fn main(root: &Path, target: &Path, alv_pitch: &Path) -> Result<(), Failed> 
                 l
             }
         })
-        .collect::<Vec<_>>()
-        .join("\n");
-    std::fs::write(work.join("s.toml"), short + "\n").map_err(|e| failed(format!("s.toml: {e}"), 1))?;
+        .collect();
+    if short.iter().filter(|l| **l == "horizon = 20.0").count() != 1 {
+        return Err(failed(
+            "xtask test --deploy: the default scenario has no one `horizon = ` line",
+            1,
+        ));
+    }
+    std::fs::write(work.join("s.toml"), short.join("\n") + "\n")
+        .map_err(|e| failed(format!("s.toml: {e}"), 1))?;
     run(
         "the unsharded campaign",
         Command::new(alv_pitch).current_dir(&work).args([

@@ -89,6 +89,23 @@ fn python() -> String {
     std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
 }
 
+/// Builds the command-line tool (the dev build the tests run) and returns
+/// its path.
+fn tool(cargo: &str, root: &Path, target: &Path) -> Result<PathBuf, Failed> {
+    run(
+        "cargo build --bin alv-pitch",
+        Command::new(cargo).current_dir(root).args([
+            "build",
+            "--quiet",
+            "-p",
+            "alv-pitch-cli",
+            "--bin",
+            "alv-pitch",
+        ]),
+    )?;
+    Ok(target.join("debug").join("alv-pitch"))
+}
+
 /// Makes (once) the environment at `venv` and returns its interpreter.
 fn environment(venv: &Path) -> Result<PathBuf, Failed> {
     let py = venv.join("bin").join("python");
@@ -247,18 +264,7 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
         return wheel(root, &target);
     }
     if part == Part::Deploy {
-        run(
-            "cargo build --bin alv-pitch",
-            Command::new(&cargo).current_dir(root).args([
-                "build",
-                "--quiet",
-                "-p",
-                "alv-pitch-cli",
-                "--bin",
-                "alv-pitch",
-            ]),
-        )?;
-        return crate::deploy::main(root, &target, &target.join("debug").join("alv-pitch"));
+        return crate::deploy::main(root, &target, &tool(&cargo, root, &target)?);
     }
     if matches!(part, Part::All | Part::Rust) {
         check_features(&cargo, root)?;
@@ -284,17 +290,7 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
     // integration tests run it); `--python` alone builds it if need be.
     let alv_pitch = target.join("debug").join("alv-pitch");
     if part == Part::Python || !alv_pitch.is_file() {
-        run(
-            "cargo build --bin alv-pitch",
-            Command::new(&cargo).current_dir(root).args([
-                "build",
-                "--quiet",
-                "-p",
-                "alv-pitch-cli",
-                "--bin",
-                "alv-pitch",
-            ]),
-        )?;
+        tool(&cargo, root, &target)?;
     }
     run(
         "maturin develop (vsc-py)",

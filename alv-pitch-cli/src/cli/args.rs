@@ -196,12 +196,14 @@ pub(super) fn threads(s: &str) -> Result<usize, String> {
     .map(|n| n as usize)
 }
 
-/// `--lanes`: one of [`alv_pitch_cli::campaign::LANE_COUNTS`].
-pub(super) fn lanes(s: &str) -> Result<usize, String> {
-    match whole_in(s, 1, 8, "") {
-        Ok(n) if alv_pitch_cli::campaign::LANE_COUNTS.contains(&(n as usize)) => Ok(n as usize),
-        _ => Err("must be 1, 4 or 8 (absent: the best for this CPU)".into()),
-    }
+/// `--lanes`: one of [`alv_pitch_cli::campaign::LANE_COUNTS`], checked by
+/// [`LaneCount::new`](alv_pitch_cli::campaign::LaneCount::new) (0, the
+/// library's name of the best, is the option left out on the command line).
+pub(super) fn lanes(s: &str) -> Result<alv_pitch_cli::campaign::LaneCount, String> {
+    whole_in(s, 1, 8, "")
+        .ok()
+        .and_then(|n| alv_pitch_cli::campaign::LaneCount::new(n as usize).ok())
+        .ok_or_else(|| "must be 1, 4 or 8 (absent: the best for this CPU)".into())
 }
 
 /// A count of at least 1 (`--every-steps`).

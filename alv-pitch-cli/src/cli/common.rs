@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 
 use alv_pitch::error::{Error, Name, Param, Refusal};
 use alv_pitch::{Autopilot, InputError, Scenario};
-use alv_pitch_cli::campaign::LaneCount;
 use alv_pitch_cli::output::{absolute, read_input, Destination, FileKind};
 
 use super::args::ScenarioArgs;
@@ -203,24 +202,4 @@ pub(super) fn one_source(
         .into());
     }
     Ok(())
-}
-
-/// The `--lanes` given (absent: the best for this CPU), checked: 0 is the
-/// library's name of the best, not a count to give.
-pub(super) fn lanes_arg(lanes: Option<usize>) -> Result<LaneCount, Error> {
-    // On the command line the best is the option left out, so every other
-    // count gets the same sentence.
-    let refused = |n: usize| -> Error {
-        InputError::text_field(
-            "--lanes",
-            &n.to_string(),
-            "1, 4 or 8 (absent: the best for this CPU)",
-        )
-        .into()
-    };
-    match lanes {
-        None => Ok(LaneCount::Best),
-        Some(0) => Err(refused(0)),
-        Some(n) => LaneCount::new(n).map_err(|_| refused(n)),
-    }
 }

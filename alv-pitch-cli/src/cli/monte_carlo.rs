@@ -10,7 +10,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{self, LawSel, ScenarioArgs};
-use super::common::{lanes_arg, load, not_the_scenario, sets_apply};
+use super::common::{load, not_the_scenario, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -38,7 +38,7 @@ pub(crate) struct MonteCarloCmd {
     /// (docs/performance.md). A release build flies lanes on AVX2 or
     /// AVX-512; a CPU without them flies the runs one by one.
     #[arg(long, allow_hyphen_values = true, value_parser = args::lanes)]
-    pub(super) lanes: Option<usize>,
+    pub(super) lanes: Option<alv_pitch_cli::campaign::LaneCount>,
     /// Output directory, written as a set when complete.
     #[arg(long, default_value = "monte-carlo")]
     pub(super) out: PathBuf,
@@ -62,7 +62,7 @@ impl MonteCarloCmd {
             force,
         } = self;
         let sc = top.then(&sc)?;
-        let lanes = lanes_arg(lanes)?;
+        let lanes = lanes.unwrap_or_default();
         match law {
             LawSel::Csm => sets_apply(&sc, &["dsm"], "the campaign flies the CSM only")?,
             LawSel::Dsm => sets_apply(&sc, &["csm"], "the campaign flies the DSM only")?,

@@ -9,7 +9,7 @@ use alv_pitch_cli::sweep;
 use clap::Args;
 
 use super::args::{finite, lanes, LawArg, ScenarioArgs};
-use super::common::{lanes_arg, load, not_the_scenario, one_source, other_law, sets_apply};
+use super::common::{load, not_the_scenario, one_source, other_law, sets_apply};
 
 // The options of the command (its help is the variant's doc in `Cmd`).
 #[derive(Args, Debug)]
@@ -30,7 +30,7 @@ pub(crate) struct SweepCmd {
     /// one): 1, 4 or 8 (4 fly in the 8-lane loop with copies in the spare
     /// lanes); the outputs are the same byte for byte. Default: 8.
     #[arg(long, allow_hyphen_values = true, value_parser = lanes)]
-    pub(super) lanes: Option<usize>,
+    pub(super) lanes: Option<alv_pitch_cli::campaign::LaneCount>,
     /// Output directory for sweep.csv and the figure (CSV on stdout when absent).
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
@@ -52,7 +52,7 @@ impl SweepCmd {
             force,
         } = self;
         let sc = top.then(&sc)?;
-        let lanes = lanes_arg(lanes)?;
+        let lanes = lanes.unwrap_or_default();
         if force && out.is_none() {
             return Err(InputError::option(Name::Flag("--force"), "applies with --out only").into());
         }

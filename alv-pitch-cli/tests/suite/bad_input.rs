@@ -3,7 +3,7 @@
 //! byte-for-byte reproducible; a failed write keeps the previous file.
 
 use crate::support;
-use support::{bin, fresh};
+use support::{bin, fresh, with};
 
 use std::path::Path;
 use std::process::Command;
@@ -12,28 +12,6 @@ use alv_pitch::scenario::DEFAULT_TOML;
 use alv_pitch::{Autopilot, Scenario, Study};
 use alv_pitch_cli::output::write_atomic;
 use proptest::prelude::*;
-
-/// The default TOML with the first line starting with `key =` (inside
-/// `[section]`) replaced by `key = value`.
-fn with(section: &str, key: &str, value: &str) -> String {
-    let mut out = String::new();
-    let mut in_section = false;
-    let mut done = false;
-    for line in DEFAULT_TOML.lines() {
-        if line.starts_with('[') {
-            in_section = line.starts_with(&format!("[{section}]"));
-        }
-        if in_section && !done && line.split('=').next().map(str::trim) == Some(key) {
-            out.push_str(&format!("{key} = {value}\n"));
-            done = true;
-        } else {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    assert!(done, "no key {section}.{key}");
-    out
-}
 
 fn run_with(text: &str, dir: &Path, i: usize) -> (Option<i32>, String) {
     let p = dir.join(format!("case{i}.toml"));

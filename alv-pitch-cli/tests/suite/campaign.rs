@@ -10,17 +10,6 @@ use std::process::Command;
 use alv_pitch::{Autopilot, Scenario, Study};
 use alv_pitch_cli::campaign::{self, Campaign, Shard};
 
-const FILES: [&str; 8] = [
-    "campaign.json",
-    "runs.csv",
-    "traces.csv",
-    "summary.json",
-    "envelope.svg",
-    "envelope.png",
-    "histogram.svg",
-    "histogram.png",
-];
-
 fn short_study() -> Study {
     // A 40 s horizon keeps the test fast and still crosses the f11 and f12 steps.
     let mut s = Scenario::default();
@@ -29,7 +18,7 @@ fn short_study() -> Study {
 }
 
 fn same(a: &Path, b: &Path) {
-    for f in FILES {
+    for f in campaign::CAMPAIGN_FILES {
         let (x, y) = (
             std::fs::read(a.join(f)).unwrap(),
             std::fs::read(b.join(f)).unwrap(),

@@ -205,6 +205,10 @@ fn the_lane_count_is_checked_by_name() {
         assert_eq!(LaneCount::new(n).ok(), Some(count));
     }
     assert_eq!(LaneCount::Best.get(), campaign::best_lanes());
+    // The documented counts are the enum's, each flown as itself.
+    for n in campaign::LANE_COUNTS {
+        assert_eq!(LaneCount::new(n).map(LaneCount::get).ok(), Some(n));
+    }
     assert_eq!(LaneCount::Four.get(), 4);
     for n in [2, 3, 5, 7, 9, 16] {
         assert!(LaneCount::new(n).is_err(), "{n}");

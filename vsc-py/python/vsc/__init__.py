@@ -10,7 +10,7 @@ callback per integration step, and the GIL released while a loop flies.
   ``StateSpace``), :class:`ConventionalManifold`, :class:`DynamicManifold`,
   :class:`ReachingLaw`, :class:`Controller`, :class:`Servo`, :class:`Gyro`,
   the disturbances (:func:`step`, :func:`gust`, :func:`sine`,
-  :class:`Sampled`), and :func:`simulate`, :func:`linearize`,
+  :class:`Sampled`), and :func:`simulate`, :func:`linearize_loop`,
   :func:`margins`, and :func:`monte_carlo` (a dispersion campaign of
   :func:`simulate` flights on the framework's engine).
 

@@ -97,7 +97,7 @@ fn frozen(
 }
 
 /// The margins of the loop frozen at ``t`` about ``x0`` and broken at the
-/// command (see :func:`linearize`), by this framework's own algorithm
+/// command (see :func:`linearize_loop`), by this framework's own algorithm
 /// (``vsc_core::margins``: gain crossings and phase crossings of
 /// ``L(jw)``, the Nyquist count of the closed loop).
 ///

@@ -79,11 +79,19 @@ fn the_library_crates_package_with_their_licenses_and_nothing_generated() {
 fn no_manifest_names_a_placeholder_and_every_path_dependency_has_a_version() {
     let ws = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
     assert!(!ws.contains("example.invalid"), "a placeholder URL in Cargo.toml");
+    // The workspace's own version ([workspace.package], the first `version`).
+    let version = ws
+        .lines()
+        .find_map(|l| l.strip_prefix("version = "))
+        .expect("[workspace.package] version");
     for krate in LIBRARIES {
         let line = ws
             .lines()
             .find(|l| l.starts_with(&format!("{krate} = ")))
             .unwrap_or_else(|| panic!("{krate} in [workspace.dependencies]"));
-        assert!(line.contains("version = \"0.1.0\""), "{line}");
+        assert!(
+            line.contains(&format!("version = {version}")),
+            "{line} (the workspace is {version})"
+        );
     }
 }

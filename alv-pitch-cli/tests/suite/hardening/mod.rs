@@ -6,7 +6,7 @@
 //! code per kind of fault; messages in one line with shortest numbers.
 
 use crate::support;
-use support::{bin, fresh};
+use support::{bin, fresh, with};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -51,27 +51,6 @@ fn mc_args<'a>(
 fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
     let o: Output = bin().current_dir(dir).args(args).output().unwrap();
     (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
-}
-
-/// The default TOML with `key = value` in `[section]`.
-fn with(section: &str, key: &str, value: &str) -> String {
-    let mut out = String::new();
-    let mut here = false;
-    let mut done = false;
-    for line in DEFAULT_TOML.lines() {
-        if line.starts_with('[') {
-            here = line.split('#').next().unwrap().trim() == format!("[{section}]");
-        }
-        if here && !done && line.split('=').next().map(str::trim) == Some(key) {
-            out.push_str(&format!("{key} = {value}\n"));
-            done = true;
-        } else {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    assert!(done, "{section}.{key} not in the default scenario");
-    out
 }
 
 /// A clean failure: the exit code, one line, no panic, no debug dump.
