@@ -2,7 +2,7 @@
 //!
 //! 1. `cargo test --workspace` (the Rust tests, snapshots and examples).
 //! 2. A virtual environment under `target/py-venv` with maturin, numpy,
-//!    pytest and python-control, made once from the machine's `python3`
+//!    pytest, python-control and Dask (distributed), made once from the machine's `python3`
 //!    (>= 3.9) and kept (a stamp file records what was installed).
 //! 3. `maturin develop` of `vsc-py` into it, in the dev profile that the
 //!    Rust tests built (the module reuses their artifacts).
@@ -25,7 +25,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// What the environment holds: changing this list remakes it.
-const REQUIREMENTS: &[&str] = &["maturin>=1.7,<2", "numpy>=1.21", "pytest>=7", "control>=0.10"];
+const REQUIREMENTS: &[&str] = &[
+    "maturin>=1.7,<2",
+    "numpy>=1.21",
+    "pytest>=7",
+    "control>=0.10",
+    "dask[distributed]>=2023.1",
+];
 
 /// `python -m pip install`, quiet, without writing the bytecode of every
 /// module it installs (scipy's and matplotlib's alone were about 10 of its 17

@@ -12,6 +12,7 @@ use vsc_core::campaign::hex;
 
 use super::{is_campaign_of, metrics_csv_header, summary, Campaign, Manifest, Shard, FORMAT, KIND, MAX_RUNS};
 use crate::output::DirectorySet;
+use alv_pitch::campaign::{order_shards, ShardPart};
 use alv_pitch::error::{clip, CampaignFault, Error, Fault, InputError, Param, Refusal, RowFault, MAX_SHOWN};
 use alv_pitch::study::Autopilot;
 
@@ -317,20 +318,6 @@ fn copy_checked(
     Ok(())
 }
 
-/// Which of the shards `1..=n` are not in `have` (sorted, distinct), as runs
-/// of consecutive shards (the message shows at most eight of them).
-fn missing_shards(have: &[usize], n: usize) -> Refusal {
-    let mut missing: Vec<(usize, usize)> = Vec::new();
-    let mut next = 1;
-    for k in have.iter().copied().chain([n + 1]) {
-        if k > next {
-            missing.push((next, k - 1));
-        }
-        next = k + 1;
-    }
-    Refusal::MissingShards { missing, n }
-}
-
 /// Merges shard directories into `out`: checks that their manifests belong to one
 /// campaign and cover every shard once, then streams their rows in run order into the
 /// merged files while verifying every file (see the module docs of [`super`]), and
@@ -357,59 +344,28 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
             .into());
         }
     }
-    let mut parts = shards
+    let parts = shards
         .iter()
         .map(|d| manifest(d).map(|m| (d.to_path_buf(), m)))
         .collect::<Result<Vec<_>, Error>>()?;
+    let ids: Vec<ShardPart> = parts
+        .iter()
+        .map(|(dir, m)| ShardPart {
+            source: dir.clone(),
+            campaign: Campaign {
+                laws: m.laws.clone(),
+                runs: m.runs,
+                seed: m.seed,
+                shard: Shard::new(m.shard[0], m.shard[1]).expect("manifest checked the shard"),
+            },
+            scenario: m.scenario.clone(),
+        })
+        .collect();
+    let parts: Vec<(PathBuf, Manifest)> = order_shards(&ids, "campaign.json")?
+        .into_iter()
+        .map(|i| parts[i].clone())
+        .collect();
     let (first_dir, first) = parts[0].clone();
-    let n = first.shard[1];
-    for (dir, m) in &parts {
-        if m.laws != first.laws || m.runs != first.runs || m.seed != first.seed || m.shard[1] != n {
-            return Err(InputError::campaign(
-                dir,
-                "campaign.json",
-                CampaignFault::OtherCampaign {
-                    laws: m.laws.clone(),
-                    runs: m.runs,
-                    seed: m.seed,
-                    shards: m.shard[1],
-                    first_laws: first.laws.clone(),
-                    first_runs: first.runs,
-                    first_seed: first.seed,
-                    first_shards: n,
-                },
-            )
-            .into());
-        }
-        if m.scenario != first.scenario {
-            return Err(InputError::campaign(
-                dir,
-                "campaign.json",
-                CampaignFault::OtherScenario {
-                    first: first_dir.to_path_buf(),
-                },
-            )
-            .into());
-        }
-    }
-    parts.sort_by_key(|(_, m)| m.shard[0]);
-    for w in parts.windows(2) {
-        if w[0].1.shard[0] == w[1].1.shard[0] {
-            return Err(InputError::option(
-                Param::Shards,
-                Refusal::ShardTwice {
-                    k: w[0].1.shard[0],
-                    n,
-                    dirs: [w[0].0.to_path_buf(), w[1].0.to_path_buf()],
-                },
-            )
-            .into());
-        }
-    }
-    let have: Vec<usize> = parts.iter().map(|(_, m)| m.shard[0]).collect();
-    if have.len() < n {
-        return Err(InputError::option(Param::Shards, missing_shards(&have, n)).into());
-    }
     let whole = Campaign {
         laws: first.laws.clone(),
         runs: first.runs,

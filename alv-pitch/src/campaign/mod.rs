@@ -119,6 +119,104 @@ pub fn fingerprint(s: &crate::Scenario) -> String {
     vsc_core::campaign::sha256_hex(toml::to_string(s).unwrap_or_default().as_bytes())
 }
 
+/// One shard of a campaign to be joined ([`order_shards`]): where it was
+/// read from (a directory, or a label such as `shards[2]`), its campaign
+/// and its scenario's [`fingerprint`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShardPart {
+    /// Where the shard was read from, as messages name it.
+    pub source: std::path::PathBuf,
+    /// Its campaign and shard.
+    pub campaign: Campaign,
+    /// The fingerprint of the scenario it was flown with.
+    pub scenario: String,
+}
+
+/// Checks that `parts` are shards of one campaign (the laws, runs, seed,
+/// shard count and scenario fingerprint of the first) that cover each shard
+/// `1/N .. N/N` once, and returns their positions in shard order: the
+/// checks of the command line's `merge` and of the Python module's
+/// `vsc.alv.merge`, one definition. `file` is what a part's source holds
+/// its identity in (`campaign.json`; empty for an in-memory table), for
+/// messages.
+///
+/// # Errors
+/// [`InputError::Option`] naming [`Param::Shards`] for no parts, a shard
+/// given twice or shards missing; [`InputError::Campaign`] for a part of
+/// another campaign or scenario, naming it and the first.
+pub fn order_shards(parts: &[ShardPart], file: &'static str) -> Result<Vec<usize>, InputError> {
+    use crate::error::{CampaignFault, Refusal};
+    let Some(first) = parts.first() else {
+        return Err(InputError::option(
+            Param::Shards,
+            "needs at least one shard directory",
+        ));
+    };
+    let (f, n) = (&first.campaign, first.campaign.shard.n());
+    for p in parts {
+        let c = &p.campaign;
+        if c.laws != f.laws || c.runs != f.runs || c.seed != f.seed || c.shard.n() != n {
+            return Err(InputError::campaign(
+                &p.source,
+                file,
+                CampaignFault::OtherCampaign {
+                    laws: c.laws.clone(),
+                    runs: c.runs,
+                    seed: c.seed,
+                    shards: c.shard.n(),
+                    first_laws: f.laws.clone(),
+                    first_runs: f.runs,
+                    first_seed: f.seed,
+                    first_shards: n,
+                },
+            ));
+        }
+        if p.scenario != first.scenario {
+            return Err(InputError::campaign(
+                &p.source,
+                file,
+                CampaignFault::OtherScenario {
+                    first: first.source.clone(),
+                },
+            ));
+        }
+    }
+    let mut order: Vec<usize> = (0..parts.len()).collect();
+    order.sort_by_key(|&i| parts[i].campaign.shard.k());
+    for w in order.windows(2) {
+        let (a, b) = (&parts[w[0]], &parts[w[1]]);
+        if a.campaign.shard.k() == b.campaign.shard.k() {
+            return Err(InputError::option(
+                Param::Shards,
+                Refusal::ShardTwice {
+                    k: a.campaign.shard.k(),
+                    n,
+                    dirs: [a.source.clone(), b.source.clone()],
+                },
+            ));
+        }
+    }
+    if order.len() < n {
+        let have: Vec<usize> = order.iter().map(|&i| parts[i].campaign.shard.k()).collect();
+        return Err(InputError::option(Param::Shards, missing_shards(&have, n)));
+    }
+    Ok(order)
+}
+
+/// Which of the shards `1..=n` are not in `have` (sorted, distinct), as runs
+/// of consecutive shards (the message shows at most eight of them).
+fn missing_shards(have: &[usize], n: usize) -> crate::error::Refusal {
+    let mut missing: Vec<(usize, usize)> = Vec::new();
+    let mut next = 1;
+    for k in have.iter().copied().chain([n + 1]) {
+        if k > next {
+            missing.push((next, k - 1));
+        }
+        next = k + 1;
+    }
+    crate::error::Refusal::MissingShards { missing, n }
+}
+
 /// Parses `k/N` with `1 <= k <= N`.
 ///
 /// # Errors

@@ -138,11 +138,11 @@ pub enum InputError {
         source: std::io::Error,
     },
     /// A campaign or shard directory that is not what it should be.
-    #[error("{}/{file}: {fault}", crate::error::shown(dir))]
+    #[error("{}{}{file}: {fault}", crate::error::shown(dir), if file.is_empty() { "" } else { "/" })]
     Campaign {
         /// The directory.
         dir: PathBuf,
-        /// The file in it.
+        /// The file in it (empty: `dir` is the source itself).
         file: &'static str,
         /// What is wrong (boxed, as [`InputError::Option`]'s reason).
         fault: Box<CampaignFault>,
@@ -260,7 +260,8 @@ impl InputError {
         }
     }
 
-    /// A fault of one file of a campaign directory.
+    /// A fault of one file of a campaign directory (`file` empty: of the
+    /// source `dir` itself, an in-memory table's label).
     pub fn campaign(dir: &std::path::Path, file: &'static str, fault: CampaignFault) -> Self {
         Self::Campaign {
             dir: dir.to_path_buf(),

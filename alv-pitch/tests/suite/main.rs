@@ -10,4 +10,5 @@ static GLOBAL: vsc_core::testing::CountingAllocator = vsc_core::testing::Countin
 
 mod dsm_invariants;
 mod on_board;
+mod shards;
 mod snapshots;

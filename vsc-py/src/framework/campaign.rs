@@ -5,7 +5,7 @@
 use numpy::{PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use vsc_core::campaign::{fly, CampaignError, Fold, Plan, Shard};
+use vsc_core::campaign::{fly, CampaignError, Fold, Plan};
 use vsc_core::sim::Span;
 
 use super::{
@@ -119,7 +119,7 @@ pub(super) fn monte_carlo<'py>(
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
     threads: Option<&Bound<'py, PyAny>>,
-    shard: Option<(i64, i64)>,
+    shard: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     environment()?;
     let n = plant.n1 + 1;
@@ -226,14 +226,7 @@ pub(super) fn monte_carlo<'py>(
         )? as usize,
         None => 0,
     };
-    let shard = match shard {
-        None => Shard::WHOLE,
-        Some((k, m)) => usize::try_from(k)
-            .ok()
-            .zip(usize::try_from(m).ok())
-            .and_then(|(k, m)| Shard::new(k, m).ok())
-            .ok_or_else(|| errors::text_field("shard", &format!("({k}, {m})"), "(k, n) with 1 <= k <= n"))?,
-    };
+    let shard = super::inputs::shard(shard)?;
     let plan = Plan {
         runs,
         seed,

@@ -76,6 +76,26 @@ pub(crate) fn whole(
     }
 }
 
+/// The argument `shard`: absent for the whole campaign, or `(k, n)` with
+/// `1 <= k <= n` (whole numbers), as the command line's `--shard k/n`.
+pub(crate) fn shard(v: Option<&Bound<'_, PyAny>>) -> PyResult<vsc_core::campaign::Shard> {
+    const DOMAIN: &str = "(k, n) with 1 <= k <= n (shards are numbered from 1)";
+    let Some(v) = v else {
+        return Ok(vsc_core::campaign::Shard::WHOLE);
+    };
+    let bad = || errors::text_field("shard", &shown(v), DOMAIN);
+    let pair = v
+        .extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>()
+        .map_err(|_| bad())?;
+    let k = whole("shard", &pair.0, 1, u64::MAX, DOMAIN).map_err(|_| bad())?;
+    let n = whole("shard", &pair.1, 1, u64::MAX, DOMAIN).map_err(|_| bad())?;
+    usize::try_from(k)
+        .ok()
+        .zip(usize::try_from(n).ok())
+        .and_then(|(k, n)| vsc_core::campaign::Shard::new(k, n).ok())
+        .ok_or_else(bad)
+}
+
 /// `v` as a message shows it: its `repr` (the error clips and escapes it,
 /// as every value it shows).
 pub(crate) fn shown(v: &Bound<'_, PyAny>) -> String {

@@ -13,6 +13,7 @@ use crate::framework::{shown, whole};
 use crate::interrupt;
 
 mod scenario;
+mod shards;
 
 pub use scenario::PyScenario;
 
@@ -363,14 +364,21 @@ pub const MAX_TABLE_ROWS: usize = 10_000_000;
 ///     Called with ``1`` after each run, in run order, on the calling
 ///     thread: ``tqdm(total=runs).update`` is a progress bar. An exception
 ///     it raises stops the campaign and is raised at once.
+/// shard : (int, int), optional
+///     ``(k, n)``: fly only the runs ``[(k-1) runs / n, k runs / n)``, as
+///     the command line's ``--shard k/n`` (``1 <= k <= n <= runs``); each
+///     run is the one the whole campaign flies, bit for bit, and
+///     :func:`merge` joins the ``n`` tables into the whole campaign's.
 ///
 /// Returns
 /// -------
-/// dict of str to numpy.ndarray
-///     The command's ``runs.csv`` by column: ``index``, ``law`` (a list of
-///     str), the metrics and the draw. The columns are built as the runs
+/// Table
+///     A dict of str to numpy.ndarray: the command's ``runs.csv`` by
+///     column (``index``, ``law``, the metrics and the draw; a text column
+///     such as ``law`` is a list of str). The columns are built as the runs
 ///     arrive: about 184 bytes a row (a float64 a numeric column), never
-///     the rows' text.
+///     the rows' text. Its ``campaign`` attribute names the campaign and
+///     shard it is, for :func:`merge`.
 ///
 /// Raises
 /// ------
@@ -383,7 +391,7 @@ pub const MAX_TABLE_ROWS: usize = 10_000_000;
 ///     Ctrl-C: the flights stop within about half a second and nothing is
 ///     returned.
 #[pyfunction]
-#[pyo3(signature = (scenario, law, runs, seed = None, threads = None, lanes = None, progress = None))]
+#[pyo3(signature = (scenario, law, runs, seed = None, threads = None, lanes = None, progress = None, shard = None))]
 #[allow(clippy::too_many_arguments)] // one per option of the command
 pub fn monte_carlo<'py>(
     py: Python<'py>,
@@ -394,7 +402,8 @@ pub fn monte_carlo<'py>(
     threads: Option<&Bound<'py, PyAny>>,
     lanes: Option<&Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
+    shard: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
     let laws =
         match law {
             "both" => vec![Autopilot::Csm, Autopilot::Dsm],
@@ -438,10 +447,10 @@ pub fn monte_carlo<'py>(
         laws,
         runs,
         seed,
-        shard: campaign::Shard::WHOLE,
+        shard: crate::framework::shard(shard)?,
     };
     campaign::check_arguments(&c, threads).map_err(errors::input)?;
-    let rows = c.runs * c.laws.len();
+    let rows = c.range().len() * c.laws.len();
     if rows > MAX_TABLE_ROWS {
         return Err(errors::input(alv_pitch::InputError::count(
             Name::Flag("runs"),
@@ -449,11 +458,13 @@ pub fn monte_carlo<'py>(
             alv_pitch::error::Allowed::count(
                 "at most ",
                 (MAX_TABLE_ROWS / c.laws.len()) as u64,
-                " for a table of at most 1e7 rows in memory (about 184 bytes a row); the command line streams any campaign to files",
+                " a shard, for a table of at most 1e7 rows in memory (about 184 bytes a row; shard=(k, n) flies a part); the command line streams any campaign to files",
             ),
         )));
     }
-    let study = study(py, &copied(scenario))?;
+    let sc = copied(scenario);
+    let fingerprint = campaign::fingerprint(&sc.inner);
+    let study = study(py, &sc)?;
     campaign::check(&study, &c, threads).map_err(errors::input)?;
     let header = campaign::metrics_csv_header();
     let mut table = convert::Table::new(&header);
@@ -476,7 +487,7 @@ pub fn monte_carlo<'py>(
         |_, ()| progress.as_ref().map_or(Ok(()), |cb| cb.call1((1,)).map(drop)),
     )?;
     result.map_err(errors::tool)?;
-    table.into_dict(py)
+    shards::table(py, table.into_dict(py)?, &c, &fingerprint)
 }
 
 /// Registers the study's class and functions (`vsc._vsc.alv_*`; the package
@@ -488,5 +499,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(frozen_loop, m)?)?;
     m.add_function(wrap_pyfunction!(monte_carlo, m)?)?;
+    m.add_function(wrap_pyfunction!(shards::merge, m)?)?;
     Ok(())
 }

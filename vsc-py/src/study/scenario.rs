@@ -168,6 +168,14 @@ impl PyScenario {
             .map_err(|e| errors::text_field("Scenario", &e.to_string(), "a scenario that serialises"))
     }
 
+    /// Pickles as its TOML text, which ``Scenario.from_toml`` reads back to
+    /// the same scenario: a scenario can be sent to another process (a Dask
+    /// or multiprocessing worker).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_toml = py.get_type::<PyScenario>().getattr("from_toml")?;
+        Ok((from_toml, (self.to_toml()?,)))
+    }
+
     fn __repr__(&self) -> String {
         let s = &self.inner;
         format!(
