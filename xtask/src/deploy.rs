@@ -15,6 +15,9 @@
 //!    task resubmitted alone (`ALV_RESUBMIT`), and the new merge gives the
 //!    same bytes.
 //!
+//! The tool is the one the docs install, `cargo install --path alv-pitch-cli`
+//! (into `target/install`, checked to be the `alv-pitch` on the PATH and to
+//! run, before Slurm is looked for), and the recipes call it from the PATH.
 //! The daemons started here are stopped at the end, whatever the outcome.
 
 use std::path::{Path, PathBuf};
@@ -198,6 +201,7 @@ fn submit(
 ) -> Result<String, Failed> {
     let mut cmd = cluster.slurm("bash");
     cmd.current_dir(work)
+        .env_remove("ALV_PITCH")
         .arg(root.join("deploy/slurm-submit.sh"))
         .arg(out);
     for (k, v) in env {
@@ -241,8 +245,63 @@ fn same_bytes(work: &Path, dir: &str) -> Result<(), Failed> {
     Ok(())
 }
 
-/// The step: skipped (with its reason, exit 0) when Slurm cannot be had.
-pub fn main(root: &Path, target: &Path, alv_pitch: &Path) -> Result<(), Failed> {
+/// `cargo install --path alv-pitch-cli` into `target/install` (the binary
+/// the recipes call, as the docs install it; the workspace's target
+/// directory, so the release artifacts of the wheel's build are reused),
+/// then checks that `alv-pitch` on the PATH is that binary and runs.
+/// Returns the PATH with its `bin` first.
+fn install(cargo: &str, root: &Path, target: &Path) -> Result<String, Failed> {
+    let prefix = target.join("install");
+    run(
+        "cargo install --path alv-pitch-cli",
+        Command::new(cargo)
+            .current_dir(root)
+            .args([
+                "install",
+                "--quiet",
+                "--locked",
+                "--force",
+                "--path",
+                "alv-pitch-cli",
+                "--root",
+            ])
+            .arg(&prefix)
+            .arg("--target-dir")
+            .arg(target),
+    )?;
+    let bin = prefix.join("bin");
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let found = output(
+        Command::new("sh")
+            .env("PATH", &path)
+            .args(["-c", "command -v alv-pitch"]),
+    );
+    if found.as_deref() != Some(bin.join("alv-pitch").to_string_lossy().as_ref()) {
+        return Err(failed(
+            format!(
+                "xtask test --deploy: alv-pitch on the PATH is {found:?}, not the one installed in {}",
+                bin.display()
+            ),
+            1,
+        ));
+    }
+    let version = output(Command::new("alv-pitch").env("PATH", &path).arg("--version")).unwrap_or_default();
+    let want = format!("alv-pitch {}", env!("CARGO_PKG_VERSION"));
+    if version != want {
+        return Err(failed(
+            format!("xtask test --deploy: the installed alv-pitch --version says {version:?}, not {want:?}"),
+            1,
+        ));
+    }
+    eprintln!("xtask test --deploy: `cargo install --path alv-pitch-cli` put {want} on the PATH");
+    Ok(path)
+}
+
+/// The step: `cargo install` of the tool, then the Slurm recipe calling it
+/// from the PATH; the Slurm part is skipped (with its reason, exit 0) when
+/// Slurm cannot be had.
+pub fn main(cargo: &str, root: &Path, target: &Path) -> Result<(), Failed> {
+    let path = install(cargo, root, target)?;
     if let Err(why) = ensure_packages() {
         eprintln!("xtask test --deploy: skipped: {why}");
         return Ok(());
@@ -280,23 +339,28 @@ pub fn main(root: &Path, target: &Path, alv_pitch: &Path) -> Result<(), Failed> 
         .map_err(|e| failed(format!("s.toml: {e}"), 1))?;
     run(
         "the unsharded campaign",
-        Command::new(alv_pitch).current_dir(&work).args([
-            "--scenario",
-            "s.toml",
-            "monte-carlo",
-            "--law",
-            "both",
-            "--runs",
-            "8",
-            "--seed",
-            "7",
-            "--out",
-            "whole",
-        ]),
+        Command::new("alv-pitch")
+            .env("PATH", &path)
+            .current_dir(&work)
+            .args([
+                "--scenario",
+                "s.toml",
+                "monte-carlo",
+                "--law",
+                "both",
+                "--runs",
+                "8",
+                "--seed",
+                "7",
+                "--out",
+                "whole",
+            ]),
     )?;
     let mut env: Vec<(&str, String)> = CAMPAIGN.iter().map(|(k, v)| (*k, v.to_string())).collect();
     env.push(("ALV_SCENARIO", "s.toml".into()));
-    env.push(("ALV_PITCH", alv_pitch.display().to_string()));
+    // The recipes call `alv-pitch` on the PATH (ALV_PITCH unset): the
+    // installed one; sbatch passes the submitting environment to the jobs.
+    env.push(("PATH", path));
     let limit = Duration::from_secs(180);
     // 1. The recipe as a user submits it.
     let merge = submit(&cluster, root, &work, &env, "campaign")?;

@@ -9,12 +9,14 @@
 //! 4. `pytest vsc-py/tests`, with the command-line tool the tests compare
 //!    against (`ALV_PITCH_BIN`, the dev build of step 1).
 //!
-//! 5. The wheel a team shares: `maturin build --release` writes one abi3
-//!    wheel under `target/wheels`, which is installed into a fresh
-//!    environment (`target/wheel-venv`), which runs the pytest of the
-//!    README's Python snippet from outside the source tree. It costs a release build (a few
-//!    CPU-minutes), so it runs under CI (`CI=true`) or with `--wheel`, and
-//!    says that it is skipped otherwise.
+//! 5. The packages: `maturin build --release --sdist` writes one abi3 wheel
+//!    (the one a team shares) and the source distribution under
+//!    `target/wheels`. Each is installed into a fresh environment
+//!    (`target/wheel-venv`; `target/sdist-venv`, where pip builds the sdist
+//!    from source as it would for a user), which imports `vsc` and runs the
+//!    pytest of the README's Python snippet from outside the source tree. It
+//!    costs two release builds (a few CPU-minutes each), so it runs under CI
+//!    (`CI=true`) or with `--wheel`, and says that it is skipped otherwise.
 //!
 //! `--rust` runs step 1 only, `--python` steps 2 to 4 only, `--wheel` step
 //! 5 only. Arguments after `--` go to pytest. `--deploy` runs the Slurm
@@ -270,7 +272,7 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
         return wheel(root, &target);
     }
     if part == Part::Deploy {
-        return crate::deploy::main(root, &target, &tool(&cargo, root, &target)?);
+        return crate::deploy::main(&cargo, root, &target);
     }
     if matches!(part, Part::All | Part::Rust) {
         check_features(&cargo, root)?;
@@ -333,8 +335,11 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
 /// against the installed wheel.
 const SNIPPET_TEST: &str = "tests/test_study.py::test_the_readme_python_snippet_runs";
 
-/// Step 5: `maturin build --release` (one abi3 wheel), installed into a
-/// fresh environment, which runs the README's Python snippet.
+/// Step 5: `maturin build --release --sdist` (one abi3 wheel and the
+/// source distribution), each installed into a fresh environment that runs
+/// the README's Python snippet from outside the source tree: the wheel as a
+/// team shares it, the sdist as pip builds it from source (a release build
+/// in pip's own temporary directory).
 fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
     // maturin from the test environment (made if need be).
     let py = environment(&target.join("py-venv"))?;
@@ -345,62 +350,92 @@ fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
             .map_err(|e| failed(format!("{}: {e}", out.display()), 1))?
             .flatten()
         {
-            if e.file_name().to_string_lossy().ends_with(".whl") {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.ends_with(".whl") || name.ends_with(".tar.gz") {
                 std::fs::remove_file(e.path())
-                    .map_err(|e| failed(format!("cannot clear an old wheel: {e}"), 1))?;
+                    .map_err(|e| failed(format!("cannot clear an old package: {e}"), 1))?;
             }
         }
     }
     run(
-        "maturin build --release (vsc-py)",
+        "maturin build --release --sdist (vsc-py)",
         Command::new(&maturin)
             .current_dir(root.join("vsc-py"))
-            .args(["build", "--release", "--quiet", "--out"])
+            .args(["build", "--release", "--sdist", "--quiet", "--out"])
             .arg(&out),
     )?;
-    let wheels: Vec<PathBuf> = std::fs::read_dir(&out)
+    let packages: Vec<PathBuf> = std::fs::read_dir(&out)
         .map_err(|e| failed(format!("{}: {e}", out.display()), 1))?
         .flatten()
         .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "whl"))
         .collect();
-    let [whl] = &wheels[..] else {
-        return Err(failed(
-            format!("maturin wrote {} wheels, not one: {wheels:?}", wheels.len()),
-            1,
-        ));
+    let one = |ext: &str| -> Result<PathBuf, Failed> {
+        let found: Vec<&PathBuf> = packages
+            .iter()
+            .filter(|p| p.to_string_lossy().ends_with(ext))
+            .collect();
+        match found[..] {
+            [p] => Ok(p.clone()),
+            _ => Err(failed(
+                format!("maturin wrote {} {ext} files, not one: {found:?}", found.len()),
+                1,
+            )),
+        }
     };
-    let name = whl
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    if !name.contains("-abi3-") {
+    let (whl, sdist) = (one(".whl")?, one(".tar.gz")?);
+    let name = |p: &Path| {
+        p.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    if !name(&whl).contains("-abi3-") {
         return Err(failed(
-            format!("the wheel {name} is not abi3 (one wheel for every CPython >= 3.9)"),
+            format!(
+                "the wheel {} is not abi3 (one wheel for every CPython >= 3.9)",
+                name(&whl)
+            ),
             1,
         ));
     }
-    let venv = target.join("wheel-venv");
+    installed(root, &target.join("wheel-venv"), &whl, "the wheel")?;
+    installed(root, &target.join("sdist-venv"), &sdist, "the sdist")
+}
+
+/// Installs `package` into a fresh environment at `venv` and runs, from
+/// outside the source tree, `import vsc` (which must be the installed one)
+/// and the README's Python snippet. An sdist is built by pip from source in
+/// its own temporary directory: `CARGO_TARGET_DIR` is removed from its
+/// environment, since maturin's sdist stamps every file with one old time
+/// and cargo would take a shared target's stale artifacts for fresh.
+fn installed(root: &Path, venv: &Path, package: &Path, what: &str) -> Result<(), Failed> {
+    let name = package
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     run(
         &format!("a fresh environment at {}", venv.display()),
-        Command::new(python()).args(["-m", "venv", "--clear"]).arg(&venv),
+        Command::new(python()).args(["-m", "venv", "--clear"]).arg(venv),
     )?;
     let vpy = venv.join("bin").join("python");
-    run(
-        &format!("pip install {name} pytest"),
-        Command::new(&vpy).args(PIP_INSTALL).arg(whl).arg("pytest>=7"),
-    )?;
-    // From outside the source tree, so that `import vsc` is the wheel's.
     let outside = std::env::temp_dir();
     run(
-        "import vsc from the installed wheel",
+        &format!("pip install {name} pytest"),
+        Command::new(&vpy)
+            .current_dir(&outside)
+            .env_remove("CARGO_TARGET_DIR")
+            .args(PIP_INSTALL)
+            .arg(package)
+            .arg("pytest>=7"),
+    )?;
+    run(
+        &format!("import vsc from {what}"),
         Command::new(&vpy).current_dir(&outside).args([
             "-c",
             "import vsc; assert 'site-packages' in vsc.__file__, vsc.__file__; print('vsc from', vsc.__file__)",
         ]),
     )?;
     run(
-        "the README's Python snippet on the installed wheel",
+        &format!("the README's Python snippet on {what}"),
         Command::new(&vpy)
             .current_dir(&outside)
             .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
