@@ -9,8 +9,8 @@
 //! 4. `pytest vsc-py/tests`, with the command-line tool the tests compare
 //!    against (`ALV_PITCH_BIN`, the dev build of step 1).
 //!
-//! 5. The packages: `maturin build --release --sdist` writes one abi3 wheel
-//!    (the one a team shares) and the source distribution under
+//! 5. The packages: `maturin build --release` writes one abi3 wheel (the
+//!    one a team shares) and `maturin sdist` the source distribution under
 //!    `target/wheels`. Each is installed into a fresh environment
 //!    (`target/wheel-venv`; `target/sdist-venv`, where pip builds the sdist
 //!    from source as it would for a user), which imports `vsc` and runs the
@@ -335,8 +335,8 @@ pub fn main(root: &Path, args: &[String]) -> Result<(), Failed> {
 /// against the installed wheel.
 const SNIPPET_TEST: &str = "tests/test_study.py::test_the_readme_python_snippet_runs";
 
-/// Step 5: `maturin build --release --sdist` (one abi3 wheel and the
-/// source distribution), each installed into a fresh environment that runs
+/// Step 5: `maturin build --release` (one abi3 wheel) and `maturin sdist`
+/// (the source distribution), each installed into a fresh environment that runs
 /// the README's Python snippet from outside the source tree: the wheel as a
 /// team shares it, the sdist as pip builds it from source (a release build
 /// in pip's own temporary directory).
@@ -357,11 +357,21 @@ fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
             }
         }
     }
+    // The wheel from the tree, the sdist apart: `maturin build --sdist`
+    // builds its wheel from the unpacked sdist, whose files maturin stamps
+    // with one 2006 time (see `installed`).
     run(
-        "maturin build --release --sdist (vsc-py)",
+        "maturin build --release (vsc-py)",
         Command::new(&maturin)
             .current_dir(root.join("vsc-py"))
-            .args(["build", "--release", "--sdist", "--quiet", "--out"])
+            .args(["build", "--release", "--quiet", "--out"])
+            .arg(&out),
+    )?;
+    run(
+        "maturin sdist (vsc-py)",
+        Command::new(&maturin)
+            .current_dir(root.join("vsc-py"))
+            .args(["sdist", "--quiet", "--out"])
             .arg(&out),
     )?;
     let packages: Vec<PathBuf> = std::fs::read_dir(&out)
