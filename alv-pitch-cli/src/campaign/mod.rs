@@ -25,6 +25,7 @@
 //! passes over the written files ([`summary`]), with a fixed memory.
 
 mod files;
+pub mod margins;
 pub mod summary;
 
 use std::path::Path;

@@ -42,6 +42,14 @@ pub(crate) struct AnalyzeCmd {
     /// exact to rounding (docs/analysis.md compares them).
     #[arg(long, value_enum, default_value = "differences")]
     pub(super) jacobians: JacobiansArg,
+    /// Analyse run INDEX of a campaign (its dispersed vehicle and servo,
+    /// drawn as monte-carlo and monte-carlo-margins draw it) instead of the
+    /// nominal: the rows of that run in monte-carlo-margins' margins.csv.
+    #[arg(long, allow_hyphen_values = true, value_parser = super::args::run_index)]
+    pub(super) run: Option<usize>,
+    /// The seed of the campaign of --run.
+    #[arg(long, requires = "run", allow_hyphen_values = true, value_parser = super::args::seed)]
+    pub(super) seed: Option<u64>,
     /// Replace an existing --out or --loop-out file that is not this
     /// command's output (a rerun's files are replaced without it).
     #[arg(long)]
@@ -75,15 +83,26 @@ impl AnalyzeCmd {
             loop_at,
             loop_out,
             jacobians,
+            run,
+            seed,
             force,
         } = self;
         let sc = top.then(&sc)?;
         let law = Autopilot::from(law);
-        sets_apply(
-            &sc,
-            &["dispersions", other_law(law)],
-            "the analysis linearises the nominal loop of one law",
-        )?;
+        if run.is_some() {
+            sets_apply(
+                &sc,
+                &[other_law(law)],
+                "the analysis linearises the loop of one law",
+            )?;
+        } else {
+            sets_apply(
+                &sc,
+                &["dispersions", other_law(law)],
+                "the analysis linearises the nominal loop of one law (--run analyses a dispersed run)",
+            )?;
+        }
+        let run = run.map(|i| (i, seed.unwrap_or(alv_pitch_cli::campaign::DEFAULT_SEED)));
         analyze(
             &sc,
             law,
@@ -93,6 +112,7 @@ impl AnalyzeCmd {
             loop_at,
             loop_out,
             jacobians.into(),
+            run,
             force,
         )
     }
@@ -110,6 +130,7 @@ fn analyze(
     loop_at: Option<f64>,
     loop_out: Option<PathBuf>,
     jacobians: alv_pitch::analysis::Jacobians,
+    run: Option<(usize, u64)>,
     force: bool,
 ) -> Result<(), Error> {
     use alv_pitch::analysis;
@@ -127,6 +148,25 @@ fn analyze(
     check_outputs(&sc.scenario, &outputs, force)?;
     let study = Study::new(load(sc)?)?;
     let horizon = study.nominal().horizon();
+    // Run `i` of seed `s`: its truth, as the campaigns draw it.
+    let truth = match run {
+        None => None,
+        Some((i, seed)) => {
+            let draw = study.scenario().dispersions.draw(seed, i as u64);
+            Some(
+                study
+                    .truth(&draw.apply(study.scenario()))
+                    .map_err(|e| InputError::Run {
+                        run: i,
+                        draw: draw.describe(),
+                        source: Box::new(e),
+                    })?,
+            )
+        }
+    };
+    let autopilots = study.autopilots(&[law])?;
+    let analyse =
+        |times: &[f64]| analysis::analyse_against(&study, &autopilots, law, truth.as_ref(), times, jacobians);
     let times = match (at, every) {
         (Some(t), _) => {
             finite_arg(
@@ -172,7 +212,7 @@ fn analyze(
     // Both outputs are computed first, then written as one set.
     let mut csv = None;
     if csv_to.is_some() {
-        let mut a = analysis::analyse_with(&study, law, &times, jacobians).map_err(by(instants))?;
+        let mut a = analyse(&times).map_err(by(instants))?;
         a.skipped = a.skipped.into_iter().map(|(t, e)| (t, by(instants)(e))).collect();
         for (t, e) in &a.skipped {
             note!("alv-pitch: t = {t:?} s skipped: {}", chain(e));
@@ -191,7 +231,7 @@ fn analyze(
     }
     let mut json = None;
     if let (Some(t), Some(_)) = (loop_at, &json_to) {
-        let mut a = analysis::analyse_with(&study, law, &[t], jacobians).map_err(by("--loop-at"))?;
+        let mut a = analyse(&[t]).map_err(by("--loop-at"))?;
         let f = match a.rows.pop() {
             Some(f) => f,
             None => return Err(by("--loop-at")(a.skipped.remove(0).1).into()),

@@ -7,7 +7,9 @@ use alv_pitch::error::{Name, Refusal};
 use alv_pitch::{Autopilot, InputError};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use super::{analyze, coefficients, design, merge, monte_carlo, scenario, simulate, sweep};
+use super::{
+    analyze, coefficients, design, merge, monte_carlo, monte_carlo_margins, scenario, simulate, sweep,
+};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -140,6 +142,22 @@ pub(super) enum Cmd {
     /// Example: alv-pitch monte-carlo --law both --runs 1000 --seed 7 --out mc
     #[command(after_long_help = EXIT_CODES)]
     MonteCarlo(monte_carlo::MonteCarloCmd),
+    /// The frozen-time margins of every dispersed run along its flight.
+    ///
+    /// Run i is monte-carlo's run i (the same draw of vehicle, servo and
+    /// disturbances; the autopilot designed on the nominal), flown once to
+    /// find its loss, then analysed as analyze analyses the nominal at 0,
+    /// --every, ... up to its loss. Writes margins.csv (index, then
+    /// analyze's columns), margins_summary.json (per instant the 0, 1, 5,
+    /// 50, 95, 99 and 100 % points of each margin, each margin's worst run
+    /// and instant with its draw, the nominal's values, the rank
+    /// correlation of each run's worst margin with each drawn parameter),
+    /// margins_envelope.{svg,png} and margins.json into --out
+    /// (docs/analysis.md). `analyze --run I --seed S` reproduces a run.
+    ///
+    /// Example: alv-pitch monte-carlo-margins --law dsm --runs 200 --seed 7 --every 5 --out margins
+    #[command(after_long_help = EXIT_CODES)]
+    MonteCarloMargins(monte_carlo_margins::MonteCarloMarginsCmd),
     /// Merge shard directories into what one campaign would have written.
     ///
     /// Every shard is verified (manifest, scenario fingerprint, checksums,
@@ -172,6 +190,13 @@ fn whole_in(s: &str, lo: u64, hi: u64, domain: &str) -> Result<u64, String> {
 pub(super) fn runs(s: &str) -> Result<usize, String> {
     let max = alv_pitch_cli::campaign::MAX_RUNS as u64;
     whole_in(s, 1, max, &format!("a whole number from 1 to {max}")).map(|n| n as usize)
+}
+
+/// `--run`: a run index of a campaign, 0 to
+/// [`alv_pitch_cli::campaign::MAX_RUNS`] - 1.
+pub(super) fn run_index(s: &str) -> Result<usize, String> {
+    let max = alv_pitch_cli::campaign::MAX_RUNS as u64 - 1;
+    whole_in(s, 0, max, &format!("a run index from 0 to {max}")).map(|n| n as usize)
 }
 
 /// `--seed`: any 64-bit seed.

@@ -59,6 +59,7 @@ pub(super) fn flag(p: Param) -> &'static str {
         Param::Shards => "merge",
         Param::Set => "--set",
         Param::Force => "--force",
+        Param::Every => "--every",
     }
 }
 

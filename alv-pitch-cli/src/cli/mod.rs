@@ -29,6 +29,7 @@ mod common;
 mod design;
 mod merge;
 mod monte_carlo;
+mod monte_carlo_margins;
 mod scenario;
 mod simulate;
 mod sweep;
@@ -48,6 +49,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Cmd::Analyze(c) => c.run(top),
         Cmd::Simulate(c) => c.run(top),
         Cmd::MonteCarlo(c) => c.run(top),
+        Cmd::MonteCarloMargins(c) => c.run(top),
         Cmd::Merge(c) => c.run(top),
         Cmd::Sweep(c) => c.run(top),
     }

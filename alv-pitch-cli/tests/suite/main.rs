@@ -9,6 +9,7 @@ mod campaign;
 mod errors;
 mod hardening;
 mod lanes;
+mod margins;
 mod presentation;
 mod scenarios_and_tables;
 mod study;

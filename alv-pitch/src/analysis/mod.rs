@@ -60,7 +60,7 @@ use crate::study::{Autopilot, Flight, PitchLoop, Study};
 use crate::trace::Channel;
 
 mod text;
-pub use text::{csv, loop_json, CSV_COLUMNS, LOOP_JSON_KEYS};
+pub use text::{csv, csv_header, csv_row, loop_json, CSV_COLUMNS, LOOP_JSON_KEYS};
 
 /// Half the interval over which the coefficients' rate of change is
 /// measured, s.
@@ -368,6 +368,24 @@ pub fn analyse_with(
     times: &[f64],
     jacobians: Jacobians,
 ) -> Result<Analysis, InputError> {
+    analyse_against(study, &study.autopilots(&[law])?, law, None, times, jacobians)
+}
+
+/// [`analyse_with`] of the loop of `autopilots` (designed on the nominal,
+/// as every flight's) against `truth`: a dispersed run's vehicle and servo
+/// (the nominal's when `None`), as a campaign of analyses
+/// ([`crate::campaign::margins`]) and `analyze --run` take it.
+///
+/// # Errors
+/// As [`analyse`].
+pub fn analyse_against(
+    study: &Study,
+    autopilots: &crate::study::Autopilots<'_>,
+    law: Autopilot,
+    truth: Option<&crate::study::Truth>,
+    times: &[f64],
+    jacobians: Jacobians,
+) -> Result<Analysis, InputError> {
     let horizon = study.nominal().horizon();
     for &t in times {
         if !(t >= 0.0 && t <= horizon) {
@@ -378,8 +396,8 @@ pub fn analyse_with(
             ));
         }
     }
-    let mut flight = study.prepare(law, None)?;
-    let tau = study.scenario().servo.tau;
+    let mut flight = autopilots.flight(study, law, truth)?;
+    let tau = truth.map_or(study.scenario().servo.tau, |t| t.servo.tau);
     let servo = FirstOrderActuator::new(tau, f64::INFINITY)
         .map_err(|e| InputError::plant("servo.", "the servo cannot be built", e))?;
     match &mut flight {

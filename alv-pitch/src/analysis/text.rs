@@ -46,6 +46,15 @@ fn num(v: f64) -> String {
 /// header: the same columns whatever the rows, none included (a pole's two
 /// columns for each state of the law's loop, [`state_names`]).
 pub fn csv(law: Autopilot, rows: &[Frozen]) -> String {
+    let mut out = csv_header(law);
+    for f in rows {
+        out.push_str(&csv_row(f));
+    }
+    out
+}
+
+/// The header line of [`csv`] for `law`, with its line end.
+pub fn csv_header(law: Autopilot) -> String {
     let n = state_names(law).len();
     let mut head: Vec<String> = CSV_COLUMNS.iter().map(|s| s.to_string()).collect();
     for k in 1..=n {
@@ -54,46 +63,49 @@ pub fn csv(law: Autopilot, rows: &[Frozen]) -> String {
     }
     let mut out = head.join(",");
     out.push('\n');
-    for f in rows {
-        let m = &f.margins;
-        let sum = m.summary();
-        let (zeta, wz) = f.least_damped().map_or((f64::NAN, f64::NAN), |p| (p.zeta, p.wn));
-        let slowest = f.poles.first().map_or(f64::NAN, |p| p.wn);
-        let fastest = f.poles.last().map_or(f64::NAN, |p| p.wn);
-        let mut fields = vec![
-            num(f.t),
-            f.law.name().to_string(),
-            num(sum.gm_low_db),
-            num(sum.w_gm_low),
-            num(sum.gm_high_db),
-            num(sum.w_gm_high),
-            num(sum.pm_deg),
-            num(sum.w_pm),
-            num(sum.delay_margin * 1e3),
-            num(sum.w_delay_margin),
-            m.gain_crossovers.len().to_string(),
-            m.phase_crossovers.len().to_string(),
-            m.open_loop_unstable.to_string(),
-            m.nyquist_ccw.to_string(),
-            m.closed_loop_unstable.to_string(),
-            u8::from(m.is_stable()).to_string(),
-            num(zeta),
-            num(wz),
-            num(slowest),
-            num(fastest),
-            num(f.plant_rate),
-            num(f.gain_rate),
-            num(f.slowness()),
-            u8::from(f.design_held).to_string(),
-            num(f.eig_cond),
-        ];
-        for p in &f.poles {
-            fields.push(num(p.s.re));
-            fields.push(num(p.s.im));
-        }
-        out.push_str(&fields.join(","));
-        out.push('\n');
+    out
+}
+
+/// One row of [`csv`], with its line end.
+pub fn csv_row(f: &Frozen) -> String {
+    let m = &f.margins;
+    let sum = m.summary();
+    let (zeta, wz) = f.least_damped().map_or((f64::NAN, f64::NAN), |p| (p.zeta, p.wn));
+    let slowest = f.poles.first().map_or(f64::NAN, |p| p.wn);
+    let fastest = f.poles.last().map_or(f64::NAN, |p| p.wn);
+    let mut fields = vec![
+        num(f.t),
+        f.law.name().to_string(),
+        num(sum.gm_low_db),
+        num(sum.w_gm_low),
+        num(sum.gm_high_db),
+        num(sum.w_gm_high),
+        num(sum.pm_deg),
+        num(sum.w_pm),
+        num(sum.delay_margin * 1e3),
+        num(sum.w_delay_margin),
+        m.gain_crossovers.len().to_string(),
+        m.phase_crossovers.len().to_string(),
+        m.open_loop_unstable.to_string(),
+        m.nyquist_ccw.to_string(),
+        m.closed_loop_unstable.to_string(),
+        u8::from(m.is_stable()).to_string(),
+        num(zeta),
+        num(wz),
+        num(slowest),
+        num(fastest),
+        num(f.plant_rate),
+        num(f.gain_rate),
+        num(f.slowness()),
+        u8::from(f.design_held).to_string(),
+        num(f.eig_cond),
+    ];
+    for p in &f.poles {
+        fields.push(num(p.s.re));
+        fields.push(num(p.s.im));
     }
+    let mut out = fields.join(",");
+    out.push('\n');
     out
 }
 

@@ -18,6 +18,7 @@
 
 mod engine;
 mod lanes;
+pub mod margins;
 
 use crate::error::{Allowed, InputError, Name, Param};
 use crate::study::{Autopilot, Study};

@@ -100,6 +100,8 @@ pub enum Param {
     Set,
     /// Replacing an existing output.
     Force,
+    /// The spacing of the instants of an analysis, s.
+    Every,
 }
 
 impl Param {
@@ -118,6 +120,7 @@ impl Param {
             Param::Shards => "shards",
             Param::Set => "set",
             Param::Force => "force",
+            Param::Every => "every",
         }
     }
 }

@@ -29,6 +29,9 @@
 //!   criterion a lane), flown eight runs at a time in one
 //!   [`Lanes`](crate::scalar::Lanes) loop on the widest vector unit, with the
 //!   bytes of its runs flown one by one.
+//! - [`Envelope`]: measures of the runs at a set of instants (the margins
+//!   of each dispersed run along its flight, say), summarised as their
+//!   percentiles at each instant and the run and instant of each worst case.
 //! - [`Manifest`] and [`merge`]: each shard's table described (campaign,
 //!   shard, header, rows, SHA-256, the caller's fingerprint) and a set of
 //!   shards verified and joined into the whole campaign's table.
@@ -69,12 +72,17 @@
 //! assert!(text.starts_with("run,lost_at,x_end,x_at_1s\n0,,"));
 //! ```
 
+mod envelope;
 mod lanes;
 mod measures;
 mod schedule;
 mod shards;
 mod sink;
 
+pub use envelope::{
+    percentile, rank_correlation, Distribution, Envelope, EnvelopeError, InstantSummary, Summary, Worse,
+    WorstCase,
+};
 pub use lanes::{fly_dispersed, Dispersed};
 pub use measures::{
     fly_loop, fly_loops, peak, Autonomous, Channels, Fold, LossCriterion, Measure, Measures, Never, RunRecord,

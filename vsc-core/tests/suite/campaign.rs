@@ -15,6 +15,7 @@ use vsc_core::sim::cancel::Cancel;
 use vsc_core::sim::{Dynamics, Rk4, Span};
 
 mod engine;
+mod envelope;
 mod lanes;
 mod shards;
 
