@@ -371,7 +371,7 @@ fn wheel(root: &Path, target: &Path) -> Result<(), Failed> {
         "maturin sdist (vsc-py)",
         Command::new(&maturin)
             .current_dir(root.join("vsc-py"))
-            .args(["sdist", "--quiet", "--out"])
+            .args(["sdist", "--out"])
             .arg(&out),
     )?;
     let packages: Vec<PathBuf> = std::fs::read_dir(&out)
