@@ -71,6 +71,16 @@ def monte_carlo(
     shard: Optional[Tuple[int, int]] = None,
 ) -> "Table": ...
 def merge(shards: Sequence["Table"]) -> "Table": ...
+def monte_carlo_margins(
+    scenario: Scenario,
+    law: str,
+    runs: int,
+    seed: int = 1,
+    every: float = 5.0,
+    threads: Optional[int] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    progress: Optional[Callable[[int], Any]] = None,
+) -> Columns: ...
 
 class Table(Dict[str, Union[npt.NDArray[Any], List[str]]]):
     campaign: Dict[str, Any]

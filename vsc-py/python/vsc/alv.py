@@ -5,12 +5,14 @@ The same scenario, checks, messages and outputs as the command-line tool
 (``simulate``), :func:`design` (``design``), :func:`analyze` and
 :func:`frozen_loop` (``analyze``, ``analyze --loop-at``),
 :func:`monte_carlo` (``monte-carlo``, on the same engine, lanes and shards
-included) and :func:`merge` (``merge``: shards joined, with its checks).
+included), :func:`merge` (``merge``: shards joined, with its checks) and
+:func:`monte_carlo_margins` (``monte-carlo-margins``: the margins of every
+dispersed run).
 """
 
 from ._vsc import Scenario
 from ._vsc import simulate_study as simulate
-from ._vsc import design, analyze, frozen_loop, monte_carlo, merge
+from ._vsc import design, analyze, frozen_loop, monte_carlo, merge, monte_carlo_margins
 
 
 class Table(dict):
@@ -37,4 +39,14 @@ class Table(dict):
         self.campaign = campaign
 
 
-__all__ = ["Scenario", "Table", "simulate", "design", "analyze", "frozen_loop", "monte_carlo", "merge"]
+__all__ = [
+    "Scenario",
+    "Table",
+    "simulate",
+    "design",
+    "analyze",
+    "frozen_loop",
+    "monte_carlo",
+    "merge",
+    "monte_carlo_margins",
+]

@@ -490,6 +490,117 @@ pub fn monte_carlo<'py>(
     shards::table(py, table.into_dict(py)?, &c, &fingerprint)
 }
 
+/// The frozen-time margins of every dispersed run of a campaign along its
+/// flight, as ``alv-pitch monte-carlo-margins`` (its ``margins.csv``, by
+/// column).
+///
+/// Run ``i`` is :func:`monte_carlo`'s run ``i`` (the same draw; the
+/// autopilot designed on the nominal), flown once to find where it is lost,
+/// then analysed as :func:`analyze` analyses the nominal at the instants
+/// ``0, every, 2 every, ...`` up to its loss.
+///
+/// Parameters
+/// ----------
+/// scenario : Scenario
+/// law : {"csm", "dsm"}
+/// runs : int
+///     The number of runs, 1 to 1e7.
+/// seed : int, default 1
+///     The campaign's seed (0 to 2**64 - 1).
+/// every : float, default 5.0
+///     The spacing of the instants, s (> 0, at most 1e4 instants).
+/// threads : int, optional
+///     Worker threads, 1 to 256 (one per core when absent).
+/// shard : (int, int), optional
+///     ``(k, n)``: only the runs of shard ``k`` of ``n``; the shards'
+///     tables, stacked in order, are the whole campaign's.
+/// progress : callable, optional
+///     Called with ``1`` after each run, on the calling thread.
+///
+/// Returns
+/// -------
+/// dict of str to numpy.ndarray
+///     ``index`` (the run), then :func:`analyze`'s columns, one row a run
+///     and instant. ``numpy.percentile`` of a column over the rows of one
+///     instant is the command's ``margins_summary.json``.
+///
+/// Raises
+/// ------
+/// FieldError, OptionError
+///     Bad arguments (checked before any flight).
+/// InputError
+///     A run whose dispersed truth cannot be flown.
+#[pyfunction]
+#[pyo3(signature = (scenario, law, runs, seed = None, every = 5.0, threads = None, shard = None, progress = None))]
+#[allow(clippy::too_many_arguments)] // one per option of the command
+pub fn monte_carlo_margins<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyScenario>,
+    law: &str,
+    runs: &Bound<'py, PyAny>,
+    seed: Option<&Bound<'py, PyAny>>,
+    every: f64,
+    threads: Option<&Bound<'py, PyAny>>,
+    shard: Option<&Bound<'py, PyAny>>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let law = self::law(law)?;
+    let runs = whole(
+        "runs",
+        runs,
+        1,
+        campaign::MAX_RUNS as u64,
+        "a whole number from 1 to 10000000",
+    )? as usize;
+    let seed = match seed {
+        None => campaign::DEFAULT_SEED,
+        Some(s) => whole(
+            "seed",
+            s,
+            0,
+            u64::MAX,
+            "a whole number from 0 to 18446744073709551615 (a 64-bit seed)",
+        )?,
+    };
+    let threads = match threads {
+        None => 0,
+        Some(n) => whole(
+            "threads",
+            n,
+            1,
+            campaign::MAX_THREADS as u64,
+            "a whole number from 1 to 256 (absent: one per core)",
+        )? as usize,
+    };
+    let c = Campaign {
+        laws: vec![law],
+        runs,
+        seed,
+        shard: crate::framework::shard(shard)?,
+    };
+    campaign::check_arguments(&c, threads).map_err(errors::input)?;
+    let study = study(py, &copied(scenario))?;
+    campaign::margins::check_margins(&study, &c, every, threads).map_err(errors::input)?;
+    let mut table = convert::Table::new(&campaign::margins::margins_header(law));
+    let ticking = progress.is_some();
+    let (result, table) = interrupt::run(
+        py,
+        |ticks: &std::sync::mpsc::Sender<()>| {
+            let r = campaign::margins::fly_margins(&study, &c, every, threads, &|| {}, |r| {
+                table.push_lines(&r.rows);
+                if ticking {
+                    let _ = ticks.send(());
+                }
+                Ok(())
+            });
+            (r, table)
+        },
+        |_, ()| progress.as_ref().map_or(Ok(()), |cb| cb.call1((1,)).map(drop)),
+    )?;
+    result.map_err(errors::tool)?;
+    table.into_dict(py)
+}
+
 /// Registers the study's class and functions (`vsc._vsc.alv_*`; the package
 /// `vsc.alv` names them).
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -500,5 +611,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(frozen_loop, m)?)?;
     m.add_function(wrap_pyfunction!(monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(shards::merge, m)?)?;
+    m.add_function(wrap_pyfunction!(monte_carlo_margins, m)?)?;
     Ok(())
 }
