@@ -251,7 +251,7 @@ impl Lines {
     }
 
     /// The SHA-256 of everything read.
-    fn digest(self) -> String {
+    pub(super) fn digest(self) -> String {
         hex(&self.hash.finalize())
     }
 }
@@ -318,18 +318,11 @@ fn copy_checked(
     Ok(())
 }
 
-/// Merges shard directories into `out`: checks that their manifests belong to one
-/// campaign and cover every shard once, then streams their rows in run order into the
-/// merged files while verifying every file (see the module docs of [`super`]), and
-/// finalizes, writing `out` as a set. Memory does not grow with the runs.
+/// Refuses an `out` that is, holds or lies inside one of `shards`.
 ///
 /// # Errors
-/// [`Error::Input`] naming the shard and the file when the shards do not fit together or
-/// one is corrupt, or when `out` is one of them; `out` keeps its previous contents then.
-pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
-    if shards.is_empty() {
-        return Err(InputError::option(Param::Shards, "needs at least one shard directory").into());
-    }
+/// [`InputError::Option`] naming [`Param::Out`].
+pub(super) fn refuse_out_in_shards(shards: &[&Path], out: &Path) -> Result<(), Error> {
     let o = crate::output::absolute(out);
     for s in shards {
         let c = crate::output::absolute(s);
@@ -344,6 +337,22 @@ pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
             .into());
         }
     }
+    Ok(())
+}
+
+/// Merges shard directories into `out`: checks that their manifests belong to one
+/// campaign and cover every shard once, then streams their rows in run order into the
+/// merged files while verifying every file (see the module docs of [`super`]), and
+/// finalizes, writing `out` as a set. Memory does not grow with the runs.
+///
+/// # Errors
+/// [`Error::Input`] naming the shard and the file when the shards do not fit together or
+/// one is corrupt, or when `out` is one of them; `out` keeps its previous contents then.
+pub fn merge(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
+    if shards.is_empty() {
+        return Err(InputError::option(Param::Shards, "needs at least one shard directory").into());
+    }
+    refuse_out_in_shards(shards, out)?;
     let parts = shards
         .iter()
         .map(|d| manifest(d).map(|m| (d.to_path_buf(), m)))

@@ -11,8 +11,15 @@
 //! - `margins_envelope.{svg,png}` (a whole campaign): each margin's 1-99 %
 //!   band, extremes, median and nominal along the flight, under the
 //!   disturbance windows, the worst run marked;
+//! - `margins_scenario.toml`: the scenario flown (its fingerprint is the
+//!   manifest's), from which `analyze --scenario margins_scenario.toml --run
+//!   I --seed S` reproduces any run, and `merge` the summary;
 //! - `margins.json`: the manifest ([`MarginsManifest`]).
 //!
+//! The summary and the figure are made from the files ([`finalize`]), by
+//! the same code for a campaign and for the merge of its shards
+//! ([`merge_margins`], which verifies each shard's manifest, scenario and
+//! checksum and every row's run first), so the two give the same bytes.
 //! Written as a set ([`DirectorySet`]). The summary holds 18 numbers a run
 //! (its draw and its worst values) and 8 a row (the envelope's exact
 //! percentiles): about 64 MB for 10 000 runs at 101 instants.
@@ -45,9 +52,10 @@ pub const MARGINS_KIND: &str = "monte-carlo-margins";
 pub const MARGINS_FORMAT: u32 = 1;
 
 /// The files a margins directory may hold.
-pub const MARGINS_FILES: [&str; 5] = [
+pub const MARGINS_FILES: [&str; 6] = [
     "margins.json",
     "margins.csv",
+    "margins_scenario.toml",
     "margins_summary.json",
     "margins_envelope.svg",
     "margins_envelope.png",
@@ -101,12 +109,13 @@ fn is_margins_of(dir: &Path, c: &Campaign, every: f64, scenario: &str) -> bool {
         })
 }
 
-/// What the sink keeps of each run for the summary.
+/// What the summary keeps of each run.
 struct RunWorst {
     run: usize,
     draw: [f64; 10],
     worst: [f64; 8],
-    lost: bool,
+    /// Fewer rows than instants: lost before the end.
+    short: bool,
 }
 
 /// A number of the summary JSON.
@@ -144,76 +153,165 @@ pub fn run_margins(
         w.write_all(header.as_bytes())
             .map_err(|e| Error::io("write", &path, e))?;
         hash.update(header.as_bytes());
-        let mut env = margins::envelope(&instants);
-        let mut runs: Vec<RunWorst> = Vec::with_capacity(c.range().len());
-        let (mut rows, mut skipped) = (0usize, 0usize);
+        let mut rows = 0usize;
         let report = fly_margins(study, c, every, threads, progress, |r| {
             w.write_all(r.rows.as_bytes())
                 .map_err(|e| Error::io("write", &path, e))?;
             hash.update(r.rows.as_bytes());
             rows += r.values.len();
-            skipped += r.skipped;
-            let mut worst = [f64::NAN; 8];
-            for (k, v) in &r.values {
-                env.push(r.run, *k, v)
-                    .expect("the instants and measures of the envelope");
-                for (m, (&x, (_, dir))) in v.iter().zip(&MEASURES).enumerate() {
-                    let worse = match dir {
-                        _ if !x.is_finite() => false,
-                        _ if worst[m].is_nan() => true,
-                        Worse::Lower => x < worst[m],
-                        Worse::Higher => x > worst[m],
-                        Worse::Neither => false,
-                    };
-                    if worse {
-                        worst[m] = x;
-                    }
-                }
-            }
-            runs.push(RunWorst {
-                run: r.run,
-                draw: r.draw.values(),
-                worst,
-                lost: r.lost_at.is_some(),
-            });
             Ok(())
         })?;
         w.flush().map_err(|e| Error::io("write", &path, e))?;
         drop(w);
-        let sha = hex(&hash.finalize());
-        let summary = summary_json(study, c, every, &instants, &env, &runs, skipped)?;
-        let p = set.path().join("margins_summary.json");
-        std::fs::write(&p, summary.0).map_err(|e| Error::io("write", &p, e))?;
-        if c.is_whole() {
-            figure(study, c, &set.path().join("margins_envelope"), &summary.1)?;
-        }
-        let range = c.range();
-        let m = MarginsManifest {
-            format: MARGINS_FORMAT,
-            kind: MARGINS_KIND.into(),
-            law,
-            runs: c.runs,
-            seed: c.seed,
-            shard: c.shard.into(),
-            range: [range.start, range.end],
-            every_s: every,
-            scenario: scenario.clone(),
+        write_scenario(set.path(), study)?;
+        finalize(
+            set.path(),
+            study,
+            c,
+            every,
             rows,
-            margins_sha256: sha,
-        };
-        let text = serde_json::to_string_pretty(&m).map_err(|error| {
-            Error::Internal(Fault::Json {
-                what: "margins.json",
-                error,
-            })
-        })?;
-        let p = set.path().join("margins.json");
-        std::fs::write(&p, format!("{text}\n")).map_err(|e| Error::io("write", &p, e))?;
+            hex(&hash.finalize()),
+            &instants,
+        )?;
         Ok(report)
     })();
     let report = written.map_err(|e| set.shown(e))?;
     set.commit()?;
     Ok(report)
+}
+
+/// Writes `margins_scenario.toml`: the scenario's canonical TOML, whose
+/// SHA-256 is its [`fingerprint`].
+fn write_scenario(dir: &Path, study: &Study) -> Result<(), Error> {
+    let text = toml::to_string(study.scenario()).map_err(|e| Error::Internal(Fault::Toml(e)))?;
+    let p = dir.join("margins_scenario.toml");
+    std::fs::write(&p, text).map_err(|e| Error::io("write", &p, e))
+}
+
+/// The summary, the figure (a whole campaign) and the manifest of the
+/// directory `dir` whose `margins.csv` holds `rows` rows of SHA-256 `sha`:
+/// read back from the file, so that a campaign and the merge of its shards
+/// give the same bytes.
+fn finalize(
+    dir: &Path,
+    study: &Study,
+    c: &Campaign,
+    every: f64,
+    rows: usize,
+    sha: String,
+    instants: &[f64],
+) -> Result<(), Error> {
+    let law = c.laws[0];
+    let (env, runs) = read_back(dir, study, c, instants)?;
+    let summary = summary_json(study, c, every, instants, &env, &runs)?;
+    let p = dir.join("margins_summary.json");
+    std::fs::write(&p, summary.0).map_err(|e| Error::io("write", &p, e))?;
+    if c.is_whole() {
+        figure(study, c, &dir.join("margins_envelope"), &summary.1)?;
+    }
+    let range = c.range();
+    let m = MarginsManifest {
+        format: MARGINS_FORMAT,
+        kind: MARGINS_KIND.into(),
+        law,
+        runs: c.runs,
+        seed: c.seed,
+        shard: c.shard.into(),
+        range: [range.start, range.end],
+        every_s: every,
+        scenario: fingerprint(study.scenario()),
+        rows,
+        margins_sha256: sha,
+    };
+    let text = serde_json::to_string_pretty(&m).map_err(|error| {
+        Error::Internal(Fault::Json {
+            what: "margins.json",
+            error,
+        })
+    })?;
+    let p = dir.join("margins.json");
+    std::fs::write(&p, format!("{text}\n")).map_err(|e| Error::io("write", &p, e))
+}
+
+/// The envelope, and each run's worst values and draw, read from `dir`'s `margins.csv` (the runs of `c`'s shard).
+fn read_back(
+    dir: &Path,
+    study: &Study,
+    c: &Campaign,
+    instants: &[f64],
+) -> Result<(Envelope, Vec<RunWorst>), Error> {
+    use std::io::BufRead;
+    let path = dir.join("margins.csv");
+    let file = std::fs::File::open(&path).map_err(|e| Error::io("read", &path, e))?;
+    let mut lines = std::io::BufReader::new(file).lines();
+    let bad = || Error::Internal(Fault::ReadBack(path.clone()));
+    let header = lines
+        .next()
+        .ok_or_else(bad)?
+        .map_err(|e| Error::io("read", &path, e))?;
+    let names: Vec<&str> = header.split(',').collect();
+    let col = |n: &str| names.iter().position(|h| *h == n).ok_or_else(bad);
+    let (t_col, index_col) = (col("t_s")?, col("index")?);
+    let measure_cols: Vec<Option<usize>> = MEASURES.iter().map(|(n, _)| col(n).ok()).collect();
+    let pole_re: Vec<usize> = names
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.starts_with("pole") && n.ends_with("_re_rad_s"))
+        .map(|(k, _)| k)
+        .collect();
+    let mut env = margins::envelope(instants);
+    let mut runs: Vec<RunWorst> = Vec::with_capacity(c.range().len());
+    let mut per_run = std::collections::BTreeMap::<usize, usize>::new();
+    for line in lines {
+        let line = line.map_err(|e| Error::io("read", &path, e))?;
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok()).ok_or_else(bad);
+        let run: usize = f.get(index_col).and_then(|v| v.parse().ok()).ok_or_else(bad)?;
+        let t = num(t_col)?;
+        let k = instants.iter().position(|&x| x == t).ok_or_else(bad)?;
+        let mut v = [f64::NAN; 8];
+        for (m, c) in measure_cols.iter().enumerate() {
+            v[m] = match c {
+                Some(c) => num(*c)?,
+                // The largest real part of the closed-loop poles.
+                None => pole_re
+                    .iter()
+                    .map(|&p| num(p))
+                    .collect::<Result<Vec<f64>, Error>>()?
+                    .into_iter()
+                    .fold(f64::NEG_INFINITY, f64::max),
+            };
+        }
+        env.push(run, k, &v).map_err(|_| bad())?;
+        *per_run.entry(run).or_default() += 1;
+        if runs.last().is_none_or(|r| r.run != run) {
+            runs.push(RunWorst {
+                run,
+                draw: study.scenario().dispersions.draw(c.seed, run as u64).values(),
+                worst: [f64::NAN; 8],
+                short: false,
+            });
+        }
+        let r = runs.last_mut().expect("pushed");
+        for (m, (&x, (_, dir))) in v.iter().zip(&MEASURES).enumerate() {
+            let worse = match dir {
+                _ if !x.is_finite() => false,
+                _ if r.worst[m].is_nan() => true,
+                Worse::Lower => x < r.worst[m],
+                Worse::Higher => x > r.worst[m],
+                Worse::Neither => false,
+            };
+            if worse {
+                r.worst[m] = x;
+            }
+        }
+    }
+    // A run with fewer rows than the instants was lost before the end (or
+    // had an instant with no linear loop).
+    for r in &mut runs {
+        r.short = per_run[&r.run] < instants.len();
+    }
+    Ok((env, runs))
 }
 
 /// What the figure draws: per measure the instants' percentiles and the
@@ -234,7 +332,6 @@ fn summary_json(
     instants: &[f64],
     env: &Envelope,
     runs: &[RunWorst],
-    skipped: usize,
 ) -> Result<(String, Drawn), Error> {
     let law = c.laws[0];
     let s = env.summary(&LEVELS);
@@ -322,8 +419,7 @@ fn summary_json(
         "shard": <[usize; 2]>::from(c.shard),
         "range": [range.start, range.end],
         "every_s": every,
-        "runs_lost": runs.iter().filter(|r| r.lost).count(),
-        "instants_skipped": skipped,
+        "runs_short": runs.iter().filter(|r| r.short).count(),
         "levels": LEVELS,
         "measures": measures,
         "instants": per_instant,
@@ -441,4 +537,191 @@ fn figure(study: &Study, c: &Campaign, base: &Path, d: &Drawn) -> Result<(), Err
         ..Figure::new(&title, "t (s)", &d.t, panels, (2, 2))
     };
     write(base, &fig, (1600, 1000))
+}
+
+/// The manifest and scenario of margins shard `dir`, checked for what can
+/// be checked alone: format and kind, a shard, range and rows that can be,
+/// the digests' form, and a scenario file whose fingerprint is the
+/// manifest's.
+fn shard_of(dir: &Path) -> Result<(MarginsManifest, alv_pitch::Scenario), Error> {
+    use super::files::{open, MAX_MANIFEST};
+    use alv_pitch::error::{CampaignFault, InputError};
+    use std::io::Read;
+    let bad =
+        |file: &'static str, fault: CampaignFault| -> Error { InputError::campaign(dir, file, fault).into() };
+    let mut text = String::new();
+    open(dir, "margins.json")?
+        .take(MAX_MANIFEST)
+        .read_to_string(&mut text)
+        .map_err(|_| bad("margins.json", CampaignFault::NotUtf8))?;
+    let m: MarginsManifest =
+        serde_json::from_str(&text).map_err(|e| bad("margins.json", CampaignFault::NotManifest(e)))?;
+    if m.format != MARGINS_FORMAT || m.kind != MARGINS_KIND {
+        return Err(bad(
+            "margins.json",
+            CampaignFault::Format {
+                format: m.format,
+                kind: m.kind,
+                reads: MARGINS_FORMAT,
+                reads_kind: MARGINS_KIND,
+            },
+        ));
+    }
+    let shard = super::Shard::new(m.shard[0], m.shard[1])
+        .map_err(|_| bad("margins.json", CampaignFault::Impossible))?;
+    if m.runs == 0 || m.runs > super::MAX_RUNS || shard.n() > m.runs {
+        return Err(bad("margins.json", CampaignFault::Impossible));
+    }
+    let range = shard.range(m.runs);
+    if m.range != [range.start, range.end] {
+        return Err(bad("margins.json", CampaignFault::Misfit));
+    }
+    for (field, v) in [("scenario", &m.scenario), ("margins_sha256", &m.margins_sha256)] {
+        if v.len() != 64
+            || !v
+                .bytes()
+                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+        {
+            return Err(bad("margins.json", CampaignFault::NotDigest { field }));
+        }
+    }
+    let mut toml_text = String::new();
+    open(dir, "margins_scenario.toml")?
+        .take(MAX_MANIFEST)
+        .read_to_string(&mut toml_text)
+        .map_err(|_| bad("margins_scenario.toml", CampaignFault::NotUtf8))?;
+    let origin = dir.join("margins_scenario.toml").display().to_string();
+    let scenario = alv_pitch::Scenario::parse_toml_named(&toml_text, &origin)?;
+    if fingerprint(&scenario) != m.scenario {
+        return Err(bad("margins_scenario.toml", CampaignFault::ScenarioFile));
+    }
+    Ok((m, scenario))
+}
+
+/// Merges margins shard directories into `out` (`alv-pitch merge` of the
+/// shards of `monte-carlo-margins`): checks that their manifests belong to
+/// one campaign (the command line's checks of any shards,
+/// [`alv_pitch::campaign::order_shards`], and one spacing) and cover every
+/// shard once, streams their rows in run order into the merged
+/// `margins.csv` while verifying each file's checksum and every row's run,
+/// then finalizes with the code of an unsharded campaign: the same bytes.
+///
+/// # Errors
+/// [`Error::Input`] naming the shard and the file when the shards do not
+/// fit together or one is corrupt; `out` keeps its previous contents then.
+pub fn merge_margins(shards: &[&Path], out: &Path, force: bool) -> Result<(), Error> {
+    use alv_pitch::campaign::{order_shards, ShardPart};
+    use alv_pitch::error::{CampaignFault, InputError};
+    super::files::refuse_out_in_shards(shards, out)?;
+    let parts = shards
+        .iter()
+        .map(|d| shard_of(d).map(|(m, s)| (d.to_path_buf(), m, s)))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let ids: Vec<ShardPart> = parts
+        .iter()
+        .map(|(dir, m, _)| ShardPart {
+            source: dir.clone(),
+            campaign: Campaign {
+                laws: vec![m.law],
+                runs: m.runs,
+                seed: m.seed,
+                shard: super::Shard::new(m.shard[0], m.shard[1]).expect("checked by shard_of"),
+            },
+            scenario: m.scenario.clone(),
+        })
+        .collect();
+    let order = order_shards(&ids, "margins.json")?;
+    let first = &parts[order[0]];
+    for &i in &order {
+        let (dir, m, _) = &parts[i];
+        if m.every_s != first.1.every_s {
+            return Err(InputError::campaign(
+                dir,
+                "margins.json",
+                CampaignFault::OtherSpacing {
+                    every: m.every_s,
+                    first_every: first.1.every_s,
+                },
+            )
+            .into());
+        }
+    }
+    let every = first.1.every_s;
+    let whole = Campaign {
+        shard: super::Shard::WHOLE,
+        ..ids[order[0]].campaign.clone()
+    };
+    let study = Study::new(first.2.clone())?;
+    let instants = check_margins(&study, &whole, every, 0)?;
+    let law = whole.laws[0];
+    let scenario = first.1.scenario.clone();
+    let set = DirectorySet::open(out, |d| is_margins_of(d, &whole, every, &scenario), force)?;
+    let written = (|| {
+        let path = set.path().join("margins.csv");
+        let file = std::fs::File::create(&path).map_err(|e| Error::io("write", &path, e))?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
+        let mut hash = Sha256::new();
+        let header = margins_header(law);
+        w.write_all(header.as_bytes())
+            .map_err(|e| Error::io("write", &path, e))?;
+        hash.update(header.as_bytes());
+        let mut total = 0;
+        for &i in &order {
+            let (dir, m, _) = &parts[i];
+            let bad =
+                |fault: CampaignFault| -> Error { InputError::campaign(dir, "margins.csv", fault).into() };
+            let mut lines = super::files::Lines::open(dir, "margins.csv")?;
+            if lines.next_line()? != Some(header.trim_end()) {
+                return Err(bad(CampaignFault::Header));
+            }
+            let (mut rows, mut last) = (0usize, m.range[0]);
+            while let Some(line) = lines.next_line()? {
+                rows += 1;
+                let field = line.split(',').next().unwrap_or_default();
+                let run = field
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|r| (last..m.range[1]).contains(r));
+                let Some(run) = run else {
+                    return Err(bad(CampaignFault::RowRun {
+                        row: rows,
+                        run: alv_pitch::error::clip(field, alv_pitch::error::MAX_SHOWN),
+                        first: m.range[0],
+                        end: m.range[1],
+                    }));
+                };
+                last = run;
+                let mut row = String::with_capacity(line.len() + 1);
+                row.push_str(line);
+                row.push('\n');
+                w.write_all(row.as_bytes())
+                    .map_err(|e| Error::io("write", &path, e))?;
+                hash.update(row.as_bytes());
+            }
+            if rows != m.rows || lines.digest() != m.margins_sha256 {
+                return Err(bad(CampaignFault::Checksum));
+            }
+            total += rows;
+        }
+        w.flush().map_err(|e| Error::io("write", &path, e))?;
+        drop(w);
+        write_scenario(set.path(), &study)?;
+        finalize(
+            set.path(),
+            &study,
+            &whole,
+            every,
+            total,
+            hex(&hash.finalize()),
+            &instants,
+        )
+    })();
+    written.map_err(|e| set.shown(e))?;
+    set.commit()
+}
+
+/// Whether `dir` is a shard directory of a margins campaign (it holds
+/// `margins.json`): `merge` joins those with [`merge_margins`].
+pub fn is_margins_shard(dir: &Path) -> bool {
+    dir.join("margins.json").is_file()
 }

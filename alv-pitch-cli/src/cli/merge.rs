@@ -35,7 +35,12 @@ impl MergeCmd {
             return Err(InputError::option(Name::Flag("--set"), why).into());
         }
         let d: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
-        campaign::merge(&d, &out, force)?;
+        // Shards of monte-carlo-margins, or of monte-carlo.
+        if d.first().is_some_and(|f| campaign::margins::is_margins_shard(f)) {
+            campaign::margins::merge_margins(&d, &out, force)?;
+        } else {
+            campaign::merge(&d, &out, force)?;
+        }
         note!(
             "alv-pitch: merged {} shard(s) into {}",
             d.len(),

@@ -228,6 +228,65 @@ fn the_summary_is_the_tables_percentiles_and_the_bytes_do_not_depend_on_threads_
         );
     }
     assert_eq!(stacked, rows(&root.join("one/margins.csv")));
+    // merge joins them into the whole campaign's directory, byte for byte.
+    ok(&root, &["merge", "s3", "s1", "s2", "--out", "merged"]);
+    for f in alv_pitch_cli::campaign::margins::MARGINS_FILES {
+        assert_eq!(
+            std::fs::read(root.join("one").join(f)).unwrap(),
+            std::fs::read(root.join("merged").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // What merge refuses: a changed row, another scenario file, a missing
+    // shard, another spacing; each naming the shard and the file.
+    let refused = |dirs: &[&str], want: &str| {
+        let mut a = vec!["merge"];
+        a.extend_from_slice(dirs);
+        a.extend(["--out", "refused"]);
+        let o = bin().current_dir(&root).args(&a).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{dirs:?}: {err}");
+        assert!(err.contains(want), "{dirs:?}: {err}");
+        assert!(!root.join("refused").exists());
+    };
+    refused(&["s1", "s3"], "shard(s) 2/3 missing");
+    let copy = |from: &str, to: &str| {
+        std::fs::create_dir_all(root.join(to)).unwrap();
+        for f in std::fs::read_dir(root.join(from)).unwrap() {
+            let f = f.unwrap();
+            std::fs::copy(f.path(), root.join(to).join(f.file_name())).unwrap();
+        }
+    };
+    copy("s2", "s2-row");
+    let csv = std::fs::read_to_string(root.join("s2-row/margins.csv")).unwrap();
+    std::fs::write(
+        root.join("s2-row/margins.csv"),
+        csv.replacen(",csm,", ",csm,1", 1),
+    )
+    .unwrap();
+    refused(
+        &["s1", "s2-row", "s3"],
+        "s2-row/margins.csv: does not match its checksum",
+    );
+    copy("s2", "s2-scenario");
+    let toml = std::fs::read_to_string(root.join("s2-scenario/margins_scenario.toml")).unwrap();
+    std::fs::write(
+        root.join("s2-scenario/margins_scenario.toml"),
+        toml.replacen("wn = ", "wn = 1", 1),
+    )
+    .unwrap();
+    refused(
+        &["s1", "s2-scenario", "s3"],
+        "s2-scenario/margins_scenario.toml: is not the scenario",
+    );
+    let mut other = base.clone();
+    other.truncate(other.len() - 1);
+    other.extend(["7", "--shard", "2/3", "--out", "s2-every"]);
+    ok(&root, &other);
+    refused(
+        &["s1", "s2-every", "s3"],
+        "s2-every/margins.json: was analysed every 7 s",
+    );
     // The summary against the table, measure by measure and instant by instant.
     let text = std::fs::read_to_string(root.join("one/margins.csv")).unwrap();
     let mut lines = text.lines();

@@ -371,6 +371,10 @@ pub enum Fault {
     /// runs.csv lacks a column the summary reads.
     #[error("runs.csv has no column {0}")]
     Column(&'static str),
+    /// A table just written (and checked, when merged) does not read back
+    /// in its own columns.
+    #[error("{} does not read back as the table written (a row of other columns or instants)", crate::error::shown(.0))]
+    ReadBack(std::path::PathBuf),
     /// The summary's percentile selection did not converge.
     #[error("the percentile selection did not converge")]
     Percentiles,

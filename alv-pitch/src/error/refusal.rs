@@ -480,7 +480,7 @@ pub enum CampaignFault {
         law: Autopilot,
     },
     /// The file does not match its checksum.
-    #[error("does not match its checksum in campaign.json (changed or cut)")]
+    #[error("does not match its checksum in its manifest (changed or cut)")]
     Checksum,
     /// A shard of another campaign.
     #[error("belongs to another campaign ({laws:?}, {runs} runs, seed {seed}, {shards} shards; the first has {first_laws:?}, {first_runs} runs, seed {first_seed}, {first_shards} shards)")]
@@ -510,6 +510,31 @@ pub enum CampaignFault {
     OtherScenario {
         /// The first shard.
         first: PathBuf,
+    },
+    /// A margins shard whose scenario file is not the scenario of its
+    /// manifest.
+    #[error("is not the scenario its manifest names (its fingerprint differs)")]
+    ScenarioFile,
+    /// A margins shard analysed at another spacing than the first.
+    #[error("was analysed every {every} s, the first shard every {first_every} s")]
+    OtherSpacing {
+        /// Its spacing, s.
+        every: f64,
+        /// The first shard's.
+        first_every: f64,
+    },
+    /// A row of a margins table whose run is not of its shard, or before
+    /// the previous row's.
+    #[error("row {row} is of run {run}, not a run of this shard [{first}, {end}) after the previous row's")]
+    RowRun {
+        /// The row (1-based, after the header).
+        row: usize,
+        /// Its run field.
+        run: String,
+        /// The shard's first run.
+        first: usize,
+        /// The end of its runs.
+        end: usize,
     },
     /// traces.csv without a traces header.
     #[error("does not start with a traces header (index,law,theta_e_deg_at_0s,...)")]
