@@ -322,6 +322,8 @@ struct Drawn {
     percentiles: Vec<Vec<Vec<f64>>>,
     nominal: Vec<Vec<f64>>,
     worst: Vec<Option<vsc_core::campaign::WorstCase>>,
+    /// The runs analysed at the last instant (not lost before it).
+    at_end: usize,
 }
 
 /// The summary's JSON text, and what the figure draws.
@@ -445,6 +447,7 @@ fn summary_json(
             t: instants.to_vec(),
             percentiles,
             nominal: nom,
+            at_end: s.instants.last().map_or(0, |i| i.runs),
             worst: s.worst,
         },
     ))
@@ -506,9 +509,20 @@ fn figure(study: &Study, c: &Campaign, base: &Path, d: &Drawn) -> Result<(), Err
             }
         })
         .collect();
+    // A margin that exists in no run at no instant (the DSM's gain-increase
+    // margin: no phase crossover above its gain crossover) is said in the
+    // title, not drawn as an empty panel.
+    let exists = |s: &Series| s.median.iter().chain(&s.min).any(|v| v.is_finite());
+    let absent: Vec<&str> = panels_of
+        .iter()
+        .zip(&series)
+        .filter(|(_, s)| !exists(s))
+        .map(|(&(_, ylabel, _), _)| ylabel.split(" (").next().unwrap_or(ylabel))
+        .collect();
     let panels: Vec<Panel<'_>> = panels_of
         .iter()
         .zip(&series)
+        .filter(|(_, s)| exists(s))
         .map(|(&(_, ylabel, _), s)| {
             Panel::new(
                 ylabel,
@@ -525,18 +539,30 @@ fn figure(study: &Study, c: &Campaign, base: &Path, d: &Drawn) -> Result<(), Err
             )
         })
         .collect();
+    let none = if absent.is_empty() {
+        String::new()
+    } else {
+        format!("; no {} in any run (infinite)", absent.join(", no "))
+    };
     let title = format!(
-        "Frozen-time margins of the {} across {} dispersed runs (seed {}), the loop broken at the servo command",
+        "Frozen-time margins of the {} across {} dispersed runs (seed {}), each up to its loss ({} reach the end){none}",
         c.laws[0].name().to_uppercase(),
         c.runs,
-        c.seed
+        c.seed,
+        d.at_end
     );
     let windows = study.scenario().disturbances.named_windows();
+    let n = panels.len();
+    let (grid, size) = if n == 4 {
+        ((2, 2), (1600, 1000))
+    } else {
+        ((n.max(1), 1), (1600, 420 * n.max(1) as u32))
+    };
     let fig = Figure {
         shade: &windows,
-        ..Figure::new(&title, "t (s)", &d.t, panels, (2, 2))
+        ..Figure::new(&title, "t (s)", &d.t, panels, grid)
     };
-    write(base, &fig, (1600, 1000))
+    write(base, &fig, size)
 }
 
 /// The manifest and scenario of margins shard `dir`, checked for what can
