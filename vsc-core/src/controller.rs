@@ -304,6 +304,22 @@ impl<D, K, S, R, const N1: usize, const M: usize, T: Real> SmcController<D, K, S
     }
 }
 
+impl<D, K, S, R: ReachingLaw<T>, const N1: usize, const M: usize, T: Real> crate::frozen::InLayer
+    for SmcController<D, K, S, R, N1, M, T>
+{
+    /// The first channel whose last sliding variable (lane 0) lies outside
+    /// its law's boundary layer ([`ReachingLaw::layer_width`]), with that
+    /// `sigma` and the layer's `eps`.
+    fn outside_layer(&self) -> Option<(usize, f64, f64)> {
+        let last = self.last?;
+        self.laws.iter().enumerate().find_map(|(i, law)| {
+            let eps = law.layer_width()?;
+            let sigma = last.sigma[i].lane(0);
+            (!(sigma.abs() < eps)).then_some((i, sigma, eps))
+        })
+    }
+}
+
 impl<D, S, R, T, const N1: usize, const M: usize> SmcController<D, Split, S, R, N1, M, T>
 where
     T: Real,

@@ -20,11 +20,24 @@ pub trait ReachingLaw<T: Real = f64> {
 
     /// Resets internal states.
     fn reset(&mut self) {}
+
+    /// The half-width `eps` of the law's boundary layer, where its rate is
+    /// linear (or smooth) in `sigma` about 0: `Some(eps)` for a law with a
+    /// layer, `None` (the default) for one without. Outside it the law
+    /// switches (its rate is constant there), so the linearisation of its
+    /// loop about such a state is that of another loop (the open one), and
+    /// [`crate::frozen::linearize_in_layer`] refuses it.
+    fn layer_width(&self) -> Option<f64> {
+        None
+    }
 }
 
 impl<T: Real, L: ReachingLaw<T> + ?Sized> ReachingLaw<T> for &mut L {
     fn rate(&self, sigma: T) -> T {
         (**self).rate(sigma)
+    }
+    fn layer_width(&self) -> Option<f64> {
+        (**self).layer_width()
     }
     fn update(&mut self, sigma: T, h: f64) {
         (**self).update(sigma, h)

@@ -99,6 +99,9 @@ impl<T: Real> ReachingLaw<T> for Saturation<T> {
     fn rate(&self, s: T) -> T {
         -self.rho * (s / self.eps).clamp_to(-T::one(), T::one())
     }
+    fn layer_width(&self) -> Option<f64> {
+        Some(self.eps.lane(0))
+    }
 }
 
 impl ReachingBound for Saturation {
@@ -123,6 +126,9 @@ impl<T: Real> ReachingLaw<T> for Smooth<T> {
     #[inline(always)]
     fn rate(&self, s: T) -> T {
         -self.rho * (s / self.eps).tanh()
+    }
+    fn layer_width(&self) -> Option<f64> {
+        Some(self.eps.lane(0))
     }
 }
 

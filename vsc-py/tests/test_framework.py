@@ -268,3 +268,29 @@ def test_flights_release_the_gil():
     alone = timed(fly)
     stall = min(longest_stall(fly) for _ in range(3))
     assert stall < 0.25 * alone, f"stalled {stall:.3f} s of a {alone:.3f} s flight"
+
+
+def test_a_base_state_outside_the_boundary_layer_is_refused_naming_sigma():
+    # sigma = lam x1 + x2: 2 * 0.3 = 0.6, sixty times eps. There the
+    # saturation's rate is constant and the loop linearised would be the
+    # open one (a phase margin of 34.7 deg instead of the sliding loop's).
+    di = vsc.RegularPlant([[0.0]], [[1.0]], [[0.0]], 0.0, 1.0)
+    lam, eps = 2.0, 0.01
+    servo = vsc.Servo(0.05)
+    for law in [vsc.ReachingLaw.saturation(0.5, eps), vsc.ReachingLaw.smooth(0.5, eps)]:
+        c = vsc.Controller(vsc.ConventionalManifold([lam]), law)
+        for f in (vsc.linearize, vsc.margins):
+            with pytest.raises(vsc.LinearizeError, match=r"outside the boundary layer .* sigma\[0\] = 0\.6 with eps = 0\.01"):
+                f(di, c, 0.0, [0.3, 0.0], servo=servo)
+            # Just outside (1.2 eps), where the loop is affine again; at
+            # the edge itself the differences see the kink.
+            with pytest.raises(vsc.LinearizeError, match=r"sigma\[0\] = 0\.012"):
+                f(di, c, 0.0, [0.006, 0.0], servo=servo)
+            with pytest.raises(vsc.LinearizeError, match="not linear about the base state|outside the boundary layer"):
+                f(di, c, 0.0, [0.005, 0.0], servo=servo)
+        inside = vsc.margins(di, c, 0.0, [0.001, -0.002], servo=servo)
+        assert inside["stable"] is True and np.isfinite(inside["pm_deg"])
+    # The DSM's sigma includes its compensator (at rest): the same check.
+    dsm = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(0.5, eps), model=di)
+    with pytest.raises(vsc.LinearizeError, match="outside the boundary layer"):
+        vsc.margins(di, dsm, 0.0, [0.5, 0.0], servo=servo)

@@ -93,6 +93,23 @@ pub use exact::linearize_exact;
 /// Why a loop could not be linearised at an instant.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LinearizeError {
+    /// The base state lies outside the reaching law's boundary layer
+    /// ([`linearize_in_layer`]).
+    #[error(
+        "the base state lies outside the boundary layer at t = {t:?} s: sigma[{channel}] = {sigma:?} \
+         with eps = {eps:?} (the law switches there; the loop linearised would not be the one that \
+         slides, and its margins another loop's): give a state with |sigma| < eps"
+    )]
+    OutsideLayer {
+        /// The instant, s.
+        t: f64,
+        /// The channel.
+        channel: usize,
+        /// Its sliding variable at the base state.
+        sigma: f64,
+        /// The layer's half-width.
+        eps: f64,
+    },
     /// A state asked to be dropped ([`FrozenLoop::without_states`]) that
     /// is not idle: out of range, or coupled to the rest of the loop.
     #[error("state {state} of the loop frozen at t = {t:?} s cannot be dropped: it is out of range, or coupled to the loop (nonzero in A, B, K or the base state)")]
@@ -395,6 +412,49 @@ where
     L::Control: StateVector<Scalar = f64>,
 {
     linearize_loop(sys, t, h, x0).map(|(f, _)| f)
+}
+
+/// A loop or controller that can say whether its sliding variable lies in
+/// its reaching law's boundary layer, where the law is linear: what
+/// [`linearize_in_layer`] checks.
+pub trait InLayer {
+    /// `Some((channel, sigma, eps))` for the first channel whose last
+    /// sliding variable lies outside its layer `|sigma| < eps`; `None` when
+    /// every channel with a layer is inside it (or none has one).
+    fn outside_layer(&self) -> Option<(usize, f64, f64)>;
+}
+
+impl<P, A: crate::blocks::Actuator, S, C: InLayer> InLayer for crate::feedback::FeedbackLoop<P, A, S, C> {
+    fn outside_layer(&self) -> Option<(usize, f64, f64)> {
+        self.controller.outside_layer()
+    }
+}
+
+/// [`linearize`] of a sliding-mode loop, refused where the base state lies
+/// outside the reaching law's boundary layer: there the law switches (its
+/// rate is constant), the loop is affine but not the one that slides, and
+/// its margins would be another loop's (the open loop's, say). The check is
+/// on the sliding variable the controller formed at `x0` and `t`.
+///
+/// # Errors
+/// [`LinearizeError::OutsideLayer`] with the channel, its `sigma` and the
+/// layer's `eps`; what [`linearize`] returns.
+pub fn linearize_in_layer<L>(sys: &L, t: f64, h: f64, x0: &L::State) -> Result<FrozenLoop, LinearizeError>
+where
+    L: ClosedLoop + Clone + InLayer,
+    L::State: StateVector<Scalar = f64>,
+    L::Control: StateVector<Scalar = f64>,
+{
+    let (f, at) = linearize_loop(sys, t, h, x0)?;
+    match at.outside_layer() {
+        Some((channel, sigma, eps)) => Err(LinearizeError::OutsideLayer {
+            t,
+            channel,
+            sigma,
+            eps,
+        }),
+        None => Ok(f),
+    }
 }
 
 /// [`linearize`], and the loop it linearised: `sys` after forming its

@@ -426,3 +426,49 @@ mod run_time_blocks {
         assert_eq!(kept, typed);
     }
 }
+
+#[test]
+fn a_base_state_outside_the_layer_is_refused_with_its_sigma_and_inside_is_linearize() {
+    use vsc_core::frozen::linearize_in_layer;
+    let sys = FeedbackLoop::new(RegularPlant::new(DoubleIntegrator::default()), csm());
+    // Inside (sigma = 1e-4): the same loop as linearize, bit for bit.
+    let inside = SVector::<f64, 2>::new(0.3, -0.6 + 1e-4);
+    let a = linearize(&sys, 1.0, 1e-3, &inside).unwrap();
+    let b = linearize_in_layer(&sys, 1.0, 1e-3, &inside).unwrap();
+    assert_eq!((a.a, a.b, a.k), (b.a, b.b, b.k));
+    // Outside (sigma = 0.6 = 60 eps): linearize gives the open loop (the
+    // law's rate is constant there: no feedback of sigma), which
+    // linearize_in_layer refuses, naming sigma and eps.
+    let outside = SVector::<f64, 2>::new(0.3, 0.0);
+    let open = linearize(&sys, 1.0, 1e-3, &outside).unwrap();
+    assert_matrix(&open.k, &DMatrix::from_row_slice(1, 2, &[0.0, -LAMBDA]), 1e-9);
+    match linearize_in_layer(&sys, 1.0, 1e-3, &outside) {
+        Err(LinearizeError::OutsideLayer {
+            t,
+            channel,
+            sigma,
+            eps,
+        }) => {
+            assert_eq!((t, channel, eps), (1.0, 0, LAW.eps));
+            assert!((sigma - 0.6).abs() < 1e-12, "{sigma}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let msg = linearize_in_layer(&sys, 1.0, 1e-3, &outside)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("sigma[0] = 0.6") && msg.contains("eps = 0.01"),
+        "{msg}"
+    );
+    // A law without a layer (the relay) is not checked: its linearisation
+    // fails or holds as linearize's does.
+    assert_eq!(
+        vsc_core::reaching::ReachingLaw::<f64>::layer_width(&vsc_laws::reaching::Sign { rho: 1.0 }),
+        None
+    );
+    assert_eq!(
+        vsc_core::reaching::ReachingLaw::<f64>::layer_width(&LAW),
+        Some(LAW.eps)
+    );
+}

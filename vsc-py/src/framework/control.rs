@@ -211,6 +211,14 @@ impl ReachingLaw for AnyLaw {
             _ => {}
         }
     }
+
+    fn layer_width(&self) -> Option<f64> {
+        match self {
+            AnyLaw::Saturation(l) => l.layer_width(),
+            AnyLaw::Smooth(l) => l.layer_width(),
+            _ => None,
+        }
+    }
 }
 
 /// A reaching law of the framework: ``sigma' = r(sigma)``.

@@ -50,8 +50,12 @@ pub fn abcd<'py>(py: Python<'py>, l: &StateSpace) -> convert::Abcd<'py> {
 /// Raises
 /// ------
 /// LinearizeError
-///     A loop that is not affine about ``x0`` (a relay, the edge of the
-///     layer) or holds its command there.
+///     A base state ``x0`` outside the reaching law's boundary layer
+///     (``|sigma| >= eps`` for ``saturation`` and ``smooth``: the law's
+///     rate is constant there, and the loop linearised would be another;
+///     the message names ``sigma`` and ``eps``), or a loop that is not
+///     affine about ``x0`` (a relay, the edge of the layer) or holds its
+///     command there.
 #[pyfunction]
 #[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3))]
 #[allow(clippy::too_many_arguments)] // the loop's blocks and the instant
@@ -100,6 +104,12 @@ fn frozen(
 /// command (see :func:`linearize_loop`), by this framework's own algorithm
 /// (``vsc_core::margins``: gain crossings and phase crossings of
 /// ``L(jw)``, the Nyquist count of the closed loop).
+///
+/// Raises
+/// ------
+/// LinearizeError
+///     As :func:`linearize_loop`: a base state outside the boundary layer
+///     is refused with its ``sigma``.
 ///
 /// Returns
 /// -------

@@ -30,7 +30,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vsc_core::controller::{ControlParts, ReportsParts, SmcController};
 use vsc_core::feedback::FeedbackLoop;
-use vsc_core::frozen::{linearize, FrozenLoop};
+use vsc_core::frozen::FrozenLoop;
 use vsc_core::manifold::Regulation;
 use vsc_core::plant::{RegularForm, RegularPlant};
 use vsc_core::sim::{record_with, ClosedLoop, Recorder, Rk4, Span};
@@ -104,11 +104,13 @@ where
 /// the loop built without it, bit for bit (vsc-laws' tests/suite/frozen.rs).
 fn freeze<L>(sys: L, x0: L::State, t: f64, h: f64, idle: &[usize]) -> Result<Done, String>
 where
-    L: ClosedLoop + Clone,
+    L: ClosedLoop + Clone + vsc_core::frozen::InLayer,
     L::State: StateVector<Scalar = f64>,
     L::Control: StateVector<Scalar = f64>,
 {
-    linearize(&sys, t, h, &x0)
+    // Refused outside the boundary layer: the loop linearised there would
+    // be another loop (the law's rate is constant), its margins another's.
+    vsc_core::frozen::linearize_in_layer(&sys, t, h, &x0)
         .and_then(|f| f.without_states(idle))
         .map(Done::Frozen)
         .map_err(|e| e.to_string())
