@@ -57,6 +57,13 @@ create_exception!(
     "A fault of the system, not of the input (a file that cannot be written)."
 );
 
+create_exception!(
+    vsc,
+    RelayWarning,
+    pyo3::exceptions::PyRuntimeWarning,
+    "A sampled boundary layer that is a relay: rho dt / eps >= 2, so s(k+1) = (1 - rho dt / eps) s(k) does not decay in the layer and the flight chatters at the control rate instead of sliding."
+);
+
 /// The text of an error with its causes, as the command-line tool prints it.
 pub fn message(e: &(dyn std::error::Error + 'static)) -> String {
     vsc_core::input::chain(e)
@@ -187,5 +194,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DesignError", py.get_type::<DesignError>())?;
     m.add("LinearizeError", py.get_type::<LinearizeError>())?;
     m.add("VscError", py.get_type::<VscError>())?;
+    m.add("RelayWarning", py.get_type::<RelayWarning>())?;
     Ok(())
 }

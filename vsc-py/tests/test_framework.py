@@ -294,3 +294,33 @@ def test_a_base_state_outside_the_boundary_layer_is_refused_naming_sigma():
     dsm = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(0.5, eps), model=di)
     with pytest.raises(vsc.LinearizeError, match="outside the boundary layer"):
         vsc.margins(di, dsm, 0.0, [0.5, 0.0], servo=servo)
+
+
+def test_a_matrix_argument_of_text_or_bools_is_refused_as_a_scalar_one_is():
+    for kw, field in [({"a22": "-20"}, "a22"), ({"a11": [["-1"]]}, "a11"), ({"b2": True}, "b2"),
+                      ({"a12": [[True]]}, "a12"), ({"a21": [[object()]]}, "a21")]:
+        args = {"a11": [[-1.0]], "a12": [[1.0]], "a21": [[0.0]], "a22": 0.0, "b2": 1.0, **kw}
+        with pytest.raises(vsc.FieldError) as e:
+            vsc.RegularPlant(args["a11"], args["a12"], args["a21"], args["a22"], args["b2"])
+        assert e.value.field == field, kw
+    with pytest.raises(vsc.FieldError, match="x0"):
+        vsc.simulate(lag(0.0), vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(RHO, EPS)),
+                     ["0.3", "0"], 1.0, 1e-3)
+
+
+def test_a_sampled_layer_that_is_a_relay_warns_with_its_number():
+    import warnings
+
+    c = vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(2.5, 0.01))
+    # rho dt / eps = 2.5 * 0.01 / 0.01 = 2.5 >= 2: the layer's s(k+1) = -1.5 s(k).
+    with pytest.warns(vsc.RelayWarning, match=r"rho dt / eps = 2\.5 \* 0\.01 / 0\.01 = 2\.5"):
+        vsc.simulate(lag(0.0), c, [0.3, 0.0], 1.0, 0.01)
+    with pytest.warns(vsc.RelayWarning):
+        vsc.monte_carlo(lag(0.0), c, [0.3, 0.0], 1.0, 0.01, runs=2)
+    # Below the threshold, and a law without a layer: no warning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        vsc.simulate(lag(0.0), c, [0.3, 0.0], 1.0, 1e-3)
+        vsc.simulate(lag(0.0), vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.sign(2.5)),
+                     [0.3, 0.0], 1.0, 0.01)
+    assert issubclass(vsc.RelayWarning, RuntimeWarning)

@@ -125,6 +125,7 @@ pub(super) fn monte_carlo<'py>(
     let n = plant.n1 + 1;
     let span = Span::exact(0.0, t_end, dt).map_err(|e| span_error(e, t_end, dt))?;
     step_bound(dt, servo.as_ref(), gyro.as_ref())?;
+    super::relay_warning(py, controller, dt)?;
     let a = a.map(|a| stack_arg(a, "a", n, n)).transpose()?;
     if a.is_some() && plant.schedule.is_some() {
         return Err(errors::text_field(

@@ -27,6 +27,22 @@ pub(crate) fn matrix_arg(
     if complex {
         return Err(shape_err(format!("complex ({})", shown(x))));
     }
+    // Numbers only: numpy would read the text "-20" as -20.0, and a bool
+    // as 0 or 1, where a scalar argument of the same meaning is refused.
+    let kind: String = np
+        .call_method1("asarray", (x,))
+        .and_then(|a| a.getattr("dtype"))
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract())
+        .unwrap_or_default();
+    if !matches!(kind.as_str(), "i" | "u" | "f") {
+        let what = match kind.as_str() {
+            "U" | "S" => "text",
+            "b" => "bool",
+            _ => "not numeric",
+        };
+        return Err(shape_err(format!("{what} ({})", shown(x))));
+    }
     let a = np
         .call_method1("asarray", (x, "float64"))
         .map_err(|e| shape_err(format!("not numeric ({})", e.value(py))))?;

@@ -327,6 +327,7 @@ fn simulate<'py>(
     // fastest modes.
     let span = Span::exact(0.0, t_end, dt).map_err(|e| span_error(e, t_end, dt))?;
     step_bound(dt, servo.as_ref(), gyro.as_ref())?;
+    relay_warning(py, controller, dt)?;
     if span.steps / every as usize > 10_000_000 {
         return Err(errors::field(
             "every",
@@ -376,6 +377,32 @@ fn environment() -> PyResult<()> {
 /// Refuses a step past RK4's stability for the fastest modes of the servo
 /// and the gyro (the framework's [`vsc_core::sim::check_rk4_step`], the
 /// command line's check).
+/// Warns ([`errors::RelayWarning`]) of a boundary-layer law whose sampled
+/// layer is a relay at the control period `dt`: inside the layer the law's
+/// rate is `-(rho/eps) sigma`, held over a step, so `s(k+1) = (1 - q) s(k)`
+/// with `q = rho dt / eps`, which does not decay for `q >= 2` (Gao, Wang and
+/// Homaifa's condition; docs/reproduction.md, "Where the relay begins").
+/// A warning, not a refusal: a relay is a regime a study may want.
+fn relay_warning(py: Python<'_>, controller: &PyController, dt: f64) -> PyResult<()> {
+    use control::AnyLaw;
+    let (rho, eps, name) = match controller.law {
+        AnyLaw::Saturation(l) => (l.rho, l.eps, "saturation"),
+        AnyLaw::Smooth(l) => (l.rho, l.eps, "smooth"),
+        _ => return Ok(()),
+    };
+    let q = rho * dt / eps;
+    if q >= 2.0 {
+        let msg = std::ffi::CString::new(format!(
+            "the {name} law's sampled boundary layer is a relay: rho dt / eps = {rho:?} * {dt:?} / {eps:?} = {q:?} >= 2, \
+             so s(k+1) = (1 - {q:?}) s(k) does not decay in the layer and the flight chatters instead of sliding \
+             (a smaller dt or rho, or a wider eps, keeps rho dt / eps < 2)"
+        ))
+        .unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<errors::RelayWarning>(), &msg, 1)?;
+    }
+    Ok(())
+}
+
 fn step_bound(dt: f64, servo: Option<&PyServo>, gyro: Option<&PyGyro>) -> PyResult<()> {
     let rates: Vec<f64> = servo
         .map(|s| 1.0 / s.inner.tau())
