@@ -16,7 +16,7 @@
 //!   I --seed S` reproduces any run, and `merge` the summary;
 //! - `margins.json`: the manifest ([`MarginsManifest`]).
 //!
-//! The summary and the figure are made from the files ([`finalize`]), by
+//! The summary and the figure are made from the files (`finalize`), by
 //! the same code for a campaign and for the merge of its shards
 //! ([`merge_margins`], which verifies each shard's manifest, scenario and
 //! checksum and every row's run first), so the two give the same bytes.
