@@ -145,39 +145,56 @@ pub fn run_margins(
     let scenario = fingerprint(study.scenario());
     let set = DirectorySet::open(out, |d| is_margins_of(d, c, every, &scenario), force)?;
     let written = (|| {
-        let path = set.path().join("margins.csv");
-        let file = std::fs::File::create(&path).map_err(|e| Error::io("write", &path, e))?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
-        let mut hash = Sha256::new();
-        let header = margins_header(law);
-        w.write_all(header.as_bytes())
-            .map_err(|e| Error::io("write", &path, e))?;
-        hash.update(header.as_bytes());
+        let mut w = TableOut::create(set.path(), &margins_header(law))?;
         let mut rows = 0usize;
         let report = fly_margins(study, c, every, threads, progress, |r| {
-            w.write_all(r.rows.as_bytes())
-                .map_err(|e| Error::io("write", &path, e))?;
-            hash.update(r.rows.as_bytes());
             rows += r.values.len();
-            Ok(())
+            w.write(&r.rows)
         })?;
-        w.flush().map_err(|e| Error::io("write", &path, e))?;
-        drop(w);
+        let sha = w.finish()?;
         write_scenario(set.path(), study)?;
-        finalize(
-            set.path(),
-            study,
-            c,
-            every,
-            rows,
-            hex(&hash.finalize()),
-            &instants,
-        )?;
+        finalize(set.path(), study, c, every, rows, sha, &instants)?;
         Ok(report)
     })();
     let report = written.map_err(|e| set.shown(e))?;
     set.commit()?;
     Ok(report)
+}
+
+/// `margins.csv` being written: buffered, hashed as it goes.
+struct TableOut {
+    path: std::path::PathBuf,
+    w: std::io::BufWriter<std::fs::File>,
+    hash: Sha256,
+}
+
+impl TableOut {
+    /// Creates `dir/margins.csv` and writes `header` (with its line end).
+    fn create(dir: &Path, header: &str) -> Result<Self, Error> {
+        let path = dir.join("margins.csv");
+        let file = std::fs::File::create(&path).map_err(|e| Error::io("write", &path, e))?;
+        let mut t = Self {
+            path,
+            w: std::io::BufWriter::with_capacity(1 << 16, file),
+            hash: Sha256::new(),
+        };
+        t.write(header)?;
+        Ok(t)
+    }
+
+    /// Appends `text`.
+    fn write(&mut self, text: &str) -> Result<(), Error> {
+        self.hash.update(text.as_bytes());
+        self.w
+            .write_all(text.as_bytes())
+            .map_err(|e| Error::io("write", &self.path, e))
+    }
+
+    /// Flushes the file and returns its SHA-256.
+    fn finish(mut self) -> Result<String, Error> {
+        self.w.flush().map_err(|e| Error::io("write", &self.path, e))?;
+        Ok(hex(&self.hash.finalize()))
+    }
 }
 
 /// Writes `margins_scenario.toml`: the scenario's canonical TOML, whose
@@ -683,14 +700,8 @@ pub fn merge_margins(shards: &[&Path], out: &Path, force: bool) -> Result<(), Er
     let scenario = first.1.scenario.clone();
     let set = DirectorySet::open(out, |d| is_margins_of(d, &whole, every, &scenario), force)?;
     let written = (|| {
-        let path = set.path().join("margins.csv");
-        let file = std::fs::File::create(&path).map_err(|e| Error::io("write", &path, e))?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
-        let mut hash = Sha256::new();
         let header = margins_header(law);
-        w.write_all(header.as_bytes())
-            .map_err(|e| Error::io("write", &path, e))?;
-        hash.update(header.as_bytes());
+        let mut w = TableOut::create(set.path(), &header)?;
         let mut total = 0;
         for &i in &order {
             let (dir, m, _) = &parts[i];
@@ -717,30 +728,17 @@ pub fn merge_margins(shards: &[&Path], out: &Path, force: bool) -> Result<(), Er
                     }));
                 };
                 last = run;
-                let mut row = String::with_capacity(line.len() + 1);
-                row.push_str(line);
-                row.push('\n');
-                w.write_all(row.as_bytes())
-                    .map_err(|e| Error::io("write", &path, e))?;
-                hash.update(row.as_bytes());
+                w.write(line)?;
+                w.write("\n")?;
             }
             if rows != m.rows || lines.digest() != m.margins_sha256 {
                 return Err(bad(CampaignFault::Checksum));
             }
             total += rows;
         }
-        w.flush().map_err(|e| Error::io("write", &path, e))?;
-        drop(w);
+        let sha = w.finish()?;
         write_scenario(set.path(), &study)?;
-        finalize(
-            set.path(),
-            &study,
-            &whole,
-            every,
-            total,
-            hex(&hash.finalize()),
-            &instants,
-        )
+        finalize(set.path(), &study, &whole, every, total, sha, &instants)
     })();
     written.map_err(|e| set.shown(e))?;
     set.commit()

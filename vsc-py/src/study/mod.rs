@@ -333,6 +333,72 @@ pub fn frozen_loop<'py>(
     Ok(crate::framework::abcd(py, &l))
 }
 
+/// The arguments both campaigns take: `runs` (1 to 1e7), `seed` (any
+/// 64-bit seed, [`campaign::DEFAULT_SEED`] when absent) and `threads` (1 to
+/// 256, 0 for one per core when absent).
+fn campaign_args(
+    runs: &Bound<'_, PyAny>,
+    seed: Option<&Bound<'_, PyAny>>,
+    threads: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(usize, u64, usize)> {
+    let runs = whole(
+        "runs",
+        runs,
+        1,
+        campaign::MAX_RUNS as u64,
+        "a whole number from 1 to 10000000",
+    )? as usize;
+    let seed = match seed {
+        None => campaign::DEFAULT_SEED,
+        Some(s) => whole(
+            "seed",
+            s,
+            0,
+            u64::MAX,
+            "a whole number from 0 to 18446744073709551615 (a 64-bit seed)",
+        )?,
+    };
+    let threads = match threads {
+        None => 0,
+        Some(n) => whole(
+            "threads",
+            n,
+            1,
+            campaign::MAX_THREADS as u64,
+            "a whole number from 1 to 256 (absent: one per core)",
+        )? as usize,
+    };
+    Ok((runs, seed, threads))
+}
+
+/// Builds `table` from the rows `fly` hands to its `push` (the CSV lines
+/// of a run, in run order) without the GIL, calling `progress` with `1` a
+/// run on the calling thread, which checks for signals (Ctrl-C stops the
+/// flights within about half a second).
+fn fly_table(
+    py: Python<'_>,
+    mut table: convert::Table,
+    progress: Option<&Bound<'_, PyAny>>,
+    fly: impl FnOnce(&mut dyn FnMut(&str)) -> Result<(), alv_pitch::error::Error> + Send,
+) -> PyResult<convert::Table> {
+    let ticking = progress.is_some();
+    let (result, table) = interrupt::run(
+        py,
+        |ticks: &std::sync::mpsc::Sender<()>| {
+            let r = fly(&mut |rows: &str| {
+                table.push_lines(rows);
+                if ticking {
+                    let _ = ticks.send(());
+                }
+            });
+            (r, table)
+        },
+        |_, ()| progress.map_or(Ok(()), |cb| cb.call1((1,)).map(drop)),
+    )?;
+    result.map_err(errors::tool)?;
+    Ok(table)
+}
+
 /// The most rows (runs x laws) a campaign's table in memory may have: a
 /// row of the table (`convert::Table`) holds 8 bytes a number column (20 in
 /// `runs.csv`), 1 a flag and 4 a text column (8 more once returned as a
@@ -410,33 +476,7 @@ pub fn monte_carlo<'py>(
             other => vec![self::law(other)
                 .map_err(|_| errors::text_field("law", other, "\"csm\", \"dsm\" or \"both\""))?],
         };
-    let runs = whole(
-        "runs",
-        runs,
-        1,
-        campaign::MAX_RUNS as u64,
-        "a whole number from 1 to 10000000",
-    )? as usize;
-    let seed = match seed {
-        None => campaign::DEFAULT_SEED,
-        Some(s) => whole(
-            "seed",
-            s,
-            0,
-            u64::MAX,
-            "a whole number from 0 to 18446744073709551615 (a 64-bit seed)",
-        )?,
-    };
-    let threads = match threads {
-        None => 0,
-        Some(n) => whole(
-            "threads",
-            n,
-            1,
-            campaign::MAX_THREADS as u64,
-            "a whole number from 1 to 256 (absent: one per core)",
-        )? as usize,
-    };
+    let (runs, seed, threads) = campaign_args(runs, seed, threads)?;
     const LANES: &str = "1, 4 or 8 (absent: the best for this CPU)";
     let lanes = match lanes {
         None => campaign::LaneCount::Best,
@@ -467,26 +507,17 @@ pub fn monte_carlo<'py>(
     let study = study(py, &sc)?;
     campaign::check(&study, &c, threads).map_err(errors::input)?;
     let header = campaign::metrics_csv_header();
-    let mut table = convert::Table::new(&header);
+    let table = convert::Table::new(&header);
     // The workers fly; the campaign's thread builds the table in run order
     // and, for a `progress`, sends a tick a run; the calling thread calls
     // `progress` with each and checks for signals.
-    let ticking = progress.is_some();
-    let (result, table) = interrupt::run(
-        py,
-        |ticks: &std::sync::mpsc::Sender<()>| {
-            let r = campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, _)| {
-                table.push_lines(r);
-                if ticking {
-                    let _ = ticks.send(());
-                }
-                Ok(())
-            });
-            (r, table)
-        },
-        |_, ()| progress.as_ref().map_or(Ok(()), |cb| cb.call1((1,)).map(drop)),
-    )?;
-    result.map_err(errors::tool)?;
+    let table = fly_table(py, table, progress.as_ref(), |push| {
+        campaign::fly_runs_in_lanes(&study, &c, threads, lanes, &|| {}, |(r, _)| {
+            push(r);
+            Ok(())
+        })
+        .map(drop)
+    })?;
     shards::table(py, table.into_dict(py)?, &c, &fingerprint)
 }
 
@@ -545,33 +576,7 @@ pub fn monte_carlo_margins<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let law = self::law(law)?;
-    let runs = whole(
-        "runs",
-        runs,
-        1,
-        campaign::MAX_RUNS as u64,
-        "a whole number from 1 to 10000000",
-    )? as usize;
-    let seed = match seed {
-        None => campaign::DEFAULT_SEED,
-        Some(s) => whole(
-            "seed",
-            s,
-            0,
-            u64::MAX,
-            "a whole number from 0 to 18446744073709551615 (a 64-bit seed)",
-        )?,
-    };
-    let threads = match threads {
-        None => 0,
-        Some(n) => whole(
-            "threads",
-            n,
-            1,
-            campaign::MAX_THREADS as u64,
-            "a whole number from 1 to 256 (absent: one per core)",
-        )? as usize,
-    };
+    let (runs, seed, threads) = campaign_args(runs, seed, threads)?;
     let c = Campaign {
         laws: vec![law],
         runs,
@@ -581,23 +586,14 @@ pub fn monte_carlo_margins<'py>(
     campaign::check_arguments(&c, threads).map_err(errors::input)?;
     let study = study(py, &copied(scenario))?;
     campaign::margins::check_margins(&study, &c, every, threads).map_err(errors::input)?;
-    let mut table = convert::Table::new(&campaign::margins::margins_header(law));
-    let ticking = progress.is_some();
-    let (result, table) = interrupt::run(
-        py,
-        |ticks: &std::sync::mpsc::Sender<()>| {
-            let r = campaign::margins::fly_margins(&study, &c, every, threads, &|| {}, |r| {
-                table.push_lines(&r.rows);
-                if ticking {
-                    let _ = ticks.send(());
-                }
-                Ok(())
-            });
-            (r, table)
-        },
-        |_, ()| progress.as_ref().map_or(Ok(()), |cb| cb.call1((1,)).map(drop)),
-    )?;
-    result.map_err(errors::tool)?;
+    let table = convert::Table::new(&campaign::margins::margins_header(law));
+    let table = fly_table(py, table, progress.as_ref(), |push| {
+        campaign::margins::fly_margins(&study, &c, every, threads, &|| {}, |r| {
+            push(&r.rows);
+            Ok(())
+        })
+        .map(drop)
+    })?;
     table.into_dict(py)
 }
 
