@@ -104,6 +104,124 @@ impl<T: Real, const N1: usize, const M: usize> Reference<N1, M, T> for Regulatio
     }
 }
 
+/// A reference sampled on a uniform time grid: `x1d` and `x2d` at
+/// `t0 + k dt`, `k = 0 .. len`, linearly interpolated in between, their
+/// derivatives the slope of the interval (constant on each), and held at
+/// the last sample after the grid (and at the first before it) with zero
+/// derivative. With no samples it is [`Regulation`]: one reference type for
+/// a loop that regulates and one that tracks (the Python module's loops).
+/// The samples are shared ([`alloc::sync::Arc`]): a clone of the loop (a
+/// linearisation clones it many times) costs a count.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridReference<const N1: usize, const M: usize> {
+    t0: f64,
+    dt: f64,
+    x1: alloc::sync::Arc<[SVector<f64, N1>]>,
+    x2: alloc::sync::Arc<[SVector<f64, M>]>,
+}
+
+/// Why samples do not make a [`GridReference`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum GridError {
+    /// `x1` and `x2` of different lengths, or fewer than two samples.
+    #[error("a sampled reference needs at least two samples of x1 and of x2, as many of each ({x1} and {x2} given)")]
+    Lengths {
+        /// Samples of `x1`.
+        x1: usize,
+        /// Samples of `x2`.
+        x2: usize,
+    },
+    /// A grid whose start or step is not finite, or whose step is not
+    /// positive, or a sample that is not finite.
+    #[error("a sampled reference needs a finite start, a step > 0 and finite samples")]
+    NotFinite,
+}
+
+impl<const N1: usize, const M: usize> GridReference<N1, M> {
+    /// Regulation: no samples, the origin at all times.
+    pub fn regulation() -> Self {
+        Self {
+            t0: 0.0,
+            dt: 1.0,
+            x1: alloc::sync::Arc::from(alloc::vec::Vec::new()),
+            x2: alloc::sync::Arc::from(alloc::vec::Vec::new()),
+        }
+    }
+
+    /// The samples `x1[k]`, `x2[k]` at `t0 + k dt`.
+    ///
+    /// # Errors
+    /// [`GridError`] for fewer than two samples, lengths that differ, or a
+    /// value that is not finite (a step that is not positive).
+    pub fn new(
+        t0: f64,
+        dt: f64,
+        x1: alloc::vec::Vec<SVector<f64, N1>>,
+        x2: alloc::vec::Vec<SVector<f64, M>>,
+    ) -> Result<Self, GridError> {
+        if x1.len() != x2.len() || x1.len() < 2 {
+            return Err(GridError::Lengths {
+                x1: x1.len(),
+                x2: x2.len(),
+            });
+        }
+        let finite = x1.iter().all(|v| v.iter().all(|x| x.is_finite()))
+            && x2.iter().all(|v| v.iter().all(|x| x.is_finite()));
+        if !(t0.is_finite() && dt.is_finite() && dt > 0.0 && finite) {
+            return Err(GridError::NotFinite);
+        }
+        Ok(Self {
+            t0,
+            dt,
+            x1: x1.into(),
+            x2: x2.into(),
+        })
+    }
+
+    /// Whether it is [`GridReference::regulation`].
+    pub fn is_regulation(&self) -> bool {
+        self.x1.is_empty()
+    }
+}
+
+impl<T: Real, const N1: usize, const M: usize> Reference<N1, M, T> for GridReference<N1, M> {
+    type Sample = Setpoint<N1, M, T>;
+
+    fn sample(&self, t: f64) -> Setpoint<N1, M, T> {
+        let n = self.x1.len();
+        if n == 0 {
+            return Setpoint::zero();
+        }
+        let lift1 = |v: SVector<f64, N1>| v.map(T::from_f64);
+        let lift2 = |v: SVector<f64, M>| v.map(T::from_f64);
+        let u = (t - self.t0) / self.dt;
+        if !(u > 0.0) || u >= (n - 1) as f64 {
+            // Before the grid (or NaN), the first sample; after it, the last: held.
+            let k = if u > 0.0 { n - 1 } else { 0 };
+            return Setpoint {
+                x1: lift1(self.x1[k]),
+                x1_dot: SVector::zeros(),
+                x2: lift2(self.x2[k]),
+                x2_dot: SVector::zeros(),
+            };
+        }
+        let k = (u as usize).min(n - 2);
+        let f = u - k as f64;
+        let (a1, b1, a2, b2) = (self.x1[k], self.x1[k + 1], self.x2[k], self.x2[k + 1]);
+        Setpoint {
+            x1: lift1(a1 + (b1 - a1) * f),
+            x1_dot: lift1((b1 - a1) / self.dt),
+            x2: lift2(a2 + (b2 - a2) * f),
+            x2_dot: lift2((b2 - a2) / self.dt),
+        }
+    }
+
+    #[inline(always)]
+    fn setpoint(&self, s: &Setpoint<N1, M, T>) -> Setpoint<N1, M, T> {
+        *s
+    }
+}
+
 /// A sliding manifold for a regular-form design model with `N1` unmatched
 /// and `M` matched states, in the scalar `T` (`f64` by default).
 ///

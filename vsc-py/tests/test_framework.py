@@ -324,3 +324,69 @@ def test_a_sampled_layer_that_is_a_relay_warns_with_its_number():
         vsc.simulate(lag(0.0), vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.sign(2.5)),
                      [0.3, 0.0], 1.0, 0.01)
     assert issubclass(vsc.RelayWarning, RuntimeWarning)
+
+
+def test_a_reference_is_tracked_with_the_rust_apis_setpoint_semantics():
+    a11 = -1.0
+    p = lag_at(a11)
+    t_end, dt = 6.0, 1e-3
+    grid = np.linspace(0.0, t_end, 601)
+    x1d = 0.5 * np.sin(grid)
+    x2d = 0.5 * np.cos(grid) - a11 * x1d  # x1d' = a11 x1d + x2d: the consistent x2
+    c = vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(RHO, EPS))
+    tr = vsc.simulate(p, c, [0.0, 0.0], t_end, dt, reference={"t": grid, "x1": x1d, "x2": x2d})
+    # sigma = s1 (x1 - x1d) + (x2 - x2d), the reference interpolated linearly.
+    ref1, ref2 = np.interp(tr["t"], grid, x1d), np.interp(tr["t"], grid, x2d)
+    np.testing.assert_allclose(tr["sigma"], S1 * (tr["x1[0]"] - ref1) + (tr["x2"] - ref2), atol=1e-12)
+    late = tr["t"] > 3.0
+    assert np.abs(tr["x1[0]"][late] - ref1[late]).max() < 0.01, "the CSM tracks"
+    # A callable of the time grid gives the same reference (sampled on the flight's grid).
+    tr2 = vsc.simulate(p, c, [0.0, 0.0], t_end, dt,
+                       reference=lambda t: (0.5 * np.sin(t), 0.5 * np.cos(t) - a11 * 0.5 * np.sin(t)))
+    assert np.abs(tr2["x1[0]"] - tr["x1[0]"]).max() < 1e-4
+    # A zero reference is regulation, bit for bit.
+    reg = vsc.simulate(p, c, [0.3, 0.0], 2.0, dt)
+    zero = vsc.simulate(p, c, [0.3, 0.0], 2.0, dt, reference={"t": [0.0, 2.0], "x1": [0.0, 0.0]})
+    for k in reg:
+        assert reg[k].tobytes() == zero[k].tobytes(), k
+    # The DSM tracks the same reference, its integrator removing the offset of an unmatched f1.
+    pf = vsc.RegularPlant([[a11]], [[1.0]], [[0.0]], 0.0, 1.0, f1=0.5)
+    dsm = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(RHO, EPS), model=p)
+    td = vsc.simulate(pf, dsm, [0.0, 0.0], 12.0, dt, reference={"t": np.linspace(0, 12, 13), "x1": np.full(13, 0.4)})
+    assert abs(td["x1[0]"][-1] - 0.4) < 1e-3
+
+
+def test_the_compensator_starts_where_z0_says():
+    p = vsc.RegularPlant([[-1.0]], [[1.0]], [[0.0]], 0.0, 1.0)
+    dsm = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(RHO, EPS), model=p)
+    rest = vsc.simulate(p, dsm, [1.0, 0.0], 1.0, 1e-3)
+    same = vsc.simulate(p, dsm, [1.0, 0.0], 1.0, 1e-3, z0=[0.0])
+    for k in rest:
+        assert rest[k].tobytes() == same[k].tobytes(), k
+    moved = vsc.simulate(p, dsm, [1.0, 0.0], 1.0, 1e-3, z0=[0.25])
+    assert moved["z[0]"][0] == 0.25 and rest["z[0]"][0] == 0.0
+    assert moved["sigma"][0] != rest["sigma"][0], "sigma holds the compensator's state"
+    # A conventional manifold has no compensator; a DSM of n1 = 1 has one state.
+    csm = vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(RHO, EPS))
+    with pytest.raises(vsc.FieldError, match="z0"):
+        vsc.simulate(p, csm, [1.0, 0.0], 1.0, 1e-3, z0=[0.1])
+    with pytest.raises(vsc.FieldError, match="z0"):
+        vsc.simulate(p, dsm, [1.0, 0.0], 1.0, 1e-3, z0=[0.1, 0.2])
+
+
+def test_a_bad_reference_is_refused_naming_it():
+    p = vsc.RegularPlant([[-1.0]], [[1.0]], [[0.0]], 0.0, 1.0)
+    c = vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(RHO, EPS))
+    for ref, field in [
+        ({"t": [0.0, 1.0, 3.0], "x1": [0, 0, 0]}, "reference.t"),  # not uniform
+        ({"t": [0.0], "x1": [0]}, "reference.t"),
+        ({"t": [0.0, 1.0], "x1": [0.0, 1.0, 2.0]}, "reference.x1"),
+        ({"t": [0.0, 1.0], "x1": [0.0, "1"]}, "reference.x1"),
+        ({"t": [0.0, 1.0], "x1": [0.0, float("nan")]}, "reference.x1"),
+        ({"t": [0.0, 1.0], "x1": [0.0, 1.0], "x2": [1.0]}, "reference.x2"),
+        ({"x1": [0.0, 1.0]}, "reference"),
+        ("sine", "reference"),
+    ]:
+        with pytest.raises(vsc.FieldError) as e:
+            vsc.simulate(p, c, [0.0, 0.0], 1.0, 1e-3, reference=ref)
+        assert e.value.field == field, ref

@@ -188,6 +188,8 @@ def simulate(
     servo: Optional[Servo] = None,
     gyro: Optional[Gyro] = None,
     every: int = 1,
+    reference: Union[None, Dict[str, ArrayLike], Callable[[Matrix], Any]] = None,
+    z0: Optional[ArrayLike] = None,
 ) -> Dict[str, Matrix]: ...
 def monte_carlo_loop(
     plant: RegularPlant,

@@ -252,7 +252,11 @@ pub(super) fn monte_carlo<'py>(
             (None, None) => unreachable!("x0 is one of the two"),
         }
     };
-    let op = Op::Fly { span, every: 1 };
+    let op = Op::Fly {
+        span,
+        every: 1,
+        start: Default::default(),
+    };
     // Each worker reduces its run's trace to the run's row before handing
     // it on: the scheduler's window holds rows, not traces, and memory is
     // one trace a thread.
@@ -317,7 +321,7 @@ pub(super) fn monte_carlo<'py>(
                 if p.b2 == 0.0 {
                     return Err((i, Ok("b2 drawn 0: the input must reach x2".to_owned())));
                 }
-                let done = dispatch(&p, controller, servo, gyro, &x, op).map_err(|e| (i, Err(e)))?;
+                let done = dispatch(&p, controller, servo, gyro, &x, op.clone()).map_err(|e| (i, Err(e)))?;
                 match done {
                     Ok(Done::Flown(r, ch)) => {
                         let r = named(r, ch).map_err(|e| (i, Err(e)))?;

@@ -31,7 +31,7 @@ use pyo3::types::PyDict;
 use vsc_core::controller::{ControlParts, ReportsParts, SmcController};
 use vsc_core::feedback::FeedbackLoop;
 use vsc_core::frozen::FrozenLoop;
-use vsc_core::manifold::Regulation;
+use vsc_core::manifold::GridReference;
 use vsc_core::plant::{RegularForm, RegularPlant};
 use vsc_core::sim::{record_with, ClosedLoop, Recorder, Rk4, Span};
 use vsc_core::state::StateVector;
@@ -46,10 +46,89 @@ use crate::interrupt;
 pub const MAX_N1: usize = 4;
 
 /// What to do with a loop.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 enum Op {
-    Fly { span: Span, every: usize },
-    Linearize { t: f64, h: f64 },
+    Fly {
+        span: Span,
+        every: usize,
+        start: std::sync::Arc<Start>,
+    },
+    Linearize {
+        t: f64,
+        h: f64,
+    },
+}
+
+/// What a flight starts from besides the plant's state: the reference it
+/// tracks (none: regulation) and the compensator's initial state (none: at
+/// rest).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Start {
+    /// `x1d`, `x2d` on a uniform grid.
+    pub reference: Option<RawReference>,
+    /// The compensator's states `z(0)`.
+    pub z0: Option<Vec<f64>>,
+}
+
+/// A reference's samples before the loop's size is known.
+#[derive(Clone, Debug)]
+pub(crate) struct RawReference {
+    pub t0: f64,
+    pub dt: f64,
+    /// `len x n1`, row by row.
+    pub x1: Vec<f64>,
+    pub n1: usize,
+    pub x2: Vec<f64>,
+}
+
+impl Start {
+    /// The reference as the loop of `N1` unmatched states takes it.
+    fn reference<const N1: usize>(&self) -> PyResult<GridReference<N1, 1>> {
+        let Some(r) = &self.reference else {
+            return Ok(GridReference::regulation());
+        };
+        if r.n1 != N1 {
+            return Err(errors::field(
+                "reference.x1",
+                r.n1 as f64,
+                vsc_core::input::Allowed::count("", N1 as u64, " columns, one per state of x1"),
+            ));
+        }
+        let x1 =
+            r.x1.chunks(N1)
+                .map(SVector::<f64, N1>::from_column_slice)
+                .collect();
+        let x2 = r.x2.iter().map(|&v| SVector::<f64, 1>::new(v)).collect();
+        GridReference::new(r.t0, r.dt, x1, x2).map_err(|e| {
+            errors::text_field(
+                "reference",
+                &e.to_string(),
+                "samples of x1 and x2 on a uniform grid",
+            )
+        })
+    }
+
+    /// `x0` with its last `nq` entries (the compensator's) set to `z0`.
+    fn with_z<S: StateVector<Scalar = f64>>(&self, mut x0: S, nq: usize) -> PyResult<S> {
+        let Some(z) = &self.z0 else {
+            return Ok(x0);
+        };
+        if z.len() != nq {
+            return Err(errors::field(
+                "z0",
+                z.len() as f64,
+                vsc_core::input::Allowed::count(
+                    "",
+                    nq as u64,
+                    " entries, one per compensator state (a dynamic manifold has n1, a conventional one none)",
+                ),
+            ));
+        }
+        let v = x0.as_mut_slice();
+        let n = v.len();
+        v[n - nq..].copy_from_slice(z);
+        Ok(x0)
+    }
 }
 
 /// What it gave.
@@ -140,6 +219,12 @@ macro_rules! sized {
                     k: g.channel,
                 });
                 let servo = servo.map(|s| s.inner);
+                // The reference tracked: a grid of samples, or none (one
+                // type for both, so that tracking adds no loop type).
+                let reference = match &op {
+                    Op::Fly { start, .. } => start.reference::<N1>()?,
+                    Op::Linearize { .. } => GridReference::regulation(),
+                };
                 // The flight: one loop type for each choice of blocks (the
                 // flight's speed). The linearisation: one loop for all,
                 // the blocks as `Option`s, whose idle states the loop names
@@ -148,29 +233,29 @@ macro_rules! sized {
                     ($ctl:expr, $nq:expr) => {{
                         let l = FeedbackLoop::new(truth, $ctl);
                         let names = state_names(N1, servo.is_some(), gyro.is_some(), $nq);
-                        Ok(match (op, servo, gyro) {
+                        Ok(match (op.clone(), servo, gyro) {
                             (Op::Linearize { t, h }, _, _) => {
                                 let l = l.with_actuator(servo).with_sensor(gyro);
                                 let (x0, idle) = (l.state(x), l.idle_states());
                                 freeze(l, x0, t, h, &idle)
                             }
-                            (Op::Fly { span, every }, None, None) => {
-                                let x0 = l.state(x);
+                            (Op::Fly { span, every, start }, None, None) => {
+                                let x0 = start.with_z(l.state(x), $nq)?;
                                 Ok(fly(l, x0, span, every, names))
                             }
-                            (Op::Fly { span, every }, Some(a), None) => {
+                            (Op::Fly { span, every, start }, Some(a), None) => {
                                 let l = l.with_actuator(a);
-                                let x0 = l.state(x);
+                                let x0 = start.with_z(l.state(x), $nq)?;
                                 Ok(fly(l, x0, span, every, names))
                             }
-                            (Op::Fly { span, every }, None, Some(g)) => {
+                            (Op::Fly { span, every, start }, None, Some(g)) => {
                                 let l = l.with_sensor(g);
-                                let x0 = l.state(x);
+                                let x0 = start.with_z(l.state(x), $nq)?;
                                 Ok(fly(l, x0, span, every, names))
                             }
-                            (Op::Fly { span, every }, Some(a), Some(g)) => {
+                            (Op::Fly { span, every, start }, Some(a), Some(g)) => {
                                 let l = l.with_actuator(a).with_sensor(g);
-                                let x0 = l.state(x);
+                                let x0 = start.with_z(l.state(x), $nq)?;
                                 Ok(fly(l, x0, span, every, names))
                             }
                         })
@@ -190,7 +275,7 @@ macro_rules! sized {
                             ));
                         }
                         let s1 = SMatrix::<f64, 1, N1>::from_row_slice(&m.s1);
-                        let ctl = SmcController::new(model, RegularManifold::new(s1, Regulation), c.law);
+                        let ctl = SmcController::new(model, RegularManifold::new(s1, reference), c.law);
                         blocks!(ctl, 0)
                     }
                     Manifold::Dynamic(d) => {
@@ -213,7 +298,7 @@ macro_rules! sized {
                             .max_cond(d.max_cond)
                             .build()
                             .map_err(|e| errors::design("DynamicManifold", e))?;
-                        let manifold = DynamicManifold::new(h, Regulation, designer, &model.model(0.0))
+                        let manifold = DynamicManifold::new(h, reference, designer, &model.model(0.0))
                             .map_err(|e| errors::design("DynamicManifold: the design on the model", e))?;
                         let ctl = SmcController::new(model, manifold, c.law);
                         blocks!(ctl, N1)
@@ -265,6 +350,87 @@ fn dispatch(
     }
 }
 
+/// The `reference` argument of `simulate` as samples: a dict
+/// `{"t", "x1", "x2"}` on a uniform grid, or a callable of the flight's
+/// time grid (`span`'s instants) returning `x1` or `(x1, x2)`.
+fn reference_arg(r: &Bound<'_, PyAny>, n1: usize, span: &Span) -> PyResult<RawReference> {
+    let py = r.py();
+    let np = py.import("numpy")?;
+    let (t, x1, x2) = if r.is_callable() {
+        let grid: Vec<f64> = (0..=span.steps).map(|k| span.t0 + k as f64 * span.h).collect();
+        let t = numpy::PyArray1::from_vec(py, grid.clone());
+        let out = r.call1((t,))?;
+        let (x1, x2) = match out.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
+            Ok((a, b)) if !out.is_instance_of::<numpy::PyUntypedArray>() => (a, Some(b)),
+            _ => (out, None),
+        };
+        (np.call_method1("asarray", (grid,))?, x1, x2)
+    } else if let Ok(d) = r.cast::<PyDict>() {
+        let get = |k: &str| d.get_item(k);
+        let t = get("t")?.ok_or_else(|| {
+            errors::text_field(
+                "reference",
+                "a dict without \"t\"",
+                "{\"t\": grid, \"x1\": samples, \"x2\": samples}",
+            )
+        })?;
+        let x1 = get("x1")?.ok_or_else(|| {
+            errors::text_field(
+                "reference",
+                "a dict without \"x1\"",
+                "{\"t\": grid, \"x1\": samples, \"x2\": samples}",
+            )
+        })?;
+        (t, x1, get("x2")?)
+    } else {
+        return Err(errors::text_field(
+            "reference",
+            &shown(r),
+            "a dict {\"t\", \"x1\", \"x2\"} of samples, or a callable of the time grid",
+        ));
+    };
+    let t = matrix_arg(&t, "reference.t", None, Some(1))?;
+    let len = t.len();
+    let x1 = if n1 == 1 {
+        matrix_arg(&x1, "reference.x1", Some(len), Some(1))?
+    } else {
+        matrix_arg(&x1, "reference.x1", Some(len), Some(n1))?
+    };
+    let x2: Vec<f64> = match x2 {
+        Some(x2) => matrix_arg(&x2, "reference.x2", Some(len), Some(1))?
+            .iter()
+            .copied()
+            .collect(),
+        None => vec![0.0; len],
+    };
+    if len < 2 {
+        return Err(errors::field("reference.t", len as f64, "at least two samples"));
+    }
+    let (t0, dt) = (t[0], t[1] - t[0]);
+    let uniform = (0..len).all(|k| (t[k] - (t0 + k as f64 * dt)).abs() <= 1e-9 * (1.0 + t[k].abs()));
+    if !(dt > 0.0) || !uniform {
+        return Err(errors::text_field(
+            "reference.t",
+            "a grid that is not uniform and increasing",
+            "t0, t0 + dt, t0 + 2 dt, ... (dt > 0)",
+        ));
+    }
+    // Row by row: sample k's n1 entries together.
+    let mut flat = Vec::with_capacity(len * n1);
+    for k in 0..len {
+        for j in 0..n1 {
+            flat.push(x1[(k, j)]);
+        }
+    }
+    Ok(RawReference {
+        t0,
+        dt,
+        x1: flat,
+        n1,
+        x2,
+    })
+}
+
 /// Flies ``plant`` under ``controller`` from ``x0`` over ``[0, t_end]``,
 /// RK4 with the command held over each step ``dt`` (no Python callback per
 /// step).
@@ -283,6 +449,22 @@ fn dispatch(
 /// gyro : Gyro, optional
 /// every : int, default 1
 ///     Record every ``every``-th step (and the last).
+/// reference : dict or callable, optional
+///     The reference of the regular-form state the manifold tracks
+///     (``vsc_core::manifold::GridReference``, the Rust API's ``Setpoint``
+///     ``(x1d, x1d', x2d, x2d')`` at each instant): a dict
+///     ``{"t": grid, "x1": (len, n1) or (len,), "x2": (len,)}`` (``x2``
+///     zero when absent; ``t`` uniform), or a callable ``f(t)`` called once
+///     with the flight's time grid (a numpy array) that returns ``x1`` or
+///     ``(x1, x2)`` there. Linearly interpolated between the samples, its
+///     derivatives the slope of each interval, held after the last. The
+///     sliding variable is that of the error ``x - x_d``: a conventional
+///     manifold's ``sigma = s1 (x1 - x1d) + (x2 - x2d)``. Absent: regulation
+///     to the origin.
+/// z0 : array_like, optional
+///     The compensator's initial state (a dynamic manifold's ``n1``
+///     states; at rest when absent), as the Rust API's loop state holds it
+///     after the plant's, servo's and gyro's.
 ///
 /// Raises
 /// ------
@@ -304,7 +486,7 @@ fn dispatch(
 ///     sliding variable ``sigma``, the equivalent control ``u_eq`` and the
 ///     reaching (switching) part ``u_disc`` (``u = u_eq + u_disc``).
 #[pyfunction]
-#[pyo3(signature = (plant, controller, x0, t_end, dt, servo = None, gyro = None, every = None))]
+#[pyo3(signature = (plant, controller, x0, t_end, dt, servo = None, gyro = None, every = None, reference = None, z0 = None))]
 #[allow(clippy::too_many_arguments)] // the loop's blocks and the span
 fn simulate<'py>(
     py: Python<'py>,
@@ -316,6 +498,8 @@ fn simulate<'py>(
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
     every: Option<&Bound<'py, PyAny>>,
+    reference: Option<&Bound<'py, PyAny>>,
+    z0: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let every = match every {
         Some(e) => whole("every", e, 1, u64::MAX, "a whole number of at least 1")?,
@@ -335,9 +519,16 @@ fn simulate<'py>(
             "large enough for at most 1e7 recorded rows",
         ));
     }
+    let start = Start {
+        reference: reference.map(|r| reference_arg(r, plant.n1, &span)).transpose()?,
+        z0: z0
+            .map(|z| matrix_arg(z, "z0", None, Some(1)).map(|m| m.iter().copied().collect()))
+            .transpose()?,
+    };
     let op = Op::Fly {
         span,
         every: every as usize,
+        start: std::sync::Arc::new(start),
     };
     let n = plant.n1 + 1;
     let x = matrix_arg(x0, "x0", Some(n), Some(1))?;

@@ -180,3 +180,58 @@ fn a_snapshot_of_a_missing_column_names_it() {
     };
     assert_eq!(ok.render(&r).unwrap(), "x0 t\n1.00e0 0\n");
 }
+
+#[test]
+fn a_grid_reference_interpolates_its_samples_and_holds_the_ends() {
+    use vsc_core::manifold::{GridReference, Reference, Setpoint};
+    let x1: Vec<SVector<f64, 2>> = vec![
+        Vector2::new(0.0, 1.0),
+        Vector2::new(2.0, 1.0),
+        Vector2::new(2.0, -1.0),
+    ];
+    let x2: Vec<SVector<f64, 1>> = vec![
+        SVector::<f64, 1>::new(0.0),
+        SVector::<f64, 1>::new(1.0),
+        SVector::<f64, 1>::new(3.0),
+    ];
+    let r = GridReference::<2, 1>::new(1.0, 0.5, x1, x2).unwrap();
+    let at = |t: f64| -> Setpoint<2, 1> { Reference::<2, 1, f64>::sample(&r, t) };
+    // Inside an interval: linear, its slope the derivative.
+    let s = at(1.25);
+    assert_eq!((s.x1[0], s.x1[1], s.x2[0]), (1.0, 1.0, 0.5));
+    assert_eq!((s.x1_dot[0], s.x1_dot[1], s.x2_dot[0]), (4.0, 0.0, 2.0));
+    let s = at(1.75);
+    assert_eq!(
+        (s.x1[1], s.x1_dot[1], s.x2[0], s.x2_dot[0]),
+        (0.0, -4.0, 2.0, 4.0)
+    );
+    // On a sample: its value; before and after the grid: held, at rest.
+    assert_eq!(at(1.5).x1[0], 2.0);
+    for (t, k) in [(0.0, 0usize), (1.0, 0), (2.0, 2), (9.0, 2)] {
+        let s = at(t);
+        let want = [[0.0, 1.0, 0.0], [2.0, 1.0, 1.0], [2.0, -1.0, 3.0]][k];
+        assert_eq!(
+            (s.x1[0], s.x1[1], s.x2[0]),
+            (want[0], want[1], want[2]),
+            "t = {t}"
+        );
+        assert_eq!(s.x1_dot, SVector::<f64, 2>::zeros(), "t = {t}");
+    }
+    // No samples: regulation; bad samples: refused.
+    let reg = GridReference::<2, 1>::regulation();
+    assert!(reg.is_regulation());
+    assert_eq!(Reference::<2, 1, f64>::sample(&reg, 3.0), Setpoint::zero());
+    assert!(GridReference::<1, 1>::new(
+        0.0,
+        0.1,
+        vec![SVector::<f64, 1>::new(0.0)],
+        vec![SVector::<f64, 1>::new(0.0)]
+    )
+    .is_err());
+    let two = || vec![SVector::<f64, 1>::new(0.0), SVector::<f64, 1>::new(1.0)];
+    assert!(GridReference::<1, 1>::new(0.0, 0.0, two(), two()).is_err());
+    assert!(GridReference::<1, 1>::new(0.0, f64::NAN, two(), two()).is_err());
+    assert!(
+        GridReference::<1, 1>::new(0.0, 0.1, two(), vec![SVector::<f64, 1>::new(f64::INFINITY); 2]).is_err()
+    );
+}
