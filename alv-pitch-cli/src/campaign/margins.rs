@@ -20,9 +20,12 @@
 //! the same code for a campaign and for the merge of its shards
 //! ([`merge_margins`], which verifies each shard's manifest, scenario and
 //! checksum and every row's run first), so the two give the same bytes.
-//! Written as a set ([`DirectorySet`]). The summary holds 18 numbers a run
-//! (its draw and its worst values) and 8 a row (the envelope's exact
-//! percentiles): about 64 MB for 10 000 runs at 101 instants.
+//! Written as a set ([`DirectorySet`]). The summary's percentiles are exact
+//! order statistics found in a few passes over `margins.csv` with a fixed
+//! memory (a radix selection, as the campaign's summary finds its own:
+//! about 14 KiB an instant and measure, whatever the runs); what grows with
+//! the runs is 18 numbers a run (its draw and worst values, for the rank
+//! correlations): 144 bytes a run.
 
 use std::io::Write;
 use std::path::Path;
@@ -38,7 +41,9 @@ use alv_pitch::dispersion::DRAW_COLUMNS;
 use alv_pitch::error::{Error, Fault};
 use alv_pitch::output::json_number;
 use alv_pitch::study::{Autopilot, Study};
-use vsc_core::campaign::{hex, rank_correlation, Envelope, Report, Worse};
+use vsc_core::campaign::{
+    hex, rank_correlation, Distribution, InstantSummary, Report, Summary, Worse, WorstCase,
+};
 
 use crate::output::DirectorySet;
 use crate::plot::{register_fonts, write, Figure, Line, Panel, Style};
@@ -219,8 +224,8 @@ fn finalize(
     instants: &[f64],
 ) -> Result<(), Error> {
     let law = c.laws[0];
-    let (env, runs) = read_back(dir, study, c, instants)?;
-    let summary = summary_json(study, c, every, instants, &env, &runs)?;
+    let (summary, runs) = read_back(dir, study, c, instants)?;
+    let summary = summary_json(study, c, every, instants, summary, &runs)?;
     let p = dir.join("margins_summary.json");
     std::fs::write(&p, summary.0).map_err(|e| Error::io("write", &p, e))?;
     if c.is_whole() {
@@ -250,85 +255,183 @@ fn finalize(
     std::fs::write(&p, format!("{text}\n")).map_err(|e| Error::io("write", &p, e))
 }
 
-/// The envelope, and each run's worst values and draw, read from `dir`'s `margins.csv` (the runs of `c`'s shard).
-fn read_back(
-    dir: &Path,
-    study: &Study,
-    c: &Campaign,
-    instants: &[f64],
-) -> Result<(Envelope, Vec<RunWorst>), Error> {
+/// One row of `margins.csv` as the summary reads it.
+struct Row {
+    run: usize,
+    instant: usize,
+    values: [f64; 8],
+}
+
+/// The columns of `margins.csv` the summary reads.
+struct Columns {
+    index: usize,
+    t: usize,
+    measures: [Option<usize>; 8],
+    pole_re: Vec<usize>,
+}
+
+impl Columns {
+    fn of(header: &str) -> Option<Self> {
+        let names: Vec<&str> = header.split(',').collect();
+        let col = |n: &str| names.iter().position(|h| *h == n);
+        let mut measures = [None; 8];
+        for (m, (n, _)) in MEASURES.iter().enumerate() {
+            measures[m] = col(n);
+        }
+        Some(Self {
+            index: col("index")?,
+            t: col("t_s")?,
+            measures,
+            pole_re: names
+                .iter()
+                .enumerate()
+                .filter(|(_, n)| n.starts_with("pole") && n.ends_with("_re_rad_s"))
+                .map(|(k, _)| k)
+                .collect(),
+        })
+    }
+
+    /// The row `line` at `instants`, or `None` for a row of other columns
+    /// or instants.
+    fn row(&self, line: &str, instants: &[f64]) -> Option<Row> {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok());
+        let run = f.get(self.index)?.parse().ok()?;
+        let t = num(self.t)?;
+        let instant = instants.iter().position(|&x| x == t)?;
+        let mut values = [f64::NAN; 8];
+        for (m, c) in self.measures.iter().enumerate() {
+            values[m] = match c {
+                Some(c) => num(*c)?,
+                // The largest real part of the closed-loop poles.
+                None => {
+                    let mut max = f64::NEG_INFINITY;
+                    for &p in &self.pole_re {
+                        max = max.max(num(p)?);
+                    }
+                    max
+                }
+            };
+        }
+        Some(Row { run, instant, values })
+    }
+}
+
+/// Calls `each` with every row of `dir`'s `margins.csv`.
+fn each_row(dir: &Path, instants: &[f64], mut each: impl FnMut(Row)) -> Result<(), Error> {
     use std::io::BufRead;
     let path = dir.join("margins.csv");
     let file = std::fs::File::open(&path).map_err(|e| Error::io("read", &path, e))?;
-    let mut lines = std::io::BufReader::new(file).lines();
+    let mut lines = std::io::BufReader::with_capacity(1 << 16, file).lines();
     let bad = || Error::Internal(Fault::ReadBack(path.clone()));
     let header = lines
         .next()
         .ok_or_else(bad)?
         .map_err(|e| Error::io("read", &path, e))?;
-    let names: Vec<&str> = header.split(',').collect();
-    let col = |n: &str| names.iter().position(|h| *h == n).ok_or_else(bad);
-    let (t_col, index_col) = (col("t_s")?, col("index")?);
-    let measure_cols: Vec<Option<usize>> = MEASURES.iter().map(|(n, _)| col(n).ok()).collect();
-    let pole_re: Vec<usize> = names
-        .iter()
-        .enumerate()
-        .filter(|(_, n)| n.starts_with("pole") && n.ends_with("_re_rad_s"))
-        .map(|(k, _)| k)
-        .collect();
-    let mut env = margins::envelope(instants);
-    let mut runs: Vec<RunWorst> = Vec::with_capacity(c.range().len());
-    let mut per_run = std::collections::BTreeMap::<usize, usize>::new();
+    let cols = Columns::of(&header).ok_or_else(bad)?;
     for line in lines {
         let line = line.map_err(|e| Error::io("read", &path, e))?;
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok()).ok_or_else(bad);
-        let run: usize = f.get(index_col).and_then(|v| v.parse().ok()).ok_or_else(bad)?;
-        let t = num(t_col)?;
-        let k = instants.iter().position(|&x| x == t).ok_or_else(bad)?;
-        let mut v = [f64::NAN; 8];
-        for (m, c) in measure_cols.iter().enumerate() {
-            v[m] = match c {
-                Some(c) => num(*c)?,
-                // The largest real part of the closed-loop poles.
-                None => pole_re
-                    .iter()
-                    .map(|&p| num(p))
-                    .collect::<Result<Vec<f64>, Error>>()?
-                    .into_iter()
-                    .fold(f64::NEG_INFINITY, f64::max),
-            };
-        }
-        env.push(run, k, &v).map_err(|_| bad())?;
-        *per_run.entry(run).or_default() += 1;
-        if runs.last().is_none_or(|r| r.run != run) {
+        each(cols.row(&line, instants).ok_or_else(bad)?);
+    }
+    Ok(())
+}
+
+/// The summary (percentiles, counts, worst cases) and each run's worst
+/// values and draw, read from `dir`'s `margins.csv` (the runs of `c`'s
+/// shard) in a few passes with a fixed memory for the percentiles: a radix
+/// selection of the two order statistics around each of numpy's linear
+/// percentiles ([`Selection::linear`](super::summary::Selection::linear)),
+/// 14 queries of 1 KiB an instant and measure, whatever the runs. What grows
+/// with the runs is 18 numbers a run (its draw and worst values, for the
+/// rank correlations).
+fn read_back(
+    dir: &Path,
+    study: &Study,
+    c: &Campaign,
+    instants: &[f64],
+) -> Result<(Summary, Vec<RunWorst>), Error> {
+    let m = MEASURES.len();
+    let cell = |instant: usize, measure: usize| instant * m + measure;
+    let mut sel = super::summary::Selection::linear(instants.len() * m, &LEVELS);
+    let mut reached = vec![0usize; instants.len()];
+    let mut missing = vec![vec![0usize; m]; instants.len()];
+    let mut worst: Vec<Option<WorstCase>> = vec![None; m];
+    let mut runs: Vec<RunWorst> = Vec::with_capacity(c.range().len());
+    let mut rows_of = std::collections::BTreeMap::<usize, usize>::new();
+    // The first pass: the counts, the worst cases and the runs, and the
+    // selection's first histograms.
+    each_row(dir, instants, |r| {
+        reached[r.instant] += 1;
+        *rows_of.entry(r.run).or_default() += 1;
+        if runs.last().is_none_or(|w| w.run != r.run) {
             runs.push(RunWorst {
-                run,
-                draw: study.scenario().dispersions.draw(c.seed, run as u64).values(),
+                run: r.run,
+                draw: study.scenario().dispersions.draw(c.seed, r.run as u64).values(),
                 worst: [f64::NAN; 8],
                 short: false,
             });
         }
-        let r = runs.last_mut().expect("pushed");
-        for (m, (&x, (_, dir))) in v.iter().zip(&MEASURES).enumerate() {
-            let worse = match dir {
-                _ if !x.is_finite() => false,
-                _ if r.worst[m].is_nan() => true,
-                Worse::Lower => x < r.worst[m],
-                Worse::Higher => x > r.worst[m],
+        let w = runs.last_mut().expect("pushed");
+        for (k, (&x, (_, dir))) in r.values.iter().zip(&MEASURES).enumerate() {
+            if !x.is_finite() {
+                missing[r.instant][k] += 1;
+                continue;
+            }
+            sel.add(cell(r.instant, k), x);
+            let worse = |than: f64| match dir {
+                Worse::Lower => x < than,
+                Worse::Higher => x > than,
                 Worse::Neither => false,
             };
-            if worse {
-                r.worst[m] = x;
+            if w.worst[k].is_nan() || worse(w.worst[k]) {
+                w.worst[k] = x;
+            }
+            if *dir != Worse::Neither && worst[k].is_none_or(|b| worse(b.value)) {
+                worst[k] = Some(WorstCase {
+                    run: r.run,
+                    t: instants[r.instant],
+                    value: x,
+                });
             }
         }
+    })?;
+    sel.end_pass();
+    while !sel.done() {
+        each_row(dir, instants, |r| {
+            for (k, &x) in r.values.iter().enumerate() {
+                if x.is_finite() && sel.wants(cell(r.instant, k)) {
+                    sel.add(cell(r.instant, k), x);
+                }
+            }
+        })?;
+        sel.end_pass();
     }
-    // A run with fewer rows than the instants was lost before the end (or
-    // had an instant with no linear loop).
+    // A run with fewer rows than instants was lost before the end (or had
+    // an instant with no linear loop).
     for r in &mut runs {
-        r.short = per_run[&r.run] < instants.len();
+        r.short = rows_of[&r.run] < instants.len();
     }
-    Ok((env, runs))
+    let summary = Summary {
+        names: MEASURES.iter().map(|(n, _)| (*n).to_string()).collect(),
+        levels: LEVELS.to_vec(),
+        instants: instants
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| InstantSummary {
+                t,
+                runs: reached[i],
+                measures: (0..m)
+                    .map(|k| Distribution {
+                        count: sel.count(cell(i, k)) as usize,
+                        missing: missing[i][k],
+                        percentiles: sel.linear_results(cell(i, k)),
+                    })
+                    .collect(),
+            })
+            .collect(),
+        worst,
+    };
+    Ok((summary, runs))
 }
 
 /// What the figure draws: per measure the instants' percentiles and the
@@ -349,11 +452,10 @@ fn summary_json(
     c: &Campaign,
     every: f64,
     instants: &[f64],
-    env: &Envelope,
+    s: Summary,
     runs: &[RunWorst],
 ) -> Result<(String, Drawn), Error> {
     let law = c.laws[0];
-    let s = env.summary(&LEVELS);
     // The nominal vehicle at the same instants.
     let nominal = analyse_with(study, law, instants, Jacobians::Differences)?;
     let mut nom = vec![vec![f64::NAN; instants.len()]; MEASURES.len()];

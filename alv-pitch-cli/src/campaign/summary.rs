@@ -43,11 +43,35 @@ fn nearest_rank(q: f64, n: u64) -> u64 {
     (((q / 100.0) * n as f64).ceil() as u64).clamp(1, n.max(1))
 }
 
+/// Which order statistic a [`Query`] selects of `n` values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Rank {
+    /// The nearest rank of percentile `q` (percent).
+    Nearest(f64),
+    /// The lower neighbour of numpy's linear percentile `q`: rank
+    /// `floor(q/100 (n - 1)) + 1`.
+    Below(f64),
+    /// Its upper neighbour (the same at the last rank).
+    Above(f64),
+}
+
+impl Rank {
+    /// The rank (1-based) among `n` values.
+    fn of(self, n: u64) -> u64 {
+        let lower = |q: f64| ((q / 100.0) * (n - 1) as f64).floor() as u64 + 1;
+        match self {
+            Rank::Nearest(q) => nearest_rank(q, n),
+            Rank::Below(q) => lower(q).clamp(1, n),
+            Rank::Above(q) => (lower(q) + 1).clamp(1, n),
+        }
+    }
+}
+
 /// One order statistic being selected.
 #[derive(Clone, Debug)]
 struct Query {
-    /// Percentile, percent (100: the maximum).
-    q: f64,
+    /// Which one.
+    q: Rank,
     rank: u64,
     prefix: u64,
     bits: u32,
@@ -59,7 +83,7 @@ struct Query {
 }
 
 impl Query {
-    fn new(q: f64) -> Self {
+    fn new(q: Rank) -> Self {
         Self {
             q,
             rank: 0,
@@ -95,7 +119,7 @@ impl Query {
             return;
         }
         if first {
-            self.rank = nearest_rank(self.q, n);
+            self.rank = self.q.of(n);
         }
         if self.collecting {
             self.collected.sort_unstable();
@@ -140,9 +164,49 @@ impl Selection {
     pub fn new(columns: usize, qs: &[f64]) -> Self {
         Self {
             counts: vec![0; columns],
-            queries: vec![qs.iter().map(|&q| Query::new(q)).collect(); columns],
+            queries: vec![qs.iter().map(|&q| Query::new(Rank::Nearest(q))).collect(); columns],
             first: true,
         }
+    }
+
+    /// A selection of numpy's linear percentiles `qs` (percent) of each of
+    /// `columns` columns: the two order statistics around each, read by
+    /// [`Selection::linear_results`].
+    pub fn linear(columns: usize, qs: &[f64]) -> Self {
+        let pair = qs
+            .iter()
+            .flat_map(|&q| [Query::new(Rank::Below(q)), Query::new(Rank::Above(q))])
+            .collect();
+        Self {
+            counts: vec![0; columns],
+            queries: vec![pair; columns],
+            first: true,
+        }
+    }
+
+    /// The linear percentiles of column `c` of a [`Selection::linear`], as
+    /// numpy's `percentile` computes them (NaN for an empty column).
+    pub fn linear_results(&self, c: usize) -> Vec<f64> {
+        let n = self.counts[c];
+        self.queries[c]
+            .chunks(2)
+            .map(|pair| {
+                let (Rank::Below(q), Some(a), Some(b)) = (pair[0].q, pair[0].result, pair[1].result) else {
+                    return f64::NAN;
+                };
+                if n == 0 {
+                    return f64::NAN;
+                }
+                let r = q / 100.0 * (n - 1) as f64;
+                let f = r - r.floor();
+                // numpy's lerp, from the nearer end.
+                if f >= 0.5 {
+                    b - (b - a) * (1.0 - f)
+                } else {
+                    a + (b - a) * f
+                }
+            })
+            .collect()
     }
 
     /// Whether column `c` still needs its values.

@@ -376,3 +376,51 @@ fn bad_arguments_are_refused_naming_the_option() {
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[test]
+fn the_passes_select_numpys_linear_percentiles_exactly_past_what_they_collect() {
+    use alv_pitch_cli::campaign::summary::Selection;
+    // Three columns: 5000 spread values with repeats and signs, 3000 values
+    // in one narrow band (deep radix passes), and 1 value.
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let cols: Vec<Vec<f64>> = vec![
+        (0..5000)
+            .map(|k| if k % 7 == 0 { 1.5 } else { (next() - 0.5) * 1e3 })
+            .collect(),
+        (0..3000).map(|_| 1.0 + next() * 1e-12).collect(),
+        vec![42.0],
+    ];
+    let levels = [0.0, 1.0, 5.0, 50.0, 95.0, 99.0, 100.0];
+    let mut sel = Selection::linear(cols.len(), &levels);
+    let mut passes = 0;
+    loop {
+        for (c, v) in cols.iter().enumerate() {
+            for &x in v {
+                if passes == 0 || sel.wants(c) {
+                    sel.add(c, x);
+                }
+            }
+        }
+        sel.end_pass();
+        passes += 1;
+        if sel.done() {
+            break;
+        }
+    }
+    assert!(passes >= 3, "deep passes taken: {passes}");
+    for (c, v) in cols.iter().enumerate() {
+        let mut sorted = v.clone();
+        sorted.sort_by(f64::total_cmp);
+        let want: Vec<f64> = levels
+            .iter()
+            .map(|&p| vsc_core::campaign::percentile(&sorted, p))
+            .collect();
+        assert_eq!(sel.linear_results(c), want, "column {c}");
+    }
+}
