@@ -390,3 +390,28 @@ def test_a_bad_reference_is_refused_naming_it():
         with pytest.raises(vsc.FieldError) as e:
             vsc.simulate(p, c, [0.0, 0.0], 1.0, 1e-3, reference=ref)
         assert e.value.field == field, ref
+
+
+def test_campaigns_and_frozen_loops_take_the_reference_and_z0_too():
+    p = vsc.RegularPlant([[-1.0]], [[1.0]], [[0.0]], 0.0, 1.0)
+    c = vsc.Controller(vsc.ConventionalManifold([S1]), vsc.ReachingLaw.saturation(RHO, EPS))
+    ref = {"t": [0.0, 4.0], "x1": [0.3, 0.3], "x2": [0.3, 0.3]}  # a setpoint: x2d = -a11 x1d
+    one = vsc.simulate(p, c, [0.0, 0.0], 4.0, 1e-3, reference=ref)
+    mc = vsc.monte_carlo(p, c, [0.0, 0.0], 4.0, 1e-3, runs=3, reference=ref)
+    k = mc["names"].index("x1[0]")
+    # Without dispersion every run is simulate's flight, bit for bit.
+    assert (mc["final"][:, k] == one["x1[0]"][-1]).all()
+    assert abs(one["x1[0]"][-1] - 0.3) < 1e-4
+    # About the setpoint the loop is the regulator's about the origin (an LTI
+    # error dynamics): the same matrices, where regulation's state is 0.
+    A1, B1, C1, D1 = vsc.linearize(p, c, 1.0, [0.3, 0.3], reference=ref)
+    A0, B0, C0, D0 = vsc.linearize(p, c, 1.0, [0.0, 0.0])
+    np.testing.assert_allclose(A1, A0, atol=1e-9)
+    np.testing.assert_allclose(C1, C0, rtol=1e-9)
+    # Off the setpoint by 0.3 (sigma = 0.9 = 90 eps), refused; regulation there is fine.
+    with pytest.raises(vsc.LinearizeError, match="outside the boundary layer"):
+        vsc.linearize(p, c, 1.0, [0.0, 0.0], reference=ref)
+    dsm = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(RHO, EPS), model=p)
+    with pytest.raises(vsc.FieldError, match="z0"):
+        vsc.monte_carlo(p, dsm, [0.0, 0.0], 1.0, 1e-3, runs=2, z0=[0.0, 0.0])
+    assert vsc.margins(p, dsm, 0.5, [0.0, 0.0], z0=[0.0])["stable"] is True

@@ -208,6 +208,8 @@ def monte_carlo_loop(
     gyro: Optional[Gyro] = None,
     threads: Optional[int] = None,
     shard: Optional[Tuple[int, int]] = None,
+    reference: Union[None, Dict[str, ArrayLike], Callable[[Matrix], Any]] = None,
+    z0: Optional[ArrayLike] = None,
 ) -> Dict[str, Union[npt.NDArray[Any], List[str], List[int]]]: ...
 def linearize_loop(
     plant: RegularPlant,
@@ -217,6 +219,8 @@ def linearize_loop(
     servo: Optional[Servo] = None,
     gyro: Optional[Gyro] = None,
     dt: float = 1e-3,
+    reference: Union[None, Dict[str, ArrayLike], Callable[[Matrix], Any]] = None,
+    z0: Optional[ArrayLike] = None,
 ) -> Abcd: ...
 def margins(
     plant: RegularPlant,
@@ -226,4 +230,6 @@ def margins(
     servo: Optional[Servo] = None,
     gyro: Optional[Gyro] = None,
     dt: float = 1e-3,
+    reference: Union[None, Dict[str, ArrayLike], Callable[[Matrix], Any]] = None,
+    z0: Optional[ArrayLike] = None,
 ) -> Dict[str, Union[float, bool]]: ...

@@ -72,6 +72,9 @@ struct RunOut {
 ///     ``lost_at`` says when.
 /// threads : int, default 0
 ///     Worker threads, 0 for one per core (at most 256).
+/// reference, z0 : optional
+///     As :func:`simulate`: the reference every run tracks and the
+///     compensator's initial state of every run.
 /// shard : (int, int), optional
 ///     ``(k, n)``: fly only the runs ``[(k-1) runs / n, k runs / n)``, as
 ///     the command line's ``--shard k/n``; the shards' tables, stacked in
@@ -100,7 +103,7 @@ struct RunOut {
 ///     Ctrl-C: the campaign stops within about half a second.
 #[pyfunction]
 #[pyo3(name = "monte_carlo_loop")] // `vsc.monte_carlo`; `monte_carlo` is the study's
-#[pyo3(signature = (plant, controller, x0, t_end, dt, runs = None, a = None, b2 = None, disperse = None, seed = 0, at = None, lost = None, servo = None, gyro = None, threads = None, shard = None))]
+#[pyo3(signature = (plant, controller, x0, t_end, dt, runs = None, a = None, b2 = None, disperse = None, seed = 0, at = None, lost = None, servo = None, gyro = None, threads = None, shard = None, reference = None, z0 = None))]
 #[allow(clippy::too_many_arguments)] // simulate's arguments and the dispersion
 pub(super) fn monte_carlo<'py>(
     py: Python<'py>,
@@ -120,6 +123,8 @@ pub(super) fn monte_carlo<'py>(
     gyro: Option<PyGyro>,
     threads: Option<&Bound<'py, PyAny>>,
     shard: Option<&Bound<'py, PyAny>>,
+    reference: Option<&Bound<'py, PyAny>>,
+    z0: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     environment()?;
     let n = plant.n1 + 1;
@@ -252,10 +257,11 @@ pub(super) fn monte_carlo<'py>(
             (None, None) => unreachable!("x0 is one of the two"),
         }
     };
+    // Every run tracks the same reference from the same compensator state.
     let op = Op::Fly {
         span,
         every: 1,
-        start: Default::default(),
+        start: std::sync::Arc::new(super::Start::of(reference, z0, plant.n1, &span)?),
     };
     // Each worker reduces its run's trace to the run's row before handing
     // it on: the scheduler's window holds rows, not traces, and memory is

@@ -13,6 +13,7 @@ use super::{matrix_arg, positive, PyController, PyGyro, PyPlant, PyServo};
 use crate::convert;
 use crate::errors;
 use crate::interrupt;
+use vsc_core::sim::Span;
 
 /// The state-space matrices of a SISO loop as 2-D arrays.
 pub fn abcd<'py>(py: Python<'py>, l: &StateSpace) -> convert::Abcd<'py> {
@@ -42,6 +43,10 @@ pub fn abcd<'py>(py: Python<'py>, l: &StateSpace) -> convert::Abcd<'py> {
 ///     is linear.
 /// dt : float, default 1e-3
 ///     The control period handed to the controller, s.
+/// reference, z0 : optional
+///     As :func:`simulate`: the reference tracked (the loop is linearised
+///     about ``x0`` with the manifold's error ``x - x_d(t)``) and the
+///     compensator's state at ``x0``.
 ///
 /// Returns
 /// -------
@@ -57,7 +62,7 @@ pub fn abcd<'py>(py: Python<'py>, l: &StateSpace) -> convert::Abcd<'py> {
 ///     affine about ``x0`` (a relay, the edge of the layer) or holds its
 ///     command there.
 #[pyfunction]
-#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3))]
+#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3, reference = None, z0 = None))]
 #[allow(clippy::too_many_arguments)] // the loop's blocks and the instant
 pub(super) fn linearize_loop<'py>(
     py: Python<'py>,
@@ -68,8 +73,10 @@ pub(super) fn linearize_loop<'py>(
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
     dt: f64,
+    reference: Option<&Bound<'py, PyAny>>,
+    z0: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<convert::Abcd<'py>> {
-    let l = frozen(plant, controller, t, x0, servo, gyro, dt)?;
+    let l = frozen(plant, controller, t, x0, servo, gyro, dt, reference, z0)?;
     Ok(abcd(py, &l))
 }
 
@@ -82,17 +89,33 @@ fn frozen(
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
     dt: f64,
+    reference: Option<&Bound<'_, PyAny>>,
+    z0: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<StateSpace> {
     if !t.is_finite() {
         return Err(errors::field("t", t, "a finite instant, s"));
     }
     positive("dt", dt)?;
     environment()?;
+    // A callable reference is sampled on the grid 0, dt, ... up to t.
+    let grid = Span {
+        t0: 0.0,
+        h: dt,
+        steps: (t.max(0.0) / dt).ceil() as usize + 1,
+    };
+    let start = std::sync::Arc::new(super::Start::of(reference, z0, plant.n1, &grid)?);
     let x = matrix_arg(x0, "x0", Some(plant.n1 + 1), Some(1))?;
     let x: Vec<f64> = x.iter().copied().collect();
     let py = x0.py();
     match interrupt::call(py, || {
-        dispatch(plant, controller, servo, gyro, &x, Op::Linearize { t, h: dt })
+        dispatch(
+            plant,
+            controller,
+            servo,
+            gyro,
+            &x,
+            Op::Linearize { t, h: dt, start },
+        )
     })?? {
         Ok(Done::Frozen(f)) => Ok(f.loop_at_input(0).expect("one command channel")),
         Ok(Done::Flown(..)) => unreachable!("a linearisation freezes"),
@@ -120,7 +143,7 @@ fn frozen(
 ///     ``w_pm`` (the smallest phase margin and its crossover), the delay
 ///     margin ``delay_margin_s``, and ``stable`` (the closed loop).
 #[pyfunction]
-#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3))]
+#[pyo3(signature = (plant, controller, t, x0, servo = None, gyro = None, dt = 1e-3, reference = None, z0 = None))]
 #[allow(clippy::too_many_arguments)] // the loop's blocks and the instant
 pub(super) fn margins<'py>(
     py: Python<'py>,
@@ -131,8 +154,10 @@ pub(super) fn margins<'py>(
     servo: Option<PyServo>,
     gyro: Option<PyGyro>,
     dt: f64,
+    reference: Option<&Bound<'py, PyAny>>,
+    z0: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let l = frozen(plant, controller, t, x0, servo, gyro, dt)?;
+    let l = frozen(plant, controller, t, x0, servo, gyro, dt, reference, z0)?;
     // Bounded work (vsc_core::margins::MAX_SWEEP_POINTS), without the GIL.
     let m = interrupt::call(py, || vsc_core::margins::margins(&l))?
         .map_err(|e| PyErr::new::<errors::LinearizeError, _>(e.to_string()))?;

@@ -56,6 +56,7 @@ enum Op {
     Linearize {
         t: f64,
         h: f64,
+        start: std::sync::Arc<Start>,
     },
 }
 
@@ -82,6 +83,22 @@ pub(crate) struct RawReference {
 }
 
 impl Start {
+    /// The arguments `reference` and `z0` of a flight over `span` of a
+    /// plant of `n1` unmatched states.
+    fn of(
+        reference: Option<&Bound<'_, PyAny>>,
+        z0: Option<&Bound<'_, PyAny>>,
+        n1: usize,
+        span: &Span,
+    ) -> PyResult<Self> {
+        Ok(Self {
+            reference: reference.map(|r| reference_arg(r, n1, span)).transpose()?,
+            z0: z0
+                .map(|z| matrix_arg(z, "z0", None, Some(1)).map(|m| m.iter().copied().collect()))
+                .transpose()?,
+        })
+    }
+
     /// The reference as the loop of `N1` unmatched states takes it.
     fn reference<const N1: usize>(&self) -> PyResult<GridReference<N1, 1>> {
         let Some(r) = &self.reference else {
@@ -222,8 +239,7 @@ macro_rules! sized {
                 // The reference tracked: a grid of samples, or none (one
                 // type for both, so that tracking adds no loop type).
                 let reference = match &op {
-                    Op::Fly { start, .. } => start.reference::<N1>()?,
-                    Op::Linearize { .. } => GridReference::regulation(),
+                    Op::Fly { start, .. } | Op::Linearize { start, .. } => start.reference::<N1>()?,
                 };
                 // The flight: one loop type for each choice of blocks (the
                 // flight's speed). The linearisation: one loop for all,
@@ -234,9 +250,9 @@ macro_rules! sized {
                         let l = FeedbackLoop::new(truth, $ctl);
                         let names = state_names(N1, servo.is_some(), gyro.is_some(), $nq);
                         Ok(match (op.clone(), servo, gyro) {
-                            (Op::Linearize { t, h }, _, _) => {
+                            (Op::Linearize { t, h, start }, _, _) => {
                                 let l = l.with_actuator(servo).with_sensor(gyro);
-                                let (x0, idle) = (l.state(x), l.idle_states());
+                                let (x0, idle) = (start.with_z(l.state(x), $nq)?, l.idle_states());
                                 freeze(l, x0, t, h, &idle)
                             }
                             (Op::Fly { span, every, start }, None, None) => {
@@ -519,16 +535,10 @@ fn simulate<'py>(
             "large enough for at most 1e7 recorded rows",
         ));
     }
-    let start = Start {
-        reference: reference.map(|r| reference_arg(r, plant.n1, &span)).transpose()?,
-        z0: z0
-            .map(|z| matrix_arg(z, "z0", None, Some(1)).map(|m| m.iter().copied().collect()))
-            .transpose()?,
-    };
     let op = Op::Fly {
         span,
         every: every as usize,
-        start: std::sync::Arc::new(start),
+        start: std::sync::Arc::new(Start::of(reference, z0, plant.n1, &span)?),
     };
     let n = plant.n1 + 1;
     let x = matrix_arg(x0, "x0", Some(n), Some(1))?;
