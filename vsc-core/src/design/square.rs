@@ -1,7 +1,7 @@
 //! Square pole placement whose sizes are types; [`SquareSizes`] documents
 //! the sizes' arithmetic.
 
-use nalgebra::{Const, DimNameAdd, DimNameSub, SMatrix, SVector, U1};
+use nalgebra::{Const, DimNameAdd, SMatrix, SVector};
 
 use super::{DesignError, Feedback, Problem, Shape, MAX_LEN};
 use crate::linalg::solve_fixed;
@@ -28,15 +28,16 @@ pub struct Sizes<const N1: usize, const NQ: usize, const DF: usize>;
 /// ```
 ///
 /// [`SquareSizes`] is implemented for [`Sizes<N1, NQ, DF>`](Sizes) only when
-/// these hold (`DF <= NQ` and `R >= 0`, by typenum arithmetic through
-/// nalgebra's `DimNameAdd`/`DimNameSub`), so a [`SquareProblem`] of sizes that
-/// do not fit does not compile, and its solve checks no shape at run time.
-/// The compiler's error names the subtraction that fails, for `Sizes<3, 4, 1>`
-/// "required for `Const<4>` to implement `DimNameSub<Const<5>>`" (`N1 + DF`
-/// less than `NQ + 1`), then "required for `Sizes<3, 4, 1>` to implement
-/// `SquareSizes`":
+/// these hold with at most 4 free roots and `N1 + NQ <= 23`, for every
+/// `N1 = 1..=20` and `DF = 0..=4` (a list, `square!`), so a
+/// [`SquareProblem`] of sizes that do not fit does not compile, and its
+/// solve checks no shape at run time. The compiler's first line says so in
+/// these words ("the sizes `Sizes<2, 3, 1>` do not make a square
+/// pole-placement design", with the rule in a note: `#[diagnostic::on_unimplemented]`);
+/// a type-level derivation of the sizes (nalgebra's `DimNameSub`) led with
+/// typenum's `UTerm: PrivateSub<...>` instead:
 ///
-/// ```compile_fail
+/// ```compile_fail,E0277
 /// use vsc_core::design::{Sizes, SquareSizes};
 /// // A third-order plant with an integrator needs NQ <= 3: NQ = 4 leaves
 /// // R = 3 + 1 - 4 - 1 < 0.
@@ -51,6 +52,13 @@ pub struct Sizes<const N1: usize, const NQ: usize, const DF: usize>;
 ///
 /// The assembly is [`Problem`]'s (one code for both): a [`SquareProblem`] is
 /// a [`Problem`] whose shape the types fix.
+#[diagnostic::on_unimplemented(
+    message = "the sizes `{Self}` do not make a square pole-placement design",
+    label = "not a square design: `Sizes<N1, NQ, DF>` needs DF <= NQ <= N1 + DF - 1",
+    note = "a plant of order N1 with a compensator of order NQ whose denominator holds a fixed factor of degree DF \
+            (1: integral action) is square when R = N1 + DF - NQ - 1 free roots is 0 to 4, and N1 + NQ <= 23; \
+            for integral action (DF = 1) take NQ from N1 - 4 to N1 (PolePlacementDesigner::<N1, N1> has R = 0)"
+)]
 pub trait SquareSizes {
     /// The number of free roots, `R = N1 + DF - NQ - 1` (at most 4; more
     /// fails to compile where it is used).
@@ -63,37 +71,271 @@ pub trait SquareSizes {
     fn zero_target() -> Self::Target;
 }
 
-impl<
-        const N1: usize,
-        const NQ: usize,
-        const DF: usize,
-        const N1DF: usize,
-        const NQ1: usize,
-        const R: usize,
-        const NQF: usize,
-        const NT: usize,
-    > SquareSizes for Sizes<N1, NQ, DF>
-where
-    Const<N1>: DimNameAdd<Const<DF>, Output = Const<N1DF>>,
-    Const<NQ>: DimNameAdd<U1, Output = Const<NQ1>>,
-    Const<N1DF>: DimNameSub<Const<NQ1>, Output = Const<R>>,
-    Const<NQ>: DimNameSub<Const<DF>, Output = Const<NQF>>,
-    Const<NQF>: DimNameAdd<Const<NQ1>, Output = Const<NT>>,
-{
-    const FREE_ROOTS: usize = {
-        assert!(R <= 4, "a square design has at most 4 free roots (Design::free)");
-        assert!(
-            N1 + NQ < MAX_LEN,
-            "the closed loop of a square design has at most MAX_LEN - 1 = 23 as its degree"
-        );
-        R
-    };
-    const FREE_DEN: usize = NQF;
-    type Target = [f64; NT];
-    fn zero_target() -> [f64; NT] {
-        [0.0; NT]
-    }
+/// Implements [`SquareSizes`] for each size given (`R = N1 + DF - NQ - 1`
+/// free roots, `deg T = 2 NQ + 1 - DF`).
+macro_rules! square {
+    ($(($n1:literal, $nq:literal, $df:literal)),* $(,)?) => {$(
+        impl SquareSizes for Sizes<$n1, $nq, $df> {
+            const FREE_ROOTS: usize = $n1 + $df - $nq - 1;
+            const FREE_DEN: usize = $nq - $df;
+            type Target = [f64; 2 * $nq + 1 - $df];
+            fn zero_target() -> Self::Target {
+                [0.0; 2 * $nq + 1 - $df]
+            }
+        }
+    )*};
 }
+
+// Every square size with N1 = 1..=20, DF = 0..=4, at most 4 free roots and a
+// closed loop of degree at most MAX_LEN - 1 = 23 (N1 + NQ <= 23): listed, not
+// derived by type-level arithmetic, so that a size outside the list fails on
+// `SquareSizes` itself, whose message says why (`#[diagnostic::on_unimplemented]`).
+square![
+    (1, 0, 0),
+    (1, 1, 1),
+    (1, 2, 2),
+    (1, 3, 3),
+    (1, 4, 4),
+    (2, 0, 0),
+    (2, 1, 0),
+    (2, 1, 1),
+    (2, 2, 1),
+    (2, 2, 2),
+    (2, 3, 2),
+    (2, 3, 3),
+    (2, 4, 3),
+    (2, 4, 4),
+    (2, 5, 4),
+    (3, 0, 0),
+    (3, 1, 0),
+    (3, 2, 0),
+    (3, 1, 1),
+    (3, 2, 1),
+    (3, 3, 1),
+    (3, 2, 2),
+    (3, 3, 2),
+    (3, 4, 2),
+    (3, 3, 3),
+    (3, 4, 3),
+    (3, 5, 3),
+    (3, 4, 4),
+    (3, 5, 4),
+    (3, 6, 4),
+    (4, 0, 0),
+    (4, 1, 0),
+    (4, 2, 0),
+    (4, 3, 0),
+    (4, 1, 1),
+    (4, 2, 1),
+    (4, 3, 1),
+    (4, 4, 1),
+    (4, 2, 2),
+    (4, 3, 2),
+    (4, 4, 2),
+    (4, 5, 2),
+    (4, 3, 3),
+    (4, 4, 3),
+    (4, 5, 3),
+    (4, 6, 3),
+    (4, 4, 4),
+    (4, 5, 4),
+    (4, 6, 4),
+    (4, 7, 4),
+    (5, 0, 0),
+    (5, 1, 0),
+    (5, 2, 0),
+    (5, 3, 0),
+    (5, 4, 0),
+    (5, 1, 1),
+    (5, 2, 1),
+    (5, 3, 1),
+    (5, 4, 1),
+    (5, 5, 1),
+    (5, 2, 2),
+    (5, 3, 2),
+    (5, 4, 2),
+    (5, 5, 2),
+    (5, 6, 2),
+    (5, 3, 3),
+    (5, 4, 3),
+    (5, 5, 3),
+    (5, 6, 3),
+    (5, 7, 3),
+    (5, 4, 4),
+    (5, 5, 4),
+    (5, 6, 4),
+    (5, 7, 4),
+    (5, 8, 4),
+    (6, 1, 0),
+    (6, 2, 0),
+    (6, 3, 0),
+    (6, 4, 0),
+    (6, 5, 0),
+    (6, 2, 1),
+    (6, 3, 1),
+    (6, 4, 1),
+    (6, 5, 1),
+    (6, 6, 1),
+    (6, 3, 2),
+    (6, 4, 2),
+    (6, 5, 2),
+    (6, 6, 2),
+    (6, 7, 2),
+    (6, 4, 3),
+    (6, 5, 3),
+    (6, 6, 3),
+    (6, 7, 3),
+    (6, 8, 3),
+    (6, 5, 4),
+    (6, 6, 4),
+    (6, 7, 4),
+    (6, 8, 4),
+    (6, 9, 4),
+    (7, 2, 0),
+    (7, 3, 0),
+    (7, 4, 0),
+    (7, 5, 0),
+    (7, 6, 0),
+    (7, 3, 1),
+    (7, 4, 1),
+    (7, 5, 1),
+    (7, 6, 1),
+    (7, 7, 1),
+    (7, 4, 2),
+    (7, 5, 2),
+    (7, 6, 2),
+    (7, 7, 2),
+    (7, 8, 2),
+    (7, 5, 3),
+    (7, 6, 3),
+    (7, 7, 3),
+    (7, 8, 3),
+    (7, 9, 3),
+    (7, 6, 4),
+    (7, 7, 4),
+    (7, 8, 4),
+    (7, 9, 4),
+    (7, 10, 4),
+    (8, 3, 0),
+    (8, 4, 0),
+    (8, 5, 0),
+    (8, 6, 0),
+    (8, 7, 0),
+    (8, 4, 1),
+    (8, 5, 1),
+    (8, 6, 1),
+    (8, 7, 1),
+    (8, 8, 1),
+    (8, 5, 2),
+    (8, 6, 2),
+    (8, 7, 2),
+    (8, 8, 2),
+    (8, 9, 2),
+    (8, 6, 3),
+    (8, 7, 3),
+    (8, 8, 3),
+    (8, 9, 3),
+    (8, 10, 3),
+    (8, 7, 4),
+    (8, 8, 4),
+    (8, 9, 4),
+    (8, 10, 4),
+    (8, 11, 4),
+    (9, 4, 0),
+    (9, 5, 0),
+    (9, 6, 0),
+    (9, 7, 0),
+    (9, 8, 0),
+    (9, 5, 1),
+    (9, 6, 1),
+    (9, 7, 1),
+    (9, 8, 1),
+    (9, 9, 1),
+    (9, 6, 2),
+    (9, 7, 2),
+    (9, 8, 2),
+    (9, 9, 2),
+    (9, 10, 2),
+    (9, 7, 3),
+    (9, 8, 3),
+    (9, 9, 3),
+    (9, 10, 3),
+    (9, 11, 3),
+    (9, 8, 4),
+    (9, 9, 4),
+    (9, 10, 4),
+    (9, 11, 4),
+    (9, 12, 4),
+    (10, 5, 0),
+    (10, 6, 0),
+    (10, 7, 0),
+    (10, 8, 0),
+    (10, 9, 0),
+    (10, 6, 1),
+    (10, 7, 1),
+    (10, 8, 1),
+    (10, 9, 1),
+    (10, 10, 1),
+    (10, 7, 2),
+    (10, 8, 2),
+    (10, 9, 2),
+    (10, 10, 2),
+    (10, 11, 2),
+    (10, 8, 3),
+    (10, 9, 3),
+    (10, 10, 3),
+    (10, 11, 3),
+    (10, 12, 3),
+    (10, 9, 4),
+    (10, 10, 4),
+    (10, 11, 4),
+    (10, 12, 4),
+    (10, 13, 4),
+    (11, 6, 0),
+    (11, 7, 0),
+    (11, 8, 0),
+    (11, 9, 0),
+    (11, 10, 0),
+    (11, 7, 1),
+    (11, 8, 1),
+    (11, 9, 1),
+    (11, 10, 1),
+    (11, 11, 1),
+    (11, 8, 2),
+    (11, 9, 2),
+    (11, 10, 2),
+    (11, 11, 2),
+    (11, 12, 2),
+    (11, 9, 3),
+    (11, 10, 3),
+    (11, 11, 3),
+    (11, 12, 3),
+    (11, 10, 4),
+    (11, 11, 4),
+    (11, 12, 4),
+    (12, 7, 0),
+    (12, 8, 0),
+    (12, 9, 0),
+    (12, 10, 0),
+    (12, 11, 0),
+    (12, 8, 1),
+    (12, 9, 1),
+    (12, 10, 1),
+    (12, 11, 1),
+    (12, 9, 2),
+    (12, 10, 2),
+    (12, 11, 2),
+    (12, 10, 3),
+    (12, 11, 3),
+    (12, 11, 4),
+    (13, 8, 0),
+    (13, 9, 0),
+    (13, 10, 0),
+    (13, 9, 1),
+    (13, 10, 1),
+    (13, 10, 2),
+    (14, 9, 0),
+];
 
 /// A square pole-placement problem of the sizes of the types (see
 /// [`SquareSizes`]): the unknowns in the order of [`Problem`] (`Q'`, `P`,

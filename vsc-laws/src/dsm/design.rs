@@ -156,9 +156,10 @@ impl<E: Element, const NQ: usize> OnlineDesign<NQ, E> {
 /// the closed loop `D Q - N P = T(s) R(s)` with `T` the monic target of degree
 /// `2 NQ + 1 - DF` and `R` monic with `N1 + DF - NQ - 1` free roots
 /// ([`SquareSizes`]). Sizes that do not make the system square do not
-/// compile:
+/// compile, the compiler's first line saying "the sizes `Sizes<3, 4, 1>` do
+/// not make a square pole-placement design" and its note the rule:
 ///
-/// ```compile_fail
+/// ```compile_fail,E0277
 /// use vsc_core::nalgebra::Vector3;
 /// use vsc_laws::dsm::PolePlacementDesigner;
 /// // A third-order plant with an integrator in W of order 4: R < 0.
