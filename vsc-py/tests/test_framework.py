@@ -288,8 +288,13 @@ def test_a_base_state_outside_the_boundary_layer_is_refused_naming_sigma():
                 f(di, c, 0.0, [0.006, 0.0], servo=servo)
             with pytest.raises(vsc.LinearizeError, match="not linear about the base state|outside the boundary layer"):
                 f(di, c, 0.0, [0.005, 0.0], servo=servo)
+        # Inside, the loop is linear: its margins do not depend on where in
+        # the layer it is linearised.
         inside = vsc.margins(di, c, 0.0, [0.001, -0.002], servo=servo)
-        assert inside["stable"] is True and np.isfinite(inside["pm_deg"])
+        origin = vsc.margins(di, c, 0.0, [0.0, 0.0], servo=servo)
+        assert inside["stable"] is True
+        for k in ("pm_deg", "w_pm", "delay_margin_s"):
+            assert inside[k] == pytest.approx(origin[k], rel=1e-9), k
     # The DSM's sigma includes its compensator (at rest): the same check.
     dsm = vsc.Controller(vsc.DynamicManifold([1.0], wn=2.0), vsc.ReachingLaw.saturation(0.5, eps), model=di)
     with pytest.raises(vsc.LinearizeError, match="outside the boundary layer"):
@@ -401,7 +406,9 @@ def test_campaigns_and_frozen_loops_take_the_reference_and_z0_too():
     k = mc["names"].index("x1[0]")
     # Without dispersion every run is simulate's flight, bit for bit.
     assert (mc["final"][:, k] == one["x1[0]"][-1]).all()
-    assert abs(one["x1[0]"][-1] - 0.3) < 1e-4
+    # On the manifold e' = a11 e - s1 e = -3 e: from 0.3 after about 1 s of
+    # reaching, 0.3 exp(-3 * 3) = 3.7e-5 at the most.
+    assert abs(one["x1[0]"][-1] - 0.3) < 4e-5
     # About the setpoint the loop is the regulator's about the origin (an LTI
     # error dynamics): the same matrices, where regulation's state is 0.
     A1, B1, C1, D1 = vsc.linearize(p, c, 1.0, [0.3, 0.3], reference=ref)

@@ -100,7 +100,7 @@ fn is_margins_of(dir: &Path, c: &Campaign, every: f64, scenario: &str) -> bool {
     if !crate::output::holds_only(dir, &MARGINS_FILES) {
         return false;
     }
-    crate::output::read_input("manifest", &dir.join("margins.json"), 1 << 16)
+    crate::output::read_input("manifest", &dir.join("margins.json"), super::files::MAX_MANIFEST)
         .ok()
         .and_then(|t| serde_json::from_str::<MarginsManifest>(&t).ok())
         .is_some_and(|m| {
@@ -153,7 +153,7 @@ pub fn run_margins(
         let mut w = TableOut::create(set.path(), &margins_header(law))?;
         let mut rows = 0usize;
         let report = fly_margins(study, c, every, threads, progress, |r| {
-            rows += r.values.len();
+            rows += r.analysed;
             w.write(&r.rows)
         })?;
         let sha = w.finish()?;

@@ -14,13 +14,14 @@
 //! `analyze`.
 //!
 //! Each run yields its rows of `margins.csv` (`index`, then the columns of
-//! `analyze --out`), and the values of the [`MEASURES`] that the envelope
-//! ([`vsc_core::campaign::Envelope`]) summarises. Runs are flown on the
+//! `analyze --out`), whose [`MEASURES`] (read by [`measures`]) a summary
+//! takes the distribution of ([`vsc_core::campaign::Envelope`] in memory,
+//! or the tool's passes over the file). Runs are flown on the
 //! framework's engine ([`vsc_core::campaign::fly`]): in run order, with the
 //! shards and threads of a campaign, the same bytes for any thread or shard
 //! count, memory a window of runs.
 
-use vsc_core::campaign::{Envelope, Worse};
+use vsc_core::campaign::Worse;
 
 use super::{check, Campaign};
 use crate::analysis::{analyse_against, csv_header, csv_row, Frozen, Jacobians};
@@ -78,8 +79,8 @@ pub struct MarginRun {
     /// Its rows of `margins.csv` ([`margins_header`]), each with its line
     /// end.
     pub rows: String,
-    /// Each row's instant index and the values of [`MEASURES`].
-    pub values: Vec<(usize, [f64; 8])>,
+    /// The rows: the instants analysed.
+    pub analysed: usize,
     /// The instants with no linear loop (skipped).
     pub skipped: usize,
 }
@@ -88,11 +89,6 @@ pub struct MarginRun {
 /// `analyze --out`.
 pub fn margins_header(law: Autopilot) -> String {
     format!("index,{}", csv_header(law))
-}
-
-/// The envelope of a campaign of analyses of `law` at `instants`.
-pub fn envelope(instants: &[f64]) -> Envelope {
-    Envelope::new(&MEASURES, instants)
 }
 
 /// Checks a campaign of analyses: one law, `every` a positive step of at
@@ -173,23 +169,17 @@ pub fn analyse_run(
     )
     .map_err(in_run)?;
     let mut rows = String::new();
-    let mut values = Vec::with_capacity(a.rows.len());
     for f in &a.rows {
         rows.push_str(&i.to_string());
         rows.push(',');
         rows.push_str(&csv_row(f));
-        let k = instants
-            .iter()
-            .position(|&t| t == f.t)
-            .expect("an instant of the list");
-        values.push((k, measures(f)));
     }
     Ok(MarginRun {
         run: i,
         draw,
         lost_at,
         rows,
-        values,
+        analysed: a.rows.len(),
         skipped: a.skipped.len(),
     })
 }

@@ -419,18 +419,8 @@ fn reference_arg(r: &Bound<'_, PyAny>, n1: usize, span: &Span) -> PyResult<RawRe
             .collect(),
         None => vec![0.0; len],
     };
-    if len < 2 {
-        return Err(errors::field("reference.t", len as f64, "at least two samples"));
-    }
-    let (t0, dt) = (t[0], t[1] - t[0]);
-    let uniform = (0..len).all(|k| (t[k] - (t0 + k as f64 * dt)).abs() <= 1e-9 * (1.0 + t[k].abs()));
-    if !(dt > 0.0) || !uniform {
-        return Err(errors::text_field(
-            "reference.t",
-            "a grid that is not uniform and increasing",
-            "t0, t0 + dt, t0 + 2 dt, ... (dt > 0)",
-        ));
-    }
+    let times: Vec<f64> = t.iter().copied().collect();
+    let (t0, dt) = plant::uniform_grid("reference.t", &times)?;
     // Row by row: sample k's n1 entries together.
     let mut flat = Vec::with_capacity(len * n1);
     for k in 0..len {

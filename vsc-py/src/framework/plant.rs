@@ -58,12 +58,12 @@ pub(crate) struct Schedule {
 }
 
 /// The uniform grid `(t0, dt)` of the sample times `t`, or the error
-/// naming `t`: at least two finite, increasing times, equally spaced to
+/// naming `name`: at least two finite, increasing times, equally spaced to
 /// 1e-9 of the step (a grid from `numpy.linspace` or `numpy.arange`).
-fn uniform_grid(t: &[f64]) -> PyResult<(f64, f64)> {
+pub(crate) fn uniform_grid(name: &str, t: &[f64]) -> PyResult<(f64, f64)> {
     let bad = |why: &str| {
         errors::text_field(
-            "t",
+            name,
             why,
             "at least 2 finite, increasing, equally spaced times (s)",
         )
@@ -72,7 +72,7 @@ fn uniform_grid(t: &[f64]) -> PyResult<(f64, f64)> {
         return Err(bad(&format!("{} time(s)", t.len())));
     }
     if let Some(v) = t.iter().find(|v| !v.is_finite()) {
-        return Err(errors::field("t", *v, "finite times (s)"));
+        return Err(errors::field(name, *v, "finite times (s)"));
     }
     let (t0, n) = (t[0], t.len() - 1);
     let dt = (t[n] - t0) / n as f64;
@@ -166,7 +166,7 @@ impl PyPlant {
         f1: Option<&Bound<'_, PyAny>>,
         f2: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let (t0, dt) = uniform_grid(&t)?;
+        let (t0, dt) = uniform_grid("t", &t)?;
         if plants.len() != t.len() {
             return Err(errors::text_field(
                 "plants",

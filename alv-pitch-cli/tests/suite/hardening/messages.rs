@@ -131,6 +131,17 @@ fn one_exit_code_per_kind_of_fault_from_every_command() {
             "--out",
             "mc",
         ],
+        vec![
+            "--scenario",
+            "cond.toml",
+            "monte-carlo-margins",
+            "--law",
+            "dsm",
+            "--runs",
+            "2",
+            "--out",
+            "mm",
+        ],
     ] {
         let (code, err) = run_in(&root, &args);
         clean(code, &err, 2, "dsm.max_cond = 1.0001");
@@ -155,6 +166,15 @@ fn one_exit_code_per_kind_of_fault_from_every_command() {
             "--scenario",
             "none.toml",
             "monte-carlo",
+            "--law",
+            "dsm",
+            "--runs",
+            "2",
+        ],
+        vec![
+            "--scenario",
+            "none.toml",
+            "monte-carlo-margins",
             "--law",
             "dsm",
             "--runs",
